@@ -1,0 +1,71 @@
+// Weighted global alignment (Needleman–Wunsch) of a signature — tokens with
+// integer weights — against a plain token sequence (every token weight 1).
+//
+// Scoring (maximised): aligning equal tokens scores the sum of their weights
+// (signature weight + `match_bonus`, the sequence token's weight); unequal
+// tokens are never aligned; skipping a signature token costs its weight times
+// `skip_signature_per_weight`; inserting a sequence token the signature lacks
+// costs `skip_sequence` (free by default).
+//
+// Tie-breaking is deterministic: tracing back from the end, a match is taken
+// when it is optimal, else an insertion (sequence token unaligned), else a
+// deletion (signature token skipped). Alignments of up to kFullMatrixCells
+// cells are traced on the full matrix; larger ones use Hirschberg's
+// divide-and-conquer in linear memory, which yields an alignment of the same
+// optimal score (ties within each block broken as above).
+//
+// Score-only functions keep two rows: memory linear in the sequence length.
+// All functions are pure and thread-safe.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "core/qual/allen.h"
+
+namespace verbd {
+
+struct AlignmentCosts {
+  std::int32_t match_bonus = 1;                // the sequence token's own weight
+  std::int32_t skip_signature_per_weight = 1;  // cost of skipping a signature token, per weight
+  std::int32_t skip_sequence = 0;              // cost of inserting a new sequence token
+};
+
+enum class AlignOp : std::uint8_t {
+  kMatch,   // signature token sig and sequence token seq are aligned
+  kInsert,  // sequence token seq has no partner (a new token for the signature)
+  kDelete,  // signature token sig has no partner
+};
+
+struct AlignStep {
+  AlignOp op;
+  std::uint32_t sig;  // index into the signature (kMatch, kDelete)
+  std::uint32_t seq;  // index into the sequence (kMatch, kInsert)
+};
+
+struct Alignment {
+  std::int64_t score = 0;
+  std::vector<AlignStep> steps;  // in order, first token first
+};
+
+inline constexpr std::size_t kFullMatrixCells = std::size_t{1} << 24;
+
+// The optimal alignment with its steps. `weights` has one entry per signature
+// token, each >= 0.
+Alignment align(std::span<const TokenKey> signature, std::span<const std::int32_t> weights,
+                std::span<const TokenKey> sequence, const AlignmentCosts& costs = {});
+
+// The optimal score only, in linear memory.
+std::int64_t alignment_score(std::span<const TokenKey> signature,
+                             std::span<const std::int32_t> weights,
+                             std::span<const TokenKey> sequence, const AlignmentCosts& costs = {});
+
+// The largest total signature weight that an order-preserving matching of
+// signature tokens to equal sequence tokens can reach (a weighted LCS; gaps
+// free on both sides). The numerator of the signature distance.
+std::int64_t matched_weight(std::span<const TokenKey> signature,
+                            std::span<const std::int32_t> weights,
+                            std::span<const TokenKey> sequence);
+
+}  // namespace verbd

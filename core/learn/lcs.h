@@ -1,0 +1,45 @@
+// Longest common subsequence of two token sequences, bit-parallel
+// (Allison–Dix / Hyyrö): 64 DP cells per machine word, over the token
+// alphabet. Memory is linear in the sequence lengths: tokens that occur often
+// in the indexed sequence get a dense match vector, rare ones are set into a
+// scratch vector for the one column that needs them.
+//
+// LcsIndex is immutable after construction and safe to share between threads;
+// each lcs() call uses its own scratch memory.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <unordered_map>
+#include <vector>
+
+#include "core/qual/allen.h"
+
+namespace verbd {
+
+class LcsIndex {
+ public:
+  explicit LcsIndex(std::span<const TokenKey> a);
+
+  std::size_t size() const { return length_; }
+  // The LCS length of the indexed sequence and `b`.
+  std::size_t lcs(std::span<const TokenKey> b) const;
+
+ private:
+  struct Entry {
+    std::int32_t dense = -1;                 // index into dense_, or -1
+    std::vector<std::uint32_t> positions;    // when sparse: the positions of the token
+  };
+  std::size_t length_ = 0;
+  std::size_t words_ = 0;
+  std::unordered_map<TokenKey, Entry> entries_;
+  std::vector<std::uint64_t> dense_;  // dense match vectors, words_ each
+};
+
+// One-shot convenience: indexes the longer of the two.
+std::size_t lcs_length(std::span<const TokenKey> a, std::span<const TokenKey> b);
+
+// The k-NN distance 1 - 2·LCS/(|a|+|b|); 0 when both are empty.
+double lcs_distance(std::size_t lcs, std::size_t len_a, std::size_t len_b);
+
+}  // namespace verbd

@@ -1,0 +1,114 @@
+#include "core/qual/allen.h"
+
+#include <algorithm>
+#include <array>
+#include <numeric>
+
+namespace verbd {
+
+namespace {
+constexpr std::array<std::string_view, 7> kNames = {
+    "equals", "starts-with", "during", "before", "meets", "overlaps", "finishes-with"};
+}
+
+std::string_view allen_name(AllenRelation r) { return kNames[static_cast<std::size_t>(r)]; }
+
+std::optional<AllenRelation> parse_allen(std::string_view name) {
+  for (std::size_t i = 0; i < kNames.size(); ++i) {
+    if (kNames[i] == name) return static_cast<AllenRelation>(i);
+  }
+  return std::nullopt;
+}
+
+bool canonical_order(const Fluent& a, const Fluent& b, const SymbolTable& symbols) {
+  if (a.end != b.end) return a.end < b.end;
+  if (a.start != b.start) return a.start < b.start;
+  return !symbols.name_less(b.prop, a.prop);  // a's name <= b's name
+}
+
+AllenRelation allen_relation(const Fluent& a, const Fluent& b) {
+  if (a.start == b.start && a.end == b.end) return AllenRelation::kEquals;
+  if (a.start == b.start) return AllenRelation::kStartsWith;
+  if (a.start > b.start) return AllenRelation::kDuring;
+  if (a.end < b.start) return AllenRelation::kBefore;
+  if (a.end == b.start) return AllenRelation::kMeets;
+  if (a.end < b.end) return AllenRelation::kOverlaps;
+  return AllenRelation::kFinishesWith;
+}
+
+std::string AllenToken::str(const SymbolTable& symbols) const {
+  return "(" + symbols.name(first) + " " + std::string(allen_name(rel)) + " " +
+         symbols.name(second) + ")";
+}
+
+QualitativeSequence make_sequence(const std::vector<Fluent>& fluents, const SymbolTable& symbols,
+                                  const SequenceOptions& options) {
+  struct Pair {
+    std::uint32_t a, b;
+    AllenRelation rel;
+  };
+  std::vector<Pair> pairs;
+  const std::size_t n = fluents.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = i + 1; j < n; ++j) {
+      auto a = static_cast<std::uint32_t>(i), b = static_cast<std::uint32_t>(j);
+      if (!canonical_order(fluents[a], fluents[b], symbols)) std::swap(a, b);
+      const Fluent& fa = fluents[a];
+      const Fluent& fb = fluents[b];
+      if (options.window > 0 && std::int64_t{fb.start} - fa.end >= options.window) continue;
+      pairs.push_back({a, b, allen_relation(fa, fb)});
+    }
+  }
+  std::sort(pairs.begin(), pairs.end(), [&](const Pair& x, const Pair& y) {
+    const Fluent &xa = fluents[x.a], &xb = fluents[x.b];
+    const Fluent &ya = fluents[y.a], &yb = fluents[y.b];
+    if (xb.end != yb.end) return xb.end < yb.end;  // max end
+    const auto xs = std::min(xa.start, xb.start), ys = std::min(ya.start, yb.start);
+    if (xs != ys) return xs < ys;
+    if (xa.end != ya.end) return xa.end < ya.end;
+    if (xb.start != yb.start) return xb.start < yb.start;
+    if (xa.prop != ya.prop) return symbols.name_less(xa.prop, ya.prop);
+    if (xb.prop != yb.prop) return symbols.name_less(xb.prop, yb.prop);
+    if (x.rel != y.rel) return x.rel < y.rel;
+    return std::tie(x.a, x.b) < std::tie(y.a, y.b);  // total order: stable output
+  });
+  QualitativeSequence seq;
+  seq.tokens.reserve(pairs.size());
+  seq.sources.reserve(pairs.size());
+  for (const Pair& p : pairs) {
+    seq.tokens.push_back(AllenToken{fluents[p.a].prop, p.rel, fluents[p.b].prop}.key());
+    seq.sources.emplace_back(p.a, p.b);
+  }
+  return seq;
+}
+
+Result<AllenToken> parse_token(std::string_view text, SymbolTable& symbols) {
+  // "(p rel q)": p and q may contain spaces only inside parentheses, as in
+  // Kerr's handwriting symbols "(x 3)"; split at the relation name.
+  if (text.size() < 2 || text.front() != '(' || text.back() != ')') {
+    return Error{"expected a token '(p relation q)', got '" + std::string(text) + "'", ""};
+  }
+  std::string_view inner = text.substr(1, text.size() - 2);
+  for (std::size_t i = 0; i < kNames.size(); ++i) {
+    std::string needle(1, ' ');  // " relation " (built stepwise: GCC 12 warns on " " + s)
+    needle.append(kNames[i]).push_back(' ');
+    for (auto pos = inner.find(needle); pos != std::string_view::npos;
+         pos = inner.find(needle, pos + 1)) {
+      std::string_view p = inner.substr(0, pos), q = inner.substr(pos + needle.size());
+      // Reject a split inside a parenthesised name: both halves must balance.
+      auto balanced = [](std::string_view s) {
+        int depth = 0;
+        for (char c : s) {
+          depth += c == '(' ? 1 : c == ')' ? -1 : 0;
+          if (depth < 0) return false;
+        }
+        return depth == 0;
+      };
+      if (p.empty() || q.empty() || !balanced(p) || !balanced(q)) continue;
+      return AllenToken{symbols.intern(p), static_cast<AllenRelation>(i), symbols.intern(q)};
+    }
+  }
+  return Error{"no Allen relation in token '" + std::string(text) + "'", ""};
+}
+
+}  // namespace verbd

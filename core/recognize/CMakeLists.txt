@@ -1,0 +1,2 @@
+add_library(verbd_recognize STATIC recognizer.cpp)
+target_link_libraries(verbd_recognize PUBLIC verbd_learn)

@@ -1,0 +1,115 @@
+// Recognition with Verb FSMs (DESIGN.md §1): if and when a verb happened in a
+// trace, and which objects did it.
+//
+// Tracking semantics, per machine: the active node set starts at the start
+// node, which stays active at every step (a verb can begin at any time). At
+// each step, an out-edge of an active node fires when the state is a superset
+// of its label, activating its target; an active inner node stays active
+// while one of its in-edges' labels still holds (its self-loop). Each active
+// node carries the step at which its run left the start node — the earliest,
+// when several runs meet, so an occurrence spans from the first step of its
+// first stage.
+// Per step: when the negative machine's terminal is active, a violation
+// {start, step} is reported; when the positive machine's terminal is active
+// and the negative's is not, an occurrence {start, step} is. A completed run
+// (accepted, violated or rejected) ends every run of that machine that began
+// at or before it, so occurrences do not overlap.
+//
+// StreamingRecognizer costs O(machine size) per state, independent of the
+// trace length. It keeps pointers to the machines, which must outlive it; it
+// is not thread-safe (one per stream). The free functions are thread-safe.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/learn/vfsm.h"
+#include "core/qual/proposition.h"
+#include "core/qual/state.h"
+
+namespace verbd {
+
+struct Occurrence {
+  std::int64_t start = 0;  // step at which the accepting run left the start node
+  std::int64_t end = 0;    // step at which it reached the terminal
+  friend bool operator==(const Occurrence&, const Occurrence&) = default;
+};
+
+struct RecognitionEvent {
+  enum class Kind { kStarted, kProgress, kAccepted, kViolated };
+  Kind kind = Kind::kStarted;
+  std::int64_t step = 0;
+  std::int64_t start = 0;        // the run's start (accepted, violated, started)
+  std::int32_t stage = 0;        // progress: edges taken by the most advanced run
+  std::int32_t stages = 0;       // progress: the machine's depth
+  std::int32_t distance = 0;     // progress: edges left to acceptance
+  friend bool operator==(const RecognitionEvent&, const RecognitionEvent&) = default;
+};
+
+std::string_view event_name(RecognitionEvent::Kind k);  // "started", "progress", …
+
+class StreamingRecognizer {
+ public:
+  // `negative` may be null (no violation machine).
+  StreamingRecognizer(const Vfsm* positive, const Vfsm* negative);
+
+  // Feeds the next state; appends the events it caused to `events`.
+  void push(const State& state, std::vector<RecognitionEvent>& events);
+
+  std::int64_t steps() const { return step_; }
+  // h(node set): the fewest edges from an active positive node to acceptance;
+  // Vfsm::kUnreachable when none can reach it or the negative machine has
+  // just reached its terminal.
+  std::int32_t heuristic() const;
+  // The active positive and negative node sets (sorted), e.g. to key a
+  // planner's tree on.
+  std::vector<NodeId> positive_nodes() const { return active_nodes(pos_); }
+  std::vector<NodeId> negative_nodes() const { return active_nodes(neg_); }
+  bool violated_now() const { return violated_now_; }
+  bool accepted_now() const { return accepted_now_; }
+
+ private:
+  struct Track {
+    const Vfsm* machine = nullptr;
+    std::vector<std::int64_t> start;  // per node: run start, or -1 when inactive
+    std::vector<std::int64_t> next;   // scratch
+    std::vector<std::int32_t> level;  // per node: edges from the start (tree depth)
+  };
+  static void init(Track& t, const Vfsm* m);
+  static bool advance(Track& t, const State& s, std::int64_t step, bool& started);
+  static std::vector<NodeId> active_nodes(const Track& t);
+  static void end_runs_until(Track& t, std::int64_t step);
+
+  Track pos_, neg_;
+  std::int64_t step_ = 0;
+  std::int32_t last_stage_ = 0;
+  std::int32_t last_distance_ = -1;
+  bool violated_now_ = false;
+  bool accepted_now_ = false;
+};
+
+struct Recognition {
+  std::vector<Occurrence> occurrences;
+  std::vector<Occurrence> violations;  // {start, step}
+};
+
+// Offline recognition of a whole trace (uncollapsed steps).
+Recognition recognize(const Pmts& trace, const Vfsm& positive, const Vfsm* negative);
+
+// The objects a trace mentions: every argument of its propositions, sorted.
+std::vector<std::string> trace_objects(const Pmts& trace, const SymbolTable& symbols);
+
+// The injective assignments of `objects` to `roles`, in lexicographic order.
+// Errors when there would be more than `limit` of them (the caller should
+// give a binding, or bind some roles).
+Result<std::vector<RoleBinding>> candidate_bindings(const std::vector<std::string>& roles,
+                                                    const std::vector<std::string>& objects,
+                                                    std::size_t limit = 10000);
+
+// The trace with every proposition lifted under `binding` (object → role),
+// interned into `symbols`.
+Pmts lift_trace(const Pmts& trace, const RoleBinding& binding, SymbolTable& symbols);
+
+}  // namespace verbd

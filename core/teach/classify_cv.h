@@ -1,0 +1,80 @@
+// The classification experiment: stratified k-fold cross-validation of the
+// signature classifier and the k-NN baseline on a labelled fluent data set
+// (Kerr's ww3d and handwriting sets, or generated ones).
+//
+// Folds: each class's episodes are shuffled with the seed and dealt
+// round-robin into the folds (the deal continues across classes, so folds
+// differ in size by at most one). Each training fold's signatures are trained
+// in that shuffled order. Folds run in parallel on `threads` threads; the
+// results do not depend on the thread count. Thread-safe: classify_cv() only
+// reads its arguments.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "core/learn/knn.h"
+#include "core/learn/signature.h"
+#include "core/qual/allen.h"
+#include "core/qual/episode.h"
+#include "core/qual/result.h"
+
+namespace verbd {
+
+struct CvOptions {
+  std::int32_t folds = 10;
+  std::uint64_t seed = 1;
+  SequenceOptions sequence;  // the Allen window
+  std::vector<std::string> methods = {"signature", "knn"};
+  SignatureOptions signature;
+  KnnOptions knn;
+  std::int32_t threads = 0;  // 0 = all cores
+};
+
+struct Misclassified {
+  std::string id, truth, predicted;
+};
+
+struct MethodReport {
+  std::string method;
+  double accuracy = 0;  // mean of the fold accuracies
+  double std = 0;       // their sample standard deviation
+  std::vector<double> fold_accuracy;
+  // confusion[t][p]: episodes of class t predicted as class p (class order as
+  // CvReport::classes).
+  std::vector<std::vector<std::int32_t>> confusion;
+  std::vector<Misclassified> misclassified;
+  double seconds = 0;  // wall time of this method's folds
+};
+
+struct CvReport {
+  std::string dataset;
+  std::vector<std::string> classes;
+  std::int32_t instances = 0;
+  std::int32_t folds = 0;
+  double mean_tokens = 0;  // mean qualitative-sequence length
+  std::vector<MethodReport> methods;
+};
+
+// The methods this experiment knows.
+inline const std::vector<std::string> kCvMethods = {"signature", "knn"};
+
+// The episode indices, class by class (classes in name order), each class's
+// episodes shuffled with the seed.
+std::vector<std::size_t> shuffled_by_class(const std::vector<std::string>& labels,
+                                           std::uint64_t seed);
+
+// Fold index for each episode (stratified, seeded, round-robin).
+std::vector<std::int32_t> stratified_folds(const std::vector<std::string>& labels,
+                                           std::int32_t folds, std::uint64_t seed);
+
+Result<CvReport> classify_cv(const Dataset& data, const SymbolTable& symbols,
+                             const CvOptions& options);
+
+nlohmann::json to_json(const CvReport& report);
+std::string to_text(const CvReport& report);
+
+}  // namespace verbd

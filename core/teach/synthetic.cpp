@@ -1,0 +1,122 @@
+#include "core/teach/synthetic.h"
+
+#include <algorithm>
+#include <string>
+
+#include "core/qual/allen.h"
+#include "core/teach/random.h"
+
+namespace verbd {
+
+Dataset make_order_dataset(SymbolTable& symbols, const OrderDatasetOptions& o) {
+  Rng rng(o.seed);
+  std::vector<PropId> props;
+  for (std::int32_t i = 0; i < o.propositions; ++i) {
+    props.push_back(symbols.intern("P" + std::to_string(i) + "(a,b)"));
+  }
+  Dataset data;
+  data.name = "generated-order";
+  for (std::int32_t c = 0; c < o.classes; ++c) {
+    const std::string label = "order" + std::to_string(c);
+    data.classes.push_back(label);
+    std::vector<PropId> order = props;
+    if (c > 0) rng.shuffle(order);  // class 0 keeps the natural order
+    for (std::int32_t k = 0; k < o.per_class; ++k) {
+      Episode e;
+      e.id = label + "-" + std::to_string(k);
+      e.label = label;
+      std::int32_t t = static_cast<std::int32_t>(rng.between(0, 3));
+      for (PropId p : order) {
+        const auto len = static_cast<std::int32_t>(rng.between(3, 8));
+        e.fluents.push_back({p, t, t + len});
+        // The next one starts before, at, or after this one ends.
+        t = std::max(0, t + len + static_cast<std::int32_t>(rng.between(-2, 3)));
+      }
+      const std::int32_t span = trace_length(e.fluents);
+      for (std::int32_t n = 0; n < o.noise; ++n) {
+        const PropId p = props[rng.below(props.size())];
+        const auto s = static_cast<std::int32_t>(rng.between(0, std::max(1, span - 2)));
+        e.fluents.push_back({p, s, s + static_cast<std::int32_t>(rng.between(1, 3))});
+      }
+      e.length = trace_length(e.fluents);
+      data.episodes.push_back(std::move(e));
+    }
+  }
+  std::sort(data.classes.begin(), data.classes.end());
+  return data;
+}
+
+namespace {
+
+struct Segment {
+  std::int32_t prop;  // vocabulary index
+  std::int32_t len;
+};
+
+// Lays tracks of segments back to back; returns the fluents.
+std::vector<Fluent> lay_out(const std::vector<std::vector<Segment>>& tracks,
+                            const std::vector<PropId>& vocab) {
+  std::vector<Fluent> out;
+  for (const auto& track : tracks) {
+    std::int32_t t = 0;
+    for (const Segment& s : track) {
+      out.push_back({vocab[static_cast<std::size_t>(s.prop)], t, t + s.len});
+      t += s.len;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+Dataset make_long_dataset(SymbolTable& symbols, const LongDatasetOptions& o) {
+  Rng rng(o.seed);
+  std::vector<PropId> vocab;
+  for (std::int32_t i = 0; i < o.vocabulary; ++i) {
+    vocab.push_back(symbols.intern("R" + std::to_string(i % 7) + "(o" + std::to_string(i) + ",x)"));
+  }
+  auto random_segment = [&] {
+    return Segment{static_cast<std::int32_t>(rng.below(vocab.size())),
+                   static_cast<std::int32_t>(rng.between(2, 8))};
+  };
+  // Calibrate: tokens grow linearly with the segments per track.
+  std::int32_t per_track = 50;
+  {
+    std::vector<std::vector<Segment>> pilot(static_cast<std::size_t>(o.tracks));
+    for (auto& tr : pilot) {
+      for (std::int32_t i = 0; i < per_track; ++i) tr.push_back(random_segment());
+    }
+    const auto n = make_sequence(lay_out(pilot, vocab), symbols).size();
+    per_track = std::max<std::int32_t>(
+        1, static_cast<std::int32_t>(static_cast<double>(per_track) * o.target_tokens /
+                                     std::max<std::size_t>(n, 1)));
+  }
+  Dataset data;
+  data.name = "generated-long";
+  for (std::int32_t c = 0; c < o.classes; ++c) {
+    const std::string label = "class" + std::to_string(c);
+    data.classes.push_back(label);
+    std::vector<std::vector<Segment>> templ(static_cast<std::size_t>(o.tracks));
+    for (auto& tr : templ) {
+      for (std::int32_t i = 0; i < per_track; ++i) tr.push_back(random_segment());
+    }
+    for (std::int32_t k = 0; k < o.per_class; ++k) {
+      auto tracks = templ;
+      for (auto& tr : tracks) {
+        for (auto& s : tr) {
+          if (rng.uniform() < o.noise) s = random_segment();
+          s.len = std::max<std::int32_t>(1, s.len + static_cast<std::int32_t>(rng.between(-1, 1)));
+        }
+      }
+      Episode e;
+      e.id = label + "-" + std::to_string(k);
+      e.label = label;
+      e.fluents = lay_out(tracks, vocab);
+      e.length = trace_length(e.fluents);
+      data.episodes.push_back(std::move(e));
+    }
+  }
+  return data;
+}
+
+}  // namespace verbd

@@ -1,0 +1,5 @@
+add_library(verbd_cli STATIC classify_cv_command.cpp)
+target_link_libraries(verbd_cli PUBLIC verbd_teach CLI11::CLI11)
+
+add_executable(verbd main.cpp)
+target_link_libraries(verbd PRIVATE verbd_cli)

@@ -1,0 +1,20 @@
+// verbd: learns verb meanings from demonstrations; classifies, recognizes and
+// executes them. This file only wires the subcommands.
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "server/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"verbd — learn, classify, recognize and execute verbs from demonstrations"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "verbd 0.1.0");
+  verbd::cli::Runner run;
+  verbd::cli::add_classify_cv(app, run);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  return run ? run() : 0;
+}

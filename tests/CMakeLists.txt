@@ -1,0 +1,31 @@
+# One GoogleTest binary per module, built from tests/<module>/*_test.cpp;
+# ctest runs them all. Tests that read the authors' data get its folder as
+# VERBD_SHARED_DATA and skip with a message when it is absent.
+function(verbd_test module)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(${module}_test ${sources})
+  target_link_libraries(${module}_test PRIVATE GTest::gtest_main GTest::gmock ${ARGN})
+  target_include_directories(${module}_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${module}_test PRIVATE VERBD_SHARED_DATA="${VERBD_SHARED_DATA}")
+  gtest_discover_tests(${module}_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module})
+endfunction()
+
+verbd_test(qual verbd_qual)
+verbd_test(learn verbd_learn)
+verbd_test(teach verbd_teach)
+verbd_test(recognize verbd_recognize)
+verbd_test(storage verbd_storage)
+verbd_test(api verbd_api)
+verbd_test(integration verbd_api)
+if(TARGET integration_test)
+  # The integration tests start the real daemon and speak HTTP to it.
+  add_dependencies(integration_test verbd)
+  target_compile_definitions(integration_test PRIVATE VERBD_BINARY="$<TARGET_FILE:verbd>")
+endif()
+
+if(VERBD_BENCH)
+  add_subdirectory(bench)
+endif()

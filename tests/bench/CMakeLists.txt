@@ -1,0 +1,9 @@
+# Google Benchmark programs: `make bench` runs every bench_* binary.
+find_package(benchmark REQUIRED)
+function(verbd_bench name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE benchmark::benchmark ${ARGN})
+  target_compile_definitions(${name} PRIVATE VERBD_SHARED_DATA="${VERBD_SHARED_DATA}")
+endfunction()
+
+verbd_bench(bench_learn verbd_teach)

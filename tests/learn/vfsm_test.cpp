@@ -1,0 +1,170 @@
+// Verb FSM learners: containment, most-general paths, machine shape, the
+// signature-pruned learner's fraction semantics and fallback, JSON and DOT.
+#include "core/learn/vfsm.h"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+namespace verbd {
+namespace {
+
+class VfsmTest : public ::testing::Test {
+ protected:
+  State S(std::initializer_list<const char*> names) {
+    std::vector<PropId> ids;
+    for (const char* n : names) ids.push_back(symbols.intern(n));
+    return State(ids);
+  }
+  SymbolTable symbols;
+};
+
+TEST_F(VfsmTest, PathContainsNeedsAShorterPathAndAStatewiseSupersetWindow) {
+  const Pmts a = {S({"A", "B"}), S({"C"}), S({"D"})};
+  EXPECT_TRUE(path_contains(a, {S({"A"}), S({"C"})}));   // window 0..1
+  EXPECT_TRUE(path_contains(a, {S({"C"}), S({"D"})}));   // window 1..2
+  EXPECT_FALSE(path_contains(a, {S({"C"}), S({"A"})}));  // order matters
+  EXPECT_FALSE(path_contains(a, {S({"A"}), S({"D"})}));  // must be contiguous
+  EXPECT_FALSE(path_contains(a, a));                     // not shorter
+}
+
+TEST_F(VfsmTest, MostGeneralPathsKeepTheWeakest) {
+  std::vector<Pmts> stored;
+  add_most_general(stored, {S({"A"}), S({"B"})});
+  // More specific (contains the stored path in a window): not added.
+  add_most_general(stored, {S({"X"}), S({"A", "Q"}), S({"B"})});
+  ASSERT_EQ(stored.size(), 1u);
+  // Unrelated: added.
+  add_most_general(stored, {S({"C"}), S({"D"})});
+  EXPECT_EQ(stored.size(), 2u);
+  // More general than the first: replaces it.
+  add_most_general(stored, {S({"A"})});
+  ASSERT_EQ(stored.size(), 2u);
+  EXPECT_EQ(stored[1], (Pmts{S({"A"})}));
+  // A duplicate and an empty path change nothing.
+  add_most_general(stored, {S({"A"})});
+  add_most_general(stored, {});
+  EXPECT_EQ(stored.size(), 2u);
+}
+
+TEST_F(VfsmTest, ChainsMergeIntoAPrefixTreeWithOneTerminal) {
+  // [A,B] and [A,C]: start -A-> n1, n1 -B-> T, n1 -C-> T.
+  const Vfsm m = Vfsm::from_paths({{S({"A"}), S({"B"})}, {S({"A"}), S({"C"})}});
+  EXPECT_EQ(m.node_count(), 3u);
+  EXPECT_EQ(m.edge_count(), 3u);
+  ASSERT_EQ(m.out_edges(Vfsm::kStart).size(), 1u);
+  const NodeId n1 = m.out_edges(Vfsm::kStart)[0].to;
+  EXPECT_FALSE(m.is_terminal(n1));
+  ASSERT_EQ(m.out_edges(n1).size(), 2u);
+  EXPECT_EQ(m.out_edges(n1)[0].to, m.out_edges(n1)[1].to);
+  EXPECT_TRUE(m.is_terminal(m.out_edges(n1)[0].to));
+  EXPECT_EQ(m.distance_to_accept(Vfsm::kStart), 2);
+  EXPECT_EQ(m.distance_to_accept(n1), 1);
+  EXPECT_EQ(m.depth(), 2);
+  // The terminal's self-loop holds on either of its in-labels.
+  EXPECT_EQ(m.in_labels(m.out_edges(n1)[0].to).size(), 2u);
+}
+
+TEST_F(VfsmTest, RepeatedStatesInAPathMakeNoCycle) {
+  // A, B, A, B: the prefix tree is a chain of four edges, searches end.
+  const Vfsm m = learn_core_vfsm({{S({"A"}), S({"B"}), S({"A"}), S({"A"}), S({"B"})}});
+  EXPECT_EQ(m.node_count(), 5u);  // start + 3 inner + terminal
+  EXPECT_EQ(m.depth(), 4);
+  EXPECT_EQ(m.distance_to_accept(Vfsm::kStart), 4);
+}
+
+TEST_F(VfsmTest, CoreLearnerDropsEmptyStatesAndSpecificPaths) {
+  const Vfsm m = learn_core_vfsm({{S({}), S({"A"}), S({}), S({"B"})},  // -> [A, B]
+                                  {S({"A", "X"}), S({"A"}), S({"B", "Y"})}});
+  // The second path contains [A,B] (window 1..2): only [A,B] remains.
+  EXPECT_EQ(m.node_count(), 3u);
+  EXPECT_EQ(m.edge_count(), 2u);
+}
+
+TEST_F(VfsmTest, NoPathGivesTheEmptyMachine) {
+  const Vfsm m = learn_core_vfsm({});
+  EXPECT_TRUE(m.empty());
+  EXPECT_EQ(m.node_count(), 1u);
+  EXPECT_EQ(m.distance_to_accept(Vfsm::kStart), Vfsm::kUnreachable);
+}
+
+TEST_F(VfsmTest, SignatureLearnerKeepsFluentsOfTokensSeenInTheFraction) {
+  // Five traces: A[0,2) meets B[2,4) in all, plus a noise fluent N_i[0,4)
+  // unique to each. Tokens (A meets B) has weight 5 >= 0.8·5; the tokens
+  // with N_i have weight 1: pruned, so every trace becomes [ {A}, {B} ].
+  std::vector<FluentTrace> traces;
+  for (int i = 0; i < 5; ++i) {
+    const PropId noise = symbols.intern("N" + std::to_string(i) + "(x)");
+    traces.push_back({{{symbols.intern("A(x)"), 0, 2}, {symbols.intern("B(x)"), 2, 4}, {noise, 0, 4}},
+                      4});
+  }
+  const SignatureVfsm r = learn_signature_vfsm(traces, symbols);
+  EXPECT_DOUBLE_EQ(r.fraction_used, 0.8);
+  EXPECT_TRUE(r.note.empty());
+  ASSERT_EQ(r.paths.size(), 1u);
+  EXPECT_EQ(r.paths[0], (Pmts{S({"A(x)"}), S({"B(x)"})}));
+  EXPECT_EQ(r.machine.node_count(), 3u);
+}
+
+TEST_F(VfsmTest, SignatureLearnerFractionIsATrueFraction) {
+  // Four of five traces have (A meets B); the fifth has A alone with C.
+  // 4 >= 0.8·5, so (A meets B) survives.
+  std::vector<FluentTrace> traces;
+  for (int i = 0; i < 4; ++i) {
+    traces.push_back({{{symbols.intern("A(x)"), 0, 2}, {symbols.intern("B(x)"), 2, 4}}, 4});
+  }
+  traces.push_back({{{symbols.intern("A(x)"), 0, 2}, {symbols.intern("C(x)"), 2, 4}}, 4});
+  const SignatureVfsm r = learn_signature_vfsm(traces, symbols);
+  EXPECT_DOUBLE_EQ(r.fraction_used, 0.8);
+  // The fifth trace keeps no fluent (its only token has weight 1).
+  ASSERT_EQ(r.paths.size(), 1u);
+  EXPECT_EQ(r.paths[0], (Pmts{S({"A(x)"}), S({"B(x)"})}));
+}
+
+TEST_F(VfsmTest, SignatureLearnerFallsBackRatherThanBuildAnEmptyMachine) {
+  // No token is shared: 0.8, 0.4 leave nothing; the last try keeps all.
+  std::vector<FluentTrace> traces;
+  for (int i = 0; i < 5; ++i) {
+    const std::string k = std::to_string(i);
+    traces.push_back({{{symbols.intern("X" + k + "(x)"), 0, 2}, {symbols.intern("Y" + k + "(x)"), 2, 4}},
+                      4});
+  }
+  const SignatureVfsm r = learn_signature_vfsm(traces, symbols);
+  EXPECT_FALSE(r.machine.empty());
+  EXPECT_LT(r.fraction_used, 0.8);
+  EXPECT_NE(r.note.find("left no fluent"), std::string::npos);
+  EXPECT_EQ(r.paths.size(), 5u);
+}
+
+TEST_F(VfsmTest, JsonRoundTripAndCycleRejection) {
+  const Vfsm m = Vfsm::from_paths({{S({"A(x)", "B(x)"}), S({"C(x)"})}, {S({"D(x)"})}});
+  SymbolTable other;
+  auto back = Vfsm::from_json(m.to_json(symbols), other);
+  ASSERT_TRUE(back.ok()) << back.error().describe();
+  EXPECT_EQ(back->to_json(other), m.to_json(symbols));
+  nlohmann::json cyclic = {{"format", "verbd.vfsm/1"},
+                           {"nodes", 3},
+                           {"terminal", {2}},
+                           {"edges",
+                            {{{"from", 0}, {"to", 1}, {"label", {"A"}}},
+                             {{"from", 1}, {"to", 0}, {"label", {"B"}}},
+                             {{"from", 1}, {"to", 2}, {"label", {"C"}}}}}};
+  auto bad = Vfsm::from_json(cyclic, other);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("cycle"), std::string::npos);
+  nlohmann::json out_of_range = cyclic;
+  out_of_range["edges"] = {{{"from", 0}, {"to", 7}, {"label", {"A"}}}};
+  EXPECT_FALSE(Vfsm::from_json(out_of_range, other).ok());
+  EXPECT_FALSE(Vfsm::from_json(nlohmann::json::array(), other).ok());
+}
+
+TEST_F(VfsmTest, DotMarksTerminalsAndEscapesLabels) {
+  const Vfsm m = Vfsm::from_paths({{S({"Say(\"hi\")"})}});
+  const std::string dot = m.to_dot(symbols, "go", "green");
+  EXPECT_NE(dot.find("doublecircle"), std::string::npos);
+  EXPECT_NE(dot.find("Say(\\\"hi\\\")"), std::string::npos);
+  EXPECT_NE(dot.find("digraph \"go\""), std::string::npos);
+}
+
+}  // namespace
+}  // namespace verbd

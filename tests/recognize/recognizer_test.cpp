@@ -1,0 +1,188 @@
+// Recognition semantics on hand-built machines and traces.
+#include "core/recognize/recognizer.h"
+
+#include <gtest/gtest.h>
+
+namespace verbd {
+namespace {
+
+class RecognizerTest : public ::testing::Test {
+ protected:
+  State S(std::initializer_list<const char*> names) {
+    std::vector<PropId> ids;
+    for (const char* n : names) ids.push_back(symbols.intern(n));
+    return State(ids);
+  }
+  Vfsm chain(std::initializer_list<std::initializer_list<const char*>> states) {
+    Pmts p;
+    for (auto s : states) p.push_back(S(s));
+    return Vfsm::from_paths({p});
+  }
+  SymbolTable symbols;
+};
+
+TEST_F(RecognizerTest, EdgesFireOnSupersetsAndNodesLoopWhileTheirLabelHolds) {
+  const Vfsm pos = chain({{"A"}, {"B"}});
+  // Step 1 leaves the start ({A,X} ⊇ {A}); A holds at 2; {A,B} ⊇ {B} at 3.
+  const auto r = recognize({S({}), S({"A", "X"}), S({"A"}), S({"A", "B"}), S({})}, pos, nullptr);
+  ASSERT_EQ(r.occurrences.size(), 1u);
+  EXPECT_EQ(r.occurrences[0], (Occurrence{1, 3}));
+  EXPECT_TRUE(r.violations.empty());
+}
+
+TEST_F(RecognizerTest, ARunDiesWhenItsSelfLoopBreaks) {
+  const Vfsm pos = chain({{"A"}, {"B"}});
+  EXPECT_TRUE(recognize({S({"A"}), S({}), S({"B"})}, pos, nullptr).occurrences.empty());
+}
+
+TEST_F(RecognizerTest, SeveralOccurrencesAndOneStartingMidTrace) {
+  const Vfsm pos = chain({{"A"}, {"B"}});
+  const auto r = recognize({S({}), S({}), S({"A"}), S({"B"}), S({}), S({"A"}), S({"B"})}, pos, nullptr);
+  ASSERT_EQ(r.occurrences.size(), 2u);
+  EXPECT_EQ(r.occurrences[0], (Occurrence{2, 3}));
+  EXPECT_EQ(r.occurrences[1], (Occurrence{5, 6}));
+}
+
+TEST_F(RecognizerTest, TheEarliestRunGivesTheStart) {
+  // A holds at 0, 1, 2: the start node's edge fires at each step, but the
+  // run from step 0 is still alive at node A (its self-loop held), and the
+  // earliest run wins: the occurrence spans 0..3.
+  const Vfsm pos = chain({{"A"}, {"B"}});
+  const auto r = recognize({S({"A"}), S({"A"}), S({"A"}), S({"B"})}, pos, nullptr);
+  ASSERT_EQ(r.occurrences.size(), 1u);
+  EXPECT_EQ(r.occurrences[0], (Occurrence{0, 3}));
+  // Broken by a gap, the run restarts: A at 0, nothing at 1, A at 2.
+  const auto g = recognize({S({"A"}), S({}), S({"A"}), S({"B"})}, pos, nullptr);
+  ASSERT_EQ(g.occurrences.size(), 1u);
+  EXPECT_EQ(g.occurrences[0], (Occurrence{2, 3}));
+}
+
+TEST_F(RecognizerTest, ViolationBeatsAcceptanceAtTheSameStep) {
+  const Vfsm pos = chain({{"A"}, {"B"}});
+  const Vfsm neg = chain({{"A"}, {"C"}});
+  const auto v = recognize({S({"A"}), S({"C"})}, pos, &neg);
+  EXPECT_TRUE(v.occurrences.empty());
+  ASSERT_EQ(v.violations.size(), 1u);
+  EXPECT_EQ(v.violations[0], (Occurrence{0, 1}));
+  // Both terminals at once: a violation, no occurrence.
+  const auto both = recognize({S({"A"}), S({"B", "C"})}, pos, &neg);
+  EXPECT_TRUE(both.occurrences.empty());
+  EXPECT_EQ(both.violations.size(), 1u);
+  // Positive alone: accepted.
+  const auto ok = recognize({S({"A"}), S({"B"})}, pos, &neg);
+  EXPECT_EQ(ok.occurrences.size(), 1u);
+  EXPECT_TRUE(ok.violations.empty());
+}
+
+TEST_F(RecognizerTest, StreamingEventsAndHeuristic) {
+  const Vfsm pos = chain({{"A"}, {"B"}, {"C"}});
+  StreamingRecognizer r(&pos, nullptr);
+  std::vector<RecognitionEvent> ev;
+  EXPECT_EQ(r.heuristic(), 3);
+  r.push(S({"A"}), ev);
+  EXPECT_EQ(r.heuristic(), 2);
+  ASSERT_EQ(ev.size(), 2u);
+  EXPECT_EQ(ev[0].kind, RecognitionEvent::Kind::kStarted);
+  EXPECT_EQ(ev[1].kind, RecognitionEvent::Kind::kProgress);
+  EXPECT_EQ(ev[1].stage, 1);
+  EXPECT_EQ(ev[1].stages, 3);
+  EXPECT_EQ(ev[1].distance, 2);
+  ev.clear();
+  r.push(S({"A"}), ev);  // nothing changes: no event
+  EXPECT_TRUE(ev.empty());
+  r.push(S({"B"}), ev);
+  EXPECT_EQ(r.heuristic(), 1);
+  ev.clear();
+  r.push(S({"C"}), ev);
+  ASSERT_FALSE(ev.empty());
+  EXPECT_EQ(ev.back().kind, RecognitionEvent::Kind::kAccepted);
+  EXPECT_EQ(ev.back().start, 0);
+  EXPECT_EQ(ev.back().step, 3);
+  EXPECT_EQ(r.steps(), 4);
+}
+
+TEST_F(RecognizerTest, HeuristicIsInfiniteAtViolationAndWithoutAPath) {
+  const Vfsm pos = chain({{"A"}, {"B"}});
+  const Vfsm neg = chain({{"C"}});
+  StreamingRecognizer r(&pos, &neg);
+  std::vector<RecognitionEvent> ev;
+  r.push(S({"C"}), ev);
+  EXPECT_TRUE(r.violated_now());
+  EXPECT_EQ(r.heuristic(), Vfsm::kUnreachable);
+  const Vfsm empty;
+  StreamingRecognizer e(&empty, nullptr);
+  EXPECT_EQ(e.heuristic(), Vfsm::kUnreachable);
+}
+
+TEST_F(RecognizerTest, StreamingInChunksAgreesWithOffline) {
+  const Vfsm pos = Vfsm::from_paths({{S({"A"}), S({"B"})}, {S({"C"}), S({"A"}), S({"D"})}});
+  const Vfsm neg = chain({{"D"}, {"D", "B"}});
+  // A deterministic pseudo-random trace over {A,B,C,D}.
+  Pmts trace;
+  std::uint32_t x = 12345;
+  const char* names[] = {"A", "B", "C", "D"};
+  for (int t = 0; t < 400; ++t) {
+    x = x * 1103515245u + 12345u;
+    std::vector<PropId> props;
+    for (int k = 0; k < 4; ++k) {
+      if ((x >> (8 + k)) & 1u) props.push_back(symbols.intern(names[k]));
+    }
+    trace.emplace_back(props);
+  }
+  const Recognition offline = recognize(trace, pos, &neg);
+  EXPECT_FALSE(offline.occurrences.empty());
+  EXPECT_FALSE(offline.violations.empty());
+  StreamingRecognizer s(&pos, &neg);
+  std::vector<Occurrence> acc, vio;
+  for (std::size_t t = 0; t < trace.size();) {
+    std::vector<RecognitionEvent> ev;
+    for (std::size_t k = 0; k < 7 && t < trace.size(); ++k, ++t) s.push(trace[t], ev);
+    for (const auto& e : ev) {
+      if (e.kind == RecognitionEvent::Kind::kAccepted) acc.push_back({e.start, e.step});
+      if (e.kind == RecognitionEvent::Kind::kViolated) vio.push_back({e.start, e.step});
+    }
+  }
+  EXPECT_EQ(acc, offline.occurrences);
+  EXPECT_EQ(vio, offline.violations);
+  // Occurrences do not overlap and start no later than they end.
+  for (std::size_t k = 0; k < acc.size(); ++k) {
+    EXPECT_LE(acc[k].start, acc[k].end);
+    if (k) {
+      EXPECT_GT(acc[k].start, acc[k - 1].end);
+    }
+  }
+}
+
+TEST_F(RecognizerTest, BindingSearchEnumeratesInjectiveAssignments) {
+  auto b = candidate_bindings({"agent", "place"}, {"a", "b", "c"});
+  ASSERT_TRUE(b.ok());
+  ASSERT_EQ(b->size(), 6u);  // 3·2
+  EXPECT_EQ((*b)[0], (RoleBinding{{"agent", "a"}, {"place", "b"}}));
+  EXPECT_EQ((*b)[5], (RoleBinding{{"agent", "c"}, {"place", "b"}}));
+  auto too_many = candidate_bindings({"r1", "r2", "r3"}, {"a", "b", "c", "d", "e"}, 10);
+  ASSERT_FALSE(too_many.ok());  // 60 > 10
+  EXPECT_NE(too_many.error().message.find("60"), std::string::npos);
+  EXPECT_FALSE(candidate_bindings({"r1", "r2"}, {"a"}).ok());
+}
+
+TEST_F(RecognizerTest, WhoDidItFindsTheBinding) {
+  // A model lifted to roles: Near(agent,place) then At(agent,place).
+  const Vfsm pos = chain({{"Near(agent,place)"}, {"At(agent,place)"}});
+  const Pmts trace = {S({"Near(r2,dock)", "Near(dock,r2)"}), S({"At(r2,dock)"})};
+  const auto objects = trace_objects(trace, symbols);
+  EXPECT_EQ(objects, (std::vector<std::string>{"dock", "r2"}));
+  int hits = 0;
+  const auto bindings = candidate_bindings({"agent", "place"}, objects);
+  ASSERT_TRUE(bindings.ok());
+  for (const auto& binding : *bindings) {
+    const auto r = recognize(lift_trace(trace, binding, symbols), pos, nullptr);
+    if (!r.occurrences.empty()) {
+      ++hits;
+      EXPECT_EQ(binding, (RoleBinding{{"agent", "r2"}, {"place", "dock"}}));
+    }
+  }
+  EXPECT_EQ(hits, 1);
+}
+
+}  // namespace
+}  // namespace verbd
