@@ -2,4 +2,5 @@
 add_subdirectory(qual)
 add_subdirectory(learn)
 add_subdirectory(recognize)
+add_subdirectory(plan)
 add_subdirectory(teach)

@@ -1,2 +1,2 @@
-add_library(verbd_learn STATIC alignment.cpp lcs.cpp signature.cpp knn.cpp vfsm.cpp)
+add_library(verbd_learn STATIC alignment.cpp lcs.cpp signature.cpp knn.cpp vfsm.cpp ml_model.cpp)
 target_link_libraries(verbd_learn PUBLIC verbd_qual nlohmann_json::nlohmann_json)

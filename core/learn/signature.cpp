@@ -19,12 +19,10 @@ std::optional<SignatureDistance> parse_signature_distance(std::string_view name)
 SignatureView::SignatureView(std::vector<TokenKey> keys, std::vector<std::int32_t> weights,
                              SignatureDistance measure)
     : keys_(std::move(keys)), weights_(std::move(weights)), measure_(measure) {
-  double squares = 0;
   for (std::int32_t w : weights_) {
     total_ += w;
-    squares += static_cast<double>(w) * static_cast<double>(w);
+    squares_ += static_cast<double>(w) * static_cast<double>(w);
   }
-  norm_ = std::sqrt(squares);
 }
 
 double SignatureView::distance(std::span<const TokenKey> sequence) const {
@@ -34,10 +32,8 @@ double SignatureView::distance(std::span<const TokenKey> sequence) const {
   if (sequence.empty()) return 1.0;
   // sqrt(Σw² · n) in one rounding: exact when the product is a perfect
   // square, so a sequence against a signature made from it alone gives
-  // cosine exactly 1 (norm_ · sqrt(n) can miss by an ulp: distance 1e-16).
-  double squares = 0;  // an integer, exact in a double
-  for (std::int32_t w : weights_) squares += static_cast<double>(w) * static_cast<double>(w);
-  const double cosine = matched / std::sqrt(squares * static_cast<double>(sequence.size()));
+  // cosine exactly 1 (‖w‖ · sqrt(n) can miss by an ulp: distance 1e-16).
+  const double cosine = matched / std::sqrt(squares_ * static_cast<double>(sequence.size()));
   return std::max(0.0, 1.0 - cosine);  // rounding can put a perfect match a hair below 0
 }
 
@@ -182,9 +178,17 @@ Result<Signature> Signature::from_json(const nlohmann::json& j, SymbolTable& sym
       if (uid >= s.next_uid_) {
         return Error{"uid not below next_uid", "tokens[" + std::to_string(i) + "].uid"};
       }
-      s.tokens_.push_back({a.key(), t.at("weight").get<std::int32_t>(), uid});
+      const auto weight = t.at("weight").get<std::int32_t>();
+      if (weight < 0) return Error{"must be >= 0", "tokens[" + std::to_string(i) + "].weight"};
+      s.tokens_.push_back({a.key(), weight, uid});
     }
+    if (s.count_ < 0) return Error{"must be >= 0", "count"};
     s.rows_ = j.at("rows").get<std::vector<std::vector<std::uint32_t>>>();
+    for (std::size_t r = 0; r < s.rows_.size(); ++r) {
+      for (std::uint32_t uid : s.rows_[r]) {
+        if (uid >= s.next_uid_) return Error{"uid not below next_uid", "rows[" + std::to_string(r) + "]"};
+      }
+    }
     return s;
   } catch (const nlohmann::json::exception& e) {
     return Error{std::string("malformed signature JSON: ") + e.what(), ""};

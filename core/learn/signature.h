@@ -77,7 +77,7 @@ class SignatureView {
   std::vector<TokenKey> keys_;
   std::vector<std::int32_t> weights_;
   std::int64_t total_ = 0;
-  double norm_ = 0;  // ‖w‖₂
+  double squares_ = 0;  // Σw², for the cosine's ‖w‖₂
   SignatureDistance measure_ = SignatureDistance::kCosine;
 };
 

@@ -6,7 +6,10 @@
 // tested in this order:
 //   equals         a.start == b.start && a.end == b.end
 //   starts-with    a.start == b.start
-//   during         a.start >  b.start            (a lies inside b)
+//   during         a.start >  b.start            (a lies inside b; on equal
+//                                                 ends the order puts the
+//                                                 earlier start first, so
+//                                                 that is finishes-with)
 //   before         a.end   <  b.start
 //   meets          a.end   == b.start
 //   overlaps       a.end   <  b.end              (a starts first, ends inside b)

@@ -132,6 +132,7 @@ std::string describe(const SExpr& e) {
 
 Result<std::vector<Episode>> parse_kerr_text(std::string_view text, const std::string& source,
                                              const std::string& label, SymbolTable& symbols) {
+  if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);  // a UTF-8 byte-order mark
   Parser parser(text, source);
   auto top = parser.parse_all();
   if (!top) return top.error();

@@ -44,14 +44,15 @@ Result<Proposition> parse_proposition(std::string_view text) {
 Status validate_binding(const RoleBinding& binding) {
   for (std::size_t i = 0; i < binding.size(); ++i) {
     const auto& [role, object] = binding[i];
-    if (role.empty()) return Error{"empty role name", "binding[" + std::to_string(i) + "]"};
-    if (object.empty()) return Error{"role '" + role + "' is bound to an empty object name", ""};
+    const std::string where = role.empty() ? "binding[" + std::to_string(i) + "]" : "binding." + role;
+    if (role.empty()) return Error{"empty role name", where};
+    if (object.empty()) return Error{"role '" + role + "' is bound to an empty object name", where};
     for (std::size_t j = 0; j < i; ++j) {
-      if (binding[j].first == role) return Error{"role '" + role + "' is bound twice", ""};
+      if (binding[j].first == role) return Error{"role '" + role + "' is bound twice", where};
       if (binding[j].second == object) {
         return Error{"object '" + object + "' is bound to both '" + binding[j].first + "' and '" +
                          role + "'",
-                     ""};
+                     where};
       }
     }
   }

@@ -11,7 +11,7 @@
 #include <thread>
 
 #include "core/learn/lcs.h"
-#include "core/teach/random.h"
+#include "core/qual/random.h"
 
 namespace verbd {
 
@@ -32,6 +32,7 @@ std::vector<std::size_t> shuffled_by_class(const std::vector<std::string>& label
 std::vector<std::int32_t> stratified_folds(const std::vector<std::string>& labels,
                                            std::int32_t folds, std::uint64_t seed) {
   std::vector<std::int32_t> fold(labels.size(), 0);
+  if (folds < 1) return fold;  // precondition folds >= 1; do not divide by zero
   std::int64_t deal = 0;
   for (std::size_t i : shuffled_by_class(labels, seed)) {
     fold[i] = static_cast<std::int32_t>(deal++ % folds);
@@ -127,6 +128,9 @@ Result<CvReport> classify_cv(const Dataset& data, const SymbolTable& symbols,
   }
   if (options.sequence.window < 0) return Error{"must be >= 0 (0 = unlimited)", "window"};
   if (options.knn.k < 1) return Error{"must be at least 1", "k"};
+  if (!(options.signature.test_fraction >= 0.0 && options.signature.test_fraction <= 1.0)) {
+    return Error{"must be a fraction in [0, 1]", "test_fraction"};
+  }
 
   CvReport report;
   report.dataset = data.name;

@@ -4,7 +4,7 @@
 #include <string>
 
 #include "core/qual/allen.h"
-#include "core/teach/random.h"
+#include "core/qual/random.h"
 
 namespace verbd {
 
@@ -29,8 +29,9 @@ Dataset make_order_dataset(SymbolTable& symbols, const OrderDatasetOptions& o) {
       for (PropId p : order) {
         const auto len = static_cast<std::int32_t>(rng.between(3, 8));
         e.fluents.push_back({p, t, t + len});
-        // The next one starts before, at, or after this one ends.
-        t = std::max(0, t + len + static_cast<std::int32_t>(rng.between(-2, 3)));
+        // The next one starts 1–3 steps after this one ends: always
+        // `before`, within the window, so the order is in every episode.
+        t += len + static_cast<std::int32_t>(rng.between(1, 3));
       }
       const std::int32_t span = trace_length(e.fluents);
       for (std::int32_t n = 0; n < o.noise; ++n) {
