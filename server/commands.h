@@ -13,6 +13,12 @@ using Runner = std::function<int()>;
 // Registers `verbd classify-cv`; `run` is set to its body when chosen.
 void add_classify_cv(CLI::App& app, Runner& run);
 
+// Registers `verbd recognize-eval` (recognition learning curves).
+void add_recognize_eval(CLI::App& app, Runner& run);
+
+// Registers `verbd execute-eval` (leave-one-out execution with UCT).
+void add_execute_eval(CLI::App& app, Runner& run);
+
 // Registers `verbd simulate` (WW2D trajectories and validator labels).
 void add_simulate(CLI::App& app, Runner& run);
 // Registers `verbd scenarios generate` (seeded scenarios as teacher YAML).

@@ -11,6 +11,10 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "verbd 0.1.0");
   verbd::cli::Runner run;
   verbd::cli::add_classify_cv(app, run);
+  verbd::cli::add_recognize_eval(app, run);
+  verbd::cli::add_execute_eval(app, run);
+  verbd::cli::add_simulate(app, run);
+  verbd::cli::add_scenarios(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

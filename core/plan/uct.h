@@ -4,7 +4,7 @@
 // A Model supplies:
 //   using State = …;                          copyable
 //   int actions() const;                      number of actions (9 in WW2D)
-//   Transition<State> step(const State&, int a) const;  deterministic
+//   MdpStep<State> step(const State&, int a) const;  deterministic
 //   std::uint64_t key(const State&) const;    the discretized state: equal keys
 //                                             share a tree node
 //   double potential(const State&) const;     h(s) for shaping (0 = none)
@@ -16,8 +16,8 @@
 // subtracted: exploring must look cheaper, not dearer), untried actions
 // first, ties broken at random from the seed. One node is added per
 // simulation; below the tree a rollout takes random actions for up to
-// rollout_depth steps (default none) and the leaf's remaining cost counts as
-// zero — with shaping, that is the potential's own estimate.
+// rollout_depth steps (default none), and a non-terminal leaf is scored
+// pessimistically (see UctOptions::leaf_step_cost).
 //
 // The tree is keyed on Model::key, not on strings; after an executed action,
 // advance() keeps the subtree of the observed state (or starts afresh when
@@ -33,6 +33,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <thread>
 #include <unordered_map>
 #include <vector>
@@ -42,7 +43,7 @@
 namespace verbd {
 
 template <typename State>
-struct Transition {
+struct MdpStep {
   State next;
   double cost = 1.0;
   bool terminal = false;
@@ -56,6 +57,14 @@ struct UctOptions {
   // scored by its potential alone — with shaping, the low-variance choice.
   std::int32_t rollout_depth = 0;
   double gamma = 0.9;               // discount, also the shaping's gamma
+  // A simulation that ends at a non-terminal leaf with L steps of its
+  // horizon left counts the pessimistic rest: leaf_step_cost per step,
+  // discounted, (1 − gamma^L)/(1 − gamma) — as if acceptance never came —
+  // less the leaf's potential when shaping (the shaped value of a state is
+  // its cost-to-go minus h). So stopping early never looks cheaper than
+  // going on, and leaves closer to acceptance look cheaper. 0: leaves count
+  // nothing.
+  double leaf_step_cost = 1.0;
   bool shaping = true;
   std::uint64_t seed = 1;
   std::int32_t threads = 1;
@@ -209,6 +218,10 @@ class Uct {
   struct Node {
     std::vector<ActionStat> stats;
     std::vector<std::uint64_t> children;  // key of the state each action led to
+    // The model is deterministic: each action's outcome is simulated once
+    // and kept (with its shaped cost), so a simulation costs one new
+    // transition however deep the tree.
+    std::vector<std::optional<std::pair<MdpStep<State>, double>>> outcomes;
     std::int64_t visits = 0;
   };
   struct Tree {
@@ -225,10 +238,11 @@ class Uct {
     n.stats.resize(static_cast<std::size_t>(a));
     for (int k = 0; k < a; ++k) n.stats[static_cast<std::size_t>(k)].action = k;
     n.children.assign(static_cast<std::size_t>(a), kNoChild);
+    n.outcomes.resize(static_cast<std::size_t>(a));
     return n;
   }
 
-  double shaped(const State& s, const Transition<State>& t) const {
+  double shaped(const State& s, const MdpStep<State>& t) const {
     if (!options_.shaping) return t.cost;
     const double hn = t.terminal ? 0.0 : model_.potential(t.next);
     return shaped_cost(t.cost, options_.gamma, model_.potential(s), hn);
@@ -252,14 +266,18 @@ class Uct {
     while (d < depth && !terminal && !expanded) {
       Node& node = tree.nodes.at(key);
       const std::int32_t a = ucb_select(node.stats, node.visits, options_.exploration, tree.rng);
-      Transition<State> t = model_.step(s, a);
-      ++tree.transitions;
-      const double c = shaped(s, t);
-      const std::uint64_t next_key = model_.key(t.next);
-      node.children[static_cast<std::size_t>(a)] = next_key;
-      path.push_back({key, a, c});
-      terminal = t.terminal;
-      s = std::move(t.next);
+      auto& cached = node.outcomes[static_cast<std::size_t>(a)];
+      if (!cached) {
+        MdpStep<State> t = model_.step(s, a);
+        ++tree.transitions;
+        const double c = shaped(s, t);
+        cached.emplace(std::move(t), c);
+        node.children[static_cast<std::size_t>(a)] = model_.key(cached->first.next);
+      }
+      const std::uint64_t next_key = node.children[static_cast<std::size_t>(a)];
+      path.push_back({key, a, cached->second});
+      terminal = cached->first.terminal;
+      s = cached->first.next;
       key = next_key;
       ++d;
       if (!tree.nodes.count(key)) {
@@ -275,16 +293,21 @@ class Uct {
     double tail = 0, discount = 1;
     for (std::int32_t r = 0; r < options_.rollout_depth && d < depth && !terminal; ++r, ++d) {
       const auto a = static_cast<std::int32_t>(tree.rng.below(static_cast<std::uint64_t>(model_.actions())));
-      Transition<State> t = model_.step(s, a);
+      MdpStep<State> t = model_.step(s, a);
       ++tree.transitions;
       tail += discount * shaped(s, t);
       discount *= options_.gamma;
       terminal = t.terminal;
       s = std::move(t.next);
     }
-    // With shaping, the leaf's remaining cost-to-go is estimated by zero:
-    // the potential already stands for the distance left.
     double g = tail;
+    if (!terminal && options_.leaf_step_cost != 0) {
+      const double left = static_cast<double>(depth - d);
+      const double rest = options_.gamma < 1.0
+                              ? (1.0 - std::pow(options_.gamma, left)) / (1.0 - options_.gamma)
+                              : left;
+      g += discount * (options_.leaf_step_cost * rest - (options_.shaping ? model_.potential(s) : 0.0));
+    }
     for (std::size_t k = path.size(); k-- > 0;) {
       g = path[k].cost + options_.gamma * g;
       Node& node = tree.nodes.at(path[k].key);

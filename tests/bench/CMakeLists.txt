@@ -7,3 +7,4 @@ function(verbd_bench name)
 endfunction()
 
 verbd_bench(bench_learn verbd_teach)
+verbd_bench(bench_sim verbd_sim)

@@ -55,7 +55,7 @@ TEST(Shaping, TelescopesAlongAPath) {
 struct Line {
   using State = int;
   int actions() const { return 3; }
-  Transition<int> step(int s, int a) const {
+  MdpStep<int> step(int s, int a) const {
     const int next = std::clamp(s + a - 1, 0, 10);
     if (next == 7) return {next, 0.0, true};
     if (next == 0) return {next, 100.0, true};
@@ -136,7 +136,7 @@ TEST(Uct, CancelStopsTheSearch) {
 struct Up {
   using State = int;
   int actions() const { return 3; }
-  Transition<int> step(int s, int a) const { return {s + a, 1.0, s + a >= 20}; }
+  MdpStep<int> step(int s, int a) const { return {s + a, 1.0, s + a >= 20}; }
   std::uint64_t key(int s) const { return static_cast<std::uint64_t>(s); }
   double potential(int s) const { return 20 - s; }
 };

@@ -1,0 +1,141 @@
+#include "core/plan/verb_mdp.h"
+
+#include <bit>
+#include <chrono>
+#include <cmath>
+
+#include "core/sim/action.h"
+
+namespace verbd {
+
+VerbMdp::VerbMdp(const sim::Scene& scene, const sim::RelationExtractor& extractor,
+                 const RoleBinding& binding, const Vfsm& positive, const Vfsm* negative,
+                 SymbolTable& symbols, double violation_cost)
+    : scene_(scene),
+      extractor_(extractor),
+      positive_(positive),
+      negative_(negative),
+      violation_cost_(violation_cost),
+      unreachable_h_(static_cast<double>(positive.depth() + 1)) {
+  // The extractor interned every proposition it can produce: lift them all
+  // now, so that planning threads only read the table.
+  const std::size_t n = symbols.size();
+  lifted_.resize(n);
+  for (PropId p = 0; p < n; ++p) {
+    lifted_[p] = symbols.intern(lift_proposition(symbols.name(p), binding));
+  }
+}
+
+verbd::State VerbMdp::lift(const verbd::State& grounded) const {
+  std::vector<PropId> props;
+  props.reserve(grounded.size());
+  for (PropId p : grounded.props()) props.push_back(p < lifted_.size() ? lifted_[p] : p);
+  return verbd::State(std::move(props));
+}
+
+VerbMdp::State VerbMdp::initial() const {
+  State s{sim::initial_snapshot(scene_), {}, {}, StreamingRecognizer(&positive_, negative_), 0};
+  s.objects = sim::object_states(s.world);
+  s.grounded = extractor_.extract(s.objects, nullptr, nullptr);
+  std::vector<RecognitionEvent> events;
+  s.recognizer.push(lift(s.grounded), events);
+  return s;
+}
+
+MdpStep<VerbMdp::State> VerbMdp::step(const State& s, int action) const {
+  const sim::Action a = sim::all_actions()[static_cast<std::size_t>(action)];
+  sim::Transition t = sim::advance(scene_, s.world, a);
+  MdpStep<State> out{State{std::move(t.next), {}, {}, s.recognizer, s.steps + 1}, 1.0, false};
+  out.next.objects = sim::object_states(out.next.world);
+  out.next.grounded = extractor_.extract(out.next.objects, &s.objects, &t.outcome.collided);
+  std::vector<RecognitionEvent> events;
+  out.next.recognizer.push(lift(out.next.grounded), events);
+  if (out.next.recognizer.violated_now()) {
+    out.cost = violation_cost_;
+    out.terminal = true;
+  } else if (out.next.recognizer.accepted_now()) {
+    out.cost = 0.0;
+    out.terminal = true;
+  }
+  return out;
+}
+
+std::uint64_t VerbMdp::key(const State& s) const {
+  // FNV-1a over the discretized world (1 mm, 1 mrad, 1 mm/s) and the
+  // machines' active nodes.
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&](std::int64_t v) {
+    h ^= static_cast<std::uint64_t>(v);
+    h *= 1099511628211ull;
+  };
+  for (const auto& b : s.world.bodies) {
+    for (float v : {b.x, b.y, b.angle, b.vx, b.vy, b.omega}) mix(std::llround(static_cast<double>(v) * 1000.0));
+  }
+  for (const auto& sc : s.world.scripts) mix((sc.intercepted ? 2 : 0) | (sc.arrived ? 1 : 0));
+  mix(-1);
+  for (NodeId n : s.recognizer.positive_nodes()) mix(n);
+  mix(-2);
+  for (NodeId n : s.recognizer.negative_nodes()) mix(n);
+  return h;
+}
+
+double VerbMdp::potential(const State& s) const {
+  const std::int32_t h = s.recognizer.heuristic();
+  return h == Vfsm::kUnreachable ? unreachable_h_ : static_cast<double>(h);
+}
+
+Result<Execution> execute(const sim::Scenario& scenario, const std::string& verb,
+                          const RoleBinding& binding, const Vfsm& positive, const Vfsm* negative,
+                          SymbolTable& symbols, const ExecuteOptions& options,
+                          const std::atomic<bool>* cancel, const ExecutionProgress& progress) {
+  const auto start_time = std::chrono::steady_clock::now();
+  auto scene = sim::make_scene(scenario);
+  if (!scene) return scene.error();
+  for (const auto& [role, object] : binding) {
+    if (!scenario.find(object)) {
+      return Error{"the scenario has no object named '" + object + "'", "binding." + role};
+    }
+  }
+  if (auto s = validate_binding(binding); !s) return s.error();
+  sim::init_physics();
+  const sim::RelationExtractor extractor(scene->objects, symbols);
+  const VerbMdp mdp(*scene, extractor, binding, positive, negative, symbols, options.violation_cost);
+  Uct<VerbMdp> uct(mdp, options.uct);
+
+  Execution ex;
+  VerbMdp::State state = mdp.initial();
+  ex.trajectory.objects = scene->objects;
+  ex.trajectory.steps.push_back({sim::Action{}, state.objects, state.grounded, state.world});
+  for (std::int32_t k = 0; k < options.max_actions; ++k) {
+    if (cancel && cancel->load()) {
+      ex.cancelled = true;
+      break;
+    }
+    const Decision d = uct.decide(state, options.max_actions - k, cancel);
+    ex.simulations += d.simulations;
+    ex.transitions += d.transitions;
+    if (cancel && cancel->load()) {
+      ex.cancelled = true;
+      break;
+    }
+    MdpStep<VerbMdp::State> t = mdp.step(state, d.action);
+    state = std::move(t.next);
+    ex.trajectory.steps.push_back({sim::all_actions()[static_cast<std::size_t>(d.action)],
+                                   state.objects, state.grounded, state.world});
+    uct.advance(state);
+    if (progress) progress(k + 1, options.max_actions);
+    if (t.terminal) {
+      ex.accepted = state.recognizer.accepted_now();
+      ex.violated = state.recognizer.violated_now();
+      break;
+    }
+  }
+  auto verdict = sim::validate(verb, ex.trajectory.states(), symbols, binding);
+  if (!verdict) return verdict.error();
+  ex.verdict = *verdict;
+  ex.planning_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
+  return ex;
+}
+
+}  // namespace verbd

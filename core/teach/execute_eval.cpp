@@ -1,0 +1,59 @@
+#include "core/teach/execute_eval.h"
+
+#include <nlohmann/json.hpp>
+
+#include "core/recognize/recognizer.h"
+
+namespace verbd {
+
+Result<ExecuteEvalReport> execute_eval(const DemonstrationSet& demos, const SymbolTable& base,
+                                       const ExecuteEvalOptions& o,
+                                       const std::function<void(int, int)>& progress) {
+  auto it = demos.by_verb.find(o.verb);
+  if (it == demos.by_verb.end()) return Error{"no demonstrations of '" + o.verb + "'", "verb"};
+  const auto& own = it->second;
+  if (own.size() < 2) return Error{"needs at least 2 demonstrations of '" + o.verb + "'", "verb"};
+  SymbolTable symbols = base;
+  std::vector<Pmts> lifted;
+  std::vector<RoleBinding> bindings;
+  for (const auto& d : own) {
+    bindings.push_back(*sim::bind_roles(d.scenario, o.verb));  // demonstrations are bound
+    lifted.push_back(lift_trace(d.trace, bindings.back(), symbols));
+  }
+  ExecuteEvalReport r;
+  r.verb = o.verb;
+  r.model = std::string(vfsm_kind_name(o.model));
+  r.scenarios = static_cast<std::int32_t>(own.size());
+  double planning = 0;
+  for (std::size_t hold = 0; hold < own.size(); ++hold) {
+    std::vector<Pmts> training;
+    for (std::size_t i = 0; i < own.size(); ++i) {
+      if (i != hold) training.push_back(lifted[i]);
+    }
+    const Vfsm positive = learn_vfsm(o.model, training, symbols, o.fraction);
+    auto ex = execute(own[hold].scenario, o.verb, bindings[hold], positive, nullptr, symbols, o.execute);
+    if (!ex) return ex.error();
+    planning += ex->planning_seconds;
+    r.labels.emplace_back(sim::label_name(ex->verdict.label));
+    switch (ex->verdict.label) {
+      case sim::Label::kSuccess: ++r.success; break;
+      case sim::Label::kViolation: ++r.violation; break;
+      case sim::Label::kNeither: ++r.neither; break;
+    }
+    if (progress) progress(static_cast<int>(hold + 1), static_cast<int>(own.size()));
+  }
+  r.mean_planning_seconds = planning / static_cast<double>(own.size());
+  return r;
+}
+
+nlohmann::json to_json(const ExecuteEvalReport& r) {
+  return {{"verb", r.verb},
+          {"model", r.model},
+          {"scenarios", r.scenarios},
+          {"success_rate", r.scenarios ? static_cast<double>(r.success) / r.scenarios : 0.0},
+          {"labels", {{"success", r.success}, {"violation", r.violation}, {"neither", r.neither}}},
+          {"per_scenario", r.labels},
+          {"mean_planning_seconds", r.mean_planning_seconds}};
+}
+
+}  // namespace verbd

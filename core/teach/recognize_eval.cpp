@@ -1,0 +1,146 @@
+#include "core/teach/recognize_eval.h"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "core/qual/random.h"
+#include "core/recognize/recognizer.h"
+#include "core/sim/validators.h"
+
+namespace verbd {
+
+std::optional<VfsmKind> parse_vfsm_kind(std::string_view name) {
+  if (name == "sig") return VfsmKind::kSignature;
+  if (name == "core") return VfsmKind::kCore;
+  return std::nullopt;
+}
+
+std::string_view vfsm_kind_name(VfsmKind k) { return k == VfsmKind::kSignature ? "sig" : "core"; }
+
+Vfsm learn_vfsm(VfsmKind kind, const std::vector<Pmts>& lifted, const SymbolTable& symbols,
+                double fraction) {
+  if (kind == VfsmKind::kCore) return learn_core_vfsm(lifted);
+  std::vector<FluentTrace> traces;
+  for (const Pmts& t : lifted) {
+    const Pmts c = collapse(t);
+    traces.push_back({fluents_from_pmts(c), static_cast<std::int32_t>(c.size())});
+  }
+  SignatureVfsmOptions o;
+  o.fraction = fraction;
+  return learn_signature_vfsm(traces, symbols, o).machine;
+}
+
+namespace {
+
+struct Scored {
+  bool gold = false;
+  bool predicted = false;
+};
+
+}  // namespace
+
+Result<RecognizeEvalReport> recognize_eval(const DemonstrationSet& demos, const SymbolTable& base,
+                                           const RecognizeEvalOptions& o) {
+  auto it = demos.by_verb.find(o.verb);
+  if (it == demos.by_verb.end()) return Error{"no demonstrations of '" + o.verb + "'", "verb"};
+  const auto& own = it->second;
+  if (own.size() < 2) return Error{"needs at least 2 demonstrations of '" + o.verb + "'", "verb"};
+  std::vector<const Demonstration*> others;
+  for (const auto& [verb, list] : demos.by_verb) {
+    if (verb == o.verb) continue;
+    for (const auto& d : list) others.push_back(&d);
+  }
+  if (o.trajectories < 1) return Error{"must be at least 1", "trajectories"};
+  SymbolTable symbols = base;  // lifting interns role-named propositions
+
+  // Lift once per (trace, binding): the gold label and the lifted trace.
+  struct Prepared {
+    bool bindable = false;
+    bool gold = false;
+    Pmts lifted;
+  };
+  auto prepare = [&](const Demonstration& d) {
+    Prepared p;
+    const auto binding = sim::bind_roles(d.scenario, o.verb);
+    if (!binding) return p;
+    p.bindable = true;
+    auto v = sim::validate(o.verb, d.trace, symbols, *binding);
+    p.gold = v && v->label == sim::Label::kSuccess;
+    p.lifted = lift_trace(d.trace, *binding, symbols);
+    return p;
+  };
+  std::vector<Prepared> own_p, other_p;
+  for (const auto& d : own) own_p.push_back(prepare(d));
+  for (const auto* d : others) other_p.push_back(prepare(*d));
+
+  const std::size_t K = own.size() - 1;
+  std::vector<std::vector<double>> prec(K), rec(K), f1(K);
+  for (std::int32_t r = 0; r < o.trajectories; ++r) {
+    Rng rng(o.seed * 1000003u + static_cast<std::uint64_t>(r));
+    std::vector<std::size_t> order(own.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    rng.shuffle(order);
+    std::vector<Pmts> training;
+    for (std::size_t k = 1; k <= K; ++k) {
+      training.push_back(own_p[order[k - 1]].lifted);
+      const Vfsm machine = learn_vfsm(o.model, training, symbols, o.fraction);
+      std::vector<const Prepared*> test{&own_p[order[k]]};
+      std::vector<std::size_t> pick(other_p.size());
+      for (std::size_t i = 0; i < pick.size(); ++i) pick[i] = i;
+      rng.shuffle(pick);
+      for (std::size_t i = 0; i < pick.size() && i < static_cast<std::size_t>(o.negatives); ++i) {
+        test.push_back(&other_p[pick[i]]);
+      }
+      std::int32_t tp = 0, fp = 0, fn = 0;
+      for (const Prepared* t : test) {
+        const bool predicted = t->bindable && !recognize(t->lifted, machine, nullptr).occurrences.empty();
+        tp += predicted && t->gold;
+        fp += predicted && !t->gold;
+        fn += !predicted && t->gold;
+      }
+      const double p = tp + fp > 0 ? static_cast<double>(tp) / (tp + fp) : (fn == 0 ? 1.0 : 0.0);
+      const double q = tp + fn > 0 ? static_cast<double>(tp) / (tp + fn) : 1.0;
+      prec[k - 1].push_back(p);
+      rec[k - 1].push_back(q);
+      f1[k - 1].push_back(p + q > 0 ? 2 * p * q / (p + q) : 0.0);
+    }
+  }
+  RecognizeEvalReport out;
+  out.verb = o.verb;
+  out.model = std::string(vfsm_kind_name(o.model));
+  out.trajectories = o.trajectories;
+  out.demonstrations = static_cast<std::int32_t>(own.size());
+  auto mean = [](const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v) s += x;
+    return s / static_cast<double>(v.size());
+  };
+  for (std::size_t k = 0; k < K; ++k) {
+    RecognitionPoint pt;
+    pt.k = static_cast<std::int32_t>(k + 1);
+    pt.precision = mean(prec[k]);
+    pt.recall = mean(rec[k]);
+    pt.f1 = mean(f1[k]);
+    double var = 0;
+    for (double x : f1[k]) var += (x - pt.f1) * (x - pt.f1);
+    const auto n = static_cast<double>(f1[k].size());
+    pt.f1_se = n > 1 ? std::sqrt(var / (n - 1) / n) : 0.0;
+    out.per_k.push_back(pt);
+  }
+  return out;
+}
+
+nlohmann::json to_json(const RecognizeEvalReport& r) {
+  nlohmann::json per_k = nlohmann::json::array();
+  for (const auto& p : r.per_k) {
+    per_k.push_back({{"k", p.k}, {"precision", p.precision}, {"recall", p.recall}, {"f1", p.f1},
+                     {"f1_se", p.f1_se}});
+  }
+  return {{"verb", r.verb},
+          {"model", r.model},
+          {"trajectories", r.trajectories},
+          {"demonstrations", r.demonstrations},
+          {"per_k", std::move(per_k)}};
+}
+
+}  // namespace verbd

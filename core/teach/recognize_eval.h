@@ -1,0 +1,66 @@
+// The recognition experiment (issue: Verb FSMs and recognition, §3): for a
+// verb V and each number k of training demonstrations, learn V's machine
+// from k teacher demonstrations and test it on 20 traces — the held-out
+// next demonstration of V and 19 demonstrations of other verbs — against
+// gold labels from V's validator (a go_via demonstration is also a go).
+//
+// A learning trajectory is one seeded order of V's demonstrations; at step k
+// the model has seen demonstrations 0…k−1 and is tested on demonstration k
+// (the teaching protocol's recognition test) plus 19 others drawn with the
+// seed. Traces whose scenario cannot bind V's roles are negatives (gold and
+// prediction). A trace is recognized as V when the machine finds an
+// occurrence in it under the scenario's binding. Precision, recall and F1
+// are computed per trajectory and step, then averaged over trajectories with
+// the standard error of F1.
+//
+// Deterministic for a seed; thread-safe (it only reads its inputs, interning
+// happens in its own table copy).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "core/learn/vfsm.h"
+#include "core/teach/demonstrations.h"
+
+namespace verbd {
+
+enum class VfsmKind : std::uint8_t { kSignature, kCore };
+std::optional<VfsmKind> parse_vfsm_kind(std::string_view name);  // "sig" / "core"
+std::string_view vfsm_kind_name(VfsmKind k);
+
+// Learns V's positive machine from lifted traces (each the grounded trace
+// lifted under its binding).
+Vfsm learn_vfsm(VfsmKind kind, const std::vector<Pmts>& lifted, const SymbolTable& symbols,
+                double fraction = 0.8);
+
+struct RecognizeEvalOptions {
+  std::string verb;
+  VfsmKind model = VfsmKind::kSignature;
+  std::int32_t trajectories = 15;
+  std::uint64_t seed = 1;
+  std::int32_t negatives = 19;  // demonstrations of other verbs per test
+  double fraction = 0.8;        // the signature learner's fraction
+};
+
+struct RecognitionPoint {
+  std::int32_t k = 0;
+  double precision = 0, recall = 0, f1 = 0, f1_se = 0;
+};
+
+struct RecognizeEvalReport {
+  std::string verb, model;
+  std::int32_t trajectories = 0;
+  std::int32_t demonstrations = 0;  // of V
+  std::vector<RecognitionPoint> per_k;
+};
+
+Result<RecognizeEvalReport> recognize_eval(const DemonstrationSet& demos, const SymbolTable& symbols,
+                                           const RecognizeEvalOptions& options);
+
+nlohmann::json to_json(const RecognizeEvalReport& r);
+
+}  // namespace verbd

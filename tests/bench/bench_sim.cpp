@@ -1,0 +1,96 @@
+// WW2D benchmarks (issue 4): Box2D steps per second for a 3-object scene on
+// one core, world rebuild from a snapshot, one action through advance(),
+// relation extraction per step, and the scripted teacher's decision.
+// Run: build-sim/tests/bench/bench_sim
+#include <benchmark/benchmark.h>
+
+#include "core/sim/generator.h"
+#include "core/sim/teacher.h"
+#include "core/sim/trajectory.h"
+#include "core/sim/world.h"
+
+namespace verbd::sim {
+namespace {
+
+// The intercept layout of the teacher files: person, enemy, place.
+Scene three_objects() {
+  Scenario s;
+  s.verb = "intercept";
+  s.objects = {{"person", ObjectClass::kAgent, {10, 11, -2.356, 0, 0, 0}, kAgentRadius},
+               {"enemy", ObjectClass::kAgent, {8, 10, 0, 0, 0, 0}, kAgentRadius},
+               {"place", ObjectClass::kObstacle, {14, 10, 0, 0, 0, 0}, kObstacleRadius}};
+  return *make_scene(s);
+}
+
+// One action = 10 Box2D steps; items = Box2D steps.
+void BM_Box2dSteps(benchmark::State& state) {
+  init_physics();
+  const Scene scene = three_objects();
+  World world(scene, initial_snapshot(scene));
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(world.act(all_actions()[k++ % 9]));
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * Physics::kStepsPerAction);
+}
+BENCHMARK(BM_Box2dSteps);
+
+void BM_Rebuild(benchmark::State& state) {
+  init_physics();
+  const Scene scene = three_objects();
+  WorldSnapshot s = initial_snapshot(scene);
+  for (int i = 0; i < 5; ++i) s = advance(scene, s, Action{Action::kForward}).next;
+  for (auto _ : state) {
+    World world(scene, s);
+    benchmark::DoNotOptimize(&world);
+  }
+}
+BENCHMARK(BM_Rebuild);
+
+// The canonical transition: rebuild + one action + snapshot.
+void BM_Advance(benchmark::State& state) {
+  init_physics();
+  const Scene scene = three_objects();
+  WorldSnapshot s = initial_snapshot(scene);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    Transition t = advance(scene, s, all_actions()[k++ % 9]);
+    benchmark::DoNotOptimize(t.next);
+    if (k % 40 == 0) s = initial_snapshot(scene);
+    else s = std::move(t.next);
+  }
+}
+BENCHMARK(BM_Advance);
+
+void BM_RelationExtraction(benchmark::State& state) {
+  const Scene scene = three_objects();
+  SymbolTable symbols;
+  const RelationExtractor ex(scene.objects, symbols);
+  const WorldSnapshot s0 = initial_snapshot(scene);
+  const Transition t = advance(scene, s0, Action{Action::kForward});
+  const auto prev = object_states(s0), cur = object_states(t.next);
+  for (auto _ : state) benchmark::DoNotOptimize(ex.extract(cur, &prev, &t.outcome.collided));
+}
+BENCHMARK(BM_RelationExtraction);
+
+void BM_TeacherEpisode(benchmark::State& state) {
+  init_physics();
+  auto scenario = generate_scenario("go_via", 1, 0);
+  const Scene scene = *make_scene(*scenario);
+  SymbolTable symbols;
+  const RelationExtractor ex(scene.objects, symbols);
+  const auto binding = *bind_roles(*scenario, "go_via");
+  std::size_t actions = 0;
+  for (auto _ : state) {
+    auto t = demonstrate(scene, "go_via", binding, ex);
+    actions += t->steps.size() - 1;
+    benchmark::DoNotOptimize(t);
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(actions));
+}
+BENCHMARK(BM_TeacherEpisode);
+
+}  // namespace
+}  // namespace verbd::sim
+
+BENCHMARK_MAIN();

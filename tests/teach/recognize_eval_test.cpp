@@ -1,0 +1,71 @@
+// The recognition experiment on generated scenarios (no data needed) and,
+// when present, on the original teaching scenarios.
+#include "core/teach/recognize_eval.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+namespace verbd {
+namespace {
+
+TEST(RecognizeEval, LearningCurveOnGeneratedScenariosIsWellFormedAndDeterministic) {
+  SymbolTable symbols;
+  auto demos = teacher_demonstrations("generated", {"go", "go_via", "intercept"}, symbols, 6, 3);
+  ASSERT_TRUE(demos.ok()) << demos.error().describe();
+  // Every generated scenario gives a demonstration or a reason it was skipped.
+  EXPECT_EQ(demos->by_verb.at("go").size() + demos->by_verb.at("go_via").size() +
+                demos->by_verb.at("intercept").size() + demos->skipped.size(),
+            18u);
+  RecognizeEvalOptions o;
+  o.verb = "go";
+  o.trajectories = 3;
+  auto r = recognize_eval(*demos, symbols, o);
+  ASSERT_TRUE(r.ok()) << r.error().describe();
+  EXPECT_EQ(r->per_k.size(), static_cast<std::size_t>(r->demonstrations - 1));
+  for (const auto& p : r->per_k) {
+    for (double x : {p.precision, p.recall, p.f1}) {
+      EXPECT_GE(x, 0.0);
+      EXPECT_LE(x, 1.0);
+    }
+    EXPECT_GE(p.f1_se, 0.0);
+  }
+  // go_via demonstrations are go's too: the gold labels make them positives,
+  // and a go model learned from a few demonstrations finds them.
+  EXPECT_GT(r->per_k.back().f1, 0.5);
+  auto again = recognize_eval(*demos, symbols, o);
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(to_json(*again), to_json(*r));
+  o.model = VfsmKind::kCore;
+  EXPECT_TRUE(recognize_eval(*demos, symbols, o).ok());
+}
+
+TEST(RecognizeEval, RejectsUnknownVerbsAndTooFewDemonstrations) {
+  SymbolTable symbols;
+  auto demos = teacher_demonstrations("generated", {"go"}, symbols, 1, 1);
+  ASSERT_TRUE(demos.ok());
+  RecognizeEvalOptions o;
+  o.verb = "fly";
+  EXPECT_FALSE(recognize_eval(*demos, symbols, o).ok());
+  o.verb = "go";
+  EXPECT_FALSE(recognize_eval(*demos, symbols, o).ok());  // one demonstration
+  EXPECT_FALSE(teacher_demonstrations("/nonexistent", {"go"}, symbols).ok());
+}
+
+TEST(RecognizeEval, GoIsRecognizedPerfectlyOnTheOriginalScenarios) {
+  const std::string dir = std::string(VERBD_SHARED_DATA) + "/teacher/ww2d";
+  if (!std::filesystem::is_directory(dir)) GTEST_SKIP() << "authors' data not found at " << dir;
+  SymbolTable symbols;
+  auto demos = teacher_demonstrations(dir, kExperimentVerbs, symbols);
+  ASSERT_TRUE(demos.ok()) << demos.error().describe();
+  RecognizeEvalOptions o;
+  o.verb = "go";
+  o.trajectories = 5;
+  auto r = recognize_eval(*demos, symbols, o);
+  ASSERT_TRUE(r.ok());
+  EXPECT_DOUBLE_EQ(r->per_k.back().f1, 1.0);
+}
+
+}  // namespace
+}  // namespace verbd
