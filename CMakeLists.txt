@@ -35,6 +35,8 @@ set(VERBD_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder with the original authors' data (kerr/, teacher/)")
 
 add_subdirectory(core)
+add_subdirectory(storage)
+add_subdirectory(api)
 add_subdirectory(server)
 
 if(VERBD_TESTS)

@@ -2,12 +2,13 @@
 #   make run    install what is missing, build, and run verbd
 #   make test   install what is missing, build, and run the whole test suite
 #   make bench  build and run the benchmarks (tests/bench/)
+#   make bench-http  load the daemon with wrk (tests/bench/bench_http.sh)
 BUILD ?= build
 JOBS ?= 2
 DATA ?= ../shared/data
 CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=Release
 
-.PHONY: deps configure build run test bench clean
+.PHONY: deps configure build run test bench bench-http clean
 
 deps:
 	bash deploy/install-deps.sh
@@ -18,20 +19,21 @@ configure: deps
 build: configure
 	cmake --build $(BUILD) -j $(JOBS)
 
+# The daemon on its embedded defaults: 127.0.0.1:8080, database ./verbd.db.
+# It prints where it listens; Ctrl-C (SIGINT) or SIGTERM stops it cleanly.
 run: build
-	@if [ -d "$(DATA)/kerr/ww3d" ]; then \
-	  echo "verbd classify-cv on $(DATA)/kerr/ww3d"; \
-	  $(BUILD)/server/verbd classify-cv --data $(DATA)/kerr/ww3d; \
-	else \
-	  echo "$(DATA)/kerr/ww3d not found: running on a generated data set"; \
-	  $(BUILD)/server/verbd classify-cv --data generated; \
-	fi
+	@echo "starting verbd serve (defaults: --listen 127.0.0.1:8080 --db ./verbd.db); Ctrl-C stops it"
+	$(BUILD)/server/verbd serve
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
 bench: build
 	@for b in $(BUILD)/tests/bench/bench_*; do echo "== $$b"; $$b --benchmark_min_time=0.5 || exit 1; done
+
+# HTTP load of the daemon with wrk: classify, uploads, idle memory.
+bench-http: build
+	bash tests/bench/bench_http.sh $(BUILD) $(DATA) 10
 
 clean:
 	rm -rf $(BUILD)

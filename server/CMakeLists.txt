@@ -1,5 +1,11 @@
 add_library(verbd_cli STATIC classify_cv_command.cpp recognize_eval_command.cpp execute_eval_command.cpp simulate_command.cpp)
 target_link_libraries(verbd_cli PUBLIC verbd_teach verbd_sim CLI11::CLI11)
 
+# `verbd serve`: the daemon (config, JSON logging, signals) on the REST API.
+find_package(spdlog REQUIRED)
+add_library(verbd_serve STATIC serve_command.cpp serve_config.cpp json_log.cpp)
+target_link_libraries(verbd_serve PUBLIC verbd_api CLI11::CLI11 spdlog::spdlog Threads::Threads)
+target_link_libraries(verbd_cli PUBLIC verbd_serve)
+
 add_executable(verbd main.cpp)
 target_link_libraries(verbd PRIVATE verbd_cli)

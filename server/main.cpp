@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   verbd::cli::add_execute_eval(app, run);
   verbd::cli::add_simulate(app, run);
   verbd::cli::add_scenarios(app, run);
+  verbd::cli::add_serve(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

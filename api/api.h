@@ -1,0 +1,133 @@
+// Api: the REST surface of verbd, version /v1, on a cpp-httplib server.
+//
+// install() registers every route, and the handlers every request passes
+// through: a pre-routing handler (request id, authentication, body-size
+// checks that run before any body byte is read), an error handler that turns
+// any bare error status into application/problem+json, an exception handler
+// that never leaks exception text, and a logger that records metrics and one
+// log line per request. POST and PUT bodies are read through a counting
+// content reader, so the size bound holds for chunked and for compressed
+// bodies (counted after decompression) alike.
+//
+// Ownership and threading: an Api borrows the Store (which must outlive it)
+// and is shared by all server threads; its handlers are thread-safe. The
+// route table is fixed by the constructor.
+#pragma once
+
+#include <atomic>
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "api/auth.h"
+#include "api/classifier.h"
+#include "api/metrics.h"
+#include "api/trace_codec.h"
+#include "storage/store.h"
+
+namespace httplib {
+class Server;
+struct Request;
+struct Response;
+}  // namespace httplib
+
+namespace verbd::api {
+
+enum class LogLevel { kDebug = 0, kInfo = 1, kWarn = 2, kError = 3 };
+// Receives structured log records ({"msg", "request_id", …}).
+using LogSink = std::function<void(LogLevel, const nlohmann::json&)>;
+
+struct ApiOptions {
+  std::size_t max_body_bytes = std::size_t{16} << 20;  // after decompression
+  ApiKeys keys;                                       // empty: no authentication
+  LogSink log;                                        // may be empty
+  LogLevel log_level = LogLevel::kInfo;               // records below are not even built
+  TraceLimits trace_limits;
+};
+
+// A reply of a route handler: a JSON (or text) body, or a problem.
+struct Reply {
+  int status = 200;
+  std::string body;
+  std::string content_type = "application/json";
+  std::vector<std::pair<std::string, std::string>> headers;
+  std::optional<Problem> problem;
+
+  static Reply json(int status, const nlohmann::json& j);
+  static Reply fail(Problem p);
+};
+
+// What a handler sees: the request, its body (already bounded) and id.
+struct Call {
+  const httplib::Request& req;
+  const std::string& body;
+  const std::string& request_id;
+};
+
+class Api {
+ public:
+  struct Route {
+    std::string method;  // GET, POST, PUT, DELETE
+    std::string path;    // OpenAPI template: /v1/verbs/{verb}
+    bool needs_auth = true;
+    std::function<Reply(const Call&)> handler;
+  };
+
+  Api(storage::Store& store, ApiOptions options);
+  Api(const Api&) = delete;
+  Api& operator=(const Api&) = delete;
+
+  void install(httplib::Server& server);
+
+  // Draining: /readyz answers 503 and responses ask clients to close.
+  void set_draining(bool draining) { draining_.store(draining); }
+  bool draining() const { return draining_.load(); }
+
+  const std::vector<Route>& routes() const { return routes_; }
+  const nlohmann::json& openapi() const { return openapi_; }
+  Metrics& metrics() { return metrics_; }
+  TraceCodecs& codecs() { return codecs_; }
+
+ private:
+  void add(std::string method, std::string path, std::function<Reply(const Call&)> handler, bool needs_auth = true);
+  void log(LogLevel level, nlohmann::json record) const;
+
+  // Route handlers.
+  Reply create_verb(const Call& c);
+  Reply list_verbs(const Call& c);
+  Reply get_verb(const Call& c);
+  Reply delete_verb(const Call& c);
+  Reply get_model(const Call& c);
+  Reply create_demonstration(const Call& c);
+  Reply import_lisp(const Call& c);
+  Reply list_demonstrations(const Call& c);
+  Reply get_demonstration(const Call& c);
+  Reply delete_demonstration(const Call& c);
+  Reply set_label(const Call& c);
+  Reply classify(const Call& c);
+  Reply livez(const Call& c);
+  Reply readyz(const Call& c);
+  Reply metrics_text(const Call& c);
+  Reply openapi_doc(const Call& c);
+
+  // Idempotency: the replay of an earlier create, if the key was used.
+  std::optional<Reply> replay(const std::string& key, const std::string& fingerprint);
+
+  storage::Store& store_;
+  ApiOptions options_;
+  TraceCodecs codecs_;
+  Classifier classifier_;
+  Metrics metrics_;
+  std::vector<Route> routes_;
+  nlohmann::json openapi_;
+  std::atomic<bool> draining_{false};
+};
+
+// The OpenAPI 3 document of every route (openapi.cpp).
+nlohmann::json openapi_document();
+
+}  // namespace verbd::api

@@ -1,0 +1,147 @@
+#include "api/classifier.h"
+
+#include <algorithm>
+#include <nlohmann/json.hpp>
+
+#include "storage/relational_trace.h"
+
+namespace verbd::api {
+
+namespace {
+// An id no stored symbol has: query propositions unknown to every model map
+// here, so their tokens never match a signature token.
+constexpr PropId kUnknownProp = static_cast<PropId>(SymbolTable::kMaxSymbols - 1);
+}  // namespace
+
+struct Classifier::Snapshot {
+  std::uint64_t generation = 0;
+  SymbolTable symbols;  // of the signatures; read-only once built
+  struct Entry {
+    std::string verb;
+    std::int64_t version = 0;
+    SignatureView view;
+  };
+  std::vector<Entry> signatures;  // by verb name
+  std::vector<std::string> all_verbs;
+
+  // k-NN data, built on first use (under knn_once) with its own table.
+  mutable std::once_flag knn_once;
+  mutable std::optional<Problem> knn_problem;
+  mutable SymbolTable knn_symbols;
+  mutable std::vector<std::pair<std::string, std::vector<TokenKey>>> knn_data;
+  mutable KnnModel knn_default;  // every verb, default k
+};
+
+std::shared_ptr<const Classifier::Snapshot> Classifier::snapshot(Problem* problem) {
+  const std::uint64_t gen = store_.generation();
+  {
+    std::lock_guard lock(current_mu_);
+    if (current_ && current_->generation == gen) return current_;
+  }
+  std::lock_guard rebuild(rebuild_mu_);
+  {
+    std::lock_guard lock(current_mu_);
+    if (current_ && current_->generation == store_.generation()) return current_;
+  }
+  auto snap = std::make_shared<Snapshot>();
+  snap->generation = store_.generation();  // read before the models: a later write makes it stale
+  auto verbs = store_.list_verbs();
+  auto models = store_.list_models("signature");
+  if (!verbs || !models) {
+    *problem = Problem::from_store(!verbs ? verbs.error() : models.error());
+    return nullptr;
+  }
+  for (const auto& v : *verbs) snap->all_verbs.push_back(v.name);
+  for (const auto& m : *models) {
+    auto sig = Signature::from_json(nlohmann::json::parse(m.body, nullptr, false), snap->symbols);
+    if (!sig) {
+      *problem = Problem{500, "internal", "a stored signature cannot be read", ""};
+      return nullptr;
+    }
+    snap->signatures.push_back({m.verb, m.version, sig->view()});
+  }
+  std::lock_guard lock(current_mu_);
+  current_ = snap;
+  return snap;
+}
+
+namespace {
+
+// The query's sequence in the ids of `table` (unknown propositions → kUnknownProp).
+std::vector<TokenKey> sequence_in(const storage::RelationalTrace& query, const SymbolTable& table) {
+  SymbolTable local;
+  const auto seq = storage::sequence_of(query, local);
+  std::vector<PropId> map(local.size());
+  for (PropId i = 0; i < local.size(); ++i) map[i] = table.find(local.name(i)).value_or(kUnknownProp);
+  std::vector<TokenKey> out;
+  out.reserve(seq.size());
+  for (TokenKey k : seq) {
+    auto t = AllenToken::from_key(k);
+    t.first = map[t.first];
+    t.second = map[t.second];
+    out.push_back(t.key());
+  }
+  return out;
+}
+
+}  // namespace
+
+Classifier::Outcome Classifier::classify(const storage::RelationalTrace& query, const std::vector<std::string>& verbs,
+                                         const std::string& method, std::int32_t k) {
+  Problem problem;
+  auto snap = snapshot(&problem);
+  if (!snap) return {std::nullopt, problem};
+  for (std::size_t i = 0; i < verbs.size(); ++i) {
+    if (std::find(snap->all_verbs.begin(), snap->all_verbs.end(), verbs[i]) == snap->all_verbs.end()) {
+      return {std::nullopt, Problem::not_found("no verb named '" + verbs[i] + "'", "verbs[" + std::to_string(i) + "]")};
+    }
+  }
+  auto wanted = [&](const std::string& v) {
+    return verbs.empty() || std::find(verbs.begin(), verbs.end(), v) != verbs.end();
+  };
+  Classification c;
+  c.method = method;
+  if (method == "signature") {
+    const auto seq = sequence_in(query, snap->symbols);
+    c.sequence_length = seq.size();
+    for (const auto& e : snap->signatures) {
+      if (!wanted(e.verb)) continue;
+      c.ranking.push_back({e.verb, e.view.distance(seq), std::nullopt, e.version});
+    }
+    std::sort(c.ranking.begin(), c.ranking.end(), [](const RankedVerb& a, const RankedVerb& b) {
+      return a.distance != b.distance ? a.distance < b.distance : a.verb < b.verb;
+    });
+  } else {
+    std::call_once(snap->knn_once, [&] {
+      for (const auto& v : snap->all_verbs) {
+        auto traces = store_.training_traces(v);
+        if (!traces) {
+          snap->knn_problem = Problem::from_store(traces.error());
+          return;
+        }
+        for (const auto& [id, t] : *traces) snap->knn_data.emplace_back(v, storage::sequence_of(t, snap->knn_symbols));
+      }
+      for (const auto& [v, seq] : snap->knn_data) snap->knn_default.add(v, seq);
+    });
+    if (snap->knn_problem) return {std::nullopt, *snap->knn_problem};
+    const auto seq = sequence_in(query, snap->knn_symbols);
+    c.sequence_length = seq.size();
+    std::vector<ClassScore> scores;
+    if (verbs.empty() && k == KnnOptions{}.k) {
+      scores = snap->knn_default.classify(seq);
+    } else {
+      KnnModel model(KnnOptions{k});
+      for (const auto& [v, s] : snap->knn_data)
+        if (wanted(v)) model.add(v, s);
+      scores = model.classify(seq);
+    }
+    for (const auto& s : scores) c.ranking.push_back({s.label, s.nearest, s.votes, 0});
+  }
+  if (c.ranking.empty()) {
+    return {std::nullopt, Problem::conflict("no verb asked for has a trained model yet: upload demonstrations "
+                                            "labelled success first", verbs.empty() ? "" : "verbs")};
+  }
+  return {std::move(c), {}};
+}
+
+}  // namespace verbd::api

@@ -1,0 +1,65 @@
+// Classifier: ranks verbs for a query trace, from an immutable snapshot of
+// the stored models that is rebuilt only when the store's generation
+// changes (a demonstration or model was written).
+//
+// Methods: "signature" ranks verbs by Signature::view().distance over the
+// query's qualitative sequence; "knn" votes over every stored success
+// demonstration (k nearest, lifted as stored). The query is lifted only when
+// the request gives a binding.
+//
+// Thread-safe: classify() may run on many threads at once; a snapshot is
+// shared read-only between them, and at most one thread rebuilds it.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "api/problem.h"
+#include "core/learn/knn.h"
+#include "core/learn/signature.h"
+#include "storage/store.h"
+
+namespace verbd::api {
+
+struct RankedVerb {
+  std::string verb;
+  double distance = 1.0;
+  std::optional<double> votes;  // knn only
+  std::int64_t model_version = 0;
+};
+
+struct Classification {
+  std::string method;
+  std::size_t sequence_length = 0;
+  std::vector<RankedVerb> ranking;  // best first
+};
+
+class Classifier {
+ public:
+  explicit Classifier(storage::Store& store) : store_(store) {}
+
+  // `verbs`: restrict the ranking to these (empty: every verb with a model).
+  // Problems: 404 naming verbs[i] for an unknown verb, 409 when no verb
+  // asked for has a trained model, 503 when the store cannot be read.
+  struct Outcome {
+    std::optional<Classification> value;
+    Problem problem;
+  };
+  Outcome classify(const storage::RelationalTrace& query, const std::vector<std::string>& verbs,
+                   const std::string& method, std::int32_t k);
+
+ private:
+  struct Snapshot;
+  std::shared_ptr<const Snapshot> snapshot(Problem* problem);
+
+  storage::Store& store_;
+  std::mutex rebuild_mu_;
+  std::mutex current_mu_;
+  std::shared_ptr<const Snapshot> current_;
+};
+
+}  // namespace verbd::api

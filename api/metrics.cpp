@@ -1,0 +1,53 @@
+#include "api/metrics.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+
+namespace verbd::api {
+
+void Metrics::observe(const std::string& route, const std::string& method, int status, double seconds) {
+  total_.fetch_add(1, std::memory_order_relaxed);
+  std::lock_guard lock(mu_);
+  ++requests_[{route, method, status}];
+  auto& h = latency_[route];
+  ++h.count;
+  h.sum += seconds;
+  for (std::size_t i = 0; i < kBuckets.size(); ++i)
+    if (seconds <= kBuckets[i]) ++h.buckets[i];
+}
+
+void Metrics::render(std::string& out) const {
+  std::lock_guard lock(mu_);
+  out += "# HELP verbd_http_requests_total HTTP requests by route template, method and status.\n";
+  out += "# TYPE verbd_http_requests_total counter\n";
+  for (const auto& [k, n] : requests_) {
+    out += "verbd_http_requests_total{route=\"" + std::get<0>(k) + "\",method=\"" + std::get<1>(k) +
+           "\",status=\"" + std::to_string(std::get<2>(k)) + "\"} " + std::to_string(n) + "\n";
+  }
+  out += "# HELP verbd_http_request_duration_seconds Time from routing to the response, by route template.\n";
+  out += "# TYPE verbd_http_request_duration_seconds histogram\n";
+  char buf[64];
+  for (const auto& [route, h] : latency_) {
+    for (std::size_t i = 0; i < kBuckets.size(); ++i) {
+      std::snprintf(buf, sizeof buf, "%g", kBuckets[i]);
+      out += "verbd_http_request_duration_seconds_bucket{route=\"" + route + "\",le=\"" + buf + "\"} " +
+             std::to_string(h.buckets[i]) + "\n";
+    }
+    out += "verbd_http_request_duration_seconds_bucket{route=\"" + route + "\",le=\"+Inf\"} " +
+           std::to_string(h.count) + "\n";
+    std::snprintf(buf, sizeof buf, "%.9g", h.sum);
+    out += "verbd_http_request_duration_seconds_sum{route=\"" + route + "\"} " + buf + "\n";
+    out += "verbd_http_request_duration_seconds_count{route=\"" + route + "\"} " + std::to_string(h.count) + "\n";
+  }
+}
+
+std::uint64_t resident_bytes() {
+  std::ifstream f("/proc/self/statm");
+  std::uint64_t size = 0, resident = 0;
+  if (!(f >> size >> resident)) return 0;
+  return resident * static_cast<std::uint64_t>(sysconf(_SC_PAGESIZE));
+}
+
+}  // namespace verbd::api

@@ -1,0 +1,174 @@
+// The OpenAPI 3 document served at /v1/openapi.json. tests/api checks that
+// every route Api registers is documented here and nothing else is.
+#include <nlohmann/json.hpp>
+
+#include "api/api.h"
+
+namespace verbd::api {
+
+namespace {
+
+const char* const kDocument = R"json(
+{
+  "openapi": "3.0.3",
+  "info": {
+    "title": "verbd",
+    "version": "0.1.0",
+    "description": "Learns verb meanings from labelled demonstrations and classifies episodes. Errors are RFC 9457 application/problem+json documents whose `field` names the offending input. Every response carries X-Request-ID (given by the client or generated). POSTs that create accept Idempotency-Key. Request bodies are bounded (default 16 MiB, counted after decompression). When the server runs with --api-keys, /v1 routes need `Authorization: Bearer <key>`; GET needs a read or write key, other methods a write key."
+  },
+  "servers": [{"url": "http://127.0.0.1:8080"}],
+  "components": {
+    "securitySchemes": {"bearer": {"type": "http", "scheme": "bearer"}},
+    "parameters": {
+      "verb": {"name": "verb", "in": "path", "required": true, "schema": {"type": "string", "pattern": "^[A-Za-z][A-Za-z0-9._-]{0,63}$"}},
+      "id": {"name": "id", "in": "path", "required": true, "schema": {"type": "integer", "minimum": 1}},
+      "idempotency": {"name": "Idempotency-Key", "in": "header", "required": false, "description": "Replays the first response of a create with the same key and body; 422 when reused with another body.", "schema": {"type": "string", "maxLength": 200}}
+    },
+    "responses": {
+      "Problem": {"description": "An error", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}
+    },
+    "schemas": {
+      "Problem": {"type": "object", "required": ["type", "title", "status", "detail"], "properties": {
+        "type": {"type": "string", "example": "urn:verbd:problem:invalid-field"},
+        "title": {"type": "string"}, "status": {"type": "integer"}, "detail": {"type": "string"},
+        "instance": {"type": "string"}, "field": {"type": "string", "example": "trace.fluents[3].end"},
+        "request_id": {"type": "string"}}},
+      "NewVerb": {"type": "object", "required": ["name"], "additionalProperties": false, "properties": {
+        "name": {"type": "string"}, "roles": {"type": "array", "maxItems": 16, "items": {"type": "string"}}}},
+      "Verb": {"type": "object", "properties": {
+        "name": {"type": "string"}, "roles": {"type": "array", "items": {"type": "string"}},
+        "created_at": {"type": "string", "format": "date-time"}, "demonstrations": {"type": "integer"}}},
+      "Binding": {"type": "object", "description": "role → object name; objects distinct", "additionalProperties": {"type": "string"}},
+      "Trace": {"type": "object", "description": "Exactly one of `states` or `fluents` (object tracks arrive with the world issue). Consecutive identical states are collapsed.", "properties": {
+        "states": {"type": "array", "minItems": 1, "items": {"type": "array", "items": {"type": "string", "maxLength": 1024}}},
+        "fluents": {"type": "array", "items": {"type": "object", "required": ["p", "start", "end"], "properties": {
+          "p": {"type": "string", "maxLength": 1024}, "start": {"type": "integer", "minimum": 0}, "end": {"type": "integer", "minimum": 0}}}},
+        "length": {"type": "integer", "minimum": 1, "description": "fluents only; default: the largest end"}}},
+      "NewDemonstration": {"type": "object", "required": ["trace"], "additionalProperties": false, "properties": {
+        "source": {"type": "string", "enum": ["teacher", "robot"], "default": "teacher"},
+        "label": {"type": "string", "enum": ["success", "violation", "neither"], "nullable": true},
+        "binding": {"$ref": "#/components/schemas/Binding"},
+        "scenario": {"type": "string", "maxLength": 256},
+        "trace": {"$ref": "#/components/schemas/Trace"}}},
+      "Demonstration": {"type": "object", "properties": {
+        "id": {"type": "integer"}, "verb": {"type": "string"},
+        "source": {"type": "string", "enum": ["teacher", "robot"]},
+        "label": {"type": "string", "enum": ["success", "violation", "neither"], "nullable": true},
+        "binding": {"$ref": "#/components/schemas/Binding"},
+        "trace_format": {"type": "string", "enum": ["states", "fluents"]},
+        "steps": {"type": "integer"}, "fluents": {"type": "integer"},
+        "scenario": {"type": "string", "nullable": true},
+        "created_at": {"type": "string", "format": "date-time"}, "updated_at": {"type": "string", "format": "date-time"},
+        "trace": {"$ref": "#/components/schemas/Trace"}}},
+      "ClassifyRequest": {"type": "object", "required": ["trace"], "additionalProperties": false, "properties": {
+        "trace": {"$ref": "#/components/schemas/Trace"},
+        "verbs": {"type": "array", "items": {"type": "string"}, "description": "default: every verb with a model"},
+        "method": {"type": "string", "enum": ["signature", "knn"], "default": "signature"},
+        "binding": {"$ref": "#/components/schemas/Binding"},
+        "k": {"type": "integer", "minimum": 1, "maximum": 1000, "default": 10}}},
+      "Classification": {"type": "object", "properties": {
+        "method": {"type": "string"}, "sequence_length": {"type": "integer"},
+        "ranking": {"type": "array", "items": {"type": "object", "properties": {
+          "verb": {"type": "string"}, "distance": {"type": "number"}, "votes": {"type": "number"}, "model_version": {"type": "integer"}}}}}}
+    }
+  },
+  "security": [{"bearer": []}],
+  "paths": {
+    "/v1/verbs": {
+      "post": {"operationId": "createVerb", "summary": "Create a verb with ordered roles",
+        "parameters": [{"$ref": "#/components/parameters/idempotency"}],
+        "requestBody": {"required": true, "content": {"application/json": {"schema": {"$ref": "#/components/schemas/NewVerb"}}}},
+        "responses": {"201": {"description": "Created", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Verb"}}}},
+          "409": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}},
+      "get": {"operationId": "listVerbs", "summary": "List verbs",
+        "responses": {"200": {"description": "The verbs by name", "content": {"application/json": {"schema": {"type": "object", "properties": {"verbs": {"type": "array", "items": {"$ref": "#/components/schemas/Verb"}}}}}}}}}
+    },
+    "/v1/verbs/{verb}": {
+      "parameters": [{"$ref": "#/components/parameters/verb"}],
+      "get": {"operationId": "getVerb", "summary": "One verb",
+        "responses": {"200": {"description": "The verb", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Verb"}}}}, "404": {"$ref": "#/components/responses/Problem"}}},
+      "delete": {"operationId": "deleteVerb", "summary": "Delete a verb with its demonstrations and models",
+        "responses": {"204": {"description": "Deleted"}, "404": {"$ref": "#/components/responses/Problem"}}}
+    },
+    "/v1/verbs/{verb}/model": {
+      "parameters": [{"$ref": "#/components/parameters/verb"},
+        {"name": "kind", "in": "query", "schema": {"type": "string", "enum": ["signature"], "default": "signature"}}],
+      "get": {"operationId": "getModel", "summary": "The verb's learned model with its version and training set",
+        "responses": {"200": {"description": "The model (`model` is the signature JSON, format verbd.signature/1)", "content": {"application/json": {"schema": {"type": "object", "properties": {
+          "verb": {"type": "string"}, "kind": {"type": "string"}, "version": {"type": "integer"},
+          "trained_on": {"type": "array", "items": {"type": "integer"}}, "updated_at": {"type": "string"}, "model": {"type": "object"}}}}}},
+          "404": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}}
+    },
+    "/v1/verbs/{verb}/demonstrations": {
+      "parameters": [{"$ref": "#/components/parameters/verb"}],
+      "post": {"operationId": "createDemonstration", "summary": "Upload a demonstration; a success label trains the signature in the same transaction",
+        "parameters": [{"$ref": "#/components/parameters/idempotency"}],
+        "requestBody": {"required": true, "content": {
+          "application/json": {"schema": {"$ref": "#/components/schemas/NewDemonstration"}},
+          "application/x-ndjson": {"schema": {"type": "string"}, "description": "Line 1: {source, label, binding, scenario, format: states|fluents, length?}; each further line one state (array of propositions) or one fluent {p, start, end}."}}},
+        "responses": {"201": {"description": "Stored", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Demonstration"}}}},
+          "400": {"$ref": "#/components/responses/Problem"}, "404": {"$ref": "#/components/responses/Problem"},
+          "413": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}},
+      "get": {"operationId": "listDemonstrations", "summary": "The verb's demonstrations in id order, without traces",
+        "parameters": [{"name": "page_size", "in": "query", "schema": {"type": "integer", "minimum": 1, "maximum": 500, "default": 50}},
+          {"name": "page_token", "in": "query", "schema": {"type": "string"}, "description": "next_page_token of the previous page"}],
+        "responses": {"200": {"description": "A page", "content": {"application/json": {"schema": {"type": "object", "properties": {
+          "demonstrations": {"type": "array", "items": {"$ref": "#/components/schemas/Demonstration"}},
+          "next_page_token": {"type": "string", "nullable": true}}}}}},
+          "404": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}}
+    },
+    "/v1/verbs/{verb}:import": {
+      "parameters": [{"$ref": "#/components/parameters/verb"}, {"$ref": "#/components/parameters/idempotency"},
+        {"name": "label", "in": "query", "schema": {"type": "string", "enum": ["success", "violation", "neither"], "default": "success"}},
+        {"name": "source", "in": "query", "schema": {"type": "string", "enum": ["teacher", "robot"], "default": "teacher"}},
+        {"name": "binding", "in": "query", "schema": {"type": "string", "example": "agent:wubble"}, "description": "role:object pairs separated by commas"}],
+      "post": {"operationId": "importLisp", "summary": "Import a Kerr Lisp fluent file: every episode becomes a labelled teacher demonstration, in one transaction",
+        "requestBody": {"required": true, "content": {"text/plain": {"schema": {"type": "string"}}}},
+        "responses": {"201": {"description": "Imported", "content": {"application/json": {"schema": {"type": "object", "properties": {
+          "verb": {"type": "string"}, "imported": {"type": "integer"}, "demonstrations": {"type": "array", "items": {"type": "integer"}}}}}}},
+          "404": {"$ref": "#/components/responses/Problem"}, "413": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}}
+    },
+    "/v1/demonstrations/{id}": {
+      "parameters": [{"$ref": "#/components/parameters/id"}],
+      "get": {"operationId": "getDemonstration", "summary": "One demonstration with its trace as uploaded",
+        "responses": {"200": {"description": "The demonstration", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Demonstration"}}}}, "404": {"$ref": "#/components/responses/Problem"}}},
+      "delete": {"operationId": "deleteDemonstration", "summary": "Delete a demonstration; the signature is retrained from the remaining ones",
+        "responses": {"204": {"description": "Deleted"}, "404": {"$ref": "#/components/responses/Problem"}}}
+    },
+    "/v1/demonstrations/{id}/label": {
+      "parameters": [{"$ref": "#/components/parameters/id"}],
+      "put": {"operationId": "setLabel", "summary": "Relabel a demonstration; the signature is retrained when success is gained or lost",
+        "requestBody": {"required": true, "content": {"application/json": {"schema": {"type": "object", "required": ["label"], "properties": {
+          "label": {"type": "string", "enum": ["success", "violation", "neither"], "nullable": true}}}}}},
+        "responses": {"200": {"description": "The relabelled demonstration", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Demonstration"}}}},
+          "404": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}}
+    },
+    "/v1/classify": {
+      "post": {"operationId": "classify", "summary": "Rank verbs for a whole episode, best first",
+        "requestBody": {"required": true, "content": {"application/json": {"schema": {"$ref": "#/components/schemas/ClassifyRequest"}}}},
+        "responses": {"200": {"description": "The ranking", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Classification"}}}},
+          "404": {"$ref": "#/components/responses/Problem"}, "409": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}}
+    },
+    "/v1/openapi.json": {
+      "get": {"operationId": "openapi", "summary": "This document", "security": [], "responses": {"200": {"description": "OpenAPI 3", "content": {"application/json": {}}}}}
+    },
+    "/livez": {
+      "get": {"operationId": "livez", "summary": "The process is alive", "security": [], "responses": {"200": {"description": "Alive", "content": {"application/json": {}}}}}
+    },
+    "/readyz": {
+      "get": {"operationId": "readyz", "summary": "Ready for traffic: store reachable, migrations done, not draining", "security": [],
+        "responses": {"200": {"description": "Ready", "content": {"application/json": {}}}, "503": {"$ref": "#/components/responses/Problem"}}}
+    },
+    "/metrics": {
+      "get": {"operationId": "metrics", "summary": "Prometheus metrics: requests by route and status, latency histograms, stored counts", "security": [],
+        "responses": {"200": {"description": "Prometheus text format 0.0.4", "content": {"text/plain": {}}}}}
+    }
+  }
+}
+)json";
+
+}  // namespace
+
+nlohmann::json openapi_document() { return nlohmann::json::parse(kDocument); }
+
+}  // namespace verbd::api

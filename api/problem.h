@@ -1,0 +1,45 @@
+// Problem: an RFC 9457 `application/problem+json` error response — status,
+// a stable type, a title, a detail a user can act on, and the path of the
+// offending field ("trace.fluents[3].end", "binding.agent") when the error
+// is about one. Plain value; thread-safe as values are.
+#pragma once
+
+#include <string>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "storage/store.h"
+
+namespace httplib {
+struct Response;
+}
+
+namespace verbd::api {
+
+struct Problem {
+  int status = 500;
+  std::string type;    // short slug: "malformed-json", "not-found", …
+  std::string detail;  // what went wrong and what was expected
+  std::string field;   // path of the offending field; empty when none
+
+  static Problem bad_request(std::string detail, std::string field = {});
+  static Problem invalid(std::string detail, std::string field = {});  // 422
+  static Problem not_found(std::string detail, std::string field = {});
+  static Problem conflict(std::string detail, std::string field = {});
+  static Problem too_large(std::string detail);
+  // Maps a store error to its HTTP status (internal details are not exposed).
+  static Problem from_store(const storage::StoreError& e);
+};
+
+// The reason phrase of a status ("Unprocessable Content").
+const char* status_title(int status);
+
+// Writes the problem as the response body with its status. `instance` is the
+// request path; `request_id` is echoed in the body.
+void send_problem(httplib::Response& res, const Problem& p, const std::string& instance,
+                  const std::string& request_id);
+
+// The JSON of a problem (for tests and the OpenAPI examples).
+nlohmann::json problem_json(const Problem& p, const std::string& instance, const std::string& request_id);
+
+}  // namespace verbd::api

@@ -1,0 +1,77 @@
+// Trace decoding: turns the `trace` member of a request — whatever format it
+// comes in — into the relational form (storage::RelationalTrace) that the
+// store and the classifiers read, validating every field on the way.
+//
+// Formats are pluggable: a TraceFormat names its key in the trace object
+// ("states", "fluents") and decodes it. The world issue adds "tracks" by
+// registering one more TraceFormat; nothing else changes. A trace object
+// must hold exactly one registered format key.
+//
+// A TraceCodecs is filled once at start-up and then only read: concurrent
+// decode() calls are safe.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "api/problem.h"
+#include "storage/relational_trace.h"
+
+namespace verbd::api {
+
+struct TraceLimits {
+  std::size_t max_proposition_bytes = 1024;
+  std::int32_t max_steps = 1'000'000;
+  std::size_t max_fluents = 1'000'000;
+};
+
+// A decode result: the relational form or the problem (422 naming the field).
+struct DecodedTrace {
+  std::string format;
+  storage::RelationalTrace relational;
+};
+
+template <typename T>
+struct Decoded {
+  std::optional<T> value;
+  Problem problem;
+  bool ok() const { return value.has_value(); }
+};
+
+class TraceFormat {
+ public:
+  virtual ~TraceFormat() = default;
+  // The member of the trace object that selects this format.
+  virtual std::string key() const = 0;
+  // Decodes `trace` (the whole trace object); `path` prefixes field paths.
+  virtual Decoded<storage::RelationalTrace> decode(const nlohmann::json& trace, const std::string& path,
+                                                   const TraceLimits& limits) const = 0;
+};
+
+class TraceCodecs {
+ public:
+  // With the built-in formats "states" and "fluents".
+  TraceCodecs();
+  void add(std::unique_ptr<TraceFormat> format);
+  std::vector<std::string> keys() const;
+  const TraceLimits& limits() const { return limits_; }
+  void set_limits(const TraceLimits& l) { limits_ = l; }
+
+  Decoded<DecodedTrace> decode(const nlohmann::json& trace, const std::string& path) const;
+
+ private:
+  std::vector<std::unique_ptr<TraceFormat>> formats_;
+  TraceLimits limits_;
+};
+
+// Checks one proposition string: non-empty, not longer than the limit, no
+// control characters.
+std::optional<Problem> check_proposition(const nlohmann::json& p, const std::string& path,
+                                         const TraceLimits& limits);
+
+}  // namespace verbd::api

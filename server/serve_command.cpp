@@ -1,0 +1,136 @@
+// `verbd serve`: the daemon. Opens (and migrates) the SQLite store, installs
+// the REST API on a cpp-httplib server, and runs until SIGTERM or SIGINT:
+// then /readyz fails, in-flight requests finish, the WAL is checkpointed and
+// the process exits 0.
+#include <httplib.h>
+#include <malloc.h>
+#include <signal.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <thread>
+
+#include "api/api.h"
+#include "server/commands.h"
+#include "server/json_log.h"
+#include "server/serve_config.h"
+#include "storage/sqlite_store.h"
+
+namespace verbd::cli {
+
+namespace {
+
+using nlohmann::json;
+
+int run_serve(const server::ServeConfig& cfg) {
+  // Signals are taken synchronously by this thread (sigtimedwait below):
+  // block them before any other thread exists so every thread inherits the mask.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  auto log = server::make_json_logger(cfg.log_level);
+  auto fail = [&](const std::string& what) {
+    log(api::LogLevel::kError, {{"msg", "cannot start"}, {"error", what}});
+    std::cerr << "verbd serve: " << what << "\n";
+    return 1;
+  };
+
+  std::string host;
+  int port = 0;
+  std::string error;
+  if (!server::split_listen(cfg.listen, &host, &port, &error)) return fail(error);
+
+  auto opened = storage::SqliteStore::open({cfg.db, cfg.busy_timeout_ms});
+  if (!opened) return fail(opened.error().message);
+  std::unique_ptr<storage::SqliteStore> store = std::move(opened).value();
+
+  api::ApiOptions options;
+  options.max_body_bytes = cfg.max_body_bytes;
+  options.log = log;
+  options.log_level = cfg.log_level == "debug"  ? api::LogLevel::kDebug
+                      : cfg.log_level == "info" ? api::LogLevel::kInfo
+                      : cfg.log_level == "warn" ? api::LogLevel::kWarn
+                                                : api::LogLevel::kError;
+  if (!cfg.api_keys.empty()) {
+    auto keys = api::ApiKeys::read_file(cfg.api_keys);
+    if (!keys) return fail(keys.error().describe());
+    // The store keeps only the hashes, for audit; the file stays the source.
+    if (auto r = store->replace_api_keys(keys->keys()); !r) return fail(r.error().message);
+    options.keys = std::move(keys).value();
+  }
+  api::Api api(*store, std::move(options));
+
+  httplib::Server svr;
+  const int threads = cfg.http_threads;
+  svr.new_task_queue = [threads] { return new httplib::ThreadPool(static_cast<std::size_t>(threads)); };
+  svr.set_keep_alive_timeout(cfg.keep_alive_seconds);
+  svr.set_keep_alive_max_count(1000);
+  svr.set_read_timeout(cfg.read_timeout_seconds, 0);
+  svr.set_write_timeout(cfg.read_timeout_seconds, 0);
+  svr.set_tcp_nodelay(true);
+  api.install(svr);
+
+  if (port == 0) {
+    port = svr.bind_to_any_port(host);
+    if (port < 0) return fail("cannot listen on " + host + ": no free port");
+  } else if (!svr.bind_to_port(host, port)) {
+    return fail("cannot listen on " + cfg.listen + " (address in use or not local?)");
+  }
+  const std::string url = "http://" + (host.find(':') != std::string::npos ? "[" + host + "]" : host) + ":" +
+                          std::to_string(port);
+  std::thread listener([&svr] { svr.listen_after_bind(); });
+  for (int i = 0; i < 500 && !svr.is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+
+  log(api::LogLevel::kInfo, {{"msg", "listening"}, {"url", url}, {"db", cfg.db}, {"http_threads", cfg.http_threads},
+                             {"workers", cfg.workers}, {"auth", !cfg.api_keys.empty()},
+                             {"max_body_bytes", cfg.max_body_bytes}, {"pid", static_cast<int>(getpid())}});
+  std::printf("verbd listening on %s (database %s)\n", url.c_str(), cfg.db.c_str());
+  std::fflush(stdout);
+
+  int received = 0;
+  std::uint64_t trimmed_at = 0;
+  for (int tick_no = 1; received == 0; ++tick_no) {
+    timespec tick{0, 200'000'000};
+    const int s = sigtimedwait(&signals, nullptr, &tick);
+    if (s > 0) received = s;
+    if (!svr.is_running()) break;  // the listener died on its own
+    // Training and model snapshots allocate large temporary buffers, and
+    // glibc keeps freed heap pages. Once a second, if anything happened,
+    // give them back so an idle daemon stays small.
+    const std::uint64_t activity = store->generation() + api.metrics().total();
+    if (tick_no % 5 == 0 && activity != trimmed_at) {
+      trimmed_at = activity;
+      malloc_trim(0);
+    }
+  }
+  const bool by_signal = received != 0;
+  log(api::LogLevel::kInfo, {{"msg", "shutting down"}, {"signal", by_signal ? strsignal(received) : "listener stopped"}});
+  api.set_draining(true);
+  if (cfg.drain_seconds > 0) std::this_thread::sleep_for(std::chrono::duration<double>(cfg.drain_seconds));
+  svr.stop();  // stops accepting; waits for in-flight requests and idle keep-alives
+  listener.join();
+  if (auto c = store->checkpoint(); !c) {
+    log(api::LogLevel::kWarn, {{"msg", "checkpoint failed"}, {"error", c.error().message}});
+  }
+  store.reset();
+  log(api::LogLevel::kInfo, {{"msg", "stopped"}});
+  return by_signal ? 0 : 1;
+}
+
+}  // namespace
+
+void add_serve(CLI::App& app, Runner& run) {
+  auto cfg = std::make_shared<server::ServeConfig>();
+  auto* cmd = app.add_subcommand(
+      "serve", "Run the verbd daemon: the REST API on SQLite storage (defaults: 127.0.0.1:8080, ./verbd.db)");
+  server::add_serve_options(*cmd, *cfg);
+  cmd->callback([cfg, &run] { run = [cfg] { return run_serve(*cfg); }; });
+}
+
+}  // namespace verbd::cli

@@ -1,0 +1,53 @@
+#include "server/serve_config.h"
+
+namespace verbd::server {
+
+void add_serve_options(CLI::App& cmd, ServeConfig& c) {
+  cmd.add_option("--listen", c.listen, "Address to listen on, host:port (port 0: any free port)")
+      ->envname("VERBD_LISTEN")->capture_default_str();
+  cmd.add_option("--db", c.db, "SQLite database file (created when missing)")
+      ->envname("VERBD_DB")->capture_default_str();
+  cmd.add_option("--http-threads", c.http_threads,
+                 "HTTP worker threads; each open keep-alive connection holds one")
+      ->envname("VERBD_HTTP_THREADS")->check(CLI::Range(1, 1024))->capture_default_str();
+  cmd.add_option("--workers", c.workers, "Simulator threads for execution jobs")
+      ->envname("VERBD_WORKERS")->check(CLI::Range(1, 256))->capture_default_str();
+  cmd.add_option("--api-keys", c.api_keys,
+                 "Key file (`read|write NAME SECRET` per line); when given, /v1 needs Authorization: Bearer")
+      ->envname("VERBD_API_KEYS")->check(CLI::ExistingFile);
+  cmd.add_option("--log-level", c.log_level, "debug, info, warn, error or off")
+      ->envname("VERBD_LOG_LEVEL")->check(CLI::IsMember({"debug", "info", "warn", "error", "off"}))
+      ->capture_default_str();
+  cmd.add_option("--max-body-bytes", c.max_body_bytes,
+                 "Largest request body, counted after decompression (chunked bodies too)")
+      ->envname("VERBD_MAX_BODY_BYTES")->check(CLI::Range(std::size_t{1024}, std::size_t{1} << 32))
+      ->capture_default_str();
+  cmd.add_option("--keep-alive-seconds", c.keep_alive_seconds, "Idle keep-alive timeout")
+      ->envname("VERBD_KEEP_ALIVE_SECONDS")->check(CLI::Range(1, 300))->capture_default_str();
+  cmd.add_option("--read-timeout-seconds", c.read_timeout_seconds, "Timeout of each read of a request")
+      ->envname("VERBD_READ_TIMEOUT_SECONDS")->check(CLI::Range(1, 3600))->capture_default_str();
+  cmd.add_option("--drain-seconds", c.drain_seconds,
+                 "After SIGTERM, keep serving with /readyz failing this long before closing")
+      ->envname("VERBD_DRAIN_SECONDS")->check(CLI::Range(0.0, 300.0))->capture_default_str();
+  cmd.add_option("--busy-timeout-ms", c.busy_timeout_ms, "SQLite busy timeout")
+      ->envname("VERBD_BUSY_TIMEOUT_MS")->check(CLI::Range(0, 600000))->capture_default_str();
+}
+
+bool split_listen(const std::string& listen, std::string* host, int* port, std::string* error) {
+  const auto colon = listen.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == listen.size()) {
+    *error = "--listen must be host:port, e.g. 127.0.0.1:8080, not '" + listen + "'";
+    return false;
+  }
+  const std::string p = listen.substr(colon + 1);
+  if (p.size() > 5 || p.find_first_not_of("0123456789") != std::string::npos || std::stoi(p) > 65535) {
+    *error = "--listen port must be 0-65535, not '" + p + "'";
+    return false;
+  }
+  *host = listen.substr(0, colon);
+  if (host->size() > 2 && host->front() == '[' && host->back() == ']') *host = host->substr(1, host->size() - 2);
+  *port = std::stoi(p);
+  return true;
+}
+
+}  // namespace verbd::server

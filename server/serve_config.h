@@ -1,0 +1,31 @@
+// ServeConfig: every setting of `verbd serve`, with its flag, environment
+// twin and default in one place (add_serve_options registers them on CLI11,
+// which shows defaults and env names in --help). Plain value.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <cstddef>
+#include <string>
+
+namespace verbd::server {
+
+struct ServeConfig {
+  std::string listen = "127.0.0.1:8080";  // host:port; port 0 picks a free one
+  std::string db = "./verbd.db";
+  int http_threads = 16;   // one per open connection (cpp-httplib keeps a thread per keep-alive connection)
+  int workers = 2;         // simulator threads (execution issue); validated, not used yet
+  std::string api_keys;    // key file; empty: no authentication
+  std::string log_level = "info";
+  std::size_t max_body_bytes = std::size_t{16} << 20;
+  int keep_alive_seconds = 1;  // short, so that SIGTERM is quick
+  int read_timeout_seconds = 10;
+  double drain_seconds = 0;    // after SIGTERM, answer /readyz 503 this long before closing
+  int busy_timeout_ms = 5000;
+};
+
+void add_serve_options(CLI::App& cmd, ServeConfig& config);
+
+// Splits "host:port"; false (with a message) when malformed.
+bool split_listen(const std::string& listen, std::string* host, int* port, std::string* error);
+
+}  // namespace verbd::server

@@ -1,0 +1,5 @@
+# storage/: the Store interface and its SQLite implementation.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
+add_library(verbd_storage STATIC relational_trace.cpp sqlite_db.cpp sqlite_store.cpp)
+target_link_libraries(verbd_storage PUBLIC verbd_learn nlohmann_json::nlohmann_json PkgConfig::SQLITE3)

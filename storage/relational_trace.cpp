@@ -1,0 +1,57 @@
+#include "storage/relational_trace.h"
+
+#include <nlohmann/json.hpp>
+
+namespace verbd::storage {
+
+std::string relational_to_json(const RelationalTrace& trace) {
+  nlohmann::json fl = nlohmann::json::array();
+  for (const auto& f : trace.fluents) fl.push_back(nlohmann::json::array({f.prop, f.start, f.end}));
+  return nlohmann::json{{"length", trace.length}, {"fluents", std::move(fl)}}.dump();
+}
+
+Result<RelationalTrace> relational_from_json(const std::string& text) {
+  auto j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded() || !j.is_object() || !j.contains("length") || !j.contains("fluents") ||
+      !j["length"].is_number_integer() || !j["fluents"].is_array()) {
+    return Error{"stored relational trace is not {length, fluents}", "relational"};
+  }
+  RelationalTrace t;
+  t.length = j["length"].get<std::int32_t>();
+  t.fluents.reserve(j["fluents"].size());
+  for (const auto& f : j["fluents"]) {
+    if (!f.is_array() || f.size() != 3 || !f[0].is_string() || !f[1].is_number_integer() ||
+        !f[2].is_number_integer()) {
+      return Error{"stored fluent is not [prop, start, end]", "relational.fluents"};
+    }
+    t.fluents.push_back({f[0].get<std::string>(), f[1].get<std::int32_t>(), f[2].get<std::int32_t>()});
+  }
+  return t;
+}
+
+RelationalTrace lift(const RelationalTrace& trace, const RoleBinding& binding) {
+  if (binding.empty()) return trace;
+  RelationalTrace out;
+  out.length = trace.length;
+  out.fluents.reserve(trace.fluents.size());
+  for (const auto& f : trace.fluents) out.fluents.push_back({lift_proposition(f.prop, binding), f.start, f.end});
+  return out;
+}
+
+std::vector<TokenKey> sequence_of(const RelationalTrace& trace, SymbolTable& symbols,
+                                  const SequenceOptions& options) {
+  std::vector<Fluent> fluents;
+  fluents.reserve(trace.fluents.size());
+  for (const auto& f : trace.fluents) fluents.push_back({symbols.intern(f.prop), f.start, f.end});
+  return make_sequence(fluents, symbols, options).tokens;
+}
+
+SignatureOptions default_signature_options() { return SignatureOptions{}; }
+
+Signature train_signature(const std::vector<RelationalTrace>& lifted, SymbolTable& symbols) {
+  Signature sig(default_signature_options());
+  for (const auto& t : lifted) sig.update(sequence_of(t, symbols));
+  return sig;
+}
+
+}  // namespace verbd::storage

@@ -1,0 +1,217 @@
+// Store: the persistence boundary of verbd. The API layer talks only to this
+// interface; SqliteStore (sqlite_store.h) is the implementation. It keeps
+// verbs, demonstrations (the trace as uploaded and its relational form),
+// learned models with versions and the demonstrations each was trained on,
+// hashed API keys and idempotency records.
+//
+// Learning is part of the store's transactions: adding a labelled success
+// demonstration updates the verb's signature in the same transaction that
+// stores it; relabelling or deleting a demonstration retrains the signature
+// from the stored traces before the transaction commits. A write that
+// returned ok is durable.
+//
+// Threading: every method is safe to call from any number of threads at
+// once. Errors are values (StoreResult) whose code the API maps to an HTTP
+// status; no exception leaves a Store method.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include "core/qual/proposition.h"
+#include "storage/relational_trace.h"
+
+namespace verbd::storage {
+
+enum class StoreCode {
+  kNotFound,     // the named verb, demonstration or model does not exist
+  kConflict,     // the resource already exists (e.g. a verb of that name)
+  kInvalid,      // the request contradicts stored data (e.g. unknown role)
+  kReplay,       // the idempotency key was already used: replay its record
+  kUnavailable,  // the database cannot be reached or is busy beyond the timeout
+  kInternal,     // anything else; the message is for the log, not the client
+};
+
+struct StoreError {
+  StoreCode code = StoreCode::kInternal;
+  std::string message;
+  std::string where;  // the field the error is about, when there is one
+};
+
+// A value or a StoreError. Plain value type.
+template <typename T>
+class [[nodiscard]] StoreResult {
+ public:
+  StoreResult(T value) : v_(std::move(value)) {}            // NOLINT: implicit by design
+  StoreResult(StoreError error) : v_(std::move(error)) {}   // NOLINT: implicit by design
+  bool ok() const { return std::holds_alternative<T>(v_); }
+  explicit operator bool() const { return ok(); }
+  const T& value() const& { return std::get<T>(v_); }
+  T& value() & { return std::get<T>(v_); }
+  T&& value() && { return std::get<T>(std::move(v_)); }
+  const T& operator*() const& { return value(); }
+  T& operator*() & { return value(); }
+  const T* operator->() const { return &value(); }
+  T* operator->() { return &value(); }
+  const StoreError& error() const { return std::get<StoreError>(v_); }
+
+ private:
+  std::variant<T, StoreError> v_;
+};
+
+struct Done {};  // the value of a StoreResult that carries nothing
+
+enum class Source { kTeacher, kRobot };
+enum class Label { kSuccess, kViolation, kNeither };
+
+std::string_view source_name(Source s);
+std::optional<Source> parse_source(std::string_view s);
+std::string_view label_name(Label l);
+std::optional<Label> parse_label(std::string_view s);
+
+struct Verb {
+  std::int64_t id = 0;
+  std::string name;
+  std::vector<std::string> roles;  // ordered
+  std::string created_at;          // RFC 3339, UTC
+  std::int64_t demonstrations = 0; // how many are stored for it
+};
+
+// What a client uploads; the store assigns id and timestamps.
+struct NewDemonstration {
+  Source source = Source::kTeacher;
+  std::optional<Label> label;         // none: not labelled yet
+  RoleBinding binding;                // roles of the verb → object names
+  std::string trace_format;           // "states", "fluents" (later: "tracks")
+  std::string trace_json;             // the trace as uploaded, JSON text
+  RelationalTrace relational;         // its relational (fluent) form
+  std::optional<std::string> scenario;  // a scenario reference, opaque here
+};
+
+struct Demonstration {
+  std::int64_t id = 0;
+  std::string verb;
+  Source source = Source::kTeacher;
+  std::optional<Label> label;
+  RoleBinding binding;
+  std::string trace_format;
+  std::int32_t steps = 0;    // length of the relational form
+  std::int64_t fluents = 0;  // number of fluents of the relational form
+  std::optional<std::string> scenario;
+  std::string created_at;
+  std::string updated_at;
+  // Filled only by get_demonstration(…, with_trace = true).
+  std::optional<std::string> trace_json;
+  std::optional<RelationalTrace> relational;
+};
+
+// A learned model of a verb: `body` is the model's own JSON
+// (Signature::to_json for kind "signature").
+struct Model {
+  std::string verb;
+  std::string kind;
+  std::int64_t version = 0;  // 1 for the first training, +1 on each change
+  std::string body;
+  std::vector<std::int64_t> trained_on;  // demonstration ids, ascending
+  std::string updated_at;
+};
+
+// An idempotency key of a create request: `fingerprint` identifies the
+// request (method, path, body hash) so that reuse with another body is
+// detected. The record remembers the ids the request created.
+struct IdempotencyKey {
+  std::string key;
+  std::string fingerprint;
+};
+struct IdempotencyRecord {
+  std::string fingerprint;
+  std::string kind;  // "verb", "demonstration", "import"
+  std::vector<std::int64_t> ids;
+};
+
+struct ApiKey {
+  std::string name;
+  std::string sha256_hex;  // of the secret; the secret itself is never stored
+  bool can_write = false;
+};
+
+struct Page {
+  std::int32_t size = 50;
+  std::int64_t after_id = 0;  // resume after this demonstration id (0: first page)
+};
+
+struct DemonstrationPage {
+  std::vector<Demonstration> items;
+  std::optional<std::int64_t> next_after_id;  // set when more items follow
+};
+
+// Counts for /metrics and /readyz.
+struct StoreStats {
+  std::int64_t verbs = 0;
+  std::int64_t demonstrations = 0;
+  std::int64_t models = 0;
+  int schema_version = 0;
+};
+
+class Store {
+ public:
+  virtual ~Store() = default;
+
+  // Verbs. create_verb fails with kConflict when the name exists.
+  virtual StoreResult<Verb> create_verb(const std::string& name,
+                                        const std::vector<std::string>& roles,
+                                        const std::optional<IdempotencyKey>& idem) = 0;
+  virtual StoreResult<std::vector<Verb>> list_verbs() = 0;
+  virtual StoreResult<Verb> get_verb(const std::string& name) = 0;
+  virtual StoreResult<Verb> get_verb_by_id(std::int64_t id) = 0;
+  // Deletes the verb with its demonstrations and models.
+  virtual StoreResult<Done> delete_verb(const std::string& name) = 0;
+
+  // Demonstrations. The binding's roles must be roles of the verb (kInvalid
+  // naming "binding.<role>" otherwise). A success label trains the signature
+  // in the same transaction.
+  virtual StoreResult<Demonstration> add_demonstration(
+      const std::string& verb, const NewDemonstration& demo,
+      const std::optional<IdempotencyKey>& idem) = 0;
+  // Adds many in one transaction (the Lisp import): all or none.
+  virtual StoreResult<std::vector<std::int64_t>> add_demonstrations(
+      const std::string& verb, const std::vector<NewDemonstration>& demos,
+      const std::optional<IdempotencyKey>& idem) = 0;
+  virtual StoreResult<DemonstrationPage> list_demonstrations(const std::string& verb,
+                                                             const Page& page) = 0;
+  virtual StoreResult<Demonstration> get_demonstration(std::int64_t id, bool with_trace) = 0;
+  virtual StoreResult<Done> delete_demonstration(std::int64_t id) = 0;
+  virtual StoreResult<Demonstration> set_label(std::int64_t id, std::optional<Label> label) = 0;
+
+  // Models. get_model fails with kNotFound when the verb has none of `kind`.
+  virtual StoreResult<Model> get_model(const std::string& verb, const std::string& kind) = 0;
+  virtual StoreResult<std::vector<Model>> list_models(const std::string& kind) = 0;
+  // The lifted relational traces of a verb's success demonstrations, in id
+  // order: what its models are trained on.
+  virtual StoreResult<std::vector<std::pair<std::int64_t, RelationalTrace>>> training_traces(
+      const std::string& verb) = 0;
+
+  // Idempotency: the record of a key, if it was used.
+  virtual StoreResult<std::optional<IdempotencyRecord>> find_idempotency(
+      const std::string& key) = 0;
+
+  // API keys: replace the stored set, and read it back.
+  virtual StoreResult<Done> replace_api_keys(const std::vector<ApiKey>& keys) = 0;
+  virtual StoreResult<std::vector<ApiKey>> list_api_keys() = 0;
+
+  // Operations.
+  virtual StoreResult<StoreStats> stats() = 0;
+  // Cheap round trip to the database, for /readyz.
+  virtual StoreResult<Done> ping() = 0;
+  // Checkpoints the WAL into the main file (used at shutdown).
+  virtual StoreResult<Done> checkpoint() = 0;
+  // Increases on every committed change to demonstrations or models, so that
+  // readers can tell when cached models are stale. Never blocks.
+  virtual std::uint64_t generation() const = 0;
+};
+
+}  // namespace verbd::storage

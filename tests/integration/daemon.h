@@ -1,0 +1,122 @@
+// Daemon: a real `verbd serve` process for integration tests, on a free
+// loopback port (--listen 127.0.0.1:0; the port is read from its first
+// stdout line) with its own database file. Tests speak only HTTP to it.
+//
+// Owns the child process: the destructor stops it (SIGKILL if still
+// running). Not thread-safe; client() returns a new client per call.
+#pragma once
+
+#include <httplib.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace verbd::testing {
+
+inline std::string temp_dir(const std::string& tag) {
+  auto dir = std::filesystem::temp_directory_path() /
+             ("verbd-" + tag + "-" + std::to_string(getpid()) + "-" +
+              std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()));
+  std::filesystem::create_directories(dir);
+  return dir.string();
+}
+
+class Daemon {
+ public:
+  explicit Daemon(std::string db, std::vector<std::string> extra = {}) : db_(std::move(db)), extra_(std::move(extra)) {}
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
+  ~Daemon() { kill_hard(); }
+
+  // Starts the server and waits until /readyz answers 200. False on failure.
+  bool start() {
+    int out[2];
+    if (pipe(out) != 0) return false;
+    pid_ = fork();
+    if (pid_ == 0) {
+      dup2(out[1], STDOUT_FILENO);
+      close(out[0]);
+      close(out[1]);
+      std::vector<std::string> args = {VERBD_BINARY, "serve", "--listen", "127.0.0.1:0", "--db", db_,
+                                       "--log-level", "warn", "--http-threads", "8"};
+      args.insert(args.end(), extra_.begin(), extra_.end());
+      std::vector<char*> argv;
+      for (auto& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      execv(VERBD_BINARY, argv.data());
+      _exit(127);
+    }
+    close(out[1]);
+    FILE* f = fdopen(out[0], "r");
+    char line[512] = {0};
+    const bool got = f != nullptr && std::fgets(line, sizeof line, f) != nullptr;
+    if (f != nullptr) std::fclose(f);
+    if (!got) return false;
+    const std::string s(line);
+    const auto at = s.find("http://127.0.0.1:");
+    if (at == std::string::npos) return false;
+    port_ = std::stoi(s.substr(at + 17));
+    for (int i = 0; i < 200; ++i) {
+      auto res = client()->Get("/readyz");
+      if (res && res->status == 200) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return false;
+  }
+
+  std::unique_ptr<httplib::Client> client() const {
+    auto c = std::make_unique<httplib::Client>("127.0.0.1", port_);
+    c->set_read_timeout(30, 0);
+    c->set_write_timeout(30, 0);
+    c->set_connection_timeout(5, 0);
+    return c;
+  }
+
+  int port() const { return port_; }
+  pid_t pid() const { return pid_; }
+  bool running() const { return pid_ > 0 && ::kill(pid_, 0) == 0; }
+
+  // Sends SIGTERM and waits; the exit status, or -1 on timeout.
+  int terminate(std::chrono::milliseconds timeout = std::chrono::milliseconds(10000)) {
+    if (pid_ <= 0) return -1;
+    ::kill(pid_, SIGTERM);
+    return wait_exit(timeout);
+  }
+
+  int wait_exit(std::chrono::milliseconds timeout) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < end) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return -1;
+  }
+
+  void kill_hard() {
+    if (pid_ <= 0) return;
+    ::kill(pid_, SIGKILL);
+    int status = 0;
+    waitpid(pid_, &status, 0);
+    pid_ = -1;
+  }
+
+ private:
+  std::string db_;
+  std::vector<std::string> extra_;
+  pid_t pid_ = -1;
+  int port_ = 0;
+};
+
+}  // namespace verbd::testing

@@ -1,0 +1,132 @@
+// Small HTTP helpers for the integration tests: JSON requests through
+// cpp-httplib's client, raw-socket requests for what the client cannot send
+// (endless chunked bodies, half-sent requests), and problem+json checks.
+// Stateless functions; each call uses its own connection or the given client.
+#pragma once
+
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <httplib.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace verbd::testing {
+
+using nlohmann::json;
+
+struct Answer {
+  int status = 0;  // 0: no response (connection error)
+  json body;
+  std::string content_type;
+  httplib::Headers headers;
+};
+
+inline Answer to_answer(const httplib::Result& r) {
+  Answer a;
+  if (!r) return a;
+  a.status = r->status;
+  a.content_type = r->get_header_value("Content-Type");
+  a.headers = r->headers;
+  a.body = json::parse(r->body, nullptr, false);
+  if (a.body.is_discarded()) a.body = r->body;
+  return a;
+}
+
+inline Answer get(httplib::Client& c, const std::string& path, const httplib::Headers& h = {}) {
+  return to_answer(c.Get(path, h));
+}
+inline Answer del(httplib::Client& c, const std::string& path, const httplib::Headers& h = {}) {
+  return to_answer(c.Delete(path, h));
+}
+inline Answer post(httplib::Client& c, const std::string& path, const json& body, const httplib::Headers& h = {}) {
+  return to_answer(c.Post(path, h, body.dump(), "application/json"));
+}
+inline Answer post_raw(httplib::Client& c, const std::string& path, const std::string& body,
+                       const std::string& type, const httplib::Headers& h = {}) {
+  return to_answer(c.Post(path, h, body, type));
+}
+inline Answer put(httplib::Client& c, const std::string& path, const json& body, const httplib::Headers& h = {}) {
+  return to_answer(c.Put(path, h, body.dump(), "application/json"));
+}
+
+// Expects an RFC 9457 problem with this status (and field, when given).
+inline void expect_problem(const Answer& a, int status, const std::string& field = "") {
+  EXPECT_EQ(a.status, status) << a.body.dump();
+  EXPECT_EQ(a.content_type, "application/problem+json");
+  ASSERT_TRUE(a.body.is_object()) << a.body.dump();
+  EXPECT_EQ(a.body.value("status", 0), status);
+  EXPECT_TRUE(a.body.contains("type") && a.body.contains("title") && a.body.contains("detail")) << a.body.dump();
+  if (!field.empty()) {
+    EXPECT_EQ(a.body.value("field", std::string()), field) << a.body.dump();
+  }
+}
+
+// A raw TCP connection to 127.0.0.1:port.
+class RawConnection {
+ public:
+  explicit RawConnection(int port) {
+    fd_ = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_port = htons(static_cast<uint16_t>(port));
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    connected_ = ::connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0;
+  }
+  ~RawConnection() { if (fd_ >= 0) close(fd_); }
+  RawConnection(const RawConnection&) = delete;
+  RawConnection& operator=(const RawConnection&) = delete;
+
+  bool connected() const { return connected_; }
+  // False when the peer closed or reset the connection.
+  bool send_all(const std::string& data) {
+    std::size_t off = 0;
+    while (off < data.size()) {
+      const auto n = ::send(fd_, data.data() + off, data.size() - off, MSG_NOSIGNAL);
+      if (n <= 0) return false;
+      off += static_cast<std::size_t>(n);
+    }
+    return true;
+  }
+  bool readable(int timeout_ms) {
+    pollfd p{fd_, POLLIN, 0};
+    return ::poll(&p, 1, timeout_ms) > 0;
+  }
+  // Reads until the headers and Content-Length bytes of body arrived (or EOF).
+  std::string read_response(int timeout_ms = 10000) {
+    std::string out;
+    char buf[65536];
+    while (readable(timeout_ms)) {
+      const auto n = ::recv(fd_, buf, sizeof buf, 0);
+      if (n <= 0) break;
+      out.append(buf, static_cast<std::size_t>(n));
+      const auto end = out.find("\r\n\r\n");
+      if (end == std::string::npos) continue;
+      auto cl = out.find("Content-Length: ");
+      if (cl == std::string::npos || cl > end) break;
+      const auto len = std::stoul(out.substr(cl + 16));
+      if (out.size() >= end + 4 + len) break;
+    }
+    return out;
+  }
+
+ private:
+  int fd_ = -1;
+  bool connected_ = false;
+};
+
+inline int status_of(const std::string& raw) {
+  if (raw.size() < 12 || raw.compare(0, 5, "HTTP/") != 0) return 0;
+  return std::stoi(raw.substr(9, 3));
+}
+inline json body_of(const std::string& raw) {
+  const auto end = raw.find("\r\n\r\n");
+  if (end == std::string::npos) return json();
+  return json::parse(raw.substr(end + 4), nullptr, false);
+}
+
+}  // namespace verbd::testing

@@ -1,0 +1,235 @@
+// SqliteStore: schema migration and refusal, verbs, demonstrations with
+// transactional training, retraining on relabel and delete, pagination,
+// idempotency records, concurrent readers and writers.
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <thread>
+
+#include "storage/sqlite_store.h"
+
+namespace verbd::storage {
+namespace {
+
+class StoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("verbd-store-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    path_ = (dir_ / "s.db").string();
+    auto s = SqliteStore::open({path_, 2000});
+    ASSERT_TRUE(s.ok()) << s.error().message;
+    store_ = std::move(s).value();
+  }
+  void TearDown() override {
+    store_.reset();
+    std::filesystem::remove_all(dir_);
+  }
+  static NewDemonstration demo(std::optional<Label> label, int n, const std::string& obj = "r2") {
+    NewDemonstration d;
+    d.label = label;
+    d.binding = {{"agent", obj}};
+    d.trace_format = "fluents";
+    d.trace_json = "{}";
+    for (int k = 0; k < n; ++k) d.relational.fluents.push_back({"P" + std::to_string(k % 4) + "(" + obj + ")", k, k + 2});
+    d.relational.length = n + 2;
+    return d;
+  }
+  // The signature a retrain from these demonstrations gives.
+  static std::string trained(const std::vector<NewDemonstration>& ds) {
+    std::vector<RelationalTrace> lifted;
+    for (const auto& d : ds) lifted.push_back(lift(d.relational, d.binding));
+    SymbolTable symbols;
+    return train_signature(lifted, symbols).to_json(symbols).dump();
+  }
+  static std::string body_of(const Model& m) { return nlohmann::json::parse(m.body).dump(); }
+
+  std::filesystem::path dir_;
+  std::string path_;
+  std::unique_ptr<SqliteStore> store_;
+};
+
+TEST_F(StoreTest, MigratesToTheCurrentVersionAndReopens) {
+  auto st = store_->stats();
+  ASSERT_TRUE(st.ok());
+  EXPECT_EQ(st->schema_version, SqliteStore::kSchemaVersion);
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  store_.reset();
+  auto again = SqliteStore::open({path_, 2000});
+  ASSERT_TRUE(again.ok());
+  EXPECT_TRUE((*again)->get_verb("go").ok());
+}
+
+TEST_F(StoreTest, RefusesNewerAndForeignFiles) {
+  store_.reset();
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
+  sqlite3_exec(db, "PRAGMA user_version=7", nullptr, nullptr, nullptr);
+  sqlite3_close(db);
+  auto newer = SqliteStore::open({path_, 2000});
+  ASSERT_FALSE(newer.ok());
+  EXPECT_EQ(newer.error().code, StoreCode::kInvalid);
+  EXPECT_NE(newer.error().message.find("newer"), std::string::npos);
+
+  const auto foreign = (dir_ / "foreign.db").string();
+  ASSERT_EQ(sqlite3_open(foreign.c_str(), &db), SQLITE_OK);
+  sqlite3_exec(db, "CREATE TABLE t(x)", nullptr, nullptr, nullptr);
+  sqlite3_close(db);
+  auto f = SqliteStore::open({foreign, 2000});
+  ASSERT_FALSE(f.ok());
+  EXPECT_NE(f.error().message.find("not a verbd database"), std::string::npos);
+
+  const auto junk = (dir_ / "junk.db").string();
+  FILE* j = std::fopen(junk.c_str(), "w");
+  std::fputs("this is not sqlite at all, not even close; padding padding padding padding padding", j);
+  std::fclose(j);
+  EXPECT_FALSE(SqliteStore::open({junk, 2000}).ok());
+}
+
+TEST_F(StoreTest, VerbsAreUniqueAndDeleteCascades) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
+  auto dup = store_->create_verb("go", {}, std::nullopt);
+  ASSERT_FALSE(dup.ok());
+  EXPECT_EQ(dup.error().code, StoreCode::kConflict);
+  auto d = store_->add_demonstration("go", demo(Label::kSuccess, 3), std::nullopt);
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  ASSERT_TRUE(store_->delete_verb("go").ok());
+  EXPECT_EQ(store_->get_demonstration(d->id, false).error().code, StoreCode::kNotFound);
+  EXPECT_EQ(store_->stats()->models, 0);
+  EXPECT_EQ(store_->delete_verb("go").error().code, StoreCode::kNotFound);
+}
+
+TEST_F(StoreTest, BindingRolesMustBeRolesOfTheVerb) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  auto d = demo(Label::kSuccess, 2);
+  d.binding = {{"pilot", "r2"}};
+  auto r = store_->add_demonstration("go", d, std::nullopt);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, StoreCode::kInvalid);
+  EXPECT_EQ(r.error().where, "binding.pilot");
+  EXPECT_EQ(store_->stats()->demonstrations, 0);  // rolled back
+}
+
+TEST_F(StoreTest, SuccessTrainsInTheSameTransactionAndRelabelOrDeleteRetrains) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  std::vector<NewDemonstration> ds = {demo(Label::kSuccess, 3, "a"), demo(Label::kViolation, 4, "b"),
+                                      demo(Label::kSuccess, 5, "c"), demo(std::nullopt, 2, "d"),
+                                      demo(Label::kSuccess, 6, "e")};
+  std::vector<std::int64_t> ids;
+  for (const auto& d : ds) ids.push_back(store_->add_demonstration("go", d, std::nullopt)->id);
+  auto m = store_->get_model("go", "signature");
+  ASSERT_TRUE(m.ok());
+  EXPECT_EQ(m->version, 3);
+  EXPECT_EQ(m->trained_on, (std::vector<std::int64_t>{ids[0], ids[2], ids[4]}));
+  EXPECT_EQ(body_of(*m), trained({ds[0], ds[2], ds[4]}));
+
+  ASSERT_TRUE(store_->set_label(ids[2], Label::kNeither).ok());
+  m = store_->get_model("go", "signature");
+  EXPECT_EQ(m->version, 4);
+  EXPECT_EQ(body_of(*m), trained({ds[0], ds[4]}));
+  ASSERT_TRUE(store_->set_label(ids[3], Label::kSuccess).ok());
+  EXPECT_EQ(body_of(*store_->get_model("go", "signature")), trained({ds[0], ds[3], ds[4]}));
+  ASSERT_TRUE(store_->delete_demonstration(ids[0]).ok());
+  EXPECT_EQ(body_of(*store_->get_model("go", "signature")), trained({ds[3], ds[4]}));
+  // An incremental update after a retrain continues from the retrained model.
+  auto extra = demo(Label::kSuccess, 7, "f");
+  ASSERT_TRUE(store_->add_demonstration("go", extra, std::nullopt).ok());
+  EXPECT_EQ(body_of(*store_->get_model("go", "signature")), trained({ds[3], ds[4], extra}));
+  // Losing every success removes the model.
+  for (auto id : {ids[3], ids[4]}) ASSERT_TRUE(store_->delete_demonstration(id).ok());
+  auto last = store_->list_demonstrations("go", {})->items.back().id;
+  ASSERT_TRUE(store_->set_label(last, std::nullopt).ok());
+  EXPECT_EQ(store_->get_model("go", "signature").error().code, StoreCode::kNotFound);
+}
+
+TEST_F(StoreTest, ImportIsAllOrNothing) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  std::vector<NewDemonstration> ds = {demo(Label::kSuccess, 3), demo(Label::kSuccess, 4)};
+  ds[1].binding = {{"nobody", "x"}};
+  EXPECT_FALSE(store_->add_demonstrations("go", ds, std::nullopt).ok());
+  EXPECT_EQ(store_->stats()->demonstrations, 0);
+  EXPECT_EQ(store_->get_model("go", "signature").error().code, StoreCode::kNotFound);
+  // The cached signature was rolled back too: the next upload trains from scratch.
+  ASSERT_TRUE(store_->add_demonstration("go", ds[0], std::nullopt).ok());
+  EXPECT_EQ(body_of(*store_->get_model("go", "signature")), trained({ds[0]}));
+}
+
+TEST_F(StoreTest, PaginationWalksEveryDemonstrationOnce) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  for (int i = 0; i < 11; ++i) ASSERT_TRUE(store_->add_demonstration("go", demo(std::nullopt, 2), std::nullopt).ok());
+  Page page{4, 0};
+  std::vector<std::int64_t> seen;
+  for (int n = 0; n < 5; ++n) {
+    auto p = store_->list_demonstrations("go", page);
+    ASSERT_TRUE(p.ok());
+    for (const auto& d : p->items) seen.push_back(d.id);
+    if (!p->next_after_id) break;
+    page.after_id = *p->next_after_id;
+  }
+  ASSERT_EQ(seen.size(), 11u);
+  EXPECT_TRUE(std::is_sorted(seen.begin(), seen.end()));
+}
+
+TEST_F(StoreTest, IdempotencyKeyIsClaimedOnce) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  const IdempotencyKey key{"k1", "POST /x abc"};
+  auto first = store_->add_demonstration("go", demo(Label::kSuccess, 3), key);
+  ASSERT_TRUE(first.ok());
+  auto second = store_->add_demonstration("go", demo(Label::kSuccess, 3), key);
+  ASSERT_FALSE(second.ok());
+  EXPECT_EQ(second.error().code, StoreCode::kReplay);
+  EXPECT_EQ(store_->stats()->demonstrations, 1);
+  EXPECT_EQ(store_->get_model("go", "signature")->version, 1);
+  auto rec = store_->find_idempotency("k1");
+  ASSERT_TRUE(rec.ok() && rec->has_value());
+  EXPECT_EQ((*rec)->fingerprint, "POST /x abc");
+  EXPECT_EQ((*rec)->ids, std::vector<std::int64_t>{first->id});
+}
+
+TEST_F(StoreTest, ConcurrentReadersAndWriters) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  std::atomic<int> failures{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 3; ++t) {
+    threads.emplace_back([&, t] {
+      for (int i = 0; i < 15; ++i)
+        if (!store_->add_demonstration("go", demo(Label::kSuccess, 2 + (i + t) % 4), std::nullopt).ok()) ++failures;
+    });
+  }
+  for (int t = 0; t < 3; ++t) {
+    threads.emplace_back([&] {
+      for (int i = 0; i < 50; ++i) {
+        if (!store_->list_verbs().ok()) ++failures;
+        auto m = store_->get_model("go", "signature");
+        if (!m.ok() && m.error().code != StoreCode::kNotFound) ++failures;
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(failures.load(), 0);
+  auto m = store_->get_model("go", "signature");
+  EXPECT_EQ(m->trained_on.size(), 45u);
+  EXPECT_EQ(m->version, 45);
+  EXPECT_TRUE(store_->checkpoint().ok());
+}
+
+TEST(RelationalTrace, JsonRoundTripAndLift) {
+  RelationalTrace t{{{"Collision(r2,home)", 0, 3}, {"Motion(r2,)", 1, 2}}, 4};
+  auto back = relational_from_json(relational_to_json(t));
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(*back, t);
+  auto l = lift(t, {{"agent", "r2"}, {"place", "home"}});
+  EXPECT_EQ(l.fluents[0].prop, "Collision(agent,place)");
+  EXPECT_EQ(l.fluents[1].prop, "Motion(agent,)");
+  EXPECT_FALSE(relational_from_json("{\"length\":1}").ok());
+  EXPECT_FALSE(relational_from_json("nonsense").ok());
+}
+
+}  // namespace
+}  // namespace verbd::storage
