@@ -238,6 +238,7 @@ Api::Api(storage::Store& store, ApiOptions options)
   add("GET", "/v1/verbs/{verb}", [this](C c) { return get_verb(c); });
   add("DELETE", "/v1/verbs/{verb}", [this](C c) { return delete_verb(c); });
   add("GET", "/v1/verbs/{verb}/model", [this](C c) { return get_model(c); });
+  add("GET", "/v1/verbs/{verb}/model/versions", [this](C c) { return list_model_versions(c); });
   add("POST", "/v1/verbs/{verb}/demonstrations", [this](C c) { return create_demonstration(c); });
   add("GET", "/v1/verbs/{verb}/demonstrations", [this](C c) { return list_demonstrations(c); });
   add("POST", "/v1/verbs/{verb}:import", [this](C c) { return import_lisp(c); });
@@ -562,6 +563,20 @@ Reply Api::get_model(const Call& c) {
   return Reply::json(200, {{"verb", m->verb}, {"kind", m->kind}, {"version", m->version},
                            {"trained_on", m->trained_on}, {"updated_at", m->updated_at},
                            {"model", json::parse(m->body, nullptr, false)}});
+}
+
+Reply Api::list_model_versions(const Call& c) {
+  const std::string kind = c.req.has_param("kind") ? c.req.get_param_value("kind") : "signature";
+  if (kind != "signature") {
+    return Reply::fail(Problem::invalid("unknown model kind '" + kind + "'; available: signature", "kind"));
+  }
+  auto versions = store_.list_model_versions(c.req.matches[1], kind);
+  if (!versions) return Reply::fail(Problem::from_store(versions.error()));
+  json list = json::array();
+  for (const auto& v : *versions) {
+    list.push_back({{"version", v.version}, {"trained_on", v.trained_on}, {"created_at", v.created_at}});
+  }
+  return Reply::json(200, {{"verb", std::string(c.req.matches[1])}, {"kind", kind}, {"versions", std::move(list)}});
 }
 
 // ---------------------------------------------------------------- demonstrations

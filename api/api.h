@@ -102,6 +102,7 @@ class Api {
   Reply get_verb(const Call& c);
   Reply delete_verb(const Call& c);
   Reply get_model(const Call& c);
+  Reply list_model_versions(const Call& c);
   Reply create_demonstration(const Call& c);
   Reply import_lisp(const Call& c);
   Reply list_demonstrations(const Call& c);

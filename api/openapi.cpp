@@ -90,6 +90,14 @@ const char* const kDocument = R"json(
       "delete": {"operationId": "deleteVerb", "summary": "Delete a verb with its demonstrations and models",
         "responses": {"204": {"description": "Deleted"}, "404": {"$ref": "#/components/responses/Problem"}}}
     },
+    "/v1/verbs/{verb}/model/versions": {
+      "parameters": [{"$ref": "#/components/parameters/verb"},
+        {"name": "kind", "in": "query", "schema": {"type": "string", "enum": ["signature"], "default": "signature"}}],
+      "get": {"operationId": "listModelVersions", "summary": "The model's history: every version and the demonstrations it was trained on (oldest first)",
+        "responses": {"200": {"description": "The versions", "content": {"application/json": {"schema": {"type": "object", "properties": {
+          "verb": {"type": "string"}, "kind": {"type": "string"}, "versions": {"type": "array", "items": {"type": "object", "properties": {
+            "version": {"type": "integer"}, "trained_on": {"type": "array", "items": {"type": "integer"}}, "created_at": {"type": "string"}}}}}}}}},
+          "404": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}}},
     "/v1/verbs/{verb}/model": {
       "parameters": [{"$ref": "#/components/parameters/verb"},
         {"name": "kind", "in": "query", "schema": {"type": "string", "enum": ["signature"], "default": "signature"}}],

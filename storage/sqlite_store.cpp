@@ -82,6 +82,25 @@ CREATE TABLE idempotency_keys (
   created_at   TEXT NOT NULL
 ) STRICT;
 )sql",
+    // 2: the history of every model: its version numbers and what each was
+    // trained on (the bodies of past versions are not kept).
+    R"sql(
+CREATE TABLE model_versions (
+  verb_id     INTEGER NOT NULL REFERENCES verbs(id) ON DELETE CASCADE,
+  kind        TEXT NOT NULL,
+  version     INTEGER NOT NULL,
+  trained_on  TEXT NOT NULL,            -- JSON array of demonstration ids, ascending
+  created_at  TEXT NOT NULL,
+  PRIMARY KEY (verb_id, kind, version)
+) STRICT, WITHOUT ROWID;
+INSERT INTO model_versions(verb_id, kind, version, trained_on, created_at)
+  SELECT m.verb_id, m.kind, m.version,
+         (SELECT json_group_array(demonstration_id) FROM
+            (SELECT demonstration_id FROM model_training t
+             WHERE t.verb_id = m.verb_id AND t.kind = m.kind ORDER BY 1)),
+         m.updated_at
+  FROM models m;
+)sql",
 };
 constexpr int kMigrationCount = static_cast<int>(sizeof(kMigrations) / sizeof(kMigrations[0]));
 static_assert(kMigrationCount == SqliteStore::kSchemaVersion);
@@ -468,11 +487,16 @@ StoreResult<Done> SqliteStore::write_signature(SqliteDb& db, std::int64_t verb_i
     if (!q.run()) return from_query(q, "deleting signature");
     return Done{};
   }
+  // The next version continues the history, also after the model was
+  // deleted (every demonstration gone) and trained anew.
   auto q = db.query(
-      "INSERT INTO models(verb_id, kind, version, body, updated_at) VALUES (?1, 'signature', 1, ?2, ?3) "
-      "ON CONFLICT(verb_id, kind) DO UPDATE SET version = version + 1, body = excluded.body, "
+      "INSERT INTO models(verb_id, kind, version, body, updated_at) VALUES (?1, 'signature', "
+      "1 + (SELECT COALESCE(MAX(version), 0) FROM model_versions WHERE verb_id = ?1 AND kind = 'signature'), "
+      "?2, ?3) "
+      "ON CONFLICT(verb_id, kind) DO UPDATE SET version = excluded.version, body = excluded.body, "
       "updated_at = excluded.updated_at");
-  q.bind(1, verb_id).bind(2, sig.to_json(writer_symbols_).dump()).bind(3, now_rfc3339());
+  const std::string now = now_rfc3339();
+  q.bind(1, verb_id).bind(2, sig.to_json(writer_symbols_).dump()).bind(3, now);
   if (!q.run()) return from_query(q, "writing signature");
   if (replace_all) {
     auto del = db.query("DELETE FROM model_training WHERE verb_id = ?1 AND kind = 'signature'");
@@ -486,6 +510,14 @@ StoreResult<Done> SqliteStore::write_signature(SqliteDb& db, std::int64_t verb_i
       if (!ins.run()) return from_query(ins, "recording training set");
     }
   }
+  auto hist = db.query(
+      "INSERT INTO model_versions(verb_id, kind, version, trained_on, created_at) "
+      "SELECT ?1, 'signature', m.version, "
+      "(SELECT json_group_array(demonstration_id) FROM (SELECT demonstration_id FROM model_training "
+      " WHERE verb_id = ?1 AND kind = 'signature' ORDER BY 1)), ?2 "
+      "FROM models m WHERE m.verb_id = ?1 AND m.kind = 'signature'");
+  hist.bind(1, verb_id).bind(2, now);
+  if (!hist.run()) return from_query(hist, "recording the model's version");
   return Done{};
 }
 
@@ -701,6 +733,28 @@ StoreResult<Model> SqliteStore::get_model(const std::string& verb, const std::st
   while (t.step()) m.trained_on.push_back(t.int64(0));
   if (t.error()) return from_query(t, "reading training set");
   return m;
+}
+
+StoreResult<std::vector<ModelVersion>> SqliteStore::list_model_versions(const std::string& verb,
+                                                                        const std::string& kind) {
+  VERBD_READER(r);
+  auto v = verb_row(*r.get(), verb);
+  if (!v) return v.error();
+  auto q = r->query(
+      "SELECT version, trained_on, created_at FROM model_versions WHERE verb_id = ?1 AND kind = ?2 "
+      "ORDER BY version");
+  q.bind(1, v->id).bind(2, kind);
+  std::vector<ModelVersion> out;
+  while (q.step()) {
+    ModelVersion m{q.int64(0), {}, q.text(2)};
+    auto ids = nlohmann::json::parse(q.text(1), nullptr, false);
+    if (ids.is_array()) {
+      for (const auto& id : ids) m.trained_on.push_back(id.get<std::int64_t>());
+    }
+    out.push_back(std::move(m));
+  }
+  if (q.error()) return from_query(q, "listing model versions");
+  return out;
 }
 
 StoreResult<std::vector<Model>> SqliteStore::list_models(const std::string& kind) {

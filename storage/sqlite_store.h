@@ -42,7 +42,7 @@ struct SqliteOptions {
 class SqliteStore final : public Store {
  public:
   // The schema version this code writes; files with a larger one are refused.
-  static constexpr int kSchemaVersion = 1;
+  static constexpr int kSchemaVersion = 2;
 
   // Opens or creates the file and migrates it. Errors: kUnavailable when the
   // file cannot be opened, kInvalid when it is not a verbd database or is newer.
@@ -72,6 +72,8 @@ class SqliteStore final : public Store {
   StoreResult<Demonstration> set_label(std::int64_t id, std::optional<Label> label) override;
 
   StoreResult<Model> get_model(const std::string& verb, const std::string& kind) override;
+  StoreResult<std::vector<ModelVersion>> list_model_versions(const std::string& verb,
+                                                             const std::string& kind) override;
   StoreResult<std::vector<Model>> list_models(const std::string& kind) override;
   StoreResult<std::vector<std::pair<std::int64_t, RelationalTrace>>> training_traces(
       const std::string& verb) override;

@@ -111,6 +111,16 @@ struct Demonstration {
 
 // A learned model of a verb: `body` is the model's own JSON
 // (Signature::to_json for kind "signature").
+// One version of a model in its history: what it was trained on. Bodies of
+// past versions are not kept (a signature is rewritten on every labelled
+// upload); training is deterministic, so retraining on `trained_on`, in id
+// order, rebuilds that version.
+struct ModelVersion {
+  std::int64_t version = 0;
+  std::vector<std::int64_t> trained_on;  // demonstration ids, ascending
+  std::string created_at;
+};
+
 struct Model {
   std::string verb;
   std::string kind;
@@ -190,6 +200,10 @@ class Store {
   // Models. get_model fails with kNotFound when the verb has none of `kind`.
   virtual StoreResult<Model> get_model(const std::string& verb, const std::string& kind) = 0;
   virtual StoreResult<std::vector<Model>> list_models(const std::string& kind) = 0;
+  // The verb's model history of `kind`, oldest first; empty when it never
+  // had one. kNotFound for an unknown verb.
+  virtual StoreResult<std::vector<ModelVersion>> list_model_versions(const std::string& verb,
+                                                                     const std::string& kind) = 0;
   // The lifted relational traces of a verb's success demonstrations, in id
   // order: what its models are trained on.
   virtual StoreResult<std::vector<std::pair<std::int64_t, RelationalTrace>>> training_traces(

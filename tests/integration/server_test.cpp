@@ -144,6 +144,15 @@ TEST_F(ServerTest, UploadsInEveryFormatTrainTheSignature) {
   EXPECT_EQ(m2.body["version"], 2);  // the unlabelled upload did not train
   EXPECT_EQ(m2.body["trained_on"], json({s.body["id"], f.body["id"]}));
   EXPECT_EQ(m2.body["model"]["count"], 2);
+  // The history: version 1 on the first success, 2 with both.
+  auto hist = get(*c, "/v1/verbs/go/model/versions");
+  EXPECT_EQ(hist.status, 200);
+  ASSERT_EQ(hist.body["versions"].size(), 2u);
+  EXPECT_EQ(hist.body["versions"][0]["version"], 1);
+  EXPECT_EQ(hist.body["versions"][0]["trained_on"], json({s.body["id"]}));
+  EXPECT_EQ(hist.body["versions"][1]["trained_on"], json({s.body["id"], f.body["id"]}));
+  EXPECT_EQ(get(*c, "/v1/verbs/nope/model/versions").status, 404);
+  EXPECT_EQ(get(*c, "/v1/verbs/go/model/versions?kind=vfsm").status, 422);
   // The lifted model names roles, not objects.
   const std::string dumped = m2.body["model"].dump();
   EXPECT_NE(dumped.find("(agent,place)"), std::string::npos);

@@ -148,6 +148,34 @@ TEST_F(StoreTest, SuccessTrainsInTheSameTransactionAndRelabelOrDeleteRetrains) {
   EXPECT_EQ(store_->get_model("go", "signature").error().code, StoreCode::kNotFound);
 }
 
+TEST_F(StoreTest, EveryModelVersionRecordsWhatItWasTrainedOn) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  EXPECT_TRUE(store_->list_model_versions("go", "signature")->empty());
+  EXPECT_EQ(store_->list_model_versions("fly", "signature").error().code, StoreCode::kNotFound);
+  const auto a = store_->add_demonstration("go", demo(Label::kSuccess, 3, "a"), std::nullopt)->id;
+  const auto b = store_->add_demonstration("go", demo(Label::kSuccess, 4, "b"), std::nullopt)->id;
+  ASSERT_TRUE(store_->add_demonstration("go", demo(Label::kViolation, 4, "c"), std::nullopt).ok());
+  ASSERT_TRUE(store_->set_label(a, Label::kNeither).ok());  // retrain on {b}
+  auto v = store_->list_model_versions("go", "signature");
+  ASSERT_TRUE(v.ok());
+  ASSERT_EQ(v->size(), 3u);  // a; a+b; b (the violation trains nothing)
+  EXPECT_EQ((*v)[0].version, 1);
+  EXPECT_EQ((*v)[0].trained_on, (std::vector<std::int64_t>{a}));
+  EXPECT_EQ((*v)[1].trained_on, (std::vector<std::int64_t>{a, b}));
+  EXPECT_EQ((*v)[2].version, 3);
+  EXPECT_EQ((*v)[2].trained_on, (std::vector<std::int64_t>{b}));
+  EXPECT_EQ(store_->get_model("go", "signature")->version, 3);
+  // The model disappears with its last success; a new one continues the
+  // history rather than starting again at 1.
+  ASSERT_TRUE(store_->delete_demonstration(b).ok());
+  EXPECT_EQ(store_->get_model("go", "signature").error().code, StoreCode::kNotFound);
+  const auto d = store_->add_demonstration("go", demo(Label::kSuccess, 5, "d"), std::nullopt)->id;
+  EXPECT_EQ(store_->get_model("go", "signature")->version, 4);
+  v = store_->list_model_versions("go", "signature");
+  ASSERT_EQ(v->size(), 4u);
+  EXPECT_EQ(v->back().trained_on, (std::vector<std::int64_t>{d}));
+}
+
 TEST_F(StoreTest, ImportIsAllOrNothing) {
   ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
   std::vector<NewDemonstration> ds = {demo(Label::kSuccess, 3), demo(Label::kSuccess, 4)};
