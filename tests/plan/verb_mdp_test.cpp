@@ -1,0 +1,101 @@
+// The combined world × VFSM MDP and execution with UCT, on generated go
+// scenarios (no data needed).
+#include "core/plan/verb_mdp.h"
+
+#include <gtest/gtest.h>
+
+#include "core/recognize/recognizer.h"
+#include "core/sim/generator.h"
+#include "core/teach/demonstrations.h"
+#include "core/teach/recognize_eval.h"
+
+namespace verbd {
+namespace {
+
+// A go model learned from the teacher's demonstrations of 8 generated go
+// scenarios (seed 5).
+struct GoModel {
+  SymbolTable symbols;
+  Vfsm positive;
+  GoModel() {
+    auto demos = teacher_demonstrations("generated", {"go"}, symbols, 8, 5).value();
+    std::vector<Pmts> lifted;
+    for (const auto& d : demos.by_verb.at("go")) {
+      lifted.push_back(lift_trace(d.trace, *sim::bind_roles(d.scenario, "go"), symbols));
+    }
+    positive = learn_vfsm(VfsmKind::kSignature, lifted, symbols);
+  }
+};
+
+// An obstacle-free go scenario: the person at (10, 10) facing +x, the place
+// 2 m ahead.
+sim::Scenario open_field() {
+  sim::Scenario s;
+  s.verb = "go";
+  sim::ObjectSpec person{"person", sim::ObjectClass::kAgent, {}, 0.25};
+  person.start.x = 10;
+  person.start.y = 10;
+  sim::ObjectSpec place{"place", sim::ObjectClass::kObstacle, {}, 0.5};
+  place.start.x = 12;
+  place.start.y = 10;
+  s.objects = {person, place};
+  return s;
+}
+
+TEST(VerbMdp, TransitionsAreDeterministicAndLiftedForTheRecognizer) {
+  GoModel m;
+  const sim::Scenario sc = open_field();
+  const sim::Scene scene = sim::make_scene(sc).value();
+  const sim::RelationExtractor extractor(scene.objects, m.symbols);
+  const RoleBinding binding = {{"agent", "person"}, {"place", "place"}};
+  const VerbMdp mdp(scene, extractor, binding, m.positive, nullptr, m.symbols, 30);
+  const auto s0 = mdp.initial();
+  const auto a = mdp.step(s0, 8), b = mdp.step(s0, 8);  // the same action twice
+  EXPECT_EQ(a.next.world, b.next.world);
+  EXPECT_EQ(mdp.key(a.next), mdp.key(b.next));
+  EXPECT_NE(mdp.key(a.next), mdp.key(mdp.step(s0, 0).next));
+  // The grounded state names objects; the machine's labels name roles.
+  bool grounded = false;
+  for (PropId p : a.next.grounded.props()) {
+    grounded |= m.symbols.name(p).find("person") != std::string::npos;
+  }
+  EXPECT_TRUE(grounded);
+  EXPECT_GE(mdp.potential(s0), 1.0);
+}
+
+TEST(Execute, ReachesThePlaceInAnObstacleFreeGoScenario) {
+  GoModel m;
+  ExecuteOptions o;
+  auto ex = execute(open_field(), "go", {{"agent", "person"}, {"place", "place"}}, m.positive, nullptr,
+                    m.symbols, o);
+  ASSERT_TRUE(ex.ok()) << ex.error().describe();
+  EXPECT_EQ(ex->verdict.label, sim::Label::kSuccess);
+  EXPECT_TRUE(ex->accepted);
+  EXPECT_LE(ex->trajectory.steps.size(), 31u);
+  // Determinism for a seed: the same run again gives the same actions.
+  auto again = execute(open_field(), "go", {{"agent", "person"}, {"place", "place"}}, m.positive,
+                       nullptr, m.symbols, o);
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again->trajectory.actions(), ex->trajectory.actions());
+}
+
+TEST(Execute, CancelStopsBeforeTheFirstAction) {
+  GoModel m;
+  std::atomic<bool> cancel{true};
+  auto ex = execute(open_field(), "go", {{"agent", "person"}, {"place", "place"}}, m.positive, nullptr,
+                    m.symbols, ExecuteOptions{}, &cancel);
+  ASSERT_TRUE(ex.ok());
+  EXPECT_TRUE(ex->cancelled);
+  EXPECT_EQ(ex->trajectory.steps.size(), 1u);  // the start only
+}
+
+TEST(Execute, ABindingToAnUnknownObjectIsAnError) {
+  GoModel m;
+  auto ex = execute(open_field(), "go", {{"agent", "r2"}, {"place", "place"}}, m.positive, nullptr,
+                    m.symbols, ExecuteOptions{});
+  ASSERT_FALSE(ex.ok());
+  EXPECT_EQ(ex.error().where, "binding.agent");
+}
+
+}  // namespace
+}  // namespace verbd
