@@ -20,6 +20,7 @@ struct RecognizeEvalArgs {
 
 int run_recognize_eval(RecognizeEvalArgs args) {
   args.eval.model = *parse_vfsm_kind(args.model);
+  std::erase(args.eval.forbid_relations, std::string("none"));
   SymbolTable symbols;
   auto demos = teacher_demonstrations(args.scenarios, kExperimentVerbs, symbols, args.generated,
                                       args.eval.seed);
@@ -76,6 +77,11 @@ void add_recognize_eval(CLI::App& app, Runner& run) {
                   "sig: keep Allen tokens seen in at least this fraction of the demonstrations")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--forbid", args->eval.forbid_relations,
+                  "Relations whose unseen role-only propositions reject a trace (e.g. Collision); "
+                  "--forbid none for the paper's recognizer")
+      ->capture_default_str()
+      ->delimiter(',');
   cmd->add_flag("--json", args->json, "Print one JSON object");
   cmd->callback([args, &run] { run = [args] { return run_recognize_eval(*args); }; });
 }

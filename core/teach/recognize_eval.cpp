@@ -1,6 +1,9 @@
 #include "core/teach/recognize_eval.h"
 
+#include <algorithm>
 #include <cmath>
+#include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 
 #include "core/qual/random.h"
@@ -69,6 +72,25 @@ Result<RecognizeEvalReport> recognize_eval(const DemonstrationSet& demos, const 
     p.lifted = lift_trace(d.trace, *binding, symbols);
     return p;
   };
+  // Propositions whose arguments are all roles of the verb.
+  const sim::VerbInfo* info = sim::find_verb(o.verb);
+  std::set<std::string> roles;
+  if (info) roles.insert(info->roles.begin(), info->roles.end());
+  std::map<PropId, bool> role_only_cache;
+  auto role_only = [&](PropId p) {
+    auto [it, fresh] = role_only_cache.try_emplace(p, false);
+    if (fresh) {
+      auto parsed = parse_proposition(symbols.name(p));
+      bool all = parsed.ok() && !parsed->args.empty() &&
+                 std::find(o.forbid_relations.begin(), o.forbid_relations.end(), parsed->relation) !=
+                     o.forbid_relations.end();
+      if (all) {
+        for (const auto& a : parsed->args) all = all && roles.count(a);
+      }
+      it->second = all;
+    }
+    return it->second;
+  };
   std::vector<Prepared> own_p, other_p;
   for (const auto& d : own) own_p.push_back(prepare(d));
   for (const auto* d : others) other_p.push_back(prepare(*d));
@@ -84,6 +106,10 @@ Result<RecognizeEvalReport> recognize_eval(const DemonstrationSet& demos, const 
     for (std::size_t k = 1; k <= K; ++k) {
       training.push_back(own_p[order[k - 1]].lifted);
       const Vfsm machine = learn_vfsm(o.model, training, symbols, o.fraction);
+      std::set<PropId> seen;
+      for (const Pmts& t : training) {
+        for (const State& st : t) seen.insert(st.props().begin(), st.props().end());
+      }
       std::vector<const Prepared*> test{&own_p[order[k]]};
       std::vector<std::size_t> pick(other_p.size());
       for (std::size_t i = 0; i < pick.size(); ++i) pick[i] = i;
@@ -93,7 +119,16 @@ Result<RecognizeEvalReport> recognize_eval(const DemonstrationSet& demos, const 
       }
       std::int32_t tp = 0, fp = 0, fn = 0;
       for (const Prepared* t : test) {
-        const bool predicted = t->bindable && !recognize(t->lifted, machine, nullptr).occurrences.empty();
+        bool predicted = t->bindable && !recognize(t->lifted, machine, nullptr).occurrences.empty();
+        if (predicted && !o.forbid_relations.empty()) {
+          for (const State& st : t->lifted) {
+            for (PropId p : st.props()) {
+              if (!seen.count(p) && role_only(p)) {
+                predicted = false;
+              }
+            }
+          }
+        }
         tp += predicted && t->gold;
         fp += predicted && !t->gold;
         fn += !predicted && t->gold;

@@ -44,6 +44,14 @@ struct RecognizeEvalOptions {
   std::uint64_t seed = 1;
   std::int32_t negatives = 19;  // demonstrations of other verbs per test
   double fraction = 0.8;        // the signature learner's fraction
+  // Reject a recognized trace that holds a proposition of one of these
+  // relations over the verb's roles that no training demonstration ever held
+  // — e.g. Collision(agent,enemy) for avoid: "never touches" is evidence a
+  // machine learned from positives alone cannot express. Contact is the
+  // relation of WW2D whose absence defines verbs; the spatial relations
+  // (LeftOf, Behind, Distance*) vary between demonstrations and are not
+  // listed. Empty: off (the paper's recognizer).
+  std::vector<std::string> forbid_relations = {"Collision"};
 };
 
 struct RecognitionPoint {

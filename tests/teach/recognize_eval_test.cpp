@@ -53,6 +53,27 @@ TEST(RecognizeEval, RejectsUnknownVerbsAndTooFewDemonstrations) {
   EXPECT_FALSE(teacher_demonstrations("/nonexistent", {"go"}, symbols).ok());
 }
 
+TEST(RecognizeEval, ForbiddenContactsLiftAvoidsPrecisionOnTheOriginalScenarios) {
+  const std::string dir = std::string(VERBD_SHARED_DATA) + "/teacher/ww2d";
+  if (!std::filesystem::is_directory(dir)) GTEST_SKIP() << "authors' data not found at " << dir;
+  SymbolTable symbols;
+  auto demos = teacher_demonstrations(dir, kExperimentVerbs, symbols);
+  ASSERT_TRUE(demos.ok()) << demos.error().describe();
+  RecognizeEvalOptions o;
+  o.verb = "avoid";
+  o.trajectories = 4;
+  const auto with = recognize_eval(*demos, symbols, o);
+  o.forbid_relations.clear();  // the paper's recognizer
+  const auto without = recognize_eval(*demos, symbols, o);
+  ASSERT_TRUE(with.ok() && without.ok());
+  // Positive-only machines accept intercept demonstrations (the agent
+  // touches the enemy) as avoids; the unseen Collision(agent,enemy) rejects
+  // them. Recall stays: no avoid demonstration touches the enemy.
+  EXPECT_GT(with->per_k.back().precision, without->per_k.back().precision);
+  EXPECT_GE(with->per_k.back().recall, without->per_k.back().recall);
+  EXPECT_GT(with->per_k.back().f1, 0.9);
+}
+
 TEST(RecognizeEval, GoIsRecognizedPerfectlyOnTheOriginalScenarios) {
   const std::string dir = std::string(VERBD_SHARED_DATA) + "/teacher/ww2d";
   if (!std::filesystem::is_directory(dir)) GTEST_SKIP() << "authors' data not found at " << dir;
