@@ -21,6 +21,12 @@ verbd_test(recognize verbd_recognize)
 verbd_test(plan verbd_teach)
 verbd_test(storage verbd_storage)
 verbd_test(api verbd_api)
+verbd_test(cli nlohmann_json::nlohmann_json)
+if(TARGET cli_test)
+  # Runs the verbd binary as a user would.
+  add_dependencies(cli_test verbd)
+  target_compile_definitions(cli_test PRIVATE VERBD_BINARY="$<TARGET_FILE:verbd>")
+endif()
 verbd_test(integration verbd_api)
 if(TARGET integration_test)
   # The integration tests start the real daemon and speak HTTP to it.

@@ -1,0 +1,165 @@
+// `verbd learn` and `verbd execute`: from the shared data to an executed
+// verb in two commands. A model file is JSON:
+//   {"format":"verbd.verb-model/1","verb","roles":[…],"kind":"sig|core",
+//    "demonstrations":N,"positive":<verbd.vfsm/1>,"negative":<verbd.vfsm/1>}
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "core/plan/verb_mdp.h"
+#include "core/sim/scenario_yaml.h"
+#include "core/teach/demonstrations.h"
+#include "core/teach/recognize_eval.h"
+#include "server/commands.h"
+
+namespace verbd::cli {
+
+namespace {
+
+struct LearnArgs {
+  std::string verb, scenarios, out, model = "sig";
+  double fraction = 0.8;
+};
+
+int run_learn(const LearnArgs& a) {
+  SymbolTable symbols;
+  auto demos = teacher_demonstrations(a.scenarios, {a.verb}, symbols);
+  if (!demos) {
+    std::cerr << "verbd learn: " << demos.error().describe() << "\n";
+    return 1;
+  }
+  for (const auto& s : demos->skipped) std::cerr << "verbd learn: skipped " << s << "\n";
+  const auto& own = demos->by_verb[a.verb];
+  if (own.empty()) {
+    std::cerr << "verbd learn: no successful teacher demonstration of " << a.verb << " in " << a.scenarios << "\n";
+    return 1;
+  }
+  std::vector<Pmts> lifted;
+  for (const auto& d : own) lifted.push_back(lift_trace(d.trace, *sim::bind_roles(d.scenario, a.verb), symbols));
+  const Vfsm positive = learn_vfsm(*parse_vfsm_kind(a.model), lifted, symbols, a.fraction);
+  const Vfsm negative;  // teacher demonstrations are all successes
+  nlohmann::json model = {{"format", "verbd.verb-model/1"},
+                          {"verb", a.verb},
+                          {"roles", sim::find_verb(a.verb)->roles},
+                          {"kind", a.model},
+                          {"demonstrations", own.size()},
+                          {"positive", positive.to_json(symbols)},
+                          {"negative", negative.to_json(symbols)}};
+  std::ofstream out(a.out);
+  out << model.dump(2) << "\n";
+  if (!out) {
+    std::cerr << "verbd learn: cannot write " << a.out << "\n";
+    return 1;
+  }
+  std::cout << "learned " << a.verb << " (" << a.model << ") from " << own.size()
+            << " teacher demonstrations: " << positive.node_count() << " nodes, "
+            << positive.edge_count() << " edges; wrote " << a.out << "\n";
+  return 0;
+}
+
+struct ExecuteArgs {
+  std::string verb, model, scenarios;
+  std::size_t index = 0;
+  std::string planner = "uct";  // the ML planner is not built yet
+  ExecuteOptions execute;
+  bool json = false;
+};
+
+int run_execute(const ExecuteArgs& a) {
+  std::ifstream in(a.model);
+  if (!in) {
+    std::cerr << "verbd execute: cannot open the model file " << a.model << "\n";
+    return 1;
+  }
+  const auto j = nlohmann::json::parse(in, nullptr, false);
+  if (!j.is_object() || j.value("format", "") != "verbd.verb-model/1") {
+    std::cerr << "verbd execute: " << a.model << ": not a verb model (\"format\": \"verbd.verb-model/1\")\n";
+    return 1;
+  }
+  if (j.value("verb", "") != a.verb) {
+    std::cerr << "verbd execute: " << a.model << " is a model of '" << j.value("verb", "") << "', not '" << a.verb << "'\n";
+    return 2;
+  }
+  SymbolTable symbols;
+  auto positive = Vfsm::from_json(j.at("positive"), symbols);
+  auto negative = j.contains("negative") ? Vfsm::from_json(j.at("negative"), symbols) : Result<Vfsm>(Vfsm());
+  if (!positive || !negative) {
+    std::cerr << "verbd execute: " << a.model << ": "
+              << (positive ? negative.error() : positive.error()).describe() << "\n";
+    return 1;
+  }
+  auto scenarios = sim::load_scenarios(a.scenarios);
+  if (!scenarios) {
+    std::cerr << "verbd execute: " << scenarios.error().describe() << "\n";
+    return 1;
+  }
+  if (a.index >= scenarios->size()) {
+    std::cerr << "verbd execute: --index " << a.index << " is out of range: " << a.scenarios << " has "
+              << scenarios->size() << " scenarios\n";
+    return 2;
+  }
+  const sim::Scenario& sc = (*scenarios)[a.index];
+  const auto binding = sim::bind_roles(sc, a.verb);
+  if (!binding) {
+    std::cerr << "verbd execute: the scenario cannot bind the roles of " << a.verb << "\n";
+    return 2;
+  }
+  auto ex = execute(sc, a.verb, *binding, *positive, &*negative, symbols, a.execute);
+  if (!ex) {
+    std::cerr << "verbd execute: " << ex.error().describe() << "\n";
+    return 1;
+  }
+  nlohmann::json actions = nlohmann::json::array();
+  for (const auto& act : ex->trajectory.actions()) actions.push_back(act.str());
+  nlohmann::json out = {{"verb", a.verb},
+                        {"scenario", sc.source},
+                        {"label", sim::label_name(ex->verdict.label)},
+                        {"decided_step", ex->verdict.step},
+                        {"accepted", ex->accepted},
+                        {"violated", ex->violated},
+                        {"actions", actions},
+                        {"planning_seconds", ex->planning_seconds},
+                        {"simulations", ex->simulations},
+                        {"transitions", ex->transitions}};
+  if (a.json) {
+    out["trajectory"] = sim::trajectory_to_json(ex->trajectory, symbols);
+    std::cout << out.dump() << "\n";
+  } else {
+    std::cout << a.verb << " on " << sc.source << ": " << out["label"].get<std::string>() << " after "
+              << actions.size() << " actions, " << ex->planning_seconds << " s of planning\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+void add_learn_execute(CLI::App& app, Runner& run) {
+  auto la = std::make_shared<LearnArgs>();
+  auto* learn = app.add_subcommand("learn", "Learn a verb's Verb FSM from the teacher demonstrations of a scenario file");
+  learn->add_option("--verb", la->verb, "The verb")->required()->check(CLI::IsMember(kExperimentVerbs));
+  learn->add_option("--scenarios", la->scenarios, "Teacher file (e.g. ../shared/data/teacher/ww2d/go.yaml)")->required();
+  learn->add_option("--model", la->model, "sig or core")->capture_default_str()->check(CLI::IsMember({"sig", "core"}));
+  learn->add_option("--fraction", la->fraction, "sig: token fraction")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  learn->add_option("--out", la->out, "Model file to write (JSON)")->required();
+  learn->callback([la, &run] { run = [la] { return run_learn(*la); }; });
+
+  auto ea = std::make_shared<ExecuteArgs>();
+  auto* exec = app.add_subcommand("execute", "Execute a learned verb on one scenario with UCT and label the result");
+  exec->add_option("--verb", ea->verb, "The verb")->required()->check(CLI::IsMember(kExperimentVerbs));
+  exec->add_option("--model", ea->model, "Model file written by verbd learn")->required();
+  exec->add_option("--scenarios", ea->scenarios, "Scenario file (teacher YAML)")->required();
+  exec->add_option("--index", ea->index, "Scenario index in the file (0-based)")->capture_default_str();
+  exec->add_option("--planner", ea->planner, "Planner: uct")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"uct"}));
+  exec->add_option("--iterations", ea->execute.uct.iterations, "UCT simulations per decision")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  exec->add_option("--threads", ea->execute.uct.threads, "Root-parallel UCT threads")->capture_default_str()->check(CLI::Range(1, 64));
+  exec->add_option("--seed", ea->execute.uct.seed, "Planner seed")->capture_default_str();
+  exec->add_option("--max-actions", ea->execute.max_actions, "Actions at most")->capture_default_str()->check(CLI::PositiveNumber);
+  exec->add_flag("--json", ea->json, "Print one JSON object with the trajectory");
+  exec->callback([ea, &run] { run = [ea] { return run_execute(*ea); }; });
+}
+
+}  // namespace verbd::cli
