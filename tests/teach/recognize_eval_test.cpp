@@ -53,18 +53,28 @@ TEST(RecognizeEval, RejectsUnknownVerbsAndTooFewDemonstrations) {
   EXPECT_FALSE(teacher_demonstrations("/nonexistent", {"go"}, symbols).ok());
 }
 
-TEST(RecognizeEval, ForbiddenContactsLiftAvoidsPrecisionOnTheOriginalScenarios) {
-  const std::string dir = std::string(VERBD_SHARED_DATA) + "/teacher/ww2d";
-  if (!std::filesystem::is_directory(dir)) GTEST_SKIP() << "authors' data not found at " << dir;
+// The teacher's demonstrations of the original scenarios, read once for
+// the tests below; they skip when the authors' data is absent.
+class OriginalScenarios : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string dir = std::string(VERBD_SHARED_DATA) + "/teacher/ww2d";
+    if (!std::filesystem::is_directory(dir)) GTEST_SKIP() << "authors' data not found at " << dir;
+    auto d = teacher_demonstrations(dir, kExperimentVerbs, symbols);
+    ASSERT_TRUE(d.ok()) << d.error().describe();
+    demos = std::move(d).value();
+  }
   SymbolTable symbols;
-  auto demos = teacher_demonstrations(dir, kExperimentVerbs, symbols);
-  ASSERT_TRUE(demos.ok()) << demos.error().describe();
+  DemonstrationSet demos;
+};
+
+TEST_F(OriginalScenarios, ForbiddenContactsLiftAvoidsPrecision) {
   RecognizeEvalOptions o;
   o.verb = "avoid";
   o.trajectories = 4;
-  const auto with = recognize_eval(*demos, symbols, o);
+  const auto with = recognize_eval(demos, symbols, o);
   o.forbid_relations.clear();  // the paper's recognizer
-  const auto without = recognize_eval(*demos, symbols, o);
+  const auto without = recognize_eval(demos, symbols, o);
   ASSERT_TRUE(with.ok() && without.ok());
   // Positive-only machines accept intercept demonstrations (the agent
   // touches the enemy) as avoids; the unseen Collision(agent,enemy) rejects
@@ -74,16 +84,11 @@ TEST(RecognizeEval, ForbiddenContactsLiftAvoidsPrecisionOnTheOriginalScenarios) 
   EXPECT_GT(with->per_k.back().f1, 0.9);
 }
 
-TEST(RecognizeEval, GoIsRecognizedPerfectlyOnTheOriginalScenarios) {
-  const std::string dir = std::string(VERBD_SHARED_DATA) + "/teacher/ww2d";
-  if (!std::filesystem::is_directory(dir)) GTEST_SKIP() << "authors' data not found at " << dir;
-  SymbolTable symbols;
-  auto demos = teacher_demonstrations(dir, kExperimentVerbs, symbols);
-  ASSERT_TRUE(demos.ok()) << demos.error().describe();
+TEST_F(OriginalScenarios, GoIsRecognizedPerfectly) {
   RecognizeEvalOptions o;
   o.verb = "go";
   o.trajectories = 5;
-  auto r = recognize_eval(*demos, symbols, o);
+  auto r = recognize_eval(demos, symbols, o);
   ASSERT_TRUE(r.ok());
   EXPECT_DOUBLE_EQ(r->per_k.back().f1, 1.0);
 }
