@@ -7,6 +7,7 @@
 #include <random>
 #include <regex>
 
+#include "api/graphviz.h"
 #include "core/qual/lisp_reader.h"
 
 namespace verbd::api {
@@ -230,7 +231,12 @@ Reply Reply::fail(Problem p) {
 // ---------------------------------------------------------------- setup
 
 Api::Api(storage::Store& store, ApiOptions options)
-    : store_(store), options_(std::move(options)), classifier_(store), openapi_(openapi_document()) {
+    : store_(store),
+      options_(std::move(options)),
+      classifier_(store),
+      recognizers_(store),
+      streams_(options_.streams),
+      openapi_(openapi_document()) {
   codecs_.set_limits(options_.trace_limits);
   using C = const Call&;
   add("POST", "/v1/verbs", [this](C c) { return create_verb(c); });
@@ -246,6 +252,12 @@ Api::Api(storage::Store& store, ApiOptions options)
   add("DELETE", "/v1/demonstrations/{id}", [this](C c) { return delete_demonstration(c); });
   add("PUT", "/v1/demonstrations/{id}/label", [this](C c) { return set_label(c); });
   add("POST", "/v1/classify", [this](C c) { return classify(c); });
+  add("POST", "/v1/recognize", [this](C c) { return recognize(c); });
+  add("POST", "/v1/streams", [this](C c) { return create_stream(c); });
+  add("GET", "/v1/streams/{id}", [this](C c) { return get_stream(c); });
+  add("DELETE", "/v1/streams/{id}", [this](C c) { return delete_stream(c); });
+  add("POST", "/v1/streams/{id}/states", [this](C c) { return post_states(c); });
+  add("GET", "/v1/streams/{id}/events", [this](C c) { return stream_events(c); });
   add("GET", "/v1/openapi.json", [this](C c) { return openapi_doc(c); }, false);
   add("GET", "/livez", [this](C c) { return livez(c); }, false);
   add("GET", "/readyz", [this](C c) { return readyz(c); }, false);
@@ -372,6 +384,11 @@ void Api::install(httplib::Server& server) {
     auto run = [this, r](const httplib::Request& req, httplib::Response& res, const std::string& body) {
       tl_request.route = r->path;
       Reply reply = r->handler(Call{req, body, tl_request.id});
+      if (reply.raw) {
+        for (const auto& [k, v] : reply.headers) res.set_header(k, v);
+        reply.raw(res);
+        return;
+      }
       if (reply.problem) {
         send_problem(res, *reply.problem, req.path, tl_request.id);
         if (reply.problem->status == 500) {
@@ -555,8 +572,12 @@ Reply Api::delete_verb(const Call& c) {
 
 Reply Api::get_model(const Call& c) {
   const std::string kind = c.req.has_param("kind") ? c.req.get_param_value("kind") : "signature";
+  if (kind == "vfsm") return vfsm_model(c, c.req.matches[1]);
+  if (c.req.has_param("format") && c.req.get_param_value("format") != "json") {
+    return Reply::fail(Problem::invalid("kind=signature is only available as format=json", "format"));
+  }
   if (kind != "signature") {
-    return Reply::fail(Problem::invalid("unknown model kind '" + kind + "'; available: signature", "kind"));
+    return Reply::fail(Problem::invalid("unknown model kind '" + kind + "'; available: signature, vfsm", "kind"));
   }
   auto m = store_.get_model(c.req.matches[1], kind);
   if (!m) return Reply::fail(Problem::from_store(m.error()));
@@ -567,8 +588,10 @@ Reply Api::get_model(const Call& c) {
 
 Reply Api::list_model_versions(const Call& c) {
   const std::string kind = c.req.has_param("kind") ? c.req.get_param_value("kind") : "signature";
-  if (kind != "signature") {
-    return Reply::fail(Problem::invalid("unknown model kind '" + kind + "'; available: signature", "kind"));
+  if (kind != "signature" && kind != "vfsm-positive" && kind != "vfsm-negative") {
+    return Reply::fail(Problem::invalid("unknown model kind '" + kind +
+                                            "'; available: signature, vfsm-positive, vfsm-negative",
+                                        "kind"));
   }
   auto versions = store_.list_model_versions(c.req.matches[1], kind);
   if (!versions) return Reply::fail(Problem::from_store(versions.error()));
@@ -865,6 +888,254 @@ Reply Api::classify(const Call& c) {
   }
   return Reply::json(200, {{"method", out.value->method}, {"sequence_length", out.value->sequence_length},
                            {"ranking", std::move(ranking)}});
+}
+
+// ---------------------------------------------------------------- recognition
+
+namespace {
+
+// The optional `verbs` (array of names) and `binding` members of a request.
+std::optional<Problem> verbs_and_binding(const json& j, std::vector<std::string>* verbs, RoleBinding* binding) {
+  if (j.contains("verbs") && !j["verbs"].is_null()) {
+    if (!j["verbs"].is_array()) {
+      return Problem::invalid(std::string("expected an array of verb names, got ") + j["verbs"].type_name(), "verbs");
+    }
+    if (j["verbs"].size() > 1000) return Problem::invalid("at most 1000 verbs", "verbs");
+    for (std::size_t i = 0; i < j["verbs"].size(); ++i) {
+      if (!j["verbs"][i].is_string()) return Problem::invalid("expected a verb name", "verbs[" + std::to_string(i) + "]");
+      verbs->push_back(j["verbs"][i].get<std::string>());
+    }
+  }
+  if (j.contains("binding") && !j["binding"].is_null()) {
+    if (auto e = parse_binding(j["binding"], "binding", binding)) return e;
+  }
+  return std::nullopt;
+}
+
+std::optional<Problem> json_body(const Call& c, json* out) {
+  if (!is_json_type(media_type(c.req))) {
+    return Problem{415, "unsupported-media-type", "send the body as application/json", "Content-Type"};
+  }
+  auto p = parse_json(c.body);
+  if (p.problem) return p.problem;
+  if (auto e = expect_object(p.value, "")) return e;
+  *out = std::move(p.value);
+  return std::nullopt;
+}
+
+}  // namespace
+
+Reply Api::vfsm_model(const Call& c, const std::string& verb) {
+  const std::string format = c.req.has_param("format") ? c.req.get_param_value("format") : "json";
+  if (format != "json" && format != "dot" && format != "svg") {
+    return Reply::fail(Problem::invalid("format must be json, dot or svg", "format"));
+  }
+  auto pos = store_.get_model(verb, "vfsm-positive");
+  if (!pos) {
+    Problem p = Problem::from_store(pos.error());
+    if (p.status == 404 && pos.error().where == "kind") {
+      p.detail = "verb '" + verb + "' has no Verb FSM yet: upload a demonstration labelled success or violation";
+    }
+    return Reply::fail(p);
+  }
+  auto neg = store_.get_model(verb, "vfsm-negative");
+  if (!neg && neg.error().code != storage::StoreCode::kNotFound) return Reply::fail(Problem::from_store(neg.error()));
+  auto part = [](const storage::Model& m) {
+    json body = json::parse(m.body, nullptr, false);
+    json j{{"version", m.version}, {"trained_on", m.trained_on}, {"updated_at", m.updated_at}};
+    if (body.is_object()) {
+      for (const char* k : {"learner", "fraction", "fraction_used", "note", "traces", "machine"}) {
+        if (body.contains(k)) j[k] = body[k];
+      }
+    }
+    return j;
+  };
+  const std::int64_t version = pos->version + (neg ? neg->version : 0);
+  if (format == "json") {
+    json negative = neg ? part(*neg) : json{{"version", 0}, {"trained_on", json::array()}, {"machine", Vfsm().to_json(SymbolTable())}};
+    return Reply::json(200, {{"verb", verb}, {"kind", "vfsm"}, {"version", version}, {"positive", part(*pos)},
+                             {"negative", std::move(negative)}});
+  }
+  SymbolTable symbols;
+  auto machine = [&](const storage::Model& m) -> std::optional<Vfsm> {
+    auto body = json::parse(m.body, nullptr, false);
+    if (!body.is_object() || !body.contains("machine")) return std::nullopt;
+    auto v = Vfsm::from_json(body["machine"], symbols);
+    if (!v) return std::nullopt;
+    return std::move(v).value();
+  };
+  auto p = machine(*pos);
+  std::optional<Vfsm> n = neg ? machine(*neg) : std::optional<Vfsm>(Vfsm());
+  if (!p || !n) return Reply::fail(Problem{500, "internal", "the stored Verb FSM of '" + verb + "' cannot be read", ""});
+  const std::string dot = vfsm_pair_dot(verb, *p, *n, symbols);
+  Reply r;
+  r.headers.emplace_back("X-Model-Version", std::to_string(version));
+  if (format == "dot") {
+    r.body = dot;
+    r.content_type = "text/vnd.graphviz; charset=utf-8";
+    return r;
+  }
+  Problem problem;
+  auto svg = render_svg(dot, options_.graphviz_timeout, &problem);
+  if (!svg) {
+    Reply f = Reply::fail(problem);
+    if (problem.status == 503) f.headers.emplace_back("Retry-After", "5");
+    return f;
+  }
+  r.body = std::move(*svg);
+  r.content_type = "image/svg+xml";
+  return r;
+}
+
+Reply Api::recognize(const Call& c) {
+  json j;
+  if (auto e = json_body(c, &j)) return Reply::fail(*e);
+  if (auto e = only_members(j, {"trace", "verbs", "binding"}, "")) return Reply::fail(*e);
+  std::vector<std::string> verbs;
+  RoleBinding binding;
+  if (auto e = verbs_and_binding(j, &verbs, &binding)) return Reply::fail(*e);
+  if (!j.contains("trace")) return Reply::fail(Problem::invalid("missing member", "trace"));
+  auto t = codecs_.decode(j["trace"], "trace");
+  if (!t.ok()) return Reply::fail(t.problem);
+  Problem problem;
+  auto snap = recognizers_.snapshot(&problem);
+  if (!snap) return Reply::fail(problem);
+  auto target = recognizers_.target(*snap, verbs, binding, &problem);
+  if (!target) return Reply::fail(problem);
+  auto out = recognizers_.recognize(*snap, *target, t.value->relational, &problem);
+  if (!out) return Reply::fail(problem);
+  (*out)["steps"] = t.value->relational.length;
+  return Reply::json(200, *out);
+}
+
+Reply Api::create_stream(const Call& c) {
+  json j = json::object();
+  if (!c.body.empty()) {  // an empty body: every verb, no binding
+    if (auto e = json_body(c, &j)) return Reply::fail(*e);
+  }
+  if (auto e = only_members(j, {"verbs", "binding"}, "")) return Reply::fail(*e);
+  std::vector<std::string> verbs;
+  RoleBinding binding;
+  if (auto e = verbs_and_binding(j, &verbs, &binding)) return Reply::fail(*e);
+  Problem problem;
+  auto snap = recognizers_.snapshot(&problem);
+  if (!snap) return Reply::fail(problem);
+  auto target = recognizers_.target(*snap, verbs, binding, &problem);
+  if (!target) return Reply::fail(problem);
+  auto out = streams_.create(snap, std::move(*target), &problem);
+  if (!out) return Reply::fail(problem);
+  Reply r = Reply::json(201, *out);
+  r.headers.emplace_back("Location", "/v1/streams/" + (*out)["id"].get<std::string>());
+  return r;
+}
+
+Reply Api::get_stream(const Call& c) {
+  Problem problem;
+  auto out = streams_.describe(c.req.matches[1], &problem);
+  if (!out) return Reply::fail(problem);
+  return Reply::json(200, *out);
+}
+
+Reply Api::delete_stream(const Call& c) {
+  if (!streams_.close(c.req.matches[1])) {
+    return Reply::fail(Problem::not_found("no open stream '" + std::string(c.req.matches[1]) + "'", "id"));
+  }
+  Reply r;
+  r.status = 204;
+  return r;
+}
+
+Reply Api::post_states(const Call& c) {
+  json j;
+  if (auto e = json_body(c, &j)) return Reply::fail(*e);
+  if (auto e = only_members(j, {"states", "state"}, "")) return Reply::fail(*e);
+  json states;
+  if (j.contains("states") == j.contains("state")) {
+    return Reply::fail(Problem::invalid("give either \"states\" (an array of states) or \"state\" (one state)", "states"));
+  }
+  if (j.contains("state")) states = json::array({j["state"]});
+  else states = j["states"];
+  if (!states.is_array() || states.empty()) {
+    return Reply::fail(Problem::invalid("expected a non-empty array of states", j.contains("state") ? "state" : "states"));
+  }
+  if (states.size() > 100000) return Reply::fail(Problem::invalid("at most 100000 states per request", "states"));
+  // Each state as given (streams are not collapsed: a step is a step).
+  const std::string base = j.contains("state") ? "state" : "states";
+  std::vector<std::vector<std::string>> steps;
+  steps.reserve(states.size());
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    const std::string sp = j.contains("state") ? base : base + "[" + std::to_string(i) + "]";
+    const json& st = states[i];
+    if (!st.is_array()) {
+      return Reply::fail(Problem::invalid(std::string("expected a state (an array of propositions), got ") + st.type_name(), sp));
+    }
+    std::vector<std::string> props;
+    props.reserve(st.size());
+    for (std::size_t k = 0; k < st.size(); ++k) {
+      if (auto e = check_proposition(st[k], sp + "[" + std::to_string(k) + "]", codecs_.limits())) return Reply::fail(*e);
+      props.push_back(st[k].get<std::string>());
+    }
+    steps.push_back(std::move(props));
+  }
+  Problem problem;
+  auto out = streams_.push(c.req.matches[1], steps, &problem);
+  if (!out) return Reply::fail(problem);
+  return Reply::json(200, *out);
+}
+
+Reply Api::stream_events(const Call& c) {
+  std::int64_t after = 0;
+  if (c.req.has_header("Last-Event-ID")) {
+    const auto v = c.req.get_header_value("Last-Event-ID");
+    auto id = parse_id(v);
+    if (!id) return Reply::fail(Problem::bad_request("Last-Event-ID must be an event id (a number)", "Last-Event-ID"));
+    after = *id;
+  }
+  Problem problem;
+  auto s = streams_.begin_events(c.req.matches[1], &problem);
+  if (!s) return Reply::fail(problem);
+  if (!streams_.acquire_connection()) {
+    streams_.end_events(*s);
+    Reply r = Reply::fail(Problem{503, "too-many-event-connections",
+                                  "at most " + std::to_string(streams_.options().max_event_connections) +
+                                      " event connections may be open at once; retry later, or POST states and "
+                                      "read the events from the response",
+                                  ""});
+    r.headers.emplace_back("Retry-After", "5");
+    return r;
+  }
+  Reply r;
+  r.raw = [this, s, after](httplib::Response& res) {
+    res.status = 200;
+    res.set_header("Cache-Control", "no-cache");
+    auto cursor = std::make_shared<std::int64_t>(after);
+    auto quiet = std::make_shared<int>(0);
+    res.set_chunked_content_provider(
+        "text/event-stream",
+        [this, s, cursor, quiet](std::size_t, httplib::DataSink& sink) {
+          if (draining() || !sink.is_writable()) {
+            sink.done();
+            return true;
+          }
+          bool finished = false;
+          const std::string text = streams_.next_events(*s, cursor.get(), std::chrono::milliseconds(500), &finished);
+          if (!text.empty()) {
+            *quiet = 0;
+            if (!sink.write(text.data(), text.size())) return false;
+          } else if (++*quiet >= 20) {  // a comment every ~10 s keeps proxies and dead-peer checks going
+            *quiet = 0;
+            static const char kKeepAlive[] = ": keep-alive\n\n";
+            if (!sink.write(kKeepAlive, sizeof kKeepAlive - 1)) return false;
+          }
+          if (finished || draining()) sink.done();
+          return true;
+        },
+        [this, s](bool) {
+          streams_.end_events(*s);
+          streams_.release_connection();
+        });
+  };
+  return r;
 }
 
 // ---------------------------------------------------------------- operations

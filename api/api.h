@@ -15,6 +15,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstddef>
 #include <functional>
 #include <memory>
@@ -26,6 +27,7 @@
 #include "api/auth.h"
 #include "api/classifier.h"
 #include "api/metrics.h"
+#include "api/recognition.h"
 #include "api/trace_codec.h"
 #include "storage/store.h"
 
@@ -47,6 +49,8 @@ struct ApiOptions {
   LogSink log;                                        // may be empty
   LogLevel log_level = LogLevel::kInfo;               // records below are not even built
   TraceLimits trace_limits;
+  StreamOptions streams;                              // live recognition
+  std::chrono::milliseconds graphviz_timeout{5000};   // dot -Tsvg
 };
 
 // A reply of a route handler: a JSON (or text) body, or a problem.
@@ -56,6 +60,9 @@ struct Reply {
   std::string content_type = "application/json";
   std::vector<std::pair<std::string, std::string>> headers;
   std::optional<Problem> problem;
+  // When set, writes the response itself (status, headers, a streaming
+  // content provider) instead of `body`: used by Server-Sent Events.
+  std::function<void(httplib::Response&)> raw;
 
   static Reply json(int status, const nlohmann::json& j);
   static Reply fail(Problem p);
@@ -110,6 +117,13 @@ class Api {
   Reply delete_demonstration(const Call& c);
   Reply set_label(const Call& c);
   Reply classify(const Call& c);
+  Reply recognize(const Call& c);
+  Reply create_stream(const Call& c);
+  Reply get_stream(const Call& c);
+  Reply delete_stream(const Call& c);
+  Reply post_states(const Call& c);
+  Reply stream_events(const Call& c);
+  Reply vfsm_model(const Call& c, const std::string& verb);
   Reply livez(const Call& c);
   Reply readyz(const Call& c);
   Reply metrics_text(const Call& c);
@@ -122,6 +136,8 @@ class Api {
   ApiOptions options_;
   TraceCodecs codecs_;
   Classifier classifier_;
+  Recognizers recognizers_;
+  Streams streams_;
   Metrics metrics_;
   std::vector<Route> routes_;
   nlohmann::json openapi_;

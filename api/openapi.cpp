@@ -60,6 +60,33 @@ const char* const kDocument = R"json(
         "scenario": {"type": "string", "nullable": true},
         "created_at": {"type": "string", "format": "date-time"}, "updated_at": {"type": "string", "format": "date-time"},
         "trace": {"$ref": "#/components/schemas/Trace"}}},
+      "VfsmPart": {"type": "object", "properties": {
+        "version": {"type": "integer"}, "trained_on": {"type": "array", "items": {"type": "integer"}},
+        "updated_at": {"type": "string"}, "learner": {"type": "string", "enum": ["sig"]}, "fraction": {"type": "number"},
+        "fraction_used": {"type": "number"}, "note": {"type": "string"}, "traces": {"type": "integer"},
+        "machine": {"type": "object", "description": "verbd.vfsm/1: nodes, terminal, edges [{from, to, label}] (lifted: role names)"}}},
+      "RecognizeRequest": {"type": "object", "required": ["trace"], "additionalProperties": false, "properties": {
+        "trace": {"$ref": "#/components/schemas/Trace"},
+        "verbs": {"type": "array", "items": {"type": "string"}, "description": "default: every verb with a Verb FSM"},
+        "binding": {"$ref": "#/components/schemas/Binding"}}},
+      "Occurrence": {"type": "object", "properties": {
+        "verb": {"type": "string"}, "binding": {"$ref": "#/components/schemas/Binding"},
+        "start": {"type": "integer"}, "end": {"type": "integer"}, "step": {"type": "integer", "description": "violations: the step the negative machine accepted"}}},
+      "Recognition": {"type": "object", "properties": {
+        "occurrences": {"type": "array", "items": {"$ref": "#/components/schemas/Occurrence"}},
+        "violations": {"type": "array", "items": {"$ref": "#/components/schemas/Occurrence"}},
+        "bindings_searched": {"type": "integer"}, "steps": {"type": "integer"}}},
+      "NewStream": {"type": "object", "additionalProperties": false, "properties": {
+        "verbs": {"type": "array", "items": {"type": "string"}},
+        "binding": {"$ref": "#/components/schemas/Binding"}}},
+      "Stream": {"type": "object", "properties": {
+        "id": {"type": "string"}, "verbs": {"type": "array", "items": {"type": "string"}}, "binding": {"$ref": "#/components/schemas/Binding"},
+        "steps": {"type": "integer"}, "recognizers": {"type": "integer"}, "idle_timeout_seconds": {"type": "number"},
+        "states_url": {"type": "string"}, "events_url": {"type": "string"}, "last_event_id": {"type": "integer"}}},
+      "StreamEvent": {"type": "object", "properties": {
+        "id": {"type": "integer"}, "event": {"type": "string", "enum": ["started", "progress", "accepted", "violated"]},
+        "verb": {"type": "string"}, "binding": {"$ref": "#/components/schemas/Binding"}, "step": {"type": "integer"},
+        "start": {"type": "integer"}, "stage": {"type": "integer"}, "stages": {"type": "integer"}, "distance": {"type": "integer"}}},
       "ClassifyRequest": {"type": "object", "required": ["trace"], "additionalProperties": false, "properties": {
         "trace": {"$ref": "#/components/schemas/Trace"},
         "verbs": {"type": "array", "items": {"type": "string"}, "description": "default: every verb with a model"},
@@ -92,7 +119,7 @@ const char* const kDocument = R"json(
     },
     "/v1/verbs/{verb}/model/versions": {
       "parameters": [{"$ref": "#/components/parameters/verb"},
-        {"name": "kind", "in": "query", "schema": {"type": "string", "enum": ["signature"], "default": "signature"}}],
+        {"name": "kind", "in": "query", "schema": {"type": "string", "enum": ["signature", "vfsm-positive", "vfsm-negative"], "default": "signature"}}],
       "get": {"operationId": "listModelVersions", "summary": "The model's history: every version and the demonstrations it was trained on (oldest first)",
         "responses": {"200": {"description": "The versions", "content": {"application/json": {"schema": {"type": "object", "properties": {
           "verb": {"type": "string"}, "kind": {"type": "string"}, "versions": {"type": "array", "items": {"type": "object", "properties": {
@@ -100,12 +127,19 @@ const char* const kDocument = R"json(
           "404": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}}},
     "/v1/verbs/{verb}/model": {
       "parameters": [{"$ref": "#/components/parameters/verb"},
-        {"name": "kind", "in": "query", "schema": {"type": "string", "enum": ["signature"], "default": "signature"}}],
+        {"name": "kind", "in": "query", "schema": {"type": "string", "enum": ["signature", "vfsm"], "default": "signature"}},
+        {"name": "format", "in": "query", "description": "vfsm only: json, dot (Graphviz text) or svg (rendered by Graphviz `dot`, 5 s timeout)", "schema": {"type": "string", "enum": ["json", "dot", "svg"], "default": "json"}}],
       "get": {"operationId": "getModel", "summary": "The verb's learned model with its version and training set",
-        "responses": {"200": {"description": "The model (`model` is the signature JSON, format verbd.signature/1)", "content": {"application/json": {"schema": {"type": "object", "properties": {
-          "verb": {"type": "string"}, "kind": {"type": "string"}, "version": {"type": "integer"},
-          "trained_on": {"type": "array", "items": {"type": "integer"}}, "updated_at": {"type": "string"}, "model": {"type": "object"}}}}}},
-          "404": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}}
+        "description": "kind=signature: `model` is the signature JSON (verbd.signature/1). kind=vfsm: the Verb FSMs, `positive` (from success demonstrations, signature-pruned learner, fraction 0.8) and `negative` (from violations; empty when none), each with its own version and training set; the top-level `version` increases whenever either changes.",
+        "responses": {"200": {"description": "The model", "content": {
+          "application/json": {"schema": {"type": "object", "properties": {
+            "verb": {"type": "string"}, "kind": {"type": "string"}, "version": {"type": "integer"},
+            "trained_on": {"type": "array", "items": {"type": "integer"}}, "updated_at": {"type": "string"}, "model": {"type": "object"},
+            "positive": {"$ref": "#/components/schemas/VfsmPart"}, "negative": {"$ref": "#/components/schemas/VfsmPart"}}}},
+          "text/vnd.graphviz": {"schema": {"type": "string"}},
+          "image/svg+xml": {"schema": {"type": "string"}}}},
+          "404": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"},
+          "503": {"description": "format=svg: Graphviz is not installed or timed out (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}}}
     },
     "/v1/verbs/{verb}/demonstrations": {
       "parameters": [{"$ref": "#/components/parameters/verb"}],
@@ -156,6 +190,47 @@ const char* const kDocument = R"json(
         "requestBody": {"required": true, "content": {"application/json": {"schema": {"$ref": "#/components/schemas/ClassifyRequest"}}}},
         "responses": {"200": {"description": "The ranking", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Classification"}}}},
           "404": {"$ref": "#/components/responses/Problem"}, "409": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}}
+    },
+    "/v1/recognize": {
+      "post": {"operationId": "recognize", "summary": "If and when verbs happened in a trace, and which objects did them",
+        "description": "Without a (full) binding, the trace's objects are searched over the verbs' unbound roles (at most 5000 verb-binding pairs; past it 422 naming `binding`).",
+        "requestBody": {"required": true, "content": {"application/json": {"schema": {"$ref": "#/components/schemas/RecognizeRequest"}}}},
+        "responses": {"200": {"description": "Occurrences and violations", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Recognition"}}}},
+          "404": {"$ref": "#/components/responses/Problem"}, "409": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}}
+    },
+    "/v1/streams": {
+      "post": {"operationId": "createStream", "summary": "Open a live-recognition stream (in memory: streams do not survive a restart; idle streams expire)",
+        "requestBody": {"required": true, "content": {"application/json": {"schema": {"$ref": "#/components/schemas/NewStream"}}}},
+        "responses": {"201": {"description": "The stream", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Stream"}}}},
+          "404": {"$ref": "#/components/responses/Problem"}, "409": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}, "503": {"$ref": "#/components/responses/Problem"}}}
+    },
+    "/v1/streams/{id}": {
+      "parameters": [{"name": "id", "in": "path", "required": true, "schema": {"type": "string"}}],
+      "get": {"operationId": "getStream", "summary": "A stream's state",
+        "responses": {"200": {"description": "The stream", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Stream"}}}},
+          "404": {"$ref": "#/components/responses/Problem"}}},
+      "delete": {"operationId": "closeStream", "summary": "Close a stream; its event connections end",
+        "responses": {"204": {"description": "Closed"}, "404": {"$ref": "#/components/responses/Problem"}}}
+    },
+    "/v1/streams/{id}/states": {
+      "parameters": [{"name": "id", "in": "path", "required": true, "schema": {"type": "string"}}],
+      "post": {"operationId": "postStates", "summary": "Feed the next states (same format as a trace's states); returns the events they caused",
+        "requestBody": {"required": true, "content": {"application/json": {"schema": {"type": "object", "additionalProperties": false, "properties": {
+          "states": {"type": "array", "minItems": 1, "items": {"type": "array", "items": {"type": "string"}}},
+          "state": {"type": "array", "items": {"type": "string"}}}}}}},
+        "responses": {"200": {"description": "The events", "content": {"application/json": {"schema": {"type": "object", "properties": {
+          "id": {"type": "string"}, "steps": {"type": "integer"}, "recognizers": {"type": "integer"},
+          "events": {"type": "array", "items": {"$ref": "#/components/schemas/StreamEvent"}}}}}}},
+          "404": {"description": "Unknown, closed or expired stream", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
+          "422": {"$ref": "#/components/responses/Problem"}}}
+    },
+    "/v1/streams/{id}/events": {
+      "parameters": [{"name": "id", "in": "path", "required": true, "schema": {"type": "string"}},
+        {"name": "Last-Event-ID", "in": "header", "required": false, "description": "Resume after this event id", "schema": {"type": "integer"}}],
+      "get": {"operationId": "streamEvents", "summary": "The stream's events as Server-Sent Events (`id:`, `event:`, `data:` a StreamEvent JSON); ends when the stream closes",
+        "responses": {"200": {"description": "An event stream", "content": {"text/event-stream": {"schema": {"type": "string"}}}},
+          "400": {"$ref": "#/components/responses/Problem"}, "404": {"$ref": "#/components/responses/Problem"},
+          "503": {"description": "Too many open event connections (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}}}
     },
     "/v1/openapi.json": {
       "get": {"operationId": "openapi", "summary": "This document", "security": [], "responses": {"200": {"description": "OpenAPI 3", "content": {"application/json": {}}}}}

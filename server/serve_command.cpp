@@ -50,8 +50,15 @@ int run_serve(const server::ServeConfig& cfg) {
   if (!opened) return fail(opened.error().message);
   std::unique_ptr<storage::SqliteStore> store = std::move(opened).value();
 
+  if (cfg.max_event_connections >= cfg.http_threads) {
+    return fail("--max-event-connections (" + std::to_string(cfg.max_event_connections) +
+                ") must be below --http-threads (" + std::to_string(cfg.http_threads) +
+                "): each event connection holds an HTTP thread");
+  }
   api::ApiOptions options;
   options.max_body_bytes = cfg.max_body_bytes;
+  options.streams.idle_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(cfg.stream_idle_seconds * 1000));
+  options.streams.max_event_connections = cfg.max_event_connections;
   options.log = log;
   options.log_level = cfg.log_level == "debug"  ? api::LogLevel::kDebug
                       : cfg.log_level == "info" ? api::LogLevel::kInfo

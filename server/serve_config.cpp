@@ -31,6 +31,14 @@ void add_serve_options(CLI::App& cmd, ServeConfig& c) {
       ->envname("VERBD_DRAIN_SECONDS")->check(CLI::Range(0.0, 300.0))->capture_default_str();
   cmd.add_option("--busy-timeout-ms", c.busy_timeout_ms, "SQLite busy timeout")
       ->envname("VERBD_BUSY_TIMEOUT_MS")->check(CLI::Range(0, 600000))->capture_default_str();
+  cmd.add_option("--stream-idle-seconds", c.stream_idle_seconds,
+                 "Live-recognition streams with no states posted and no event connection expire after this long "
+                 "(streams live in memory and do not survive a restart)")
+      ->envname("VERBD_STREAM_IDLE_SECONDS")->check(CLI::Range(0.1, 86400.0))->capture_default_str();
+  cmd.add_option("--max-event-connections", c.max_event_connections,
+                 "Open Server-Sent-Events connections at once (each holds an HTTP thread; must be below "
+                 "--http-threads); past it GET .../events answers 503 with Retry-After")
+      ->envname("VERBD_MAX_EVENT_CONNECTIONS")->check(CLI::Range(1, 1023))->capture_default_str();
 }
 
 bool split_listen(const std::string& listen, std::string* host, int* port, std::string* error) {

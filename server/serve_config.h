@@ -21,6 +21,8 @@ struct ServeConfig {
   int read_timeout_seconds = 10;
   double drain_seconds = 0;    // after SIGTERM, answer /readyz 503 this long before closing
   int busy_timeout_ms = 5000;
+  double stream_idle_seconds = 600;  // live-recognition streams expire after this long idle
+  int max_event_connections = 4;     // open SSE connections; each holds an HTTP thread (< http_threads)
 };
 
 void add_serve_options(CLI::App& cmd, ServeConfig& config);

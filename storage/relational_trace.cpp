@@ -2,6 +2,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+
+#include "core/qual/fluent.h"
+
 namespace verbd::storage {
 
 std::string relational_to_json(const RelationalTrace& trace) {
@@ -52,6 +56,37 @@ Signature train_signature(const std::vector<RelationalTrace>& lifted, SymbolTabl
   Signature sig(default_signature_options());
   for (const auto& t : lifted) sig.update(sequence_of(t, symbols));
   return sig;
+}
+
+Pmts pmts_of(const RelationalTrace& trace, SymbolTable& symbols) {
+  std::vector<std::vector<PropId>> steps(static_cast<std::size_t>(std::max(trace.length, 0)));
+  for (const auto& f : trace.fluents) {
+    const PropId id = symbols.intern(f.prop);
+    for (std::int32_t t = std::max(f.start, 0); t < f.end && t < trace.length; ++t) {
+      steps[static_cast<std::size_t>(t)].push_back(id);
+    }
+  }
+  Pmts out;
+  out.reserve(steps.size());
+  for (auto& s : steps) out.emplace_back(std::move(s));
+  return out;
+}
+
+nlohmann::json train_vfsm_body(const std::vector<RelationalTrace>& lifted, SymbolTable& symbols) {
+  std::vector<FluentTrace> traces;
+  for (const auto& t : lifted) {
+    const Pmts c = collapse(pmts_of(t, symbols));
+    traces.push_back({fluents_from_pmts(c), static_cast<std::int32_t>(c.size())});
+  }
+  SignatureVfsmOptions o;
+  o.fraction = kVfsmFraction;
+  SignatureVfsm learned = traces.empty() ? SignatureVfsm{} : learn_signature_vfsm(traces, symbols, o);
+  return {{"learner", "sig"},
+          {"fraction", kVfsmFraction},
+          {"fraction_used", traces.empty() ? 0.0 : learned.fraction_used},
+          {"note", learned.note},
+          {"traces", traces.size()},
+          {"machine", learned.machine.to_json(symbols)}};
 }
 
 }  // namespace verbd::storage

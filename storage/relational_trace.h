@@ -16,6 +16,8 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "core/learn/signature.h"
+#include "core/learn/vfsm.h"
+#include "core/qual/state.h"
 #include "core/qual/allen.h"
 #include "core/qual/proposition.h"
 #include "core/qual/result.h"
@@ -51,5 +53,16 @@ SignatureOptions default_signature_options();
 
 // A signature trained on the (already lifted) traces in order.
 Signature train_signature(const std::vector<RelationalTrace>& lifted, SymbolTable& symbols);
+
+// The trace as a PMTS (one state per step), interning its propositions.
+Pmts pmts_of(const RelationalTrace& trace, SymbolTable& symbols);
+
+// The Verb FSM stored for a verb: the signature-pruned learner (fraction
+// 0.8, lower when pruning leaves nothing) over the lifted traces, each
+// collapsed first; the empty machine when there is no trace. The model body
+// is {"learner":"sig","fraction","fraction_used","note","traces","machine":
+// Vfsm::to_json}.
+constexpr double kVfsmFraction = 0.8;
+nlohmann::json train_vfsm_body(const std::vector<RelationalTrace>& lifted, SymbolTable& symbols);
 
 }  // namespace verbd::storage

@@ -344,7 +344,23 @@ StoreResult<std::unique_ptr<SqliteStore>> SqliteStore::open(const SqliteOptions&
     db->exec("ROLLBACK", nullptr);
     return StoreError{StoreCode::kInternal, "migration commit failed: " + error, "db"};
   }
-  return std::unique_ptr<SqliteStore>(new SqliteStore(options, std::move(db)));
+  auto store = std::unique_ptr<SqliteStore>(new SqliteStore(options, std::move(db)));
+  // Files written before Verb FSMs were stored: train them once, now.
+  auto backfill = store->write<Done>([&](SqliteDb& w) -> StoreResult<Done> {
+    auto q = w.query(
+        "SELECT DISTINCT d.verb_id FROM demonstrations d WHERE d.label IN ('success', 'violation') AND NOT EXISTS "
+        "(SELECT 1 FROM models m WHERE m.verb_id = d.verb_id AND m.kind = 'vfsm-positive') ORDER BY 1");
+    std::vector<std::int64_t> ids;
+    while (q.step()) ids.push_back(q.int64(0));
+    if (q.error()) return from_query(q, "finding verbs without Verb FSMs");
+    for (auto id : ids) {
+      auto r = store->rebuild_vfsms(w, id);
+      if (!r) return r;
+    }
+    return Done{};
+  });
+  if (!backfill) return backfill.error();
+  return store;
 }
 
 // ---------------------------------------------------------------- writes
@@ -556,6 +572,73 @@ StoreResult<Done> SqliteStore::retrain(SqliteDb& db, std::int64_t verb_id) {
   return Done{};
 }
 
+StoreResult<Done> SqliteStore::write_model(SqliteDb& db, std::int64_t verb_id, const std::string& kind,
+                                           const std::string& body, const std::vector<std::int64_t>& ids) {
+  {
+    // Unchanged training set: keep the version (training is deterministic).
+    auto cur = db.query("SELECT 1 FROM models WHERE verb_id = ?1 AND kind = ?2");
+    cur.bind(1, verb_id).bind(2, kind);
+    const bool exists = cur.step();
+    if (cur.error()) return from_query(cur, "reading model");
+    if (exists) {
+      std::vector<std::int64_t> have;
+      auto t = db.query("SELECT demonstration_id FROM model_training WHERE verb_id = ?1 AND kind = ?2 ORDER BY 1");
+      t.bind(1, verb_id).bind(2, kind);
+      while (t.step()) have.push_back(t.int64(0));
+      if (t.error()) return from_query(t, "reading training set");
+      if (have == ids) return Done{};
+    }
+  }
+  const std::string now = now_rfc3339();
+  auto q = db.query(
+      "INSERT INTO models(verb_id, kind, version, body, updated_at) VALUES (?1, ?2, "
+      "1 + (SELECT COALESCE(MAX(version), 0) FROM model_versions WHERE verb_id = ?1 AND kind = ?2), ?3, ?4) "
+      "ON CONFLICT(verb_id, kind) DO UPDATE SET version = excluded.version, body = excluded.body, "
+      "updated_at = excluded.updated_at");
+  q.bind(1, verb_id).bind(2, kind).bind(3, body).bind(4, now);
+  if (!q.run()) return from_query(q, "writing " + kind);
+  auto del = db.query("DELETE FROM model_training WHERE verb_id = ?1 AND kind = ?2");
+  del.bind(1, verb_id).bind(2, kind);
+  if (!del.run()) return from_query(del, "clearing training set");
+  for (auto id : ids) {
+    auto ins = db.query("INSERT INTO model_training(verb_id, kind, demonstration_id) VALUES (?1, ?2, ?3)");
+    ins.bind(1, verb_id).bind(2, kind).bind(3, id);
+    if (!ins.run()) return from_query(ins, "recording training set");
+  }
+  auto hist = db.query(
+      "INSERT INTO model_versions(verb_id, kind, version, trained_on, created_at) "
+      "SELECT ?1, ?2, version, ?3, ?4 FROM models WHERE verb_id = ?1 AND kind = ?2");
+  hist.bind(1, verb_id).bind(2, kind).bind(3, ids_json(ids)).bind(4, now);
+  if (!hist.run()) return from_query(hist, "recording the model's version");
+  return Done{};
+}
+
+StoreResult<Done> SqliteStore::rebuild_vfsms(SqliteDb& db, std::int64_t verb_id) {
+  auto q = db.query(
+      "SELECT id, binding, relational, label FROM demonstrations "
+      "WHERE verb_id = ?1 AND label IN ('success', 'violation') ORDER BY id");
+  q.bind(1, verb_id);
+  std::vector<RelationalTrace> pos, neg;
+  std::vector<std::int64_t> pos_ids, neg_ids;
+  while (q.step()) {
+    auto rel = relational_from_json(q.text(2));
+    if (!rel) return internal("stored demonstration " + std::to_string(q.int64(0)), rel.error().describe());
+    const bool success = q.text(3) == "success";
+    (success ? pos : neg).push_back(lift(*rel, parse_binding(q.text(1))));
+    (success ? pos_ids : neg_ids).push_back(q.int64(0));
+  }
+  if (q.error()) return from_query(q, "reading training traces");
+  if (pos.empty() && neg.empty()) {
+    auto d = db.query("DELETE FROM models WHERE verb_id = ?1 AND kind IN ('vfsm-positive', 'vfsm-negative')");
+    d.bind(1, verb_id);
+    if (!d.run()) return from_query(d, "deleting vfsm");
+    return Done{};
+  }
+  auto p = write_model(db, verb_id, "vfsm-positive", train_vfsm_body(pos, writer_symbols_).dump(), pos_ids);
+  if (!p) return p;
+  return write_model(db, verb_id, "vfsm-negative", train_vfsm_body(neg, writer_symbols_).dump(), neg_ids);
+}
+
 StoreResult<Demonstration> SqliteStore::add_demonstration(const std::string& verb, const NewDemonstration& demo,
                                                           const std::optional<IdempotencyKey>& idem) {
   auto ids = add_demonstrations(verb, {demo}, idem);
@@ -571,7 +654,9 @@ StoreResult<std::vector<std::int64_t>> SqliteStore::add_demonstrations(
     if (!v) return v.error();
     Ids ids;
     std::vector<std::pair<std::int64_t, RelationalTrace>> successes;
+    bool labelled = false;
     for (const auto& d : demos) {
+      labelled = labelled || d.label == Label::kSuccess || d.label == Label::kViolation;
       std::int64_t id = 0;
       auto ins = insert_demo(db, *v, d, &id);
       if (!ins) return ins.error();
@@ -584,6 +669,10 @@ StoreResult<std::vector<std::int64_t>> SqliteStore::add_demonstrations(
     }
     auto t = train_incremental(db, *v, successes);
     if (!t) return t.error();
+    if (labelled) {
+      auto m = rebuild_vfsms(db, v->id);
+      if (!m) return m.error();
+    }
     return ids;
   });
 }
@@ -598,9 +687,14 @@ StoreResult<Done> SqliteStore::delete_demonstration(std::int64_t id) {
     }
     const auto verb_id = q.int64(0);
     const bool was_success = !q.is_null(1) && q.text(1) == "success";
+    const bool was_violation = !q.is_null(1) && q.text(1) == "violation";
     q.run();
     if (q.error()) return from_query(q, "deleting demonstration");
-    if (was_success) return retrain(db, verb_id);
+    if (was_success) {
+      auto r = retrain(db, verb_id);
+      if (!r) return r;
+    }
+    if (was_success || was_violation) return rebuild_vfsms(db, verb_id);
     return Done{};
   });
 }
@@ -615,13 +709,19 @@ StoreResult<Demonstration> SqliteStore::set_label(std::int64_t id, std::optional
     }
     const auto verb_id = q.int64(0);
     const bool was_success = !q.is_null(1) && q.text(1) == "success";
+    const bool was_violation = !q.is_null(1) && q.text(1) == "violation";
     const bool is_success = label == Label::kSuccess;
+    const bool is_violation = label == Label::kViolation;
     auto u = db.query("UPDATE demonstrations SET label = ?2, updated_at = ?3 WHERE id = ?1");
     u.bind(1, id);
     if (label) u.bind(2, label_name(*label)); else u.bind_null(2);
     u.bind(3, now_rfc3339());
     if (!u.run()) return from_query(u, "relabelling demonstration");
-    if (was_success != is_success) return retrain(db, verb_id);
+    if (was_success != is_success) {
+      auto r = retrain(db, verb_id);
+      if (!r) return r;
+    }
+    if (was_success != is_success || was_violation != is_violation) return rebuild_vfsms(db, verb_id);
     return Done{};
   });
   if (!w) return w.error();

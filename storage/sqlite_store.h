@@ -117,6 +117,14 @@ class SqliteStore final : public Store {
   StoreResult<Done> write_signature(SqliteDb& db, std::int64_t verb_id, const Signature& sig,
                                     const std::vector<std::int64_t>* added_ids, bool replace_all);
   StoreResult<Signature*> cached_signature(SqliteDb& db, std::int64_t verb_id);
+  // Retrains the verb's Verb FSMs (also at open, for verbs of an older file
+  // that have labelled demonstrations but no machines yet) ("vfsm-positive" from its success
+  // demonstrations, "vfsm-negative" from its violations) from the stored
+  // traces; a kind gets a new version only when its training set changed.
+  // Both are deleted when the verb has neither.
+  StoreResult<Done> rebuild_vfsms(SqliteDb& db, std::int64_t verb_id);
+  StoreResult<Done> write_model(SqliteDb& db, std::int64_t verb_id, const std::string& kind,
+                                const std::string& body, const std::vector<std::int64_t>& ids);
 
   SqliteOptions options_;
   std::unique_ptr<SqliteDb> writer_;

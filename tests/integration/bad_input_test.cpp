@@ -78,7 +78,8 @@ TEST_F(BadInputTest, UnknownVerbAndDemonstration) {
   expect_problem(get(*c, "/v1/demonstrations/999999"), 404);
   expect_problem(put(*c, "/v1/demonstrations/999999/label", {{"label", "success"}}), 404);
   expect_problem(post_raw(*c, "/v1/verbs/nope:import", "(0 ((\"A(x)\" 0 1)))", "text/plain"), 404);
-  expect_problem(get(*c, "/v1/verbs/go/model?kind=vfsm"), 422, "kind");
+  expect_problem(get(*c, "/v1/verbs/go/model?kind=fsm"), 422, "kind");
+  expect_problem(get(*c, "/v1/verbs/go/model?kind=vfsm"), 404, "kind");  // no labelled demonstration yet
 }
 
 TEST_F(BadInputTest, BindingNamesAnUnknownRole) {

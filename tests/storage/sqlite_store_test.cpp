@@ -259,5 +259,70 @@ TEST(RelationalTrace, JsonRoundTripAndLift) {
   EXPECT_FALSE(relational_from_json("nonsense").ok());
 }
 
+TEST_F(StoreTest, VfsmsAreRetrainedWithTheDemonstrationsAndVersioned) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  auto s1 = store_->add_demonstration("go", demo(Label::kSuccess, 3, "a"), std::nullopt);
+  ASSERT_TRUE(s1.ok());
+  auto pos = store_->get_model("go", "vfsm-positive");
+  auto neg = store_->get_model("go", "vfsm-negative");
+  ASSERT_TRUE(pos.ok());
+  ASSERT_TRUE(neg.ok());
+  EXPECT_EQ(pos->version, 1);
+  EXPECT_EQ(pos->trained_on, (std::vector<std::int64_t>{s1->id}));
+  EXPECT_TRUE(neg->trained_on.empty());
+  // The body: the same learner over the same lifted traces, byte for byte.
+  SymbolTable symbols;
+  auto d = demo(Label::kSuccess, 3, "a");
+  EXPECT_EQ(body_of(*pos), train_vfsm_body({lift(d.relational, d.binding)}, symbols).dump());
+  const auto body = nlohmann::json::parse(pos->body);
+  EXPECT_EQ(body["learner"], "sig");
+  EXPECT_GT(body["machine"]["nodes"].get<int>(), 1);
+  EXPECT_EQ(nlohmann::json::parse(neg->body)["machine"]["nodes"], 1);  // the empty machine
+
+  // An unlabelled upload trains nothing; a violation only the negative machine.
+  ASSERT_TRUE(store_->add_demonstration("go", demo(std::nullopt, 2, "b"), std::nullopt).ok());
+  EXPECT_EQ(store_->get_model("go", "vfsm-positive")->version, 1);
+  auto v = store_->add_demonstration("go", demo(Label::kViolation, 4, "c"), std::nullopt);
+  ASSERT_TRUE(v.ok());
+  EXPECT_EQ(store_->get_model("go", "vfsm-positive")->version, 1);
+  EXPECT_EQ(store_->get_model("go", "vfsm-negative")->version, 2);
+  EXPECT_EQ(store_->get_model("go", "vfsm-negative")->trained_on, (std::vector<std::int64_t>{v->id}));
+  // Relabel and delete retrain in their transactions.
+  ASSERT_TRUE(store_->set_label(v->id, Label::kSuccess).ok());
+  EXPECT_EQ(store_->get_model("go", "vfsm-positive")->trained_on, (std::vector<std::int64_t>{s1->id, v->id}));
+  EXPECT_TRUE(store_->get_model("go", "vfsm-negative")->trained_on.empty());
+  auto hist = store_->list_model_versions("go", "vfsm-positive");
+  ASSERT_TRUE(hist.ok());
+  ASSERT_EQ(hist->size(), 2u);
+  EXPECT_EQ(hist->back().trained_on, (std::vector<std::int64_t>{s1->id, v->id}));
+  ASSERT_TRUE(store_->delete_demonstration(s1->id).ok());
+  ASSERT_TRUE(store_->delete_demonstration(v->id).ok());
+  // No labelled demonstration left: no machines.
+  EXPECT_EQ(store_->get_model("go", "vfsm-positive").error().code, StoreCode::kNotFound);
+  EXPECT_EQ(store_->get_model("go", "vfsm-negative").error().code, StoreCode::kNotFound);
+}
+
+TEST_F(StoreTest, OpenTrainsMissingVfsmsOfAnOlderFile) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  ASSERT_TRUE(store_->add_demonstration("go", demo(Label::kSuccess, 3, "a"), std::nullopt).ok());
+  const std::string before = store_->get_model("go", "vfsm-positive")->body;
+  store_.reset();
+  {  // what a file from before Verb FSMs looks like
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db, "PRAGMA foreign_keys=ON; DELETE FROM models WHERE kind LIKE 'vfsm-%'; "
+                               "DELETE FROM model_versions WHERE kind LIKE 'vfsm-%'", nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(db);
+  }
+  auto s = SqliteStore::open({path_, 2000});
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  store_ = std::move(s).value();
+  auto m = store_->get_model("go", "vfsm-positive");
+  ASSERT_TRUE(m.ok());
+  EXPECT_EQ(m->body, before);
+  EXPECT_TRUE(store_->get_model("go", "vfsm-negative").ok());
+}
+
 }  // namespace
 }  // namespace verbd::storage

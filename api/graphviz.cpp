@@ -1,0 +1,203 @@
+#include "api/graphviz.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdlib>
+#include <vector>
+
+namespace verbd::api {
+
+std::string dot_escape_label(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  for (unsigned char c : text) {
+    if (c == '\\') out += "\\\\";
+    else if (c == '"') out += "\\\"";
+    else if (c == '\n') out += "\\n";
+    else if (c == '&') out += "&amp;";
+    else if (c < 0x20 || c == 0x7f) continue;
+    else out += static_cast<char>(c);
+  }
+  return out;
+}
+
+namespace {
+
+void machine_dot(std::string& out, const std::string& prefix, const std::string& title, const Vfsm& m,
+                 const SymbolTable& symbols, const char* color) {
+  out += "  subgraph \"cluster_" + prefix + "\" {\n    label=\"" + dot_escape_label(title) + "\";\n";
+  for (NodeId a = 0; a < m.node_count(); ++a) {
+    out += "    " + prefix + std::to_string(a);
+    if (m.is_terminal(a)) {
+      out += std::string(" [shape=doublecircle, color=\"") + color + "\", label=\"" + std::to_string(a) + "\"]";
+    } else if (a == Vfsm::kStart) {
+      out += " [shape=circle, style=bold, label=\"start\"]";
+    } else {
+      out += " [shape=circle, label=\"" + std::to_string(a) + "\"]";
+    }
+    out += ";\n";
+  }
+  for (NodeId a = 0; a < m.node_count(); ++a) {
+    for (const auto& e : m.out_edges(a)) {
+      std::vector<std::string> label;
+      for (PropId p : e.label.props()) label.push_back(symbols.name(p));
+      std::sort(label.begin(), label.end());
+      std::string text;
+      for (std::size_t i = 0; i < label.size(); ++i) text += (i ? "\n" : "") + label[i];
+      out += "    " + prefix + std::to_string(a) + " -> " + prefix + std::to_string(e.to) + " [label=\"" +
+             dot_escape_label(text) + "\"];\n";
+    }
+  }
+  out += "  }\n";
+}
+
+std::optional<std::string> find_dot() {
+  const char* path = std::getenv("PATH");
+  std::string p = path != nullptr ? path : "/usr/local/bin:/usr/bin:/bin";
+  std::size_t pos = 0;
+  while (pos <= p.size()) {
+    auto colon = p.find(':', pos);
+    if (colon == std::string::npos) colon = p.size();
+    std::string dir = p.substr(pos, colon - pos);
+    if (!dir.empty()) {
+      std::string candidate = dir + "/dot";
+      if (access(candidate.c_str(), X_OK) == 0) return candidate;
+    }
+    pos = colon + 1;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::string vfsm_pair_dot(const std::string& verb, const Vfsm& positive, const Vfsm& negative,
+                          const SymbolTable& symbols) {
+  std::string out = "digraph \"" + dot_escape_label(verb) + "\" {\n  rankdir=LR;\n  node [shape=circle];\n";
+  machine_dot(out, "p", verb + ": positive", positive, symbols, "green");
+  machine_dot(out, "n", verb + ": negative", negative, symbols, "red");
+  return out + "}\n";
+}
+
+std::optional<std::string> render_svg(const std::string& dot, std::chrono::milliseconds timeout, Problem* problem) {
+  const auto exe = find_dot();
+  if (!exe) {
+    *problem = Problem{503, "graphviz-missing",
+                       "SVG needs Graphviz `dot`, which is not installed on the server; ask for format=dot", "format"};
+    return std::nullopt;
+  }
+  int in[2], out[2];
+  if (pipe2(in, O_CLOEXEC) != 0) {
+    *problem = Problem{500, "internal", "cannot start graphviz", ""};
+    return std::nullopt;
+  }
+  if (pipe2(out, O_CLOEXEC) != 0) {
+    close(in[0]);
+    close(in[1]);
+    *problem = Problem{500, "internal", "cannot start graphviz", ""};
+    return std::nullopt;
+  }
+  const pid_t pid = fork();
+  if (pid == 0) {
+    sigset_t none;
+    sigemptyset(&none);
+    sigprocmask(SIG_SETMASK, &none, nullptr);
+    dup2(in[0], STDIN_FILENO);
+    dup2(out[1], STDOUT_FILENO);
+    const int devnull = open("/dev/null", O_WRONLY);
+    if (devnull >= 0) dup2(devnull, STDERR_FILENO);
+    char arg0[] = "dot";
+    char arg1[] = "-Tsvg";
+    char* argv[] = {arg0, arg1, nullptr};
+    execv(exe->c_str(), argv);
+    _exit(127);
+  }
+  close(in[0]);
+  close(out[1]);
+  if (pid < 0) {
+    close(in[1]);
+    close(out[0]);
+    *problem = Problem{500, "internal", "cannot start graphviz", ""};
+    return std::nullopt;
+  }
+  fcntl(in[1], F_SETFL, O_NONBLOCK);
+  fcntl(out[0], F_SETFL, O_NONBLOCK);
+  std::string svg;
+  std::size_t written = 0;
+  int to_child = in[1];
+  if (dot.empty()) {
+    close(to_child);
+    to_child = -1;
+  }
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  bool timed_out = false;
+  constexpr std::size_t kMaxSvg = std::size_t{64} << 20;
+  for (;;) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) {
+      timed_out = true;
+      break;
+    }
+    pollfd fds[2] = {{out[0], POLLIN, 0}, {to_child, POLLOUT, 0}};
+    const int n = poll(fds, to_child >= 0 ? 2 : 1, static_cast<int>(left.count()));
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) break;
+    if (to_child >= 0 && (fds[1].revents & (POLLOUT | POLLERR | POLLHUP))) {
+      const ssize_t w = write(to_child, dot.data() + written, dot.size() - written);
+      if (w > 0) written += static_cast<std::size_t>(w);
+      if (w < 0 && errno != EAGAIN) written = dot.size();
+      if (written >= dot.size()) {
+        close(to_child);
+        to_child = -1;
+      }
+    }
+    if (fds[0].revents & (POLLIN | POLLHUP | POLLERR)) {
+      char buf[65536];
+      const ssize_t r = read(out[0], buf, sizeof buf);
+      if (r > 0) {
+        svg.append(buf, static_cast<std::size_t>(r));
+        if (svg.size() > kMaxSvg) break;
+      } else if (r == 0 || errno != EAGAIN) {
+        break;  // end of output
+      }
+    }
+  }
+  if (to_child >= 0) close(to_child);
+  close(out[0]);
+  if (timed_out) kill(pid, SIGKILL);
+  int status = 0;
+  // The child is done or killed: its output ended.
+  if (!timed_out) {
+    const auto wait_until = std::chrono::steady_clock::now() + timeout;
+    while (waitpid(pid, &status, WNOHANG) == 0) {
+      if (std::chrono::steady_clock::now() > wait_until) {
+        kill(pid, SIGKILL);
+        timed_out = true;
+        waitpid(pid, &status, 0);
+        break;
+      }
+      usleep(1000);
+    }
+  } else {
+    waitpid(pid, &status, 0);
+  }
+  if (timed_out) {
+    *problem = Problem{503, "graphviz-timeout",
+                       "Graphviz did not finish within " + std::to_string(timeout.count()) +
+                           " ms; ask for format=dot and render it yourself",
+                       "format"};
+    return std::nullopt;
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || svg.empty() || svg.size() > kMaxSvg) {
+    *problem = Problem{500, "internal", "Graphviz failed to render the machine", ""};
+    return std::nullopt;
+  }
+  return svg;
+}
+
+}  // namespace verbd::api
