@@ -33,16 +33,10 @@ struct Classifier::Snapshot {
 };
 
 std::shared_ptr<const Classifier::Snapshot> Classifier::snapshot(Problem* problem) {
-  const std::uint64_t gen = store_.generation();
-  {
-    std::lock_guard lock(current_mu_);
-    if (current_ && current_->generation == gen) return current_;
-  }
-  std::lock_guard rebuild(rebuild_mu_);
-  {
-    std::lock_guard lock(current_mu_);
-    if (current_ && current_->generation == store_.generation()) return current_;
-  }
+  return cache_.get([&] { return store_.generation(); }, [&] { return build_snapshot(problem); });
+}
+
+std::shared_ptr<const Classifier::Snapshot> Classifier::build_snapshot(Problem* problem) {
   auto snap = std::make_shared<Snapshot>();
   snap->generation = store_.generation();  // read before the models: a later write makes it stale
   auto verbs = store_.list_verbs();
@@ -60,8 +54,6 @@ std::shared_ptr<const Classifier::Snapshot> Classifier::snapshot(Problem* proble
     }
     snap->signatures.push_back({m.verb, m.version, sig->view()});
   }
-  std::lock_guard lock(current_mu_);
-  current_ = snap;
   return snap;
 }
 

@@ -13,12 +13,12 @@
 
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "api/problem.h"
+#include "api/snapshot_cache.h"
 #include "core/learn/knn.h"
 #include "core/learn/signature.h"
 #include "storage/store.h"
@@ -55,11 +55,10 @@ class Classifier {
  private:
   struct Snapshot;
   std::shared_ptr<const Snapshot> snapshot(Problem* problem);
+  std::shared_ptr<const Snapshot> build_snapshot(Problem* problem);
 
   storage::Store& store_;
-  std::mutex rebuild_mu_;
-  std::mutex current_mu_;
-  std::shared_ptr<const Snapshot> current_;
+  SnapshotCache<Snapshot> cache_;
 };
 
 }  // namespace verbd::api

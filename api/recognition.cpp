@@ -107,16 +107,10 @@ std::string new_stream_id() {
 // ---------------------------------------------------------------- snapshot
 
 std::shared_ptr<const RecognitionSnapshot> Recognizers::snapshot(Problem* problem) {
-  const std::uint64_t gen = store_.generation();
-  {
-    std::lock_guard lock(current_mu_);
-    if (current_ && current_->generation == gen) return current_;
-  }
-  std::lock_guard rebuild(rebuild_mu_);
-  {
-    std::lock_guard lock(current_mu_);
-    if (current_ && current_->generation == store_.generation()) return current_;
-  }
+  return cache_.get([&] { return store_.generation(); }, [&] { return build_snapshot(problem); });
+}
+
+std::shared_ptr<const RecognitionSnapshot> Recognizers::build_snapshot(Problem* problem) {
   auto snap = std::make_shared<RecognitionSnapshot>();
   snap->generation = store_.generation();  // read before the models: a later write makes it stale
   auto verbs = store_.list_verbs();
@@ -163,9 +157,7 @@ std::shared_ptr<const RecognitionSnapshot> Recognizers::snapshot(Problem* proble
     it->second.negative = std::move(*machine);
     it->second.negative_version = m.version;
   }
-  std::lock_guard lock(current_mu_);
-  current_ = std::move(snap);
-  return current_;
+  return snap;
 }
 
 std::optional<RecognitionTarget> Recognizers::target(const RecognitionSnapshot& snap,

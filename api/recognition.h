@@ -34,6 +34,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/problem.h"
+#include "api/snapshot_cache.h"
 #include "core/learn/vfsm.h"
 #include "core/qual/proposition.h"
 #include "core/qual/symbol_table.h"
@@ -86,10 +87,10 @@ class Recognizers {
                                           const storage::RelationalTrace& trace, Problem* problem);
 
  private:
+  std::shared_ptr<const RecognitionSnapshot> build_snapshot(Problem* problem);
+
   storage::Store& store_;
-  std::mutex rebuild_mu_;
-  std::mutex current_mu_;
-  std::shared_ptr<const RecognitionSnapshot> current_;
+  SnapshotCache<RecognitionSnapshot> cache_;
 };
 
 struct StreamOptions {
