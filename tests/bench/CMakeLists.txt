@@ -8,3 +8,4 @@ endfunction()
 
 verbd_bench(bench_learn verbd_teach)
 verbd_bench(bench_sim verbd_sim)
+verbd_bench(bench_recognize verbd_recognize)
