@@ -5,40 +5,28 @@
 
 #include <filesystem>
 
-#include "daemon.h"
-#include "http_util.h"
+#include "shared_daemon.h"
 
 namespace verbd::testing {
 namespace {
 
-class BadInputTest : public ::testing::Test {
+class BadInputTest : public SharedDaemonTest<BadInputTest> {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new std::string(temp_dir("bad"));
-    daemon_ = new Daemon(*dir_ + "/verbd.db");
-    ASSERT_TRUE(daemon_->start());
+    ASSERT_TRUE(start_daemon("bad"));
     auto c = daemon_->client();
     ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
   }
-  static void TearDownTestSuite() {
-    delete daemon_;
-    std::filesystem::remove_all(*dir_);
-    delete dir_;
-  }
   void TearDown() override {
+    SharedDaemonTest::TearDown();
     auto c = daemon_->client();
-    EXPECT_EQ(get(*c, "/livez").status, 200) << "the server stopped serving";
     EXPECT_EQ(get(*c, "/v1/verbs/go").status, 200);
   }
   static Answer upload(const json& body) {
     auto c = daemon_->client();
     return post(*c, "/v1/verbs/go/demonstrations", body);
   }
-  static Daemon* daemon_;
-  static std::string* dir_;
 };
-Daemon* BadInputTest::daemon_ = nullptr;
-std::string* BadInputTest::dir_ = nullptr;
 
 const json kGood{{"states", {{"A(r,h)"}, {"B(r,h)"}}}};
 

@@ -9,8 +9,7 @@
 #include <filesystem>
 #include <thread>
 
-#include "daemon.h"
-#include "http_util.h"
+#include "shared_daemon.h"
 
 namespace verbd::testing {
 namespace {
@@ -30,12 +29,10 @@ json leave_states(const std::string& agent, const std::string& place) {
                       json::array({"Behind(" + agent + "," + place + ")", "DistanceIncreased(" + agent + "," + place + ")"})});
 }
 
-class RecognizeTest : public ::testing::Test {
+class RecognizeTest : public SharedDaemonTest<RecognizeTest> {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new std::string(temp_dir("recognize"));
-    daemon_ = new Daemon(*dir_ + "/verbd.db", {"--max-event-connections", "1", "--stream-idle-seconds", "1"});
-    ASSERT_TRUE(daemon_->start());
+    ASSERT_TRUE(start_daemon("recognize", {"--max-event-connections", "1", "--stream-idle-seconds", "1"}));
     auto c = daemon_->client();
     ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
     for (int n = 1; n <= 3; ++n) {
@@ -46,20 +43,7 @@ class RecognizeTest : public ::testing::Test {
     }
     ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "bare"}, {"roles", {"agent"}}}).status, 201);
   }
-  static void TearDownTestSuite() {
-    delete daemon_;
-    std::filesystem::remove_all(*dir_);
-    delete dir_;
-  }
-  void TearDown() override {
-    auto c = daemon_->client();
-    EXPECT_EQ(get(*c, "/livez").status, 200);
-  }
-  static Daemon* daemon_;
-  static std::string* dir_;
 };
-Daemon* RecognizeTest::daemon_ = nullptr;
-std::string* RecognizeTest::dir_ = nullptr;
 
 TEST_F(RecognizeTest, VfsmModelsAreStoredVersionedAndRendered) {
   auto c = daemon_->client();

@@ -7,8 +7,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "daemon.h"
-#include "http_util.h"
+#include "shared_daemon.h"
 #include "storage/relational_trace.h"
 
 namespace verbd::testing {
@@ -66,28 +65,10 @@ json expected_signature(httplib::Client& c, const std::vector<std::int64_t>& ids
   return storage::train_signature(lifted, symbols).to_json(symbols);
 }
 
-class ServerTest : public ::testing::Test {
+class ServerTest : public SharedDaemonTest<ServerTest> {
  protected:
-  static void SetUpTestSuite() {
-    dir_ = new std::string(temp_dir("server"));
-    daemon_ = new Daemon(*dir_ + "/verbd.db");
-    ASSERT_TRUE(daemon_->start());
-  }
-  static void TearDownTestSuite() {
-    delete daemon_;
-    std::filesystem::remove_all(*dir_);
-    delete dir_;
-  }
-  void TearDown() override {
-    // Whatever a test sent, the server keeps serving.
-    auto c = daemon_->client();
-    EXPECT_EQ(get(*c, "/livez").status, 200);
-  }
-  static Daemon* daemon_;
-  static std::string* dir_;
+  static void SetUpTestSuite() { ASSERT_TRUE(start_daemon("server")); }
 };
-Daemon* ServerTest::daemon_ = nullptr;
-std::string* ServerTest::dir_ = nullptr;
 
 TEST_F(ServerTest, VerbsCreateListGetDelete) {
   auto c = daemon_->client();
