@@ -16,71 +16,94 @@ std::string_view event_name(RecognitionEvent::Kind k) {
 }
 
 StreamingRecognizer::StreamingRecognizer(const Vfsm* positive, const Vfsm* negative) {
-  init(pos_, positive);
-  init(neg_, negative);
+  auto program = std::make_shared<Program>();
+  program->alphabet = LabelAlphabet({positive, negative});
+  if (positive) program->positive = CompiledVfsm(*positive, program->alphabet);
+  if (negative) program->negative = CompiledVfsm(*negative, program->alphabet);
+  program_ = std::move(program);
+  init(pos_, positive, &program_->positive);
+  init(neg_, negative, &program_->negative);
+  bits_.assign(program_->alphabet.words(), 0);
+  last_bits_.assign(program_->alphabet.words(), 0);
 }
 
-void StreamingRecognizer::init(Track& t, const Vfsm* m) {
+void StreamingRecognizer::init(Track& t, const Vfsm* m, const CompiledVfsm* c) {
   t.machine = m;
   if (!m) return;
-  const std::size_t n = m->node_count();
-  t.start.assign(n, -1);
-  t.next.assign(n, -1);
-  t.level.assign(n, -1);
-  // Levels by breadth-first search from the start; visited once each.
-  std::vector<NodeId> queue{Vfsm::kStart};
-  t.level[Vfsm::kStart] = 0;
-  for (std::size_t k = 0; k < queue.size(); ++k) {
-    for (const auto& e : m->out_edges(queue[k])) {
-      if (t.level[e.to] < 0) {
-        t.level[e.to] = t.level[queue[k]] + 1;
-        queue.push_back(e.to);
-      }
-    }
-  }
+  t.compiled = c;
+  t.start.assign(c->node_count(), -1);
+  t.next.assign(c->node_count(), -1);
+  t.active.reserve(c->node_count());
+  t.touched.reserve(c->node_count());
 }
 
-// One step of a machine. Returns whether its terminal is active afterwards;
-// `started` tells whether a run left the start node at this step.
-bool StreamingRecognizer::advance(Track& t, const State& s, std::int64_t step, bool& started) {
+// One step of a machine on the encoded state `bits`. Returns whether its
+// terminal is active afterwards; `started` tells whether a run left the
+// start node at this step, `changed` whether any node's run changed. Costs
+// O(edges of the start and of the active nodes): only they are visited,
+// and a label is tested only when an edge needs it.
+bool StreamingRecognizer::advance(Track& t, const std::uint64_t* bits, std::int64_t step, bool& started,
+                                  bool& changed) {
   started = false;
+  changed = false;
   if (!t.machine) return false;
-  const Vfsm& m = *t.machine;
-  std::fill(t.next.begin(), t.next.end(), -1);
-  bool terminal = false;
-  for (NodeId a = 0; a < m.node_count(); ++a) {
-    const bool active = a == Vfsm::kStart || t.start[a] >= 0;
-    if (!active) continue;
-    const std::int64_t run = a == Vfsm::kStart ? step : t.start[a];
-    auto reach = [&](NodeId n) { t.next[n] = t.next[n] < 0 ? run : std::min(t.next[n], run); };
-    if (a != Vfsm::kStart) {
-      for (const State& label : m.in_labels(a)) {
-        if (s.is_superset_of(label)) {
-          reach(a);
-          break;
-        }
+  const CompiledVfsm& m = *t.compiled;
+  std::int64_t* next = t.next.data();
+  std::int64_t* cur = t.start.data();
+  t.touched.clear();
+  // The earliest run reaching a node wins. No edge enters the start (the
+  // machine is acyclic), so it is never reached.
+  auto reach = [&](NodeId to, std::int64_t run) {
+    if (next[to] < 0) {
+      next[to] = run;
+      t.touched.push_back(to);
+    } else if (run < next[to]) {
+      next[to] = run;
+    }
+  };
+  // The start node: always active, its runs begin now.
+  for (const auto& e : m.out_edges(Vfsm::kStart)) {
+    if (m.holds(e.label, bits)) reach(e.to, step);
+  }
+  for (NodeId a : t.active) {
+    const std::int64_t run = cur[a];
+    for (std::uint32_t l : m.in_labels(a)) {
+      if (m.holds(l, bits)) {
+        reach(a, run);
+        break;
       }
     }
     for (const auto& e : m.out_edges(a)) {
-      if (s.is_superset_of(e.label)) reach(e.to);
+      if (m.holds(e.label, bits)) reach(e.to, run);
     }
   }
   // A run began now when some node carries this step and no earlier run.
   for (const auto& e : m.out_edges(Vfsm::kStart)) {
-    if (t.next[e.to] == step) started = true;
+    if (next[e.to] == step) started = true;
   }
-  std::swap(t.start, t.next);
-  t.start[Vfsm::kStart] = -1;  // always active, carries no run
-  for (NodeId a = 0; a < m.node_count(); ++a) {
-    if (m.is_terminal(a) && t.start[a] >= 0) terminal = true;
+  // The same node set with the same runs: equal sizes and every touched
+  // node kept its run (so it was active before).
+  changed = t.touched.size() != t.active.size();
+  for (NodeId a : t.touched) {
+    if (cur[a] != next[a]) changed = true;
   }
+  for (NodeId a : t.active) cur[a] = -1;
+  bool terminal = false;
+  for (NodeId a : t.touched) {
+    cur[a] = next[a];
+    next[a] = -1;
+    if (m.is_terminal(a)) terminal = true;
+  }
+  std::swap(t.active, t.touched);
   return terminal;
 }
 
 void StreamingRecognizer::end_runs_until(Track& t, std::int64_t step) {
-  for (auto& s : t.start) {
-    if (s >= 0 && s <= step) s = -1;
-  }
+  std::erase_if(t.active, [&](NodeId a) {
+    if (t.start[a] > step) return false;
+    t.start[a] = -1;
+    return true;
+  });
 }
 
 std::vector<NodeId> StreamingRecognizer::active_nodes(const Track& t) {
@@ -96,24 +119,33 @@ std::vector<NodeId> StreamingRecognizer::active_nodes(const Track& t) {
 std::int32_t StreamingRecognizer::heuristic() const {
   if (violated_now_ || !pos_.machine) return Vfsm::kUnreachable;
   std::int32_t best = pos_.machine->distance_to_accept(Vfsm::kStart);
-  for (NodeId a = 1; a < pos_.start.size(); ++a) {
-    if (pos_.start[a] >= 0) best = std::min(best, pos_.machine->distance_to_accept(a));
-  }
+  for (NodeId a : pos_.active) best = std::min(best, pos_.machine->distance_to_accept(a));
   return best;
 }
 
 void StreamingRecognizer::push(const State& state, std::vector<RecognitionEvent>& events) {
   using Kind = RecognitionEvent::Kind;
   const std::int64_t step = step_++;
-  bool pos_started = false, neg_started = false;
-  const bool pos_term = advance(pos_, state, step, pos_started);
-  const bool neg_term = advance(neg_, state, step, neg_started);
+  program_->alphabet.encode(state, bits_.data());
+  // After a step that changed no run and reached no terminal, the same state
+  // again changes nothing: every node the start reaches is already active
+  // with an earlier run, so no run, event or flag differs.
+  if (settled_) {
+    bool same = true;
+    for (std::size_t w = 0; w < bits_.size(); ++w) same = same && bits_[w] == last_bits_[w];
+    if (same) return;
+  }
+  std::swap(bits_, last_bits_);
+  bool pos_started = false, neg_started = false, pos_changed = false, neg_changed = false;
+  const bool pos_term = advance(pos_, last_bits_.data(), step, pos_started, pos_changed);
+  const bool neg_term = advance(neg_, last_bits_.data(), step, neg_started, neg_changed);
+  settled_ = !pos_term && !neg_term && !pos_changed && !neg_changed;
   violated_now_ = neg_term;
   accepted_now_ = pos_term && !neg_term;
   auto terminal_start = [](const Track& t) {
     std::int64_t s = -1;
-    for (NodeId a = 0; a < t.start.size(); ++a) {
-      if (t.machine->is_terminal(a) && t.start[a] >= 0) s = s < 0 ? t.start[a] : std::min(s, t.start[a]);
+    for (NodeId a : t.active) {
+      if (t.compiled->is_terminal(a)) s = s < 0 ? t.start[a] : std::min(s, t.start[a]);
     }
     return s;
   };
@@ -129,12 +161,10 @@ void StreamingRecognizer::push(const State& state, std::vector<RecognitionEvent>
     last_distance_ = -1;
     return;
   }
-  if (!pos_.machine) return;
+  if (!pos_.machine || !progress_) return;
   // Progress: the most advanced run, reported when it changes.
   std::int32_t stage = 0;
-  for (NodeId a = 1; a < pos_.start.size(); ++a) {
-    if (pos_.start[a] >= 0) stage = std::max(stage, pos_.level[a]);
-  }
+  for (NodeId a : pos_.active) stage = std::max(stage, pos_.compiled->level(a));
   const std::int32_t distance = heuristic();
   if (stage != last_stage_ || distance != last_distance_) {
     if (stage > 0) {
@@ -147,6 +177,7 @@ void StreamingRecognizer::push(const State& state, std::vector<RecognitionEvent>
 
 Recognition recognize(const Pmts& trace, const Vfsm& positive, const Vfsm* negative) {
   StreamingRecognizer r(&positive, negative);
+  r.progress_ = false;
   Recognition out;
   std::vector<RecognitionEvent> events;
   for (const State& s : trace) {

@@ -16,11 +16,18 @@
 // at or before it, so occurrences do not overlap.
 //
 // StreamingRecognizer costs O(machine size) per state, independent of the
-// trace length. It keeps pointers to the machines, which must outlive it; it
-// is not thread-safe (one per stream). The free functions are thread-safe.
+// trace length: it compiles both machines once (compiled_vfsm.h), encodes
+// each state as a bitset over their labels' propositions, visits only the
+// start and the active nodes and tests a label in a few word operations; a
+// state that repeats the previous one after a step
+// that changed nothing is skipped (it cannot change anything). It keeps
+// pointers to the machines, which must outlive it; copies share the
+// compiled form. It is not thread-safe (one per stream). The free functions
+// are thread-safe.
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -28,6 +35,7 @@
 #include "core/learn/vfsm.h"
 #include "core/qual/proposition.h"
 #include "core/qual/state.h"
+#include "core/recognize/compiled_vfsm.h"
 
 namespace verbd {
 
@@ -50,6 +58,8 @@ struct RecognitionEvent {
 
 std::string_view event_name(RecognitionEvent::Kind k);  // "started", "progress", …
 
+struct Recognition;
+
 class StreamingRecognizer {
  public:
   // `negative` may be null (no violation machine).
@@ -71,18 +81,36 @@ class StreamingRecognizer {
   bool accepted_now() const { return accepted_now_; }
 
  private:
+  // Offline recognition reads only acceptances and violations: it turns the
+  // progress events (and their per-step cost) off.
+  friend Recognition recognize(const Pmts& trace, const Vfsm& positive, const Vfsm* negative);
+  bool progress_ = true;
+
+  // The machines in their compiled form, shared by copies of a recognizer
+  // (a planner copies one per search node).
+  struct Program {
+    LabelAlphabet alphabet;  // the union of both machines' labels
+    CompiledVfsm positive, negative;
+  };
   struct Track {
     const Vfsm* machine = nullptr;
+    const CompiledVfsm* compiled = nullptr;  // in program_
     std::vector<std::int64_t> start;  // per node: run start, or -1 when inactive
-    std::vector<std::int64_t> next;   // scratch
-    std::vector<std::int32_t> level;  // per node: edges from the start (tree depth)
+    std::vector<NodeId> active;       // the nodes other than the start with start >= 0
+    std::vector<std::int64_t> next;   // scratch, all -1 between steps
+    std::vector<NodeId> touched;      // scratch: the nodes next[] holds a run for
   };
-  static void init(Track& t, const Vfsm* m);
-  static bool advance(Track& t, const State& s, std::int64_t step, bool& started);
+  static void init(Track& t, const Vfsm* m, const CompiledVfsm* c);
+  static bool advance(Track& t, const std::uint64_t* bits, std::int64_t step, bool& started, bool& changed);
   static std::vector<NodeId> active_nodes(const Track& t);
   static void end_runs_until(Track& t, std::int64_t step);
 
+  std::shared_ptr<const Program> program_;
   Track pos_, neg_;
+  std::vector<std::uint64_t> bits_, last_bits_;  // this and the last state, encoded
+  // The last step changed no run and reached no terminal: a repeat of its
+  // state changes nothing either (see push()).
+  bool settled_ = false;
   std::int64_t step_ = 0;
   std::int32_t last_stage_ = 0;
   std::int32_t last_distance_ = -1;

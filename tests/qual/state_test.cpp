@@ -33,6 +33,34 @@ TEST(State, Superset) {
   EXPECT_FALSE(State().is_superset_of(State({1})));
 }
 
+TEST(State, SatisfiesLabelsWithNegatedLiterals) {
+  // Label {1, !3}: 1 must hold, 3 must not.
+  const State label({1, negated(3)});
+  EXPECT_TRUE(State({1}).satisfies(label));
+  EXPECT_TRUE(State({1, 2}).satisfies(label));
+  EXPECT_FALSE(State({1, 3}).satisfies(label));
+  EXPECT_FALSE(State({2}).satisfies(label));
+  // Without negated literals, satisfies is the superset test.
+  EXPECT_TRUE(State({1, 2}).satisfies(State({2})));
+  EXPECT_TRUE(State().satisfies(State()));
+  EXPECT_TRUE(State().satisfies(State({negated(4)})));
+  // Negated literals sort after every proposition.
+  EXPECT_EQ(label.props().back(), negated(3));
+  EXPECT_TRUE(is_negated(negated(0)));
+  EXPECT_FALSE(is_negated(SymbolTable::kMaxSymbols - 1));
+  EXPECT_EQ(proposition_of(negated(7)), 7u);
+}
+
+TEST(State, LiteralNamesRoundTrip) {
+  SymbolTable symbols;
+  const PropId p = symbols.intern("Collision(agent,place)");
+  EXPECT_EQ(literal_name(symbols, p), "Collision(agent,place)");
+  EXPECT_EQ(literal_name(symbols, negated(p)), "!Collision(agent,place)");
+  EXPECT_EQ(intern_literal(symbols, "!Collision(agent,place)"), negated(p));
+  EXPECT_EQ(intern_literal(symbols, "Collision(agent,place)"), p);
+  EXPECT_EQ(symbols.size(), 1u);
+}
+
 TEST(Collapse, RemovesConsecutiveDuplicatesOnly) {
   const State a({1}), b({1, 2}), e;
   // a a b b b a e e -> a b a e; first steps 0, 2, 5, 6.
