@@ -46,7 +46,7 @@ void machine_dot(std::string& out, const std::string& prefix, const std::string&
   for (NodeId a = 0; a < m.node_count(); ++a) {
     for (const auto& e : m.out_edges(a)) {
       std::vector<std::string> label;
-      for (PropId p : e.label.props()) label.push_back(symbols.name(p));
+      for (PropId p : e.label.props()) label.push_back(literal_name(symbols, p));
       std::sort(label.begin(), label.end());
       std::string text;
       for (std::size_t i = 0; i < label.size(); ++i) text += (i ? "\n" : "") + label[i];

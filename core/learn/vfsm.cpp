@@ -5,17 +5,157 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <tuple>
+
+#include "core/qual/proposition.h"
 
 namespace verbd {
 
 namespace {
 
-// Removes empty states (an edge labelled with the empty set fires on any
-// state, so it carries nothing) and collapses repeats.
+// Collapses repeats and trims empty states at both ends (an edge labelled
+// with the empty set fires on any state, so a leading or trailing one
+// carries nothing). An empty state inside a path stays: it is a wait — its
+// node loops on every state — between the stages around it, as in go_via's
+// "touch the waypoint, …, touch the place".
 Pmts normalise(const Pmts& path) {
   Pmts out;
   for (const State& s : path) {
-    if (!s.empty() && (out.empty() || out.back() != s)) out.push_back(s);
+    if (out.empty() ? !s.empty() : out.back() != s) out.push_back(s);
+  }
+  if (!out.empty() && out.back().empty()) out.pop_back();
+  return out;
+}
+
+// "(p equals q)" where q is p's relation with its two arguments swapped:
+// a symmetric relation and its twin (DistanceDecreased(a,b) and (b,a)) hold
+// over the same steps in every trace that has either, so the token says
+// nothing about time and would keep any proposition seen often enough.
+class TwinTokens {
+ public:
+  explicit TwinTokens(const SymbolTable& symbols) : symbols_(symbols) {}
+  bool operator()(TokenKey key) {
+    auto [it, fresh] = cache_.try_emplace(key, false);
+    if (fresh) {
+      const AllenToken t = AllenToken::from_key(key);
+      if (t.rel == AllenRelation::kEquals) {
+        auto a = parse_proposition(symbols_.name(t.first));
+        auto b = parse_proposition(symbols_.name(t.second));
+        it->second = a.ok() && b.ok() && a->relation == b->relation && a->args.size() == 2 &&
+                     b->args.size() == 2 && a->args[0] == b->args[1] && a->args[1] == b->args[0];
+      }
+    }
+    return it->second;
+  }
+
+ private:
+  const SymbolTable& symbols_;
+  std::map<TokenKey, bool> cache_;
+};
+
+// The most general paths of the traces (kept fluents and lengths) restricted
+// to the propositions `props`; `covered`, when given, counts the traces that
+// still have a non-empty path.
+std::vector<Pmts> projected_paths(const std::vector<std::vector<Fluent>>& kept,
+                                  const std::vector<std::int32_t>& lengths, const std::set<PropId>& props,
+                                  std::size_t* covered = nullptr) {
+  std::vector<Pmts> paths;
+  if (covered) *covered = 0;
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    std::vector<Fluent> fluents;
+    for (const Fluent& f : kept[i]) {
+      if (props.count(f.prop)) fluents.push_back(f);
+    }
+    auto pmts = pmts_from_fluents(fluents, std::max(lengths[i], trace_length(fluents)));
+    if (!pmts) continue;
+    Pmts path = normalise(*pmts);
+    if (covered && !path.empty()) ++*covered;
+    add_most_general(paths, std::move(path));
+  }
+  return paths;
+}
+
+// The consistency step: while the generalized traces disagree (more than one
+// most general path), drop the least stable proposition — the one with the
+// most fluents per trace holding it, i.e. the one that flickers (a symmetric
+// relation and its twin go together) — unless that would leave some trace
+// without a path.
+// Propositions that hold over long, single intervals in every trace (being
+// at the place, touching the enemy) are what demonstrations share; the
+// flicker of DistanceDecreased/Constant/Increased between them is what makes
+// every demonstration's path its own.
+std::vector<Pmts> consistent_paths(const std::vector<std::vector<Fluent>>& kept,
+                                   const std::vector<std::int32_t>& lengths) {
+  // Removal units: propositions with identical fluents in every trace.
+  using Interval = std::tuple<std::size_t, std::int32_t, std::int32_t>;  // trace, start, end
+  std::map<PropId, std::vector<Interval>> fluents_of;
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    for (const Fluent& f : kept[i]) fluents_of[f.prop].push_back({i, f.start, f.end});
+  }
+  struct Unit {
+    std::vector<PropId> props;
+    double fluents_per_trace = 0;
+    std::size_t traces = 0;  // that hold it
+  };
+  std::map<std::vector<Interval>, Unit> by_fluents;
+  for (const auto& [p, list] : fluents_of) {
+    Unit& u = by_fluents[list];
+    u.props.push_back(p);
+    std::set<std::size_t> traces;
+    for (const Interval& f : list) traces.insert(std::get<0>(f));
+    u.fluents_per_trace = static_cast<double>(list.size()) / static_cast<double>(traces.size());
+    u.traces = traces.size();
+  }
+  std::vector<Unit> units;
+  for (auto& [k, u] : by_fluents) units.push_back(std::move(u));
+  // Least stable first, then the least shared; the map order breaks ties,
+  // so the order is deterministic.
+  std::stable_sort(units.begin(), units.end(), [](const Unit& a, const Unit& b) {
+    if (a.fluents_per_trace != b.fluents_per_trace) return a.fluents_per_trace > b.fluents_per_trace;
+    return a.traces < b.traces;
+  });
+  std::set<PropId> alive;
+  for (const Unit& u : units) alive.insert(u.props.begin(), u.props.end());
+  std::size_t covered = 0;
+  std::vector<Pmts> paths = projected_paths(kept, lengths, alive, &covered);
+  for (const Unit& u : units) {
+    if (paths.size() <= 1) break;
+    std::set<PropId> fewer = alive;
+    for (PropId p : u.props) fewer.erase(p);
+    std::size_t still = 0;
+    auto next = projected_paths(kept, lengths, fewer, &still);
+    // A proposition some trace cannot do without stays: every trace keeps
+    // a path, so the machine still describes all of them.
+    if (still < covered) continue;
+    alive = std::move(fewer);
+    paths = std::move(next);
+  }
+  return paths;
+}
+
+// Closes every stage over the paths' alphabet: a stage's label gets, for
+// each proposition the paths mention and the stage does not hold, its
+// negated literal. A wait (empty stage) stays open.
+std::vector<Pmts> closed_paths(const std::vector<Pmts>& paths) {
+  std::set<PropId> alphabet;
+  for (const Pmts& p : paths) {
+    for (const State& s : p) alphabet.insert(s.props().begin(), s.props().end());
+  }
+  std::vector<Pmts> out;
+  for (const Pmts& p : paths) {
+    Pmts closed;
+    for (const State& s : p) {
+      if (s.empty()) {
+        closed.push_back(s);
+        continue;
+      }
+      std::vector<PropId> literals = s.props();
+      for (PropId q : alphabet) {
+        if (!s.contains(q)) literals.push_back(negated(q));
+      }
+      closed.push_back(State(std::move(literals)));
+    }
+    out.push_back(std::move(closed));
   }
   return out;
 }
@@ -181,34 +321,68 @@ SignatureVfsm learn_signature_vfsm(const std::vector<FluentTrace>& traces,
     seqs.push_back(make_sequence(t.fluents, symbols, options.sequence));
     sig.update(seqs.back().tokens);
   }
+  // Support of a token: the number of traces that hold it (twin tokens
+  // excluded), for TokenSupport::kTraces.
+  std::map<TokenKey, std::int32_t> support;
+  if (options.support == TokenSupport::kTraces) {
+    TwinTokens twin(symbols);
+    for (const QualitativeSequence& q : seqs) {
+      for (TokenKey k : std::set<TokenKey>(q.tokens.begin(), q.tokens.end())) {
+        if (!twin(k)) ++support[k];
+      }
+    }
+  }
+  // Support of a proposition: the traces that hold it. With kTraces, a
+  // proposition seen in the fraction is kept even when no token of it is:
+  // an Allen token pins a relation between two fluents, and verbs with
+  // interchangeable orders (meet: either arrives first) split every token
+  // of a shared proposition between relations.
+  std::map<PropId, std::int32_t> prop_support;
+  for (const FluentTrace& t : traces) {
+    std::set<PropId> in;
+    for (const Fluent& f : t.fluents) in.insert(f.prop);
+    for (PropId p : in) ++prop_support[p];
+  }
   const double count = static_cast<double>(sig.count());
   for (double fraction = options.fraction;; fraction /= 2) {
     // Below one trace's worth the fraction keeps every token: the last try.
     const bool last = fraction * count <= 1.0;
     const double need = last ? 1.0 : fraction * count;
-    std::set<std::uint32_t> surviving;
+    std::set<std::uint32_t> surviving;  // uids, for kSignatureWeight
     for (const auto& tok : sig.tokens()) {
       if (tok.weight >= need - 1e-9) surviving.insert(tok.uid);
     }
-    std::vector<Pmts> paths;
+    auto survives = [&](std::size_t i, std::size_t t) {
+      if (options.support == TokenSupport::kSignatureWeight) return surviving.count(sig.rows()[i][t]) > 0;
+      const auto it = support.find(seqs[i].tokens[t]);
+      return it != support.end() && it->second >= need - 1e-9;
+    };
+    std::vector<std::vector<Fluent>> kept(traces.size());
+    std::vector<std::int32_t> lengths(traces.size());
     for (std::size_t i = 0; i < traces.size(); ++i) {
       std::vector<std::uint8_t> keep(traces[i].fluents.size(), 0);
-      const auto& row = sig.rows()[i];
-      for (std::size_t t = 0; t < row.size(); ++t) {
-        if (surviving.count(row[t])) {
+      for (std::size_t t = 0; t < seqs[i].size(); ++t) {
+        if (survives(i, t)) {
           keep[seqs[i].sources[t].first] = 1;
           keep[seqs[i].sources[t].second] = 1;
         }
       }
-      std::vector<Fluent> kept;
       for (std::size_t f = 0; f < keep.size(); ++f) {
-        if (keep[f]) kept.push_back(traces[i].fluents[f]);
+        if (options.support == TokenSupport::kTraces && prop_support[traces[i].fluents[f].prop] >= need - 1e-9) {
+          keep[f] = 1;
+        }
+        if (keep[f]) kept[i].push_back(traces[i].fluents[f]);
       }
-      const std::int32_t length = std::max(traces[i].length, trace_length(kept));
-      auto pmts = pmts_from_fluents(kept, length);
-      if (pmts) add_most_general(paths, normalise(*pmts));
+      lengths[i] = traces[i].length;
     }
+    std::set<PropId> all;
+    for (const auto& k : kept) {
+      for (const Fluent& f : k) all.insert(f.prop);
+    }
+    std::vector<Pmts> paths = options.consistent && traces.size() > 1 ? consistent_paths(kept, lengths)
+                                                                       : projected_paths(kept, lengths, all);
     if (!paths.empty()) {
+      if (options.closed) paths = closed_paths(paths);
       result.machine = Vfsm::from_paths(paths);
       result.paths = std::move(paths);
       result.fraction_used = last ? 1.0 / count : fraction;
@@ -231,7 +405,7 @@ nlohmann::json Vfsm::to_json(const SymbolTable& symbols) const {
     if (terminal_[a]) terminals.push_back(a);
     for (const Edge& e : out_[a]) {
       std::vector<std::string> label;
-      for (PropId p : e.label.props()) label.push_back(symbols.name(p));
+      for (PropId p : e.label.props()) label.push_back(literal_name(symbols, p));
       std::sort(label.begin(), label.end());
       edges.push_back({{"from", a}, {"to", e.to}, {"label", label}});
     }
@@ -262,7 +436,7 @@ Result<Vfsm> Vfsm::from_json(const nlohmann::json& j, SymbolTable& symbols) {
       const auto to = edges[k].at("to").get<std::size_t>();
       if (from >= n || to >= n) return Error{"node out of range", "edges[" + std::to_string(k) + "]"};
       std::vector<PropId> label;
-      for (const auto& p : edges[k].at("label")) label.push_back(symbols.intern(p.get<std::string>()));
+      for (const auto& p : edges[k].at("label")) label.push_back(intern_literal(symbols, p.get<std::string>()));
       m.out_[from].push_back({static_cast<NodeId>(to), State(std::move(label))});
     }
     // Reject cycles: every search assumes none, and a cyclic machine from
@@ -323,7 +497,7 @@ std::string Vfsm::to_dot(const SymbolTable& symbols, const std::string& name,
   for (NodeId a = 0; a < out_.size(); ++a) {
     for (const Edge& e : out_[a]) {
       std::vector<std::string> label;
-      for (PropId p : e.label.props()) label.push_back(symbols.name(p));
+      for (PropId p : e.label.props()) label.push_back(literal_name(symbols, p));
       std::sort(label.begin(), label.end());
       std::string text;
       for (std::size_t i = 0; i < label.size(); ++i) text += (i ? "\n" : "") + label[i];

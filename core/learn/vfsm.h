@@ -1,6 +1,10 @@
 // Verb FSMs (DESIGN.md §1): finite-state recognizers whose edges carry sets
 // of propositions. An edge fires when the current state is a superset of its
 // label; every inner node loops on itself while its in-edge's label holds.
+// A label may also carry negated literals ("!Collision(agent,place)", see
+// core/qual/state.h): then it holds when the state has every proposition of
+// it and none of the negated ones (State::satisfies) — the signature
+// learner closes its stages this way.
 //
 // Learners:
 //  - core paths: each labelled trace (a collapsed PMTS) is a path; only the
@@ -9,7 +13,9 @@
 //  - signature-pruned: the positive traces' signature keeps the Allen tokens
 //    seen in at least a fraction p of them; each trace keeps only the fluents
 //    of surviving tokens, is collapsed, and the machine is built from these
-//    generalized traces as above.
+//    generalized traces as above — after a consistency step that drops
+//    flickering propositions until the generalized traces agree (see
+//    SignatureVfsmOptions; both refinements can be turned off).
 // The machine: one chain per path, edges labelled with the destination
 // state's propositions, merged into a prefix tree (subset construction on
 // label sets: from one node, equal labels lead to one node); the chain ends —
@@ -105,8 +111,35 @@ struct FluentTrace {
   std::int32_t length = 0;
 };
 
+// How a token's share of the traces is counted.
+enum class TokenSupport : std::uint8_t {
+  // The number of traces that hold the token, less the tokens that relate a
+  // symmetric relation to its own twin ("(Collision(a,b) equals
+  // Collision(b,a))": true of every proposition in every trace, it would keep
+  // everything). The default: "seen in a fraction p of the traces" taken
+  // literally.
+  kTraces,
+  // The token's weight in the signature (the paper's): alignment can split
+  // one token's occurrences over several signature rows, so a token every
+  // trace holds may fall under the threshold in some of them.
+  kSignatureWeight,
+};
+
 struct SignatureVfsmOptions {
   double fraction = 0.8;  // keep tokens seen in >= fraction of the traces
+  TokenSupport support = TokenSupport::kTraces;
+  // After pruning, while the generalized traces still disagree (more than
+  // one most general path), drop the least stable proposition (most fluents
+  // per trace: the ones that flicker), keeping at least one path. Off: the
+  // paper's learner, whose every generalized trace is its own path.
+  bool consistent = true;
+  // Close each stage over the machine's alphabet: the label of a stage also
+  // says which of the machine's propositions must NOT hold (negated literals,
+  // core/qual/state.h) — "the leader at the place and the agent not yet" —
+  // so a later stage's state no longer satisfies an earlier stage (superset
+  // matching would let "both at the place" start follow's first stage).
+  // Off: labels list only what holds (the paper's).
+  bool closed = true;
   SequenceOptions sequence;
 };
 

@@ -73,12 +73,16 @@ TEST_F(VfsmTest, RepeatedStatesInAPathMakeNoCycle) {
   EXPECT_EQ(m.distance_to_accept(Vfsm::kStart), 4);
 }
 
-TEST_F(VfsmTest, CoreLearnerDropsEmptyStatesAndSpecificPaths) {
-  const Vfsm m = learn_core_vfsm({{S({}), S({"A"}), S({}), S({"B"})},  // -> [A, B]
-                                  {S({"A", "X"}), S({"A"}), S({"B", "Y"})}});
-  // The second path contains [A,B] (window 1..2): only [A,B] remains.
-  EXPECT_EQ(m.node_count(), 3u);
-  EXPECT_EQ(m.edge_count(), 2u);
+TEST_F(VfsmTest, CoreLearnerTrimsEmptyEndsKeepsWaitsAndDropsSpecificPaths) {
+  // The leading empty state goes, the inner one stays as a wait: [A, {}, B].
+  // The second path contains it (window 1..3, {} holds anywhere): dropped.
+  const Vfsm m = learn_core_vfsm({{S({}), S({"A"}), S({}), S({"B"}), S({})},
+                                  {S({"A", "X"}), S({"A"}), S({"Q"}), S({"B", "Y"})}});
+  EXPECT_EQ(m.node_count(), 4u);  // start, A, wait, terminal
+  EXPECT_EQ(m.edge_count(), 3u);
+  const NodeId a = m.out_edges(Vfsm::kStart)[0].to;
+  ASSERT_EQ(m.out_edges(a).size(), 1u);
+  EXPECT_TRUE(m.out_edges(a)[0].label.empty());
 }
 
 TEST_F(VfsmTest, NoPathGivesTheEmptyMachine) {
@@ -86,6 +90,15 @@ TEST_F(VfsmTest, NoPathGivesTheEmptyMachine) {
   EXPECT_TRUE(m.empty());
   EXPECT_EQ(m.node_count(), 1u);
   EXPECT_EQ(m.distance_to_accept(Vfsm::kStart), Vfsm::kUnreachable);
+}
+
+// The paper's learner: signature weights, no consistency step, open labels.
+SignatureVfsmOptions paper_options() {
+  SignatureVfsmOptions o;
+  o.support = TokenSupport::kSignatureWeight;
+  o.consistent = false;
+  o.closed = false;
+  return o;
 }
 
 TEST_F(VfsmTest, SignatureLearnerKeepsFluentsOfTokensSeenInTheFraction) {
@@ -98,12 +111,19 @@ TEST_F(VfsmTest, SignatureLearnerKeepsFluentsOfTokensSeenInTheFraction) {
     traces.push_back({{{symbols.intern("A(x)"), 0, 2}, {symbols.intern("B(x)"), 2, 4}, {noise, 0, 4}},
                       4});
   }
-  const SignatureVfsm r = learn_signature_vfsm(traces, symbols);
+  const SignatureVfsm r = learn_signature_vfsm(traces, symbols, paper_options());
   EXPECT_DOUBLE_EQ(r.fraction_used, 0.8);
   EXPECT_TRUE(r.note.empty());
   ASSERT_EQ(r.paths.size(), 1u);
   EXPECT_EQ(r.paths[0], (Pmts{S({"A(x)"}), S({"B(x)"})}));
   EXPECT_EQ(r.machine.node_count(), 3u);
+  // The default learner agrees, with each stage closed over {A, B}.
+  SignatureVfsmOptions closed;
+  closed.closed = true;
+  const SignatureVfsm d = learn_signature_vfsm(traces, symbols, closed);
+  ASSERT_EQ(d.paths.size(), 1u);
+  const PropId a = symbols.intern("A(x)"), b = symbols.intern("B(x)");
+  EXPECT_EQ(d.paths[0], (Pmts{State({a, negated(b)}), State({b, negated(a)})}));
 }
 
 TEST_F(VfsmTest, SignatureLearnerFractionIsATrueFraction) {
@@ -114,11 +134,124 @@ TEST_F(VfsmTest, SignatureLearnerFractionIsATrueFraction) {
     traces.push_back({{{symbols.intern("A(x)"), 0, 2}, {symbols.intern("B(x)"), 2, 4}}, 4});
   }
   traces.push_back({{{symbols.intern("A(x)"), 0, 2}, {symbols.intern("C(x)"), 2, 4}}, 4});
-  const SignatureVfsm r = learn_signature_vfsm(traces, symbols);
+  const SignatureVfsm r = learn_signature_vfsm(traces, symbols, paper_options());
   EXPECT_DOUBLE_EQ(r.fraction_used, 0.8);
   // The fifth trace keeps no fluent (its only token has weight 1).
   ASSERT_EQ(r.paths.size(), 1u);
   EXPECT_EQ(r.paths[0], (Pmts{S({"A(x)"}), S({"B(x)"})}));
+  // Counting propositions too, the fifth keeps A (in 5 of 5) and is the
+  // most general path: A alone was a success there.
+  SignatureVfsmOptions o;
+  o.closed = false;
+  const SignatureVfsm d = learn_signature_vfsm(traces, symbols, o);
+  ASSERT_EQ(d.paths.size(), 1u);
+  EXPECT_EQ(d.paths[0], (Pmts{S({"A(x)"})}));
+}
+
+TEST_F(VfsmTest, TwinTokensOfASymmetricRelationCountForNothing) {
+  // Each trace has Near(a,b) = Near(b,a) somewhere, the only token they
+  // share; every other token is its own. The twins' "equals" token is in all
+  // five traces, but says nothing about time: with it ignored, no token
+  // survives at 0.8 — Near survives as a proposition (5 of 5), alone.
+  std::vector<FluentTrace> traces;
+  const PropId ab = symbols.intern("Near(a,b)"), ba = symbols.intern("Near(b,a)");
+  for (int i = 0; i < 5; ++i) {
+    const PropId own = symbols.intern("Own" + std::to_string(i) + "(a)");
+    traces.push_back({{{ab, i, i + 2}, {ba, i, i + 2}, {own, i + 1, i + 4}}, 8});
+  }
+  SignatureVfsmOptions o;
+  o.closed = false;
+  const SignatureVfsm r = learn_signature_vfsm(traces, symbols, o);
+  ASSERT_EQ(r.paths.size(), 1u);
+  EXPECT_EQ(r.paths[0], (Pmts{State({ab, ba})}));
+}
+
+TEST_F(VfsmTest, PropositionsSurviveWhenTheirTokensSplitBetweenOrders) {
+  // meet: A and B both arrive and stay, in either order. (A finishes-with
+  // B) and (B finishes-with A) are each in half the traces: neither token
+  // survives at 0.8, but A and B (in every trace) do, and the generalized
+  // traces have both orders.
+  const PropId a = symbols.intern("At(a)"), b = symbols.intern("At(b)");
+  std::vector<FluentTrace> traces;
+  for (int i = 0; i < 4; ++i) {
+    const bool a_first = i % 2 == 0;
+    traces.push_back({{{a, a_first ? 2 : 4, 8}, {b, a_first ? 4 : 2, 8}}, 8});
+  }
+  SignatureVfsmOptions o;
+  o.closed = false;
+  o.consistent = false;
+  const SignatureVfsm r = learn_signature_vfsm(traces, symbols, o);
+  ASSERT_EQ(r.paths.size(), 2u);
+  EXPECT_EQ(r.paths[0], (Pmts{State({a}), State({a, b})}));
+  EXPECT_EQ(r.paths[1], (Pmts{State({b}), State({a, b})}));
+  // The consistency step makes them agree by dropping one of the two (both
+  // equally stable): a known limit — either order is a success, and one
+  // path cannot say so.
+  o.consistent = true;
+  const SignatureVfsm c = learn_signature_vfsm(traces, symbols, o);
+  ASSERT_EQ(c.paths.size(), 1u);
+  EXPECT_EQ(c.paths[0].size(), 1u);
+  // With signature weights, the paper's learner keeps nothing at 0.8 and
+  // falls back.
+  EXPECT_LT(learn_signature_vfsm(traces, symbols, paper_options()).fraction_used, 0.8);
+}
+
+TEST_F(VfsmTest, ConsistencyDropsFlickeringPropositionsUntilTheTracesAgree) {
+  // Every trace: Here(a)[0,3) then There(a)[3,8) — shared — and Moving(a)
+  // flickering at different steps in each (two or three fluents). With
+  // Moving the five generalized traces are five paths; without it they are
+  // one: [Here, There].
+  const PropId here = symbols.intern("Here(a)"), there = symbols.intern("There(a)"),
+               moving = symbols.intern("Moving(a)");
+  std::vector<FluentTrace> traces;
+  for (int i = 0; i < 5; ++i) {
+    std::vector<Fluent> f = {{here, 0, 3}, {there, 3, 8}, {moving, 0, 1 + i % 3}, {moving, 4 + i % 2, 6}};
+    if (i % 2 == 0) f.push_back({moving, 7, 8});
+    traces.push_back({f, 8});
+  }
+  SignatureVfsmOptions o;
+  o.closed = false;
+  o.consistent = false;
+  EXPECT_GT(learn_signature_vfsm(traces, symbols, o).paths.size(), 1u);
+  o.consistent = true;
+  const SignatureVfsm r = learn_signature_vfsm(traces, symbols, o);
+  ASSERT_EQ(r.paths.size(), 1u);
+  EXPECT_EQ(r.paths[0], (Pmts{State({here}), State({there})}));
+}
+
+TEST_F(VfsmTest, ConsistencyNeverLeavesATraceWithoutAPath) {
+  // Two traces share nothing: each path needs its own propositions, so the
+  // step keeps two paths rather than drop a trace.
+  const PropId a = symbols.intern("A(x)"), b = symbols.intern("B(x)");
+  std::vector<FluentTrace> traces = {{{{a, 0, 4}}, 4}, {{{b, 0, 4}}, 4}};
+  SignatureVfsmOptions o;
+  o.fraction = 0.5;
+  o.closed = false;
+  const SignatureVfsm r = learn_signature_vfsm(traces, symbols, o);
+  EXPECT_EQ(r.paths.size(), 2u);
+}
+
+TEST_F(VfsmTest, ClosedStagesRejectALaterStageStartingEarly) {
+  // follow: the leader arrives (L), then the agent (L and A). With closed
+  // stages, a trace where the agent arrives first (A, then L and A) does not
+  // start the first stage when both are there: the first label is {L, !A}.
+  const PropId l = symbols.intern("At(leader)"), a = symbols.intern("At(agent)");
+  std::vector<FluentTrace> traces;
+  for (int i = 0; i < 3; ++i) traces.push_back({{{l, 2 + i, 10}, {a, 6 + i, 10}}, 10});
+  SignatureVfsmOptions o;
+  o.closed = true;
+  const SignatureVfsm r = learn_signature_vfsm(traces, symbols, o);
+  ASSERT_EQ(r.paths.size(), 1u);
+  EXPECT_EQ(r.paths[0], (Pmts{State({l, negated(a)}), State({l, a})}));
+  EXPECT_TRUE(State({l}).satisfies(r.paths[0][0]));
+  EXPECT_FALSE(State({l, a}).satisfies(r.paths[0][0]));
+  // JSON and DOT name negated literals with a "!".
+  const auto j = r.machine.to_json(symbols);
+  EXPECT_NE(j.dump().find("\"!At(agent)\""), std::string::npos);
+  SymbolTable fresh;
+  auto back = Vfsm::from_json(j, fresh);
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back->to_json(fresh), j);
 }
 
 TEST_F(VfsmTest, SignatureLearnerFallsBackRatherThanBuildAnEmptyMachine) {
