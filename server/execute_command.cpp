@@ -2,11 +2,16 @@
 // verb in two commands. A model file is JSON:
 //   {"format":"verbd.verb-model/1","verb","roles":[…],"kind":"sig|core",
 //    "demonstrations":N,"positive":<verbd.vfsm/1>,"negative":<verbd.vfsm/1>}
+// or, for the ML baseline (Kollar et al.),
+//   {"format":"verbd.verb-model/1","verb","roles":[…],"kind":"ml",
+//    "demonstrations":N,"ml":<verbd.ml/1>}
+// executed with UCT (sig, core) or the ML look-ahead planner (ml).
 #include <fstream>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "core/plan/ml_planner.h"
 #include "core/plan/verb_mdp.h"
 #include "core/sim/scenario_yaml.h"
 #include "core/teach/demonstrations.h"
@@ -35,17 +40,27 @@ int run_learn(const LearnArgs& a) {
     std::cerr << "verbd learn: no successful teacher demonstration of " << a.verb << " in " << a.scenarios << "\n";
     return 1;
   }
+  // A demonstration's trace is the teacher trajectory's states, one per step
+  // (uncollapsed), as the ML model's fractions of time need.
   std::vector<Pmts> lifted;
   for (const auto& d : own) lifted.push_back(lift_trace(d.trace, *sim::bind_roles(d.scenario, a.verb), symbols));
-  const Vfsm positive = learn_vfsm(*parse_vfsm_kind(a.model), lifted, symbols, a.fraction);
-  const Vfsm negative;  // teacher demonstrations are all successes
   nlohmann::json model = {{"format", "verbd.verb-model/1"},
                           {"verb", a.verb},
                           {"roles", sim::find_verb(a.verb)->roles},
                           {"kind", a.model},
-                          {"demonstrations", own.size()},
-                          {"positive", positive.to_json(symbols)},
-                          {"negative", negative.to_json(symbols)}};
+                          {"demonstrations", own.size()}};
+  std::string summary;
+  if (a.model == "ml") {
+    const MlModel ml = MlModel::fit(lifted);
+    model["ml"] = ml.to_json(symbols);
+    summary = std::to_string(ml.features().size()) + " features";
+  } else {
+    const Vfsm positive = learn_vfsm(*parse_vfsm_kind(a.model), lifted, symbols, a.fraction);
+    const Vfsm negative;  // teacher demonstrations are all successes
+    model["positive"] = positive.to_json(symbols);
+    model["negative"] = negative.to_json(symbols);
+    summary = std::to_string(positive.node_count()) + " nodes, " + std::to_string(positive.edge_count()) + " edges";
+  }
   std::ofstream out(a.out);
   out << model.dump(2) << "\n";
   if (!out) {
@@ -53,17 +68,19 @@ int run_learn(const LearnArgs& a) {
     return 1;
   }
   std::cout << "learned " << a.verb << " (" << a.model << ") from " << own.size()
-            << " teacher demonstrations: " << positive.node_count() << " nodes, "
-            << positive.edge_count() << " edges; wrote " << a.out << "\n";
+            << " teacher demonstrations: " << summary << "; wrote " << a.out << "\n";
   return 0;
 }
 
 struct ExecuteArgs {
   std::string verb, model, scenarios;
   std::size_t index = 0;
-  std::string planner = "uct";  // the ML planner is not built yet
+  std::string planner;  // uct or ml; empty: by the model's kind
   ExecuteOptions execute;
+  MlPlanOptions ml;
   bool json = false;
+  bool uct_flags = false;  // --iterations or --seed given
+  bool depth_flag = false;
 };
 
 int run_execute(const ExecuteArgs& a) {
@@ -81,13 +98,43 @@ int run_execute(const ExecuteArgs& a) {
     std::cerr << "verbd execute: " << a.model << " is a model of '" << j.value("verb", "") << "', not '" << a.verb << "'\n";
     return 2;
   }
+  const std::string kind = j.value("kind", "");
+  const std::string planner = !a.planner.empty() ? a.planner : kind == "ml" ? "ml" : "uct";
+  if (planner == "ml" && kind != "ml") {
+    std::cerr << "verbd execute: --planner ml needs a model learned with --model ml; " << a.model
+              << " is of kind '" << kind << "'\n";
+    return 2;
+  }
+  if (planner == "uct" && kind == "ml") {
+    std::cerr << "verbd execute: " << a.model << " is an ML model (kind 'ml'), which has no Verb FSM for UCT; "
+              << "use --planner ml\n";
+    return 2;
+  }
+  if (planner == "ml" && a.uct_flags) {
+    std::cerr << "verbd execute: --iterations and --seed apply to --planner uct\n";
+    return 2;
+  }
+  if (planner == "uct" && a.depth_flag) {
+    std::cerr << "verbd execute: --depth applies to --planner ml\n";
+    return 2;
+  }
   SymbolTable symbols;
-  auto positive = Vfsm::from_json(j.at("positive"), symbols);
-  auto negative = j.contains("negative") ? Vfsm::from_json(j.at("negative"), symbols) : Result<Vfsm>(Vfsm());
-  if (!positive || !negative) {
-    std::cerr << "verbd execute: " << a.model << ": "
-              << (positive ? negative.error() : positive.error()).describe() << "\n";
-    return 1;
+  Result<Vfsm> positive = Vfsm(), negative = Vfsm();
+  Result<MlModel> ml = MlModel();
+  if (planner == "ml") {
+    ml = j.contains("ml") ? MlModel::from_json(j.at("ml"), symbols)
+                          : Result<MlModel>(Error{"an ML model file needs an \"ml\" member", "ml"});
+  } else {
+    positive = j.contains("positive") ? Vfsm::from_json(j.at("positive"), symbols)
+                                      : Result<Vfsm>(Error{"a Verb FSM model file needs a \"positive\" member", "positive"});
+    if (j.contains("negative")) negative = Vfsm::from_json(j.at("negative"), symbols);
+  }
+  for (const Error* e : {positive ? nullptr : &positive.error(), negative ? nullptr : &negative.error(),
+                         ml ? nullptr : &ml.error()}) {
+    if (e) {
+      std::cerr << "verbd execute: " << a.model << ": " << e->describe() << "\n";
+      return 1;
+    }
   }
   auto scenarios = sim::load_scenarios(a.scenarios);
   if (!scenarios) {
@@ -105,7 +152,8 @@ int run_execute(const ExecuteArgs& a) {
     std::cerr << "verbd execute: the scenario cannot bind the roles of " << a.verb << "\n";
     return 2;
   }
-  auto ex = execute(sc, a.verb, *binding, *positive, &*negative, symbols, a.execute);
+  auto ex = planner == "ml" ? execute_ml(sc, a.verb, *binding, *ml, symbols, a.ml)
+                            : execute(sc, a.verb, *binding, *positive, &*negative, symbols, a.execute);
   if (!ex) {
     std::cerr << "verbd execute: " << ex.error().describe() << "\n";
     return 1;
@@ -114,6 +162,7 @@ int run_execute(const ExecuteArgs& a) {
   for (const auto& act : ex->trajectory.actions()) actions.push_back(act.str());
   nlohmann::json out = {{"verb", a.verb},
                         {"scenario", sc.source},
+                        {"planner", planner},
                         {"label", sim::label_name(ex->verdict.label)},
                         {"decided_step", ex->verdict.step},
                         {"accepted", ex->accepted},
@@ -139,27 +188,40 @@ void add_learn_execute(CLI::App& app, Runner& run) {
   auto* learn = app.add_subcommand("learn", "Learn a verb's Verb FSM from the teacher demonstrations of a scenario file");
   learn->add_option("--verb", la->verb, "The verb")->required()->check(CLI::IsMember(kExperimentVerbs));
   learn->add_option("--scenarios", la->scenarios, "Teacher file (e.g. ../shared/data/teacher/ww2d/go.yaml)")->required();
-  learn->add_option("--model", la->model, "sig or core")->capture_default_str()->check(CLI::IsMember({"sig", "core"}));
+  learn->add_option("--model", la->model, "sig, sig-paper (the paper's signature learner) or core (Verb FSMs), or ml (the Kollar maximum-likelihood baseline)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"sig", "sig-paper", "core", "ml"}));
   learn->add_option("--fraction", la->fraction, "sig: token fraction")->capture_default_str()->check(CLI::Range(0.0, 1.0));
   learn->add_option("--out", la->out, "Model file to write (JSON)")->required();
   learn->callback([la, &run] { run = [la] { return run_learn(*la); }; });
 
   auto ea = std::make_shared<ExecuteArgs>();
-  auto* exec = app.add_subcommand("execute", "Execute a learned verb on one scenario with UCT and label the result");
+  auto* exec = app.add_subcommand(
+      "execute", "Execute a learned verb on one scenario with UCT (or the ML look-ahead) and label the result");
   exec->add_option("--verb", ea->verb, "The verb")->required()->check(CLI::IsMember(kExperimentVerbs));
   exec->add_option("--model", ea->model, "Model file written by verbd learn")->required();
   exec->add_option("--scenarios", ea->scenarios, "Scenario file (teacher YAML)")->required();
   exec->add_option("--index", ea->index, "Scenario index in the file (0-based)")->capture_default_str();
-  exec->add_option("--planner", ea->planner, "Planner: uct")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"uct"}));
-  exec->add_option("--iterations", ea->execute.uct.iterations, "UCT simulations per decision")
+  exec->add_option("--planner", ea->planner,
+                   "Planner: uct (sig/core models) or ml (ml models); default: by the model's kind")
+      ->check(CLI::IsMember({"uct", "ml"}));
+  auto* iterations = exec->add_option("--iterations", ea->execute.uct.iterations, "UCT simulations per decision")
       ->capture_default_str()->check(CLI::PositiveNumber);
-  exec->add_option("--threads", ea->execute.uct.threads, "Root-parallel UCT threads")->capture_default_str()->check(CLI::Range(1, 64));
-  exec->add_option("--seed", ea->execute.uct.seed, "Planner seed")->capture_default_str();
+  exec->add_option("--threads", ea->execute.uct.threads,
+                   "Planner threads (root-parallel UCT; ml: the 9 first actions' subtrees)")
+      ->capture_default_str()->check(CLI::Range(1, 64));
+  auto* seed = exec->add_option("--seed", ea->execute.uct.seed, "UCT seed")->capture_default_str();
+  auto* depth = exec->add_option("--depth", ea->ml.depth, "ml: look-ahead depth (9^depth leaves per decision)")
+      ->capture_default_str()->check(CLI::Range(1, 6));
   exec->add_option("--max-actions", ea->execute.max_actions, "Actions at most")->capture_default_str()->check(CLI::PositiveNumber);
   exec->add_flag("--json", ea->json, "Print one JSON object with the trajectory");
-  exec->callback([ea, &run] { run = [ea] { return run_execute(*ea); }; });
+  exec->callback([ea, &run, iterations, seed, depth] {
+    ea->uct_flags = iterations->count() > 0 || seed->count() > 0;
+    ea->depth_flag = depth->count() > 0;
+    ea->ml.threads = ea->execute.uct.threads;
+    ea->ml.max_actions = ea->execute.max_actions;
+    run = [ea] { return run_execute(*ea); };
+  });
 }
 
 }  // namespace verbd::cli

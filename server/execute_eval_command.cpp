@@ -20,8 +20,11 @@ struct ExecuteEvalArgs {
 };
 
 int run_execute_eval(ExecuteEvalArgs args) {
-  args.eval.model = *parse_vfsm_kind(args.model);
+  args.eval.ml = args.model == "ml";
+  if (!args.eval.ml) args.eval.model = *parse_vfsm_kind(args.model);
   args.eval.execute.uct.seed = args.seed;
+  args.eval.ml_plan.threads = args.eval.execute.uct.threads;
+  args.eval.ml_plan.max_actions = args.eval.execute.max_actions;
   SymbolTable symbols;
   auto demos = teacher_demonstrations(args.scenarios, {args.eval.verb}, symbols, args.generated, args.seed);
   if (!demos) {
@@ -60,11 +63,11 @@ void add_execute_eval(CLI::App& app, Runner& run) {
   auto* cmd = app.add_subcommand(
       "execute-eval",
       "Leave-one-out execution: learn the verb from the other scenarios' teacher demonstrations, "
-      "execute it with UCT on the held-out one, label the result with the validator");
+      "execute it with UCT (ml: the ML look-ahead) on the held-out one, label the result with the validator");
   cmd->add_option("--verb", args->eval.verb, "The verb")->required()->check(CLI::IsMember(kExperimentVerbs));
-  cmd->add_option("--model", args->model, "sig or core (Verb FSM learner)")
+  cmd->add_option("--model", args->model, "sig, sig-paper or core (Verb FSM learner, UCT), or ml (the Kollar baseline)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"sig", "core"}));
+      ->check(CLI::IsMember({"sig", "sig-paper", "core", "ml"}));
   cmd->add_option("--scenarios", args->scenarios,
                   "A teacher file (e.g. ../shared/data/teacher/ww2d/go.yaml), a folder of them, or "
                   "'generated'")
@@ -73,7 +76,11 @@ void add_execute_eval(CLI::App& app, Runner& run) {
   cmd->add_option("--iterations", args->eval.execute.uct.iterations, "UCT simulations per decision")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--threads", args->eval.execute.uct.threads, "Root-parallel UCT threads")
+  cmd->add_option("--depth", args->eval.ml_plan.depth, "ml: look-ahead depth (9^depth leaves per decision)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 6));
+  cmd->add_option("--threads", args->eval.execute.uct.threads,
+                  "Planner threads (root-parallel UCT; ml: the 9 first actions' subtrees)")
       ->capture_default_str()
       ->check(CLI::Range(1, 64));
   cmd->add_option("--max-actions", args->eval.execute.max_actions, "Actions per episode")

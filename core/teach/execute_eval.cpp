@@ -22,7 +22,7 @@ Result<ExecuteEvalReport> execute_eval(const DemonstrationSet& demos, const Symb
   }
   ExecuteEvalReport r;
   r.verb = o.verb;
-  r.model = std::string(vfsm_kind_name(o.model));
+  r.model = o.ml ? "ml" : std::string(vfsm_kind_name(o.model));
   r.scenarios = static_cast<std::int32_t>(own.size());
   double planning = 0;
   for (std::size_t hold = 0; hold < own.size(); ++hold) {
@@ -30,8 +30,15 @@ Result<ExecuteEvalReport> execute_eval(const DemonstrationSet& demos, const Symb
     for (std::size_t i = 0; i < own.size(); ++i) {
       if (i != hold) training.push_back(lifted[i]);
     }
-    const Vfsm positive = learn_vfsm(o.model, training, symbols, o.fraction);
-    auto ex = execute(own[hold].scenario, o.verb, bindings[hold], positive, nullptr, symbols, o.execute);
+    Result<Execution> ex = Error{"no planner ran", ""};
+    if (o.ml) {
+      // The demonstrations' traces hold one state per step: fractions of time.
+      const MlModel model = MlModel::fit(training);
+      ex = execute_ml(own[hold].scenario, o.verb, bindings[hold], model, symbols, o.ml_plan);
+    } else {
+      const Vfsm positive = learn_vfsm(o.model, training, symbols, o.fraction);
+      ex = execute(own[hold].scenario, o.verb, bindings[hold], positive, nullptr, symbols, o.execute);
+    }
     if (!ex) return ex.error();
     planning += ex->planning_seconds;
     r.labels.emplace_back(sim::label_name(ex->verdict.label));

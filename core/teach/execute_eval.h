@@ -1,7 +1,9 @@
 // The execution experiment: leave-one-out over a verb's scenarios — learn
 // the verb's Verb FSM from the teacher demonstrations of all other
 // scenarios, execute it with UCT on the held-out scenario (30 actions), and
-// label the robot's trajectory with the verb's validator.
+// label the robot's trajectory with the verb's validator. With `ml`, the
+// Kollar baseline instead: an MlModel fitted on the other scenarios'
+// (uncollapsed, lifted) teacher traces, executed with its look-ahead planner.
 //
 // Deterministic for a seed and thread count; not thread-safe itself (it
 // interns into its own copy of the symbol table and runs planner threads).
@@ -12,6 +14,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "core/plan/ml_planner.h"
 #include "core/plan/verb_mdp.h"
 #include "core/teach/demonstrations.h"
 #include "core/teach/recognize_eval.h"
@@ -23,6 +26,8 @@ struct ExecuteEvalOptions {
   VfsmKind model = VfsmKind::kSignature;
   ExecuteOptions execute;
   double fraction = 0.8;
+  bool ml = false;      // the ML baseline instead of a Verb FSM (`model` is then unused)
+  MlPlanOptions ml_plan;  // its planner settings, max_actions included
 };
 
 struct ExecuteEvalReport {

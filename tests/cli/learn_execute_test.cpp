@@ -65,7 +65,73 @@ TEST_F(LearnExecute, BadUseIsAClearError) {
   EXPECT_EQ(run("execute --verb avoid --model " + model_ + " --scenarios " + scenarios_).status, 2);
   EXPECT_EQ(run("execute --verb go --model " + model_ + " --scenarios " + scenarios_ + " --index 99").status, 2);
   EXPECT_EQ(run("execute --verb go --model /nonexistent --scenarios " + scenarios_).status, 1);
-  EXPECT_NE(run("execute --verb go --model " + model_ + " --scenarios " + scenarios_ + " --planner ml").status, 0);
+  // A Verb FSM model cannot drive the ML planner.
+  EXPECT_EQ(run("execute --verb go --model " + model_ + " --scenarios " + scenarios_ + " --planner ml").status, 2);
+  EXPECT_EQ(run("execute --verb go --model " + model_ + " --scenarios " + scenarios_ + " --depth 3").status, 2);
+}
+
+TEST_F(LearnExecute, TheMlBaselineFromAScenarioFileToAnExecutedVerb) {
+  const std::string ml = (dir_ / "go-ml.json").string();
+  const CommandResult learn = run("learn --verb go --model ml --scenarios " + scenarios_ + " --out " + ml);
+  ASSERT_EQ(learn.status, 0) << learn.out;
+  const auto model = nlohmann::json::parse(std::ifstream(ml), nullptr, false);
+  EXPECT_EQ(model["format"], "verbd.verb-model/1");
+  EXPECT_EQ(model["kind"], "ml");
+  EXPECT_EQ(model["demonstrations"], 6);
+  EXPECT_EQ(model["ml"]["format"], "verbd.ml/1");
+  EXPECT_EQ(model["ml"]["traces"], 6);
+  EXPECT_FALSE(model["ml"]["features"].empty());
+  EXPECT_FALSE(model.contains("positive"));
+
+  // --planner defaults to ml for an ml model; depth 3 keeps the test fast.
+  const CommandResult ex =
+      run("execute --verb go --model " + ml + " --scenarios " + scenarios_ + " --index 2 --depth 3 --json");
+  ASSERT_EQ(ex.status, 0);
+  const auto out = nlohmann::json::parse(ex.out, nullptr, false);
+  ASSERT_TRUE(out.is_object()) << ex.out;
+  EXPECT_EQ(out["planner"], "ml");
+  EXPECT_TRUE(out["label"] == "success" || out["label"] == "neither" || out["label"] == "violation");
+  EXPECT_EQ(out["trajectory"]["steps"].size(), out["actions"].size() + 1);
+  EXPECT_GT(out["simulations"].get<std::int64_t>(), 0);
+  EXPECT_FALSE(out["accepted"].get<bool>());
+
+  // The text form names the label, and --planner ml may be given explicitly.
+  const CommandResult text =
+      run("execute --verb go --model " + ml + " --scenarios " + scenarios_ + " --index 2 --depth 3 --planner ml");
+  ASSERT_EQ(text.status, 0);
+  EXPECT_NE(text.out.find("go on "), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find(out["label"].get<std::string>()), std::string::npos) << text.out;
+}
+
+TEST_F(LearnExecute, ExecuteEvalRunsTheMlBaselineLeaveOneOut) {
+  // Depth 2 and 10 actions keep it fast; the report has the UCT path's shape.
+  const CommandResult r = run("execute-eval --verb go --model ml --scenarios " + scenarios_ +
+                              " --depth 2 --max-actions 10 --json");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto out = nlohmann::json::parse(r.out, nullptr, false);
+  ASSERT_TRUE(out.is_object()) << r.out;
+  EXPECT_EQ(out["verb"], "go");
+  EXPECT_EQ(out["model"], "ml");
+  EXPECT_EQ(out["scenarios"], 6);
+  EXPECT_EQ(out["per_scenario"].size(), 6u);
+  EXPECT_EQ(out["labels"]["success"].get<int>() + out["labels"]["violation"].get<int>() +
+                out["labels"]["neither"].get<int>(),
+            6);
+  EXPECT_GE(out["mean_planning_seconds"].get<double>(), 0.0);
+  EXPECT_NE(run("execute-eval --verb go --model knn --scenarios " + scenarios_).status, 0);
+}
+
+TEST_F(LearnExecute, AnMlModelWithTheWrongPlannerOrFlagsIsAClearError) {
+  const std::string ml = (dir_ / "go-ml.json").string();
+  ASSERT_EQ(run("learn --verb go --model ml --scenarios " + scenarios_ + " --out " + ml).status, 0);
+  EXPECT_EQ(run("execute --verb go --model " + ml + " --scenarios " + scenarios_ + " --planner uct").status, 2);
+  EXPECT_EQ(run("execute --verb go --model " + ml + " --scenarios " + scenarios_ + " --iterations 50").status, 2);
+  EXPECT_NE(run("execute --verb go --model " + ml + " --scenarios " + scenarios_ + " --depth 0").status, 0);
+  EXPECT_NE(run("learn --verb go --model knn --scenarios " + scenarios_ + " --out " + ml).status, 0);
+  // A file of kind ml without its "ml" member.
+  const std::string broken = (dir_ / "broken.json").string();
+  std::ofstream(broken) << R"({"format":"verbd.verb-model/1","verb":"go","kind":"ml"})";
+  EXPECT_EQ(run("execute --verb go --model " + broken + " --scenarios " + scenarios_).status, 1);
 }
 
 }  // namespace

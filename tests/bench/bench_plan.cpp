@@ -1,0 +1,156 @@
+// Planning benchmarks (issue 6 §6) on a generated go scenario (seed 1,
+// index 0; no data needed), with models learned from the teacher's
+// demonstrations of 8 generated go scenarios (seed 5):
+//   BM_UctDecision/T     one UCT decision from the start (500 simulations,
+//                        the execution defaults), T root-parallel threads
+//   BM_UctEpisode        one whole UCT execution (up to 30 actions)
+//   BM_MlDecision/D/T    one ML look-ahead decision of depth D from the start
+//                        (9^D leaves), T threads
+//   BM_MlEpisode         one whole ML execution at the paper's depth 4
+// Counters (rates per second of wall time): decisions/s, transitions/s
+// (simulated world steps: UCT tree and rollout steps, ML look-ahead steps),
+// simulations/s (UCT simulations) or leaves/s (ML look-ahead leaves).
+// Run: build-sim/tests/bench/bench_plan
+#include <benchmark/benchmark.h>
+
+#include "core/plan/ml_planner.h"
+#include "core/plan/verb_mdp.h"
+#include "core/recognize/recognizer.h"
+#include "core/sim/generator.h"
+#include "core/teach/demonstrations.h"
+#include "core/teach/recognize_eval.h"
+
+namespace verbd {
+namespace {
+
+struct GoSetup {
+  SymbolTable symbols;
+  Vfsm positive;
+  MlModel ml;
+  sim::Scenario scenario;
+  RoleBinding binding;
+  GoSetup() {
+    sim::init_physics();
+    auto demos = teacher_demonstrations("generated", {"go"}, symbols, 8, 5).value();
+    std::vector<Pmts> lifted;
+    for (const auto& d : demos.by_verb.at("go")) {
+      lifted.push_back(lift_trace(d.trace, *sim::bind_roles(d.scenario, "go"), symbols));
+    }
+    positive = learn_vfsm(VfsmKind::kSignature, lifted, symbols);
+    ml = MlModel::fit(lifted);
+    scenario = sim::generate_scenario("go", 1, 0).value();
+    binding = *sim::bind_roles(scenario, "go");
+  }
+};
+
+const GoSetup& setup() {
+  static const GoSetup s;
+  return s;
+}
+
+void rates(benchmark::State& state, double decisions, double transitions, const char* unit, double units) {
+  using C = benchmark::Counter;
+  state.counters["decisions/s"] = C(decisions, C::kIsRate);
+  state.counters["transitions/s"] = C(transitions, C::kIsRate);
+  state.counters[unit] = C(units, C::kIsRate);
+}
+
+void BM_UctDecision(benchmark::State& state) {
+  const GoSetup& g = setup();
+  SymbolTable symbols = g.symbols;
+  const sim::Scene scene = sim::make_scene(g.scenario).value();
+  const sim::RelationExtractor extractor(scene.objects, symbols);
+  const VerbMdp mdp(scene, extractor, g.binding, g.positive, nullptr, symbols, 30);
+  UctOptions o = execution_uct_defaults();
+  o.threads = static_cast<std::int32_t>(state.range(0));
+  const VerbMdp::State start = mdp.initial();
+  double decisions = 0, transitions = 0, simulations = 0;
+  for (auto _ : state) {
+    Uct<VerbMdp> uct(mdp, o);  // a fresh tree: no reuse between decisions
+    const Decision d = uct.decide(start, 30);
+    benchmark::DoNotOptimize(d.action);
+    decisions += 1;
+    transitions += static_cast<double>(d.transitions);
+    simulations += static_cast<double>(d.simulations);
+  }
+  rates(state, decisions, transitions, "simulations/s", simulations);
+}
+BENCHMARK(BM_UctDecision)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_UctEpisode(benchmark::State& state) {
+  const GoSetup& g = setup();
+  double decisions = 0, transitions = 0, simulations = 0;
+  for (auto _ : state) {
+    SymbolTable symbols = g.symbols;
+    auto ex = execute(g.scenario, "go", g.binding, g.positive, nullptr, symbols, ExecuteOptions{});
+    if (!ex) {
+      state.SkipWithError(ex.error().describe().c_str());
+      return;
+    }
+    decisions += static_cast<double>(ex->trajectory.steps.size() - 1);
+    transitions += static_cast<double>(ex->transitions);
+    simulations += static_cast<double>(ex->simulations);
+  }
+  rates(state, decisions, transitions, "simulations/s", simulations);
+}
+BENCHMARK(BM_UctEpisode)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// One decision: an execution of one action (the decision, then the executed
+// step and the label, which are negligible beside 9^D simulated leaves).
+void BM_MlDecision(benchmark::State& state) {
+  const GoSetup& g = setup();
+  MlPlanOptions o;
+  o.depth = static_cast<std::int32_t>(state.range(0));
+  o.threads = static_cast<std::int32_t>(state.range(1));
+  // The look-ahead has depth min(depth, actions left): allow `depth` actions
+  // so the decision sees the whole depth, and cancel after the first.
+  o.max_actions = o.depth;
+  SymbolTable symbols = g.symbols;
+  double decisions = 0, transitions = 0, leaves = 0;
+  for (auto _ : state) {
+    std::atomic<bool> cancel{false};
+    auto ex = execute_ml(g.scenario, "go", g.binding, g.ml, symbols, o, &cancel,
+                         [&](std::int32_t, std::int32_t) { cancel = true; });
+    if (!ex) {
+      state.SkipWithError(ex.error().describe().c_str());
+      return;
+    }
+    decisions += 1;
+    transitions += static_cast<double>(ex->transitions);
+    leaves += static_cast<double>(ex->simulations);
+  }
+  rates(state, decisions, transitions, "leaves/s", leaves);
+}
+BENCHMARK(BM_MlDecision)
+    ->Args({3, 1})
+    ->Args({4, 1})
+    ->Args({4, 2})
+    ->ArgNames({"depth", "threads"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+void BM_MlEpisode(benchmark::State& state) {
+  const GoSetup& g = setup();
+  double decisions = 0, transitions = 0, leaves = 0;
+  for (auto _ : state) {
+    SymbolTable symbols = g.symbols;
+    auto ex = execute_ml(g.scenario, "go", g.binding, g.ml, symbols, MlPlanOptions{});
+    if (!ex) {
+      state.SkipWithError(ex.error().describe().c_str());
+      return;
+    }
+    // The executed actions, and the final look-ahead that found no
+    // improvement when the planner stopped by itself.
+    const auto actions = static_cast<double>(ex->trajectory.steps.size() - 1);
+    decisions += actions < 30 ? actions + 1 : actions;
+    transitions += static_cast<double>(ex->transitions);
+    leaves += static_cast<double>(ex->simulations);
+  }
+  rates(state, decisions, transitions, "leaves/s", leaves);
+}
+BENCHMARK(BM_MlEpisode)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(2);
+
+}  // namespace
+}  // namespace verbd
+
+BENCHMARK_MAIN();
