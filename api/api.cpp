@@ -8,11 +8,14 @@
 #include <regex>
 
 #include "api/graphviz.h"
+#include "api/input.h"
+#include "api/sse.h"
 #include "core/qual/lisp_reader.h"
 
 namespace verbd::api {
 
-namespace {
+// Request-parsing helpers, shared with the other route files (input.h).
+namespace input {
 
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
@@ -28,7 +31,6 @@ struct RequestContext {
 thread_local RequestContext tl_request;
 
 constexpr std::size_t kMaxJsonDepth = 64;
-constexpr int kMaxPageSize = 500;
 
 std::string dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
 
@@ -90,12 +92,7 @@ bool too_deep(const std::string& text) {
   return false;
 }
 
-struct Parsed {
-  json value;
-  std::optional<Problem> problem;
-};
-
-Parsed parse_json(const std::string& text, const std::string& what = "request body") {
+Parsed parse_json(const std::string& text, const std::string& what) {
   if (text.empty()) return {json(), Problem::bad_request("the " + what + " is empty; expected a JSON object")};
   if (too_deep(text)) {
     return {json(), Problem::bad_request("the " + what + " nests deeper than " + std::to_string(kMaxJsonDepth) + " levels")};
@@ -128,7 +125,7 @@ std::optional<Problem> expect_object(const json& j, const std::string& path) {
 
 // Reads an optional string member; a problem when present but not a string.
 std::optional<Problem> opt_string(const json& obj, const char* key, std::optional<std::string>* out,
-                                  std::size_t max = 1024) {
+                                  std::size_t max) {
   if (!obj.contains(key) || obj[key].is_null()) return std::nullopt;
   if (!obj[key].is_string()) return Problem::invalid(std::string("expected a string, got ") + obj[key].type_name(), key);
   if (obj[key].get_ref<const std::string&>().size() > max) {
@@ -213,7 +210,30 @@ std::optional<std::int64_t> parse_id(const std::string& s) {
   return std::stoll(s);
 }
 
-}  // namespace
+std::optional<Problem> parse_page(const httplib::Request& req, storage::Page* page) {
+  if (req.has_param("page_size")) {
+    auto n = parse_id(req.get_param_value("page_size"));
+    if (!n || *n < 1 || *n > kMaxPageSize) {
+      return Problem::invalid("page_size must be an integer in [1, " + std::to_string(kMaxPageSize) + "]", "page_size");
+    }
+    page->size = static_cast<std::int32_t>(*n);
+  }
+  if (req.has_param("page_token")) {
+    const auto v = req.get_param_value("page_token");
+    std::optional<std::int64_t> after;
+    if (v.size() > 1 && v[0] == 'p') after = parse_id(v.substr(1));
+    if (!after) return Problem::invalid("not a page token returned by this route", "page_token");
+    page->after_id = *after;
+  }
+  return std::nullopt;
+}
+
+nlohmann::json page_token(const std::optional<std::int64_t>& next_after_id) {
+  return next_after_id ? json("p" + std::to_string(*next_after_id)) : json(nullptr);
+}
+
+}  // namespace input
+using namespace input;
 
 Reply Reply::json(int status, const nlohmann::json& j) {
   Reply r;
@@ -236,6 +256,7 @@ Api::Api(storage::Store& store, ApiOptions options)
       classifier_(store),
       recognizers_(store),
       streams_(options_.streams),
+      executions_(store, options_.executions),
       openapi_(openapi_document()) {
   codecs_.set_limits(options_.trace_limits);
   using C = const Call&;
@@ -258,6 +279,14 @@ Api::Api(storage::Store& store, ApiOptions options)
   add("DELETE", "/v1/streams/{id}", [this](C c) { return delete_stream(c); });
   add("POST", "/v1/streams/{id}/states", [this](C c) { return post_states(c); });
   add("GET", "/v1/streams/{id}/events", [this](C c) { return stream_events(c); });
+  add("POST", "/v1/scenarios", [this](C c) { return create_scenarios(c); });
+  add("GET", "/v1/scenarios", [this](C c) { return list_scenarios(c); });
+  add("GET", "/v1/scenarios/{id}", [this](C c) { return get_scenarios(c); });
+  add("POST", "/v1/verbs/{verb}/executions", [this](C c) { return create_execution(c); });
+  add("GET", "/v1/executions", [this](C c) { return list_executions(c); });
+  add("GET", "/v1/executions/{id}", [this](C c) { return get_execution(c); });
+  add("GET", "/v1/executions/{id}/events", [this](C c) { return execution_events(c); });
+  add("POST", "/v1/executions/{id}:cancel", [this](C c) { return cancel_execution(c); });
   add("GET", "/v1/openapi.json", [this](C c) { return openapi_doc(c); }, false);
   add("GET", "/livez", [this](C c) { return livez(c); }, false);
   add("GET", "/readyz", [this](C c) { return readyz(c); }, false);
@@ -607,9 +636,10 @@ Reply Api::list_model_versions(const Call& c) {
 namespace {
 
 // Turns an NDJSON upload into the equivalent JSON body: the first line is
-// the header {source, label, binding, scenario, format, length?}; each later
-// line is one element of the trace (a state for "states", a fluent object
-// for "fluents").
+// the header {source, label, binding, scenario, format, length?, objects?};
+// each later line is one element of the trace (a state for "states", a
+// fluent object for "fluents", a frame — one state per object — for
+// "tracks", whose header carries the "objects").
 Parsed ndjson_to_body(const std::string& text) {
   json header;
   json elements = json::array();
@@ -634,10 +664,19 @@ Parsed ndjson_to_body(const std::string& text) {
   }
   if (header.is_null()) return {json(), Problem::bad_request("the NDJSON body is empty")};
   if (!header.contains("format") || !header["format"].is_string()) {
-    return {json(), Problem::invalid("the header line needs \"format\": \"states\" or \"fluents\"", "format")};
+    return {json(), Problem::invalid("the header line needs \"format\": \"states\", \"fluents\" or \"tracks\"", "format")};
   }
   json trace = json::object();
-  trace[header["format"].get<std::string>()] = std::move(elements);
+  if (header["format"] == "tracks") {
+    if (!header.contains("objects")) {
+      return {json(), Problem::invalid("a tracks upload's header line needs \"objects\" (the frames' objects, in order)",
+                                       "objects")};
+    }
+    trace["tracks"] = {{"objects", std::move(header["objects"])}, {"frames", std::move(elements)}};
+    header.erase("objects");
+  } else {
+    trace[header["format"].get<std::string>()] = std::move(elements);
+  }
   if (header.contains("length")) trace["length"] = header["length"];
   header.erase("format");
   header.erase("length");
@@ -776,27 +815,13 @@ Reply Api::import_lisp(const Call& c) {
 
 Reply Api::list_demonstrations(const Call& c) {
   storage::Page page;
-  if (c.req.has_param("page_size")) {
-    const auto v = c.req.get_param_value("page_size");
-    auto n = parse_id(v);
-    if (!n || *n < 1 || *n > kMaxPageSize) {
-      return Reply::fail(Problem::invalid("page_size must be an integer in [1, " + std::to_string(kMaxPageSize) + "]", "page_size"));
-    }
-    page.size = static_cast<std::int32_t>(*n);
-  }
-  if (c.req.has_param("page_token")) {
-    const auto v = c.req.get_param_value("page_token");
-    std::optional<std::int64_t> after;
-    if (v.size() > 1 && v[0] == 'p') after = parse_id(v.substr(1));
-    if (!after) return Reply::fail(Problem::invalid("not a page token returned by this route", "page_token"));
-    page.after_id = *after;
-  }
+  if (auto e = parse_page(c.req, &page)) return Reply::fail(*e);
   auto r = store_.list_demonstrations(c.req.matches[1], page);
   if (!r) return Reply::fail(Problem::from_store(r.error()));
   json items = json::array();
   for (const auto& d : r->items) items.push_back(demo_json(d));
   json out{{"demonstrations", items}};
-  out["next_page_token"] = r->next_after_id ? json("p" + std::to_string(*r->next_after_id)) : json(nullptr);
+  out["next_page_token"] = page_token(r->next_after_id);
   return Reply::json(200, out);
 }
 
@@ -892,7 +917,7 @@ Reply Api::classify(const Call& c) {
 
 // ---------------------------------------------------------------- recognition
 
-namespace {
+namespace input {
 
 // The optional `verbs` (array of names) and `binding` members of a request.
 std::optional<Problem> verbs_and_binding(const json& j, std::vector<std::string>* verbs, RoleBinding* binding) {
@@ -923,7 +948,7 @@ std::optional<Problem> json_body(const Call& c, json* out) {
   return std::nullopt;
 }
 
-}  // namespace
+}  // namespace input
 
 Reply Api::vfsm_model(const Call& c, const std::string& verb) {
   const std::string format = c.req.has_param("format") ? c.req.get_param_value("format") : "json";
@@ -1085,56 +1110,36 @@ Reply Api::post_states(const Call& c) {
 
 Reply Api::stream_events(const Call& c) {
   std::int64_t after = 0;
-  if (c.req.has_header("Last-Event-ID")) {
-    const auto v = c.req.get_header_value("Last-Event-ID");
-    auto id = parse_id(v);
-    if (!id) return Reply::fail(Problem::bad_request("Last-Event-ID must be an event id (a number)", "Last-Event-ID"));
-    after = *id;
-  }
+  if (auto e = last_event_id(c.req, &after)) return Reply::fail(*e);
   Problem problem;
   auto s = streams_.begin_events(c.req.matches[1], &problem);
   if (!s) return Reply::fail(problem);
   if (!streams_.acquire_connection()) {
     streams_.end_events(*s);
-    Reply r = Reply::fail(Problem{503, "too-many-event-connections",
-                                  "at most " + std::to_string(streams_.options().max_event_connections) +
-                                      " event connections may be open at once; retry later, or POST states and "
-                                      "read the events from the response",
-                                  ""});
-    r.headers.emplace_back("Retry-After", "5");
-    return r;
+    return too_many_event_connections("POST states and read the events from the response");
   }
   Reply r;
   r.raw = [this, s, after](httplib::Response& res) {
-    res.status = 200;
-    res.set_header("Cache-Control", "no-cache");
-    auto cursor = std::make_shared<std::int64_t>(after);
-    auto quiet = std::make_shared<int>(0);
-    res.set_chunked_content_provider(
-        "text/event-stream",
-        [this, s, cursor, quiet](std::size_t, httplib::DataSink& sink) {
-          if (draining() || !sink.is_writable()) {
-            sink.done();
-            return true;
-          }
-          bool finished = false;
-          const std::string text = streams_.next_events(*s, cursor.get(), std::chrono::milliseconds(500), &finished);
-          if (!text.empty()) {
-            *quiet = 0;
-            if (!sink.write(text.data(), text.size())) return false;
-          } else if (++*quiet >= 20) {  // a comment every ~10 s keeps proxies and dead-peer checks going
-            *quiet = 0;
-            static const char kKeepAlive[] = ": keep-alive\n\n";
-            if (!sink.write(kKeepAlive, sizeof kKeepAlive - 1)) return false;
-          }
-          if (finished || draining()) sink.done();
-          return true;
+    write_sse(
+        res, after,
+        [this, s](std::int64_t* cursor, bool* finished) {
+          return streams_.next_events(*s, cursor, std::chrono::milliseconds(500), finished);
         },
-        [this, s](bool) {
+        [this] { return draining(); },
+        [this, s] {
           streams_.end_events(*s);
           streams_.release_connection();
         });
   };
+  return r;
+}
+
+Reply Api::too_many_event_connections(const std::string& instead) const {
+  Reply r = Reply::fail(Problem{503, "too-many-event-connections",
+                                "at most " + std::to_string(streams_.options().max_event_connections) +
+                                    " event connections may be open at once; retry later, or " + instead,
+                                ""});
+  r.headers.emplace_back("Retry-After", "5");
   return r;
 }
 
@@ -1164,7 +1169,17 @@ Reply Api::metrics_text(const Call&) {
     gauge("verbd_demonstrations", "Demonstrations stored.", static_cast<double>(s->demonstrations));
     gauge("verbd_models", "Learned models stored.", static_cast<double>(s->models));
     gauge("verbd_schema_version", "Schema version of the database file.", s->schema_version);
+    gauge("verbd_scenario_sets", "Scenario sets stored.", static_cast<double>(s->scenario_sets));
+    out += "# HELP verbd_executions Execution jobs stored, by status.\n# TYPE verbd_executions gauge\n";
+    for (const auto& [status, n] : s->executions) {
+      out += "verbd_executions{status=\"" + std::string(storage::job_status_name(status)) + "\"} " + std::to_string(n) + "\n";
+    }
   }
+  gauge("verbd_execution_queue_length", "Execution jobs waiting for a worker.", static_cast<double>(executions_.queued()));
+  gauge("verbd_execution_queue_capacity", "Execution jobs that may wait (--execution-queue).",
+        static_cast<double>(executions_.options().queue_capacity));
+  gauge("verbd_execution_workers", "Simulator worker threads (--workers).", executions_.options().workers);
+  gauge("verbd_executions_running", "Execution jobs running now.", executions_.running());
   gauge("verbd_ready", "1 when the server accepts traffic, 0 while draining.", draining() ? 0 : 1);
   gauge("verbd_store_generation", "Committed changes to demonstrations or models since start.",
         static_cast<double>(store_.generation()));

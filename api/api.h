@@ -26,6 +26,7 @@
 
 #include "api/auth.h"
 #include "api/classifier.h"
+#include "api/executions.h"
 #include "api/metrics.h"
 #include "api/recognition.h"
 #include "api/trace_codec.h"
@@ -50,6 +51,7 @@ struct ApiOptions {
   LogLevel log_level = LogLevel::kInfo;               // records below are not even built
   TraceLimits trace_limits;
   StreamOptions streams;                              // live recognition
+  ExecutionOptions executions;                        // execution jobs: workers, queue
   std::chrono::milliseconds graphviz_timeout{5000};   // dot -Tsvg
 };
 
@@ -98,6 +100,9 @@ class Api {
   const nlohmann::json& openapi() const { return openapi_; }
   Metrics& metrics() { return metrics_; }
   TraceCodecs& codecs() { return codecs_; }
+  // The execution jobs: the server starts them after it listens and shuts
+  // them down first on SIGTERM.
+  Executions& executions() { return executions_; }
 
  private:
   void add(std::string method, std::string path, std::function<Reply(const Call&)> handler, bool needs_auth = true);
@@ -124,6 +129,18 @@ class Api {
   Reply post_states(const Call& c);
   Reply stream_events(const Call& c);
   Reply vfsm_model(const Call& c, const std::string& verb);
+  // Scenarios and executions (execution_routes.cpp).
+  Reply create_scenarios(const Call& c);
+  Reply list_scenarios(const Call& c);
+  Reply get_scenarios(const Call& c);
+  Reply create_execution(const Call& c);
+  Reply list_executions(const Call& c);
+  Reply get_execution(const Call& c);
+  Reply execution_events(const Call& c);
+  Reply cancel_execution(const Call& c);
+  // 503 + Retry-After when every event connection is taken; `instead` says
+  // what the client can do meanwhile.
+  Reply too_many_event_connections(const std::string& instead) const;
   Reply livez(const Call& c);
   Reply readyz(const Call& c);
   Reply metrics_text(const Call& c);
@@ -138,6 +155,7 @@ class Api {
   Classifier classifier_;
   Recognizers recognizers_;
   Streams streams_;
+  Executions executions_;
   Metrics metrics_;
   std::vector<Route> routes_;
   nlohmann::json openapi_;

@@ -39,11 +39,18 @@ const char* const kDocument = R"json(
         "name": {"type": "string"}, "roles": {"type": "array", "items": {"type": "string"}},
         "created_at": {"type": "string", "format": "date-time"}, "demonstrations": {"type": "integer"}}},
       "Binding": {"type": "object", "description": "role → object name; objects distinct", "additionalProperties": {"type": "string"}},
-      "Trace": {"type": "object", "description": "Exactly one of `states` or `fluents` (object tracks arrive with the world issue). Consecutive identical states are collapsed.", "properties": {
+      "Trace": {"type": "object", "description": "Exactly one of `states`, `fluents` or `tracks` (raw object states per frame, turned into the WW2D relational states). Consecutive identical states are collapsed.", "properties": {
         "states": {"type": "array", "minItems": 1, "items": {"type": "array", "items": {"type": "string", "maxLength": 1024}}},
         "fluents": {"type": "array", "items": {"type": "object", "required": ["p", "start", "end"], "properties": {
           "p": {"type": "string", "maxLength": 1024}, "start": {"type": "integer", "minimum": 0}, "end": {"type": "integer", "minimum": 0}}}},
-        "length": {"type": "integer", "minimum": 1, "description": "fluents only; default: the largest end"}}},
+        "length": {"type": "integer", "minimum": 1, "description": "fluents only; default: the largest end"},
+        "tracks": {"type": "object", "required": ["objects", "frames"], "additionalProperties": false, "properties": {
+          "objects": {"type": "array", "minItems": 1, "maxItems": 64, "items": {"type": "object", "required": ["name", "className"], "additionalProperties": false, "properties": {
+            "name": {"type": "string", "description": "no '(', ')' or ','"}, "className": {"type": "string", "enum": ["agent", "obstacle"]},
+            "radius": {"type": "number", "exclusiveMinimum": 0, "description": "metres; default 0.25 (agent), 0.5 (obstacle)"}}}},
+          "frames": {"type": "array", "minItems": 1, "maxItems": 100000, "description": "one per step; each one state per object, in object order; at most 10 000 000 (ordered object pair, frame) combinations", "items": {"type": "array", "items": {"type": "object", "required": ["x", "y"], "additionalProperties": false, "properties": {
+            "x": {"type": "number"}, "y": {"type": "number"}, "heading": {"type": "number", "description": "radians, 0 along +x, default 0"},
+            "vx": {"type": "number"}, "vy": {"type": "number"}, "omega": {"type": "number"}}}}}}}}},
       "NewDemonstration": {"type": "object", "required": ["trace"], "additionalProperties": false, "properties": {
         "source": {"type": "string", "enum": ["teacher", "robot"], "default": "teacher"},
         "label": {"type": "string", "enum": ["success", "violation", "neither"], "nullable": true},
@@ -55,7 +62,7 @@ const char* const kDocument = R"json(
         "source": {"type": "string", "enum": ["teacher", "robot"]},
         "label": {"type": "string", "enum": ["success", "violation", "neither"], "nullable": true},
         "binding": {"$ref": "#/components/schemas/Binding"},
-        "trace_format": {"type": "string", "enum": ["states", "fluents"]},
+        "trace_format": {"type": "string", "enum": ["states", "fluents", "tracks"]},
         "steps": {"type": "integer"}, "fluents": {"type": "integer"},
         "scenario": {"type": "string", "nullable": true},
         "created_at": {"type": "string", "format": "date-time"}, "updated_at": {"type": "string", "format": "date-time"},
@@ -96,7 +103,42 @@ const char* const kDocument = R"json(
       "Classification": {"type": "object", "properties": {
         "method": {"type": "string"}, "sequence_length": {"type": "integer"},
         "ranking": {"type": "array", "items": {"type": "object", "properties": {
-          "verb": {"type": "string"}, "distance": {"type": "number"}, "votes": {"type": "number"}, "model_version": {"type": "integer"}}}}}}
+          "verb": {"type": "string"}, "distance": {"type": "number"}, "votes": {"type": "number"}, "model_version": {"type": "integer"}}}}}},
+      "Scenario": {"type": "object", "description": "SI units: metres, radians, m/s, rad/s. In YAML bodies the teacher files' format (x, y in 0.2 m, heading in π/4).", "required": ["objects"], "properties": {
+        "verb": {"type": "string", "enum": ["go", "go_via", "follow", "intercept", "avoid", "meet"]}, "source": {"type": "string"},
+        "objects": {"type": "array", "minItems": 1, "items": {"type": "object", "required": ["name", "className", "x", "y"], "properties": {
+          "name": {"type": "string"}, "className": {"type": "string", "enum": ["agent", "obstacle"]},
+          "x": {"type": "number"}, "y": {"type": "number"}, "heading": {"type": "number"}, "vx": {"type": "number"}, "vy": {"type": "number"},
+          "omega": {"type": "number"}, "radius": {"type": "number"}}}},
+        "actions": {"type": "array", "items": {"type": "string", "example": "person 1000"}}}},
+      "ScenarioSet": {"type": "object", "properties": {
+        "id": {"type": "integer"}, "name": {"type": "string"}, "count": {"type": "integer"},
+        "scenarios": {"description": "POST and list: how many; GET /v1/scenarios/{id}: the scenarios", "oneOf": [{"type": "integer"}, {"type": "array", "items": {"$ref": "#/components/schemas/Scenario"}}]},
+        "created_at": {"type": "string", "format": "date-time"}, "url": {"type": "string"},
+        "verbs": {"type": "array", "items": {"type": "string", "nullable": true}}, "warnings": {"type": "array", "items": {"type": "string"}}}},
+      "NewExecution": {"type": "object", "required": ["scenario"], "additionalProperties": false, "properties": {
+        "scenario": {"type": "integer", "minimum": 1, "description": "the id of a scenario set"},
+        "index": {"type": "integer", "minimum": 0, "default": 0},
+        "binding": {"$ref": "#/components/schemas/Binding", "description": "role → object; roles left out are bound from the scenario's layout (agent = the controlled agent, place, waypoint, the other agent)"},
+        "planner": {"type": "string", "enum": ["uct", "ml"], "default": "uct"},
+        "iterations": {"type": "integer", "minimum": 1, "maximum": 10000000, "default": 500, "description": "uct: simulations per decision"},
+        "seed": {"type": "integer", "minimum": 0, "default": 1},
+        "max_actions": {"type": "integer", "minimum": 1, "maximum": 1000, "default": 30},
+        "threads": {"type": "integer", "minimum": 1, "maximum": 64, "default": 1, "description": "uct: root-parallel threads; ml: look-ahead threads"}}},
+      "Execution": {"type": "object", "properties": {
+        "id": {"type": "integer"}, "verb": {"type": "string"}, "scenario": {"type": "integer"}, "index": {"type": "integer"},
+        "binding": {"$ref": "#/components/schemas/Binding"}, "planner": {"type": "string", "enum": ["uct", "ml"]},
+        "iterations": {"type": "integer"}, "seed": {"type": "integer"}, "threads": {"type": "integer"},
+        "status": {"type": "string", "enum": ["queued", "running", "succeeded", "failed", "cancelled", "interrupted"]},
+        "attempts": {"type": "integer", "description": "1 + the times the job was re-queued after a stop or crash"},
+        "progress": {"type": "object", "properties": {"actions": {"type": "integer"}, "max_actions": {"type": "integer"}}},
+        "label": {"type": "string", "enum": ["success", "violation", "neither"], "nullable": true, "description": "the validator's; null until done and for verbs WW2D has no validator for"},
+        "decided_step": {"type": "integer", "nullable": true}, "accepted": {"type": "boolean", "nullable": true}, "violated": {"type": "boolean", "nullable": true},
+        "planning_seconds": {"type": "number", "nullable": true}, "simulations": {"type": "integer", "nullable": true},
+        "trajectory": {"type": "object", "description": "when done (succeeded or cancelled): objects [{name, className, radius}] and steps [{step, action, objects [{name, x, y, heading, vx, vy, omega}], state [propositions]}]"},
+        "model_version": {"type": "integer", "nullable": true}, "error": {"type": "string", "nullable": true},
+        "created_at": {"type": "string"}, "started_at": {"type": "string", "nullable": true}, "finished_at": {"type": "string", "nullable": true},
+        "events_url": {"type": "string"}, "cancel_requested": {"type": "boolean"}}}
     }
   },
   "security": [{"bearer": []}],
@@ -147,7 +189,7 @@ const char* const kDocument = R"json(
         "parameters": [{"$ref": "#/components/parameters/idempotency"}],
         "requestBody": {"required": true, "content": {
           "application/json": {"schema": {"$ref": "#/components/schemas/NewDemonstration"}},
-          "application/x-ndjson": {"schema": {"type": "string"}, "description": "Line 1: {source, label, binding, scenario, format: states|fluents, length?}; each further line one state (array of propositions) or one fluent {p, start, end}."}}},
+          "application/x-ndjson": {"schema": {"type": "string"}, "description": "Line 1: {source, label, binding, scenario, format: states|fluents|tracks, length?, objects? (tracks)}; each further line one state (array of propositions), one fluent {p, start, end} or one frame (array of object states {x, y, …})."}}},
         "responses": {"201": {"description": "Stored", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Demonstration"}}}},
           "400": {"$ref": "#/components/responses/Problem"}, "404": {"$ref": "#/components/responses/Problem"},
           "413": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}},
@@ -231,6 +273,70 @@ const char* const kDocument = R"json(
         "responses": {"200": {"description": "An event stream", "content": {"text/event-stream": {"schema": {"type": "string"}}}},
           "400": {"$ref": "#/components/responses/Problem"}, "404": {"$ref": "#/components/responses/Problem"},
           "503": {"description": "Too many open event connections (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}}}
+    },
+    "/v1/scenarios": {
+      "post": {"operationId": "createScenarios", "summary": "Store a list of scenarios (YAML as in the teacher files, or JSON)",
+        "parameters": [{"name": "name", "in": "query", "description": "YAML bodies: the set's name", "schema": {"type": "string"}},
+          {"name": "verb", "in": "query", "description": "YAML bodies: the verb of documents without a `verb` key", "schema": {"type": "string"}}],
+        "requestBody": {"required": true, "content": {
+          "application/yaml": {"schema": {"type": "string"}, "description": "`---`-separated documents with `start` and `actions` (also text/yaml)"},
+          "application/json": {"schema": {"oneOf": [{"type": "object", "required": ["scenarios"], "properties": {"name": {"type": "string"}, "scenarios": {"type": "array", "items": {"$ref": "#/components/schemas/Scenario"}}}}, {"$ref": "#/components/schemas/Scenario"}]}}}},
+        "responses": {"201": {"description": "Stored (Location: /v1/scenarios/{id})", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/ScenarioSet"}}}},
+          "400": {"$ref": "#/components/responses/Problem"}, "413": {"$ref": "#/components/responses/Problem"},
+          "415": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}},
+      "get": {"operationId": "listScenarios", "summary": "The scenario sets in id order, without their scenarios",
+        "parameters": [{"name": "page_size", "in": "query", "schema": {"type": "integer", "minimum": 1, "maximum": 500, "default": 50}},
+          {"name": "page_token", "in": "query", "schema": {"type": "string"}}],
+        "responses": {"200": {"description": "A page", "content": {"application/json": {"schema": {"type": "object", "properties": {
+          "scenario_sets": {"type": "array", "items": {"$ref": "#/components/schemas/ScenarioSet"}}, "next_page_token": {"type": "string", "nullable": true}}}}}},
+          "422": {"$ref": "#/components/responses/Problem"}}}
+    },
+    "/v1/scenarios/{id}": {
+      "parameters": [{"$ref": "#/components/parameters/id"}],
+      "get": {"operationId": "getScenarios", "summary": "A scenario set with its scenarios (JSON, SI units)",
+        "responses": {"200": {"description": "The set", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/ScenarioSet"}}}}, "404": {"$ref": "#/components/responses/Problem"}}}
+    },
+    "/v1/verbs/{verb}/executions": {
+      "parameters": [{"$ref": "#/components/parameters/verb"}],
+      "post": {"operationId": "createExecution", "summary": "Queue an execution job: the robot plans the verb on a stored scenario",
+        "description": "uct: UCT over the verb's stored Verb FSMs. ml: the maximum-likelihood baseline, fitted at job start on the verb's success demonstrations. Jobs run on the server's worker threads (--workers) behind a bounded queue (--execution-queue); they are stored, and a job a stop or crash interrupted runs again at the next start.",
+        "requestBody": {"required": true, "content": {"application/json": {"schema": {"$ref": "#/components/schemas/NewExecution"}}}},
+        "responses": {"202": {"description": "Queued (Location: /v1/executions/{id})", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Execution"}}}},
+          "404": {"description": "Unknown verb or scenario set", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
+          "409": {"description": "The verb has no Verb FSM yet (no success demonstration)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
+          "422": {"$ref": "#/components/responses/Problem"},
+          "429": {"description": "The execution queue is full (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
+          "503": {"description": "The server is shutting down (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}}}
+    },
+    "/v1/executions": {
+      "get": {"operationId": "listExecutions", "summary": "Execution jobs in id order, without trajectories",
+        "parameters": [{"name": "verb", "in": "query", "schema": {"type": "string"}},
+          {"name": "status", "in": "query", "schema": {"type": "string", "enum": ["queued", "running", "succeeded", "failed", "cancelled", "interrupted"]}},
+          {"name": "page_size", "in": "query", "schema": {"type": "integer", "minimum": 1, "maximum": 500, "default": 50}},
+          {"name": "page_token", "in": "query", "schema": {"type": "string"}}],
+        "responses": {"200": {"description": "A page", "content": {"application/json": {"schema": {"type": "object", "properties": {
+          "executions": {"type": "array", "items": {"$ref": "#/components/schemas/Execution"}}, "next_page_token": {"type": "string", "nullable": true}}}}}},
+          "404": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}}
+    },
+    "/v1/executions/{id}": {
+      "parameters": [{"$ref": "#/components/parameters/id"}],
+      "get": {"operationId": "getExecution", "summary": "An execution job: status, progress and, when done, label and trajectory",
+        "responses": {"200": {"description": "The job", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Execution"}}}}, "404": {"$ref": "#/components/responses/Problem"}}}
+    },
+    "/v1/executions/{id}/events": {
+      "parameters": [{"$ref": "#/components/parameters/id"},
+        {"name": "Last-Event-ID", "in": "header", "required": false, "description": "Resume after this event id", "schema": {"type": "integer"}}],
+      "get": {"operationId": "executionEvents", "summary": "The job's events as Server-Sent Events: queued, started, progress (after each action: actions, max_actions, action, planning_seconds), then one final succeeded | failed | cancelled | interrupted event whose data is the Execution; the stream ends after it",
+        "responses": {"200": {"description": "An event stream", "content": {"text/event-stream": {"schema": {"type": "string"}}}},
+          "400": {"$ref": "#/components/responses/Problem"}, "404": {"$ref": "#/components/responses/Problem"},
+          "503": {"description": "Too many open event connections (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}}}
+    },
+    "/v1/executions/{id}:cancel": {
+      "parameters": [{"$ref": "#/components/parameters/id"}],
+      "post": {"operationId": "cancelExecution", "summary": "Cancel a job: a queued one at once, a running one within one planner decision",
+        "responses": {"202": {"description": "Cancelled, or asked to stop (cancel_requested)", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Execution"}}}},
+          "404": {"$ref": "#/components/responses/Problem"},
+          "409": {"description": "The job has finished", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}}}
     },
     "/v1/openapi.json": {
       "get": {"operationId": "openapi", "summary": "This document", "security": [], "responses": {"200": {"description": "OpenAPI 3", "content": {"application/json": {}}}}}

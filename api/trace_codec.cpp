@@ -1,9 +1,14 @@
 #include "api/trace_codec.h"
 
+#include <algorithm>
+#include <optional>
+#include <string_view>
+
 #include <nlohmann/json.hpp>
 
 #include "core/qual/fluent.h"
 #include "core/qual/state.h"
+#include "core/sim/tracks.h"
 
 namespace verbd::api {
 
@@ -15,6 +20,33 @@ using storage::RelationalTrace;
 Decoded<RelationalTrace> fail(Problem p) { return {std::nullopt, std::move(p)}; }
 
 std::string type_name(const nlohmann::json& j) { return j.type_name(); }
+
+// The relational form of a PMTS over `symbols`: consecutive identical states
+// collapsed (DESIGN.md §1), then its fluents. `path` names the trace's
+// steps in the fluent-count problem.
+Decoded<RelationalTrace> relational_from_states(const Pmts& pmts, const SymbolTable& symbols,
+                                                const TraceLimits& limits, const std::string& path) {
+  const Pmts collapsed = collapse(pmts);
+  RelationalTrace out;
+  out.length = static_cast<std::int32_t>(collapsed.size());
+  for (const auto& f : fluents_from_pmts(collapsed)) out.fluents.push_back({symbols.name(f.prop), f.start, f.end});
+  if (out.fluents.size() > limits.max_fluents) {
+    return fail(Problem::invalid("the trace has more than " + std::to_string(limits.max_fluents) + " fluents", path));
+  }
+  return {std::move(out), {}};
+}
+
+// The first member of `o` (an object) not in `allowed`, as a problem.
+std::optional<Problem> unknown_member(const nlohmann::json& o, std::initializer_list<std::string_view> allowed,
+                                      const std::string& path) {
+  for (const auto& [k, v] : o.items()) {
+    if (std::find(allowed.begin(), allowed.end(), k) != allowed.end()) continue;
+    std::string names;
+    for (auto a : allowed) names += (names.empty() ? "" : ", ") + std::string(a);
+    return Problem::invalid("unknown member; expected " + names, path + "." + k);
+  }
+  return std::nullopt;
+}
 
 // {"states": [[prop, …], …]}: one set of true propositions per step.
 // Consecutive identical states are collapsed (DESIGN.md §1) when the
@@ -48,15 +80,112 @@ class StatesFormat final : public TraceFormat {
       }
       pmts.emplace_back(std::move(ids));
     }
-    const Pmts collapsed = collapse(pmts);
-    RelationalTrace out;
-    out.length = static_cast<std::int32_t>(collapsed.size());
-    for (const auto& f : fluents_from_pmts(collapsed)) out.fluents.push_back({symbols.name(f.prop), f.start, f.end});
-    if (out.fluents.size() > limits.max_fluents) {
-      return fail(Problem::invalid("the trace has more than " + std::to_string(limits.max_fluents) + " fluents", sp));
-    }
-    return {std::move(out), {}};
+    return relational_from_states(pmts, symbols, limits, sp);
   }
+};
+
+// {"tracks": {"objects": [{name, className, radius?}, …], "frames": [[{x, y,
+// heading?, vx?, vy?, omega?}, …one per object…], …one per step…]}}: raw
+// object states (core/sim/tracks.h), turned into relational states by the
+// WW2D extractor (core/sim/relations.h) and then treated like "states".
+// Each decode interns into its own SymbolTable: decode() runs concurrently.
+class TracksFormat final : public TraceFormat {
+ public:
+  std::string key() const override { return "tracks"; }
+  Decoded<RelationalTrace> decode(const nlohmann::json& trace, const std::string& path,
+                                  const TraceLimits& limits) const override {
+    const auto& tracks = trace["tracks"];
+    const std::string tp = path + ".tracks";
+    if (!tracks.is_object()) {
+      return fail(Problem::invalid("expected an object {objects, frames}, got " + type_name(tracks), tp));
+    }
+    if (auto e = unknown_member(tracks, {"objects", "frames"}, tp)) return fail(*e);
+    // Sizes first, before anything is parsed or extracted.
+    const auto& objects = tracks.contains("objects") ? tracks["objects"] : nlohmann::json();
+    const auto& frames = tracks.contains("frames") ? tracks["frames"] : nlohmann::json();
+    if (objects.is_array()) {
+      if (objects.empty()) return fail(Problem::invalid("no objects; relations need at least 2", tp + ".objects"));
+      for (std::size_t i = 0; i < objects.size(); ++i) {
+        if (!objects[i].is_object()) continue;  // tracks_from_json says what is expected
+        const std::string op = tp + ".objects[" + std::to_string(i) + "]";
+        if (auto e = unknown_member(objects[i], {"name", "className", "radius"}, op)) return fail(*e);
+      }
+    }
+    if (frames.is_array()) {
+      if (frames.empty()) return fail(Problem::invalid("the trace has 0 steps; at least 1 is needed", tp + ".frames"));
+      const std::size_t max_frames = std::min(sim::kMaxTrackFrames, static_cast<std::size_t>(limits.max_steps));
+      if (frames.size() > max_frames) {
+        return fail(Problem::invalid("the trace has " + std::to_string(frames.size()) + " frames; at most " +
+                                         std::to_string(max_frames) + " are accepted", tp + ".frames"));
+      }
+      // Every ordered pair of objects gets up to three propositions per
+      // step: bound the work and memory of the extraction.
+      if (objects.is_array() && objects.size() <= sim::kMaxTrackObjects) {
+        const std::size_t n = objects.size();
+        const std::size_t pair_steps = n * (n - 1) * frames.size();
+        if (pair_steps > kMaxTrackPairSteps) {
+          return fail(Problem::invalid(std::to_string(objects.size()) + " objects over " + std::to_string(frames.size()) +
+                                           " frames make " + std::to_string(pair_steps) +
+                                           " (object pair, step) combinations; at most " +
+                                           std::to_string(kMaxTrackPairSteps) +
+                                           " are accepted: send fewer objects or a shorter trace", tp + ".frames"));
+        }
+      }
+      for (std::size_t f = 0; f < frames.size(); ++f) {
+        if (!frames[f].is_array()) continue;
+        for (std::size_t i = 0; i < frames[f].size(); ++i) {
+          if (!frames[f][i].is_object()) continue;
+          const std::string sp = tp + ".frames[" + std::to_string(f) + "][" + std::to_string(i) + "]";
+          if (auto e = unknown_member(frames[f][i], {"x", "y", "heading", "vx", "vy", "omega"}, sp)) return fail(*e);
+        }
+      }
+    }
+    auto parsed = sim::tracks_from_json(tracks);
+    auto at = [&](const Error& e) { return e.where.empty() ? tp : tp + "." + e.where; };
+    if (!parsed) return fail(Problem::invalid(parsed.error().message, at(parsed.error())));
+    // Object names become proposition arguments: they must keep the
+    // propositions parseable (for role lifting) and within the size limit.
+    const auto& objs = parsed->objects;
+    for (std::size_t i = 0; i < objs.size(); ++i) {
+      const std::string np = tp + ".objects[" + std::to_string(i) + "].name";
+      for (unsigned char c : objs[i].name) {
+        if (c < 0x20 || c == 0x7f) return fail(Problem::invalid("object name contains a control character", np));
+        if (c == '(' || c == ')' || c == ',') {
+          return fail(Problem::invalid("object name contains '" + std::string(1, static_cast<char>(c)) +
+                                           "', which a proposition like Collision(a,b) cannot hold", np));
+        }
+      }
+    }
+    // The longest proposition: the longest relation name over the two
+    // longest object names.
+    std::size_t longest = 0, second = 0;
+    for (std::size_t i = 0; i < objs.size(); ++i) {
+      if (objs[i].name.size() > objs[longest].name.size()) longest = i;
+    }
+    for (std::size_t i = 0; i < objs.size(); ++i) {
+      if (i != longest) second = std::max(second, objs[i].name.size());
+    }
+    const std::size_t bytes = kLongestRelationName + 3 + objs[longest].name.size() + second;
+    if (objs.size() > 1 && bytes > limits.max_proposition_bytes) {
+      return fail(Problem::invalid("object name of " + std::to_string(objs[longest].name.size()) +
+                                       " bytes makes propositions of " + std::to_string(bytes) + " bytes; at most " +
+                                       std::to_string(limits.max_proposition_bytes) + " are accepted",
+                                   tp + ".objects[" + std::to_string(longest) + "].name"));
+    }
+    SymbolTable symbols;
+    auto pmts = sim::states_from_tracks(*parsed, symbols);
+    if (!pmts) return fail(Problem::invalid(pmts.error().message, at(pmts.error())));
+    return relational_from_states(*pmts, symbols, limits, tp + ".frames");
+  }
+
+ private:
+  static constexpr std::size_t kMaxTrackPairSteps = 10'000'000;
+  // "DistanceDecreased" / "DistanceIncreased": the longest in kRelationTable.
+  static constexpr std::size_t kLongestRelationName = [] {
+    std::size_t n = 0;
+    for (const auto& r : sim::kRelationTable) n = std::max(n, std::char_traits<char>::length(r.name));
+    return n;
+  }();
 };
 
 // {"fluents": [{"p", "start", "end"}, …], "length"?}: intervals [start, end).
@@ -143,6 +272,7 @@ std::optional<Problem> check_proposition(const nlohmann::json& p, const std::str
 TraceCodecs::TraceCodecs() {
   add(std::make_unique<StatesFormat>());
   add(std::make_unique<FluentsFormat>());
+  add(std::make_unique<TracksFormat>());
 }
 
 void TraceCodecs::add(std::unique_ptr<TraceFormat> format) { formats_.push_back(std::move(format)); }

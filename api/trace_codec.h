@@ -3,12 +3,15 @@
 // store and the classifiers read, validating every field on the way.
 //
 // Formats are pluggable: a TraceFormat names its key in the trace object
-// ("states", "fluents") and decodes it. The world issue adds "tracks" by
-// registering one more TraceFormat; nothing else changes. A trace object
+// and decodes it. Built in: "states" (the true propositions per step),
+// "fluents" (intervals) and "tracks" (raw object states per step, turned
+// into relational states by the WW2D extractor, core/sim/relations.h; at
+// most sim::kMaxTrackObjects objects, min(kMaxTrackFrames, max_steps)
+// frames and 10 million (object pair, frame) combinations). A trace object
 // must hold exactly one registered format key.
 //
 // A TraceCodecs is filled once at start-up and then only read: concurrent
-// decode() calls are safe.
+// decode() calls are safe (each decode interns into its own SymbolTable).
 #pragma once
 
 #include <cstdint>
@@ -55,7 +58,7 @@ class TraceFormat {
 
 class TraceCodecs {
  public:
-  // With the built-in formats "states" and "fluents".
+  // With the built-in formats "states", "fluents" and "tracks".
   TraceCodecs();
   void add(std::unique_ptr<TraceFormat> format);
   std::vector<std::string> keys() const;

@@ -1,7 +1,9 @@
 // `verbd serve`: the daemon. Opens (and migrates) the SQLite store, installs
-// the REST API on a cpp-httplib server, and runs until SIGTERM or SIGINT:
-// then /readyz fails, in-flight requests finish, the WAL is checkpointed and
-// the process exits 0.
+// the REST API on a cpp-httplib server, starts the execution workers (jobs a
+// stopped or crashed server left behind are queued again), and runs until
+// SIGTERM or SIGINT: then running execution jobs stop and are marked
+// interrupted, /readyz fails, in-flight requests finish, the WAL is
+// checkpointed and the process exits 0.
 #include <httplib.h>
 #include <malloc.h>
 #include <signal.h>
@@ -59,6 +61,8 @@ int run_serve(const server::ServeConfig& cfg) {
   options.max_body_bytes = cfg.max_body_bytes;
   options.streams.idle_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(cfg.stream_idle_seconds * 1000));
   options.streams.max_event_connections = cfg.max_event_connections;
+  options.executions.workers = cfg.workers;
+  options.executions.queue_capacity = static_cast<std::size_t>(cfg.execution_queue);
   options.log = log;
   options.log_level = cfg.log_level == "debug"  ? api::LogLevel::kDebug
                       : cfg.log_level == "info" ? api::LogLevel::kInfo
@@ -93,9 +97,15 @@ int run_serve(const server::ServeConfig& cfg) {
                           std::to_string(port);
   std::thread listener([&svr] { svr.listen_after_bind(); });
   for (int i = 0; i < 500 && !svr.is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  if (std::string jobs_error; !api.executions().start(&jobs_error)) {
+    svr.stop();
+    listener.join();
+    return fail(jobs_error);
+  }
 
   log(api::LogLevel::kInfo, {{"msg", "listening"}, {"url", url}, {"db", cfg.db}, {"http_threads", cfg.http_threads},
-                             {"workers", cfg.workers}, {"auth", !cfg.api_keys.empty()},
+                             {"workers", cfg.workers}, {"execution_queue", cfg.execution_queue},
+                             {"requeued_executions", api.executions().queued()}, {"auth", !cfg.api_keys.empty()},
                              {"max_body_bytes", cfg.max_body_bytes}, {"pid", static_cast<int>(getpid())}});
   std::printf("verbd listening on %s (database %s)\n", url.c_str(), cfg.db.c_str());
   std::fflush(stdout);
@@ -117,7 +127,12 @@ int run_serve(const server::ServeConfig& cfg) {
     }
   }
   const bool by_signal = received != 0;
-  log(api::LogLevel::kInfo, {{"msg", "shutting down"}, {"signal", by_signal ? strsignal(received) : "listener stopped"}});
+  log(api::LogLevel::kInfo, {{"msg", "shutting down"}, {"signal", by_signal ? strsignal(received) : "listener stopped"},
+                             {"running_executions", api.executions().running()}});
+  // Running jobs stop within one planner decision and are stored as
+  // interrupted (queued ones stay queued): the next start runs them again.
+  // Their final events reach open event streams before draining ends those.
+  api.executions().shutdown();
   api.set_draining(true);
   if (cfg.drain_seconds > 0) std::this_thread::sleep_for(std::chrono::duration<double>(cfg.drain_seconds));
   svr.stop();  // stops accepting; waits for in-flight requests and idle keep-alives

@@ -10,8 +10,14 @@ void add_serve_options(CLI::App& cmd, ServeConfig& c) {
   cmd.add_option("--http-threads", c.http_threads,
                  "HTTP worker threads; each open keep-alive connection holds one")
       ->envname("VERBD_HTTP_THREADS")->check(CLI::Range(1, 1024))->capture_default_str();
-  cmd.add_option("--workers", c.workers, "Simulator threads for execution jobs")
+  cmd.add_option("--workers", c.workers,
+                 "Simulator threads running execution jobs, one job each; planning is CPU-bound, so give at most "
+                 "the cores the server may use")
       ->envname("VERBD_WORKERS")->check(CLI::Range(1, 256))->capture_default_str();
+  cmd.add_option("--execution-queue", c.execution_queue,
+                 "Execution jobs that may wait for a worker; past it POST /v1/verbs/{verb}/executions answers 429 "
+                 "with Retry-After")
+      ->envname("VERBD_EXECUTION_QUEUE")->check(CLI::Range(1, 100000))->capture_default_str();
   cmd.add_option("--api-keys", c.api_keys,
                  "Key file (`read|write NAME SECRET` per line); when given, /v1 needs Authorization: Bearer")
       ->envname("VERBD_API_KEYS")->check(CLI::ExistingFile);

@@ -13,7 +13,8 @@ struct ServeConfig {
   std::string listen = "127.0.0.1:8080";  // host:port; port 0 picks a free one
   std::string db = "./verbd.db";
   int http_threads = 16;   // one per open connection (cpp-httplib keeps a thread per keep-alive connection)
-  int workers = 2;         // simulator threads (execution issue); validated, not used yet
+  int workers = 1;         // simulator threads of execution jobs (CPU-bound: one per core to spare)
+  int execution_queue = 16;  // queued execution jobs at most; past it POST .../executions answers 429
   std::string api_keys;    // key file; empty: no authentication
   std::string log_level = "info";
   std::size_t max_body_bytes = std::size_t{16} << 20;

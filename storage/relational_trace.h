@@ -1,6 +1,6 @@
 // RelationalTrace: a demonstration in the form every learner reads — named
 // fluents over `length` steps, with object names as uploaded (not lifted).
-// Whatever format a trace arrives in (states, fluents, later object tracks),
+// Whatever format a trace arrives in (states, fluents, object tracks),
 // the API decodes it to this form before it reaches the store.
 //
 // Also the learning steps the store runs inside its transactions: lifting a

@@ -15,9 +15,6 @@ namespace {
 // All pending ones run in one transaction with the version bump.
 //
 // Planned tables, each added by its own migration when its issue is built:
-//   scenarios(id, verb_id → verbs, name, yaml, created_at)
-//   executions(id, verb_id → verbs, scenario_id → scenarios, model_kind,
-//              model_version, status, demonstration_id → demonstrations, …)
 //   streams(id, verb_id → verbs, state, cursor, created_at, updated_at)
 // and further model kinds ("vfsm-positive", "vfsm-negative", "ml") as rows of
 // `models`, which needs no migration.
@@ -100,6 +97,36 @@ INSERT INTO model_versions(verb_id, kind, version, trained_on, created_at)
              WHERE t.verb_id = m.verb_id AND t.kind = m.kind ORDER BY 1)),
          m.updated_at
   FROM models m;
+)sql",
+    // 3: scenario sets and execution jobs (issue #6 §5). A job keeps its
+    // request, so that a restart can run it again, and its outcome.
+    R"sql(
+CREATE TABLE scenarios (
+  id          INTEGER PRIMARY KEY AUTOINCREMENT,
+  name        TEXT NOT NULL,
+  scenarios   TEXT NOT NULL,            -- JSON array of scenarios (SI units, scenario_to_json)
+  count       INTEGER NOT NULL,
+  created_at  TEXT NOT NULL
+) STRICT;
+
+CREATE TABLE executions (
+  id              INTEGER PRIMARY KEY AUTOINCREMENT,
+  verb_id         INTEGER NOT NULL REFERENCES verbs(id) ON DELETE CASCADE,
+  scenario_id     INTEGER NOT NULL REFERENCES scenarios(id),
+  scenario_index  INTEGER NOT NULL,
+  request         TEXT NOT NULL,        -- JSON: binding, planner and its options
+  status          TEXT NOT NULL CHECK (status IN
+                    ('queued', 'running', 'succeeded', 'failed', 'cancelled', 'interrupted')),
+  attempts        INTEGER NOT NULL DEFAULT 1,
+  result          TEXT,                 -- JSON: label, trajectory, planning time …
+  error           TEXT,
+  model_version   INTEGER,
+  created_at      TEXT NOT NULL,
+  started_at      TEXT,
+  finished_at     TEXT
+) STRICT;
+CREATE INDEX executions_by_status ON executions(status, id);
+CREATE INDEX executions_by_verb ON executions(verb_id, id);
 )sql",
 };
 constexpr int kMigrationCount = static_cast<int>(sizeof(kMigrations) / sizeof(kMigrations[0]));
@@ -203,6 +230,26 @@ std::optional<Label> parse_label(std::string_view s) {
   if (s == "violation") return Label::kViolation;
   if (s == "neither") return Label::kNeither;
   return std::nullopt;
+}
+
+std::string_view job_status_name(JobStatus s) {
+  switch (s) {
+    case JobStatus::kQueued: return "queued";
+    case JobStatus::kRunning: return "running";
+    case JobStatus::kSucceeded: return "succeeded";
+    case JobStatus::kFailed: return "failed";
+    case JobStatus::kCancelled: return "cancelled";
+    case JobStatus::kInterrupted: return "interrupted";
+  }
+  return "failed";
+}
+std::optional<JobStatus> parse_job_status(std::string_view s) {
+  for (auto st : kJobStatuses)
+    if (job_status_name(st) == s) return st;
+  return std::nullopt;
+}
+bool job_finished(JobStatus s) {
+  return s == JobStatus::kSucceeded || s == JobStatus::kFailed || s == JobStatus::kCancelled;
 }
 
 // ---------------------------------------------------------------- readers
@@ -366,14 +413,14 @@ StoreResult<std::unique_ptr<SqliteStore>> SqliteStore::open(const SqliteOptions&
 // ---------------------------------------------------------------- writes
 
 template <typename T, typename F>
-StoreResult<T> SqliteStore::write(F&& body) {
+StoreResult<T> SqliteStore::write(F&& body, bool job_only) {
   std::optional<StoreResult<T>> out;
-  on_writer([&] { out.emplace(write_here<T>(body)); });
+  on_writer([&] { out.emplace(write_here<T>(body, job_only)); });
   return std::move(*out);
 }
 
 template <typename T, typename F>
-StoreResult<T> SqliteStore::write_here(F& body) {
+StoreResult<T> SqliteStore::write_here(F& body, bool job_only) {
   std::string error;
   if (!writer_->exec("BEGIN IMMEDIATE", &error)) {
     return StoreError{StoreCode::kUnavailable, "the database is busy: " + error, ""};
@@ -381,7 +428,7 @@ StoreResult<T> SqliteStore::write_here(F& body) {
   touched_.clear();
   StoreResult<T> result = body(*writer_);
   if (result.ok() && writer_->exec("COMMIT", &error)) {
-    generation_.fetch_add(1, std::memory_order_acq_rel);
+    if (!job_only) generation_.fetch_add(1, std::memory_order_acq_rel);
     touched_.clear();
     return result;
   }
@@ -917,7 +964,22 @@ StoreResult<StoreStats> SqliteStore::stats() {
   auto q = r->query(
       "SELECT (SELECT count(*) FROM verbs), (SELECT count(*) FROM demonstrations), (SELECT count(*) FROM models)");
   if (!q.step()) return from_query(q, "reading counts");
-  StoreStats s{q.int64(0), q.int64(1), q.int64(2), 0};
+  StoreStats s;
+  s.verbs = q.int64(0);
+  s.demonstrations = q.int64(1);
+  s.models = q.int64(2);
+  auto sc = r->query("SELECT count(*) FROM scenarios");
+  if (!sc.step()) return from_query(sc, "reading counts");
+  s.scenario_sets = sc.int64(0);
+  for (auto st : kJobStatuses) s.executions.emplace_back(st, 0);
+  auto ex = r->query("SELECT status, count(*) FROM executions GROUP BY status");
+  while (ex.step()) {
+    if (auto st = parse_job_status(ex.text(0))) {
+      for (auto& [k, n] : s.executions)
+        if (k == *st) n = ex.int64(1);
+    }
+  }
+  if (ex.error()) return from_query(ex, "counting executions");
   auto v = r->query("PRAGMA user_version");
   if (v.step()) s.schema_version = static_cast<int>(v.int64(0));
   return s;
@@ -943,6 +1005,201 @@ StoreResult<Done> SqliteStore::checkpoint() {
     else out.emplace(Done{});
   });
   return std::move(*out);
+}
+
+// ---------------------------------------------------------------- scenarios
+
+namespace {
+
+constexpr const char* kScenarioColumns = "id, name, count, created_at";
+
+ScenarioSet scenario_set_from_row(const Query& q) {
+  return ScenarioSet{q.int64(0), q.text(1), q.int64(2), q.text(3), std::nullopt};
+}
+
+constexpr const char* kExecutionColumns =
+    "e.id, v.name, e.scenario_id, e.scenario_index, e.request, e.status, e.attempts, e.result, e.error, "
+    "e.model_version, e.created_at, e.started_at, e.finished_at";
+
+std::optional<std::string> opt_text(const Query& q, int col) {
+  if (q.is_null(col)) return std::nullopt;
+  return q.text(col);
+}
+
+ExecutionRecord execution_from_row(const Query& q) {
+  ExecutionRecord e;
+  e.id = q.int64(0);
+  e.verb = q.text(1);
+  e.scenario_id = q.int64(2);
+  e.index = static_cast<std::int32_t>(q.int64(3));
+  e.request_json = q.text(4);
+  e.status = parse_job_status(q.text(5)).value_or(JobStatus::kFailed);
+  e.attempts = static_cast<std::int32_t>(q.int64(6));
+  e.result_json = opt_text(q, 7);
+  e.error = opt_text(q, 8);
+  if (!q.is_null(9)) e.model_version = q.int64(9);
+  e.created_at = q.text(10);
+  e.started_at = opt_text(q, 11);
+  e.finished_at = opt_text(q, 12);
+  return e;
+}
+
+}  // namespace
+
+StoreResult<ScenarioSet> SqliteStore::create_scenario_set(const std::string& name, const std::string& scenarios_json,
+                                                          std::int64_t count) {
+  return write<ScenarioSet>(
+      [&](SqliteDb& db) -> StoreResult<ScenarioSet> {
+        auto q = db.query("INSERT INTO scenarios(name, scenarios, count, created_at) VALUES (?1, ?2, ?3, ?4)");
+        q.bind(1, name).bind(2, scenarios_json).bind(3, count).bind(4, now_rfc3339());
+        if (!q.run()) return from_query(q, "storing scenarios");
+        auto r = db.query(std::string("SELECT ") + kScenarioColumns + " FROM scenarios WHERE id = ?1");
+        r.bind(1, db.last_insert_rowid());
+        if (!r.step()) return from_query(r, "reading scenarios");
+        return scenario_set_from_row(r);
+      },
+      true);
+}
+
+StoreResult<ScenarioSetPage> SqliteStore::list_scenario_sets(const Page& page) {
+  VERBD_READER(r);
+  auto q = r->query(std::string("SELECT ") + kScenarioColumns + " FROM scenarios WHERE id > ?1 ORDER BY id LIMIT ?2");
+  q.bind(1, page.after_id).bind(2, std::int64_t{page.size} + 1);
+  ScenarioSetPage out;
+  while (q.step()) out.items.push_back(scenario_set_from_row(q));
+  if (q.error()) return from_query(q, "listing scenarios");
+  if (out.items.size() > static_cast<std::size_t>(page.size)) {
+    out.items.pop_back();
+    out.next_after_id = out.items.back().id;
+  }
+  return out;
+}
+
+StoreResult<ScenarioSet> SqliteStore::get_scenario_set(std::int64_t id, bool with_scenarios) {
+  VERBD_READER(r);
+  auto q = r->query(std::string("SELECT ") + kScenarioColumns + ", scenarios FROM scenarios WHERE id = ?1");
+  q.bind(1, id);
+  if (!q.step()) {
+    if (q.error()) return from_query(q, "reading scenarios");
+    return StoreError{StoreCode::kNotFound, "no scenario set " + std::to_string(id), "scenario"};
+  }
+  ScenarioSet s = scenario_set_from_row(q);
+  if (with_scenarios) s.scenarios_json = q.text(4);
+  return s;
+}
+
+// ---------------------------------------------------------------- executions
+
+StoreResult<ExecutionRecord> SqliteStore::execution_row(SqliteDb& db, std::int64_t id) {
+  auto q = db.query(std::string("SELECT ") + kExecutionColumns +
+                    " FROM executions e JOIN verbs v ON v.id = e.verb_id WHERE e.id = ?1");
+  q.bind(1, id);
+  if (!q.step()) {
+    if (q.error()) return from_query(q, "reading execution");
+    return StoreError{StoreCode::kNotFound, "no execution " + std::to_string(id), "id"};
+  }
+  return execution_from_row(q);
+}
+
+StoreResult<ExecutionRecord> SqliteStore::create_execution(const NewExecution& job) {
+  return write<ExecutionRecord>(
+      [&](SqliteDb& db) -> StoreResult<ExecutionRecord> {
+        auto v = verb_row(db, job.verb);
+        if (!v) return v.error();
+        auto s = db.query("SELECT count FROM scenarios WHERE id = ?1");
+        s.bind(1, job.scenario_id);
+        if (!s.step()) {
+          if (s.error()) return from_query(s, "reading scenarios");
+          return StoreError{StoreCode::kNotFound, "no scenario set " + std::to_string(job.scenario_id), "scenario"};
+        }
+        if (job.index < 0 || job.index >= s.int64(0)) {
+          return StoreError{StoreCode::kInvalid,
+                            "index " + std::to_string(job.index) + " is out of range: scenario set " +
+                                std::to_string(job.scenario_id) + " has " + std::to_string(s.int64(0)) +
+                                " scenarios",
+                            "index"};
+        }
+        auto q = db.query(
+            "INSERT INTO executions(verb_id, scenario_id, scenario_index, request, status, created_at) "
+            "VALUES (?1, ?2, ?3, ?4, 'queued', ?5)");
+        q.bind(1, v->id).bind(2, job.scenario_id).bind(3, std::int64_t{job.index}).bind(4, job.request_json);
+        q.bind(5, now_rfc3339());
+        if (!q.run()) return from_query(q, "storing execution");
+        return execution_row(db, db.last_insert_rowid());
+      },
+      true);
+}
+
+StoreResult<ExecutionRecord> SqliteStore::get_execution(std::int64_t id) {
+  VERBD_READER(r);
+  return execution_row(*r.get(), id);
+}
+
+StoreResult<ExecutionPage> SqliteStore::list_executions(const ExecutionFilter& f) {
+  VERBD_READER(r);
+  std::int64_t verb_id = 0;
+  if (f.verb) {
+    auto v = verb_row(*r.get(), *f.verb);
+    if (!v) return v.error();
+    verb_id = v->id;
+  }
+  auto q = r->query(std::string("SELECT ") + kExecutionColumns +
+                    " FROM executions e JOIN verbs v ON v.id = e.verb_id WHERE e.id > ?1 AND (?2 = 0 OR e.verb_id = ?2) "
+                    "AND (?3 = '' OR e.status = ?3) ORDER BY e.id LIMIT ?4");
+  q.bind(1, f.page.after_id).bind(2, verb_id);
+  q.bind(3, f.status ? job_status_name(*f.status) : std::string_view(""));  // not a null view: that binds NULL
+  q.bind(4, std::int64_t{f.page.size} + 1);
+  ExecutionPage out;
+  while (q.step()) out.items.push_back(execution_from_row(q));
+  if (q.error()) return from_query(q, "listing executions");
+  if (out.items.size() > static_cast<std::size_t>(f.page.size)) {
+    out.items.pop_back();
+    out.next_after_id = out.items.back().id;
+  }
+  return out;
+}
+
+StoreResult<ExecutionRecord> SqliteStore::update_execution(std::int64_t id, const ExecutionUpdate& u) {
+  return write<ExecutionRecord>(
+      [&](SqliteDb& db) -> StoreResult<ExecutionRecord> {
+        const auto now = now_rfc3339();
+        if (u.status == JobStatus::kRunning) {
+          auto q = db.query(
+              "UPDATE executions SET status = 'running', started_at = ?2, finished_at = NULL, result = NULL, "
+              "error = NULL WHERE id = ?1");
+          q.bind(1, id).bind(2, now);
+          if (!q.run()) return from_query(q, "updating execution");
+        } else {
+          auto q = db.query(
+              "UPDATE executions SET status = ?2, result = ?3, error = ?4, "
+              "model_version = coalesce(?5, model_version), "
+              "finished_at = CASE WHEN ?2 = 'queued' THEN NULL ELSE ?6 END WHERE id = ?1");
+          q.bind(1, id).bind(2, job_status_name(u.status)).bind_opt(3, u.result_json).bind_opt(4, u.error);
+          if (u.model_version) q.bind(5, *u.model_version);
+          else q.bind_null(5);
+          q.bind(6, now);
+          if (!q.run()) return from_query(q, "updating execution");
+        }
+        if (db.changes() == 0) return StoreError{StoreCode::kNotFound, "no execution " + std::to_string(id), "id"};
+        return execution_row(db, id);
+      },
+      true);
+}
+
+StoreResult<std::vector<std::int64_t>> SqliteStore::requeue_executions() {
+  return write<std::vector<std::int64_t>>(
+      [&](SqliteDb& db) -> StoreResult<std::vector<std::int64_t>> {
+        auto u = db.query(
+            "UPDATE executions SET status = 'queued', attempts = attempts + 1, started_at = NULL, "
+            "finished_at = NULL, result = NULL, error = NULL WHERE status IN ('running', 'interrupted')");
+        if (!u.run()) return from_query(u, "re-queueing executions");
+        auto q = db.query("SELECT id FROM executions WHERE status = 'queued' ORDER BY id");
+        std::vector<std::int64_t> ids;
+        while (q.step()) ids.push_back(q.int64(0));
+        if (q.error()) return from_query(q, "listing queued executions");
+        return ids;
+      },
+      true);
 }
 
 }  // namespace verbd::storage

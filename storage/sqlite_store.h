@@ -42,7 +42,7 @@ struct SqliteOptions {
 class SqliteStore final : public Store {
  public:
   // The schema version this code writes; files with a larger one are refused.
-  static constexpr int kSchemaVersion = 2;
+  static constexpr int kSchemaVersion = 3;
 
   // Opens or creates the file and migrates it. Errors: kUnavailable when the
   // file cannot be opened, kInvalid when it is not a verbd database or is newer.
@@ -78,6 +78,17 @@ class SqliteStore final : public Store {
   StoreResult<std::vector<std::pair<std::int64_t, RelationalTrace>>> training_traces(
       const std::string& verb) override;
 
+  StoreResult<ScenarioSet> create_scenario_set(const std::string& name, const std::string& scenarios_json,
+                                               std::int64_t count) override;
+  StoreResult<ScenarioSetPage> list_scenario_sets(const Page& page) override;
+  StoreResult<ScenarioSet> get_scenario_set(std::int64_t id, bool with_scenarios) override;
+
+  StoreResult<ExecutionRecord> create_execution(const NewExecution& job) override;
+  StoreResult<ExecutionRecord> get_execution(std::int64_t id) override;
+  StoreResult<ExecutionPage> list_executions(const ExecutionFilter& filter) override;
+  StoreResult<ExecutionRecord> update_execution(std::int64_t id, const ExecutionUpdate& update) override;
+  StoreResult<std::vector<std::int64_t>> requeue_executions() override;
+
   StoreResult<std::optional<IdempotencyRecord>> find_idempotency(const std::string& key) override;
 
   StoreResult<Done> replace_api_keys(const std::vector<ApiKey>& keys) override;
@@ -95,13 +106,16 @@ class SqliteStore final : public Store {
   Reader reader();
 
   // Runs `body` inside BEGIN IMMEDIATE … COMMIT on the writer thread,
-  // rolling back when it returns an error, and returns its result.
+  // rolling back when it returns an error, and returns its result. A commit
+  // advances generation() unless `job_only` (a write of execution jobs or
+  // scenarios, which no cached model depends on).
   template <typename T, typename F>
-  StoreResult<T> write(F&& body);
+  StoreResult<T> write(F&& body, bool job_only = false);
   // Runs `job` on the writer thread and waits for it.
   void on_writer(const std::function<void()>& job);
   template <typename T, typename F>
-  StoreResult<T> write_here(F& body);
+  StoreResult<T> write_here(F& body, bool job_only);
+  StoreResult<ExecutionRecord> execution_row(SqliteDb& db, std::int64_t id);
   void writer_loop();
 
   // Helpers that run on the writer inside a transaction.

@@ -86,7 +86,7 @@ struct NewDemonstration {
   Source source = Source::kTeacher;
   std::optional<Label> label;         // none: not labelled yet
   RoleBinding binding;                // roles of the verb → object names
-  std::string trace_format;           // "states", "fluents" (later: "tracks")
+  std::string trace_format;           // "states", "fluents" or "tracks"
   std::string trace_json;             // the trace as uploaded, JSON text
   RelationalTrace relational;         // its relational (fluent) form
   std::optional<std::string> scenario;  // a scenario reference, opaque here
@@ -159,11 +159,86 @@ struct DemonstrationPage {
   std::optional<std::int64_t> next_after_id;  // set when more items follow
 };
 
+// A stored list of scenarios (POST /v1/scenarios): `scenarios_json` is a
+// JSON array of sim::scenario_to_json objects, filled only by
+// get_scenario_set(…, with_scenarios = true).
+struct ScenarioSet {
+  std::int64_t id = 0;
+  std::string name;
+  std::int64_t count = 0;
+  std::string created_at;
+  std::optional<std::string> scenarios_json;
+};
+
+struct ScenarioSetPage {
+  std::vector<ScenarioSet> items;
+  std::optional<std::int64_t> next_after_id;
+};
+
+// The life of an execution job. queued → running → succeeded (the planner
+// ran to the end and the trajectory was labelled) | failed (an error) |
+// cancelled (by a client) | interrupted (the server stopped while it ran;
+// re-queued at the next start).
+enum class JobStatus { kQueued, kRunning, kSucceeded, kFailed, kCancelled, kInterrupted };
+std::string_view job_status_name(JobStatus s);
+std::optional<JobStatus> parse_job_status(std::string_view s);
+// Succeeded, failed or cancelled: the job will not run again.
+bool job_finished(JobStatus s);
+inline constexpr JobStatus kJobStatuses[] = {JobStatus::kQueued,    JobStatus::kRunning,
+                                             JobStatus::kSucceeded, JobStatus::kFailed,
+                                             JobStatus::kCancelled, JobStatus::kInterrupted};
+
+struct NewExecution {
+  std::string verb;
+  std::int64_t scenario_id = 0;
+  std::int32_t index = 0;
+  std::string request_json;  // the normalized request (binding, planner, options), JSON text
+};
+
+struct ExecutionRecord {
+  std::int64_t id = 0;
+  std::string verb;
+  std::int64_t scenario_id = 0;
+  std::int32_t index = 0;
+  std::string request_json;
+  JobStatus status = JobStatus::kQueued;
+  std::int32_t attempts = 1;                // 1 + the times it was re-queued after a stop
+  std::optional<std::string> result_json;   // the outcome, when it ran to an end
+  std::optional<std::string> error;         // failed: why
+  std::optional<std::int64_t> model_version;
+  std::string created_at;
+  std::optional<std::string> started_at;
+  std::optional<std::string> finished_at;
+};
+
+// A status change: running stamps started_at (and clears the outcome of an
+// earlier attempt); succeeded, failed, cancelled and interrupted stamp
+// finished_at.
+struct ExecutionUpdate {
+  JobStatus status = JobStatus::kRunning;
+  std::optional<std::string> result_json;
+  std::optional<std::string> error;
+  std::optional<std::int64_t> model_version;
+};
+
+struct ExecutionFilter {
+  std::optional<std::string> verb;
+  std::optional<JobStatus> status;
+  Page page;
+};
+
+struct ExecutionPage {
+  std::vector<ExecutionRecord> items;
+  std::optional<std::int64_t> next_after_id;
+};
+
 // Counts for /metrics and /readyz.
 struct StoreStats {
   std::int64_t verbs = 0;
   std::int64_t demonstrations = 0;
   std::int64_t models = 0;
+  std::int64_t scenario_sets = 0;
+  std::vector<std::pair<JobStatus, std::int64_t>> executions;  // every status, in kJobStatuses order
   int schema_version = 0;
 };
 
@@ -208,6 +283,25 @@ class Store {
   // order: what its models are trained on.
   virtual StoreResult<std::vector<std::pair<std::int64_t, RelationalTrace>>> training_traces(
       const std::string& verb) = 0;
+
+  // Scenario sets. `scenarios_json` must already be validated (a JSON array
+  // of `count` scenarios); the store keeps it as given.
+  virtual StoreResult<ScenarioSet> create_scenario_set(const std::string& name, const std::string& scenarios_json,
+                                                       std::int64_t count) = 0;
+  virtual StoreResult<ScenarioSetPage> list_scenario_sets(const Page& page) = 0;
+  virtual StoreResult<ScenarioSet> get_scenario_set(std::int64_t id, bool with_scenarios) = 0;
+
+  // Execution jobs. create_execution stores a queued job (kNotFound naming
+  // "verb" or "scenario"); update_execution changes its status (kNotFound
+  // naming "id"). Job writes do not advance generation(): they change no
+  // demonstration or model.
+  virtual StoreResult<ExecutionRecord> create_execution(const NewExecution& job) = 0;
+  virtual StoreResult<ExecutionRecord> get_execution(std::int64_t id) = 0;
+  virtual StoreResult<ExecutionPage> list_executions(const ExecutionFilter& filter) = 0;
+  virtual StoreResult<ExecutionRecord> update_execution(std::int64_t id, const ExecutionUpdate& update) = 0;
+  // At start: jobs left running (a crash) or interrupted (a stop) go back to
+  // queued with attempts + 1. Returns every queued job's id, oldest first.
+  virtual StoreResult<std::vector<std::int64_t>> requeue_executions() = 0;
 
   // Idempotency: the record of a key, if it was used.
   virtual StoreResult<std::optional<IdempotencyRecord>> find_idempotency(

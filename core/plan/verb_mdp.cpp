@@ -122,6 +122,7 @@ Result<Execution> execute(const sim::Scenario& scenario, const std::string& verb
     state = std::move(t.next);
     ex.trajectory.steps.push_back({sim::all_actions()[static_cast<std::size_t>(d.action)],
                                    state.objects, state.grounded, state.world});
+    if (options.on_step) options.on_step(ex.trajectory.steps.back());
     uct.advance(state);
     if (progress) progress(k + 1, options.max_actions);
     if (t.terminal) {
@@ -130,9 +131,11 @@ Result<Execution> execute(const sim::Scenario& scenario, const std::string& verb
       break;
     }
   }
-  auto verdict = sim::validate(verb, ex.trajectory.states(), symbols, binding);
-  if (!verdict) return verdict.error();
-  ex.verdict = *verdict;
+  if (sim::find_verb(verb) != nullptr) {
+    auto verdict = sim::validate(verb, ex.trajectory.states(), symbols, binding);
+    if (!verdict) return verdict.error();
+    ex.verdict = *verdict;
+  }
   ex.planning_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
   return ex;

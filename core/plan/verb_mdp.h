@@ -83,6 +83,9 @@ struct ExecuteOptions {
   UctOptions uct = execution_uct_defaults();
   std::int32_t max_actions = 30;
   double violation_cost = 30;
+  // Called with each executed step (its action, object states and relational
+  // state), before the progress callback; may be empty.
+  std::function<void(const sim::TrajectoryStep&)> on_step;
 };
 
 struct Execution {
@@ -102,8 +105,9 @@ using ExecutionProgress = std::function<void(std::int32_t, std::int32_t)>;
 // Runs the agent of `scenario` for up to options.max_actions actions, each
 // chosen by UCT, stopping early on acceptance or violation; then labels the
 // trajectory with the verb's validator. `binding` maps the verb's roles to
-// the scenario's objects (role → object). Errors for an invalid scenario,
-// an unknown verb or a binding that names unknown objects.
+// the scenario's objects (role → object). A verb WW2D has no validator for
+// (not in sim::verbs()) is planned all the same; its verdict stays neither.
+// Errors for an invalid scenario or a binding that names unknown objects.
 Result<Execution> execute(const sim::Scenario& scenario, const std::string& verb,
                           const RoleBinding& binding, const Vfsm& positive, const Vfsm* negative,
                           SymbolTable& symbols, const ExecuteOptions& options,

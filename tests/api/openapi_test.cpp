@@ -82,7 +82,7 @@ TEST(TraceCodecs, FluentsKeepTheirLength) {
   EXPECT_EQ(no_len.value->relational.length, 4);
 }
 
-// A format added from outside, as the world issue will add "tracks".
+// A format added from outside, as "tracks" was added.
 class ConstantFormat final : public TraceFormat {
  public:
   std::string key() const override { return "constant"; }
@@ -97,9 +97,9 @@ TEST(TraceCodecs, AnotherFormatCanBeRegistered) {
   auto d = codecs.decode({{"constant", true}}, "trace");
   ASSERT_TRUE(d.ok());
   EXPECT_EQ(d.value->format, "constant");
-  auto none = codecs.decode({{"tracks", 1}}, "trace");
+  auto none = codecs.decode({{"frames", 1}}, "trace");
   ASSERT_FALSE(none.ok());
-  EXPECT_NE(none.problem.detail.find("states, fluents, constant"), std::string::npos);
+  EXPECT_NE(none.problem.detail.find("states, fluents, tracks, constant"), std::string::npos);
 }
 
 TEST(TraceCodecs, ErrorsNameTheField) {

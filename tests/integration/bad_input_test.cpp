@@ -52,7 +52,8 @@ TEST_F(BadInputTest, WrongTypes) {
   expect_problem(upload({{"trace", kGood}, {"binding", {{"agent", 7}}}}), 422, "binding.agent");
   expect_problem(upload({{"trace", kGood}, {"colour", "red"}}), 422, "colour");
   expect_problem(upload({{"trace", {{"fluents", {{{"p", "A"}, {"start", "0"}, {"end", 1}}}}}}}), 422, "trace.fluents[0].start");
-  expect_problem(upload({{"trace", {{"tracks", json::array()}}}}), 422, "trace");
+  expect_problem(upload({{"trace", {{"tracks", json::array()}}}}), 422, "trace.tracks");
+  expect_problem(upload({{"trace", {{"frames", json::array()}}}}), 422, "trace");
   expect_problem(upload({{"trace", {{"states", {{"A"}}}, {"fluents", json::array()}}}}), 422, "trace");
   expect_problem(upload({{"label", "success"}}), 422, "trace");
   expect_problem(put(*c, "/v1/demonstrations/1/label", {{"label", 1}}), 422, "label");

@@ -1,0 +1,454 @@
+#include "api/executions.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "core/learn/ml_model.h"
+#include "core/plan/ml_planner.h"
+#include "core/sim/world.h"
+#include "storage/relational_trace.h"
+
+namespace verbd::api {
+
+namespace {
+
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+json opt_json(const std::optional<std::string>& s) { return s ? json(*s) : json(nullptr); }
+
+json parse_or_null(const std::optional<std::string>& text) {
+  if (!text) return nullptr;
+  auto j = json::parse(*text, nullptr, false);
+  return j.is_discarded() ? json(nullptr) : j;
+}
+
+// The outcome of a run as stored in the job's result.
+json result_json(const Execution& ex, bool labelled, const SymbolTable& symbols) {
+  return {{"label", labelled ? json(sim::label_name(ex.verdict.label)) : json(nullptr)},
+          {"decided_step", labelled ? json(ex.verdict.step) : json(nullptr)},
+          {"accepted", ex.accepted},
+          {"violated", ex.violated},
+          {"planning_seconds", ex.planning_seconds},
+          {"simulations", ex.simulations},
+          {"transitions", ex.transitions},
+          {"actions", ex.trajectory.steps.empty() ? 0 : ex.trajectory.steps.size() - 1},
+          {"trajectory", sim::trajectory_to_json(ex.trajectory, symbols)}};
+}
+
+// A stored Verb FSM body's machine.
+Result<Vfsm> machine_of(const storage::Model& m, SymbolTable& symbols) {
+  auto j = json::parse(m.body, nullptr, false);
+  if (!j.is_object() || !j.contains("machine")) {
+    return Error{"the stored " + m.kind + " of verb '" + m.verb + "' cannot be read", ""};
+  }
+  return Vfsm::from_json(j["machine"], symbols);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- request
+
+json ExecutionRequest::to_json() const {
+  json b = json::object();
+  for (const auto& [role, object] : binding) b[role] = object;
+  return {{"binding", b},       {"planner", planner},         {"iterations", iterations},
+          {"seed", seed},       {"max_actions", max_actions}, {"threads", threads}};
+}
+
+std::optional<ExecutionRequest> ExecutionRequest::from_json(const std::string& text) {
+  auto j = json::parse(text, nullptr, false);
+  if (!j.is_object()) return std::nullopt;
+  ExecutionRequest r;
+  try {
+    for (const auto& [role, object] : j.at("binding").items()) r.binding.emplace_back(role, object.get<std::string>());
+    r.planner = j.at("planner").get<std::string>();
+    r.iterations = j.at("iterations").get<std::int32_t>();
+    r.seed = j.at("seed").get<std::uint64_t>();
+    r.max_actions = j.at("max_actions").get<std::int32_t>();
+    r.threads = j.at("threads").get<std::int32_t>();
+  } catch (const json::exception&) {
+    return std::nullopt;
+  }
+  return r;
+}
+
+// ---------------------------------------------------------------- jobs
+
+struct Executions::Job {
+  enum class State { kQueued, kRunning, kDone };
+  std::int64_t id = 0;
+  std::shared_ptr<EventLog> log = std::make_shared<EventLog>();
+  State state = State::kQueued;  // under mu_
+  bool interrupt = false;        // under mu_: the cancel comes from shutdown()
+  std::atomic<bool> cancel{false};
+  std::atomic<std::int32_t> actions{0};
+};
+
+Executions::Executions(storage::Store& store, ExecutionOptions options) : store_(store), options_(options) {}
+
+Executions::~Executions() { shutdown(); }
+
+void Executions::on_finished(JobFinished callback) { on_finished_ = std::move(callback); }
+
+std::shared_ptr<Executions::Job> Executions::job_locked(std::int64_t id) {
+  auto& j = jobs_[id];
+  if (!j) {
+    j = std::make_shared<Job>();
+    j->id = id;
+  }
+  return j;
+}
+
+void Executions::retire_locked(std::int64_t id) {
+  finished_.push_back(id);
+  while (finished_.size() > options_.kept_logs) {
+    jobs_.erase(finished_.front());
+    finished_.pop_front();
+  }
+}
+
+bool Executions::start(std::string* error) {
+  sim::init_physics();  // Box2D's lazy static tables, before any worker exists
+  auto ids = store_.requeue_executions();
+  if (!ids) {
+    *error = "cannot re-queue execution jobs: " + ids.error().message;
+    return false;
+  }
+  std::lock_guard lock(mu_);
+  if (started_) return true;
+  for (auto id : *ids) {
+    if (jobs_.count(id)) continue;  // submitted before start()
+    auto job = job_locked(id);
+    job->log->append("queued", {{"execution", id}, {"status", "queued"}, {"requeued", true}});
+    queue_.push_back(id);
+  }
+  started_ = true;
+  for (int i = 0; i < options_.workers; ++i) workers_.emplace_back([this] { worker_loop(); });
+  return true;
+}
+
+void Executions::shutdown() {
+  {
+    std::lock_guard lock(mu_);
+    stopping_ = true;
+    for (auto& [id, job] : jobs_) {
+      // A job a client already cancelled stays cancelled; the others run again at the next start.
+      if (job->state == Job::State::kRunning && !job->cancel.load()) {
+        job->interrupt = true;
+        job->cancel.store(true);
+      }
+    }
+  }
+  cv_.notify_all();
+  for (auto& t : workers_)
+    if (t.joinable()) t.join();
+  workers_.clear();
+  wake_readers();
+}
+
+void Executions::wake_readers() {
+  std::lock_guard lock(mu_);
+  for (auto& [id, job] : jobs_) job->log->wake();
+}
+
+std::size_t Executions::queued() const {
+  std::lock_guard lock(mu_);
+  return queue_.size();
+}
+
+int Executions::running() const {
+  std::lock_guard lock(mu_);
+  return running_;
+}
+
+std::optional<storage::ExecutionRecord> Executions::submit(const storage::NewExecution& job, Problem* problem) {
+  std::lock_guard lock(mu_);
+  if (stopping_) {
+    *problem = Problem{503, "shutting-down", "the server is shutting down; submit the execution again later", ""};
+    return std::nullopt;
+  }
+  if (queue_.size() >= options_.queue_capacity) {
+    *problem = Problem{429, "execution-queue-full",
+                       "the execution queue is full (" + std::to_string(options_.queue_capacity) +
+                           " jobs wait for " + std::to_string(options_.workers) +
+                           " worker(s)); retry after a job has finished",
+                       ""};
+    return std::nullopt;
+  }
+  auto rec = store_.create_execution(job);
+  if (!rec) {
+    *problem = Problem::from_store(rec.error());
+    return std::nullopt;
+  }
+  auto j = job_locked(rec->id);
+  j->log->append("queued", {{"execution", rec->id}, {"status", "queued"}, {"position", queue_.size() + 1}});
+  queue_.push_back(rec->id);
+  cv_.notify_one();
+  return std::move(rec).value();
+}
+
+std::optional<json> Executions::cancel(std::int64_t id, Problem* problem) {
+  std::shared_ptr<Job> queued_job;
+  bool asked = false;
+  {
+    std::lock_guard lock(mu_);
+    auto it = jobs_.find(id);
+    if (it != jobs_.end() && it->second->state == Job::State::kRunning) {
+      it->second->cancel.store(true);
+      asked = true;
+    } else if (it != jobs_.end() && it->second->state == Job::State::kQueued) {
+      queue_.erase(std::remove(queue_.begin(), queue_.end(), id), queue_.end());
+      it->second->state = Job::State::kDone;
+      retire_locked(id);
+      queued_job = it->second;
+    }
+  }
+  if (asked) {
+    auto rec = store_.get_execution(id);
+    if (!rec) {
+      *problem = Problem::from_store(rec.error());
+      return std::nullopt;
+    }
+    json j = describe(*rec);
+    j["cancel_requested"] = true;
+    return j;
+  }
+  if (queued_job) {
+    auto rec = store_.update_execution(id, {storage::JobStatus::kCancelled, std::nullopt, std::nullopt, std::nullopt});
+    if (!rec) {
+      *problem = Problem::from_store(rec.error());
+      return std::nullopt;
+    }
+    json j = describe(*rec);
+    queued_job->log->append("cancelled", j);
+    queued_job->log->close();
+    JobOutcome outcome;
+    outcome.record = *rec;
+    if (on_finished_) on_finished_(outcome);
+    return j;
+  }
+  auto rec = store_.get_execution(id);
+  if (!rec) {
+    Problem p = Problem::from_store(rec.error());
+    if (p.status == 404) p = Problem::not_found("no execution " + std::to_string(id), "id");
+    *problem = p;
+    return std::nullopt;
+  }
+  *problem = Problem::conflict("execution " + std::to_string(id) + " is " +
+                               std::string(storage::job_status_name(rec->status)) + ": only queued or running "
+                               "executions can be cancelled");
+  return std::nullopt;
+}
+
+json Executions::describe(const storage::ExecutionRecord& rec) const {
+  const auto req = ExecutionRequest::from_json(rec.request_json);
+  const json result = parse_or_null(rec.result_json);
+  std::int32_t actions = 0;
+  if (result.is_object()) {
+    actions = result.value("actions", 0);
+  } else {
+    std::lock_guard lock(mu_);
+    auto it = jobs_.find(rec.id);
+    if (it != jobs_.end() && rec.status == storage::JobStatus::kRunning) actions = it->second->actions.load();
+  }
+  auto from_result = [&](const char* k) { return result.is_object() && result.contains(k) ? result[k] : json(nullptr); };
+  json j{{"id", rec.id},
+         {"verb", rec.verb},
+         {"scenario", rec.scenario_id},
+         {"index", rec.index},
+         {"binding", req ? req->to_json()["binding"] : json(nullptr)},
+         {"planner", req ? json(req->planner) : json(nullptr)},
+         {"iterations", req ? json(req->iterations) : json(nullptr)},
+         {"seed", req ? json(req->seed) : json(nullptr)},
+         {"threads", req ? json(req->threads) : json(nullptr)},
+         {"status", storage::job_status_name(rec.status)},
+         {"attempts", rec.attempts},
+         {"progress", {{"actions", actions}, {"max_actions", req ? req->max_actions : 0}}},
+         {"label", from_result("label")},
+         {"decided_step", from_result("decided_step")},
+         {"accepted", from_result("accepted")},
+         {"violated", from_result("violated")},
+         {"planning_seconds", from_result("planning_seconds")},
+         {"simulations", from_result("simulations")},
+         {"model_version", rec.model_version ? json(*rec.model_version) : json(nullptr)},
+         {"error", opt_json(rec.error)},
+         {"created_at", rec.created_at},
+         {"started_at", opt_json(rec.started_at)},
+         {"finished_at", opt_json(rec.finished_at)},
+         {"events_url", "/v1/executions/" + std::to_string(rec.id) + "/events"}};
+  if (result.is_object() && result.contains("trajectory")) j["trajectory"] = result["trajectory"];
+  return j;
+}
+
+std::shared_ptr<EventLog> Executions::events(std::int64_t id, Problem* problem) {
+  {
+    std::lock_guard lock(mu_);
+    auto it = jobs_.find(id);
+    if (it != jobs_.end()) return it->second->log;
+  }
+  auto rec = store_.get_execution(id);
+  if (!rec) {
+    Problem p = Problem::from_store(rec.error());
+    if (p.status == 404) p = Problem::not_found("no execution " + std::to_string(id), "id");
+    *problem = p;
+    return nullptr;
+  }
+  // A job of an earlier run: its story from the record.
+  auto log = std::make_shared<EventLog>();
+  log->append("queued", {{"execution", id}, {"status", "queued"}});
+  if (rec->started_at) log->append("started", {{"execution", id}, {"attempt", rec->attempts}, {"started_at", *rec->started_at}});
+  if (rec->status != storage::JobStatus::kQueued && rec->status != storage::JobStatus::kRunning) {
+    log->append(std::string(storage::job_status_name(rec->status)), describe(*rec));
+    log->close();
+  }
+  return log;
+}
+
+void Executions::worker_loop() {
+  for (;;) {
+    std::shared_ptr<Job> job;
+    {
+      std::unique_lock lock(mu_);
+      cv_.wait(lock, [this] { return stopping_ || !queue_.empty(); });
+      if (stopping_) return;  // queued jobs stay queued in the store
+      const auto id = queue_.front();
+      queue_.pop_front();
+      job = job_locked(id);
+      job->state = Job::State::kRunning;
+      ++running_;
+    }
+    run(job);
+  }
+}
+
+void Executions::finish(const std::shared_ptr<Job>& job, const storage::ExecutionUpdate& update,
+                        const JobOutcome& given) {
+  auto rec = store_.update_execution(job->id, update);
+  JobOutcome outcome = given;
+  if (rec) {
+    outcome.record = *rec;
+    job->log->append(std::string(storage::job_status_name(rec->status)), describe(*rec));
+  } else {
+    job->log->append("failed", {{"execution", job->id}, {"status", "failed"},
+                                {"error", "the job's outcome could not be stored: " + rec.error().message}});
+  }
+  job->log->close();
+  {
+    std::lock_guard lock(mu_);
+    job->state = Job::State::kDone;
+    --running_;
+    retire_locked(job->id);
+  }
+  if (rec && on_finished_ && update.status != storage::JobStatus::kInterrupted) on_finished_(outcome);
+}
+
+void Executions::run(const std::shared_ptr<Job>& job) {
+  using storage::JobStatus;
+  const std::int64_t id = job->id;
+  auto fail = [&](const std::string& why, std::optional<std::int64_t> version = std::nullopt) {
+    finish(job, {JobStatus::kFailed, std::nullopt, why, version}, {});
+  };
+  auto rec = store_.update_execution(id, {JobStatus::kRunning, std::nullopt, std::nullopt, std::nullopt});
+  if (!rec) {  // deleted with its verb since it was queued
+    job->log->append("failed", {{"execution", id}, {"status", "failed"}, {"error", rec.error().message}});
+    job->log->close();
+    std::lock_guard lock(mu_);
+    job->state = Job::State::kDone;
+    --running_;
+    retire_locked(id);
+    return;
+  }
+  job->log->append("started", {{"execution", id}, {"attempt", rec->attempts}, {"started_at", rec->started_at.value_or("")}});
+  const auto request = ExecutionRequest::from_json(rec->request_json);
+  if (!request) return fail("the stored request of this job cannot be read");
+
+  // The scenario.
+  auto set = store_.get_scenario_set(rec->scenario_id, true);
+  if (!set) return fail("scenario set " + std::to_string(rec->scenario_id) + ": " + set.error().message);
+  const auto list = json::parse(set->scenarios_json.value_or("[]"), nullptr, false);
+  if (!list.is_array() || rec->index < 0 || static_cast<std::size_t>(rec->index) >= list.size()) {
+    return fail("scenario set " + std::to_string(rec->scenario_id) + " has no scenario " + std::to_string(rec->index));
+  }
+  auto scenario = sim::scenario_from_json(list[static_cast<std::size_t>(rec->index)]);
+  if (!scenario) return fail("the stored scenario cannot be read: " + scenario.error().describe());
+
+  // The model: the stored Verb FSMs, or the ML model fitted now.
+  SymbolTable symbols;
+  auto pos = store_.get_model(rec->verb, "vfsm-positive");
+  if (!pos) return fail("verb '" + rec->verb + "' has no Verb FSM any more (no success demonstration)");
+  auto neg = store_.get_model(rec->verb, "vfsm-negative");
+  std::int64_t version = pos->version + (neg ? neg->version : 0);
+  std::optional<Vfsm> positive, negative;
+  std::optional<MlModel> ml;
+  if (request->planner == "ml") {
+    auto traces = store_.training_traces(rec->verb);
+    if (!traces) return fail("cannot read the success demonstrations: " + traces.error().message);
+    std::vector<Pmts> successes;
+    for (const auto& [demo_id, trace] : *traces) successes.push_back(storage::pmts_of(trace, symbols));
+    if (successes.empty()) return fail("verb '" + rec->verb + "' has no success demonstration to fit the ML model on");
+    ml = MlModel::fit(successes);
+    version = pos->version;  // the ML model is fitted on the positive machine's training set
+  } else {
+    auto p = machine_of(*pos, symbols);
+    if (!p) return fail(p.error().describe());
+    positive = std::move(p).value();
+    if (neg) {
+      auto n = machine_of(*neg, symbols);
+      if (!n) return fail(n.error().describe());
+      negative = std::move(n).value();
+    }
+  }
+
+  const auto t0 = Clock::now();
+  std::optional<std::string> last_action;
+  auto progress = [&](std::int32_t done, std::int32_t max) {
+    job->actions.store(done);
+    job->log->append("progress", {{"execution", id},
+                                  {"actions", done},
+                                  {"max_actions", max},
+                                  {"action", last_action ? json(*last_action) : json(nullptr)},
+                                  {"planning_seconds", std::chrono::duration<double>(Clock::now() - t0).count()}});
+  };
+  Result<Execution> ex = Error{"no planner ran", ""};
+  if (ml) {
+    MlPlanOptions o;
+    o.max_actions = request->max_actions;
+    o.threads = request->threads;
+    o.on_step = [&](const sim::TrajectoryStep& step) { last_action = step.action.str(); };
+    ex = execute_ml(*scenario, rec->verb, request->binding, *ml, symbols, o, &job->cancel, progress);
+  } else {
+    ExecuteOptions o;
+    o.uct.iterations = request->iterations;
+    o.uct.seed = request->seed;
+    o.uct.threads = request->threads;
+    o.max_actions = request->max_actions;
+    o.on_step = [&](const sim::TrajectoryStep& step) { last_action = step.action.str(); };
+    ex = execute(*scenario, rec->verb, request->binding, *positive, negative ? &*negative : nullptr, symbols, o,
+                 &job->cancel, progress);
+  }
+  if (!ex) return fail(ex.error().describe(), version);
+
+  bool interrupted = false;
+  {
+    std::lock_guard lock(mu_);
+    interrupted = job->interrupt;
+  }
+  JobOutcome outcome;
+  outcome.request = &*request;
+  outcome.scenario = &*scenario;
+  outcome.execution = &*ex;
+  outcome.symbols = &symbols;
+  if (ex->cancelled && interrupted) {
+    // Runs again at the next start: keep no partial outcome.
+    finish(job, {JobStatus::kInterrupted, std::nullopt, std::nullopt, version}, {});
+    return;
+  }
+  const bool labelled = sim::find_verb(rec->verb) != nullptr;
+  finish(job,
+         {ex->cancelled ? JobStatus::kCancelled : JobStatus::kSucceeded, result_json(*ex, labelled, symbols).dump(),
+          std::nullopt, version},
+         outcome);
+}
+
+}  // namespace verbd::api

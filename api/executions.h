@@ -1,0 +1,140 @@
+// Executions: the daemon's execution jobs (issue #6 §5) — a bounded queue
+// in front of a fixed pool of simulator worker threads that run the planner
+// (UCT over the verb's stored Verb FSMs, or the ML baseline fitted at job
+// start on the verb's success demonstrations) on a stored scenario.
+//
+// Every job is a row of the store (storage/store.h ExecutionRecord): its
+// normalized request, status, attempts and outcome, so nothing is lost on a
+// crash. In memory each job of this process also has an EventLog (sse.h)
+// of its events — queued, started, progress (after each action), and one
+// final succeeded | failed | cancelled | interrupted event carrying the job —
+// after which the log closes. Jobs finished before this process started get
+// a log rebuilt from their row (queued, started, final).
+//
+// start() re-queues the jobs a stopped or crashed server left running or
+// interrupted, then starts the workers. shutdown() cancels the running jobs
+// (they stop within one planner decision) and marks them interrupted; queued
+// jobs stay queued in the store for the next start. Completed jobs are
+// handed to the completion callback (on_finished), the hook where a
+// teaching episode can store the trajectory as a robot demonstration.
+//
+// Thread-safe: every public method may be called from any thread. The Store
+// must outlive the Executions.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "api/problem.h"
+#include "api/sse.h"
+#include "core/plan/verb_mdp.h"
+#include "core/sim/scenario.h"
+#include "storage/store.h"
+
+namespace verbd::api {
+
+struct ExecutionOptions {
+  int workers = 1;                 // simulator threads (CPU-bound: at most the cores to spare)
+  std::size_t queue_capacity = 16; // queued jobs at most; past it submit() answers 429
+  std::size_t kept_logs = 1000;    // finished jobs whose event logs stay in memory
+};
+
+// The normalized request of a job, as stored (request_json) and rerun.
+struct ExecutionRequest {
+  RoleBinding binding;            // role → object, every role of the verb
+  std::string planner = "uct";    // "uct" | "ml"
+  std::int32_t iterations = 500;  // UCT simulations per decision
+  std::uint64_t seed = 1;
+  std::int32_t max_actions = 30;
+  std::int32_t threads = 1;       // root-parallel UCT threads / ML look-ahead threads
+
+  nlohmann::json to_json() const;
+  static std::optional<ExecutionRequest> from_json(const std::string& text);
+};
+
+// What a finished job hands to the completion callback. `execution`,
+// `scenario` and `symbols` are set when the planner ran (succeeded or
+// cancelled) and live only during the call.
+struct JobOutcome {
+  storage::ExecutionRecord record;
+  const ExecutionRequest* request = nullptr;
+  const sim::Scenario* scenario = nullptr;
+  const Execution* execution = nullptr;
+  const SymbolTable* symbols = nullptr;
+};
+using JobFinished = std::function<void(const JobOutcome&)>;
+
+class Executions {
+ public:
+  Executions(storage::Store& store, ExecutionOptions options);
+  Executions(const Executions&) = delete;
+  Executions& operator=(const Executions&) = delete;
+  ~Executions();  // shutdown()
+
+  // Set before start(); called on a worker thread after the job's final
+  // status is stored.
+  void on_finished(JobFinished callback);
+
+  // Re-queues the jobs of an earlier run and starts the workers. False with
+  // a message when the store cannot be read.
+  bool start(std::string* error);
+  // Cancels running jobs (marked interrupted) and joins the workers.
+  // Idempotent. Later submits answer 503.
+  void shutdown();
+
+  // Stores and queues a validated job. Problems: 429 when the queue is full
+  // (the caller adds Retry-After), 503 after shutdown, store errors.
+  std::optional<storage::ExecutionRecord> submit(const storage::NewExecution& job, Problem* problem);
+  // A queued job is cancelled at once; a running one is asked to stop (it
+  // stops within one decision; its record says so once it has). 404 for an
+  // unknown id, 409 for a finished job.
+  std::optional<nlohmann::json> cancel(std::int64_t id, Problem* problem);
+
+  // The job as the API shows it (request, status, live progress, outcome).
+  nlohmann::json describe(const storage::ExecutionRecord& record) const;
+  // The job's event log (null with a 404 problem for an unknown id).
+  std::shared_ptr<EventLog> events(std::int64_t id, Problem* problem);
+  // Wakes every event reader (shutdown of the HTTP server).
+  void wake_readers();
+
+  std::size_t queued() const;
+  int running() const;
+  const ExecutionOptions& options() const { return options_; }
+
+ private:
+  struct Job;
+  void worker_loop();
+  void run(const std::shared_ptr<Job>& job);
+  // Stores the final status, closes the log and calls the callback.
+  void finish(const std::shared_ptr<Job>& job, const storage::ExecutionUpdate& update, const JobOutcome& outcome);
+  std::shared_ptr<Job> job_locked(std::int64_t id);  // creates the in-memory entry
+  void retire_locked(std::int64_t id);
+
+  storage::Store& store_;
+  const ExecutionOptions options_;
+  JobFinished on_finished_;
+
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<std::int64_t> queue_;
+  std::map<std::int64_t, std::shared_ptr<Job>> jobs_;  // queued, running, recently finished
+  std::deque<std::int64_t> finished_;                  // retired oldest first
+  int running_ = 0;
+  bool started_ = false;
+  bool stopping_ = false;
+  std::vector<std::thread> workers_;
+};
+
+}  // namespace verbd::api

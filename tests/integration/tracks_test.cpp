@@ -1,0 +1,137 @@
+// Raw object tracks over HTTP against the real daemon: demonstrations
+// uploaded as {"trace": {"tracks": …}} (JSON and NDJSON) are stored as
+// uploaded with trace_format "tracks" and learned from like any other
+// trace; /v1/classify and /v1/recognize take tracks too; bad tracks are 422
+// problems naming the field.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "shared_daemon.h"
+
+namespace verbd::testing {
+namespace {
+
+json objects(const std::string& agent, const std::string& place) {
+  return json::array({{{"name", agent}, {"className", "agent"}}, {{"name", place}, {"className", "obstacle"}}});
+}
+
+// The agent, facing +x, drives from x = start towards the place at x = 5
+// and stops on it (the go verb); with `away` it starts on the place and
+// drives off backwards (a different verb).
+json frames(double start, bool away = false) {
+  json f = json::array();
+  std::vector<double> xs;
+  for (double x = start; x < 4.5; x += 1.0) xs.push_back(x);
+  xs.push_back(4.6);
+  xs.push_back(4.6);
+  if (away) std::reverse(xs.begin(), xs.end());
+  for (double x : xs) f.push_back({{{"x", x}, {"y", 1.0}, {"heading", 0.0}}, {{"x", 5.0}, {"y", 1.0}}});
+  return f;
+}
+
+json tracks(const std::string& agent, const std::string& place, double start, bool away = false) {
+  return {{"tracks", {{"objects", objects(agent, place)}, {"frames", frames(start, away)}}}};
+}
+
+class TracksTest : public SharedDaemonTest<TracksTest> {
+ protected:
+  static void SetUpTestSuite() {
+    ASSERT_TRUE(start_daemon("tracks"));
+    auto c = daemon_->client();
+    for (const char* verb : {"go", "leave"}) {
+      ASSERT_EQ(post(*c, "/v1/verbs", {{"name", verb}, {"roles", {"agent", "place"}}}).status, 201);
+    }
+    for (double start : {0.0, 1.0, 2.0}) {
+      for (bool away : {false, true}) {
+        auto d = post(*c, std::string("/v1/verbs/") + (away ? "leave" : "go") + "/demonstrations",
+                      {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "dock"}}},
+                       {"trace", tracks("r2", "dock", start, away)}});
+        ASSERT_EQ(d.status, 201) << d.body.dump();
+      }
+    }
+  }
+};
+
+TEST_F(TracksTest, ATracksDemonstrationIsStoredAsUploaded) {
+  auto c = daemon_->client();
+  const json trace = tracks("r2", "dock", 0.5);
+  auto d = post(*c, "/v1/verbs/go/demonstrations",
+                {{"binding", {{"agent", "r2"}, {"place", "dock"}}}, {"trace", trace}});
+  ASSERT_EQ(d.status, 201) << d.body.dump();
+  EXPECT_EQ(d.body["trace_format"], "tracks");
+  // InFrontOf · InFrontOf+DistanceDecreased · Collision+DistanceDecreased ·
+  // Collision+DistanceConstant.
+  EXPECT_EQ(d.body["steps"], 4);
+  auto back = get(*c, "/v1/demonstrations/" + std::to_string(d.body["id"].get<int>()));
+  ASSERT_EQ(back.status, 200) << back.body.dump();
+  EXPECT_EQ(back.body["trace_format"], "tracks");
+  EXPECT_EQ(back.body["trace"], trace);
+}
+
+TEST_F(TracksTest, NdjsonTracksCarryTheObjectsInTheHeader) {
+  auto c = daemon_->client();
+  std::string body = json{{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "dock"}}},
+                          {"format", "tracks"}, {"objects", objects("r2", "dock")}}.dump() + "\n";
+  for (const auto& f : frames(1.5)) body += f.dump() + "\n";
+  auto d = post_raw(*c, "/v1/verbs/go/demonstrations", body, "application/x-ndjson");
+  ASSERT_EQ(d.status, 201) << d.body.dump();
+  EXPECT_EQ(d.body["trace_format"], "tracks");
+  auto back = get(*c, "/v1/demonstrations/" + std::to_string(d.body["id"].get<int>()));
+  ASSERT_EQ(back.status, 200);
+  EXPECT_EQ(back.body["trace"], (json{{"tracks", {{"objects", objects("r2", "dock")}, {"frames", frames(1.5)}}}}));
+
+  // Without the objects the frames mean nothing: 422 naming the header member.
+  const std::string bare = json{{"format", "tracks"}}.dump() + "\n" + frames(1.5)[0].dump() + "\n";
+  expect_problem(post_raw(*c, "/v1/verbs/go/demonstrations", bare, "application/x-ndjson"), 422, "objects");
+  // A bad frame names its element of the trace.
+  std::string bad = json{{"format", "tracks"}, {"objects", objects("r2", "dock")}}.dump() + "\n";
+  bad += json::array({{{"x", 0}, {"y", 0}}, {{"y", 0}}}).dump() + "\n";
+  expect_problem(post_raw(*c, "/v1/verbs/go/demonstrations", bad, "application/x-ndjson"), 422,
+                 "trace.tracks.frames[0][1].x");
+}
+
+TEST_F(TracksTest, ClassifyAndRecognizeTakeTracks) {
+  auto c = daemon_->client();
+  // Other names than the demonstrations': the binding lifts them.
+  auto r = post(*c, "/v1/classify",
+                {{"trace", tracks("robot", "pad", 0.0)}, {"binding", {{"agent", "robot"}, {"place", "pad"}}}});
+  ASSERT_EQ(r.status, 200) << r.body.dump();
+  ASSERT_EQ(r.body["ranking"].size(), 2u);
+  EXPECT_EQ(r.body["ranking"][0]["verb"], "go") << r.body.dump();
+  auto away = post(*c, "/v1/classify",
+                   {{"trace", tracks("robot", "pad", 0.0, true)}, {"binding", {{"agent", "robot"}, {"place", "pad"}}}});
+  ASSERT_EQ(away.status, 200) << away.body.dump();
+  EXPECT_EQ(away.body["ranking"][0]["verb"], "leave") << away.body.dump();
+
+  // Recognition finds who did it without a binding.
+  auto g = post(*c, "/v1/recognize", {{"trace", tracks("robot", "pad", 0.0)}, {"verbs", {"go"}}});
+  ASSERT_EQ(g.status, 200) << g.body.dump();
+  ASSERT_FALSE(g.body["occurrences"].empty()) << g.body.dump();
+  EXPECT_EQ(g.body["occurrences"][0]["verb"], "go");
+  EXPECT_EQ(g.body["occurrences"][0]["binding"], (json{{"agent", "robot"}, {"place", "pad"}}));
+  EXPECT_EQ(g.body["steps"], 4);
+}
+
+TEST_F(TracksTest, BadTracksAreProblemsNamingTheField) {
+  auto c = daemon_->client();
+  auto demo = [&](const json& trace) { return post(*c, "/v1/verbs/go/demonstrations", {{"trace", trace}}); };
+  json missing = tracks("r2", "dock", 0.0);
+  missing["tracks"]["frames"][3][1].erase("x");
+  expect_problem(demo(missing), 422, "trace.tracks.frames[3][1].x");
+  json text = tracks("r2", "dock", 0.0);
+  text["tracks"]["frames"][2][0]["heading"] = "east";
+  expect_problem(demo(text), 422, "trace.tracks.frames[2][0].heading");
+  json narrow = tracks("r2", "dock", 0.0);
+  narrow["tracks"]["frames"][1] = json::array({{{"x", 0}, {"y", 0}}});
+  expect_problem(demo(narrow), 422, "trace.tracks.frames[1]");
+  json both = tracks("r2", "dock", 0.0);
+  both["states"] = json::array({json::array()});
+  expect_problem(demo(both), 422, "trace");
+  expect_problem(post(*c, "/v1/classify", {{"trace", {{"tracks", {{"objects", objects("a", "b")}}}}}}), 422,
+                 "trace.tracks.frames");
+  expect_problem(post(*c, "/v1/recognize", {{"trace", {{"tracks", 3}}}}), 422, "trace.tracks");
+}
+
+}  // namespace
+}  // namespace verbd::testing

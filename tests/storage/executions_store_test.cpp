@@ -1,0 +1,192 @@
+// SqliteStore: scenario sets and execution jobs (schema version 3) — the
+// migration from a version-2 file, the job life cycle, re-queueing after a
+// stop or a crash, filters and pagination, and that job writes leave the
+// model generation alone.
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <filesystem>
+
+#include "storage/sqlite_store.h"
+
+namespace verbd::storage {
+namespace {
+
+class JobStoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("verbd-jobs-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    path_ = (dir_ / "s.db").string();
+    reopen();
+  }
+  void TearDown() override {
+    store_.reset();
+    std::filesystem::remove_all(dir_);
+  }
+  void reopen() {
+    store_.reset();
+    auto s = SqliteStore::open({path_, 2000});
+    ASSERT_TRUE(s.ok()) << s.error().message;
+    store_ = std::move(s).value();
+  }
+  std::int64_t scenarios(int n) {
+    auto s = store_->create_scenario_set("set", "[" + std::string(n > 0 ? "{}" : "") + std::string(n > 1 ? ",{}" : "") + "]", n);
+    EXPECT_TRUE(s.ok());
+    return s->id;
+  }
+
+  std::filesystem::path dir_;
+  std::string path_;
+  std::unique_ptr<SqliteStore> store_;
+};
+
+TEST_F(JobStoreTest, MigratesAVersion2FileKeepingItsData) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
+  store_.reset();
+  {  // what a version-2 file looks like: no scenarios, no executions
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db, "DROP TABLE executions; DROP TABLE scenarios; PRAGMA user_version=2", nullptr,
+                           nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(db);
+  }
+  reopen();
+  auto st = store_->stats();
+  ASSERT_TRUE(st.ok());
+  EXPECT_EQ(st->schema_version, 3);
+  EXPECT_EQ(st->verbs, 1);
+  EXPECT_EQ(st->scenario_sets, 0);
+  EXPECT_TRUE(store_->get_verb("go").ok());
+  const auto set = scenarios(2);
+  auto job = store_->create_execution({"go", set, 1, R"({"planner":"uct"})"});
+  ASSERT_TRUE(job.ok()) << job.error().message;
+  EXPECT_EQ(job->status, JobStatus::kQueued);
+}
+
+TEST_F(JobStoreTest, ScenarioSetsRoundTripAndPaginate) {
+  const auto a = store_->create_scenario_set("first", R"([{"verb":"go"}])", 1);
+  ASSERT_TRUE(a.ok());
+  EXPECT_EQ(a->name, "first");
+  EXPECT_EQ(a->count, 1);
+  EXPECT_FALSE(a->scenarios_json);
+  scenarios(2);
+  scenarios(1);
+  auto full = store_->get_scenario_set(a->id, true);
+  ASSERT_TRUE(full.ok());
+  EXPECT_EQ(*full->scenarios_json, R"([{"verb":"go"}])");
+  EXPECT_EQ(store_->get_scenario_set(999, false).error().code, StoreCode::kNotFound);
+  auto p1 = store_->list_scenario_sets({2, 0});
+  ASSERT_TRUE(p1.ok());
+  ASSERT_EQ(p1->items.size(), 2u);
+  ASSERT_TRUE(p1->next_after_id);
+  auto p2 = store_->list_scenario_sets({2, *p1->next_after_id});
+  ASSERT_TRUE(p2.ok());
+  ASSERT_EQ(p2->items.size(), 1u);
+  EXPECT_FALSE(p2->next_after_id);
+}
+
+TEST_F(JobStoreTest, UnknownVerbScenarioOrIndexIsRefused) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
+  const auto set = scenarios(1);
+  auto v = store_->create_execution({"nope", set, 0, "{}"});
+  EXPECT_EQ(v.error().code, StoreCode::kNotFound);
+  EXPECT_EQ(v.error().where, "verb");
+  auto s = store_->create_execution({"go", set + 7, 0, "{}"});
+  EXPECT_EQ(s.error().code, StoreCode::kNotFound);
+  EXPECT_EQ(s.error().where, "scenario");
+  auto i = store_->create_execution({"go", set, 1, "{}"});
+  EXPECT_EQ(i.error().code, StoreCode::kInvalid);
+  EXPECT_EQ(i.error().where, "index");
+}
+
+TEST_F(JobStoreTest, LifeCycleStampsTimesAndJobWritesKeepTheGeneration) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
+  const auto set = scenarios(1);
+  const auto gen = store_->generation();
+  auto job = store_->create_execution({"go", set, 0, R"({"planner":"uct"})"});
+  ASSERT_TRUE(job.ok());
+  EXPECT_EQ(job->attempts, 1);
+  EXPECT_FALSE(job->started_at);
+  auto running = store_->update_execution(job->id, {JobStatus::kRunning, std::nullopt, std::nullopt, std::nullopt});
+  ASSERT_TRUE(running.ok());
+  EXPECT_EQ(running->status, JobStatus::kRunning);
+  EXPECT_TRUE(running->started_at);
+  EXPECT_FALSE(running->finished_at);
+  auto done = store_->update_execution(job->id, {JobStatus::kSucceeded, R"({"label":"success"})", std::nullopt, 4});
+  ASSERT_TRUE(done.ok());
+  EXPECT_EQ(done->status, JobStatus::kSucceeded);
+  EXPECT_EQ(*done->result_json, R"({"label":"success"})");
+  EXPECT_EQ(*done->model_version, 4);
+  EXPECT_TRUE(done->finished_at);
+  EXPECT_EQ(store_->generation(), gen);
+  EXPECT_EQ(store_->update_execution(99, {JobStatus::kFailed, std::nullopt, "x", std::nullopt}).error().code,
+            StoreCode::kNotFound);
+  auto st = store_->stats();
+  ASSERT_TRUE(st.ok());
+  for (const auto& [status, n] : st->executions) EXPECT_EQ(n, status == JobStatus::kSucceeded ? 1 : 0);
+}
+
+TEST_F(JobStoreTest, RunningAndInterruptedJobsAreRequeuedAtTheNextStart) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
+  const auto set = scenarios(1);
+  std::vector<std::int64_t> ids;
+  for (int k = 0; k < 4; ++k) ids.push_back(store_->create_execution({"go", set, 0, "{}"})->id);
+  ASSERT_TRUE(store_->update_execution(ids[0], {JobStatus::kRunning, {}, {}, {}}).ok());  // crashed
+  ASSERT_TRUE(store_->update_execution(ids[1], {JobStatus::kInterrupted, {}, {}, {}}).ok());
+  ASSERT_TRUE(store_->update_execution(ids[2], {JobStatus::kCancelled, {}, {}, {}}).ok());
+  reopen();
+  auto queued = store_->requeue_executions();
+  ASSERT_TRUE(queued.ok());
+  EXPECT_EQ(*queued, (std::vector<std::int64_t>{ids[0], ids[1], ids[3]}));
+  EXPECT_EQ(store_->get_execution(ids[0])->attempts, 2);
+  EXPECT_EQ(store_->get_execution(ids[1])->attempts, 2);
+  EXPECT_EQ(store_->get_execution(ids[1])->status, JobStatus::kQueued);
+  EXPECT_FALSE(store_->get_execution(ids[1])->finished_at);
+  EXPECT_EQ(store_->get_execution(ids[2])->status, JobStatus::kCancelled);
+  EXPECT_EQ(store_->get_execution(ids[3])->attempts, 1);
+}
+
+TEST_F(JobStoreTest, ListFiltersByVerbAndStatus) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
+  ASSERT_TRUE(store_->create_verb("avoid", {"agent", "enemy", "place"}, std::nullopt).ok());
+  const auto set = scenarios(1);
+  const auto a = store_->create_execution({"go", set, 0, "{}"})->id;
+  const auto b = store_->create_execution({"avoid", set, 0, "{}"})->id;
+  const auto c = store_->create_execution({"go", set, 0, "{}"})->id;
+  ASSERT_TRUE(store_->update_execution(c, {JobStatus::kFailed, {}, "boom", {}}).ok());
+  ExecutionFilter f;
+  f.verb = "go";
+  auto go = store_->list_executions(f);
+  ASSERT_TRUE(go.ok());
+  ASSERT_EQ(go->items.size(), 2u);
+  EXPECT_EQ(go->items[0].id, a);
+  EXPECT_EQ(go->items[1].id, c);
+  EXPECT_EQ(*go->items[1].error, "boom");
+  f.status = JobStatus::kQueued;
+  auto queued = store_->list_executions(f);
+  ASSERT_EQ(queued->items.size(), 1u);
+  EXPECT_EQ(queued->items[0].id, a);
+  ExecutionFilter all;
+  all.page.size = 2;
+  auto p1 = store_->list_executions(all);
+  ASSERT_EQ(p1->items.size(), 2u);
+  EXPECT_EQ(p1->items[1].id, b);
+  ASSERT_TRUE(p1->next_after_id);
+  all.page.after_id = *p1->next_after_id;
+  EXPECT_EQ(store_->list_executions(all)->items.size(), 1u);
+  ExecutionFilter unknown;
+  unknown.verb = "nope";
+  EXPECT_EQ(store_->list_executions(unknown).error().code, StoreCode::kNotFound);
+  // Deleting a verb deletes its jobs.
+  ASSERT_TRUE(store_->delete_verb("go").ok());
+  EXPECT_EQ(store_->get_execution(a).error().code, StoreCode::kNotFound);
+  EXPECT_TRUE(store_->get_execution(b).ok());
+}
+
+}  // namespace
+}  // namespace verbd::storage
