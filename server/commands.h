@@ -19,6 +19,9 @@ void add_recognize_eval(CLI::App& app, Runner& run);
 // Registers `verbd execute-eval` (leave-one-out execution with UCT).
 void add_execute_eval(CLI::App& app, Runner& run);
 
+// Registers `verbd teach-experiment` (teaching-protocol learning curves).
+void add_teach_experiment(CLI::App& app, Runner& run);
+
 // Registers `verbd learn` and `verbd execute` (server/execute_command.cpp).
 void add_learn_execute(CLI::App& app, Runner& run);
 

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   verbd::cli::add_classify_cv(app, run);
   verbd::cli::add_recognize_eval(app, run);
   verbd::cli::add_execute_eval(app, run);
+  verbd::cli::add_teach_experiment(app, run);
   verbd::cli::add_learn_execute(app, run);
   verbd::cli::add_simulate(app, run);
   verbd::cli::add_scenarios(app, run);

@@ -61,9 +61,10 @@ void add_recognize_eval(CLI::App& app, Runner& run) {
   cmd->add_option("--verb", args->eval.verb, "The verb (go, go_via, follow, intercept, avoid, meet)")
       ->required()
       ->check(CLI::IsMember(kExperimentVerbs));
-  cmd->add_option("--model", args->model, "sig (signature-pruned VFSM) or core (core paths)")
+  cmd->add_option("--model", args->model,
+                  "sig (signature-pruned VFSM), sig-paper (the paper's signature learner) or core (core paths)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"sig", "core"}));
+      ->check(CLI::IsMember({"sig", "sig-paper", "core"}));
   cmd->add_option("--trajectories", args->eval.trajectories, "Learning trajectories (orders)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);

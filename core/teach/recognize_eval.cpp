@@ -15,10 +15,18 @@ namespace verbd {
 std::optional<VfsmKind> parse_vfsm_kind(std::string_view name) {
   if (name == "sig") return VfsmKind::kSignature;
   if (name == "core") return VfsmKind::kCore;
+  if (name == "sig-paper") return VfsmKind::kPaperSignature;
   return std::nullopt;
 }
 
-std::string_view vfsm_kind_name(VfsmKind k) { return k == VfsmKind::kSignature ? "sig" : "core"; }
+std::string_view vfsm_kind_name(VfsmKind k) {
+  switch (k) {
+    case VfsmKind::kSignature: return "sig";
+    case VfsmKind::kCore: return "core";
+    case VfsmKind::kPaperSignature: return "sig-paper";
+  }
+  return "sig";
+}
 
 Vfsm learn_vfsm(VfsmKind kind, const std::vector<Pmts>& lifted, const SymbolTable& symbols,
                 double fraction) {
@@ -30,17 +38,73 @@ Vfsm learn_vfsm(VfsmKind kind, const std::vector<Pmts>& lifted, const SymbolTabl
   }
   SignatureVfsmOptions o;
   o.fraction = fraction;
+  if (kind == VfsmKind::kPaperSignature) {
+    o.support = TokenSupport::kSignatureWeight;
+    o.consistent = false;
+    o.closed = false;
+  }
   return learn_signature_vfsm(traces, symbols, o).machine;
 }
 
-namespace {
+RecognitionCase prepare_recognition_case(const Demonstration& d, const std::string& verb, SymbolTable& symbols) {
+  RecognitionCase c;
+  const auto binding = sim::bind_roles(d.scenario, verb);
+  if (!binding) return c;
+  c.bindable = true;
+  auto v = sim::validate(verb, d.trace, symbols, *binding);
+  c.gold = v && v->label == sim::Label::kSuccess;
+  c.lifted = lift_trace(d.trace, *binding, symbols);
+  return c;
+}
 
-struct Scored {
-  bool gold = false;
-  bool predicted = false;
-};
-
-}  // namespace
+RecognitionScore score_recognition(const Vfsm& machine, const std::vector<Pmts>& training,
+                                   const std::vector<const RecognitionCase*>& test, const std::string& verb,
+                                   const std::vector<std::string>& forbid_relations, const SymbolTable& symbols) {
+  // Propositions of a forbidden relation whose arguments are all roles of the verb.
+  const sim::VerbInfo* info = sim::find_verb(verb);
+  std::set<std::string> roles;
+  if (info) roles.insert(info->roles.begin(), info->roles.end());
+  std::map<PropId, bool> role_only_cache;
+  auto role_only = [&](PropId p) {
+    auto [it, fresh] = role_only_cache.try_emplace(p, false);
+    if (fresh) {
+      auto parsed = parse_proposition(symbols.name(p));
+      bool all = parsed.ok() && !parsed->args.empty() &&
+                 std::find(forbid_relations.begin(), forbid_relations.end(), parsed->relation) !=
+                     forbid_relations.end();
+      if (all) {
+        for (const auto& a : parsed->args) all = all && roles.count(a);
+      }
+      it->second = all;
+    }
+    return it->second;
+  };
+  std::set<PropId> seen;
+  if (!forbid_relations.empty()) {
+    for (const Pmts& t : training) {
+      for (const State& st : t) seen.insert(st.props().begin(), st.props().end());
+    }
+  }
+  std::int32_t tp = 0, fp = 0, fn = 0;
+  for (const RecognitionCase* t : test) {
+    bool predicted = t->bindable && !recognize(t->lifted, machine, nullptr).occurrences.empty();
+    if (predicted && !forbid_relations.empty()) {
+      for (const State& st : t->lifted) {
+        for (PropId p : st.props()) {
+          if (!seen.count(p) && role_only(p)) predicted = false;
+        }
+      }
+    }
+    tp += predicted && t->gold;
+    fp += predicted && !t->gold;
+    fn += !predicted && t->gold;
+  }
+  RecognitionScore s;
+  s.precision = tp + fp > 0 ? static_cast<double>(tp) / (tp + fp) : (fn == 0 ? 1.0 : 0.0);
+  s.recall = tp + fn > 0 ? static_cast<double>(tp) / (tp + fn) : 1.0;
+  s.f1 = s.precision + s.recall > 0 ? 2 * s.precision * s.recall / (s.precision + s.recall) : 0.0;
+  return s;
+}
 
 Result<RecognizeEvalReport> recognize_eval(const DemonstrationSet& demos, const SymbolTable& base,
                                            const RecognizeEvalOptions& o) {
@@ -56,44 +120,9 @@ Result<RecognizeEvalReport> recognize_eval(const DemonstrationSet& demos, const 
   if (o.trajectories < 1) return Error{"must be at least 1", "trajectories"};
   SymbolTable symbols = base;  // lifting interns role-named propositions
 
-  // Lift once per (trace, binding): the gold label and the lifted trace.
-  struct Prepared {
-    bool bindable = false;
-    bool gold = false;
-    Pmts lifted;
-  };
-  auto prepare = [&](const Demonstration& d) {
-    Prepared p;
-    const auto binding = sim::bind_roles(d.scenario, o.verb);
-    if (!binding) return p;
-    p.bindable = true;
-    auto v = sim::validate(o.verb, d.trace, symbols, *binding);
-    p.gold = v && v->label == sim::Label::kSuccess;
-    p.lifted = lift_trace(d.trace, *binding, symbols);
-    return p;
-  };
-  // Propositions whose arguments are all roles of the verb.
-  const sim::VerbInfo* info = sim::find_verb(o.verb);
-  std::set<std::string> roles;
-  if (info) roles.insert(info->roles.begin(), info->roles.end());
-  std::map<PropId, bool> role_only_cache;
-  auto role_only = [&](PropId p) {
-    auto [it, fresh] = role_only_cache.try_emplace(p, false);
-    if (fresh) {
-      auto parsed = parse_proposition(symbols.name(p));
-      bool all = parsed.ok() && !parsed->args.empty() &&
-                 std::find(o.forbid_relations.begin(), o.forbid_relations.end(), parsed->relation) !=
-                     o.forbid_relations.end();
-      if (all) {
-        for (const auto& a : parsed->args) all = all && roles.count(a);
-      }
-      it->second = all;
-    }
-    return it->second;
-  };
-  std::vector<Prepared> own_p, other_p;
-  for (const auto& d : own) own_p.push_back(prepare(d));
-  for (const auto* d : others) other_p.push_back(prepare(*d));
+  std::vector<RecognitionCase> own_p, other_p;
+  for (const auto& d : own) own_p.push_back(prepare_recognition_case(d, o.verb, symbols));
+  for (const auto* d : others) other_p.push_back(prepare_recognition_case(*d, o.verb, symbols));
 
   const std::size_t K = own.size() - 1;
   std::vector<std::vector<double>> prec(K), rec(K), f1(K);
@@ -106,38 +135,18 @@ Result<RecognizeEvalReport> recognize_eval(const DemonstrationSet& demos, const 
     for (std::size_t k = 1; k <= K; ++k) {
       training.push_back(own_p[order[k - 1]].lifted);
       const Vfsm machine = learn_vfsm(o.model, training, symbols, o.fraction);
-      std::set<PropId> seen;
-      for (const Pmts& t : training) {
-        for (const State& st : t) seen.insert(st.props().begin(), st.props().end());
-      }
-      std::vector<const Prepared*> test{&own_p[order[k]]};
+      std::vector<const RecognitionCase*> test{&own_p[order[k]]};
       std::vector<std::size_t> pick(other_p.size());
       for (std::size_t i = 0; i < pick.size(); ++i) pick[i] = i;
       rng.shuffle(pick);
       for (std::size_t i = 0; i < pick.size() && i < static_cast<std::size_t>(o.negatives); ++i) {
         test.push_back(&other_p[pick[i]]);
       }
-      std::int32_t tp = 0, fp = 0, fn = 0;
-      for (const Prepared* t : test) {
-        bool predicted = t->bindable && !recognize(t->lifted, machine, nullptr).occurrences.empty();
-        if (predicted && !o.forbid_relations.empty()) {
-          for (const State& st : t->lifted) {
-            for (PropId p : st.props()) {
-              if (!seen.count(p) && role_only(p)) {
-                predicted = false;
-              }
-            }
-          }
-        }
-        tp += predicted && t->gold;
-        fp += predicted && !t->gold;
-        fn += !predicted && t->gold;
-      }
-      const double p = tp + fp > 0 ? static_cast<double>(tp) / (tp + fp) : (fn == 0 ? 1.0 : 0.0);
-      const double q = tp + fn > 0 ? static_cast<double>(tp) / (tp + fn) : 1.0;
-      prec[k - 1].push_back(p);
-      rec[k - 1].push_back(q);
-      f1[k - 1].push_back(p + q > 0 ? 2 * p * q / (p + q) : 0.0);
+      const RecognitionScore score =
+          score_recognition(machine, training, test, o.verb, o.forbid_relations, symbols);
+      prec[k - 1].push_back(score.precision);
+      rec[k - 1].push_back(score.recall);
+      f1[k - 1].push_back(score.f1);
     }
   }
   RecognizeEvalReport out;

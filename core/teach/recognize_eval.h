@@ -28,14 +28,42 @@
 
 namespace verbd {
 
-enum class VfsmKind : std::uint8_t { kSignature, kCore };
-std::optional<VfsmKind> parse_vfsm_kind(std::string_view name);  // "sig" / "core"
+// sig: the signature learner as verbd runs it (core/learn/vfsm.h
+// SignatureVfsmOptions defaults); sig-paper: the paper's (signature weights,
+// no consistency step, open labels); core: core paths.
+enum class VfsmKind : std::uint8_t { kSignature, kCore, kPaperSignature };
+std::optional<VfsmKind> parse_vfsm_kind(std::string_view name);  // "sig" / "core" / "sig-paper"
 std::string_view vfsm_kind_name(VfsmKind k);
 
 // Learns V's positive machine from lifted traces (each the grounded trace
 // lifted under its binding).
 Vfsm learn_vfsm(VfsmKind kind, const std::vector<Pmts>& lifted, const SymbolTable& symbols,
                 double fraction = 0.8);
+
+// The recognition test (also one step of the teaching protocol, teaching.h):
+// a trace prepared for V's test — whether the scenario binds V's roles, the
+// gold label (V's validator says success; a go_via demonstration is also a
+// go) and the trace lifted under that binding. Interns into `symbols`.
+struct RecognitionCase {
+  bool bindable = false;
+  bool gold = false;
+  Pmts lifted;
+};
+RecognitionCase prepare_recognition_case(const Demonstration& d, const std::string& verb, SymbolTable& symbols);
+
+struct RecognitionScore {
+  double precision = 0, recall = 0, f1 = 0;
+};
+
+// Scores V's machine on `test`: a case is predicted V when it is bindable,
+// the machine finds an occurrence in it, and (with `forbid_relations`) it
+// holds no proposition of those relations over V's roles that none of the
+// lifted `training` traces held. Precision is 1 when nothing is predicted
+// and nothing is gold (0 when gold cases were missed); recall is 1 when
+// nothing is gold.
+RecognitionScore score_recognition(const Vfsm& machine, const std::vector<Pmts>& training,
+                                   const std::vector<const RecognitionCase*>& test, const std::string& verb,
+                                   const std::vector<std::string>& forbid_relations, const SymbolTable& symbols);
 
 struct RecognizeEvalOptions {
   std::string verb;
