@@ -222,13 +222,7 @@ Result<Execution> execute_ml(const sim::Scenario& scenario, const std::string& v
     if (options.on_step) options.on_step(ex.trajectory.steps.back());
     if (progress) progress(k + 1, options.max_actions);
   }
-  if (info) {
-    auto verdict = sim::validate(verb, ex.trajectory.states(), symbols, binding);
-    if (!verdict) return verdict.error();
-    ex.verdict = *verdict;
-  }
-  ex.planning_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
+  if (auto s = finish_execution(ex, verb, binding, symbols, start_time); !s) return s.error();
   return ex;
 }
 

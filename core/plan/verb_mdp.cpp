@@ -131,14 +131,19 @@ Result<Execution> execute(const sim::Scenario& scenario, const std::string& verb
       break;
     }
   }
+  if (auto s = finish_execution(ex, verb, binding, symbols, start_time); !s) return s.error();
+  return ex;
+}
+
+Status finish_execution(Execution& ex, const std::string& verb, const RoleBinding& binding,
+                        const SymbolTable& symbols, std::chrono::steady_clock::time_point start) {
   if (sim::find_verb(verb) != nullptr) {
     auto verdict = sim::validate(verb, ex.trajectory.states(), symbols, binding);
     if (!verdict) return verdict.error();
     ex.verdict = *verdict;
   }
-  ex.planning_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
-  return ex;
+  ex.planning_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return Status::Ok();
 }
 
 }  // namespace verbd

@@ -21,6 +21,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -113,5 +114,11 @@ Result<Execution> execute(const sim::Scenario& scenario, const std::string& verb
                           SymbolTable& symbols, const ExecuteOptions& options,
                           const std::atomic<bool>* cancel = nullptr,
                           const ExecutionProgress& progress = {});
+
+// The end of an execution, for every planner: labels `ex` with the verb's
+// validator (a verb WW2D has no validator for keeps the verdict neither) and
+// sets its planning time since `start`.
+Status finish_execution(Execution& ex, const std::string& verb, const RoleBinding& binding,
+                        const SymbolTable& symbols, std::chrono::steady_clock::time_point start);
 
 }  // namespace verbd

@@ -10,25 +10,13 @@
 #include <string>
 #include <sys/wait.h>
 
+#include "support/run_binary.h"
+
 namespace {
 
-struct CommandResult {
-  int status = -1;
-  std::string out;
-};
+using verbd::testing::CommandResult;
 
-CommandResult run(const std::string& args) {
-  CommandResult r;
-  const std::string cmd = std::string(VERBD_BINARY) + " " + args + " 2>/dev/null";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+CommandResult run(const std::string& args) { return verbd::testing::run_verbd(args, false); }
 
 class LearnExecute : public ::testing::Test {
  protected:

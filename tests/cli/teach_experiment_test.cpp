@@ -15,27 +15,15 @@
 #include <string>
 #include <vector>
 
+#include "support/run_binary.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CommandResult {
-  int status = -1;
-  std::string out;  // stdout and stderr
-};
+using verbd::testing::CommandResult;
 
-CommandResult run(const std::string& args) {
-  CommandResult r;
-  const std::string cmd = std::string(VERBD_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+CommandResult run(const std::string& args) { return verbd::testing::run_verbd(args, true); }
 
 std::string slurp(const fs::path& p) {
   std::ifstream f(p);

@@ -17,24 +17,12 @@
 #include "core/sim/teacher.h"
 #include "core/sim/world.h"
 #include "shared_daemon.h"
+#include "support/open_field.h"
 
 namespace verbd::testing {
 namespace {
 
-// An obstacle-free go layout: the person at (10, 10) facing +x, the place
-// (dx, dy) away.
-sim::Scenario open_field(double dx, double dy) {
-  sim::Scenario s;
-  s.verb = "go";
-  sim::ObjectSpec person{"person", sim::ObjectClass::kAgent, {}, 0.25};
-  person.start.x = 10;
-  person.start.y = 10;
-  sim::ObjectSpec place{"place", sim::ObjectClass::kObstacle, {}, 0.5};
-  place.start.x = 10 + dx;
-  place.start.y = 10 + dy;
-  s.objects = {person, place};
-  return s;
-}
+using verbd::testing::open_field;
 
 // The teacher's demonstration of go on a layout, as a "states" trace.
 json teacher_states(const sim::Scenario& sc) {

@@ -3,6 +3,9 @@
 // pagination, idempotency, request ids, metrics, restart.
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <thread>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -299,7 +302,13 @@ TEST_F(ServerTest, OperationsEndpoints) {
   ASSERT_EQ(doc.status, 200);
   EXPECT_EQ(doc.body["openapi"], "3.0.3");
   get(*c, "/v1/verbs");
+  // A request is counted by the logger, after its response went out: the
+  // next request may overtake it, so look again for a moment.
   auto m = c->Get("/metrics");
+  for (int i = 0; i < 100 && m && m->body.find("route=\"/v1/verbs\",method=\"GET\"") == std::string::npos; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    m = c->Get("/metrics");
+  }
   ASSERT_TRUE(m);
   EXPECT_EQ(m->status, 200);
   EXPECT_NE(m->body.find("verbd_http_requests_total{route=\"/v1/verbs\",method=\"GET\",status=\"200\"}"), std::string::npos);

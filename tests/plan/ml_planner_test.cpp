@@ -11,25 +11,14 @@
 #include "core/sim/action.h"
 #include "core/sim/trajectory.h"
 #include "core/teach/demonstrations.h"
+#include "support/open_field.h"
 
 namespace verbd {
 namespace {
 
 const RoleBinding kGo = {{"agent", "person"}, {"place", "place"}};
 
-// The person at (10, 10) facing +x, the place 2 m ahead.
-sim::Scenario open_field() {
-  sim::Scenario s;
-  s.verb = "go";
-  sim::ObjectSpec person{"person", sim::ObjectClass::kAgent, {}, 0.25};
-  person.start.x = 10;
-  person.start.y = 10;
-  sim::ObjectSpec place{"place", sim::ObjectClass::kObstacle, {}, 0.5};
-  place.start.x = 12;
-  place.start.y = 10;
-  s.objects = {person, place};
-  return s;
-}
+using verbd::testing::open_field;  // the place 2 m ahead
 
 // The lifted trace of playing `actions` in the open field.
 Pmts played(const std::vector<sim::Action>& actions, SymbolTable& symbols) {

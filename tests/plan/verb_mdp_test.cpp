@@ -8,6 +8,7 @@
 #include "core/sim/generator.h"
 #include "core/teach/demonstrations.h"
 #include "core/teach/recognize_eval.h"
+#include "support/open_field.h"
 
 namespace verbd {
 namespace {
@@ -27,20 +28,7 @@ struct GoModel {
   }
 };
 
-// An obstacle-free go scenario: the person at (10, 10) facing +x, the place
-// 2 m ahead.
-sim::Scenario open_field() {
-  sim::Scenario s;
-  s.verb = "go";
-  sim::ObjectSpec person{"person", sim::ObjectClass::kAgent, {}, 0.25};
-  person.start.x = 10;
-  person.start.y = 10;
-  sim::ObjectSpec place{"place", sim::ObjectClass::kObstacle, {}, 0.5};
-  place.start.x = 12;
-  place.start.y = 10;
-  s.objects = {person, place};
-  return s;
-}
+using verbd::testing::open_field;  // the place 2 m ahead
 
 TEST(VerbMdp, TransitionsAreDeterministicAndLiftedForTheRecognizer) {
   GoModel m;

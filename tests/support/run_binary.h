@@ -1,0 +1,30 @@
+// Runs the verbd binary (VERBD_BINARY) as a user would, for the CLI tests.
+#pragma once
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <string>
+
+namespace verbd::testing {
+
+struct CommandResult {
+  int status = -1;   // exit status, -1 when it did not exit normally
+  std::string out;   // stdout (and stderr when asked)
+};
+
+// `verbd <args>`; stderr joins stdout when `with_stderr`, else is dropped.
+inline CommandResult run_verbd(const std::string& args, bool with_stderr) {
+  CommandResult r;
+  const std::string cmd = std::string(VERBD_BINARY) + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+}  // namespace verbd::testing
