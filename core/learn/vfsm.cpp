@@ -77,7 +77,8 @@ std::vector<Pmts> projected_paths(const std::vector<std::vector<Fluent>>& kept,
 
 // The consistency step: while the generalized traces disagree (more than one
 // most general path), drop the least stable proposition — the one with the
-// most fluents per trace holding it, i.e. the one that flickers (a symmetric
+// most fluents per trace holding it, i.e. the one that flickers; fluents split
+// by a one-step gap count as one, a bump (a symmetric
 // relation and its twin go together) — unless that would leave some trace
 // without a path.
 // Propositions that hold over long, single intervals in every trace (being
@@ -103,7 +104,16 @@ std::vector<Pmts> consistent_paths(const std::vector<std::vector<Fluent>>& kept,
     u.props.push_back(p);
     std::set<std::size_t> traces;
     for (const Interval& f : list) traces.insert(std::get<0>(f));
-    u.fluents_per_trace = static_cast<double>(list.size()) / static_cast<double>(traces.size());
+    // Fluents split by a one-step gap count as one: a bump (the agent
+    // touches the enemy, bounces, touches again) is not a flicker.
+    constexpr std::int32_t kBumpSteps = 1;
+    std::size_t fluents = 0;
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      const bool bump = k > 0 && std::get<0>(list[k]) == std::get<0>(list[k - 1]) &&
+                        std::get<1>(list[k]) - std::get<2>(list[k - 1]) <= kBumpSteps;
+      if (!bump) ++fluents;
+    }
+    u.fluents_per_trace = static_cast<double>(fluents) / static_cast<double>(traces.size());
     u.traces = traces.size();
   }
   std::vector<Unit> units;

@@ -219,6 +219,31 @@ TEST_F(VfsmTest, ConsistencyDropsFlickeringPropositionsUntilTheTracesAgree) {
   EXPECT_EQ(r.paths[0], (Pmts{State({here}), State({there})}));
 }
 
+TEST_F(VfsmTest, ConsistencyTellsABumpFromAFlicker) {
+  // Every trace: Near(a)[0,10); Moving(a) twice, at steps of its own (a
+  // flicker: two fluents three steps apart); Touch(a) from step 4 to the
+  // end, interrupted twice for one step (bumps). Counted as they come, Touch
+  // has three fluents and would go before Moving's two; with one-step gaps
+  // bridged it has one, so the flicker goes and the traces agree on a path
+  // that ends touching.
+  const PropId near = symbols.intern("Near(a)"), touch = symbols.intern("Touch(a)"),
+               moving = symbols.intern("Moving(a)");
+  std::vector<FluentTrace> traces;
+  for (int i = 0; i < 4; ++i) {
+    const int b1 = 5 + i % 2, b2 = 8;
+    traces.push_back({{{near, 0, 10}, {moving, 0, 1 + i % 2}, {moving, 4 + i % 2, 5 + i % 2},
+                       {touch, 4, b1}, {touch, b1 + 1, b2}, {touch, b2 + 1, 10}},
+                      10});
+  }
+  SignatureVfsmOptions o;
+  o.closed = false;
+  const SignatureVfsm r = learn_signature_vfsm(traces, symbols, o);
+  ASSERT_EQ(r.paths.size(), 1u);
+  ASSERT_FALSE(r.paths[0].empty());
+  EXPECT_TRUE(r.paths[0].back().contains(touch));
+  for (const State& s : r.paths[0]) EXPECT_FALSE(s.contains(moving));
+}
+
 TEST_F(VfsmTest, ConsistencyNeverLeavesATraceWithoutAPath) {
   // Two traces share nothing: each path needs its own propositions, so the
   // step keeps two paths rather than drop a trace.
