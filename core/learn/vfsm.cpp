@@ -77,10 +77,9 @@ std::vector<Pmts> projected_paths(const std::vector<std::vector<Fluent>>& kept,
 
 // The consistency step: while the generalized traces disagree (more than one
 // most general path), drop the least stable proposition — the one with the
-// most fluents per trace holding it, i.e. the one that flickers; fluents split
-// by a one-step gap count as one, a bump (a symmetric
-// relation and its twin go together) — unless that would leave some trace
-// without a path.
+// most fluents per trace holding it, i.e. the one that flickers (fluents split
+// by a one-step gap count as one: a bump; a symmetric relation and its twin
+// go together) — unless that would leave some trace without a path.
 // Propositions that hold over long, single intervals in every trace (being
 // at the place, touching the enemy) are what demonstrations share; the
 // flicker of DistanceDecreased/Constant/Increased between them is what makes
