@@ -4,6 +4,7 @@ function(verbd_bench name)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE benchmark::benchmark ${ARGN})
   target_compile_definitions(${name} PRIVATE VERBD_SHARED_DATA="${VERBD_SHARED_DATA}")
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 endfunction()
 
 verbd_bench(bench_learn verbd_teach)

@@ -19,6 +19,7 @@
 #include "core/sim/generator.h"
 #include "core/teach/demonstrations.h"
 #include "core/teach/recognize_eval.h"
+#include "support/go_demonstrations.h"
 
 namespace verbd {
 namespace {
@@ -31,11 +32,7 @@ struct GoSetup {
   RoleBinding binding;
   GoSetup() {
     sim::init_physics();
-    auto demos = teacher_demonstrations("generated", {"go"}, symbols, 8, 5).value();
-    std::vector<Pmts> lifted;
-    for (const auto& d : demos.by_verb.at("go")) {
-      lifted.push_back(lift_trace(d.trace, *sim::bind_roles(d.scenario, "go"), symbols));
-    }
+    const std::vector<Pmts> lifted = testing::lifted_go_demonstrations(symbols);
     positive = learn_vfsm(VfsmKind::kSignature, lifted, symbols);
     ml = MlModel::fit(lifted);
     scenario = sim::generate_scenario("go", 1, 0).value();

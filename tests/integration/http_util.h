@@ -119,6 +119,17 @@ class RawConnection {
   bool connected_ = false;
 };
 
+// The states of a go-like trace: `n` approach steps by `agent` to `place`,
+// then the contact.
+inline json go_states(const std::string& agent, const std::string& place, int n) {
+  json states = json::array();
+  states.push_back(json::array({"InFrontOf(" + agent + "," + place + ")"}));
+  for (int i = 0; i < n; ++i)
+    states.push_back(json::array({"InFrontOf(" + agent + "," + place + ")", "DistanceDecreased(" + agent + "," + place + ")"}));
+  states.push_back(json::array({"Collision(" + agent + "," + place + ")"}));
+  return states;
+}
+
 inline int status_of(const std::string& raw) {
   if (raw.size() < 12 || raw.compare(0, 5, "HTTP/") != 0) return 0;
   return std::stoi(raw.substr(9, 3));

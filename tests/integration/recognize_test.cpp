@@ -14,14 +14,6 @@
 namespace verbd::testing {
 namespace {
 
-json go_states(const std::string& agent, const std::string& place, int n) {
-  json states = json::array();
-  states.push_back(json::array({"InFrontOf(" + agent + "," + place + ")"}));
-  for (int i = 0; i < n; ++i)
-    states.push_back(json::array({"InFrontOf(" + agent + "," + place + ")", "DistanceDecreased(" + agent + "," + place + ")"}));
-  states.push_back(json::array({"Collision(" + agent + "," + place + ")"}));
-  return states;
-}
 
 // Reached the place, then left it: a violation of go.
 json leave_states(const std::string& agent, const std::string& place) {

@@ -26,14 +26,7 @@ std::string read_text(const std::string& path) {
 std::string ww3d(const std::string& cls) { return std::string(VERBD_SHARED_DATA) + "/kerr/ww3d/" + cls + ".lisp"; }
 
 // A go-like trace of `n` approach steps by `agent` to `place`.
-json go_states(const std::string& agent, const std::string& place, int n) {
-  json states = json::array();
-  states.push_back(json::array({"InFrontOf(" + agent + "," + place + ")"}));
-  for (int i = 0; i < n; ++i)
-    states.push_back(json::array({"InFrontOf(" + agent + "," + place + ")", "DistanceDecreased(" + agent + "," + place + ")"}));
-  states.push_back(json::array({"Collision(" + agent + "," + place + ")"}));
-  return {{"states", states}};
-}
+json go_trace(const std::string& agent, const std::string& place, int n) { return {{"states", go_states(agent, place, n)}}; }
 json avoid_states(const std::string& agent, const std::string& place, int n) {
   json states = json::array();
   for (int i = 0; i < n; ++i) states.push_back(json::array({"DistanceIncreased(" + agent + "," + place + ")"}));
@@ -96,7 +89,7 @@ TEST_F(ServerTest, UploadsInEveryFormatTrainTheSignature) {
   ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
   const json binding{{"agent", "r2"}, {"place", "home"}};
   auto s = post(*c, "/v1/verbs/go/demonstrations",
-                {{"source", "teacher"}, {"label", "success"}, {"binding", binding}, {"trace", go_states("r2", "home", 3)}});
+                {{"source", "teacher"}, {"label", "success"}, {"binding", binding}, {"trace", go_trace("r2", "home", 3)}});
   ASSERT_EQ(s.status, 201) << s.body.dump();
   EXPECT_EQ(s.body["trace_format"], "states");
   EXPECT_EQ(s.body["steps"], 3);  // collapsed: 5 states, 3 distinct runs
@@ -117,7 +110,7 @@ TEST_F(ServerTest, UploadsInEveryFormatTrainTheSignature) {
 
   // NDJSON: a header line, then one state per line; unlabelled.
   std::string nd = json{{"source", "robot"}, {"binding", binding}, {"format", "states"}}.dump() + "\n";
-  const json five = go_states("r2", "home", 5);
+  const json five = go_trace("r2", "home", 5);
   for (const auto& st : five["states"]) nd += st.dump() + "\n";
   auto n = post_raw(*c, "/v1/verbs/go/demonstrations", nd, "application/x-ndjson");
   ASSERT_EQ(n.status, 201) << n.body.dump();
@@ -208,8 +201,8 @@ TEST_F(ServerTest, ClassifyWw3dEpisodes) {
       EXPECT_LE(r.body["ranking"][0]["distance"].get<double>(), r.body["ranking"][1]["distance"].get<double>());
     }
   }
-  expect_problem(post(*c, "/v1/classify", {{"trace", go_states("a", "b", 2)}, {"verbs", {"c-left", "nope"}}}), 404, "verbs[1]");
-  expect_problem(post(*c, "/v1/classify", {{"trace", go_states("a", "b", 2)}, {"method", "magic"}}), 422, "method");
+  expect_problem(post(*c, "/v1/classify", {{"trace", go_trace("a", "b", 2)}, {"verbs", {"c-left", "nope"}}}), 404, "verbs[1]");
+  expect_problem(post(*c, "/v1/classify", {{"trace", go_trace("a", "b", 2)}, {"method", "magic"}}), 422, "method");
 }
 
 TEST_F(ServerTest, ClassifyLiftsOnlyWithABinding) {
@@ -218,10 +211,10 @@ TEST_F(ServerTest, ClassifyLiftsOnlyWithABinding) {
   ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "l-avoid"}, {"roles", {"agent", "place"}}}).status, 201);
   const json b{{"agent", "r2"}, {"place", "home"}};
   for (int n : {2, 3, 4}) {
-    ASSERT_EQ(post(*c, "/v1/verbs/l-go/demonstrations", {{"label", "success"}, {"binding", b}, {"trace", go_states("r2", "home", n)}}).status, 201);
+    ASSERT_EQ(post(*c, "/v1/verbs/l-go/demonstrations", {{"label", "success"}, {"binding", b}, {"trace", go_trace("r2", "home", n)}}).status, 201);
     ASSERT_EQ(post(*c, "/v1/verbs/l-avoid/demonstrations", {{"label", "success"}, {"binding", b}, {"trace", avoid_states("r2", "home", n)}}).status, 201);
   }
-  const json q = go_states("wall-e", "box", 3);
+  const json q = go_trace("wall-e", "box", 3);
   auto lifted = post(*c, "/v1/classify", {{"trace", q}, {"binding", {{"agent", "wall-e"}, {"place", "box"}}},
                                           {"verbs", {"l-go", "l-avoid"}}});
   ASSERT_EQ(lifted.status, 200) << lifted.body.dump();
@@ -238,7 +231,7 @@ TEST_F(ServerTest, Pagination) {
   ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "pages"}, {"roles", {"agent", "place"}}}).status, 201);
   std::vector<std::int64_t> ids;
   for (int i = 0; i < 7; ++i) {
-    auto d = post(*c, "/v1/verbs/pages/demonstrations", {{"trace", go_states("a", "b", i + 1)}});
+    auto d = post(*c, "/v1/verbs/pages/demonstrations", {{"trace", go_trace("a", "b", i + 1)}});
     ASSERT_EQ(d.status, 201);
     ids.push_back(d.body["id"]);
   }
@@ -265,7 +258,7 @@ TEST_F(ServerTest, Pagination) {
 TEST_F(ServerTest, IdempotencyKeyReplaysTheFirstResponse) {
   auto c = daemon_->client();
   ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "idem"}, {"roles", {"agent", "place"}}}).status, 201);
-  const json body{{"label", "success"}, {"trace", go_states("a", "b", 2)}};
+  const json body{{"label", "success"}, {"trace", go_trace("a", "b", 2)}};
   const httplib::Headers h{{"Idempotency-Key", "upload-42"}};
   auto first = post(*c, "/v1/verbs/idem/demonstrations", body, h);
   auto again = post(*c, "/v1/verbs/idem/demonstrations", body, h);
@@ -275,7 +268,7 @@ TEST_F(ServerTest, IdempotencyKeyReplaysTheFirstResponse) {
   EXPECT_EQ(again.headers.find("Idempotency-Replayed")->second, "true");
   EXPECT_EQ(get(*c, "/v1/verbs/idem").body["demonstrations"], 1);
   EXPECT_EQ(get(*c, "/v1/verbs/idem/model").body["version"], 1);  // trained once
-  expect_problem(post(*c, "/v1/verbs/idem/demonstrations", {{"trace", go_states("a", "b", 3)}}, h), 422, "Idempotency-Key");
+  expect_problem(post(*c, "/v1/verbs/idem/demonstrations", {{"trace", go_trace("a", "b", 3)}}, h), 422, "Idempotency-Key");
   auto v1 = post(*c, "/v1/verbs", {{"name", "idem2"}}, {{"Idempotency-Key", "verb-1"}});
   auto v2 = post(*c, "/v1/verbs", {{"name", "idem2"}}, {{"Idempotency-Key", "verb-1"}});
   EXPECT_EQ(v1.status, 201);
@@ -329,7 +322,7 @@ TEST(ServerRestart, EverythingIsThereAfterARestart) {
     ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
     for (int i = 0; i < 4; ++i) {
       ASSERT_EQ(post(*c, "/v1/verbs/go/demonstrations",
-                     {{"label", i % 2 ? "success" : "violation"}, {"binding", {{"agent", "a"}}}, {"trace", go_states("a", "b", i + 1)}})
+                     {{"label", i % 2 ? "success" : "violation"}, {"binding", {{"agent", "a"}}}, {"trace", go_trace("a", "b", i + 1)}})
                     .status, 201);
     }
     verbs = get(*c, "/v1/verbs").body;
@@ -344,7 +337,7 @@ TEST(ServerRestart, EverythingIsThereAfterARestart) {
   EXPECT_EQ(get(*c, "/v1/verbs/go/demonstrations").body, demos);
   EXPECT_EQ(get(*c, "/v1/verbs/go/model").body, model);
   // And it keeps learning where it stopped.
-  ASSERT_EQ(post(*c, "/v1/verbs/go/demonstrations", {{"label", "success"}, {"trace", go_states("a", "b", 9)}}).status, 201);
+  ASSERT_EQ(post(*c, "/v1/verbs/go/demonstrations", {{"label", "success"}, {"trace", go_trace("a", "b", 9)}}).status, 201);
   EXPECT_EQ(get(*c, "/v1/verbs/go/model").body["version"], model["version"].get<int>() + 1);
   EXPECT_EQ(d.terminate(), 0);
   std::filesystem::remove_all(dir);

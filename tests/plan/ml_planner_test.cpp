@@ -12,6 +12,7 @@
 #include "core/sim/trajectory.h"
 #include "core/teach/demonstrations.h"
 #include "support/open_field.h"
+#include "support/go_demonstrations.h"
 
 namespace verbd {
 namespace {
@@ -83,12 +84,7 @@ struct GoModel {
   SymbolTable symbols;
   MlModel model;
   GoModel() {
-    auto demos = teacher_demonstrations("generated", {"go"}, symbols, 8, 5).value();
-    std::vector<Pmts> lifted;
-    for (const auto& d : demos.by_verb.at("go")) {
-      lifted.push_back(lift_trace(d.trace, *sim::bind_roles(d.scenario, "go"), symbols));
-    }
-    model = MlModel::fit(lifted);
+    model = MlModel::fit(testing::lifted_go_demonstrations(symbols));
   }
 };
 

@@ -9,6 +9,7 @@
 #include "core/teach/demonstrations.h"
 #include "core/teach/recognize_eval.h"
 #include "support/open_field.h"
+#include "support/go_demonstrations.h"
 
 namespace verbd {
 namespace {
@@ -19,12 +20,7 @@ struct GoModel {
   SymbolTable symbols;
   Vfsm positive;
   GoModel() {
-    auto demos = teacher_demonstrations("generated", {"go"}, symbols, 8, 5).value();
-    std::vector<Pmts> lifted;
-    for (const auto& d : demos.by_verb.at("go")) {
-      lifted.push_back(lift_trace(d.trace, *sim::bind_roles(d.scenario, "go"), symbols));
-    }
-    positive = learn_vfsm(VfsmKind::kSignature, lifted, symbols);
+    positive = learn_vfsm(VfsmKind::kSignature, testing::lifted_go_demonstrations(symbols), symbols);
   }
 };
 
