@@ -10,7 +10,8 @@ function(verbd_test module)
   target_link_libraries(${module}_test PRIVATE GTest::gtest_main GTest::gmock ${ARGN})
   target_include_directories(${module}_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${module}_test PRIVATE VERBD_SHARED_DATA="${VERBD_SHARED_DATA}")
-  gtest_discover_tests(${module}_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module})
+  # A test that hangs fails after 5 minutes instead of stalling the suite.
+  gtest_discover_tests(${module}_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module} TIMEOUT 300)
 endfunction()
 
 verbd_test(qual verbd_qual)

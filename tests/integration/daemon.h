@@ -3,11 +3,12 @@
 // stdout line) with its own database file. Tests speak only HTTP to it.
 //
 // Owns the child process: the destructor stops it (SIGKILL if still
-// running). Not thread-safe; client() returns a new client per call.
+// running), and the child is killed when the test process dies. Not thread-safe; client() returns a new client per call.
 #pragma once
 
 #include <httplib.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -42,6 +43,8 @@ class Daemon {
     if (pipe(out) != 0) return false;
     pid_ = fork();
     if (pid_ == 0) {
+      // Dies with the test (even one that aborts): an orphan would hold ctest's output pipe open.
+      prctl(PR_SET_PDEATHSIG, SIGKILL);
       dup2(out[1], STDOUT_FILENO);
       close(out[0]);
       close(out[1]);

@@ -144,22 +144,29 @@ TEST_F(RecognizeTest, RecognizeBadInput) {
 }
 
 // Reads a stream's SSE events on its own thread until the server ends them.
+// Reads an SSE response on its own thread. A reader left running when a
+// test fails is stopped (its connection closed) and joined.
 struct SseReader {
   std::string text;
   int status = 0;
   std::atomic<bool> done{false};
+  std::unique_ptr<httplib::Client> client;
   std::thread thread;
-  SseReader(const Daemon& d, const std::string& path, const httplib::Headers& h = {}) {
-    thread = std::thread([this, &d, path, h] {
-      auto c = d.client();
-      c->set_read_timeout(20, 0);
-      auto res = c->Get(path, h, [this](const char* data, std::size_t n) {
+  SseReader(const Daemon& d, const std::string& path, const httplib::Headers& h = {}) : client(d.client()) {
+    client->set_read_timeout(20, 0);
+    thread = std::thread([this, path, h] {
+      auto res = client->Get(path, h, [this](const char* data, std::size_t n) {
         text.append(data, n);
         return true;
       });
       if (res) status = res->status;
       done = true;
     });
+  }
+  ~SseReader() {
+    if (!thread.joinable()) return;
+    client->stop();
+    thread.join();
   }
   void join() { thread.join(); }
 };
@@ -252,16 +259,27 @@ TEST_F(RecognizeTest, EventConnectionsAreBounded) {
   auto refused = get(*c, "/v1/streams/" + idb + "/events");
   expect_problem(refused, 503);
   EXPECT_FALSE(refused.headers.find("Retry-After") == refused.headers.end());
-  // The first stream's connection keeps it from expiring; the other expires.
+  // Closing the first stream ends its connection.
   ASSERT_EQ(del(*c, "/v1/streams/" + ida).status, 204);
   open.join();
   EXPECT_EQ(open.status, 200);
   // With the connection gone, a new one is accepted (then ended by closing).
-  SseReader again(*daemon_, "/v1/streams/" + idb + "/events");
-  ASSERT_TRUE(wait_for_connection(*c, idb));
+  // The server frees the slot just after the first response ends: retry a
+  // 503 for a while. A state keeps stream b from idling out meanwhile.
+  std::unique_ptr<SseReader> again;
+  for (int attempt = 0; attempt < 50; ++attempt) {
+    ASSERT_EQ(post(*c, "/v1/streams/" + idb + "/states", {{"state", {"InFrontOf(a,b)"}}}).status, 200);
+    again = std::make_unique<SseReader>(*daemon_, "/v1/streams/" + idb + "/events");
+    if (wait_for_connection(*c, idb)) break;
+    again->join();
+    ASSERT_EQ(again->status, 503) << again->text;
+    again.reset();
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(again) << "a second event connection was never accepted";
   ASSERT_EQ(del(*c, "/v1/streams/" + idb).status, 204);
-  again.join();
-  EXPECT_EQ(again.status, 200);
+  again->join();
+  EXPECT_EQ(again->status, 200);
 }
 
 TEST_F(RecognizeTest, StreamBadInputAndExpiry) {
