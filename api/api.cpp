@@ -11,6 +11,8 @@
 #include "api/input.h"
 #include "api/sse.h"
 #include "core/qual/lisp_reader.h"
+#include "core/sim/validators.h"
+#include "storage/relational_trace.h"
 
 namespace verbd::api {
 
@@ -283,6 +285,8 @@ Api::Api(storage::Store& store, ApiOptions options)
   add("GET", "/v1/scenarios", [this](C c) { return list_scenarios(c); });
   add("GET", "/v1/scenarios/{id}", [this](C c) { return get_scenarios(c); });
   add("POST", "/v1/verbs/{verb}/executions", [this](C c) { return create_execution(c); });
+  add("POST", "/v1/verbs/{verb}/episodes", [this](C c) { return create_episode(c); });
+  add("GET", "/v1/verbs/{verb}/episodes", [this](C c) { return list_episodes(c); });
   add("GET", "/v1/executions", [this](C c) { return list_executions(c); });
   add("GET", "/v1/executions/{id}", [this](C c) { return get_execution(c); });
   add("GET", "/v1/executions/{id}/events", [this](C c) { return execution_events(c); });
@@ -444,6 +448,13 @@ void Api::install(httplib::Server& server) {
       continue;
     }
     auto h = [run, limit](const httplib::Request& req, httplib::Response& res, const httplib::ContentReader& reader) {
+      // Without Content-Length or Transfer-Encoding a request has no body
+      // (RFC 9112 §6.3); cpp-httplib would read one until the connection
+      // closed or timed out (`curl -X PUT` sends neither).
+      if (!req.has_header("Content-Length") && !req.has_header("Transfer-Encoding")) {
+        run(req, res, std::string());
+        return;
+      }
       std::string body;
       bool too_large = false;
       const bool ok = reader([&](const char* data, std::size_t n) {
@@ -846,6 +857,11 @@ Reply Api::delete_demonstration(const Call& c) {
 Reply Api::set_label(const Call& c) {
   auto id = parse_id(c.req.matches[1]);
   if (!id) return Reply::fail(Problem::not_found("demonstration ids are positive integers", "id"));
+  if (c.req.has_param("auto")) {
+    const std::string a = c.req.get_param_value("auto");
+    if (a != "true" && a != "false") return Reply::fail(Problem::invalid("auto must be true or false", "auto"));
+    if (a == "true") return auto_label(c, *id);
+  }
   auto p = parse_json(c.body);
   if (p.problem) return Reply::fail(*p.problem);
   const json& j = p.value;
@@ -861,6 +877,50 @@ Reply Api::set_label(const Call& c) {
   auto d = store_.set_label(*id, label);
   if (!d) return Reply::fail(Problem::from_store(d.error()));
   return Reply::json(200, demo_json(*d));
+}
+
+// PUT /v1/demonstrations/{id}/label?auto=true: the server's validator of
+// the verb (core/sim/validators.h) labels the stored trace under its
+// binding. The validators read only the order of Collision events, which
+// the stored (collapsed) relational form keeps, so the label is the one
+// the validator gives the trace as uploaded or executed.
+Reply Api::auto_label(const Call& c, std::int64_t id) {
+  if (!c.body.empty()) {
+    auto p = parse_json(c.body);
+    if (p.problem) return Reply::fail(*p.problem);
+    if (!p.value.is_object() || !p.value.empty()) {
+      return Reply::fail(Problem::invalid("with auto=true the validator chooses the label: send no body (or {})", "label"));
+    }
+  }
+  auto d = store_.get_demonstration(id, true);
+  if (!d) return Reply::fail(Problem::from_store(d.error()));
+  const sim::VerbInfo* info = sim::find_verb(d->verb);
+  if (!info) {
+    return Reply::fail(Problem{422, "no-validator",
+                               "verb '" + d->verb + "' has no validator (WW2D validates go, go_via, follow, intercept, "
+                               "avoid and meet): give the label yourself",
+                               "auto"});
+  }
+  SymbolTable symbols;
+  const Pmts trace = storage::pmts_of(*d->relational, symbols);
+  auto verdict = sim::validate(d->verb, trace, symbols, d->binding);
+  if (!verdict) {
+    return Reply::fail(Problem{422, "cannot-validate",
+                               "the validator of '" + d->verb + "' cannot judge demonstration " + std::to_string(id) +
+                                   ": " + verdict.error().message + " (its binding must name every role: " +
+                                   [&] {
+                                     std::string r;
+                                     for (const auto& role : info->roles) r += (r.empty() ? "" : ", ") + role;
+                                     return r;
+                                   }() + ")",
+                               "binding"});
+  }
+  const auto label = storage::parse_label(sim::label_name(verdict->label));
+  auto labelled = store_.set_label(id, label);
+  if (!labelled) return Reply::fail(Problem::from_store(labelled.error()));
+  json out = demo_json(*labelled);
+  out["labelled_by"] = "validator";
+  return Reply::json(200, out);
 }
 
 // ---------------------------------------------------------------- classify

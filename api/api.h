@@ -121,6 +121,7 @@ class Api {
   Reply get_demonstration(const Call& c);
   Reply delete_demonstration(const Call& c);
   Reply set_label(const Call& c);
+  Reply auto_label(const Call& c, std::int64_t id);
   Reply classify(const Call& c);
   Reply recognize(const Call& c);
   Reply create_stream(const Call& c);
@@ -134,6 +135,9 @@ class Api {
   Reply list_scenarios(const Call& c);
   Reply get_scenarios(const Call& c);
   Reply create_execution(const Call& c);
+  Reply create_episode(const Call& c);
+  Reply list_episodes(const Call& c);
+  Reply submit_job(const Call& c, bool episode);  // POST …/executions and …/episodes
   Reply list_executions(const Call& c);
   Reply get_execution(const Call& c);
   Reply execution_events(const Call& c);

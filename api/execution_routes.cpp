@@ -182,7 +182,11 @@ Reply Api::get_scenarios(const Call& c) {
 
 // ---------------------------------------------------------------- executions
 
-Reply Api::create_execution(const Call& c) {
+Reply Api::create_execution(const Call& c) { return submit_job(c, false); }
+
+Reply Api::create_episode(const Call& c) { return submit_job(c, true); }
+
+Reply Api::submit_job(const Call& c, bool episode) {
   const std::string verb_name = c.req.matches[1];
   json j;
   if (auto e = json_body(c, &j)) return Reply::fail(*e);
@@ -301,9 +305,9 @@ Reply Api::create_execution(const Call& c) {
                                         "the roles (" + roles_list(verb->roles) + ") to it", "binding"));
   }
 
-  // The model.
+  // The model. A teaching episode may start from none (an empty model).
   auto pos = store_.get_model(verb->name, "vfsm-positive");
-  if (!pos) {
+  if (!pos && !(episode && pos.error().code == storage::StoreCode::kNotFound)) {
     if (pos.error().code == storage::StoreCode::kNotFound) {
       return Reply::fail(Problem::conflict("verb '" + verb->name + "' has no Verb FSM yet: executing it needs at least one "
                                            "demonstration labelled success (POST /v1/verbs/" + verb->name + "/demonstrations)"));
@@ -311,7 +315,7 @@ Reply Api::create_execution(const Call& c) {
     return Reply::fail(Problem::from_store(pos.error()));
   }
 
-  storage::NewExecution job{verb->name, scenario_id, static_cast<std::int32_t>(index), dump(req.to_json())};
+  storage::NewExecution job{verb->name, scenario_id, static_cast<std::int32_t>(index), dump(req.to_json()), episode};
   Problem problem;
   auto rec = executions_.submit(job, &problem);
   if (!rec) {
@@ -343,6 +347,46 @@ Reply Api::list_executions(const Call& c) {
     items.push_back(std::move(d));
   }
   return Reply::json(200, {{"executions", std::move(items)}, {"next_page_token", page_token(r->next_after_id)}});
+}
+
+Reply Api::list_episodes(const Call& c) {
+  storage::ExecutionFilter f;
+  if (auto e = parse_page(c.req, &f.page)) return Reply::fail(*e);
+  f.verb = c.req.matches[1];
+  f.episode = true;
+  auto r = store_.list_executions(f);
+  if (!r) return Reply::fail(Problem::from_store(r.error()));
+  json items = json::array();
+  for (const auto& e : r->items) {
+    const json d = executions_.describe(e);
+    json demo = nullptr;  // the robot's trace as a demonstration, with the teacher's label
+    if (e.demonstration_id) {
+      auto stored = store_.get_demonstration(*e.demonstration_id, false);
+      if (stored) {
+        demo = {{"id", stored->id}, {"label", stored->label ? json(storage::label_name(*stored->label)) : json(nullptr)},
+                {"url", "/v1/demonstrations/" + std::to_string(stored->id)}};
+      } else if (stored.error().code == storage::StoreCode::kNotFound) {
+        demo = {{"id", *e.demonstration_id}, {"label", nullptr}, {"deleted", true}};
+      } else {
+        return Reply::fail(Problem::from_store(stored.error()));
+      }
+    }
+    items.push_back({{"id", e.id},
+                     {"execution_url", "/v1/executions/" + std::to_string(e.id)},
+                     {"scenario", e.scenario_id},
+                     {"index", e.index},
+                     {"scenario_ref", episode_scenario_ref(e.scenario_id, e.index)},
+                     {"status", d["status"]},
+                     {"label", d["label"]},
+                     {"actions", d["progress"]["actions"]},
+                     {"planning_seconds", d["planning_seconds"]},
+                     {"model_version", d["model_version"]},
+                     {"planner", d["planner"]},
+                     {"demonstration", std::move(demo)},
+                     {"created_at", e.created_at},
+                     {"finished_at", d["finished_at"]}});
+  }
+  return Reply::json(200, {{"verb", *f.verb}, {"episodes", std::move(items)}, {"next_page_token", page_token(r->next_after_id)}});
 }
 
 Reply Api::get_execution(const Call& c) {

@@ -5,6 +5,7 @@
 
 #include "core/learn/ml_model.h"
 #include "core/plan/ml_planner.h"
+#include "core/sim/tracks.h"
 #include "core/sim/world.h"
 #include "storage/relational_trace.h"
 
@@ -46,6 +47,26 @@ Result<Vfsm> machine_of(const storage::Model& m, SymbolTable& symbols) {
 }
 
 }  // namespace
+
+storage::NewDemonstration episode_demonstration(const storage::ExecutionRecord& rec, const ExecutionRequest& request,
+                                                const Execution& ex, const SymbolTable& symbols) {
+  storage::NewDemonstration d;
+  d.source = storage::Source::kRobot;
+  d.binding = request.binding;
+  std::sort(d.binding.begin(), d.binding.end());
+  sim::Tracks tracks;
+  tracks.objects = ex.trajectory.objects;
+  for (const auto& step : ex.trajectory.steps) tracks.frames.push_back(step.objects);
+  d.trace_format = "tracks";
+  d.trace_json = json{{"tracks", sim::tracks_to_json(tracks)}}.dump();
+  d.relational = storage::relational_of(ex.trajectory.states(), symbols);
+  d.scenario = episode_scenario_ref(rec.scenario_id, rec.index);
+  return d;
+}
+
+std::string episode_scenario_ref(std::int64_t scenario_set, std::int32_t index) {
+  return "scenarios/" + std::to_string(scenario_set) + "#" + std::to_string(index);
+}
 
 // ---------------------------------------------------------------- request
 
@@ -276,7 +297,9 @@ json Executions::describe(const storage::ExecutionRecord& rec) const {
          {"created_at", rec.created_at},
          {"started_at", opt_json(rec.started_at)},
          {"finished_at", opt_json(rec.finished_at)},
-         {"events_url", "/v1/executions/" + std::to_string(rec.id) + "/events"}};
+         {"events_url", "/v1/executions/" + std::to_string(rec.id) + "/events"},
+         {"episode", rec.episode}};
+  if (rec.episode) j["demonstration"] = rec.demonstration_id ? json(*rec.demonstration_id) : json(nullptr);
   if (result.is_object() && result.contains("trajectory")) j["trajectory"] = result["trajectory"];
   return j;
 }
@@ -323,8 +346,8 @@ void Executions::worker_loop() {
 }
 
 void Executions::finish(const std::shared_ptr<Job>& job, const storage::ExecutionUpdate& update,
-                        const JobOutcome& given) {
-  auto rec = store_.update_execution(job->id, update);
+                        const JobOutcome& given, const storage::NewDemonstration* robot_trace) {
+  auto rec = robot_trace ? store_.finish_episode(job->id, update, *robot_trace) : store_.update_execution(job->id, update);
   JobOutcome outcome = given;
   if (rec) {
     outcome.record = *rec;
@@ -375,10 +398,15 @@ void Executions::run(const std::shared_ptr<Job>& job) {
 
   // The model: the stored Verb FSMs, or the ML model fitted now.
   SymbolTable symbols;
+  // A teaching episode may start from nothing: its first robot has an
+  // empty model (version 0), as in the paper's protocol.
   auto pos = store_.get_model(rec->verb, "vfsm-positive");
-  if (!pos) return fail("verb '" + rec->verb + "' has no Verb FSM any more (no success demonstration)");
+  if (!pos && !(rec->episode && pos.error().code == storage::StoreCode::kNotFound)) {
+    return fail("verb '" + rec->verb + "' has no Verb FSM any more (no success demonstration)");
+  }
   auto neg = store_.get_model(rec->verb, "vfsm-negative");
-  std::int64_t version = pos->version + (neg ? neg->version : 0);
+  const std::int64_t pos_version = pos ? pos->version : 0;
+  std::int64_t version = pos_version + (neg ? neg->version : 0);
   std::optional<Vfsm> positive, negative;
   std::optional<MlModel> ml;
   if (request->planner == "ml") {
@@ -386,9 +414,13 @@ void Executions::run(const std::shared_ptr<Job>& job) {
     if (!traces) return fail("cannot read the success demonstrations: " + traces.error().message);
     std::vector<Pmts> successes;
     for (const auto& [demo_id, trace] : *traces) successes.push_back(storage::pmts_of(trace, symbols));
-    if (successes.empty()) return fail("verb '" + rec->verb + "' has no success demonstration to fit the ML model on");
+    if (successes.empty() && !rec->episode) {
+      return fail("verb '" + rec->verb + "' has no success demonstration to fit the ML model on");
+    }
     ml = MlModel::fit(successes);
-    version = pos->version;  // the ML model is fitted on the positive machine's training set
+    version = pos_version;  // the ML model is fitted on the positive machine's training set
+  } else if (!pos) {
+    positive = Vfsm();
   } else {
     auto p = machine_of(*pos, symbols);
     if (!p) return fail(p.error().describe());
@@ -445,10 +477,11 @@ void Executions::run(const std::shared_ptr<Job>& job) {
     return;
   }
   const bool labelled = sim::find_verb(rec->verb) != nullptr;
-  finish(job,
-         {ex->cancelled ? JobStatus::kCancelled : JobStatus::kSucceeded, result_json(*ex, labelled, symbols).dump(),
-          std::nullopt, version},
-         outcome);
+  const storage::ExecutionUpdate update{ex->cancelled ? JobStatus::kCancelled : JobStatus::kSucceeded,
+                                        result_json(*ex, labelled, symbols).dump(), std::nullopt, version};
+  std::optional<storage::NewDemonstration> robot_trace;
+  if (rec->episode && !ex->cancelled) robot_trace = episode_demonstration(*rec, *request, *ex, symbols);
+  finish(job, update, outcome, robot_trace ? &*robot_trace : nullptr);
 }
 
 }  // namespace verbd::api

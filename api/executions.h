@@ -76,6 +76,17 @@ struct JobOutcome {
 };
 using JobFinished = std::function<void(const JobOutcome&)>;
 
+// A teaching episode's robot trace as the demonstration it becomes: source
+// robot, no label yet, the job's binding, the object tracks of every step
+// as its trace ("tracks", what a client would upload) and, as its
+// relational form, exactly the states the planner and the validator saw.
+// Its scenario reference is episode_scenario_ref.
+storage::NewDemonstration episode_demonstration(const storage::ExecutionRecord& rec, const ExecutionRequest& request,
+                                                const Execution& ex, const SymbolTable& symbols);
+// "scenarios/{set}#{index}": how an episode and the teacher's demonstration
+// of the same scenario name it.
+std::string episode_scenario_ref(std::int64_t scenario_set, std::int32_t index);
+
 class Executions {
  public:
   Executions(storage::Store& store, ExecutionOptions options);
@@ -118,7 +129,9 @@ class Executions {
   void worker_loop();
   void run(const std::shared_ptr<Job>& job);
   // Stores the final status, closes the log and calls the callback.
-  void finish(const std::shared_ptr<Job>& job, const storage::ExecutionUpdate& update, const JobOutcome& outcome);
+  // A teaching episode's robot trace is stored with the final status.
+  void finish(const std::shared_ptr<Job>& job, const storage::ExecutionUpdate& update, const JobOutcome& outcome,
+              const storage::NewDemonstration* robot_trace = nullptr);
   std::shared_ptr<Job> job_locked(std::int64_t id);  // creates the in-memory entry
   void retire_locked(std::int64_t id);
 

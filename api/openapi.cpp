@@ -138,7 +138,22 @@ const char* const kDocument = R"json(
         "trajectory": {"type": "object", "description": "when done (succeeded or cancelled): objects [{name, className, radius}] and steps [{step, action, objects [{name, x, y, heading, vx, vy, omega}], state [propositions]}]"},
         "model_version": {"type": "integer", "nullable": true}, "error": {"type": "string", "nullable": true},
         "created_at": {"type": "string"}, "started_at": {"type": "string", "nullable": true}, "finished_at": {"type": "string", "nullable": true},
-        "events_url": {"type": "string"}, "cancel_requested": {"type": "boolean"}}}
+        "events_url": {"type": "string"}, "cancel_requested": {"type": "boolean"},
+        "episode": {"type": "boolean", "description": "a teaching episode (POST /v1/verbs/{verb}/episodes)"},
+        "demonstration": {"type": "integer", "nullable": true, "description": "episodes: the robot's trace, stored as an unlabelled robot demonstration when the job succeeded"}}},
+      "Episode": {"type": "object", "properties": {
+        "id": {"type": "integer", "description": "the execution job's id"}, "execution_url": {"type": "string"},
+        "scenario": {"type": "integer"}, "index": {"type": "integer"},
+        "scenario_ref": {"type": "string", "description": "scenarios/{set}#{index}: the robot demonstration's scenario; give the teacher's demonstration the same"},
+        "status": {"type": "string", "enum": ["queued", "running", "succeeded", "failed", "cancelled", "interrupted"]},
+        "label": {"type": "string", "enum": ["success", "violation", "neither"], "nullable": true, "description": "the validator's label of the robot's run"},
+        "actions": {"type": "integer"}, "planning_seconds": {"type": "number", "nullable": true},
+        "model_version": {"type": "integer", "nullable": true, "description": "0: the episode ran on an empty model"},
+        "planner": {"type": "string"},
+        "demonstration": {"type": "object", "nullable": true, "properties": {
+          "id": {"type": "integer"}, "label": {"type": "string", "enum": ["success", "violation", "neither"], "nullable": true, "description": "the teacher's (or the validator's, with auto=true); null until labelled"},
+          "url": {"type": "string"}, "deleted": {"type": "boolean"}}},
+        "created_at": {"type": "string"}, "finished_at": {"type": "string", "nullable": true}}}
     }
   },
   "security": [{"bearer": []}],
@@ -221,10 +236,11 @@ const char* const kDocument = R"json(
     },
     "/v1/demonstrations/{id}/label": {
       "parameters": [{"$ref": "#/components/parameters/id"}],
-      "put": {"operationId": "setLabel", "summary": "Relabel a demonstration; the signature is retrained when success is gained or lost",
-        "requestBody": {"required": true, "content": {"application/json": {"schema": {"type": "object", "required": ["label"], "properties": {
+      "put": {"operationId": "setLabel", "summary": "Relabel a demonstration, or let the verb's validator label it (auto=true); the signature and the Verb FSMs are retrained",
+        "parameters": [{"name": "auto", "in": "query", "schema": {"type": "boolean", "default": false}, "description": "true: the server's WW2D validator of the verb labels the stored trace under its binding (send no body); 422 no-validator for other verbs"}],
+        "requestBody": {"required": false, "content": {"application/json": {"schema": {"type": "object", "required": ["label"], "properties": {
           "label": {"type": "string", "enum": ["success", "violation", "neither"], "nullable": true}}}}}},
-        "responses": {"200": {"description": "The relabelled demonstration", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Demonstration"}}}},
+        "responses": {"200": {"description": "The relabelled demonstration (labelled_by: validator with auto=true)", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Demonstration"}}}},
           "404": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}}
     },
     "/v1/classify": {
@@ -307,6 +323,23 @@ const char* const kDocument = R"json(
           "422": {"$ref": "#/components/responses/Problem"},
           "429": {"description": "The execution queue is full (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
           "503": {"description": "The server is shutting down (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}}}
+    },
+    "/v1/verbs/{verb}/episodes": {
+      "parameters": [{"$ref": "#/components/parameters/verb"}],
+      "post": {"operationId": "createEpisode", "summary": "A teaching episode: the robot performs the verb with its current model (an execution job, also on an empty model); when it finishes its trace becomes a robot demonstration waiting for a label",
+        "description": "Same body and answers as POST /v1/verbs/{verb}/executions, except that a verb without a Verb FSM is executed with an empty one. Then label the robot's demonstration (PUT /v1/demonstrations/{id}/label, or ?auto=true) and post the teacher's demonstration of the same scenario.",
+        "requestBody": {"required": true, "content": {"application/json": {"schema": {"$ref": "#/components/schemas/NewExecution"}}}},
+        "responses": {"202": {"description": "Queued (Location: /v1/executions/{id})", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Execution"}}}},
+          "404": {"description": "Unknown verb or scenario set", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
+          "422": {"$ref": "#/components/responses/Problem"},
+          "429": {"description": "The execution queue is full (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
+          "503": {"description": "The server is shutting down (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}}},
+      "get": {"operationId": "listEpisodes", "summary": "The verb's teaching episodes in order, with the validator's label of each robot run and the label its demonstration was given: a learning curve",
+        "parameters": [{"name": "page_size", "in": "query", "schema": {"type": "integer", "minimum": 1, "maximum": 500, "default": 50}},
+          {"name": "page_token", "in": "query", "schema": {"type": "string"}}],
+        "responses": {"200": {"description": "A page", "content": {"application/json": {"schema": {"type": "object", "properties": {
+          "verb": {"type": "string"}, "episodes": {"type": "array", "items": {"$ref": "#/components/schemas/Episode"}}, "next_page_token": {"type": "string", "nullable": true}}}}}},
+          "404": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}}
     },
     "/v1/executions": {
       "get": {"operationId": "listExecutions", "summary": "Execution jobs in id order, without trajectories",

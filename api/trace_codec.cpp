@@ -21,15 +21,11 @@ Decoded<RelationalTrace> fail(Problem p) { return {std::nullopt, std::move(p)}; 
 
 std::string type_name(const nlohmann::json& j) { return j.type_name(); }
 
-// The relational form of a PMTS over `symbols`: consecutive identical states
-// collapsed (DESIGN.md §1), then its fluents. `path` names the trace's
-// steps in the fluent-count problem.
+// storage::relational_of within the limits. `path` names the trace's steps
+// in the fluent-count problem.
 Decoded<RelationalTrace> relational_from_states(const Pmts& pmts, const SymbolTable& symbols,
                                                 const TraceLimits& limits, const std::string& path) {
-  const Pmts collapsed = collapse(pmts);
-  RelationalTrace out;
-  out.length = static_cast<std::int32_t>(collapsed.size());
-  for (const auto& f : fluents_from_pmts(collapsed)) out.fluents.push_back({symbols.name(f.prop), f.start, f.end});
+  RelationalTrace out = storage::relational_of(pmts, symbols);
   if (out.fluents.size() > limits.max_fluents) {
     return fail(Problem::invalid("the trace has more than " + std::to_string(limits.max_fluents) + " fluents", path));
   }

@@ -10,7 +10,7 @@ packages=(
   libsqlite3-dev sqlite3 libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libyaml-cpp-dev libspdlog-dev libfmt-dev
   libssl-dev zlib1g-dev libbrotli-dev
-  graphviz wrk curl python3
+  graphviz wrk curl jq python3
 )
 
 missing=()

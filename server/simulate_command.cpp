@@ -1,5 +1,6 @@
 // `verbd simulate` and `verbd scenarios generate`: the WW2D simulator, the
 // validators and the scripted teacher on the command line.
+#include <algorithm>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -10,6 +11,7 @@
 #include "core/sim/generator.h"
 #include "core/sim/scenario_yaml.h"
 #include "core/sim/teacher.h"
+#include "core/sim/tracks.h"
 #include "core/sim/trajectory.h"
 #include "core/sim/validators.h"
 #include "server/commands.h"
@@ -29,6 +31,8 @@ struct SimulateArgs {
   bool replay = false;
   std::string verb;
   bool json = false;
+  bool demonstration = false;  // print a POST /v1/verbs/{verb}/demonstrations body
+  std::string scenario_ref;    // its "scenario" (default: the scenario's source)
   std::size_t max_actions = kTeacherMaxActions;
 };
 
@@ -103,6 +107,33 @@ void print_text(const Scenario& s, const Run& run, const SymbolTable& symbols) {
   std::cout << "labels:";
   for (const auto& [verb, v] : run.labels) std::cout << " " << verb << "=" << label_name(v.label) << "@" << v.step;
   std::cout << "\n";
+}
+
+// The run as the body of POST /v1/verbs/{verb}/demonstrations: a teacher
+// demonstration of the verb, labelled by the verb's validator, bound from
+// the scenario's layout, its trace the object tracks of every step.
+int print_demonstration(const Scenario& s, const Run& run, const SimulateArgs& args) {
+  const std::string verb = args.verb.empty() ? s.verb : args.verb;
+  const auto binding = find_verb(verb) ? bind_roles(s, verb) : std::nullopt;
+  if (!binding) {
+    std::cerr << "verbd simulate: --demonstration needs a WW2D verb whose roles the scenario binds (--verb; "
+              << (verb.empty() ? std::string("the scenario names none") : "'" + verb + "' cannot be bound") << ")\n";
+    return 2;
+  }
+  auto label = std::find_if(run.labels.begin(), run.labels.end(), [&](const auto& l) { return l.first == verb; });
+  nlohmann::json b = nlohmann::json::object();
+  for (const auto& [role, object] : *binding) b[role] = object;
+  Tracks tracks;
+  tracks.objects = run.trajectory.objects;
+  for (const auto& step : run.trajectory.steps) tracks.frames.push_back(step.objects);
+  const nlohmann::json body = {{"source", "teacher"},
+                               {"label", label == run.labels.end() ? nlohmann::json(nullptr)
+                                                                   : nlohmann::json(label_name(label->second.label))},
+                               {"binding", b},
+                               {"scenario", args.scenario_ref.empty() ? s.source : args.scenario_ref},
+                               {"trace", {{"tracks", tracks_to_json(tracks)}}}};
+  std::cout << body.dump() << "\n";
+  return 0;
 }
 
 int run_simulate(const SimulateArgs& args) {
@@ -184,6 +215,7 @@ int run_simulate(const SimulateArgs& args) {
     std::cerr << "verbd simulate: " << run.error().describe() << "\n";
     return 1;
   }
+  if (args.demonstration) return print_demonstration(s, *run, args);
   if (!args.json) {
     print_text(s, *run, symbols);
     return 0;
@@ -272,7 +304,14 @@ void add_simulate(CLI::App& app, Runner& run) {
                   "avoid, meet");
   cmd->add_option("--max-actions", args->max_actions, "Longest --teacher episode, in actions")
       ->capture_default_str();
-  cmd->add_flag("--json", args->json, "Print JSON instead of text");
+  auto* json = cmd->add_flag("--json", args->json, "Print JSON instead of text");
+  auto* demo = cmd->add_flag("--demonstration", args->demonstration,
+                             "Print the run as a POST /v1/verbs/{verb}/demonstrations body: source teacher, "
+                             "the validator's label, the binding from the layout, the object tracks as trace");
+  demo->excludes(json)->excludes(all);
+  cmd->add_option("--scenario-ref", args->scenario_ref,
+                  "With --demonstration: its \"scenario\" (default: the scenario's source, file#index)")
+      ->needs(demo);
   cmd->callback([args, &run] { run = [args] { return run_simulate(*args); }; });
 }
 

@@ -58,6 +58,14 @@ Signature train_signature(const std::vector<RelationalTrace>& lifted, SymbolTabl
   return sig;
 }
 
+RelationalTrace relational_of(const Pmts& pmts, const SymbolTable& symbols) {
+  const Pmts collapsed = collapse(pmts);
+  RelationalTrace out;
+  out.length = static_cast<std::int32_t>(collapsed.size());
+  for (const auto& f : fluents_from_pmts(collapsed)) out.fluents.push_back({symbols.name(f.prop), f.start, f.end});
+  return out;
+}
+
 Pmts pmts_of(const RelationalTrace& trace, SymbolTable& symbols) {
   std::vector<std::vector<PropId>> steps(static_cast<std::size_t>(std::max(trace.length, 0)));
   for (const auto& f : trace.fluents) {

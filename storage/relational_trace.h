@@ -54,6 +54,10 @@ SignatureOptions default_signature_options();
 // A signature trained on the (already lifted) traces in order.
 Signature train_signature(const std::vector<RelationalTrace>& lifted, SymbolTable& symbols);
 
+// The relational form of a PMTS over `symbols`: consecutive identical
+// states collapsed (DESIGN.md §1), then its fluents.
+RelationalTrace relational_of(const Pmts& pmts, const SymbolTable& symbols);
+
 // The trace as a PMTS (one state per step), interning its propositions.
 Pmts pmts_of(const RelationalTrace& trace, SymbolTable& symbols);
 

@@ -128,6 +128,15 @@ CREATE TABLE executions (
 CREATE INDEX executions_by_status ON executions(status, id);
 CREATE INDEX executions_by_verb ON executions(verb_id, id);
 )sql",
+    // 4: teaching episodes (issue #7 §2c). An episode is an execution job
+    // whose robot trace becomes a demonstration waiting for its label; the
+    // job remembers it (not a foreign key: deleting the demonstration must
+    // not make a restart store it again).
+    R"sql(
+ALTER TABLE executions ADD COLUMN episode INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE executions ADD COLUMN demonstration_id INTEGER;
+CREATE INDEX executions_episodes ON executions(verb_id, episode, id);
+)sql",
 };
 constexpr int kMigrationCount = static_cast<int>(sizeof(kMigrations) / sizeof(kMigrations[0]));
 static_assert(kMigrationCount == SqliteStore::kSchemaVersion);
@@ -1019,7 +1028,7 @@ ScenarioSet scenario_set_from_row(const Query& q) {
 
 constexpr const char* kExecutionColumns =
     "e.id, v.name, e.scenario_id, e.scenario_index, e.request, e.status, e.attempts, e.result, e.error, "
-    "e.model_version, e.created_at, e.started_at, e.finished_at";
+    "e.model_version, e.created_at, e.started_at, e.finished_at, e.episode, e.demonstration_id";
 
 std::optional<std::string> opt_text(const Query& q, int col) {
   if (q.is_null(col)) return std::nullopt;
@@ -1041,6 +1050,8 @@ ExecutionRecord execution_from_row(const Query& q) {
   e.created_at = q.text(10);
   e.started_at = opt_text(q, 11);
   e.finished_at = opt_text(q, 12);
+  e.episode = q.int64(13) != 0;
+  if (!q.is_null(14)) e.demonstration_id = q.int64(14);
   return e;
 }
 
@@ -1120,10 +1131,10 @@ StoreResult<ExecutionRecord> SqliteStore::create_execution(const NewExecution& j
                             "index"};
         }
         auto q = db.query(
-            "INSERT INTO executions(verb_id, scenario_id, scenario_index, request, status, created_at) "
-            "VALUES (?1, ?2, ?3, ?4, 'queued', ?5)");
+            "INSERT INTO executions(verb_id, scenario_id, scenario_index, request, status, created_at, episode) "
+            "VALUES (?1, ?2, ?3, ?4, 'queued', ?5, ?6)");
         q.bind(1, v->id).bind(2, job.scenario_id).bind(3, std::int64_t{job.index}).bind(4, job.request_json);
-        q.bind(5, now_rfc3339());
+        q.bind(5, now_rfc3339()).bind(6, std::int64_t{job.episode ? 1 : 0});
         if (!q.run()) return from_query(q, "storing execution");
         return execution_row(db, db.last_insert_rowid());
       },
@@ -1145,10 +1156,11 @@ StoreResult<ExecutionPage> SqliteStore::list_executions(const ExecutionFilter& f
   }
   auto q = r->query(std::string("SELECT ") + kExecutionColumns +
                     " FROM executions e JOIN verbs v ON v.id = e.verb_id WHERE e.id > ?1 AND (?2 = 0 OR e.verb_id = ?2) "
-                    "AND (?3 = '' OR e.status = ?3) ORDER BY e.id LIMIT ?4");
+                    "AND (?3 = '' OR e.status = ?3) AND (?5 < 0 OR e.episode = ?5) ORDER BY e.id LIMIT ?4");
   q.bind(1, f.page.after_id).bind(2, verb_id);
   q.bind(3, f.status ? job_status_name(*f.status) : std::string_view(""));  // not a null view: that binds NULL
   q.bind(4, std::int64_t{f.page.size} + 1);
+  q.bind(5, std::int64_t{f.episode ? (*f.episode ? 1 : 0) : -1});
   ExecutionPage out;
   while (q.step()) out.items.push_back(execution_from_row(q));
   if (q.error()) return from_query(q, "listing executions");
@@ -1160,9 +1172,39 @@ StoreResult<ExecutionPage> SqliteStore::list_executions(const ExecutionFilter& f
 }
 
 StoreResult<ExecutionRecord> SqliteStore::update_execution(std::int64_t id, const ExecutionUpdate& u) {
+  return write_execution(id, u, nullptr);
+}
+
+StoreResult<ExecutionRecord> SqliteStore::finish_episode(std::int64_t id, const ExecutionUpdate& u,
+                                                         const NewDemonstration& robot_trace) {
+  return write_execution(id, u, &robot_trace);
+}
+
+StoreResult<ExecutionRecord> SqliteStore::write_execution(std::int64_t id, const ExecutionUpdate& u,
+                                                          const NewDemonstration* robot_trace) {
   return write<ExecutionRecord>(
       [&](SqliteDb& db) -> StoreResult<ExecutionRecord> {
         const auto now = now_rfc3339();
+        if (robot_trace) {
+          if (robot_trace->label) {
+            return StoreError{StoreCode::kInvalid, "an episode's robot trace waits for its label", "label"};
+          }
+          auto e = execution_row(db, id);
+          if (!e) return e.error();
+          if (!e->episode) {
+            return StoreError{StoreCode::kInvalid, "execution " + std::to_string(id) + " is not a teaching episode", "id"};
+          }
+          if (!e->demonstration_id) {  // a re-run after a crash keeps the first one
+            auto v = verb_row(db, e->verb);
+            if (!v) return v.error();
+            std::int64_t demo_id = 0;
+            auto ins = insert_demo(db, *v, *robot_trace, &demo_id);
+            if (!ins) return ins.error();
+            auto link = db.query("UPDATE executions SET demonstration_id = ?2 WHERE id = ?1");
+            link.bind(1, id).bind(2, demo_id);
+            if (!link.run()) return from_query(link, "linking the episode's demonstration");
+          }
+        }
         if (u.status == JobStatus::kRunning) {
           auto q = db.query(
               "UPDATE executions SET status = 'running', started_at = ?2, finished_at = NULL, result = NULL, "
@@ -1183,7 +1225,7 @@ StoreResult<ExecutionRecord> SqliteStore::update_execution(std::int64_t id, cons
         if (db.changes() == 0) return StoreError{StoreCode::kNotFound, "no execution " + std::to_string(id), "id"};
         return execution_row(db, id);
       },
-      true);
+      robot_trace == nullptr);  // a stored robot trace is a demonstration: readers must see it
 }
 
 StoreResult<std::vector<std::int64_t>> SqliteStore::requeue_executions() {

@@ -42,7 +42,7 @@ struct SqliteOptions {
 class SqliteStore final : public Store {
  public:
   // The schema version this code writes; files with a larger one are refused.
-  static constexpr int kSchemaVersion = 3;
+  static constexpr int kSchemaVersion = 4;
 
   // Opens or creates the file and migrates it. Errors: kUnavailable when the
   // file cannot be opened, kInvalid when it is not a verbd database or is newer.
@@ -87,6 +87,8 @@ class SqliteStore final : public Store {
   StoreResult<ExecutionRecord> get_execution(std::int64_t id) override;
   StoreResult<ExecutionPage> list_executions(const ExecutionFilter& filter) override;
   StoreResult<ExecutionRecord> update_execution(std::int64_t id, const ExecutionUpdate& update) override;
+  StoreResult<ExecutionRecord> finish_episode(std::int64_t id, const ExecutionUpdate& update,
+                                              const NewDemonstration& robot_trace) override;
   StoreResult<std::vector<std::int64_t>> requeue_executions() override;
 
   StoreResult<std::optional<IdempotencyRecord>> find_idempotency(const std::string& key) override;
@@ -116,6 +118,8 @@ class SqliteStore final : public Store {
   template <typename T, typename F>
   StoreResult<T> write_here(F& body, bool job_only);
   StoreResult<ExecutionRecord> execution_row(SqliteDb& db, std::int64_t id);
+  StoreResult<ExecutionRecord> write_execution(std::int64_t id, const ExecutionUpdate& update,
+                                               const NewDemonstration* robot_trace);
   void writer_loop();
 
   // Helpers that run on the writer inside a transaction.

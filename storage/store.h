@@ -193,6 +193,7 @@ struct NewExecution {
   std::int64_t scenario_id = 0;
   std::int32_t index = 0;
   std::string request_json;  // the normalized request (binding, planner, options), JSON text
+  bool episode = false;      // a teaching episode (POST /v1/verbs/{verb}/episodes)
 };
 
 struct ExecutionRecord {
@@ -209,6 +210,10 @@ struct ExecutionRecord {
   std::string created_at;
   std::optional<std::string> started_at;
   std::optional<std::string> finished_at;
+  bool episode = false;
+  // An episode's robot trace, stored as a demonstration when the job
+  // succeeded (finish_episode); kept even if that demonstration is deleted.
+  std::optional<std::int64_t> demonstration_id;
 };
 
 // A status change: running stamps started_at (and clears the outcome of an
@@ -224,6 +229,7 @@ struct ExecutionUpdate {
 struct ExecutionFilter {
   std::optional<std::string> verb;
   std::optional<JobStatus> status;
+  std::optional<bool> episode;  // only teaching episodes (true) or only plain jobs (false)
   Page page;
 };
 
@@ -299,6 +305,12 @@ class Store {
   virtual StoreResult<ExecutionRecord> get_execution(std::int64_t id) = 0;
   virtual StoreResult<ExecutionPage> list_executions(const ExecutionFilter& filter) = 0;
   virtual StoreResult<ExecutionRecord> update_execution(std::int64_t id, const ExecutionUpdate& update) = 0;
+  // update_execution for a teaching episode, storing in the same
+  // transaction its robot trace as an unlabelled demonstration of the verb
+  // and linking it (demonstration_id) — unless an earlier attempt already
+  // did. kInvalid when the job is not an episode or the trace has a label.
+  virtual StoreResult<ExecutionRecord> finish_episode(std::int64_t id, const ExecutionUpdate& update,
+                                                      const NewDemonstration& robot_trace) = 0;
   // At start: jobs left running (a crash) or interrupted (a stop) go back to
   // queued with attempts + 1. Returns every queued job's id, oldest first.
   virtual StoreResult<std::vector<std::int64_t>> requeue_executions() = 0;

@@ -32,7 +32,8 @@ verbd_test(integration verbd_api)
 if(TARGET integration_test)
   # The integration tests start the real daemon and speak HTTP to it.
   add_dependencies(integration_test verbd)
-  target_compile_definitions(integration_test PRIVATE VERBD_BINARY="$<TARGET_FILE:verbd>")
+  target_compile_definitions(integration_test PRIVATE VERBD_BINARY="$<TARGET_FILE:verbd>"
+                                                     VERBD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_link_libraries(integration_test PRIVATE z)
 endif()
 

@@ -14,31 +14,14 @@
 #include <thread>
 
 #include "core/sim/scenario.h"
-#include "core/sim/teacher.h"
-#include "core/sim/world.h"
 #include "shared_daemon.h"
 #include "support/open_field.h"
+#include "support/teacher_states.h"
 
 namespace verbd::testing {
 namespace {
 
 using verbd::testing::open_field;
-
-// The teacher's demonstration of go on a layout, as a "states" trace.
-json teacher_states(const sim::Scenario& sc) {
-  sim::init_physics();
-  SymbolTable symbols;
-  const sim::Scene scene = sim::make_scene(sc).value();
-  const sim::RelationExtractor extractor(scene.objects, symbols);
-  const auto t = sim::demonstrate(scene, "go", {{"agent", "person"}, {"place", "place"}}, extractor).value();
-  json states = json::array();
-  for (const auto& st : t.states()) {
-    json s = json::array();
-    for (PropId p : st.props()) s.push_back(symbols.name(p));
-    states.push_back(std::move(s));
-  }
-  return states;
-}
 
 // Creates verb go with teacher demonstrations and one scenario set holding
 // the easy layout; returns the set's id.

@@ -1,7 +1,8 @@
-// SqliteStore: scenario sets and execution jobs (schema version 3) — the
-// migration from a version-2 file, the job life cycle, re-queueing after a
-// stop or a crash, filters and pagination, and that job writes leave the
-// model generation alone.
+// SqliteStore: scenario sets and execution jobs (schema versions 3 and 4) —
+// the migrations from version-2 and version-3 files, the job life cycle,
+// re-queueing after a stop or a crash, filters and pagination, that job
+// writes leave the model generation alone, and teaching episodes whose robot
+// trace is stored with the job's outcome.
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
@@ -58,7 +59,7 @@ TEST_F(JobStoreTest, MigratesAVersion2FileKeepingItsData) {
   reopen();
   auto st = store_->stats();
   ASSERT_TRUE(st.ok());
-  EXPECT_EQ(st->schema_version, 3);
+  EXPECT_EQ(st->schema_version, SqliteStore::kSchemaVersion);
   EXPECT_EQ(st->verbs, 1);
   EXPECT_EQ(st->scenario_sets, 0);
   EXPECT_TRUE(store_->get_verb("go").ok());
@@ -186,6 +187,92 @@ TEST_F(JobStoreTest, ListFiltersByVerbAndStatus) {
   ASSERT_TRUE(store_->delete_verb("go").ok());
   EXPECT_EQ(store_->get_execution(a).error().code, StoreCode::kNotFound);
   EXPECT_TRUE(store_->get_execution(b).ok());
+}
+
+TEST_F(JobStoreTest, MigratesAVersion3FileKeepingItsJobs) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
+  const auto set = scenarios(1);
+  const auto job = store_->create_execution({"go", set, 0, R"({"planner":"uct"})"})->id;
+  store_.reset();
+  {  // what a version-3 file looks like: jobs without the episode columns
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db,
+                           "DROP INDEX executions_episodes; ALTER TABLE executions DROP COLUMN episode; "
+                           "ALTER TABLE executions DROP COLUMN demonstration_id; PRAGMA user_version=3",
+                           nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(db);
+  }
+  reopen();
+  EXPECT_EQ(store_->stats()->schema_version, SqliteStore::kSchemaVersion);
+  auto kept = store_->get_execution(job);
+  ASSERT_TRUE(kept.ok()) << kept.error().message;
+  EXPECT_FALSE(kept->episode);
+  EXPECT_FALSE(kept->demonstration_id);
+  EXPECT_EQ(kept->request_json, R"({"planner":"uct"})");
+}
+
+NewDemonstration robot_trace() {
+  NewDemonstration d;
+  d.source = Source::kRobot;
+  d.binding = {{"agent", "r"}, {"place", "p"}};
+  d.trace_format = "states";
+  d.trace_json = R"j({"states":[[],["Near(r,p)"]]})j";
+  d.relational = {{{"Near(r,p)", 1, 2}}, 2};
+  d.scenario = "scenarios/1#0";
+  return d;
+}
+
+TEST_F(JobStoreTest, AnEpisodeStoresItsRobotTraceOnceWithItsOutcome) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
+  const auto set = scenarios(1);
+  NewExecution ep{"go", set, 0, "{}"};
+  ep.episode = true;
+  const auto id = store_->create_execution(ep)->id;
+  const auto plain = store_->create_execution({"go", set, 0, "{}"})->id;
+  EXPECT_TRUE(store_->get_execution(id)->episode);
+  const auto gen = store_->generation();
+  auto done = store_->finish_episode(id, {JobStatus::kSucceeded, R"({"label":"success"})", std::nullopt, 1}, robot_trace());
+  ASSERT_TRUE(done.ok()) << done.error().message;
+  EXPECT_EQ(done->status, JobStatus::kSucceeded);
+  ASSERT_TRUE(done->demonstration_id);
+  EXPECT_GT(store_->generation(), gen);  // a new demonstration: cached readers must look again
+  auto demo = store_->get_demonstration(*done->demonstration_id, true);
+  ASSERT_TRUE(demo.ok());
+  EXPECT_EQ(demo->source, Source::kRobot);
+  EXPECT_FALSE(demo->label);  // waits for the teacher
+  EXPECT_EQ(*demo->scenario, "scenarios/1#0");
+  EXPECT_EQ(demo->relational->fluents.size(), 1u);
+
+  // A second attempt (a re-run after a crash) keeps the first trace.
+  auto again = store_->finish_episode(id, {JobStatus::kSucceeded, R"({"label":"neither"})", std::nullopt, 1}, robot_trace());
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again->demonstration_id, done->demonstration_id);
+  EXPECT_EQ(store_->get_verb("go")->demonstrations, 1);
+  // Deleting the demonstration does not unlink it.
+  ASSERT_TRUE(store_->delete_demonstration(*done->demonstration_id).ok());
+  EXPECT_EQ(store_->get_execution(id)->demonstration_id, done->demonstration_id);
+
+  // Not an episode, or a trace that already has a label: refused, nothing stored.
+  EXPECT_EQ(store_->finish_episode(plain, {JobStatus::kSucceeded, "{}", std::nullopt, 1}, robot_trace()).error().code,
+            StoreCode::kInvalid);
+  auto labelled = robot_trace();
+  labelled.label = Label::kSuccess;
+  EXPECT_EQ(store_->finish_episode(id, {JobStatus::kSucceeded, "{}", std::nullopt, 1}, labelled).error().where, "label");
+  EXPECT_EQ(store_->get_verb("go")->demonstrations, 0);
+  EXPECT_EQ(store_->get_execution(plain)->status, JobStatus::kQueued);
+
+  ExecutionFilter episodes;
+  episodes.verb = "go";
+  episodes.episode = true;
+  auto list = store_->list_executions(episodes);
+  ASSERT_EQ(list->items.size(), 1u);
+  EXPECT_EQ(list->items[0].id, id);
+  episodes.episode = false;
+  list = store_->list_executions(episodes);
+  ASSERT_EQ(list->items.size(), 1u);
+  EXPECT_EQ(list->items[0].id, plain);
 }
 
 }  // namespace
