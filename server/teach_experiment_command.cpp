@@ -3,7 +3,10 @@
 // (verb × model × trajectory) learning trajectory on a pool of threads —
 // each trajectory single-threaded, so results do not depend on --threads —
 // and writes into --out:
-//   config.json                         the settings (a rerun must match them)
+//   config.json                         the settings (a rerun must match them;
+//                                       it may choose other verbs, models or
+//                                       trajectory counts: they only pick
+//                                       which trajectories run and are summed)
 //   <verb>/<model>/trajectory-<n>.csv   per episode (learning_curve.h)
 //   <verb>/<model>/trajectory-<n>.json  its generalization result (§2b)
 //   summary.json, figure.svg            over all trajectories of the settings
@@ -206,6 +209,9 @@ int check_config(const fs::path& path, const nlohmann::json& config) {
   }
   std::vector<std::string> diffs;
   for (const auto& [key, value] : config.items()) {
+    // Which trajectories a run is made of: any, since each trajectory's
+    // result depends only on the other settings (and its verb, model, index).
+    if (key == "verbs" || key == "models" || key == "trajectories") continue;
     const auto it = existing.find(key);
     if (it == existing.end() || *it != value) {
       diffs.push_back(key + ": " + (it == existing.end() ? std::string("absent") : it->dump()) + " there, " +

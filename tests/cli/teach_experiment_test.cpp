@@ -151,6 +151,16 @@ TEST_F(TeachExperiment, WritesWellFormedResultsResumesAndRefusesOtherSettings) {
   EXPECT_NE(resumed.out.find("skipped 1 finished earlier"), std::string::npos) << resumed.out;
   EXPECT_EQ(without_times(slurp(csv0)), without_times(content));
 
+  // More trajectories in the same folder: only the new one runs, the summary has all three.
+  std::string more = args();
+  more.replace(more.find("--trajectories 2"), 16, "--trajectories 3");
+  const CommandResult grown = run(more);
+  ASSERT_EQ(grown.status, 0) << grown.out;
+  EXPECT_NE(grown.out.find("skipped 2 finished earlier"), std::string::npos) << grown.out;
+  EXPECT_TRUE(fs::exists(out / "go" / "sig" / "trajectory-2.csv"));
+  const auto grown_summary = nlohmann::json::parse(slurp(out / "summary.json"), nullptr, false);
+  EXPECT_EQ(grown_summary["curves"][0]["trajectories"], 3);
+
   // Other settings in the same folder are refused, naming what differs.
   const CommandResult other = run(args("", 2, 31));
   EXPECT_EQ(other.status, 2) << other.out;
