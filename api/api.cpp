@@ -581,6 +581,16 @@ std::optional<Reply> Api::replay(const std::string& key, const std::string& fing
     auto d = store_.get_demonstration(r.ids.front(), false);
     if (!d) return Reply::fail(Problem::from_store(d.error()));
     out = Reply::json(201, demo_json(*d));
+  } else if ((r.kind == "execution" || r.kind == "episode") && !r.ids.empty()) {
+    auto e = store_.get_execution(r.ids.front());
+    if (!e) return Reply::fail(Problem::from_store(e.error()));
+    out = Reply::json(202, executions_.describe(*e));  // as it is now: a retry sees the job's progress
+    out.headers.emplace_back("Location", "/v1/executions/" + std::to_string(e->id));
+  } else if (r.kind == "scenarios" && !r.ids.empty()) {
+    auto s = store_.get_scenario_set(r.ids.front(), true);
+    if (!s) return Reply::fail(Problem::from_store(s.error()));
+    out = Reply::json(201, scenario_set_reply(*s));
+    out.headers.emplace_back("Location", "/v1/scenarios/" + std::to_string(s->id));
   } else {
     out = Reply::json(201, {{"imported", r.ids.size()}, {"demonstrations", r.ids}});
   }

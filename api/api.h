@@ -138,6 +138,9 @@ class Api {
   Reply create_episode(const Call& c);
   Reply list_episodes(const Call& c);
   Reply submit_job(const Call& c, bool episode);  // POST …/executions and …/episodes
+  // A created scenario set as POST /v1/scenarios answers (verbs from the
+  // stored scenarios; the parse warnings are not stored: empty).
+  nlohmann::json scenario_set_reply(const storage::ScenarioSet& s) const;
   Reply list_executions(const Call& c);
   Reply get_execution(const Call& c);
   Reply execution_events(const Call& c);

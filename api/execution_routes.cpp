@@ -146,14 +146,40 @@ Reply Api::create_scenarios(const Call& c) {
     for (const auto& w : scenarios[i].warnings) warnings.push_back("scenarios[" + std::to_string(i) + "]: " + w);
   }
   if (name.empty()) name = scenarios.front().verb.empty() ? "scenarios" : scenarios.front().verb;
-  auto set = store_.create_scenario_set(name, dump(stored), static_cast<std::int64_t>(scenarios.size()));
-  if (!set) return Reply::fail(Problem::from_store(set.error()));
+  std::optional<Problem> ip;
+  auto idem = idempotency_of(c, &ip);
+  if (ip) return Reply::fail(*ip);
+  if (idem) {
+    if (auto r = replay(idem->key, idem->fingerprint)) return *r;
+  }
+  auto set = store_.create_scenario_set(name, dump(stored), static_cast<std::int64_t>(scenarios.size()), idem);
+  if (!set) {
+    if (set.error().code == storage::StoreCode::kReplay && idem) {
+      if (auto r = replay(idem->key, idem->fingerprint)) return *r;
+    }
+    return Reply::fail(Problem::from_store(set.error()));
+  }
   json out = scenario_set_json(*set);
   out["verbs"] = std::move(verbs);
   out["warnings"] = std::move(warnings);
   Reply r = Reply::json(201, out);
   r.headers.emplace_back("Location", "/v1/scenarios/" + std::to_string(set->id));
   return r;
+}
+
+json Api::scenario_set_reply(const storage::ScenarioSet& s) const {
+  json out = scenario_set_json(s);
+  json verbs = json::array();
+  const json list = json::parse(s.scenarios_json.value_or("[]"), nullptr, false);
+  if (list.is_array()) {
+    for (const auto& sc : list) {
+      const bool named = sc.contains("verb") && sc["verb"].is_string() && !sc["verb"].get<std::string>().empty();
+      verbs.push_back(named ? sc["verb"] : json(nullptr));
+    }
+  }
+  out["verbs"] = std::move(verbs);
+  out["warnings"] = json::array();
+  return out;
 }
 
 Reply Api::list_scenarios(const Call& c) {
@@ -316,8 +342,17 @@ Reply Api::submit_job(const Call& c, bool episode) {
   }
 
   storage::NewExecution job{verb->name, scenario_id, static_cast<std::int32_t>(index), dump(req.to_json()), episode};
+  std::optional<Problem> ip;
+  job.idempotency = idempotency_of(c, &ip);
+  if (ip) return Reply::fail(*ip);
+  if (job.idempotency) {  // a retry of a queued job replays it, even when the queue is full now
+    if (auto r = replay(job.idempotency->key, job.idempotency->fingerprint)) return *r;
+  }
   Problem problem;
   auto rec = executions_.submit(job, &problem);
+  if (!rec && job.idempotency && problem.status == 409 && problem.field == "Idempotency-Key") {  // a concurrent retry won
+    if (auto r = replay(job.idempotency->key, job.idempotency->fingerprint)) return *r;
+  }
   if (!rec) {
     Reply r = Reply::fail(problem);
     if (problem.status == 429 || problem.status == 503) r.headers.emplace_back("Retry-After", "5");

@@ -34,6 +34,9 @@ struct Parsed {
 Parsed parse_json(const std::string& text, const std::string& what = "request body");
 // The body of a call as a JSON object, or a 415/400/422 problem.
 std::optional<Problem> json_body(const Call& c, nlohmann::json* out);
+// The call's Idempotency-Key with the request's fingerprint (method, path,
+// body hash); none without the header; a 422 problem for a malformed key.
+std::optional<storage::IdempotencyKey> idempotency_of(const Call& c, std::optional<Problem>* problem);
 
 // A 422 problem for a member of `obj` not in `allowed` (named path.member).
 std::optional<Problem> only_members(const nlohmann::json& obj, std::initializer_list<const char*> allowed,

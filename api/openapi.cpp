@@ -14,7 +14,7 @@ const char* const kDocument = R"json(
   "info": {
     "title": "verbd",
     "version": "0.1.0",
-    "description": "Learns verb meanings from labelled demonstrations and classifies episodes. Errors are RFC 9457 application/problem+json documents whose `field` names the offending input. Every response carries X-Request-ID (given by the client or generated). POSTs that create accept Idempotency-Key. Request bodies are bounded (default 16 MiB, counted after decompression). When the server runs with --api-keys, /v1 routes need `Authorization: Bearer <key>`; GET needs a read or write key, other methods a write key."
+    "description": "Learns verb meanings from labelled demonstrations and classifies episodes. Errors are RFC 9457 application/problem+json documents whose `field` names the offending input. Every response carries X-Request-ID (given by the client or generated). POSTs that create (all but streams) accept Idempotency-Key. Request bodies are bounded (default 16 MiB, counted after decompression). When the server runs with --api-keys, /v1 routes need `Authorization: Bearer <key>`; GET needs a read or write key, other methods a write key."
   },
   "servers": [{"url": "http://127.0.0.1:8080"}],
   "components": {
@@ -292,7 +292,7 @@ const char* const kDocument = R"json(
     },
     "/v1/scenarios": {
       "post": {"operationId": "createScenarios", "summary": "Store a list of scenarios (YAML as in the teacher files, or JSON)",
-        "parameters": [{"name": "name", "in": "query", "description": "YAML bodies: the set's name", "schema": {"type": "string"}},
+        "parameters": [{"$ref": "#/components/parameters/idempotency"}, {"name": "name", "in": "query", "description": "YAML bodies: the set's name", "schema": {"type": "string"}},
           {"name": "verb", "in": "query", "description": "YAML bodies: the verb of documents without a `verb` key", "schema": {"type": "string"}}],
         "requestBody": {"required": true, "content": {
           "application/yaml": {"schema": {"type": "string"}, "description": "`---`-separated documents with `start` and `actions` (also text/yaml)"},
@@ -315,6 +315,7 @@ const char* const kDocument = R"json(
     "/v1/verbs/{verb}/executions": {
       "parameters": [{"$ref": "#/components/parameters/verb"}],
       "post": {"operationId": "createExecution", "summary": "Queue an execution job: the robot plans the verb on a stored scenario",
+        "parameters": [{"$ref": "#/components/parameters/idempotency"}],
         "description": "uct: UCT over the verb's stored Verb FSMs. ml: the maximum-likelihood baseline, fitted at job start on the verb's success demonstrations. Jobs run on the server's worker threads (--workers) behind a bounded queue (--execution-queue); they are stored, and a job a stop or crash interrupted runs again at the next start.",
         "requestBody": {"required": true, "content": {"application/json": {"schema": {"$ref": "#/components/schemas/NewExecution"}}}},
         "responses": {"202": {"description": "Queued (Location: /v1/executions/{id})", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Execution"}}}},
@@ -327,6 +328,7 @@ const char* const kDocument = R"json(
     "/v1/verbs/{verb}/episodes": {
       "parameters": [{"$ref": "#/components/parameters/verb"}],
       "post": {"operationId": "createEpisode", "summary": "A teaching episode: the robot performs the verb with its current model (an execution job, also on an empty model); when it finishes its trace becomes a robot demonstration waiting for a label",
+        "parameters": [{"$ref": "#/components/parameters/idempotency"}],
         "description": "Same body and answers as POST /v1/verbs/{verb}/executions, except that a verb without a Verb FSM is executed with an empty one. Then label the robot's demonstration (PUT /v1/demonstrations/{id}/label, or ?auto=true) and post the teacher's demonstration of the same scenario.",
         "requestBody": {"required": true, "content": {"application/json": {"schema": {"$ref": "#/components/schemas/NewExecution"}}}},
         "responses": {"202": {"description": "Queued (Location: /v1/executions/{id})", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Execution"}}}},

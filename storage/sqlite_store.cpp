@@ -1058,14 +1058,19 @@ ExecutionRecord execution_from_row(const Query& q) {
 }  // namespace
 
 StoreResult<ScenarioSet> SqliteStore::create_scenario_set(const std::string& name, const std::string& scenarios_json,
-                                                          std::int64_t count) {
+                                                          std::int64_t count, const std::optional<IdempotencyKey>& idem) {
   return write<ScenarioSet>(
       [&](SqliteDb& db) -> StoreResult<ScenarioSet> {
         auto q = db.query("INSERT INTO scenarios(name, scenarios, count, created_at) VALUES (?1, ?2, ?3, ?4)");
         q.bind(1, name).bind(2, scenarios_json).bind(3, count).bind(4, now_rfc3339());
         if (!q.run()) return from_query(q, "storing scenarios");
+        const auto id = db.last_insert_rowid();
+        if (idem) {
+          auto c = claim_idempotency(db, *idem, "scenarios", {id});
+          if (!c) return c.error();
+        }
         auto r = db.query(std::string("SELECT ") + kScenarioColumns + " FROM scenarios WHERE id = ?1");
-        r.bind(1, db.last_insert_rowid());
+        r.bind(1, id);
         if (!r.step()) return from_query(r, "reading scenarios");
         return scenario_set_from_row(r);
       },
@@ -1136,7 +1141,12 @@ StoreResult<ExecutionRecord> SqliteStore::create_execution(const NewExecution& j
         q.bind(1, v->id).bind(2, job.scenario_id).bind(3, std::int64_t{job.index}).bind(4, job.request_json);
         q.bind(5, now_rfc3339()).bind(6, std::int64_t{job.episode ? 1 : 0});
         if (!q.run()) return from_query(q, "storing execution");
-        return execution_row(db, db.last_insert_rowid());
+        const auto id = db.last_insert_rowid();
+        if (job.idempotency) {
+          auto c = claim_idempotency(db, *job.idempotency, job.episode ? "episode" : "execution", {id});
+          if (!c) return c.error();
+        }
+        return execution_row(db, id);
       },
       true);
 }

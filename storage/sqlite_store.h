@@ -79,7 +79,7 @@ class SqliteStore final : public Store {
       const std::string& verb) override;
 
   StoreResult<ScenarioSet> create_scenario_set(const std::string& name, const std::string& scenarios_json,
-                                               std::int64_t count) override;
+                                               std::int64_t count, const std::optional<IdempotencyKey>& idem) override;
   StoreResult<ScenarioSetPage> list_scenario_sets(const Page& page) override;
   StoreResult<ScenarioSet> get_scenario_set(std::int64_t id, bool with_scenarios) override;
 

@@ -194,6 +194,7 @@ struct NewExecution {
   std::int32_t index = 0;
   std::string request_json;  // the normalized request (binding, planner, options), JSON text
   bool episode = false;      // a teaching episode (POST /v1/verbs/{verb}/episodes)
+  std::optional<IdempotencyKey> idempotency = std::nullopt;  // recorded in the creating transaction (kReplay when used)
 };
 
 struct ExecutionRecord {
@@ -293,7 +294,8 @@ class Store {
   // Scenario sets. `scenarios_json` must already be validated (a JSON array
   // of `count` scenarios); the store keeps it as given.
   virtual StoreResult<ScenarioSet> create_scenario_set(const std::string& name, const std::string& scenarios_json,
-                                                       std::int64_t count) = 0;
+                                                       std::int64_t count,
+                                                       const std::optional<IdempotencyKey>& idem) = 0;
   virtual StoreResult<ScenarioSetPage> list_scenario_sets(const Page& page) = 0;
   virtual StoreResult<ScenarioSet> get_scenario_set(std::int64_t id, bool with_scenarios) = 0;
 

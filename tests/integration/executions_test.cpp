@@ -245,6 +245,29 @@ TEST_F(ExecutionsTest, ScenariosFromYamlAndJsonWithTheFieldNamedOnErrors) {
   expect_problem(get(*c, "/v1/scenarios/999"), 404, "id");
 }
 
+TEST_F(ExecutionsTest, RetriesWithAnIdempotencyKeyReplayTheFirstAnswer) {
+  auto c = daemon_->client();
+  const json body = {{"scenario", set_}, {"iterations", 50}, {"seed", 11}};
+  auto first = post(*c, "/v1/verbs/go/executions", body, {{"Idempotency-Key", "exec-retry-1"}});
+  ASSERT_EQ(first.status, 202) << first.body.dump();
+  auto again = post(*c, "/v1/verbs/go/executions", body, {{"Idempotency-Key", "exec-retry-1"}});
+  ASSERT_EQ(again.status, 202) << again.body.dump();
+  EXPECT_EQ(again.body["id"], first.body["id"]) << "a retry queues no second job";
+  EXPECT_EQ(again.headers.find("Idempotency-Replayed")->second, "true");
+  EXPECT_EQ(again.headers.find("Location")->second, first.headers.find("Location")->second);
+  expect_problem(post(*c, "/v1/verbs/go/executions", {{"scenario", set_}, {"seed", 12}}, {{"Idempotency-Key", "exec-retry-1"}}),
+                 422, "Idempotency-Key");
+  // Scenario sets too.
+  const json sets = {{"name", "retry"}, {"scenarios", {sim::scenario_to_json(open_field(1, 1))}}};
+  auto s1 = post(*c, "/v1/scenarios", sets, {{"Idempotency-Key", "set-retry-1"}});
+  ASSERT_EQ(s1.status, 201) << s1.body.dump();
+  auto s2 = post(*c, "/v1/scenarios", sets, {{"Idempotency-Key", "set-retry-1"}});
+  ASSERT_EQ(s2.status, 201) << s2.body.dump();
+  EXPECT_EQ(s2.body["id"], s1.body["id"]);
+  EXPECT_EQ(s2.body["verbs"], s1.body["verbs"]);
+  EXPECT_EQ(s2.headers.find("Idempotency-Replayed")->second, "true");
+}
+
 TEST_F(ExecutionsTest, BadExecutionRequestsNameTheField) {
   auto c = daemon_->client();
   ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "untaught"}, {"roles", {"agent", "place"}}}).status, 201);

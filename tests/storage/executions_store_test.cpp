@@ -35,7 +35,7 @@ class JobStoreTest : public ::testing::Test {
     store_ = std::move(s).value();
   }
   std::int64_t scenarios(int n) {
-    auto s = store_->create_scenario_set("set", "[" + std::string(n > 0 ? "{}" : "") + std::string(n > 1 ? ",{}" : "") + "]", n);
+    auto s = store_->create_scenario_set("set", "[" + std::string(n > 0 ? "{}" : "") + std::string(n > 1 ? ",{}" : "") + "]", n, std::nullopt);
     EXPECT_TRUE(s.ok());
     return s->id;
   }
@@ -70,7 +70,7 @@ TEST_F(JobStoreTest, MigratesAVersion2FileKeepingItsData) {
 }
 
 TEST_F(JobStoreTest, ScenarioSetsRoundTripAndPaginate) {
-  const auto a = store_->create_scenario_set("first", R"([{"verb":"go"}])", 1);
+  const auto a = store_->create_scenario_set("first", R"([{"verb":"go"}])", 1, std::nullopt);
   ASSERT_TRUE(a.ok());
   EXPECT_EQ(a->name, "first");
   EXPECT_EQ(a->count, 1);
