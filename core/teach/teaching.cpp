@@ -91,10 +91,13 @@ Error in_scenario(const Error& e, const std::string& source) {
 }  // namespace
 
 TraceUse learn_from_robot(VerbLearner& learner, const Pmts& robot_trace, const RoleBinding& binding,
-                          sim::Label label, SymbolTable& symbols) {
-  const TraceUse use = trace_use(label);
+                          const sim::Verdict& verdict, SymbolTable& symbols) {
+  const TraceUse use = trace_use(verdict.label);
   if (use == TraceUse::kDropped) return use;
   Pmts lifted = lift_trace(robot_trace, binding, symbols);
+  if (use == TraceUse::kNegative && verdict.step >= 0 && static_cast<std::size_t>(verdict.step) + 1 < lifted.size()) {
+    lifted.resize(static_cast<std::size_t>(verdict.step) + 1);
+  }
   if (use == TraceUse::kPositive) {
     learner.add_positive(std::move(lifted), false, symbols);
   } else {
@@ -113,7 +116,7 @@ Result<TeachingStepResult> teach_step(VerbLearner& learner, const Demonstration&
   if (!ex) return in_scenario(ex.error(), teacher.scenario.source);
   if (ex->cancelled) return Error{"cancelled", teacher.scenario.source};
   TeachingStepResult r;
-  r.use = learn_from_robot(learner, ex->trajectory.states(), *binding, ex->verdict.label, symbols);
+  r.use = learn_from_robot(learner, ex->trajectory.states(), *binding, ex->verdict, symbols);
   learner.add_positive(lift_trace(teacher.trace, *binding, symbols), true, symbols);
   r.execution = std::move(ex).value();
   return r;

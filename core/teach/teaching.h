@@ -134,9 +134,13 @@ class VerbLearner {
 };
 
 // Step (3): adds a labelled robot trace (grounded) to the learner as the
-// label says — lifted under `binding` — and returns what it became.
+// validator's verdict says — lifted under `binding` — and returns what it
+// became. A violation is learned up to the step that violated
+// (verdict.step, when inside the trace): what the robot did after it is not
+// part of the mistake, and kept in would let the negative machine learn the
+// verb's own ending (avoid's arrival after touching the enemy).
 TraceUse learn_from_robot(VerbLearner& learner, const Pmts& robot_trace, const RoleBinding& binding,
-                          sim::Label label, SymbolTable& symbols);
+                          const sim::Verdict& verdict, SymbolTable& symbols);
 
 struct TeachingStepResult {
   Execution execution;                  // the robot's attempt (verdict: the validator's label)

@@ -59,7 +59,7 @@ TEST_F(Teaching, ASuccessfulRobotTraceBecomesAPositive) {
   SymbolTable symbols = *symbols_;
   VerbLearner learner("go", TeachModel::kSignature);
   ASSERT_TRUE(learner.positive_machine().empty());
-  EXPECT_EQ(learn_from_robot(learner, go(0).trace, binding(go(0)), sim::Label::kSuccess, symbols),
+  EXPECT_EQ(learn_from_robot(learner, go(0).trace, binding(go(0)), {sim::Label::kSuccess, 3}, symbols),
             TraceUse::kPositive);
   EXPECT_EQ(learner.positives().size(), 1u);
   EXPECT_TRUE(learner.negatives().empty());
@@ -73,10 +73,14 @@ TEST_F(Teaching, ASuccessfulRobotTraceBecomesAPositive) {
 TEST_F(Teaching, AViolatingRobotTraceBecomesANegative) {
   SymbolTable symbols = *symbols_;
   VerbLearner learner("go", TeachModel::kCore);
-  EXPECT_EQ(learn_from_robot(learner, go(1).trace, binding(go(1)), sim::Label::kViolation, symbols),
+  ASSERT_GT(go(1).trace.size(), 3u);
+  EXPECT_EQ(learn_from_robot(learner, go(1).trace, binding(go(1)), {sim::Label::kViolation, 2}, symbols),
             TraceUse::kNegative);
   EXPECT_TRUE(learner.positives().empty());
-  EXPECT_EQ(learner.negatives().size(), 1u);
+  ASSERT_EQ(learner.negatives().size(), 1u);
+  // Learned up to the violating step (step 2: three states), not beyond.
+  const Pmts lifted = lift_trace(go(1).trace, binding(go(1)), symbols);
+  EXPECT_EQ(learner.negatives().back(), Pmts(lifted.begin(), lifted.begin() + 3));
   EXPECT_TRUE(learner.positive_machine().empty());
   EXPECT_FALSE(learner.negative_machine().empty());
 }
@@ -84,7 +88,7 @@ TEST_F(Teaching, AViolatingRobotTraceBecomesANegative) {
 TEST_F(Teaching, ARobotTraceThatIsNeitherIsDropped) {
   SymbolTable symbols = *symbols_;
   VerbLearner learner("go", TeachModel::kMl);
-  EXPECT_EQ(learn_from_robot(learner, go(2).trace, binding(go(2)), sim::Label::kNeither, symbols),
+  EXPECT_EQ(learn_from_robot(learner, go(2).trace, binding(go(2)), {sim::Label::kNeither, 5}, symbols),
             TraceUse::kDropped);
   EXPECT_TRUE(learner.positives().empty());
   EXPECT_TRUE(learner.negatives().empty());
