@@ -110,7 +110,6 @@ Executions::Executions(storage::Store& store, ExecutionOptions options) : store_
 
 Executions::~Executions() { shutdown(); }
 
-void Executions::on_finished(JobFinished callback) { on_finished_ = std::move(callback); }
 
 std::shared_ptr<Executions::Job> Executions::job_locked(std::int64_t id) {
   auto& j = jobs_[id];
@@ -244,9 +243,6 @@ std::optional<json> Executions::cancel(std::int64_t id, Problem* problem) {
     json j = describe(*rec);
     queued_job->log->append("cancelled", j);
     queued_job->log->close();
-    JobOutcome outcome;
-    outcome.record = *rec;
-    if (on_finished_) on_finished_(outcome);
     return j;
   }
   auto rec = store_.get_execution(id);
@@ -346,11 +342,9 @@ void Executions::worker_loop() {
 }
 
 void Executions::finish(const std::shared_ptr<Job>& job, const storage::ExecutionUpdate& update,
-                        const JobOutcome& given, const storage::NewDemonstration* robot_trace) {
+                        const storage::NewDemonstration* robot_trace) {
   auto rec = robot_trace ? store_.finish_episode(job->id, update, *robot_trace) : store_.update_execution(job->id, update);
-  JobOutcome outcome = given;
   if (rec) {
-    outcome.record = *rec;
     job->log->append(std::string(storage::job_status_name(rec->status)), describe(*rec));
   } else {
     job->log->append("failed", {{"execution", job->id}, {"status", "failed"},
@@ -363,14 +357,13 @@ void Executions::finish(const std::shared_ptr<Job>& job, const storage::Executio
     --running_;
     retire_locked(job->id);
   }
-  if (rec && on_finished_ && update.status != storage::JobStatus::kInterrupted) on_finished_(outcome);
 }
 
 void Executions::run(const std::shared_ptr<Job>& job) {
   using storage::JobStatus;
   const std::int64_t id = job->id;
   auto fail = [&](const std::string& why, std::optional<std::int64_t> version = std::nullopt) {
-    finish(job, {JobStatus::kFailed, std::nullopt, why, version}, {});
+    finish(job, {JobStatus::kFailed, std::nullopt, why, version});
   };
   auto rec = store_.update_execution(id, {JobStatus::kRunning, std::nullopt, std::nullopt, std::nullopt});
   if (!rec) {  // deleted with its verb since it was queued
@@ -466,14 +459,9 @@ void Executions::run(const std::shared_ptr<Job>& job) {
     std::lock_guard lock(mu_);
     interrupted = job->interrupt;
   }
-  JobOutcome outcome;
-  outcome.request = &*request;
-  outcome.scenario = &*scenario;
-  outcome.execution = &*ex;
-  outcome.symbols = &symbols;
   if (ex->cancelled && interrupted) {
     // Runs again at the next start: keep no partial outcome.
-    finish(job, {JobStatus::kInterrupted, std::nullopt, std::nullopt, version}, {});
+    finish(job, {JobStatus::kInterrupted, std::nullopt, std::nullopt, version});
     return;
   }
   const bool labelled = sim::find_verb(rec->verb) != nullptr;
@@ -481,7 +469,7 @@ void Executions::run(const std::shared_ptr<Job>& job) {
                                         result_json(*ex, labelled, symbols).dump(), std::nullopt, version};
   std::optional<storage::NewDemonstration> robot_trace;
   if (rec->episode && !ex->cancelled) robot_trace = episode_demonstration(*rec, *request, *ex, symbols);
-  finish(job, update, outcome, robot_trace ? &*robot_trace : nullptr);
+  finish(job, update, robot_trace ? &*robot_trace : nullptr);
 }
 
 }  // namespace verbd::api

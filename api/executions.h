@@ -14,9 +14,10 @@
 // start() re-queues the jobs a stopped or crashed server left running or
 // interrupted, then starts the workers. shutdown() cancels the running jobs
 // (they stop within one planner decision) and marks them interrupted; queued
-// jobs stay queued in the store for the next start. Completed jobs are
-// handed to the completion callback (on_finished), the hook where a
-// teaching episode can store the trajectory as a robot demonstration.
+// jobs stay queued in the store for the next start. A teaching episode
+// (storage::NewExecution::episode) that succeeds stores its trajectory as a
+// robot demonstration in the transaction that stores its outcome
+// (Store::finish_episode).
 //
 // Thread-safe: every public method may be called from any thread. The Store
 // must outlive the Executions.
@@ -26,7 +27,6 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
-#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -64,18 +64,6 @@ struct ExecutionRequest {
   static std::optional<ExecutionRequest> from_json(const std::string& text);
 };
 
-// What a finished job hands to the completion callback. `execution`,
-// `scenario` and `symbols` are set when the planner ran (succeeded or
-// cancelled) and live only during the call.
-struct JobOutcome {
-  storage::ExecutionRecord record;
-  const ExecutionRequest* request = nullptr;
-  const sim::Scenario* scenario = nullptr;
-  const Execution* execution = nullptr;
-  const SymbolTable* symbols = nullptr;
-};
-using JobFinished = std::function<void(const JobOutcome&)>;
-
 // A teaching episode's robot trace as the demonstration it becomes: source
 // robot, no label yet, the job's binding, the object tracks of every step
 // as its trace ("tracks", what a client would upload) and, as its
@@ -93,10 +81,6 @@ class Executions {
   Executions(const Executions&) = delete;
   Executions& operator=(const Executions&) = delete;
   ~Executions();  // shutdown()
-
-  // Set before start(); called on a worker thread after the job's final
-  // status is stored.
-  void on_finished(JobFinished callback);
 
   // Re-queues the jobs of an earlier run and starts the workers. False with
   // a message when the store cannot be read.
@@ -130,14 +114,13 @@ class Executions {
   void run(const std::shared_ptr<Job>& job);
   // Stores the final status, closes the log and calls the callback.
   // A teaching episode's robot trace is stored with the final status.
-  void finish(const std::shared_ptr<Job>& job, const storage::ExecutionUpdate& update, const JobOutcome& outcome,
+  void finish(const std::shared_ptr<Job>& job, const storage::ExecutionUpdate& update,
               const storage::NewDemonstration* robot_trace = nullptr);
   std::shared_ptr<Job> job_locked(std::int64_t id);  // creates the in-memory entry
   void retire_locked(std::int64_t id);
 
   storage::Store& store_;
   const ExecutionOptions options_;
-  JobFinished on_finished_;
 
   mutable std::mutex mu_;
   std::condition_variable cv_;
