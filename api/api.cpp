@@ -180,6 +180,12 @@ json demo_json(const storage::Demonstration& d) {
   return j;
 }
 
+std::string roles_list(const std::vector<std::string>& roles) {
+  std::string out;
+  for (const auto& r : roles) out += (out.empty() ? "" : ", ") + r;
+  return out;
+}
+
 std::optional<storage::IdempotencyKey> idempotency_of(const Call& c, std::optional<Problem>* problem) {
   if (!c.req.has_header("Idempotency-Key")) return std::nullopt;
   const auto key = c.req.get_header_value("Idempotency-Key");
@@ -918,11 +924,7 @@ Reply Api::auto_label(const Call& c, std::int64_t id) {
     return Reply::fail(Problem{422, "cannot-validate",
                                "the validator of '" + d->verb + "' cannot judge demonstration " + std::to_string(id) +
                                    ": " + verdict.error().message + " (its binding must name every role: " +
-                                   [&] {
-                                     std::string r;
-                                     for (const auto& role : info->roles) r += (r.empty() ? "" : ", ") + role;
-                                     return r;
-                                   }() + ")",
+                                   roles_list(info->roles) + ")",
                                "binding"});
   }
   const auto label = storage::parse_label(sim::label_name(verdict->label));

@@ -68,12 +68,6 @@ std::optional<Problem> opt_int(const json& j, const char* key, std::int64_t lo, 
   return std::nullopt;
 }
 
-std::string roles_list(const std::vector<std::string>& roles) {
-  std::string out;
-  for (const auto& r : roles) out += (out.empty() ? "" : ", ") + r;
-  return out;
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------- scenarios

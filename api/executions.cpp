@@ -54,11 +54,8 @@ storage::NewDemonstration episode_demonstration(const storage::ExecutionRecord& 
   d.source = storage::Source::kRobot;
   d.binding = request.binding;
   std::sort(d.binding.begin(), d.binding.end());
-  sim::Tracks tracks;
-  tracks.objects = ex.trajectory.objects;
-  for (const auto& step : ex.trajectory.steps) tracks.frames.push_back(step.objects);
   d.trace_format = "tracks";
-  d.trace_json = json{{"tracks", sim::tracks_to_json(tracks)}}.dump();
+  d.trace_json = json{{"tracks", sim::tracks_to_json(ex.trajectory.tracks())}}.dump();
   d.relational = storage::relational_of(ex.trajectory.states(), symbols);
   d.scenario = episode_scenario_ref(rec.scenario_id, rec.index);
   return d;

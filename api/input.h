@@ -7,6 +7,7 @@
 #include <initializer_list>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -34,6 +35,8 @@ struct Parsed {
 Parsed parse_json(const std::string& text, const std::string& what = "request body");
 // The body of a call as a JSON object, or a 415/400/422 problem.
 std::optional<Problem> json_body(const Call& c, nlohmann::json* out);
+// "a, b, c": names for a message.
+std::string roles_list(const std::vector<std::string>& roles);
 // The call's Idempotency-Key with the request's fingerprint (method, path,
 // body hash); none without the header; a 422 problem for a malformed key.
 std::optional<storage::IdempotencyKey> idempotency_of(const Call& c, std::optional<Problem>* problem);

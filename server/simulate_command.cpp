@@ -123,15 +123,12 @@ int print_demonstration(const Scenario& s, const Run& run, const SimulateArgs& a
   auto label = std::find_if(run.labels.begin(), run.labels.end(), [&](const auto& l) { return l.first == verb; });
   nlohmann::json b = nlohmann::json::object();
   for (const auto& [role, object] : *binding) b[role] = object;
-  Tracks tracks;
-  tracks.objects = run.trajectory.objects;
-  for (const auto& step : run.trajectory.steps) tracks.frames.push_back(step.objects);
   const nlohmann::json body = {{"source", "teacher"},
                                {"label", label == run.labels.end() ? nlohmann::json(nullptr)
                                                                    : nlohmann::json(label_name(label->second.label))},
                                {"binding", b},
                                {"scenario", args.scenario_ref.empty() ? s.source : args.scenario_ref},
-                               {"trace", {{"tracks", tracks_to_json(tracks)}}}};
+                               {"trace", {{"tracks", tracks_to_json(run.trajectory.tracks())}}}};
   std::cout << body.dump() << "\n";
   return 0;
 }

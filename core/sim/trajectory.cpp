@@ -2,6 +2,14 @@
 
 namespace verbd::sim {
 
+Tracks Trajectory::tracks() const {
+  Tracks t;
+  t.objects = objects;
+  t.frames.reserve(steps.size());
+  for (const auto& step : steps) t.frames.push_back(step.objects);
+  return t;
+}
+
 Pmts Trajectory::states() const {
   Pmts out;
   out.reserve(steps.size());

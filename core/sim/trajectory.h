@@ -17,6 +17,7 @@
 #include "core/qual/state.h"
 #include "core/qual/symbol_table.h"
 #include "core/sim/relations.h"
+#include "core/sim/tracks.h"
 #include "core/sim/world.h"
 
 namespace verbd::sim {
@@ -33,6 +34,7 @@ struct Trajectory {
   std::vector<TrajectoryStep> steps;
 
   Pmts states() const;                 // the relational states, step 0 first
+  Tracks tracks() const;               // the object states per step, as a client uploads them
   std::vector<Action> actions() const; // the actor's actions (steps 1…)
 };
 
