@@ -22,16 +22,13 @@ namespace verbd::testing {
 namespace {
 
 json wait_until_finished(httplib::Client& c, const std::string& path) {
-  json last;
-  for (int i = 0; i < 120 * 50; ++i) {
-    auto a = get(c, path);
-    last = a.body;
-    const std::string s = last.value("status", std::string());
-    if (a.status == 200 && s != "queued" && s != "running") return last;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  ADD_FAILURE() << "timed out; last: " << last.dump();
-  return last;
+  return wait_for(
+      c, path,
+      [](const json& j) {
+        const std::string s = j.value("status", std::string());
+        return s != "queued" && s != "running";
+      },
+      120);
 }
 
 class EpisodesTest : public SharedDaemonTest<EpisodesTest> {
@@ -195,14 +192,10 @@ TEST(TeachScript, RunsALearningTrajectoryOverHttp) {
   const std::string cmd = "VERBD_BIN=" + std::string(VERBD_BINARY) + " ITERATIONS=200 SEED=2 bash " +
                           std::string(VERBD_SOURCE_DIR) + "/clients/curl/teach.sh go " + file +
                           " http://127.0.0.1:" + std::to_string(d.port()) + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  ASSERT_NE(p, nullptr);
-  std::string out;
-  char buf[4096];
-  for (std::size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
-  ASSERT_EQ(pclose(p), 0) << out;
-  EXPECT_NE(out.find("scenario set 1: 3 scenarios"), std::string::npos) << out;
-  EXPECT_NE(out.find("episodes: 3,"), std::string::npos) << out;
+  const CommandResult taught = run_shell(cmd);
+  ASSERT_EQ(taught.status, 0) << taught.out;
+  EXPECT_NE(taught.out.find("scenario set 1: 3 scenarios"), std::string::npos) << taught.out;
+  EXPECT_NE(taught.out.find("episodes: 3,"), std::string::npos) << taught.out;
   auto c = d.client();
   const json eps = get(*c, "/v1/verbs/go/episodes").body["episodes"];
   ASSERT_EQ(eps.size(), 3u) << eps.dump();
@@ -226,11 +219,9 @@ TEST(TeachScript, RunsALearningTrajectoryOverHttp) {
   EXPECT_EQ(teacher, 3);
   // Bad use: a verb without a validator, a missing file.
   const std::string bad = "bash " + std::string(VERBD_SOURCE_DIR) + "/clients/curl/teach.sh wave " + file + " 2>&1";
-  p = popen(bad.c_str(), "r");
-  out.clear();
-  for (std::size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
-  EXPECT_NE(pclose(p), 0);
-  EXPECT_NE(out.find("not a WW2D verb"), std::string::npos) << out;
+  const CommandResult refused = run_shell(bad);
+  EXPECT_NE(refused.status, 0);
+  EXPECT_NE(refused.out.find("not a WW2D verb"), std::string::npos) << refused.out;
   std::filesystem::remove_all(dir);
 }
 

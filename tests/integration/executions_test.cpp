@@ -83,19 +83,6 @@ std::vector<Event> read_events(const Daemon& d, const std::string& path, const h
   return parse_events(text);
 }
 
-json wait_for(httplib::Client& c, const std::string& path, const std::function<bool(const json&)>& done,
-              int seconds = 60) {
-  json last;
-  for (int i = 0; i < seconds * 50; ++i) {
-    auto a = get(c, path);
-    last = a.body;
-    if (a.status == 200 && done(a.body)) return a.body;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  ADD_FAILURE() << "timed out; last: " << last.dump();
-  return last;
-}
-
 std::string status_of(const json& j) { return j.value("status", std::string()); }
 
 class ExecutionsTest : public SharedDaemonTest<ExecutionsTest> {

@@ -12,8 +12,11 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <chrono>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <thread>
 
 namespace verbd::testing {
 
@@ -52,6 +55,21 @@ inline Answer post_raw(httplib::Client& c, const std::string& path, const std::s
 }
 inline Answer put(httplib::Client& c, const std::string& path, const json& body, const httplib::Headers& h = {}) {
   return to_answer(c.Put(path, h, body.dump(), "application/json"));
+}
+
+// Polls GET `path` every 20 ms until a 200 answer satisfies `done`; fails
+// the test after `seconds` and returns the last answer.
+inline json wait_for(httplib::Client& c, const std::string& path, const std::function<bool(const json&)>& done,
+                     int seconds = 60) {
+  json last;
+  for (int i = 0; i < seconds * 50; ++i) {
+    auto a = get(c, path);
+    last = a.body;
+    if (a.status == 200 && done(a.body)) return a.body;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ADD_FAILURE() << "timed out; last: " << last.dump();
+  return last;
 }
 
 // Expects an RFC 9457 problem with this status (and field, when given).

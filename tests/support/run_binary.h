@@ -1,4 +1,5 @@
-// Runs the verbd binary (VERBD_BINARY) as a user would, for the CLI tests.
+// Runs the verbd binary (VERBD_BINARY) as a user would, for the CLI tests,
+// and other command lines (run_shell).
 #pragma once
 
 #include <sys/wait.h>
@@ -13,10 +14,9 @@ struct CommandResult {
   std::string out;   // stdout (and stderr when asked)
 };
 
-// `verbd <args>`; stderr joins stdout when `with_stderr`, else is dropped.
-inline CommandResult run_verbd(const std::string& args, bool with_stderr) {
+// A shell command line; its stdout (redirect stderr in `cmd` to get it too).
+inline CommandResult run_shell(const std::string& cmd) {
   CommandResult r;
-  const std::string cmd = std::string(VERBD_BINARY) + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
   char buf[4096];
@@ -25,6 +25,11 @@ inline CommandResult run_verbd(const std::string& args, bool with_stderr) {
   const int st = pclose(p);
   r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   return r;
+}
+
+// `verbd <args>`; stderr joins stdout when `with_stderr`, else is dropped.
+inline CommandResult run_verbd(const std::string& args, bool with_stderr) {
+  return run_shell(std::string(VERBD_BINARY) + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null"));
 }
 
 }  // namespace verbd::testing
