@@ -82,13 +82,17 @@ Pmts pmts_of(const RelationalTrace& trace, SymbolTable& symbols) {
 
 nlohmann::json train_vfsm_body(const std::vector<RelationalTrace>& lifted, SymbolTable& symbols) {
   std::vector<FluentTrace> traces;
+  std::vector<Pmts> collapsed;
   for (const auto& t : lifted) {
-    const Pmts c = collapse(pmts_of(t, symbols));
-    traces.push_back({fluents_from_pmts(c), static_cast<std::int32_t>(c.size())});
+    collapsed.push_back(collapse(pmts_of(t, symbols)));
+    traces.push_back({fluents_from_pmts(collapsed.back()), static_cast<std::int32_t>(collapsed.back().size())});
   }
   SignatureVfsmOptions o;
   o.fraction = kVfsmFraction;
   SignatureVfsm learned = traces.empty() ? SignatureVfsm{} : learn_signature_vfsm(traces, symbols, o);
+  // What the demonstrations did at each stage, for the planner (as
+  // learn_vfsm does for the CLI's sig models).
+  learned.machine = learned.machine.with_stage_stats(collapsed);
   return {{"learner", "sig"},
           {"fraction", kVfsmFraction},
           {"fraction_used", traces.empty() ? 0.0 : learned.fraction_used},

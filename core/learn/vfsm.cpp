@@ -171,7 +171,7 @@ std::vector<Pmts> closed_paths(const std::vector<Pmts>& paths) {
 
 }  // namespace
 
-Vfsm::Vfsm() : out_(1), in_labels_(1), terminal_(1, 0), dist_(1, kUnreachable) {}
+Vfsm::Vfsm() : out_(1), in_labels_(1), terminal_(1, 0), dist_(1, kUnreachable), stages_(1) {}
 
 std::size_t Vfsm::edge_count() const {
   std::size_t n = 0;
@@ -234,8 +234,66 @@ Vfsm Vfsm::from_paths(const std::vector<Pmts>& paths) {
   return m;
 }
 
+double Vfsm::StageStats::of(PropId p) const {
+  const auto it = std::lower_bound(share.begin(), share.end(), p,
+                                   [](const std::pair<PropId, double>& e, PropId q) { return e.first < q; });
+  return it != share.end() && it->first == p ? it->second : 0.0;
+}
+
+Vfsm Vfsm::with_stage_stats(const std::vector<Pmts>& traces) const {
+  Vfsm m = *this;
+  const std::size_t n = out_.size();
+  std::vector<std::map<PropId, std::int64_t>> held(n);
+  m.stages_.assign(n, {});
+  for (const Pmts& trace : traces) {
+    std::vector<std::uint8_t> active(n, 0), next(n, 0);
+    active[kStart] = 1;
+    for (const State& s : trace) {
+      // One step of the tracking semantics: the start is always active, an
+      // out-edge of an active node fires on a satisfied label, a node stays
+      // active while one of its in-labels holds.
+      std::fill(next.begin(), next.end(), 0);
+      next[kStart] = 1;
+      for (NodeId a = 0; a < n; ++a) {
+        if (!active[a]) continue;
+        if (a != kStart && std::any_of(in_labels_[a].begin(), in_labels_[a].end(),
+                                       [&](const State& l) { return s.satisfies(l); })) {
+          next[a] = 1;
+        }
+        for (const Edge& e : out_[a]) {
+          if (s.satisfies(e.label)) next[e.to] = 1;
+        }
+      }
+      std::swap(active, next);
+      NodeId stage = kStart;
+      bool accepted = false;
+      for (NodeId a = 1; a < n; ++a) {
+        if (!active[a]) continue;
+        if (terminal_[a]) accepted = true;
+        if (!terminal_[a] && dist_[a] < dist_[stage]) stage = a;
+      }
+      if (accepted) continue;  // the verb is done: not a stage's step
+      ++m.stages_[stage].steps;
+      for (PropId p : s.props()) {
+        if (!is_negated(p)) ++held[stage][p];
+      }
+    }
+  }
+  for (NodeId a = 0; a < n; ++a) {
+    for (const auto& [p, c] : held[a]) {
+      m.stages_[a].share.emplace_back(p, static_cast<double>(c) / static_cast<double>(m.stages_[a].steps));
+    }
+  }
+  return m;
+}
+
+bool Vfsm::has_stage_stats() const {
+  return std::any_of(stages_.begin(), stages_.end(), [](const StageStats& s) { return s.steps > 0; });
+}
+
 void Vfsm::finish() {
   const std::size_t n = out_.size();
+  stages_.resize(n);
   in_labels_.assign(n, {});
   std::vector<std::vector<NodeId>> preds(n);
   for (NodeId a = 0; a < n; ++a) {
@@ -419,10 +477,21 @@ nlohmann::json Vfsm::to_json(const SymbolTable& symbols) const {
       edges.push_back({{"from", a}, {"to", e.to}, {"label", label}});
     }
   }
-  return {{"format", "verbd.vfsm/1"},
-          {"nodes", out_.size()},
-          {"terminal", terminals},
-          {"edges", std::move(edges)}};
+  nlohmann::json j = {{"format", "verbd.vfsm/1"},
+                      {"nodes", out_.size()},
+                      {"terminal", terminals},
+                      {"edges", std::move(edges)}};
+  if (has_stage_stats()) {
+    nlohmann::json stages = nlohmann::json::array();
+    for (NodeId a = 0; a < stages_.size(); ++a) {
+      if (stages_[a].steps == 0) continue;
+      nlohmann::json share = nlohmann::json::object();
+      for (const auto& [p, v] : stages_[a].share) share[symbols.name(p)] = v;
+      stages.push_back({{"node", a}, {"steps", stages_[a].steps}, {"share", std::move(share)}});
+    }
+    j["stages"] = std::move(stages);
+  }
+  return j;
 }
 
 Result<Vfsm> Vfsm::from_json(const nlohmann::json& j, SymbolTable& symbols) {
@@ -469,6 +538,24 @@ Result<Vfsm> Vfsm::from_json(const nlohmann::json& j, SymbolTable& symbols) {
     }
     if (seen != n) return Error{"the machine has a cycle", "edges"};
     m.finish();
+    if (j.contains("stages")) {
+      const auto& stages = j.at("stages");
+      for (std::size_t k = 0; k < stages.size(); ++k) {
+        const std::string where = "stages[" + std::to_string(k) + "]";
+        const auto node = stages[k].at("node").get<std::size_t>();
+        if (node >= n) return Error{"node out of range", where};
+        StageStats& st = m.stages_[node];
+        st.steps = stages[k].at("steps").get<std::int64_t>();
+        if (st.steps < 0) return Error{"steps must not be negative", where};
+        st.share.clear();
+        for (const auto& [name, v] : stages[k].at("share").items()) {
+          const double x = v.get<double>();
+          if (!(x > 0 && x <= 1)) return Error{"a share must be in (0, 1]", where + ".share." + name};
+          st.share.emplace_back(symbols.intern(name), x);
+        }
+        std::sort(st.share.begin(), st.share.end());
+      }
+    }
     return m;
   } catch (const nlohmann::json::exception& e) {
     return Error{std::string("malformed VFSM JSON: ") + e.what(), ""};

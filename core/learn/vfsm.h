@@ -61,6 +61,24 @@ class Vfsm {
   // first to keep only the most general.
   static Vfsm from_paths(const std::vector<Pmts>& paths);
 
+  // What the demonstrations did at each stage, beyond the labels: each of
+  // `traces` (lifted, one state per step) is tracked through the machine,
+  // every step is credited to its stage — the active non-terminal node
+  // nearest to acceptance (the start when no other is active) — and a node
+  // keeps its number of steps and, per proposition, the share of them it
+  // held in. "On the way to the place the agent's distance to it mostly
+  // decreases; it never touches the enemy." The planner reads them
+  // (VerbMdp); recognition ignores them. Replaces any stats held before.
+  struct StageStats {
+    std::int64_t steps = 0;
+    std::vector<std::pair<PropId, double>> share;  // by id; only shares > 0
+    // The share of p (0 when never held).
+    double of(PropId p) const;
+  };
+  Vfsm with_stage_stats(const std::vector<Pmts>& traces) const;
+  const StageStats& stage_stats(NodeId n) const { return stages_[n]; }
+  bool has_stage_stats() const;
+
   std::size_t node_count() const { return out_.size(); }
   std::size_t edge_count() const;
   const std::vector<Edge>& out_edges(NodeId n) const { return out_[n]; }
@@ -74,7 +92,8 @@ class Vfsm {
   std::int32_t depth() const { return depth_; }
 
   // {"format":"verbd.vfsm/1","nodes":N,"terminal":[...],
-  //  "edges":[{"from","to","label":[props…]}]}
+  //  "edges":[{"from","to","label":[props…]}]} and, when learned,
+  //  "stages":[{"node","steps","share":{prop: share,…}}] (optional on input).
   nlohmann::json to_json(const SymbolTable& symbols) const;
   static Result<Vfsm> from_json(const nlohmann::json& j, SymbolTable& symbols);
   // Graphviz DOT: edge labels are proposition sets; terminals are double
@@ -90,6 +109,7 @@ class Vfsm {
   std::vector<std::vector<State>> in_labels_;
   std::vector<std::uint8_t> terminal_;
   std::vector<std::int32_t> dist_;
+  std::vector<StageStats> stages_;
   std::int32_t depth_ = 0;
 };
 

@@ -16,8 +16,9 @@
 // subtracted: exploring must look cheaper, not dearer), untried actions
 // first, ties broken at random from the seed. One node is added per
 // simulation; below the tree a rollout takes random actions for up to
-// rollout_depth steps (default none), and a non-terminal leaf is scored
-// pessimistically (see UctOptions::leaf_step_cost).
+// rollout_depth steps (default none; UctOptions::rollout_repeat makes them
+// sticky), and a non-terminal leaf is scored pessimistically, plus its
+// potential when shaping (see UctOptions::leaf_step_cost).
 //
 // The tree is keyed on Model::key, not on strings; after an executed action,
 // advance() keeps the subtree of the observed state (or starts afresh when
@@ -56,14 +57,20 @@ struct UctOptions {
   // Random steps below the tree before the leaf is scored. 0: the leaf is
   // scored by its potential alone — with shaping, the low-variance choice.
   std::int32_t rollout_depth = 0;
+  // The chance that a rollout step repeats the rollout's previous action
+  // (its first step draws uniformly). 0: every step uniform. Held actions
+  // carry an agent across the room where uniform ones dither in place.
+  double rollout_repeat = 0;
   double gamma = 0.9;               // discount, also the shaping's gamma
   // A simulation that ends at a non-terminal leaf with L steps of its
   // horizon left counts the pessimistic rest: leaf_step_cost per step,
   // discounted, (1 − gamma^L)/(1 − gamma) — as if acceptance never came —
-  // less the leaf's potential when shaping (the shaped value of a state is
-  // its cost-to-go minus h). So stopping early never looks cheaper than
-  // going on, and leaves closer to acceptance look cheaper. 0: leaves count
-  // nothing.
+  // as the leaf's shaped cost-to-go. With shaping, the path's shaped costs
+  // have added gamma^T·h(leaf) − h(root), so the leaf's unshaped estimate
+  // is rest + h(leaf): stopping early never looks cheaper than going on,
+  // and leaves closer to acceptance look cheaper. (Subtracting h(leaf) here
+  // as well, as an earlier version did, cancels that term exactly and
+  // leaves the heuristic no say.) 0: leaves count nothing.
   double leaf_step_cost = 1.0;
   bool shaping = true;
   std::uint64_t seed = 1;
@@ -291,8 +298,11 @@ class Uct {
     }
     // Rollout: random actions below the tree.
     double tail = 0, discount = 1;
+    std::int32_t a = -1;
     for (std::int32_t r = 0; r < options_.rollout_depth && d < depth && !terminal; ++r, ++d) {
-      const auto a = static_cast<std::int32_t>(tree.rng.below(static_cast<std::uint64_t>(model_.actions())));
+      if (a < 0 || tree.rng.uniform() >= options_.rollout_repeat) {
+        a = static_cast<std::int32_t>(tree.rng.below(static_cast<std::uint64_t>(model_.actions())));
+      }
       MdpStep<State> t = model_.step(s, a);
       ++tree.transitions;
       tail += discount * shaped(s, t);
@@ -306,7 +316,7 @@ class Uct {
       const double rest = options_.gamma < 1.0
                               ? (1.0 - std::pow(options_.gamma, left)) / (1.0 - options_.gamma)
                               : left;
-      g += discount * (options_.leaf_step_cost * rest - (options_.shaping ? model_.potential(s) : 0.0));
+      g += discount * options_.leaf_step_cost * rest;
     }
     for (std::size_t k = path.size(); k-- > 0;) {
       g = path[k].cost + options_.gamma * g;

@@ -1,21 +1,25 @@
 #include "core/plan/verb_mdp.h"
 
+#include <algorithm>
 #include <bit>
 #include <chrono>
 #include <cmath>
 
+#include "core/qual/proposition.h"
 #include "core/sim/action.h"
 
 namespace verbd {
 
 VerbMdp::VerbMdp(const sim::Scene& scene, const sim::RelationExtractor& extractor,
                  const RoleBinding& binding, const Vfsm& positive, const Vfsm* negative,
-                 SymbolTable& symbols, double violation_cost)
+                 SymbolTable& symbols, double violation_cost, double stage_hint_weight,
+                 bool forbid_unseen_contacts)
     : scene_(scene),
       extractor_(extractor),
       positive_(positive),
       negative_(negative),
       violation_cost_(violation_cost),
+      stage_hint_weight_(stage_hint_weight),
       unreachable_h_(static_cast<double>(positive.depth() + 1)) {
   // The extractor interned every proposition it can produce: lift them all
   // now, so that planning threads only read the table.
@@ -24,6 +28,45 @@ VerbMdp::VerbMdp(const sim::Scene& scene, const sim::RelationExtractor& extracto
   for (PropId p = 0; p < n; ++p) {
     lifted_[p] = symbols.intern(lift_proposition(symbols.name(p), binding));
   }
+  // The contacts between two roles: candidates for forbidding.
+  const std::size_t nodes = positive.node_count();
+  hints_.resize(nodes);
+  std::vector<PropId> contacts;
+  if (forbid_unseen_contacts) {
+    auto is_role = [&](const std::string& a) {
+      return std::any_of(binding.begin(), binding.end(), [&](const auto& rb) { return rb.first == a; });
+    };
+    for (PropId p = 0; p < n; ++p) {
+      const auto prop = parse_proposition(symbols.name(lifted_[p]));
+      if (prop && prop->relation == "Collision" && prop->args.size() == 2 && prop->args[0] != prop->args[1] &&
+          is_role(prop->args[0]) && is_role(prop->args[1])) {
+        contacts.push_back(lifted_[p]);
+      }
+    }
+    std::sort(contacts.begin(), contacts.end());
+    contacts.erase(std::unique(contacts.begin(), contacts.end()), contacts.end());
+  }
+  // Forbidden: the contacts no stage's demonstrations made and no edge asks
+  // for. (Per stage — "not the place before the waypoint" — was tried: the
+  // stages the consistent learner keeps are too coarse for it, and it cost
+  // follow and intercept their successes.)
+  std::erase_if(contacts, [&](PropId c) {
+    for (NodeId a = 0; a < nodes; ++a) {
+      if (positive.stage_stats(a).of(c) > 0) return true;
+      for (const Vfsm::Edge& e : positive.out_edges(a)) {
+        if (e.label.contains(c)) return true;
+      }
+    }
+    return false;
+  });
+  for (NodeId a = 0; a < nodes; ++a) {
+    const Vfsm::StageStats& st = positive.stage_stats(a);
+    if (st.steps == 0) continue;
+    for (const auto& [p, share] : st.share) {
+      if (share >= kStageHintShare - 1e-9) hints_[a].push_back(p);
+    }
+  }
+  if (positive.has_stage_stats()) forbidden_ = std::move(contacts);
 }
 
 verbd::State VerbMdp::lift(const verbd::State& grounded) const {
@@ -34,23 +77,25 @@ verbd::State VerbMdp::lift(const verbd::State& grounded) const {
 }
 
 VerbMdp::State VerbMdp::initial() const {
-  State s{sim::initial_snapshot(scene_), {}, {}, StreamingRecognizer(&positive_, negative_), 0};
+  State s{sim::initial_snapshot(scene_), {}, {}, {}, StreamingRecognizer(&positive_, negative_), 0};
   s.objects = sim::object_states(s.world);
   s.grounded = extractor_.extract(s.objects, nullptr, nullptr);
+  s.lifted = lift(s.grounded);
   std::vector<RecognitionEvent> events;
-  s.recognizer.push(lift(s.grounded), events);
+  s.recognizer.push(s.lifted, events);
   return s;
 }
 
 MdpStep<VerbMdp::State> VerbMdp::step(const State& s, int action) const {
   const sim::Action a = sim::all_actions()[static_cast<std::size_t>(action)];
   sim::Transition t = sim::advance(scene_, s.world, a);
-  MdpStep<State> out{State{std::move(t.next), {}, {}, s.recognizer, s.steps + 1}, 1.0, false};
+  MdpStep<State> out{State{std::move(t.next), {}, {}, {}, s.recognizer, s.steps + 1}, 1.0, false};
   out.next.objects = sim::object_states(out.next.world);
   out.next.grounded = extractor_.extract(out.next.objects, &s.objects, &t.outcome.collided);
+  out.next.lifted = lift(out.next.grounded);
   std::vector<RecognitionEvent> events;
-  out.next.recognizer.push(lift(out.next.grounded), events);
-  if (out.next.recognizer.violated_now()) {
+  out.next.recognizer.push(out.next.lifted, events);
+  if (forbidden(out.next) || out.next.recognizer.violated_now()) {
     out.cost = violation_cost_;
     out.terminal = true;
   } else if (out.next.recognizer.accepted_now()) {
@@ -81,7 +126,25 @@ std::uint64_t VerbMdp::key(const State& s) const {
 
 double VerbMdp::potential(const State& s) const {
   const std::int32_t h = s.recognizer.heuristic();
-  return h == Vfsm::kUnreachable ? unreachable_h_ : static_cast<double>(h);
+  if (h == Vfsm::kUnreachable) return unreachable_h_ + stage_hint_weight_;
+  const auto& hints = hints_[stage(s)];
+  if (hints.empty() || stage_hint_weight_ == 0) return static_cast<double>(h);
+  std::size_t missing = 0;
+  for (PropId p : hints) missing += s.lifted.contains(p) ? 0 : 1;
+  return static_cast<double>(h) +
+         stage_hint_weight_ * static_cast<double>(missing) / static_cast<double>(hints.size());
+}
+
+bool VerbMdp::forbidden(const State& s) const {
+  return std::any_of(forbidden_.begin(), forbidden_.end(), [&](PropId c) { return s.lifted.contains(c); });
+}
+
+NodeId VerbMdp::stage(const State& s) const {
+  NodeId at = Vfsm::kStart;
+  for (NodeId n : s.recognizer.positive_nodes()) {
+    if (!positive_.is_terminal(n) && positive_.distance_to_accept(n) < positive_.distance_to_accept(at)) at = n;
+  }
+  return at;
 }
 
 Result<Execution> execute(const sim::Scenario& scenario, const std::string& verb,
@@ -99,7 +162,8 @@ Result<Execution> execute(const sim::Scenario& scenario, const std::string& verb
   if (auto s = validate_binding(binding); !s) return s.error();
   sim::init_physics();
   const sim::RelationExtractor extractor(scene->objects, symbols);
-  const VerbMdp mdp(*scene, extractor, binding, positive, negative, symbols, options.violation_cost);
+  const VerbMdp mdp(*scene, extractor, binding, positive, negative, symbols, options.violation_cost,
+                    options.stage_hint_weight, options.forbid_unseen_contacts);
   Uct<VerbMdp> uct(mdp, options.uct);
 
   Execution ex;
@@ -127,7 +191,7 @@ Result<Execution> execute(const sim::Scenario& scenario, const std::string& verb
     if (progress) progress(k + 1, options.max_actions);
     if (t.terminal) {
       ex.accepted = state.recognizer.accepted_now();
-      ex.violated = state.recognizer.violated_now();
+      ex.violated = state.recognizer.violated_now() || mdp.forbidden(state);
       break;
     }
   }

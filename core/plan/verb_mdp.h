@@ -10,6 +10,19 @@
 // shaping is the machines' distance to acceptance h (capped at the
 // positive machine's depth + 1 where acceptance is unreachable).
 //
+// When the positive machine carries stage stats (Vfsm::with_stage_stats),
+// the planner also reads:
+//  - the current stage's (the active non-terminal node nearest to
+//    acceptance) hints, the propositions its demonstrations held in at least
+//    kStageHintShare of its steps: the potential adds stage_hint_weight
+//    times the share of them the state lacks. Inside a stage h is flat; the
+//    hints break the tie ("approach the place", where avoid's machine only
+//    says "be at the place").
+//  - the forbidden contacts, the Collision propositions between two roles
+//    that no stage's demonstrations held and no edge asks for: touching one
+//    is a violation (cost and terminal) — "never the enemy" — what positive
+//    demonstrations say by never doing it.
+//
 // Because planning and execution both step through sim::advance from
 // snapshots, a planned step and the executed step are bit-identical.
 //
@@ -36,27 +49,34 @@
 
 namespace verbd {
 
+inline constexpr double kStageHintShare = 0.5;
+
 class VerbMdp {
  public:
   struct State {
     sim::WorldSnapshot world;
     std::vector<sim::ObjectState> objects;  // of `world`, for the Distance relations
     verbd::State grounded;                  // the relational state with object names
+    verbd::State lifted;                    // the same with role names, as the machines see it
     StreamingRecognizer recognizer;
     std::int32_t steps = 0;
   };
 
   VerbMdp(const sim::Scene& scene, const sim::RelationExtractor& extractor, const RoleBinding& binding,
-          const Vfsm& positive, const Vfsm* negative, SymbolTable& symbols, double violation_cost);
+          const Vfsm& positive, const Vfsm* negative, SymbolTable& symbols, double violation_cost,
+          double stage_hint_weight = 0, bool forbid_unseen_contacts = false);
 
   State initial() const;
   int actions() const { return 9; }
   MdpStep<State> step(const State& s, int action) const;
   std::uint64_t key(const State& s) const;
   double potential(const State& s) const;
+  // The state makes a forbidden contact (see above): a violation.
+  bool forbidden(const State& s) const;
 
  private:
   verbd::State lift(const verbd::State& grounded) const;
+  NodeId stage(const State& s) const;  // the active non-terminal positive node nearest to acceptance
 
   const sim::Scene& scene_;
   const sim::RelationExtractor& extractor_;
@@ -64,18 +84,27 @@ class VerbMdp {
   const Vfsm* negative_;
   std::vector<PropId> lifted_;  // grounded id → lifted id
   double violation_cost_;
+  double stage_hint_weight_;
   double unreachable_h_;
+  // From the positive machine's stage stats: per node its hints
+  // (propositions held in at least kStageHintShare of the stage's steps),
+  // and the forbidden contacts (Collision propositions between two roles no
+  // stage held and no edge asks for).
+  std::vector<std::vector<PropId>> hints_;
+  std::vector<PropId> forbidden_;
 };
 
 // The planner settings execution uses unless told otherwise: 500
-// simulations per decision (the paper's), random rollouts of 10 actions
-// below the tree, and an exploration constant matched to the cost scale
+// simulations per decision (the paper's), rollouts of 10 actions below the
+// tree that hold their action with probability 0.8 (uniform ones barely
+// leave the spot), and an exploration constant matched to the cost scale
 // (shaped step costs near 1, discounted returns near 10). Measured on the
 // original go scenarios: 12/12 successes, 0.06 s of planning per episode.
 inline UctOptions execution_uct_defaults() {
   UctOptions o;
   o.iterations = 500;
   o.rollout_depth = 10;
+  o.rollout_repeat = 0.8;
   o.exploration = 5.0;
   return o;
 }
@@ -84,6 +113,11 @@ struct ExecuteOptions {
   UctOptions uct = execution_uct_defaults();
   std::int32_t max_actions = 30;
   double violation_cost = 30;
+  // The weight of the missing share of the stage's hints in the potential
+  // (0: h alone). Up to 1, a stage's hints never outweigh one stage of h.
+  double stage_hint_weight = 0.5;
+  // Touching a contact no demonstration made is a violation (see VerbMdp).
+  bool forbid_unseen_contacts = true;
   // Called with each executed step (its action, object states and relational
   // state), before the progress callback; may be empty.
   std::function<void(const sim::TrajectoryStep&)> on_step;
@@ -93,7 +127,7 @@ struct Execution {
   sim::Trajectory trajectory;  // grounded: step 0 is the start
   sim::Verdict verdict;        // the validator's label of the trajectory
   bool accepted = false;       // the positive machine accepted
-  bool violated = false;       // the negative machine reached its terminal
+  bool violated = false;       // the negative machine reached its terminal, or a forbidden contact
   bool cancelled = false;
   double planning_seconds = 0;
   std::int64_t simulations = 0;

@@ -32,9 +32,10 @@ Vfsm learn_vfsm(VfsmKind kind, const std::vector<Pmts>& lifted, const SymbolTabl
                 double fraction) {
   if (kind == VfsmKind::kCore) return learn_core_vfsm(lifted);
   std::vector<FluentTrace> traces;
+  std::vector<Pmts> collapsed;
   for (const Pmts& t : lifted) {
-    const Pmts c = collapse(t);
-    traces.push_back({fluents_from_pmts(c), static_cast<std::int32_t>(c.size())});
+    collapsed.push_back(collapse(t));
+    traces.push_back({fluents_from_pmts(collapsed.back()), static_cast<std::int32_t>(collapsed.back().size())});
   }
   SignatureVfsmOptions o;
   o.fraction = fraction;
@@ -43,7 +44,10 @@ Vfsm learn_vfsm(VfsmKind kind, const std::vector<Pmts>& lifted, const SymbolTabl
     o.consistent = false;
     o.closed = false;
   }
-  return learn_signature_vfsm(traces, symbols, o).machine;
+  Vfsm machine = learn_signature_vfsm(traces, symbols, o).machine;
+  // Our learner also keeps what the demonstrations did at each stage, for
+  // the planner (the paper's and core-path learners stay as published).
+  return kind == VfsmKind::kSignature ? machine.with_stage_stats(collapsed) : machine;
 }
 
 RecognitionCase prepare_recognition_case(const Demonstration& d, const std::string& verb, SymbolTable& symbols) {

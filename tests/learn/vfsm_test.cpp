@@ -316,6 +316,54 @@ TEST_F(VfsmTest, JsonRoundTripAndCycleRejection) {
   EXPECT_FALSE(Vfsm::from_json(nlohmann::json::array(), other).ok());
 }
 
+TEST_F(VfsmTest, StageStatsCreditEachStepToTheStageNearestAcceptance) {
+  // A → B: the start until A holds, node 1 while A holds, done at B.
+  const Vfsm m = Vfsm::from_paths({{S({"A"}), S({"B"})}});
+  const Pmts trace = {S({"D"}), S({"D", "E"}), S({"A", "D"}), S({"A"}), S({"B"}), S({"B", "D"})};
+  const Vfsm with = m.with_stage_stats({trace, {S({"E"})}});
+  ASSERT_TRUE(with.has_stage_stats());
+  EXPECT_FALSE(m.has_stage_stats());
+  const auto& start = with.stage_stats(Vfsm::kStart);
+  EXPECT_EQ(start.steps, 3);  // D, D E, and E of the second trace
+  EXPECT_DOUBLE_EQ(start.of(symbols.intern("D")), 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(start.of(symbols.intern("E")), 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(start.of(symbols.intern("A")), 0.0);
+  const auto& one = with.stage_stats(1);
+  EXPECT_EQ(one.steps, 2);  // A D, A; the steps from acceptance on count nowhere
+  EXPECT_DOUBLE_EQ(one.of(symbols.intern("A")), 1.0);
+  EXPECT_DOUBLE_EQ(one.of(symbols.intern("D")), 0.5);
+  EXPECT_EQ(with.stage_stats(2).steps, 0);
+  // Recognition reads nothing of it: the machine is the same otherwise.
+  EXPECT_EQ(with.node_count(), m.node_count());
+  EXPECT_EQ(with.edge_count(), m.edge_count());
+}
+
+TEST_F(VfsmTest, StageStatsSurviveJsonAndBadOnesAreRejected) {
+  const Vfsm m = Vfsm::from_paths({{S({"A"}), S({"B"})}})
+                     .with_stage_stats({{S({"D"}), S({"A", "D"}), S({"B"})}});
+  const nlohmann::json j = m.to_json(symbols);
+  ASSERT_TRUE(j.contains("stages"));
+  EXPECT_EQ(j["stages"][0]["node"], 0);
+  EXPECT_EQ(j["stages"][0]["steps"], 1);
+  EXPECT_DOUBLE_EQ(j["stages"][0]["share"]["D"].get<double>(), 1.0);
+  SymbolTable other;
+  auto back = Vfsm::from_json(j, other);
+  ASSERT_TRUE(back.ok()) << back.error().describe();
+  EXPECT_EQ(back->to_json(other), j);
+  EXPECT_DOUBLE_EQ(back->stage_stats(1).of(other.intern("A")), 1.0);
+  // A machine without stats writes none (the format stays as it was).
+  EXPECT_FALSE(Vfsm::from_paths({{S({"A"})}}).to_json(symbols).contains("stages"));
+  nlohmann::json bad = j;
+  bad["stages"][0]["node"] = 9;
+  EXPECT_EQ(Vfsm::from_json(bad, other).error().where, "stages[0]");
+  bad = j;
+  bad["stages"][0]["share"]["D"] = 1.5;
+  EXPECT_EQ(Vfsm::from_json(bad, other).error().where, "stages[0].share.D");
+  bad = j;
+  bad["stages"][0]["steps"] = -1;
+  EXPECT_FALSE(Vfsm::from_json(bad, other).ok());
+}
+
 TEST_F(VfsmTest, DotMarksTerminalsAndEscapesLabels) {
   const Vfsm m = Vfsm::from_paths({{S({"Say(\"hi\")"})}});
   const std::string dot = m.to_dot(symbols, "go", "green");

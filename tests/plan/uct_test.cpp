@@ -96,6 +96,47 @@ TEST(Uct, FindsTheKnownOptimumWithAndWithoutShaping) {
   EXPECT_LE(steps, 12);
 }
 
+// A corridor 0..200 whose goal (200) lies far beyond any simulation's reach
+// from 100: only the potential tells the directions apart.
+struct Corridor {
+  using State = int;
+  int actions() const { return 3; }
+  MdpStep<int> step(int s, int a) const {
+    const int next = std::clamp(s + a - 1, 0, 200);
+    return {next, next == 200 ? 0.0 : 1.0, next == 200};
+  }
+  std::uint64_t key(int s) const { return static_cast<std::uint64_t>(s); }
+  double potential(int s) const { return (200 - s) / 10.0; }
+};
+
+TEST(Uct, TheLeafPotentialGuidesWhereNoSimulationReachesTheGoal) {
+  const Corridor model;
+  UctOptions o;
+  o.iterations = 60;
+  o.max_depth = 30;
+  Uct<Corridor> uct(model, o);
+  const Decision d = uct.decide(100, 30);
+  // Leaves further right are nearer the goal and look cheaper. (Scoring a
+  // leaf as "rest − h" cancelled the shaping term and left all three equal.)
+  EXPECT_EQ(d.action, 2);
+  EXPECT_LT(d.stats[2].q, d.stats[1].q);
+  EXPECT_LT(d.stats[1].q, d.stats[0].q);
+}
+
+TEST(Uct, StickyRolloutsAreDeterministicForASeed) {
+  const Corridor model;
+  UctOptions o;
+  o.iterations = 40;
+  o.rollout_depth = 10;
+  o.rollout_repeat = 0.8;
+  o.shaping = false;
+  Uct<Corridor> a(model, o), b(model, o);
+  const Decision x = a.decide(100, 30), y = b.decide(100, 30);
+  EXPECT_EQ(x.action, y.action);
+  EXPECT_EQ(x.transitions, y.transitions);
+  for (int k = 0; k < 3; ++k) EXPECT_DOUBLE_EQ(x.stats[k].q, y.stats[k].q);
+}
+
 TEST(Uct, AvoidsTheTrap) {
   const Line model;
   UctOptions o;

@@ -63,6 +63,53 @@ TEST(Execute, ReachesThePlaceInAnObstacleFreeGoScenario) {
   EXPECT_EQ(again->trajectory.actions(), ex->trajectory.actions());
 }
 
+// go between a person and a place with a second agent, "other", in the
+// field: the demonstrations never touch it.
+TEST(VerbMdp, AContactNoDemonstrationMadeIsAViolation) {
+  GoModel m;
+  sim::Scenario sc = open_field(4, 0);
+  sim::ObjectSpec other{"other", sim::ObjectClass::kAgent, {}, 0.25};
+  other.start.x = 10.6;  // just ahead of the person
+  other.start.y = 10;
+  sc.objects.push_back(other);
+  const sim::Scene scene = sim::make_scene(sc).value();
+  const sim::RelationExtractor extractor(scene.objects, m.symbols);
+  const RoleBinding binding = {{"agent", "person"}, {"place", "place"}, {"other", "other"}};
+  ASSERT_TRUE(m.positive.has_stage_stats());
+  auto forward_into_other = [&](const VerbMdp& mdp) {
+    auto s = mdp.initial();
+    for (int k = 0; k < 10; ++k) {
+      auto t = mdp.step(s, 8);  // forward
+      if (t.terminal) return t.cost;
+      s = std::move(t.next);
+    }
+    return -1.0;
+  };
+  const VerbMdp forbidding(scene, extractor, binding, m.positive, nullptr, m.symbols, 30, 0.5, true);
+  EXPECT_DOUBLE_EQ(forward_into_other(forbidding), 30.0);
+  {
+    auto s = forbidding.initial();
+    EXPECT_FALSE(forbidding.forbidden(s));
+  }
+  const VerbMdp permissive(scene, extractor, binding, m.positive, nullptr, m.symbols, 30, 0.5, false);
+  EXPECT_NE(forward_into_other(permissive), 30.0);
+}
+
+TEST(VerbMdp, StageHintsBreakTheTieInsideAStage) {
+  GoModel m;
+  const sim::Scenario sc = open_field(6, 0);
+  const sim::Scene scene = sim::make_scene(sc).value();
+  const sim::RelationExtractor extractor(scene.objects, m.symbols);
+  const RoleBinding binding = {{"agent", "person"}, {"place", "place"}};
+  const VerbMdp hinted(scene, extractor, binding, m.positive, nullptr, m.symbols, 30, 0.5, true);
+  const VerbMdp plain(scene, extractor, binding, m.positive, nullptr, m.symbols, 30, 0.0, true);
+  auto s = hinted.initial();
+  const auto back = hinted.step(hinted.step(s, 1).next, 1).next;         // backing away
+  const auto ahead = hinted.step(hinted.step(s, 8).next, 8).next;        // towards the place
+  EXPECT_LT(hinted.potential(ahead), hinted.potential(back));
+  EXPECT_LE(hinted.potential(back) - plain.potential(back), 0.5);
+}
+
 TEST(Execute, CancelStopsBeforeTheFirstAction) {
   GoModel m;
   std::atomic<bool> cancel{true};
