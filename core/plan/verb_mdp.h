@@ -99,7 +99,7 @@ class VerbMdp {
 // tree that hold their action with probability 0.8 (uniform ones barely
 // leave the spot), and an exploration constant matched to the cost scale
 // (shaped step costs near 1, discounted returns near 10). Measured on the
-// original go scenarios: 12/12 successes, 0.06 s of planning per episode.
+// original scenarios: README, verbd execute-eval.
 inline UctOptions execution_uct_defaults() {
   UctOptions o;
   o.iterations = 500;
