@@ -92,7 +92,7 @@ nlohmann::json train_vfsm_body(const std::vector<RelationalTrace>& lifted, Symbo
   SignatureVfsm learned = traces.empty() ? SignatureVfsm{} : learn_signature_vfsm(traces, symbols, o);
   // What the demonstrations did at each stage, for the planner (as
   // learn_vfsm does for the CLI's sig models).
-  learned.machine = learned.machine.with_stage_stats(collapsed);
+  learned.machine = learned.machine.with_stage_stats(collapsed).with_contact_orders(collapsed, symbols);
   return {{"learner", "sig"},
           {"fraction", kVfsmFraction},
           {"fraction_used", traces.empty() ? 0.0 : learned.fraction_used},

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <deque>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -287,6 +288,40 @@ Vfsm Vfsm::with_stage_stats(const std::vector<Pmts>& traces) const {
   return m;
 }
 
+Vfsm Vfsm::with_contact_orders(const std::vector<Pmts>& traces, const SymbolTable& symbols) const {
+  Vfsm m = *this;
+  m.orders_.clear();
+  if (traces.size() < 2) return m;
+  auto is_contact = [&](PropId p) {
+    const auto prop = parse_proposition(symbols.name(p));
+    return prop && prop->relation == "Collision" && prop->args.size() == 2 && prop->args[0] != prop->args[1];
+  };
+  // First step of each contact, per trace; kept: the contacts every trace has.
+  std::map<PropId, std::vector<std::size_t>> first;
+  for (std::size_t i = 0; i < traces.size(); ++i) {
+    for (std::size_t t = 0; t < traces[i].size(); ++t) {
+      for (PropId p : traces[i][t].props()) {
+        if (is_negated(p) || !is_contact(p)) continue;
+        auto& f = first[p];
+        f.resize(traces.size(), std::numeric_limits<std::size_t>::max());
+        f[i] = std::min(f[i], t);
+      }
+    }
+  }
+  std::erase_if(first, [](const auto& e) {
+    return std::any_of(e.second.begin(), e.second.end(),
+                       [](std::size_t t) { return t == std::numeric_limits<std::size_t>::max(); });
+  });
+  for (const auto& [a, fa] : first) {
+    for (const auto& [b, fb] : first) {
+      bool always = a != b;
+      for (std::size_t i = 0; i < traces.size() && always; ++i) always = fa[i] < fb[i];
+      if (always) m.orders_.emplace_back(a, b);
+    }
+  }
+  return m;
+}
+
 bool Vfsm::has_stage_stats() const {
   return std::any_of(stages_.begin(), stages_.end(), [](const StageStats& s) { return s.steps > 0; });
 }
@@ -491,6 +526,11 @@ nlohmann::json Vfsm::to_json(const SymbolTable& symbols) const {
     }
     j["stages"] = std::move(stages);
   }
+  if (!orders_.empty()) {
+    nlohmann::json before = nlohmann::json::array();
+    for (const auto& [a, b] : orders_) before.push_back({symbols.name(a), symbols.name(b)});
+    j["before"] = std::move(before);
+  }
   return j;
 }
 
@@ -538,6 +578,12 @@ Result<Vfsm> Vfsm::from_json(const nlohmann::json& j, SymbolTable& symbols) {
     }
     if (seen != n) return Error{"the machine has a cycle", "edges"};
     m.finish();
+    if (j.contains("before")) {
+      for (const auto& pair : j.at("before")) {
+        if (!pair.is_array() || pair.size() != 2) return Error{"each entry must be a pair [a, b]", "before"};
+        m.orders_.emplace_back(symbols.intern(pair[0].get<std::string>()), symbols.intern(pair[1].get<std::string>()));
+      }
+    }
     if (j.contains("stages")) {
       const auto& stages = j.at("stages");
       for (std::size_t k = 0; k < stages.size(); ++k) {

@@ -76,6 +76,15 @@ class Vfsm {
     double of(PropId p) const;
   };
   Vfsm with_stage_stats(const std::vector<Pmts>& traces) const;
+  // The contact orders of `traces` (lifted, one state per step): the pairs
+  // (a, b) of Collision propositions between two distinct arguments, both
+  // held somewhere in every trace, where a first holds strictly before b
+  // first holds in every trace — "the waypoint before the place", "the
+  // leader at the place before the agent". With fewer than two traces none
+  // (one demonstration orders everything it does by chance). The planner
+  // reads b before a as a violation; recognition ignores them.
+  Vfsm with_contact_orders(const std::vector<Pmts>& traces, const SymbolTable& symbols) const;
+  const std::vector<std::pair<PropId, PropId>>& contact_orders() const { return orders_; }
   const StageStats& stage_stats(NodeId n) const { return stages_[n]; }
   bool has_stage_stats() const;
 
@@ -93,7 +102,8 @@ class Vfsm {
 
   // {"format":"verbd.vfsm/1","nodes":N,"terminal":[...],
   //  "edges":[{"from","to","label":[props…]}]} and, when learned,
-  //  "stages":[{"node","steps","share":{prop: share,…}}] (optional on input).
+  //  "stages":[{"node","steps","share":{prop: share,…}}] and
+  //  "before":[[a, b],…] (both optional on input).
   nlohmann::json to_json(const SymbolTable& symbols) const;
   static Result<Vfsm> from_json(const nlohmann::json& j, SymbolTable& symbols);
   // Graphviz DOT: edge labels are proposition sets; terminals are double
@@ -110,6 +120,7 @@ class Vfsm {
   std::vector<std::uint8_t> terminal_;
   std::vector<std::int32_t> dist_;
   std::vector<StageStats> stages_;
+  std::vector<std::pair<PropId, PropId>> orders_;
   std::int32_t depth_ = 0;
 };
 

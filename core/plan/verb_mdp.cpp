@@ -67,6 +67,16 @@ VerbMdp::VerbMdp(const sim::Scene& scene, const sim::RelationExtractor& extracto
     }
   }
   if (positive.has_stage_stats()) forbidden_ = std::move(contacts);
+  if (forbid_unseen_contacts) {
+    for (const auto& [a, b] : positive.contact_orders()) {
+      auto it = std::find(earlier_.begin(), earlier_.end(), a);
+      if (it == earlier_.end()) {
+        if (earlier_.size() == 64) continue;
+        it = earlier_.insert(earlier_.end(), a);
+      }
+      orders_.emplace_back(static_cast<std::uint32_t>(it - earlier_.begin()), b);
+    }
+  }
 }
 
 verbd::State VerbMdp::lift(const verbd::State& grounded) const {
@@ -81,6 +91,9 @@ VerbMdp::State VerbMdp::initial() const {
   s.objects = sim::object_states(s.world);
   s.grounded = extractor_.extract(s.objects, nullptr, nullptr);
   s.lifted = lift(s.grounded);
+  for (std::size_t k = 0; k < earlier_.size(); ++k) {
+    if (s.lifted.contains(earlier_[k])) s.earlier_seen |= std::uint64_t{1} << k;
+  }
   std::vector<RecognitionEvent> events;
   s.recognizer.push(s.lifted, events);
   return s;
@@ -95,6 +108,10 @@ MdpStep<VerbMdp::State> VerbMdp::step(const State& s, int action) const {
   out.next.lifted = lift(out.next.grounded);
   std::vector<RecognitionEvent> events;
   out.next.recognizer.push(out.next.lifted, events);
+  out.next.earlier_seen = s.earlier_seen;
+  for (std::size_t k = 0; k < earlier_.size(); ++k) {
+    if (out.next.lifted.contains(earlier_[k])) out.next.earlier_seen |= std::uint64_t{1} << k;
+  }
   if (forbidden(out.next) || out.next.recognizer.violated_now()) {
     out.cost = violation_cost_;
     out.terminal = true;
@@ -117,6 +134,7 @@ std::uint64_t VerbMdp::key(const State& s) const {
     for (float v : {b.x, b.y, b.angle, b.vx, b.vy, b.omega}) mix(std::llround(static_cast<double>(v) * 1000.0));
   }
   for (const auto& sc : s.world.scripts) mix((sc.intercepted ? 2 : 0) | (sc.arrived ? 1 : 0));
+  mix(static_cast<std::int64_t>(s.earlier_seen));
   mix(-1);
   for (NodeId n : s.recognizer.positive_nodes()) mix(n);
   mix(-2);
@@ -136,7 +154,10 @@ double VerbMdp::potential(const State& s) const {
 }
 
 bool VerbMdp::forbidden(const State& s) const {
-  return std::any_of(forbidden_.begin(), forbidden_.end(), [&](PropId c) { return s.lifted.contains(c); });
+  if (std::any_of(forbidden_.begin(), forbidden_.end(), [&](PropId c) { return s.lifted.contains(c); })) return true;
+  return std::any_of(orders_.begin(), orders_.end(), [&](const auto& o) {
+    return (s.earlier_seen >> o.first & 1) == 0 && s.lifted.contains(o.second);
+  });
 }
 
 NodeId VerbMdp::stage(const State& s) const {

@@ -22,6 +22,9 @@
 //    that no stage's demonstrations held and no edge asks for: touching one
 //    is a violation (cost and terminal) — "never the enemy" — what positive
 //    demonstrations say by never doing it.
+//  - the contact orders (Vfsm::with_contact_orders): b holding while a has
+//    not held yet (nor holds now) is a violation — "not the place before
+//    the waypoint".
 //
 // Because planning and execution both step through sim::advance from
 // snapshots, a planned step and the executed step are bit-identical.
@@ -60,6 +63,7 @@ class VerbMdp {
     verbd::State lifted;                    // the same with role names, as the machines see it
     StreamingRecognizer recognizer;
     std::int32_t steps = 0;
+    std::uint64_t earlier_seen = 0;  // bit k: the k-th "earlier" contact of an order has held
   };
 
   VerbMdp(const sim::Scene& scene, const sim::RelationExtractor& extractor, const RoleBinding& binding,
@@ -92,6 +96,10 @@ class VerbMdp {
   // stage held and no edge asks for).
   std::vector<std::vector<PropId>> hints_;
   std::vector<PropId> forbidden_;
+  // The positive machine's contact orders (a before b) as (bit of a, b); at
+  // most 64 distinct a's are kept.
+  std::vector<PropId> earlier_;
+  std::vector<std::pair<std::uint32_t, PropId>> orders_;
 };
 
 // The planner settings execution uses unless told otherwise: 500

@@ -47,7 +47,8 @@ Vfsm learn_vfsm(VfsmKind kind, const std::vector<Pmts>& lifted, const SymbolTabl
   Vfsm machine = learn_signature_vfsm(traces, symbols, o).machine;
   // Our learner also keeps what the demonstrations did at each stage, for
   // the planner (the paper's and core-path learners stay as published).
-  return kind == VfsmKind::kSignature ? machine.with_stage_stats(collapsed) : machine;
+  return kind == VfsmKind::kSignature ? machine.with_stage_stats(collapsed).with_contact_orders(collapsed, symbols)
+                                      : machine;
 }
 
 RecognitionCase prepare_recognition_case(const Demonstration& d, const std::string& verb, SymbolTable& symbols) {

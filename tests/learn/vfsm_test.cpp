@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <nlohmann/json.hpp>
 
 namespace verbd {
@@ -362,6 +364,36 @@ TEST_F(VfsmTest, StageStatsSurviveJsonAndBadOnesAreRejected) {
   bad = j;
   bad["stages"][0]["steps"] = -1;
   EXPECT_FALSE(Vfsm::from_json(bad, other).ok());
+}
+
+TEST_F(VfsmTest, ContactOrdersAreWhatEveryTraceDidFirst) {
+  const Vfsm m = Vfsm::from_paths({{S({"Collision(a,p)"})}});
+  const Pmts one = {S({"Near(a,w)"}), S({"Collision(a,w)"}), S({}), S({"Collision(a,p)", "Collision(a,q)"})};
+  const Pmts two = {S({"Collision(a,w)"}), S({"Collision(a,q)"}), S({"Collision(a,p)"})};
+  const Vfsm with = m.with_contact_orders({one, two}, symbols);
+  const PropId w = symbols.intern("Collision(a,w)"), p = symbols.intern("Collision(a,p)"),
+               q = symbols.intern("Collision(a,q)");
+  // w before p and before q in both; q and p together in one, q first in the
+  // other: no order between them. Near is no contact.
+  std::vector<std::pair<PropId, PropId>> expected = {{w, p}, {w, q}};
+  auto got = with.contact_orders();
+  std::sort(got.begin(), got.end());
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(got, expected);
+  // One trace orders nothing; a contact missing from a trace orders nothing.
+  EXPECT_TRUE(m.with_contact_orders({one}, symbols).contact_orders().empty());
+  const Pmts no_w = {S({"Collision(a,q)"}), S({"Collision(a,p)"})};
+  got = m.with_contact_orders({one, two, no_w}, symbols).contact_orders();
+  EXPECT_TRUE(got.empty() || std::none_of(got.begin(), got.end(), [&](const auto& o) { return o.first == w; }));
+  // JSON keeps them; a malformed entry is an error naming "before".
+  SymbolTable other;
+  nlohmann::json j = with.to_json(symbols);
+  ASSERT_TRUE(j.contains("before"));
+  auto back = Vfsm::from_json(j, other);
+  ASSERT_TRUE(back.ok()) << back.error().describe();
+  EXPECT_EQ(back->contact_orders().size(), 2u);
+  j["before"] = {{"Collision(a,w)"}};
+  EXPECT_EQ(Vfsm::from_json(j, other).error().where, "before");
 }
 
 TEST_F(VfsmTest, DotMarksTerminalsAndEscapesLabels) {

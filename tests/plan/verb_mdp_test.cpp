@@ -26,6 +26,13 @@ struct GoModel {
 
 using verbd::testing::open_field;  // the place 2 m ahead
 
+// The index of an action ("1000" = forward) in sim::all_actions().
+int action_index(const char* bits) {
+  int k = 0;
+  while (sim::all_actions()[static_cast<std::size_t>(k)].str() != bits) ++k;
+  return k;
+}
+
 TEST(VerbMdp, TransitionsAreDeterministicAndLiftedForTheRecognizer) {
   GoModel m;
   const sim::Scenario sc = open_field();
@@ -79,7 +86,7 @@ TEST(VerbMdp, AContactNoDemonstrationMadeIsAViolation) {
   auto forward_into_other = [&](const VerbMdp& mdp) {
     auto s = mdp.initial();
     for (int k = 0; k < 10; ++k) {
-      auto t = mdp.step(s, 8);  // forward
+      auto t = mdp.step(s, action_index("1000"));
       if (t.terminal) return t.cost;
       s = std::move(t.next);
     }
@@ -95,6 +102,44 @@ TEST(VerbMdp, AContactNoDemonstrationMadeIsAViolation) {
   EXPECT_NE(forward_into_other(permissive), 30.0);
 }
 
+// go_via's order, taught by two demonstrations that touch a waypoint before
+// the place: touching the place first is a violation, after it is not.
+TEST(VerbMdp, AContactOutOfTheDemonstrationsOrderIsAViolation) {
+  SymbolTable symbols;
+  auto S = [&](std::initializer_list<const char*> names) {
+    std::vector<PropId> ids;
+    for (const char* n : names) ids.push_back(symbols.intern(n));
+    return State(ids);
+  };
+  const Pmts demo = {S({}), S({"Collision(agent,waypoint)"}), S({}), S({"Collision(agent,place)"})};
+  const Vfsm positive = Vfsm::from_paths({{S({"Collision(agent,place)"})}}).with_contact_orders({demo, demo}, symbols);
+  ASSERT_EQ(positive.contact_orders().size(), 1u);
+  auto field = [](double waypoint_dx) {
+    sim::Scenario sc = open_field(1.5, 0);  // the place ahead
+    sim::ObjectSpec w{"waypoint", sim::ObjectClass::kObstacle, {}, 0.5};
+    w.start.x = 10 + waypoint_dx;
+    w.start.y = 10;
+    sc.objects.push_back(w);
+    return sc;
+  };
+  auto forward_until_terminal = [&](const sim::Scenario& sc) {
+    const sim::Scene scene = sim::make_scene(sc).value();
+    const sim::RelationExtractor extractor(scene.objects, symbols);
+    const RoleBinding binding = {{"agent", "person"}, {"waypoint", "waypoint"}, {"place", "place"}};
+    const VerbMdp mdp(scene, extractor, binding, positive, nullptr, symbols, 30, 0.5, true);
+    const int forward = action_index("1000");
+    auto s = mdp.initial();
+    for (int k = 0; k < 20; ++k) {
+      auto t = mdp.step(s, forward);
+      if (t.terminal) return t.cost;
+      s = std::move(t.next);
+    }
+    return -1.0;
+  };
+  EXPECT_DOUBLE_EQ(forward_until_terminal(field(-3)), 30.0);  // the waypoint behind: place first
+  EXPECT_DOUBLE_EQ(forward_until_terminal(field(0.8)), 0.0);  // on the way: in order, accepted
+}
+
 TEST(VerbMdp, StageHintsBreakTheTieInsideAStage) {
   GoModel m;
   const sim::Scenario sc = open_field(6, 0);
@@ -104,8 +149,9 @@ TEST(VerbMdp, StageHintsBreakTheTieInsideAStage) {
   const VerbMdp hinted(scene, extractor, binding, m.positive, nullptr, m.symbols, 30, 0.5, true);
   const VerbMdp plain(scene, extractor, binding, m.positive, nullptr, m.symbols, 30, 0.0, true);
   auto s = hinted.initial();
-  const auto back = hinted.step(hinted.step(s, 1).next, 1).next;         // backing away
-  const auto ahead = hinted.step(hinted.step(s, 8).next, 8).next;        // towards the place
+  const int back_up = action_index("0001"), forward = action_index("1000");
+  const auto back = hinted.step(hinted.step(s, back_up).next, back_up).next;
+  const auto ahead = hinted.step(hinted.step(s, forward).next, forward).next;
   EXPECT_LT(hinted.potential(ahead), hinted.potential(back));
   EXPECT_LE(hinted.potential(back) - plain.potential(back), 0.5);
 }
