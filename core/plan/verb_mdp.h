@@ -124,7 +124,8 @@ struct ExecuteOptions {
   // The weight of the missing share of the stage's hints in the potential
   // (0: h alone). Up to 1, a stage's hints never outweigh one stage of h.
   double stage_hint_weight = 0.5;
-  // Touching a contact no demonstration made is a violation (see VerbMdp).
+  // Touching a contact no demonstration made, or out of the demonstrations'
+  // contact order, is a violation (see VerbMdp).
   bool forbid_unseen_contacts = true;
   // Called with each executed step (its action, object states and relational
   // state), before the progress callback; may be empty.
