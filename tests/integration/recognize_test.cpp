@@ -46,6 +46,10 @@ TEST_F(RecognizeTest, VfsmModelsAreStoredVersionedAndRendered) {
   EXPECT_EQ(m.body["positive"]["trained_on"].size(), 3u);
   EXPECT_EQ(m.body["positive"]["learner"], "sig");
   EXPECT_GT(m.body["positive"]["machine"]["nodes"].get<int>(), 1);
+  // What the demonstrations did at each stage, for the planner.
+  ASSERT_TRUE(m.body["positive"]["machine"].contains("stages")) << m.body.dump();
+  ASSERT_FALSE(m.body["positive"]["machine"]["stages"].empty());
+  EXPECT_GT(m.body["positive"]["machine"]["stages"][0]["steps"].get<int>(), 0);
   EXPECT_TRUE(m.body["negative"]["trained_on"].empty());
   const auto pos_version = m.body["positive"]["version"].get<int>();
   const auto neg_version = m.body["negative"]["version"].get<int>();
