@@ -252,7 +252,10 @@ Vfsm Vfsm::with_stage_stats(const std::vector<Pmts>& traces) const {
     for (const State& s : trace) {
       // One step of the tracking semantics: the start is always active, an
       // out-edge of an active node fires on a satisfied label, a node stays
-      // active while one of its in-labels holds.
+      // active while one of its in-labels holds. (Not StreamingRecognizer:
+      // core/learn is below core/recognize, and the recognizer ends its runs
+      // at acceptance, where this keeps the terminal active while its label
+      // holds, so that dwelling at the goal is no stage's step.)
       std::fill(next.begin(), next.end(), 0);
       next[kStart] = 1;
       for (NodeId a = 0; a < n; ++a) {
@@ -292,9 +295,11 @@ Vfsm Vfsm::with_contact_orders(const std::vector<Pmts>& traces, const SymbolTabl
   Vfsm m = *this;
   m.orders_.clear();
   if (traces.size() < 2) return m;
+  std::map<PropId, bool> contact;  // parsed once per id
   auto is_contact = [&](PropId p) {
-    const auto prop = parse_proposition(symbols.name(p));
-    return prop && prop->relation == "Collision" && prop->args.size() == 2 && prop->args[0] != prop->args[1];
+    auto it = contact.find(p);
+    if (it == contact.end()) it = contact.emplace(p, as_contact(symbols.name(p)).has_value()).first;
+    return it->second;
   };
   // First step of each contact, per trace; kept: the contacts every trace has.
   std::map<PropId, std::vector<std::size_t>> first;
@@ -379,6 +384,14 @@ void Vfsm::finish() {
     }
     if (terminal_[a] && longest[a] > depth_) depth_ = longest[a];
   }
+}
+
+std::optional<Proposition> as_contact(std::string_view name) {
+  auto prop = parse_proposition(name);
+  if (!prop || prop->relation != "Collision" || prop->args.size() != 2 || prop->args[0] == prop->args[1]) {
+    return std::nullopt;
+  }
+  return std::move(*prop);
 }
 
 bool path_contains(const Pmts& a, const Pmts& b) {

@@ -30,13 +30,16 @@
 
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
 #include "core/learn/signature.h"
 #include "core/qual/fluent.h"
+#include "core/qual/proposition.h"
 #include "core/qual/result.h"
 #include "core/qual/state.h"
 
@@ -123,6 +126,12 @@ class Vfsm {
   std::vector<std::pair<PropId, PropId>> orders_;
   std::int32_t depth_ = 0;
 };
+
+// A contact: `Collision(a,b)` between two distinct arguments. Returns the
+// parsed proposition for a contact, nullopt for anything else. The contact
+// orders (Vfsm::with_contact_orders) and the planner's forbidden contacts
+// (VerbMdp) are both about these.
+std::optional<Proposition> as_contact(std::string_view name);
 
 // True when B is shorter than A and some contiguous window of A is, state by
 // state, a superset of B.

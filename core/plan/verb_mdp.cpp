@@ -37,9 +37,8 @@ VerbMdp::VerbMdp(const sim::Scene& scene, const sim::RelationExtractor& extracto
       return std::any_of(binding.begin(), binding.end(), [&](const auto& rb) { return rb.first == a; });
     };
     for (PropId p = 0; p < n; ++p) {
-      const auto prop = parse_proposition(symbols.name(lifted_[p]));
-      if (prop && prop->relation == "Collision" && prop->args.size() == 2 && prop->args[0] != prop->args[1] &&
-          is_role(prop->args[0]) && is_role(prop->args[1])) {
+      const auto contact = as_contact(symbols.name(lifted_[p]));
+      if (contact && is_role(contact->args[0]) && is_role(contact->args[1])) {
         contacts.push_back(lifted_[p]);
       }
     }
@@ -91,11 +90,10 @@ VerbMdp::State VerbMdp::initial() const {
   s.objects = sim::object_states(s.world);
   s.grounded = extractor_.extract(s.objects, nullptr, nullptr);
   s.lifted = lift(s.grounded);
-  for (std::size_t k = 0; k < earlier_.size(); ++k) {
-    if (s.lifted.contains(earlier_[k])) s.earlier_seen |= std::uint64_t{1} << k;
-  }
+  s.earlier_seen = earlier_seen(s.lifted, 0);
   std::vector<RecognitionEvent> events;
   s.recognizer.push(s.lifted, events);
+  s.potential = compute_potential(s);
   return s;
 }
 
@@ -108,10 +106,8 @@ MdpStep<VerbMdp::State> VerbMdp::step(const State& s, int action) const {
   out.next.lifted = lift(out.next.grounded);
   std::vector<RecognitionEvent> events;
   out.next.recognizer.push(out.next.lifted, events);
-  out.next.earlier_seen = s.earlier_seen;
-  for (std::size_t k = 0; k < earlier_.size(); ++k) {
-    if (out.next.lifted.contains(earlier_[k])) out.next.earlier_seen |= std::uint64_t{1} << k;
-  }
+  out.next.earlier_seen = earlier_seen(out.next.lifted, s.earlier_seen);
+  out.next.potential = compute_potential(out.next);
   if (forbidden(out.next) || out.next.recognizer.violated_now()) {
     out.cost = violation_cost_;
     out.terminal = true;
@@ -142,7 +138,14 @@ std::uint64_t VerbMdp::key(const State& s) const {
   return h;
 }
 
-double VerbMdp::potential(const State& s) const {
+std::uint64_t VerbMdp::earlier_seen(const verbd::State& lifted, std::uint64_t before) const {
+  for (std::size_t k = 0; k < earlier_.size(); ++k) {
+    if (lifted.contains(earlier_[k])) before |= std::uint64_t{1} << k;
+  }
+  return before;
+}
+
+double VerbMdp::compute_potential(const State& s) const {
   const std::int32_t h = s.recognizer.heuristic();
   if (h == Vfsm::kUnreachable) return unreachable_h_ + stage_hint_weight_;
   const auto& hints = hints_[stage(s)];

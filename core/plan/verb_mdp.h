@@ -64,6 +64,7 @@ class VerbMdp {
     StreamingRecognizer recognizer;
     std::int32_t steps = 0;
     std::uint64_t earlier_seen = 0;  // bit k: the k-th "earlier" contact of an order has held
+    double potential = 0;            // h(s), computed once when the state is made
   };
 
   VerbMdp(const sim::Scene& scene, const sim::RelationExtractor& extractor, const RoleBinding& binding,
@@ -74,13 +75,16 @@ class VerbMdp {
   int actions() const { return 9; }
   MdpStep<State> step(const State& s, int action) const;
   std::uint64_t key(const State& s) const;
-  double potential(const State& s) const;
+  double potential(const State& s) const { return s.potential; }
   // The state makes a forbidden contact (see above): a violation.
   bool forbidden(const State& s) const;
 
  private:
   verbd::State lift(const verbd::State& grounded) const;
   NodeId stage(const State& s) const;  // the active non-terminal positive node nearest to acceptance
+  double compute_potential(const State& s) const;  // needs s.lifted and s.recognizer
+  // `before` with the bits of the "earlier" contacts `lifted` holds.
+  std::uint64_t earlier_seen(const verbd::State& lifted, std::uint64_t before) const;
 
   const sim::Scene& scene_;
   const sim::RelationExtractor& extractor_;
