@@ -92,7 +92,7 @@ VerbMdp::State VerbMdp::initial() const {
   s.lifted = lift(s.grounded);
   s.earlier_seen = earlier_seen(s.lifted, 0);
   std::vector<RecognitionEvent> events;
-  s.recognizer.push(s.lifted, events);
+  s.recognizer.push_under_way(s.lifted, events);
   s.potential = compute_potential(s);
   return s;
 }

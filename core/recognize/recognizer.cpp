@@ -43,7 +43,7 @@ void StreamingRecognizer::init(Track& t, const Vfsm* m, const CompiledVfsm* c) {
 // O(edges of the start and of the active nodes): only they are visited,
 // and a label is tested only when an edge needs it.
 bool StreamingRecognizer::advance(Track& t, const std::uint64_t* bits, std::int64_t step, bool& started,
-                                  bool& changed) {
+                                  bool& changed, const std::vector<NodeId>* under_way) {
   started = false;
   changed = false;
   if (!t.machine) return false;
@@ -64,6 +64,9 @@ bool StreamingRecognizer::advance(Track& t, const std::uint64_t* bits, std::int6
   // The start node: always active, its runs begin now.
   for (const auto& e : m.out_edges(Vfsm::kStart)) {
     if (m.holds(e.label, bits)) reach(e.to, step);
+  }
+  if (under_way) {
+    for (NodeId a : *under_way) reach(a, step);
   }
   for (NodeId a : t.active) {
     const std::int64_t run = cur[a];
@@ -137,7 +140,7 @@ void StreamingRecognizer::push(const State& state, std::vector<RecognitionEvent>
   }
   std::swap(bits_, last_bits_);
   bool pos_started = false, neg_started = false, pos_changed = false, neg_changed = false;
-  const bool pos_term = advance(pos_, last_bits_.data(), step, pos_started, pos_changed);
+  const bool pos_term = advance(pos_, last_bits_.data(), step, pos_started, pos_changed, under_way_);
   const bool neg_term = advance(neg_, last_bits_.data(), step, neg_started, neg_changed);
   settled_ = !pos_term && !neg_term && !pos_changed && !neg_changed;
   violated_now_ = neg_term;
@@ -173,6 +176,22 @@ void StreamingRecognizer::push(const State& state, std::vector<RecognitionEvent>
     last_stage_ = stage;
     last_distance_ = distance;
   }
+}
+
+void StreamingRecognizer::push_under_way(const State& state, std::vector<RecognitionEvent>& events) {
+  std::vector<NodeId> stages;
+  if (pos_.machine && step_ == 0) {
+    const Vfsm& m = *pos_.machine;
+    for (NodeId a = 0; a < m.node_count(); ++a) {
+      for (const Vfsm::Edge& e : m.out_edges(a)) {
+        if (e.label.empty() || m.is_terminal(e.to) || !state.satisfies(e.label)) continue;
+        if (std::find(stages.begin(), stages.end(), e.to) == stages.end()) stages.push_back(e.to);
+      }
+    }
+  }
+  under_way_ = &stages;
+  push(state, events);
+  under_way_ = nullptr;
 }
 
 Recognition recognize(const Pmts& trace, const Vfsm& positive, const Vfsm* negative) {

@@ -67,6 +67,13 @@ class StreamingRecognizer {
 
   // Feeds the next state; appends the events it caused to `events`.
   void push(const State& state, std::vector<RecognitionEvent>& events);
+  // Execution only, in place of the first push(): also makes active every
+  // positive stage (not the terminal) that an edge with a non-empty label
+  // enters and that label holds in `state` — the verb is already under way
+  // when the episode starts (follow's leader starts at the place). Such runs
+  // start at step 0. Recognition never calls it: there a verb begins at the
+  // start node.
+  void push_under_way(const State& state, std::vector<RecognitionEvent>& events);
 
   std::int64_t steps() const { return step_; }
   // h(node set): the fewest edges from an active positive node to acceptance;
@@ -101,7 +108,8 @@ class StreamingRecognizer {
     std::vector<NodeId> touched;      // scratch: the nodes next[] holds a run for
   };
   static void init(Track& t, const Vfsm* m, const CompiledVfsm* c);
-  static bool advance(Track& t, const std::uint64_t* bits, std::int64_t step, bool& started, bool& changed);
+  static bool advance(Track& t, const std::uint64_t* bits, std::int64_t step, bool& started, bool& changed,
+                      const std::vector<NodeId>* under_way = nullptr);
   static std::vector<NodeId> active_nodes(const Track& t);
   static void end_runs_until(Track& t, std::int64_t step);
 
@@ -111,6 +119,8 @@ class StreamingRecognizer {
   // The last step changed no run and reached no terminal: a repeat of its
   // state changes nothing either (see push()).
   bool settled_ = false;
+  // The stages push_under_way() activates, set during that call only.
+  const std::vector<NodeId>* under_way_ = nullptr;
   std::int64_t step_ = 0;
   std::int32_t last_stage_ = 0;
   std::int32_t last_distance_ = -1;

@@ -140,6 +140,27 @@ TEST(VerbMdp, AContactOutOfTheDemonstrationsOrderIsAViolation) {
   EXPECT_DOUBLE_EQ(forward_until_terminal(field(0.8)), 0.0);  // on the way: in order, accepted
 }
 
+// Execution starts a verb that is already under way: a machine whose first
+// stage never holds, but whose second holds at the start (follow's leader
+// starting at the place), is one edge from acceptance at step 0.
+TEST(VerbMdp, AnEpisodeStartsAtTheStageItsFirstStateAlreadyHolds) {
+  GoModel m;
+  const sim::Scenario sc = open_field();
+  const sim::Scene scene = sim::make_scene(sc).value();
+  const sim::RelationExtractor extractor(scene.objects, m.symbols);
+  const RoleBinding binding = {{"agent", "person"}, {"place", "place"}};
+  const VerbMdp probe(scene, extractor, binding, m.positive, nullptr, m.symbols, 30);
+  const State first = probe.initial().lifted;
+  ASSERT_FALSE(first.empty());
+  auto S = [&](const char* name) { return State({m.symbols.intern(name)}); };
+  const Vfsm chain = Vfsm::from_paths(
+      {{S("Never(agent)"), State({first.props().front()}), S("Collision(agent,place)")}});
+  const VerbMdp mdp(scene, extractor, binding, chain, nullptr, m.symbols, 30);
+  const auto s0 = mdp.initial();
+  EXPECT_EQ(s0.recognizer.heuristic(), 1);
+  EXPECT_EQ(s0.recognizer.positive_nodes().size(), 2u);  // the start and the second stage
+}
+
 TEST(VerbMdp, StageHintsBreakTheTieInsideAStage) {
   GoModel m;
   const sim::Scenario sc = open_field(6, 0);

@@ -184,5 +184,43 @@ TEST_F(RecognizerTest, WhoDidItFindsTheBinding) {
   EXPECT_EQ(hits, 1);
 }
 
+TEST_F(RecognizerTest, AVerbAlreadyUnderWayStartsAtTheStageItsFirstStateHolds) {
+  const Vfsm pos = chain({{"A"}, {"B"}, {"C"}});
+  auto accepts = [&](bool under_way, const std::vector<State>& trace) {
+    StreamingRecognizer r(&pos, nullptr);
+    std::vector<RecognitionEvent> events;
+    bool accepted = false;
+    for (std::size_t k = 0; k < trace.size(); ++k) {
+      events.clear();
+      if (k == 0 && under_way) {
+        r.push_under_way(trace[k], events);
+      } else {
+        r.push(trace[k], events);
+      }
+      accepted = accepted || r.accepted_now();
+    }
+    return accepted;
+  };
+  // B at the start: the stage after B is active, so C completes the verb;
+  // fed plainly, the start node would need A first.
+  EXPECT_TRUE(accepts(true, {S({"B"}), S({"C"})}));
+  EXPECT_FALSE(accepts(false, {S({"B"}), S({"C"})}));
+  // Only the first state counts: B later is no shortcut.
+  EXPECT_FALSE(accepts(true, {S({}), S({"B"}), S({"C"})}));
+  // The terminal is never made active: C at the start accepts nothing.
+  {
+    StreamingRecognizer r(&pos, nullptr);
+    std::vector<RecognitionEvent> events;
+    r.push_under_way(S({"C"}), events);
+    EXPECT_FALSE(r.accepted_now());
+  }
+  // A wait (an empty stage) holds in every state: it is not "under way".
+  const Vfsm waiting = chain({{"A"}, {}, {"C"}});
+  StreamingRecognizer w(&waiting, nullptr);
+  std::vector<RecognitionEvent> events;
+  w.push_under_way(S({"X"}), events);
+  EXPECT_EQ(w.positive_nodes(), (std::vector<NodeId>{Vfsm::kStart}));
+}
+
 }  // namespace
 }  // namespace verbd
