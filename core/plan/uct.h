@@ -20,6 +20,14 @@
 // sticky), and a non-terminal leaf is scored pessimistically, plus its
 // potential when shaping (see UctOptions::leaf_step_cost).
 //
+// The model is deterministic, so a simulation that reaches a goal
+// (MdpStep::goal) is a plan that will reach it when executed. Each tree keeps
+// the cheapest such plan (its tree and rollout actions); decide() then
+// returns the plan's next action, whatever the means say — a mean mixes the
+// rollouts' blunders into a good action's cost, so a fast but narrow way to
+// the goal (past a moving enemy) looks worse than waiting. Searching goes
+// on at each decision and replaces the plan by a cheaper one.
+//
 // The tree is keyed on Model::key, not on strings; after an executed action,
 // advance() keeps the subtree of the observed state (or starts afresh when
 // the state left the tree). Root parallelism: `threads` independent trees
@@ -48,6 +56,9 @@ struct MdpStep {
   State next;
   double cost = 1.0;
   bool terminal = false;
+  // A terminal step that reaches the goal (not a violation): a simulation
+  // ending so is a plan (see Uct). False: the model offers no plans.
+  bool goal = false;
 };
 
 struct UctOptions {
@@ -88,6 +99,9 @@ struct Decision {
   std::vector<ActionStat> stats;  // per action at the root, summed over threads
   std::int64_t simulations = 0;
   std::int64_t transitions = 0;   // Model::step calls
+  // The action is the next of a plan found to reach the goal, and the plan
+  // has this many steps left (0: no plan; the action has the lowest mean).
+  std::int32_t plan_steps = 0;
 };
 
 // The shaped cost of one step: cost + gamma·h(next) − h(s). Summed with
@@ -135,15 +149,20 @@ class Uct {
     for (std::size_t k = 0; k < t; ++k) trees_.push_back(std::make_unique<Tree>(options_.seed + k));
   }
 
-  // Plans from `state` with `horizon` steps left and returns the action
-  // with the lowest mean cost at the root (ties: most visits, then lowest
-  // index). `cancel`, when set, stops the search early.
+  // Plans from `state` with `horizon` steps left and returns the next action
+  // of the cheapest plan to the goal found (over all trees; ties: the first
+  // tree), else the action with the lowest mean cost at the root (ties: most
+  // visits, then lowest index). `cancel`, when set, stops the search early.
   Decision decide(const State& state, std::int32_t horizon,
                   const std::atomic<bool>* cancel = nullptr) {
+    const std::uint64_t root = model_.key(state);
+    for (auto& tree : trees_) {
+      if (tree->plan.root != root) tree->plan = Plan{};
+    }
     const auto run = [&](Tree& tree) {
       for (std::int32_t it = 0; it < options_.iterations; ++it) {
         if (cancel && cancel->load(std::memory_order_relaxed)) break;
-        simulate(tree, state, std::min(horizon, options_.max_depth));
+        simulate(tree, state, root, std::min(horizon, options_.max_depth));
         ++tree.simulations;
       }
     };
@@ -159,8 +178,9 @@ class Uct {
     const int n = model_.actions();
     d.stats.resize(static_cast<std::size_t>(n));
     for (int a = 0; a < n; ++a) d.stats[static_cast<std::size_t>(a)].action = a;
-    const std::uint64_t root = model_.key(state);
+    const Plan* plan = nullptr;
     for (auto& tree : trees_) {
+      if (!tree->plan.actions.empty() && (!plan || tree->plan.cost < plan->cost - 1e-12)) plan = &tree->plan;
       d.simulations += tree->simulations;
       d.transitions += tree->transitions;
       tree->simulations = tree->transitions = 0;
@@ -185,6 +205,10 @@ class Uct {
       }
     }
     d.action = best;
+    if (plan) {
+      d.action = plan->actions.front();
+      d.plan_steps = static_cast<std::int32_t>(plan->actions.size());
+    }
     return d;
   }
 
@@ -193,6 +217,16 @@ class Uct {
   void advance(const State& observed) {
     const std::uint64_t root = model_.key(observed);
     for (auto& tree : trees_) {
+      // The plan goes on when its first step is the one observed.
+      Plan& plan = tree->plan;
+      if (!plan.actions.empty() && plan.keys.front() == root) {
+        plan.cost = (plan.cost - plan.costs.front()) / options_.gamma;
+        plan.actions.erase(plan.actions.begin());
+        plan.keys.erase(plan.keys.begin());
+        plan.costs.erase(plan.costs.begin());
+        plan.root = root;
+      }
+      if (plan.actions.empty() || plan.root != root) plan = Plan{};
       if (!tree->nodes.count(root)) {
         tree->nodes.clear();  // the observed state left the tree: replan afresh
         continue;
@@ -231,9 +265,20 @@ class Uct {
     std::vector<std::optional<std::pair<MdpStep<State>, double>>> outcomes;
     std::int64_t visits = 0;
   };
+  // A simulation that reached the goal from `root`: per step its action,
+  // the key of the state it led to and its shaped cost; `cost` is their
+  // discounted sum.
+  struct Plan {
+    std::uint64_t root = 0;
+    std::vector<std::int32_t> actions;
+    std::vector<std::uint64_t> keys;
+    std::vector<double> costs;
+    double cost = std::numeric_limits<double>::infinity();
+  };
   struct Tree {
     explicit Tree(std::uint64_t seed) : rng(seed) {}
     std::unordered_map<std::uint64_t, Node> nodes;
+    Plan plan;
     Rng rng;
     std::int64_t simulations = 0;
     std::int64_t transitions = 0;
@@ -256,7 +301,7 @@ class Uct {
   }
 
   // One simulation from the root; returns nothing, backs costs up the path.
-  void simulate(Tree& tree, const State& root, std::int32_t depth) {
+  void simulate(Tree& tree, const State& root, std::uint64_t root_key, std::int32_t depth) {
     struct Visit {
       std::uint64_t key;
       std::int32_t action;
@@ -267,8 +312,13 @@ class Uct {
     std::uint64_t key = model_.key(s);
     if (!tree.nodes.count(key)) tree.nodes.emplace(key, make_node());
     bool terminal = false;
+    bool goal = false;
     bool expanded = false;
     std::int32_t d = 0;
+    // The rollout's steps, in case they reach the goal.
+    std::vector<std::int32_t> roll_actions;
+    std::vector<std::uint64_t> roll_keys;
+    std::vector<double> roll_costs;
     // Selection and expansion.
     while (d < depth && !terminal && !expanded) {
       Node& node = tree.nodes.at(key);
@@ -284,6 +334,7 @@ class Uct {
       const std::uint64_t next_key = node.children[static_cast<std::size_t>(a)];
       path.push_back({key, a, cached->second});
       terminal = cached->first.terminal;
+      goal = cached->first.goal;
       s = cached->first.next;
       key = next_key;
       ++d;
@@ -305,9 +356,14 @@ class Uct {
       }
       MdpStep<State> t = model_.step(s, a);
       ++tree.transitions;
-      tail += discount * shaped(s, t);
+      const double c = shaped(s, t);
+      tail += discount * c;
       discount *= options_.gamma;
       terminal = t.terminal;
+      goal = t.goal;
+      roll_actions.push_back(a);
+      roll_keys.push_back(model_.key(t.next));
+      roll_costs.push_back(c);
       s = std::move(t.next);
     }
     double g = tail;
@@ -325,6 +381,20 @@ class Uct {
       ++node.visits;
       ++st.visits;
       st.q += (g - st.q) / static_cast<double>(st.visits);
+    }
+    if (terminal && goal && !path.empty() && g < tree.plan.cost - 1e-12) {
+      Plan& p = tree.plan;
+      p = Plan{};
+      p.root = root_key;
+      p.cost = g;
+      for (std::size_t k = 0; k < path.size(); ++k) {
+        p.actions.push_back(path[k].action);
+        p.keys.push_back(k + 1 < path.size() ? path[k + 1].key : key);
+        p.costs.push_back(path[k].cost);
+      }
+      p.actions.insert(p.actions.end(), roll_actions.begin(), roll_actions.end());
+      p.keys.insert(p.keys.end(), roll_keys.begin(), roll_keys.end());
+      p.costs.insert(p.costs.end(), roll_costs.begin(), roll_costs.end());
     }
   }
 

@@ -114,6 +114,7 @@ MdpStep<VerbMdp::State> VerbMdp::step(const State& s, int action) const {
   } else if (out.next.recognizer.accepted_now()) {
     out.cost = 0.0;
     out.terminal = true;
+    out.goal = true;
   }
   return out;
 }

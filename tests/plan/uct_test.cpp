@@ -197,5 +197,82 @@ TEST(Uct, AdvanceKeepsTheObservedSubtreeAndDropsTheRest) {
   EXPECT_EQ(uct.tree_size(), 0u);
 }
 
+// A bank (0), a bridge (1..3) and the far side (4, the goal). Only "forward"
+// (action 0) stays on the bridge; any other action there falls (cost 30,
+// terminal). On the bank the other actions wait. Random rollouts fall far
+// more often than they cross, so "forward"'s mean cost stays above waiting's
+// for a while; but the model is deterministic, and one crossing is a plan.
+struct Bridge {
+  using State = int;
+  bool marks_goal = true;
+  int actions() const { return 3; }
+  MdpStep<int> step(int s, int a) const {
+    if (a != 0) return s == 0 ? MdpStep<int>{0, 1.0, false} : MdpStep<int>{-1, 30.0, true};
+    if (s + 1 == 4) return {4, 0.0, true, marks_goal};
+    return {s + 1, 1.0, false};
+  }
+  std::uint64_t key(int s) const { return static_cast<std::uint64_t>(s + 1); }
+  double potential(int) const { return 0; }
+};
+
+UctOptions bridge_options() {
+  UctOptions o;
+  o.iterations = 40;
+  o.max_depth = 10;
+  o.rollout_depth = 10;
+  o.shaping = false;
+  o.exploration = 1.0;
+  return o;
+}
+
+// Walks from the bank for up to 10 decisions; returns the state it ends in.
+int cross(const Bridge& model, std::vector<Decision>* decisions = nullptr) {
+  Uct<Bridge> uct(model, bridge_options());
+  int s = 0;
+  for (int k = 0; k < 10 && s >= 0 && s < 4; ++k) {
+    const Decision d = uct.decide(s, 10 - k);
+    if (decisions) decisions->push_back(d);
+    s = model.step(s, d.action).next;
+    uct.advance(s);
+  }
+  return s;
+}
+
+TEST(Uct, FollowsAPlanThatReachedTheGoalOverTheMeans) {
+  Bridge model;
+  // Without goals marked, the means decide: "forward" looks dearer than
+  // waiting, and the walk waits on the bank to the end.
+  model.marks_goal = false;
+  Uct<Bridge> by_means(model, bridge_options());
+  const Decision m = by_means.decide(0, 10);
+  EXPECT_EQ(m.plan_steps, 0);
+  EXPECT_GT(m.stats[0].q, m.stats[m.action].q);
+  EXPECT_EQ(cross(model), 0);
+  // Marked, a crossing found is a plan, followed to the far side: once
+  // found, each decision has one step fewer left.
+  model.marks_goal = true;
+  std::vector<Decision> ds;
+  EXPECT_EQ(cross(model, &ds), 4);
+  std::size_t first = 0;
+  while (first < ds.size() && ds[first].plan_steps == 0) ++first;
+  ASSERT_LT(first, ds.size());
+  for (std::size_t k = first + 1; k < ds.size(); ++k) EXPECT_EQ(ds[k].plan_steps, ds[k - 1].plan_steps - 1);
+  EXPECT_EQ(ds.back().plan_steps, 1);
+}
+
+TEST(Uct, APlanGoesOnAlongItsStepsAndIsDroppedOffThem) {
+  const Bridge model;
+  Uct<Bridge> uct(model, bridge_options());
+  ASSERT_EQ(uct.decide(1, 10).plan_steps, 3);  // the only crossing: forward × 3
+  std::atomic<bool> stop{true};                // decide without searching
+  uct.advance(2);
+  const Decision d = uct.decide(2, 9, &stop);
+  EXPECT_EQ(d.simulations, 0);
+  EXPECT_EQ(d.plan_steps, 2);
+  EXPECT_EQ(d.action, 0);
+  uct.advance(-1);  // fell: not where the plan's next step leads
+  EXPECT_EQ(uct.decide(-1, 8, &stop).plan_steps, 0);
+}
+
 }  // namespace
 }  // namespace verbd

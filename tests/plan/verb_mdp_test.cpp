@@ -87,7 +87,10 @@ TEST(VerbMdp, AContactNoDemonstrationMadeIsAViolation) {
     auto s = mdp.initial();
     for (int k = 0; k < 10; ++k) {
       auto t = mdp.step(s, action_index("1000"));
-      if (t.terminal) return t.cost;
+      if (t.terminal) {
+        EXPECT_EQ(t.goal, t.cost == 0.0);  // a violation is no goal: UCT plans only to goals
+        return t.cost;
+      }
       s = std::move(t.next);
     }
     return -1.0;
@@ -131,7 +134,10 @@ TEST(VerbMdp, AContactOutOfTheDemonstrationsOrderIsAViolation) {
     auto s = mdp.initial();
     for (int k = 0; k < 20; ++k) {
       auto t = mdp.step(s, forward);
-      if (t.terminal) return t.cost;
+      if (t.terminal) {
+        EXPECT_EQ(t.goal, t.cost == 0.0);
+        return t.cost;
+      }
       s = std::move(t.next);
     }
     return -1.0;
