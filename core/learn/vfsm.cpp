@@ -84,9 +84,15 @@ std::vector<Pmts> projected_paths(const std::vector<std::vector<Fluent>>& kept,
 // Propositions that hold over long, single intervals in every trace (being
 // at the place, touching the enemy) are what demonstrations share; the
 // flicker of DistanceDecreased/Constant/Increased between them is what makes
-// every demonstration's path its own.
+// every demonstration's path its own. The propositions in `outcome` are
+// never dropped (see until_outcome): then the paths may stay several. A
+// single trace agrees with itself; there every proposition but its
+// `contacts` goes: one demonstration cannot tell the relations that make the
+// verb from the incidental ones (which way the agent faced), while its
+// contacts are the events WW2D verbs are made of.
 std::vector<Pmts> consistent_paths(const std::vector<std::vector<Fluent>>& kept,
-                                   const std::vector<std::int32_t>& lengths) {
+                                   const std::vector<std::int32_t>& lengths, const std::set<PropId>& outcome,
+                                   const std::set<PropId>& contacts) {
   // Removal units: propositions with identical fluents in every trace.
   using Interval = std::tuple<std::size_t, std::int32_t, std::int32_t>;  // trace, start, end
   std::map<PropId, std::vector<Interval>> fluents_of;
@@ -128,8 +134,11 @@ std::vector<Pmts> consistent_paths(const std::vector<std::vector<Fluent>>& kept,
   for (const Unit& u : units) alive.insert(u.props.begin(), u.props.end());
   std::size_t covered = 0;
   std::vector<Pmts> paths = projected_paths(kept, lengths, alive, &covered);
+  const bool single = kept.size() == 1;
   for (const Unit& u : units) {
-    if (paths.size() <= 1) break;
+    if (single && std::all_of(u.props.begin(), u.props.end(), [&](PropId p) { return contacts.count(p) > 0; })) continue;
+    if (!single && paths.size() <= 1) break;
+    if (std::any_of(u.props.begin(), u.props.end(), [&](PropId p) { return outcome.count(p) > 0; })) continue;
     std::set<PropId> fewer = alive;
     for (PropId p : u.props) fewer.erase(p);
     std::size_t still = 0;
@@ -143,13 +152,76 @@ std::vector<Pmts> consistent_paths(const std::vector<std::vector<Fluent>>& kept,
   return paths;
 }
 
-// Closes every stage over the paths' alphabet: a stage's label gets, for
-// each proposition the paths mention and the stage does not hold, its
-// negated literal. A wait (empty stage) stays open.
-std::vector<Pmts> closed_paths(const std::vector<Pmts>& paths) {
+// The verb's outcome, `outcome`: the contacts every trace ends with (both
+// arrivals of meet, the catch of intercept). Returns each trace up to the
+// first step at which all of them hold: the verb is done there, and what
+// follows (the agent bouncing at the place) would only make the machine
+// demand the same dwell of every trace. The consistency step keeps the
+// outcome: meet's demonstrations arrive in either order, and dropping one
+// arrival was what made its paths agree — the machine then recognized "the
+// other reached the place" alone.
+std::vector<FluentTrace> until_outcome(const std::vector<FluentTrace>& traces, const SymbolTable& symbols,
+                                       std::set<PropId>& outcome) {
+  std::vector<std::int32_t> lengths;
+  for (const FluentTrace& t : traces) lengths.push_back(std::max(t.length, trace_length(t.fluents)));
+  outcome.clear();
+  for (std::size_t i = 0; i < traces.size(); ++i) {
+    std::set<PropId> last;
+    for (const Fluent& f : traces[i].fluents) {
+      if (f.end >= lengths[i] && (i == 0 || outcome.count(f.prop)) && as_contact(symbols.name(f.prop))) {
+        last.insert(f.prop);
+      }
+    }
+    outcome = std::move(last);
+  }
+  if (outcome.empty()) return traces;
+  std::vector<FluentTrace> out;
+  for (std::size_t i = 0; i < traces.size(); ++i) {
+    std::int32_t done = lengths[i] - 1;
+    for (std::int32_t t = 0; t < lengths[i]; ++t) {
+      std::size_t holding = 0;
+      for (const Fluent& f : traces[i].fluents) holding += outcome.count(f.prop) && f.start <= t && t < f.end;
+      if (holding == outcome.size()) {
+        done = t;
+        break;
+      }
+    }
+    FluentTrace cut;
+    cut.length = done + 1;
+    for (Fluent f : traces[i].fluents) {
+      if (f.start > done) continue;
+      f.end = std::min(f.end, done + 1);
+      cut.fluents.push_back(f);
+    }
+    out.push_back(std::move(cut));
+  }
+  return out;
+}
+
+std::set<PropId> contacts_of(const std::vector<std::vector<Fluent>>& kept, const SymbolTable& symbols) {
+  std::set<PropId> out;
+  for (const auto& k : kept) {
+    for (const Fluent& f : k) {
+      if (as_contact(symbols.name(f.prop))) out.insert(f.prop);
+    }
+  }
+  return out;
+}
+
+// Closes every stage over the paths' contacts: a stage's label gets, for
+// each contact the paths mention and the stage does not hold, its negated
+// literal ("the leader at the place and the agent not"). A wait (empty
+// stage) stays open. Closing over every proposition was tried: a stage then
+// also demanded that the agent not face the place, and recall fell
+// (recognize-eval F1, follow 0.62 → 0.39 at k = 2, meet 0.82 → 0.73 at k = 6).
+std::vector<Pmts> closed_paths(const std::vector<Pmts>& paths, const SymbolTable& symbols) {
   std::set<PropId> alphabet;
   for (const Pmts& p : paths) {
-    for (const State& s : p) alphabet.insert(s.props().begin(), s.props().end());
+    for (const State& s : p) {
+      for (PropId q : s.props()) {
+        if (as_contact(symbols.name(q))) alphabet.insert(q);
+      }
+    }
   }
   std::vector<Pmts> out;
   for (const Pmts& p : paths) {
@@ -419,10 +491,12 @@ Vfsm learn_core_vfsm(const std::vector<Pmts>& traces) {
   return Vfsm::from_paths(paths);
 }
 
-SignatureVfsm learn_signature_vfsm(const std::vector<FluentTrace>& traces,
+SignatureVfsm learn_signature_vfsm(const std::vector<FluentTrace>& given,
                                    const SymbolTable& symbols,
                                    const SignatureVfsmOptions& options) {
   SignatureVfsm result;
+  std::set<PropId> outcome;
+  const std::vector<FluentTrace> traces = options.consistent ? until_outcome(given, symbols, outcome) : given;
   if (traces.empty()) {
     result.note = "no positive trace: the machine is empty";
     return result;
@@ -494,10 +568,11 @@ SignatureVfsm learn_signature_vfsm(const std::vector<FluentTrace>& traces,
     for (const auto& k : kept) {
       for (const Fluent& f : k) all.insert(f.prop);
     }
-    std::vector<Pmts> paths = options.consistent && traces.size() > 1 ? consistent_paths(kept, lengths)
-                                                                       : projected_paths(kept, lengths, all);
+    std::vector<Pmts> paths = options.consistent
+                                  ? consistent_paths(kept, lengths, outcome, contacts_of(kept, symbols))
+                                  : projected_paths(kept, lengths, all);
     if (!paths.empty()) {
-      if (options.closed) paths = closed_paths(paths);
+      if (options.closed) paths = closed_paths(paths, symbols);
       result.machine = Vfsm::from_paths(paths);
       result.paths = std::move(paths);
       result.fraction_used = last ? 1.0 / count : fraction;

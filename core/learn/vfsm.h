@@ -168,17 +168,20 @@ enum class TokenSupport : std::uint8_t {
 struct SignatureVfsmOptions {
   double fraction = 0.8;  // keep tokens seen in >= fraction of the traces
   TokenSupport support = TokenSupport::kTraces;
-  // After pruning, while the generalized traces still disagree (more than
-  // one most general path), drop the least stable proposition (most fluents
-  // per trace: the ones that flicker), keeping at least one path. Off: the
-  // paper's learner, whose every generalized trace is its own path.
+  // Each trace is first cut at the first step where its outcome holds (the
+  // contacts every trace ends with). After pruning, while the generalized
+  // traces still disagree (more than one most general path), drop the least
+  // stable proposition (most fluents per trace: the ones that flicker),
+  // never an outcome contact, keeping at least one path; from a single trace
+  // keep only its contacts. Off: the paper's learner, whose every
+  // generalized trace is its own path.
   bool consistent = true;
-  // Close each stage over the machine's alphabet: the label of a stage also
-  // says which of the machine's propositions must NOT hold (negated literals,
-  // core/qual/state.h) — "the leader at the place and the agent not yet" —
-  // so a later stage's state no longer satisfies an earlier stage (superset
-  // matching would let "both at the place" start follow's first stage).
-  // Off: labels list only what holds (the paper's).
+  // Close each stage over the machine's contacts: the label of a stage also
+  // says which of the machine's Collision propositions must NOT hold
+  // (negated literals, core/qual/state.h) — "the leader at the place and the
+  // agent not yet" — so a later stage's state no longer satisfies an earlier
+  // stage (superset matching would let "both at the place" start follow's
+  // first stage). Off: labels list only what holds (the paper's).
   bool closed = true;
   SequenceOptions sequence;
 };

@@ -119,13 +119,13 @@ TEST_F(VfsmTest, SignatureLearnerKeepsFluentsOfTokensSeenInTheFraction) {
   ASSERT_EQ(r.paths.size(), 1u);
   EXPECT_EQ(r.paths[0], (Pmts{S({"A(x)"}), S({"B(x)"})}));
   EXPECT_EQ(r.machine.node_count(), 3u);
-  // The default learner agrees, with each stage closed over {A, B}.
+  // The default learner agrees. Its stages are closed over the contacts
+  // only, and A and B are none: the labels stay open.
   SignatureVfsmOptions closed;
   closed.closed = true;
   const SignatureVfsm d = learn_signature_vfsm(traces, symbols, closed);
   ASSERT_EQ(d.paths.size(), 1u);
-  const PropId a = symbols.intern("A(x)"), b = symbols.intern("B(x)");
-  EXPECT_EQ(d.paths[0], (Pmts{State({a, negated(b)}), State({b, negated(a)})}));
+  EXPECT_EQ(d.paths[0], (Pmts{S({"A(x)"}), S({"B(x)"})}));
 }
 
 TEST_F(VfsmTest, SignatureLearnerFractionIsATrueFraction) {
@@ -173,7 +173,7 @@ TEST_F(VfsmTest, PropositionsSurviveWhenTheirTokensSplitBetweenOrders) {
   // B) and (B finishes-with A) are each in half the traces: neither token
   // survives at 0.8, but A and B (in every trace) do, and the generalized
   // traces have both orders.
-  const PropId a = symbols.intern("At(a)"), b = symbols.intern("At(b)");
+  const PropId a = symbols.intern("Collision(agent,place)"), b = symbols.intern("Collision(other,place)");
   std::vector<FluentTrace> traces;
   for (int i = 0; i < 4; ++i) {
     const bool a_first = i % 2 == 0;
@@ -186,13 +186,15 @@ TEST_F(VfsmTest, PropositionsSurviveWhenTheirTokensSplitBetweenOrders) {
   ASSERT_EQ(r.paths.size(), 2u);
   EXPECT_EQ(r.paths[0], (Pmts{State({a}), State({a, b})}));
   EXPECT_EQ(r.paths[1], (Pmts{State({b}), State({a, b})}));
-  // The consistency step makes them agree by dropping one of the two (both
-  // equally stable): a known limit — either order is a success, and one
-  // path cannot say so.
+  // Both arrivals are contacts every trace ends with, the verb's outcome:
+  // the consistency step keeps both orders rather than drop an arrival to
+  // make the paths agree (the machine would then accept "the other reached
+  // the place" alone).
   o.consistent = true;
   const SignatureVfsm c = learn_signature_vfsm(traces, symbols, o);
-  ASSERT_EQ(c.paths.size(), 1u);
-  EXPECT_EQ(c.paths[0].size(), 1u);
+  ASSERT_EQ(c.paths.size(), 2u);
+  EXPECT_EQ(c.paths[0], (Pmts{State({a}), State({a, b})}));
+  EXPECT_EQ(c.paths[1], (Pmts{State({b}), State({a, b})}));
   // With signature weights, the paper's learner keeps nothing at 0.8 and
   // falls back.
   EXPECT_LT(learn_signature_vfsm(traces, symbols, paper_options()).fraction_used, 0.8);
@@ -262,7 +264,7 @@ TEST_F(VfsmTest, ClosedStagesRejectALaterStageStartingEarly) {
   // follow: the leader arrives (L), then the agent (L and A). With closed
   // stages, a trace where the agent arrives first (A, then L and A) does not
   // start the first stage when both are there: the first label is {L, !A}.
-  const PropId l = symbols.intern("At(leader)"), a = symbols.intern("At(agent)");
+  const PropId l = symbols.intern("Collision(leader,place)"), a = symbols.intern("Collision(agent,place)");
   std::vector<FluentTrace> traces;
   for (int i = 0; i < 3; ++i) traces.push_back({{{l, 2 + i, 10}, {a, 6 + i, 10}}, 10});
   SignatureVfsmOptions o;
@@ -274,11 +276,39 @@ TEST_F(VfsmTest, ClosedStagesRejectALaterStageStartingEarly) {
   EXPECT_FALSE(State({l, a}).satisfies(r.paths[0][0]));
   // JSON and DOT name negated literals with a "!".
   const auto j = r.machine.to_json(symbols);
-  EXPECT_NE(j.dump().find("\"!At(agent)\""), std::string::npos);
+  EXPECT_NE(j.dump().find("\"!Collision(agent,place)\""), std::string::npos);
   SymbolTable fresh;
   auto back = Vfsm::from_json(j, fresh);
   ASSERT_TRUE(back.ok());
   EXPECT_EQ(back->to_json(fresh), j);
+}
+
+TEST_F(VfsmTest, TracesEndWhereTheirOutcomeFirstHolds) {
+  // go: approach (Near), touch the place, then bounce at it (Touch broken
+  // and restored, Near flickering) in a different rhythm in each trace. The
+  // verb is done at the first touch; the dwell after it is not part of it,
+  // so every trace gives the same path and nothing of the bouncing.
+  const PropId near = symbols.intern("Near(agent,place)"), touch = symbols.intern("Collision(agent,place)");
+  std::vector<FluentTrace> traces;
+  for (int i = 0; i < 4; ++i) {
+    traces.push_back({{{near, 1, 5}, {near, 7 + i, 8 + i}, {touch, 4, 6}, {touch, 8 + i, 12}}, 12});
+  }
+  const SignatureVfsm r = learn_signature_vfsm(traces, symbols);
+  ASSERT_EQ(r.paths.size(), 1u);
+  EXPECT_EQ(r.paths[0], (Pmts{State({near, negated(touch)}), State({near, touch})}));
+}
+
+TEST_F(VfsmTest, OneTraceTellsNothingButItsContacts) {
+  // A single demonstration: its spatial relations (Facing, Moving) cannot be
+  // told from incidental ones, its contacts are the events. The machine is
+  // "touch the waypoint, then (after anything) the place".
+  const PropId facing = symbols.intern("InFrontOf(agent,place)"), moving = symbols.intern("Moving(agent)"),
+               waypoint = symbols.intern("Collision(agent,waypoint)"), place = symbols.intern("Collision(agent,place)");
+  const std::vector<FluentTrace> one = {
+      {{{facing, 0, 9}, {moving, 1, 3}, {moving, 4, 8}, {waypoint, 3, 4}, {place, 8, 9}}, 9}};
+  const SignatureVfsm r = learn_signature_vfsm(one, symbols);
+  ASSERT_EQ(r.paths.size(), 1u);
+  EXPECT_EQ(r.paths[0], (Pmts{State({waypoint, negated(place)}), State(), State({place, negated(waypoint)})}));
 }
 
 TEST_F(VfsmTest, SignatureLearnerFallsBackRatherThanBuildAnEmptyMachine) {
