@@ -86,10 +86,12 @@ std::vector<Pmts> projected_paths(const std::vector<std::vector<Fluent>>& kept,
 // flicker of DistanceDecreased/Constant/Increased between them is what makes
 // every demonstration's path its own. The propositions in `outcome` are
 // never dropped (see until_outcome): then the paths may stay several. A
-// single trace agrees with itself; there every proposition but its
-// `contacts` goes: one demonstration cannot tell the relations that make the
-// verb from the incidental ones (which way the agent faced), while its
-// contacts are the events WW2D verbs are made of.
+// single trace agrees with itself; when it ends in a contact (its outcome),
+// every proposition but its `contacts` goes there: one demonstration cannot
+// tell the relations that make the verb from the incidental ones (which way
+// the agent faced), while its contacts are the events WW2D verbs are made
+// of. A trace that ends in no contact (a go violation: the agent left the
+// place) keeps everything: its contacts alone would say "touch the place".
 std::vector<Pmts> consistent_paths(const std::vector<std::vector<Fluent>>& kept,
                                    const std::vector<std::int32_t>& lengths, const std::set<PropId>& outcome,
                                    const std::set<PropId>& contacts) {
@@ -134,7 +136,7 @@ std::vector<Pmts> consistent_paths(const std::vector<std::vector<Fluent>>& kept,
   for (const Unit& u : units) alive.insert(u.props.begin(), u.props.end());
   std::size_t covered = 0;
   std::vector<Pmts> paths = projected_paths(kept, lengths, alive, &covered);
-  const bool single = kept.size() == 1;
+  const bool single = kept.size() == 1 && !outcome.empty();
   for (const Unit& u : units) {
     if (single && std::all_of(u.props.begin(), u.props.end(), [&](PropId p) { return contacts.count(p) > 0; })) continue;
     if (!single && paths.size() <= 1) break;

@@ -95,7 +95,7 @@ TraceUse learn_from_robot(VerbLearner& learner, const Pmts& robot_trace, const R
   const TraceUse use = trace_use(verdict.label);
   if (use == TraceUse::kDropped) return use;
   Pmts lifted = lift_trace(robot_trace, binding, symbols);
-  if (use == TraceUse::kNegative && verdict.step >= 0 && static_cast<std::size_t>(verdict.step) + 1 < lifted.size()) {
+  if (verdict.step >= 0 && static_cast<std::size_t>(verdict.step) + 1 < lifted.size()) {
     lifted.resize(static_cast<std::size_t>(verdict.step) + 1);
   }
   if (use == TraceUse::kPositive) {

@@ -135,10 +135,14 @@ class VerbLearner {
 
 // Step (3): adds a labelled robot trace (grounded) to the learner as the
 // validator's verdict says — lifted under `binding` — and returns what it
-// became. A violation is learned up to the step that violated
-// (verdict.step, when inside the trace): what the robot did after it is not
-// part of the mistake, and kept in would let the negative machine learn the
-// verb's own ending (avoid's arrival after touching the enemy).
+// became. The trace is learned up to the step the verdict names
+// (verdict.step, when inside the trace). For a violation, what the robot did
+// after it is not part of the mistake, and kept in would let the negative
+// machine learn the verb's own ending (avoid's arrival after touching the
+// enemy). For a success, what follows it is the robot wandering on until
+// its 30 actions end (an early model does not know it is done): kept in, the
+// trace would not end with the verb's outcome like the teacher's do (intercept's
+// catch), and the learner would drop the catch.
 TraceUse learn_from_robot(VerbLearner& learner, const Pmts& robot_trace, const RoleBinding& binding,
                           const sim::Verdict& verdict, SymbolTable& symbols);
 

@@ -311,6 +311,18 @@ TEST_F(VfsmTest, OneTraceTellsNothingButItsContacts) {
   EXPECT_EQ(r.paths[0], (Pmts{State({waypoint, negated(place)}), State(), State({place, negated(waypoint)})}));
 }
 
+TEST_F(VfsmTest, OneTraceEndingInNoContactKeepsItsRelations) {
+  // A go violation, cut where the agent left the place: its contacts alone
+  // would make "touch the place" the violation. It ends in no contact, so
+  // it keeps what it has: the agent moving away after touching.
+  const PropId away = symbols.intern("DistanceIncreased(agent,place)"),
+               place = symbols.intern("Collision(agent,place)");
+  const std::vector<FluentTrace> one = {{{{place, 2, 5}, {away, 4, 6}}, 6}};
+  const SignatureVfsm r = learn_signature_vfsm(one, symbols);
+  ASSERT_EQ(r.paths.size(), 1u);
+  EXPECT_EQ(r.paths[0], (Pmts{State({place}), State({place, away}), State({away, negated(place)})}));
+}
+
 TEST_F(VfsmTest, SignatureLearnerFallsBackRatherThanBuildAnEmptyMachine) {
   // No token is shared: 0.8, 0.4 leave nothing; the last try keeps all.
   std::vector<FluentTrace> traces;
