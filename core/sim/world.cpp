@@ -2,9 +2,29 @@
 
 #include <box2d/box2d.h>
 
+#include <sys/time.h>
+#include <time.h>
+
 #include <cmath>
 #include <mutex>
 #include <numbers>
+
+// Box2D 2.4.1 (Debian's libbox2d2) times every b2World::Step for its
+// b2Profile, unconditionally: about 12 gettimeofday calls per step, 10 steps
+// per action. On this 2-core VM (kvm-clock) a call costs 27 ns, and perf put
+// 45 % of a planner's time in them. verbd never reads b2Profile, so the
+// executable defines gettimeofday itself, which the dynamic linker binds
+// libbox2d's calls (and every other caller's) to: the same wall clock, read
+// from the kernel's coarse clock (vDSO, ~4 ns, a few ms of resolution — what
+// SQLite and the others ask of it: timestamps, not intervals; std::chrono
+// does not use it).
+extern "C" int gettimeofday(struct timeval* tv, void* /*tz*/) noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME_COARSE, &ts);
+  tv->tv_sec = ts.tv_sec;  // glibc declares tv nonnull
+  tv->tv_usec = static_cast<suseconds_t>(ts.tv_nsec / 1000);
+  return 0;
+}
 
 namespace verbd::sim {
 
