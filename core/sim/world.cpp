@@ -2,6 +2,7 @@
 
 #include <box2d/box2d.h>
 
+#include <malloc.h>
 #include <sys/time.h>
 #include <time.h>
 
@@ -73,6 +74,16 @@ std::vector<ObjectState> object_states(const WorldSnapshot& snapshot) {
 void init_physics() {
   static std::once_flag once;
   std::call_once(once, [] {
+    // Every transition builds a b2World (about 103 KB, its stack allocator
+    // inline) and frees it. With glibc's default 128 KB trim threshold a
+    // free at the top of a thread's heap hands the pages back (madvise), and
+    // the next world faults them in again; in a process with several
+    // threads each round trip is also a TLB shootdown. perf put half of a
+    // two-thread teach-experiment's time in the kernel, and an ML episode
+    // took 10-25 s instead of about 1.5 s. Keep freed memory instead (the
+    // planners' working set is a few MB).
+    mallopt(M_TRIM_THRESHOLD, 256 << 20);
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
     // b2Contact::InitializeRegisters runs on the first contact creation;
     // two overlapping circles force it.
     b2World world(b2Vec2(0, 0));
