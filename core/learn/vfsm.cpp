@@ -154,27 +154,33 @@ std::vector<Pmts> consistent_paths(const std::vector<std::vector<Fluent>>& kept,
   return paths;
 }
 
-// The verb's outcome, `outcome`: the contacts every trace ends with (both
-// arrivals of meet, the catch of intercept). Returns each trace up to the
-// first step at which all of them hold: the verb is done there, and what
+// The verb's outcome, `outcome`: the contacts at least `fraction` of the
+// traces end with (both arrivals of meet, the catch of intercept) — a
+// fraction, not all, so that one trace that goes on after the verb (a robot
+// success stored whole) does not erase it. Returns each trace up to the
+// first step at which all of them hold (a trace where they never do stays
+// whole): the verb is done there, and what
 // follows (the agent bouncing at the place) would only make the machine
 // demand the same dwell of every trace. The consistency step keeps the
 // outcome: meet's demonstrations arrive in either order, and dropping one
 // arrival was what made its paths agree — the machine then recognized "the
 // other reached the place" alone.
 std::vector<FluentTrace> until_outcome(const std::vector<FluentTrace>& traces, const SymbolTable& symbols,
-                                       std::set<PropId>& outcome) {
+                                       double fraction, std::set<PropId>& outcome) {
   std::vector<std::int32_t> lengths;
   for (const FluentTrace& t : traces) lengths.push_back(std::max(t.length, trace_length(t.fluents)));
-  outcome.clear();
+  std::map<PropId, std::size_t> ending;  // contact → traces that end holding it
   for (std::size_t i = 0; i < traces.size(); ++i) {
     std::set<PropId> last;
     for (const Fluent& f : traces[i].fluents) {
-      if (f.end >= lengths[i] && (i == 0 || outcome.count(f.prop)) && as_contact(symbols.name(f.prop))) {
-        last.insert(f.prop);
-      }
+      if (f.end >= lengths[i] && as_contact(symbols.name(f.prop))) last.insert(f.prop);
     }
-    outcome = std::move(last);
+    for (PropId p : last) ++ending[p];
+  }
+  outcome.clear();
+  const double need = std::max(1.0, fraction * static_cast<double>(traces.size()));
+  for (const auto& [p, n] : ending) {
+    if (static_cast<double>(n) >= need - 1e-9) outcome.insert(p);
   }
   if (outcome.empty()) return traces;
   std::vector<FluentTrace> out;
@@ -498,7 +504,7 @@ SignatureVfsm learn_signature_vfsm(const std::vector<FluentTrace>& given,
                                    const SignatureVfsmOptions& options) {
   SignatureVfsm result;
   std::set<PropId> outcome;
-  const std::vector<FluentTrace> traces = options.consistent ? until_outcome(given, symbols, outcome) : given;
+  const std::vector<FluentTrace> traces = options.consistent ? until_outcome(given, symbols, options.fraction, outcome) : given;
   if (traces.empty()) {
     result.note = "no positive trace: the machine is empty";
     return result;

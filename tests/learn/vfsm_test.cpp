@@ -298,6 +298,21 @@ TEST_F(VfsmTest, TracesEndWhereTheirOutcomeFirstHolds) {
   EXPECT_EQ(r.paths[0], (Pmts{State({near, negated(touch)}), State({near, touch})}));
 }
 
+TEST_F(VfsmTest, ATraceThatGoesOnAfterTheVerbDoesNotEraseTheOutcome) {
+  // Four demonstrations end touching the place; a fifth (a robot success
+  // stored whole) touches it and moves on. 4 of 5 is the fraction: the touch
+  // is still the outcome, the four are cut there, the fifth stays whole, and
+  // the machine still ends at the touch.
+  const PropId near = symbols.intern("Near(agent,place)"), touch = symbols.intern("Collision(agent,place)");
+  std::vector<FluentTrace> traces;
+  for (int i = 0; i < 4; ++i) traces.push_back({{{near, 1, 5}, {touch, 4, 9}}, 9});
+  traces.push_back({{{near, 1, 5}, {touch, 4, 6}}, 9});
+  const SignatureVfsm r = learn_signature_vfsm(traces, symbols);
+  ASSERT_FALSE(r.paths.empty());
+  for (const Pmts& p : r.paths) EXPECT_TRUE(std::any_of(p.begin(), p.end(), [&](const State& s) { return s.contains(touch); }));
+  EXPECT_EQ(r.paths.front(), (Pmts{State({near, negated(touch)}), State({near, touch})}));
+}
+
 TEST_F(VfsmTest, OneTraceTellsNothingButItsContacts) {
   // A single demonstration: its spatial relations (Facing, Moving) cannot be
   // told from incidental ones, its contacts are the events. The machine is
