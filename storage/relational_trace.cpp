@@ -80,7 +80,7 @@ Pmts pmts_of(const RelationalTrace& trace, SymbolTable& symbols) {
   return out;
 }
 
-nlohmann::json train_vfsm_body(const std::vector<RelationalTrace>& lifted, SymbolTable& symbols) {
+nlohmann::json train_vfsm_body(const std::vector<RelationalTrace>& lifted, SymbolTable& symbols, bool negative) {
   std::vector<FluentTrace> traces;
   std::vector<Pmts> collapsed;
   for (const auto& t : lifted) {
@@ -89,6 +89,7 @@ nlohmann::json train_vfsm_body(const std::vector<RelationalTrace>& lifted, Symbo
   }
   SignatureVfsmOptions o;
   o.fraction = kVfsmFraction;
+  o.generalize = !negative;  // a negative machine stays as specific as its violations
   SignatureVfsm learned = traces.empty() ? SignatureVfsm{} : learn_signature_vfsm(traces, symbols, o);
   // What the demonstrations did at each stage, for the planner (as
   // learn_vfsm does for the CLI's sig models).

@@ -63,10 +63,12 @@ Pmts pmts_of(const RelationalTrace& trace, SymbolTable& symbols);
 
 // The Verb FSM stored for a verb: the signature-pruned learner (fraction
 // 0.8, lower when pruning leaves nothing) over the lifted traces, each
-// collapsed first; the empty machine when there is no trace. The model body
-// is {"learner":"sig","fraction","fraction_used","note","traces","machine":
-// Vfsm::to_json}.
+// collapsed first; the empty machine when there is no trace; `negative`:
+// the violations' machine (SignatureVfsmOptions::generalize off). The model
+// body is {"learner":"sig","fraction","fraction_used","note","traces",
+// "machine": Vfsm::to_json}.
 constexpr double kVfsmFraction = 0.8;
-nlohmann::json train_vfsm_body(const std::vector<RelationalTrace>& lifted, SymbolTable& symbols);
+nlohmann::json train_vfsm_body(const std::vector<RelationalTrace>& lifted, SymbolTable& symbols,
+                               bool negative = false);
 
 }  // namespace verbd::storage

@@ -692,7 +692,7 @@ StoreResult<Done> SqliteStore::rebuild_vfsms(SqliteDb& db, std::int64_t verb_id)
   }
   auto p = write_model(db, verb_id, "vfsm-positive", train_vfsm_body(pos, writer_symbols_).dump(), pos_ids);
   if (!p) return p;
-  return write_model(db, verb_id, "vfsm-negative", train_vfsm_body(neg, writer_symbols_).dump(), neg_ids);
+  return write_model(db, verb_id, "vfsm-negative", train_vfsm_body(neg, writer_symbols_, true).dump(), neg_ids);
 }
 
 StoreResult<Demonstration> SqliteStore::add_demonstration(const std::string& verb, const NewDemonstration& demo,

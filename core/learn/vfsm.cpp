@@ -94,7 +94,7 @@ std::vector<Pmts> projected_paths(const std::vector<std::vector<Fluent>>& kept,
 // place) keeps everything: its contacts alone would say "touch the place".
 std::vector<Pmts> consistent_paths(const std::vector<std::vector<Fluent>>& kept,
                                    const std::vector<std::int32_t>& lengths, const std::set<PropId>& outcome,
-                                   const std::set<PropId>& contacts) {
+                                   const std::set<PropId>& contacts, bool generalize) {
   // Removal units: propositions with identical fluents in every trace.
   using Interval = std::tuple<std::size_t, std::int32_t, std::int32_t>;  // trace, start, end
   std::map<PropId, std::vector<Interval>> fluents_of;
@@ -136,7 +136,7 @@ std::vector<Pmts> consistent_paths(const std::vector<std::vector<Fluent>>& kept,
   for (const Unit& u : units) alive.insert(u.props.begin(), u.props.end());
   std::size_t covered = 0;
   std::vector<Pmts> paths = projected_paths(kept, lengths, alive, &covered);
-  const bool single = kept.size() == 1 && !outcome.empty();
+  const bool single = kept.size() == 1 && !outcome.empty() && generalize;
   for (const Unit& u : units) {
     if (single && std::all_of(u.props.begin(), u.props.end(), [&](PropId p) { return contacts.count(p) > 0; })) continue;
     if (!single && paths.size() <= 1) break;
@@ -202,6 +202,21 @@ std::vector<FluentTrace> until_outcome(const std::vector<FluentTrace>& traces, c
       cut.fluents.push_back(f);
     }
     out.push_back(std::move(cut));
+  }
+  return out;
+}
+
+// A path that ends in the whole outcome ends in the outcome alone: the verb
+// is done when its contacts hold, whatever else held at that step (go_via's
+// agent moving away from the waypoint as it reached the place, which
+// generated scenarios do not repeat). Paths that become equal merge.
+std::vector<Pmts> outcome_ends(std::vector<Pmts> paths, const std::set<PropId>& outcome) {
+  std::vector<Pmts> out;
+  for (Pmts& p : paths) {
+    if (!p.empty() && std::all_of(outcome.begin(), outcome.end(), [&](PropId q) { return p.back().contains(q); })) {
+      p.back() = State(std::vector<PropId>(outcome.begin(), outcome.end()));
+    }
+    add_most_general(out, std::move(p));
   }
   return out;
 }
@@ -577,9 +592,11 @@ SignatureVfsm learn_signature_vfsm(const std::vector<FluentTrace>& given,
       for (const Fluent& f : k) all.insert(f.prop);
     }
     std::vector<Pmts> paths = options.consistent
-                                  ? consistent_paths(kept, lengths, outcome, contacts_of(kept, symbols))
+                                  ? consistent_paths(kept, lengths, outcome, contacts_of(kept, symbols),
+                                                     options.generalize)
                                   : projected_paths(kept, lengths, all);
     if (!paths.empty()) {
+      if (!outcome.empty() && options.generalize) paths = outcome_ends(std::move(paths), outcome);
       if (options.closed) paths = closed_paths(paths, symbols);
       result.machine = Vfsm::from_paths(paths);
       result.paths = std::move(paths);

@@ -183,6 +183,12 @@ struct SignatureVfsmOptions {
   // stage (superset matching would let "both at the place" start follow's
   // first stage). Off: labels list only what holds (the paper's).
   bool closed = true;
+  // Generalize toward recall, for a positive machine: a single trace keeps
+  // only its contacts, and a path's last stage is the outcome alone. Off
+  // for a negative machine, which must stay as specific as the mistakes it
+  // saw: a go_via violation (touching the place before the waypoint) learned
+  // as "touch the place" forbade every later robot the place.
+  bool generalize = true;
   SequenceOptions sequence;
 };
 

@@ -29,7 +29,7 @@ std::string_view vfsm_kind_name(VfsmKind k) {
 }
 
 Vfsm learn_vfsm(VfsmKind kind, const std::vector<Pmts>& lifted, const SymbolTable& symbols,
-                double fraction) {
+                double fraction, bool negative) {
   if (kind == VfsmKind::kCore) return learn_core_vfsm(lifted);
   std::vector<FluentTrace> traces;
   std::vector<Pmts> collapsed;
@@ -39,6 +39,7 @@ Vfsm learn_vfsm(VfsmKind kind, const std::vector<Pmts>& lifted, const SymbolTabl
   }
   SignatureVfsmOptions o;
   o.fraction = fraction;
+  o.generalize = !negative;
   if (kind == VfsmKind::kPaperSignature) {
     o.support = TokenSupport::kSignatureWeight;
     o.consistent = false;

@@ -36,9 +36,10 @@ std::optional<VfsmKind> parse_vfsm_kind(std::string_view name);  // "sig" / "cor
 std::string_view vfsm_kind_name(VfsmKind k);
 
 // Learns V's positive machine from lifted traces (each the grounded trace
-// lifted under its binding).
+// lifted under its binding); with `negative`, the negative machine from
+// violations (SignatureVfsmOptions::generalize off).
 Vfsm learn_vfsm(VfsmKind kind, const std::vector<Pmts>& lifted, const SymbolTable& symbols,
-                double fraction = 0.8);
+                double fraction = 0.8, bool negative = false);
 
 // The recognition test (also one step of the teaching protocol, teaching.h):
 // a trace prepared for V's test — whether the scenario binds V's roles, the

@@ -66,7 +66,7 @@ void VerbLearner::relearn(const SymbolTable& symbols) {
                         : model_ == TeachModel::kPaperSignature ? VfsmKind::kPaperSignature
                                                                 : VfsmKind::kSignature;
   positive_ = positives_.empty() ? Vfsm() : learn_vfsm(kind, positives_, symbols, fraction_);
-  negative_ = negatives_.empty() ? Vfsm() : learn_vfsm(kind, negatives_, symbols, fraction_);
+  negative_ = negatives_.empty() ? Vfsm() : learn_vfsm(kind, negatives_, symbols, fraction_, true);
 }
 
 Result<Execution> VerbLearner::perform(const sim::Scenario& scenario, const RoleBinding& binding,

@@ -295,7 +295,7 @@ TEST_F(VfsmTest, TracesEndWhereTheirOutcomeFirstHolds) {
   }
   const SignatureVfsm r = learn_signature_vfsm(traces, symbols);
   ASSERT_EQ(r.paths.size(), 1u);
-  EXPECT_EQ(r.paths[0], (Pmts{State({near, negated(touch)}), State({near, touch})}));
+  EXPECT_EQ(r.paths[0], (Pmts{State({near, negated(touch)}), State({touch})}));  // the outcome alone
 }
 
 TEST_F(VfsmTest, ATraceThatGoesOnAfterTheVerbDoesNotEraseTheOutcome) {
@@ -310,7 +310,7 @@ TEST_F(VfsmTest, ATraceThatGoesOnAfterTheVerbDoesNotEraseTheOutcome) {
   const SignatureVfsm r = learn_signature_vfsm(traces, symbols);
   ASSERT_FALSE(r.paths.empty());
   for (const Pmts& p : r.paths) EXPECT_TRUE(std::any_of(p.begin(), p.end(), [&](const State& s) { return s.contains(touch); }));
-  EXPECT_EQ(r.paths.front(), (Pmts{State({near, negated(touch)}), State({near, touch})}));
+  EXPECT_EQ(r.paths.front(), (Pmts{State({near, negated(touch)}), State({touch})}));
 }
 
 TEST_F(VfsmTest, OneTraceTellsNothingButItsContacts) {
@@ -336,6 +336,26 @@ TEST_F(VfsmTest, OneTraceEndingInNoContactKeepsItsRelations) {
   const SignatureVfsm r = learn_signature_vfsm(one, symbols);
   ASSERT_EQ(r.paths.size(), 1u);
   EXPECT_EQ(r.paths[0], (Pmts{State({place}), State({place, away}), State({away, negated(place)})}));
+}
+
+TEST_F(VfsmTest, APathEndsInTheOutcomeAloneAndANegativeMachineStaysSpecific) {
+  // go_via: touch the waypoint, then the place while moving away from the
+  // waypoint. The last stage is the outcome (the touch) alone.
+  const PropId away = symbols.intern("DistanceIncreased(agent,waypoint)"),
+               waypoint = symbols.intern("Collision(agent,waypoint)"), place = symbols.intern("Collision(agent,place)");
+  std::vector<FluentTrace> traces;
+  for (int i = 0; i < 3; ++i) traces.push_back({{{waypoint, 1, 3}, {away, 3, 9}, {place, 7, 9}}, 9});
+  const SignatureVfsm r = learn_signature_vfsm(traces, symbols);
+  ASSERT_EQ(r.paths.size(), 1u);
+  EXPECT_EQ(r.paths[0].back(), State({place, negated(waypoint)}));
+  // As a negative machine (one violation: the place touched first), it keeps
+  // what the mistake had: not "touch the place" alone.
+  SignatureVfsmOptions negative;
+  negative.generalize = false;
+  const std::vector<FluentTrace> one = {{{{away, 0, 5}, {place, 4, 5}}, 5}};
+  const SignatureVfsm n = learn_signature_vfsm(one, symbols, negative);
+  ASSERT_EQ(n.paths.size(), 1u);
+  EXPECT_EQ(n.paths[0], (Pmts{State({away, negated(place)}), State({away, place})}));
 }
 
 TEST_F(VfsmTest, SignatureLearnerFallsBackRatherThanBuildAnEmptyMachine) {
