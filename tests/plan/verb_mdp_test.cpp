@@ -26,6 +26,16 @@ struct GoModel {
 
 using verbd::testing::open_field;  // the place 2 m ahead
 
+// The go model on a field: its scene, extractor and binding.
+struct GoField {
+  GoModel m;
+  sim::Scene scene;
+  sim::RelationExtractor extractor;
+  RoleBinding binding = {{"agent", "person"}, {"place", "place"}};
+  explicit GoField(const sim::Scenario& sc = open_field())
+      : scene(sim::make_scene(sc).value()), extractor(scene.objects, m.symbols) {}
+};
+
 // The index of an action ("1000" = forward) in sim::all_actions().
 int action_index(const char* bits) {
   int k = 0;
@@ -34,12 +44,9 @@ int action_index(const char* bits) {
 }
 
 TEST(VerbMdp, TransitionsAreDeterministicAndLiftedForTheRecognizer) {
-  GoModel m;
-  const sim::Scenario sc = open_field();
-  const sim::Scene scene = sim::make_scene(sc).value();
-  const sim::RelationExtractor extractor(scene.objects, m.symbols);
-  const RoleBinding binding = {{"agent", "person"}, {"place", "place"}};
-  const VerbMdp mdp(scene, extractor, binding, m.positive, nullptr, m.symbols, 30);
+  GoField f;
+  GoModel& m = f.m;
+  const VerbMdp mdp(f.scene, f.extractor, f.binding, m.positive, nullptr, m.symbols, 30);
   const auto s0 = mdp.initial();
   const auto a = mdp.step(s0, 8), b = mdp.step(s0, 8);  // the same action twice
   EXPECT_EQ(a.next.world, b.next.world);
@@ -150,31 +157,25 @@ TEST(VerbMdp, AContactOutOfTheDemonstrationsOrderIsAViolation) {
 // stage never holds, but whose second holds at the start (follow's leader
 // starting at the place), is one edge from acceptance at step 0.
 TEST(VerbMdp, AnEpisodeStartsAtTheStageItsFirstStateAlreadyHolds) {
-  GoModel m;
-  const sim::Scenario sc = open_field();
-  const sim::Scene scene = sim::make_scene(sc).value();
-  const sim::RelationExtractor extractor(scene.objects, m.symbols);
-  const RoleBinding binding = {{"agent", "person"}, {"place", "place"}};
-  const VerbMdp probe(scene, extractor, binding, m.positive, nullptr, m.symbols, 30);
+  GoField f;
+  GoModel& m = f.m;
+  const VerbMdp probe(f.scene, f.extractor, f.binding, m.positive, nullptr, m.symbols, 30);
   const State first = probe.initial().lifted;
   ASSERT_FALSE(first.empty());
   auto S = [&](const char* name) { return State({m.symbols.intern(name)}); };
   const Vfsm chain = Vfsm::from_paths(
       {{S("Never(agent)"), State({first.props().front()}), S("Collision(agent,place)")}});
-  const VerbMdp mdp(scene, extractor, binding, chain, nullptr, m.symbols, 30);
+  const VerbMdp mdp(f.scene, f.extractor, f.binding, chain, nullptr, m.symbols, 30);
   const auto s0 = mdp.initial();
   EXPECT_EQ(s0.recognizer.heuristic(), 1);
   EXPECT_EQ(s0.recognizer.positive_nodes().size(), 2u);  // the start and the second stage
 }
 
 TEST(VerbMdp, StageHintsBreakTheTieInsideAStage) {
-  GoModel m;
-  const sim::Scenario sc = open_field(6, 0);
-  const sim::Scene scene = sim::make_scene(sc).value();
-  const sim::RelationExtractor extractor(scene.objects, m.symbols);
-  const RoleBinding binding = {{"agent", "person"}, {"place", "place"}};
-  const VerbMdp hinted(scene, extractor, binding, m.positive, nullptr, m.symbols, 30, 0.5, true);
-  const VerbMdp plain(scene, extractor, binding, m.positive, nullptr, m.symbols, 30, 0.0, true);
+  GoField f(open_field(6, 0));
+  GoModel& m = f.m;
+  const VerbMdp hinted(f.scene, f.extractor, f.binding, m.positive, nullptr, m.symbols, 30, 0.5, true);
+  const VerbMdp plain(f.scene, f.extractor, f.binding, m.positive, nullptr, m.symbols, 30, 0.0, true);
   auto s = hinted.initial();
   const int back_up = action_index("0001"), forward = action_index("1000");
   const auto back = hinted.step(hinted.step(s, back_up).next, back_up).next;
