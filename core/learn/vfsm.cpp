@@ -159,9 +159,9 @@ std::vector<Pmts> consistent_paths(const std::vector<std::vector<Fluent>>& kept,
 // fraction, not all, so that one trace that goes on after the verb (a robot
 // success stored whole) does not erase it. Returns each trace up to the
 // first step at which all of them hold (a trace where they never do stays
-// whole): the verb is done there, and what
-// follows (the agent bouncing at the place) would only make the machine
-// demand the same dwell of every trace. The consistency step keeps the
+// whole): the verb is done there, and what follows (the agent bouncing at
+// the place) would only make the machine demand the same dwell of every
+// trace. The consistency step keeps the
 // outcome: meet's demonstrations arrive in either order, and dropping one
 // arrival was what made its paths agree — the machine then recognized "the
 // other reached the place" alone.
@@ -519,7 +519,8 @@ SignatureVfsm learn_signature_vfsm(const std::vector<FluentTrace>& given,
                                    const SignatureVfsmOptions& options) {
   SignatureVfsm result;
   std::set<PropId> outcome;
-  const std::vector<FluentTrace> traces = options.consistent ? until_outcome(given, symbols, options.fraction, outcome) : given;
+  const std::vector<FluentTrace> traces =
+      options.consistent ? until_outcome(given, symbols, options.fraction, outcome) : given;
   if (traces.empty()) {
     result.note = "no positive trace: the machine is empty";
     return result;
