@@ -127,6 +127,11 @@ std::int32_t StreamingRecognizer::heuristic() const {
 }
 
 void StreamingRecognizer::push(const State& state, std::vector<RecognitionEvent>& events) {
+  push_from(state, events, nullptr);
+}
+
+void StreamingRecognizer::push_from(const State& state, std::vector<RecognitionEvent>& events,
+                                    const std::vector<NodeId>* under_way) {
   using Kind = RecognitionEvent::Kind;
   const std::int64_t step = step_++;
   program_->alphabet.encode(state, bits_.data());
@@ -140,7 +145,7 @@ void StreamingRecognizer::push(const State& state, std::vector<RecognitionEvent>
   }
   std::swap(bits_, last_bits_);
   bool pos_started = false, neg_started = false, pos_changed = false, neg_changed = false;
-  const bool pos_term = advance(pos_, last_bits_.data(), step, pos_started, pos_changed, under_way_);
+  const bool pos_term = advance(pos_, last_bits_.data(), step, pos_started, pos_changed, under_way);
   const bool neg_term = advance(neg_, last_bits_.data(), step, neg_started, neg_changed);
   settled_ = !pos_term && !neg_term && !pos_changed && !neg_changed;
   violated_now_ = neg_term;
@@ -189,9 +194,7 @@ void StreamingRecognizer::push_under_way(const State& state, std::vector<Recogni
       }
     }
   }
-  under_way_ = &stages;
-  push(state, events);
-  under_way_ = nullptr;
+  push_from(state, events, &stages);
 }
 
 Recognition recognize(const Pmts& trace, const Vfsm& positive, const Vfsm* negative) {

@@ -112,6 +112,8 @@ class StreamingRecognizer {
                       const std::vector<NodeId>* under_way = nullptr);
   static std::vector<NodeId> active_nodes(const Track& t);
   static void end_runs_until(Track& t, std::int64_t step);
+  // push(), also starting runs at the positive stages `under_way` (may be null).
+  void push_from(const State& state, std::vector<RecognitionEvent>& events, const std::vector<NodeId>* under_way);
 
   std::shared_ptr<const Program> program_;
   Track pos_, neg_;
@@ -119,8 +121,6 @@ class StreamingRecognizer {
   // The last step changed no run and reached no terminal: a repeat of its
   // state changes nothing either (see push()).
   bool settled_ = false;
-  // The stages push_under_way() activates, set during that call only.
-  const std::vector<NodeId>* under_way_ = nullptr;
   std::int64_t step_ = 0;
   std::int32_t last_stage_ = 0;
   std::int32_t last_distance_ = -1;
