@@ -103,7 +103,7 @@ bool StreamingRecognizer::advance(Track& t, const std::uint64_t* bits, std::int6
 
 void StreamingRecognizer::end_runs_until(Track& t, std::int64_t step) {
   std::erase_if(t.active, [&](NodeId a) {
-    if (t.start[a] > step) return false;
+    if (t.start[a] > step || t.compiled->is_terminal(a)) return false;
     t.start[a] = -1;
     return true;
   });
@@ -144,6 +144,14 @@ void StreamingRecognizer::push_from(const State& state, std::vector<RecognitionE
     if (same) return;
   }
   std::swap(bits_, last_bits_);
+  // A terminal active before this step that is active after it held on its
+  // in-label: the same occurrence going on (the agent still at the place),
+  // not a new one.
+  auto terminal_active = [](const Track& t) {
+    return t.machine && std::any_of(t.active.begin(), t.active.end(),
+                                    [&](NodeId a) { return t.compiled->is_terminal(a); });
+  };
+  const bool pos_held = terminal_active(pos_), neg_held = terminal_active(neg_);
   bool pos_started = false, neg_started = false, pos_changed = false, neg_changed = false;
   const bool pos_term = advance(pos_, last_bits_.data(), step, pos_started, pos_changed, under_way);
   const bool neg_term = advance(neg_, last_bits_.data(), step, neg_started, neg_changed);
@@ -158,13 +166,15 @@ void StreamingRecognizer::push_from(const State& state, std::vector<RecognitionE
     return s;
   };
   if (pos_started) events.push_back({Kind::kStarted, step, step, 0, 0, 0});
-  if (neg_term) {
+  if (neg_term && !neg_held) {
     events.push_back({Kind::kViolated, step, terminal_start(neg_), 0, 0, 0});
     end_runs_until(neg_, step);
   }
   if (pos_term) {
-    if (!neg_term) events.push_back({Kind::kAccepted, step, terminal_start(pos_), 0, 0, 0});
-    end_runs_until(pos_, step);
+    if (!pos_held) {
+      if (!neg_term) events.push_back({Kind::kAccepted, step, terminal_start(pos_), 0, 0, 0});
+      end_runs_until(pos_, step);
+    }
     last_stage_ = 0;
     last_distance_ = -1;
     return;

@@ -9,11 +9,14 @@
 // node carries the step at which its run left the start node — the earliest,
 // when several runs meet, so an occurrence spans from the first step of its
 // first stage.
-// Per step: when the negative machine's terminal is active, a violation
-// {start, step} is reported; when the positive machine's terminal is active
-// and the negative's is not, an occurrence {start, step} is. A completed run
-// (accepted, violated or rejected) ends every run of that machine that began
-// at or before it, so occurrences do not overlap.
+// Per step: when the negative machine's terminal becomes active, a violation
+// {start, step} is reported; when the positive machine's terminal becomes
+// active and the negative's is not active, an occurrence {start, step} is.
+// A terminal loops on its in-label like any node: while the outcome goes on
+// holding (the agent stays at the place) it stays active and nothing more
+// is reported. A completed run (accepted, violated or rejected) ends every
+// other run of that machine that began at or before it, so occurrences do
+// not overlap.
 //
 // StreamingRecognizer costs O(machine size) per state, independent of the
 // trace length: it compiles both machines once (compiled_vfsm.h), encodes
@@ -111,6 +114,10 @@ class StreamingRecognizer {
   static bool advance(Track& t, const std::uint64_t* bits, std::int64_t step, bool& started, bool& changed,
                       const std::vector<NodeId>* under_way = nullptr);
   static std::vector<NodeId> active_nodes(const Track& t);
+  // Ends the runs that started at or before `step` (an occurrence was
+  // found: its runs are used up), except the terminal's: it stays active
+  // while its in-label holds, and an outcome that goes on holding (the
+  // agent still at the place) is the same occurrence, not one per step.
   static void end_runs_until(Track& t, std::int64_t step);
   // push(), also starting runs at the positive stages `under_way` (may be null).
   void push_from(const State& state, std::vector<RecognitionEvent>& events, const std::vector<NodeId>* under_way);

@@ -27,19 +27,22 @@ class ReferenceRecognizer {
   void push(const State& s, std::vector<RecognitionEvent>& events) {
     using Kind = RecognitionEvent::Kind;
     const std::int64_t step = step_++;
+    const bool pos_held = terminal_start(pos_) >= 0, neg_held = terminal_start(neg_) >= 0;
     bool pos_started = false, neg_started = false;
     const bool pos_term = advance(pos_, s, step, pos_started);
     const bool neg_term = advance(neg_, s, step, neg_started);
     violated_now = neg_term;
     accepted_now = pos_term && !neg_term;
     if (pos_started) events.push_back({Kind::kStarted, step, step, 0, 0, 0});
-    if (neg_term) {
+    if (neg_term && !neg_held) {
       events.push_back({Kind::kViolated, step, terminal_start(neg_), 0, 0, 0});
       end_runs_until(neg_, step);
     }
     if (pos_term) {
-      if (!neg_term) events.push_back({Kind::kAccepted, step, terminal_start(pos_), 0, 0, 0});
-      end_runs_until(pos_, step);
+      if (!pos_held) {
+        if (!neg_term) events.push_back({Kind::kAccepted, step, terminal_start(pos_), 0, 0, 0});
+        end_runs_until(pos_, step);
+      }
       last_stage_ = 0;
       last_distance_ = -1;
       return;
@@ -133,8 +136,8 @@ class ReferenceRecognizer {
     return s;
   }
   static void end_runs_until(Track& t, std::int64_t step) {
-    for (auto& s : t.start) {
-      if (s >= 0 && s <= step) s = -1;
+    for (NodeId a = 0; a < t.start.size(); ++a) {
+      if (!t.machine->is_terminal(a) && t.start[a] >= 0 && t.start[a] <= step) t.start[a] = -1;
     }
   }
   static std::vector<NodeId> active(const Track& t) {

@@ -43,6 +43,25 @@ TEST_F(RecognizerTest, SeveralOccurrencesAndOneStartingMidTrace) {
   EXPECT_EQ(r.occurrences[1], (Occurrence{5, 6}));
 }
 
+TEST_F(RecognizerTest, AnOutcomeThatGoesOnHoldingIsOneOccurrence) {
+  // "Touch the place": touching for three steps (the other propositions
+  // changing under it) is one occurrence; touching again after letting go
+  // is a second. A violation that goes on holding is reported once too.
+  const Vfsm pos = chain({{"Touch"}});
+  const auto r = recognize({S({"Near"}), S({"Touch", "X"}), S({"Touch", "Y"}), S({"Touch"}), S({}),
+                            S({"Touch"})},
+                           pos, nullptr);
+  ASSERT_EQ(r.occurrences.size(), 2u);
+  EXPECT_EQ(r.occurrences[0], (Occurrence{1, 1}));
+  EXPECT_EQ(r.occurrences[1], (Occurrence{5, 5}));
+  const Vfsm neg = chain({{"Left"}});
+  const auto v = recognize({S({"Left"}), S({"Left", "X"}), S({"Touch"})}, pos, &neg);
+  ASSERT_EQ(v.violations.size(), 1u);
+  EXPECT_EQ(v.violations[0], (Occurrence{0, 0}));
+  ASSERT_EQ(v.occurrences.size(), 1u);
+  EXPECT_EQ(v.occurrences[0], (Occurrence{2, 2}));
+}
+
 TEST_F(RecognizerTest, TheEarliestRunGivesTheStart) {
   // A holds at 0, 1, 2: the start node's edge fires at each step, but the
   // run from step 0 is still alive at node A (its self-loop held), and the
