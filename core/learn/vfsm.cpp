@@ -85,13 +85,19 @@ std::vector<Pmts> projected_paths(const std::vector<std::vector<Fluent>>& kept,
 // at the place, touching the enemy) are what demonstrations share; the
 // flicker of DistanceDecreased/Constant/Increased between them is what makes
 // every demonstration's path its own. The propositions in `outcome` are
-// never dropped (see until_outcome): then the paths may stay several. A
-// single trace agrees with itself; when it ends in a contact (its outcome),
-// every proposition but its `contacts` goes there: one demonstration cannot
-// tell the relations that make the verb from the incidental ones (which way
-// the agent faced), while its contacts are the events WW2D verbs are made
-// of. A trace that ends in no contact (a go violation: the agent left the
-// place) keeps everything: its contacts alone would say "touch the place".
+// never dropped (see until_outcome): then the paths may stay several.
+//
+// With `generalize` and an outcome (the traces end in contacts), every
+// proposition but the `contacts` goes, whether the paths agree or not (still
+// never leaving a trace without a path). The contacts are the events WW2D
+// verbs are made of; the spatial relations between them (which way the
+// agent faced, from which side it came, whether its distance fell at the
+// last step) are incidental, and agreeing traces do not make them less so:
+// go's demonstrations mostly face the place as they approach, and a machine
+// learned from three that all did missed the go_via and avoid
+// demonstrations that reached the place sideways or backwards. A trace set
+// that ends in no contact (go violations: the agent left the place) keeps
+// its relations: its contacts alone would say "touch the place".
 std::vector<Pmts> consistent_paths(const std::vector<std::vector<Fluent>>& kept,
                                    const std::vector<std::int32_t>& lengths, const std::set<PropId>& outcome,
                                    const std::set<PropId>& contacts, bool generalize) {
@@ -136,10 +142,13 @@ std::vector<Pmts> consistent_paths(const std::vector<std::vector<Fluent>>& kept,
   for (const Unit& u : units) alive.insert(u.props.begin(), u.props.end());
   std::size_t covered = 0;
   std::vector<Pmts> paths = projected_paths(kept, lengths, alive, &covered);
-  const bool single = kept.size() == 1 && !outcome.empty() && generalize;
+  const bool contacts_only = !outcome.empty() && generalize;
   for (const Unit& u : units) {
-    if (single && std::all_of(u.props.begin(), u.props.end(), [&](PropId p) { return contacts.count(p) > 0; })) continue;
-    if (!single && paths.size() <= 1) break;
+    if (contacts_only) {
+      if (std::all_of(u.props.begin(), u.props.end(), [&](PropId p) { return contacts.count(p) > 0; })) continue;
+    } else if (paths.size() <= 1) {
+      break;
+    }
     if (std::any_of(u.props.begin(), u.props.end(), [&](PropId p) { return outcome.count(p) > 0; })) continue;
     std::set<PropId> fewer = alive;
     for (PropId p : u.props) fewer.erase(p);
@@ -209,7 +218,8 @@ std::vector<FluentTrace> until_outcome(const std::vector<FluentTrace>& traces, c
 // A path that ends in the whole outcome ends in the outcome alone: the verb
 // is done when its contacts hold, whatever else held at that step (go_via's
 // agent moving away from the waypoint as it reached the place, which
-// generated scenarios do not repeat). Paths that become equal merge.
+// generated scenarios do not repeat), and closed_paths leaves that stage
+// open. Paths that become equal merge.
 std::vector<Pmts> outcome_ends(std::vector<Pmts> paths, const std::set<PropId>& outcome) {
   std::vector<Pmts> out;
   for (Pmts& p : paths) {
@@ -234,10 +244,15 @@ std::set<PropId> contacts_of(const std::vector<std::vector<Fluent>>& kept, const
 // Closes every stage over the paths' contacts: a stage's label gets, for
 // each contact the paths mention and the stage does not hold, its negated
 // literal ("the leader at the place and the agent not"). A wait (empty
-// stage) stays open. Closing over every proposition was tried: a stage then
-// also demanded that the agent not face the place, and recall fell
-// (recognize-eval F1, follow 0.62 → 0.39 at k = 2, meet 0.82 → 0.73 at k = 6).
-std::vector<Pmts> closed_paths(const std::vector<Pmts>& paths, const SymbolTable& symbols) {
+// stage) stays open, and so does a last stage that is `open_end` (the
+// outcome alone, see outcome_ends; null: none): the verb is done when its
+// outcome holds, whatever else is touching then — go_via's agent reaching
+// a place that overlaps the waypoint while still on the waypoint. Closing
+// over every proposition was tried: a stage then also demanded that the
+// agent not face the place, and recall fell (recognize-eval F1, follow
+// 0.62 → 0.39 at k = 2, meet 0.82 → 0.73 at k = 6).
+std::vector<Pmts> closed_paths(const std::vector<Pmts>& paths, const SymbolTable& symbols,
+                               const State* open_end) {
   std::set<PropId> alphabet;
   for (const Pmts& p : paths) {
     for (const State& s : p) {
@@ -249,8 +264,9 @@ std::vector<Pmts> closed_paths(const std::vector<Pmts>& paths, const SymbolTable
   std::vector<Pmts> out;
   for (const Pmts& p : paths) {
     Pmts closed;
-    for (const State& s : p) {
-      if (s.empty()) {
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const State& s = p[i];
+      if (s.empty() || (open_end != nullptr && i + 1 == p.size() && s == *open_end)) {
         closed.push_back(s);
         continue;
       }
@@ -597,8 +613,10 @@ SignatureVfsm learn_signature_vfsm(const std::vector<FluentTrace>& given,
                                                      options.generalize)
                                   : projected_paths(kept, lengths, all);
     if (!paths.empty()) {
-      if (!outcome.empty() && options.generalize) paths = outcome_ends(std::move(paths), outcome);
-      if (options.closed) paths = closed_paths(paths, symbols);
+      const bool outcome_end = !outcome.empty() && options.generalize;
+      const State end(std::vector<PropId>(outcome.begin(), outcome.end()));
+      if (outcome_end) paths = outcome_ends(std::move(paths), outcome);
+      if (options.closed) paths = closed_paths(paths, symbols, outcome_end ? &end : nullptr);
       result.machine = Vfsm::from_paths(paths);
       result.paths = std::move(paths);
       result.fraction_used = last ? 1.0 / count : fraction;

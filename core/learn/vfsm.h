@@ -14,8 +14,9 @@
 //    seen in at least a fraction p of them; each trace keeps only the fluents
 //    of surviving tokens, is collapsed, and the machine is built from these
 //    generalized traces as above — after a consistency step that drops
-//    flickering propositions until the generalized traces agree (see
-//    SignatureVfsmOptions; both refinements can be turned off).
+//    flickering propositions until the generalized traces agree, or, when
+//    they end in contacts, every proposition but the contacts (see
+//    SignatureVfsmOptions; the refinements can be turned off).
 // The machine: one chain per path, edges labelled with the destination
 // state's propositions, merged into a prefix tree (subset construction on
 // label sets: from one node, equal labels lead to one node); the chain ends —
@@ -169,22 +170,28 @@ struct SignatureVfsmOptions {
   double fraction = 0.8;  // keep tokens seen in >= fraction of the traces
   TokenSupport support = TokenSupport::kTraces;
   // Each trace is first cut at the first step where its outcome holds (the
-  // contacts every trace ends with). After pruning, while the generalized
-  // traces still disagree (more than one most general path), drop the least
-  // stable proposition (most fluents per trace: the ones that flicker),
-  // never an outcome contact, keeping at least one path; from a single trace
-  // keep only its contacts. Off: the paper's learner, whose every
-  // generalized trace is its own path.
+  // contacts at least `fraction` of the traces end with). After pruning,
+  // while the generalized traces still disagree (more than one most general
+  // path), drop the least stable proposition (most fluents per trace: the
+  // ones that flicker), never an outcome contact, keeping at least one path
+  // per trace (with `generalize` and an outcome, see below, every
+  // non-contact goes). Off: the paper's learner, whose every generalized
+  // trace is its own path.
   bool consistent = true;
   // Close each stage over the machine's contacts: the label of a stage also
   // says which of the machine's Collision propositions must NOT hold
   // (negated literals, core/qual/state.h) — "the leader at the place and the
   // agent not yet" — so a later stage's state no longer satisfies an earlier
   // stage (superset matching would let "both at the place" start follow's
-  // first stage). Off: labels list only what holds (the paper's).
+  // first stage). A last stage that is the outcome alone stays open: the
+  // verb is done when it holds, whatever else touches then. Off: labels
+  // list only what holds (the paper's).
   bool closed = true;
-  // Generalize toward recall, for a positive machine: a single trace keeps
-  // only its contacts, and a path's last stage is the outcome alone. Off
+  // Generalize toward recall, for a positive machine: traces that have an
+  // outcome keep only their contacts (the spatial relations between them —
+  // which way the agent faced, from which side it came — are incidental
+  // even when the demonstrations happen to agree on them), and a path's
+  // last stage is the outcome alone. Off
   // for a negative machine, which must stay as specific as the mistakes it
   // saw: a go_via violation (touching the place before the waypoint) learned
   // as "touch the place" forbade every later robot the place.

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <set>
 
 #include "shared_daemon.h"
 
@@ -104,13 +105,24 @@ TEST_F(TracksTest, ClassifyAndRecognizeTakeTracks) {
   ASSERT_EQ(away.status, 200) << away.body.dump();
   EXPECT_EQ(away.body["ranking"][0]["verb"], "leave") << away.body.dump();
 
-  // Recognition finds who did it without a binding.
+  // Recognition finds who did it without a binding. go is learned as the
+  // touch, and a track's contact holds both ways, so both role assignments
+  // recognize; a partial binding fixes the agent.
   auto g = post(*c, "/v1/recognize", {{"trace", tracks("robot", "pad", 0.0)}, {"verbs", {"go"}}});
   ASSERT_EQ(g.status, 200) << g.body.dump();
-  ASSERT_FALSE(g.body["occurrences"].empty()) << g.body.dump();
-  EXPECT_EQ(g.body["occurrences"][0]["verb"], "go");
-  EXPECT_EQ(g.body["occurrences"][0]["binding"], (json{{"agent", "robot"}, {"place", "pad"}}));
+  ASSERT_EQ(g.body["occurrences"].size(), 2u) << g.body.dump();
+  std::set<json> bindings;
+  for (const auto& o : g.body["occurrences"]) {
+    EXPECT_EQ(o["verb"], "go");
+    bindings.insert(o["binding"]);
+  }
+  EXPECT_EQ(bindings, (std::set<json>{json{{"agent", "robot"}, {"place", "pad"}}, json{{"agent", "pad"}, {"place", "robot"}}}));
   EXPECT_EQ(g.body["steps"], 4);
+  auto fixed = post(*c, "/v1/recognize",
+                    {{"trace", tracks("robot", "pad", 0.0)}, {"verbs", {"go"}}, {"binding", {{"agent", "robot"}}}});
+  ASSERT_EQ(fixed.status, 200) << fixed.body.dump();
+  ASSERT_EQ(fixed.body["occurrences"].size(), 1u) << fixed.body.dump();
+  EXPECT_EQ(fixed.body["occurrences"][0]["binding"], (json{{"agent", "robot"}, {"place", "pad"}}));
 }
 
 TEST_F(TracksTest, BadTracksAreProblemsNamingTheField) {

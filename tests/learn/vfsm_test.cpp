@@ -287,7 +287,9 @@ TEST_F(VfsmTest, TracesEndWhereTheirOutcomeFirstHolds) {
   // go: approach (Near), touch the place, then bounce at it (Touch broken
   // and restored, Near flickering) in a different rhythm in each trace. The
   // verb is done at the first touch; the dwell after it is not part of it,
-  // so every trace gives the same path and nothing of the bouncing.
+  // so every trace gives the same path and nothing of the bouncing: not the
+  // touch broken and restored (a wait between two touches). Near, a spatial
+  // relation, goes: the machine is the outcome alone.
   const PropId near = symbols.intern("Near(agent,place)"), touch = symbols.intern("Collision(agent,place)");
   std::vector<FluentTrace> traces;
   for (int i = 0; i < 4; ++i) {
@@ -295,7 +297,7 @@ TEST_F(VfsmTest, TracesEndWhereTheirOutcomeFirstHolds) {
   }
   const SignatureVfsm r = learn_signature_vfsm(traces, symbols);
   ASSERT_EQ(r.paths.size(), 1u);
-  EXPECT_EQ(r.paths[0], (Pmts{State({near, negated(touch)}), State({touch})}));  // the outcome alone
+  EXPECT_EQ(r.paths[0], (Pmts{State({touch})}));
 }
 
 TEST_F(VfsmTest, ATraceThatGoesOnAfterTheVerbDoesNotEraseTheOutcome) {
@@ -310,20 +312,21 @@ TEST_F(VfsmTest, ATraceThatGoesOnAfterTheVerbDoesNotEraseTheOutcome) {
   const SignatureVfsm r = learn_signature_vfsm(traces, symbols);
   ASSERT_FALSE(r.paths.empty());
   for (const Pmts& p : r.paths) EXPECT_TRUE(std::any_of(p.begin(), p.end(), [&](const State& s) { return s.contains(touch); }));
-  EXPECT_EQ(r.paths.front(), (Pmts{State({near, negated(touch)}), State({touch})}));
+  EXPECT_EQ(r.paths.front(), (Pmts{State({touch})}));
 }
 
 TEST_F(VfsmTest, OneTraceTellsNothingButItsContacts) {
-  // A single demonstration: its spatial relations (Facing, Moving) cannot be
-  // told from incidental ones, its contacts are the events. The machine is
-  // "touch the waypoint, then (after anything) the place".
+  // A single demonstration: its spatial relations (Facing, Moving) are
+  // incidental, its contacts are the events. The machine is "touch the
+  // waypoint, then (after anything) the place" — and the place whatever
+  // else touches then (the outcome stage stays open).
   const PropId facing = symbols.intern("InFrontOf(agent,place)"), moving = symbols.intern("Moving(agent)"),
                waypoint = symbols.intern("Collision(agent,waypoint)"), place = symbols.intern("Collision(agent,place)");
   const std::vector<FluentTrace> one = {
       {{{facing, 0, 9}, {moving, 1, 3}, {moving, 4, 8}, {waypoint, 3, 4}, {place, 8, 9}}, 9}};
   const SignatureVfsm r = learn_signature_vfsm(one, symbols);
   ASSERT_EQ(r.paths.size(), 1u);
-  EXPECT_EQ(r.paths[0], (Pmts{State({waypoint, negated(place)}), State(), State({place, negated(waypoint)})}));
+  EXPECT_EQ(r.paths[0], (Pmts{State({waypoint, negated(place)}), State(), State({place})}));
 }
 
 TEST_F(VfsmTest, OneTraceEndingInNoContactKeepsItsRelations) {
@@ -338,16 +341,41 @@ TEST_F(VfsmTest, OneTraceEndingInNoContactKeepsItsRelations) {
   EXPECT_EQ(r.paths[0], (Pmts{State({place}), State({place, away}), State({away, negated(place)})}));
 }
 
+TEST_F(VfsmTest, TracesThatAgreeOnASpatialRelationStillKeepOnlyTheirContacts) {
+  // Three go demonstrations that all approach facing the place: their paths
+  // agree with InFrontOf in them, yet it is incidental (a fourth may come
+  // from behind). The machine is the touch alone, which an approach
+  // backwards also reaches.
+  const PropId facing = symbols.intern("InFrontOf(agent,place)"),
+               closer = symbols.intern("DistanceDecreased(agent,place)"),
+               behind = symbols.intern("Behind(agent,place)"), place = symbols.intern("Collision(agent,place)");
+  std::vector<FluentTrace> traces;
+  for (int i = 0; i < 3; ++i) traces.push_back({{{facing, 0, 4 + i}, {closer, 1, 5 + i}, {place, 4 + i, 6 + i}}, 6 + i});
+  const SignatureVfsm r = learn_signature_vfsm(traces, symbols);
+  ASSERT_EQ(r.paths.size(), 1u);
+  EXPECT_EQ(r.paths[0], (Pmts{State({place})}));
+  EXPECT_TRUE(State({behind, closer, place}).satisfies(r.paths[0].back()));
+  // Without the consistency step (the paper's), the relations stay.
+  SignatureVfsmOptions o;
+  o.consistent = false;
+  const SignatureVfsm kept = learn_signature_vfsm(traces, symbols, o);
+  ASSERT_FALSE(kept.paths.empty());
+  EXPECT_TRUE(kept.paths[0].front().contains(facing));
+}
+
 TEST_F(VfsmTest, APathEndsInTheOutcomeAloneAndANegativeMachineStaysSpecific) {
   // go_via: touch the waypoint, then the place while moving away from the
-  // waypoint. The last stage is the outcome (the touch) alone.
+  // waypoint. The last stage is the outcome (the touch) alone, and open: a
+  // place that overlaps the waypoint is reached while still on it.
   const PropId away = symbols.intern("DistanceIncreased(agent,waypoint)"),
                waypoint = symbols.intern("Collision(agent,waypoint)"), place = symbols.intern("Collision(agent,place)");
   std::vector<FluentTrace> traces;
   for (int i = 0; i < 3; ++i) traces.push_back({{{waypoint, 1, 3}, {away, 3, 9}, {place, 7, 9}}, 9});
   const SignatureVfsm r = learn_signature_vfsm(traces, symbols);
   ASSERT_EQ(r.paths.size(), 1u);
-  EXPECT_EQ(r.paths[0].back(), State({place, negated(waypoint)}));
+  EXPECT_EQ(r.paths[0], (Pmts{State({waypoint, negated(place)}), State(), State({place})}));
+  EXPECT_TRUE(State({waypoint, place}).satisfies(r.paths[0].back()));
+  EXPECT_FALSE(State({waypoint, place}).satisfies(r.paths[0].front()));
   // As a negative machine (one violation: the place touched first), it keeps
   // what the mistake had: not "touch the place" alone.
   SignatureVfsmOptions negative;
