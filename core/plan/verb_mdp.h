@@ -127,7 +127,11 @@ struct ExecuteOptions {
   double violation_cost = 30;
   // The weight of the missing share of the stage's hints in the potential
   // (0: h alone). Up to 1, a stage's hints never outweigh one stage of h.
-  double stage_hint_weight = 0.5;
+  // 1: a machine learned as contacts has few stages (intercept's is "touch
+  // the enemy"), and the hints carry the shaping the approach stage used to
+  // — at 0.5 closing on and facing the enemy was worth 0.29 of the stage it
+  // replaced, and intercept lost a race to the place in 2 of 39 episodes.
+  double stage_hint_weight = 1.0;
   // Touching a contact no demonstration made, or out of the demonstrations'
   // contact order, is a violation (see VerbMdp).
   bool forbid_unseen_contacts = true;
