@@ -1,8 +1,10 @@
 #include "api/recognition.h"
 
 #include <algorithm>
+#include <map>
 #include <random>
 #include <set>
+#include <tuple>
 #include <unordered_map>
 
 #include "core/recognize/recognizer.h"
@@ -87,6 +89,45 @@ bool bindings_for(const VerbMachines& vm, const RoleBinding& given, const std::s
   return true;
 }
 
+// Adds to `out` the lifted propositions a machine's labels name and, when it
+// has stage stats, its demonstrations held.
+void add_seen(const Vfsm& m, const SymbolTable& symbols, std::set<std::string>* out) {
+  for (NodeId n = 0; n < m.node_count(); ++n) {
+    for (const auto& [p, share] : m.stage_stats(n).share) out->insert(symbols.name(p));
+    for (const auto& e : m.out_edges(n)) {
+      for (PropId l : e.label.props()) out->insert(symbols.name(proposition_of(l)));
+    }
+  }
+}
+
+// Among found items of one verb, keeps those whose assignment fits best:
+// items with the same key — their kind and steps, and the set of objects
+// bound — are rivals (the same objects doing the same thing, their roles
+// assigned differently), and only the rivals with the fewest unseen
+// propositions stay. `key(i)` and `misfit(i)` describe item i; returns the
+// indices kept, in order.
+template <class Key, class Misfit>
+std::vector<std::size_t> best_fits(std::size_t n, Key key, Misfit misfit) {
+  std::map<decltype(key(0)), std::size_t> best;
+  for (std::size_t i = 0; i < n; ++i) {
+    auto [it, added] = best.try_emplace(key(i), misfit(i));
+    if (!added) it->second = std::min(it->second, misfit(i));
+  }
+  std::vector<std::size_t> kept;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (misfit(i) == best.at(key(i))) kept.push_back(i);
+  }
+  return kept;
+}
+
+// The objects of a binding, sorted: what rival assignments share.
+std::vector<std::string> bound_objects(const RoleBinding& b) {
+  std::vector<std::string> out;
+  for (const auto& [role, object] : b) out.push_back(object);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 // The lifted id of a grounded proposition name, if any edge could use it.
 std::optional<PropId> lifted_id(const SymbolTable& symbols, const std::string& name, const RoleBinding& b) {
   return symbols.find(lift_proposition(name, b));
@@ -103,6 +144,22 @@ std::string new_stream_id() {
 }
 
 }  // namespace
+
+std::size_t VerbMachines::unseen(const std::vector<std::string>& names, const RoleBinding& binding) const {
+  if (seen.empty()) return 0;
+  std::size_t n = 0;
+  for (const auto& name : names) {
+    const std::string lifted = lift_proposition(name, binding);
+    if (seen.count(lifted)) continue;
+    auto p = parse_proposition(lifted);
+    if (!p || p->args.empty()) continue;
+    const bool over_roles = std::all_of(p->args.begin(), p->args.end(), [&](const std::string& a) {
+      return std::find(roles.begin(), roles.end(), a) != roles.end();
+    });
+    if (over_roles) ++n;
+  }
+  return n;
+}
 
 // ---------------------------------------------------------------- snapshot
 
@@ -144,6 +201,7 @@ std::shared_ptr<const RecognitionSnapshot> Recognizers::build_snapshot(Problem* 
     vm.roles = v->roles;
     vm.positive = std::move(*machine);
     vm.positive_version = m.version;
+    if (vm.positive.has_stage_stats()) add_seen(vm.positive, snap->symbols, &vm.seen);
     snap->verbs.emplace(m.verb, std::move(vm));
   }
   for (const auto& m : *neg) {
@@ -156,6 +214,7 @@ std::shared_ptr<const RecognitionSnapshot> Recognizers::build_snapshot(Problem* 
     }
     it->second.negative = std::move(*machine);
     it->second.negative_version = m.version;
+    if (!it->second.seen.empty()) add_seen(it->second.negative, snap->symbols, &it->second.seen);
   }
   return snap;
 }
@@ -238,8 +297,14 @@ std::optional<json> Recognizers::recognize(const RecognitionSnapshot& snap, cons
       return std::nullopt;
     }
   }
-  json occurrences = json::array();
-  json violations = json::array();
+  struct Found {
+    const VerbMachines* vm;
+    const RoleBinding* binding;
+    bool violation;
+    Occurrence at;
+    std::size_t misfit;
+  };
+  std::vector<Found> found;
   const auto length = static_cast<std::size_t>(std::max(trace.length, 0));
   std::vector<std::optional<PropId>> ids(names.size());
   for (const auto& [vm, b] : work) {
@@ -257,11 +322,28 @@ std::optional<json> Recognizers::recognize(const RecognitionSnapshot& snap, cons
     pmts.reserve(length);
     for (auto& s : steps) pmts.emplace_back(std::move(s));
     const auto r = verbd::recognize(pmts, vm->positive, vm->negative.empty() ? nullptr : &vm->negative);
-    for (const auto& o : r.occurrences) {
-      occurrences.push_back({{"verb", vm->verb}, {"binding", binding_object(b)}, {"start", o.start}, {"end", o.end}});
-    }
-    for (const auto& v : r.violations) {
-      violations.push_back({{"verb", vm->verb}, {"binding", binding_object(b)}, {"start", v.start}, {"step", v.end}});
+    if (r.occurrences.empty() && r.violations.empty()) continue;
+    const std::size_t misfit = vm->unseen(names, b);
+    for (const auto& o : r.occurrences) found.push_back({vm, &b, false, o, misfit});
+    for (const auto& v : r.violations) found.push_back({vm, &b, true, v, misfit});
+  }
+  json occurrences = json::array();
+  json violations = json::array();
+  const auto kept = best_fits(
+      found.size(),
+      [&](std::size_t i) {
+        const Found& f = found[i];
+        return std::make_tuple(f.vm->verb, f.violation, f.at.start, f.at.end, bound_objects(*f.binding));
+      },
+      [&](std::size_t i) { return found[i].misfit; });
+  for (std::size_t i : kept) {
+    const Found& f = found[i];
+    if (f.violation) {
+      violations.push_back({{"verb", f.vm->verb}, {"binding", binding_object(*f.binding)}, {"start", f.at.start},
+                            {"step", f.at.end}});
+    } else {
+      occurrences.push_back({{"verb", f.vm->verb}, {"binding", binding_object(*f.binding)}, {"start", f.at.start},
+                             {"end", f.at.end}});
     }
   }
   return json{{"occurrences", std::move(occurrences)},
@@ -278,6 +360,7 @@ struct Streams::Stream {
     std::int64_t offset = 0;  // the stream step of the recognizer's first state
     StreamingRecognizer recognizer;
     std::unordered_map<std::string, std::optional<PropId>> cache;
+    std::size_t misfit = 0;  // the unseen propositions of the names in `cache` (VerbMachines::unseen)
     Rec(const VerbMachines* m, RoleBinding b, std::int64_t off)
         : vm(m), binding(std::move(b)), offset(off),
           recognizer(&m->positive, m->negative.empty() ? nullptr : &m->negative) {}
@@ -416,40 +499,60 @@ std::optional<json> Streams::push(const std::string& id, const std::vector<std::
   }
   json out = json::array();
   std::vector<RecognitionEvent> evs;
+  std::vector<std::pair<const Stream::Rec*, RecognitionEvent>> step_events;
   const auto& symbols = s->snap->symbols;
   for (const auto& st : states) {
     const std::size_t before = s->objects.size();
     add_objects(st, &s->objects);
     if (s->objects.size() != before && !s->extend(problem)) return std::nullopt;  // checked above
+    step_events.clear();
     for (auto& rec : s->recs) {
       std::vector<PropId> props;
       for (const auto& name : st) {
         auto [it, added] = rec->cache.try_emplace(name);
-        if (added) it->second = lifted_id(symbols, name, rec->binding);
+        if (added) {
+          it->second = lifted_id(symbols, name, rec->binding);
+          rec->misfit += rec->vm->unseen({name}, rec->binding);
+        }
         if (it->second) props.push_back(*it->second);
       }
       evs.clear();
       rec->recognizer.push(State(std::move(props)), evs);
-      for (const auto& e : evs) {
-        json j{{"id", s->next_event},
-               {"event", std::string(event_name(e.kind))},
-               {"verb", rec->vm->verb},
-               {"binding", binding_object(rec->binding)},
-               {"step", e.step + rec->offset}};
-        if (e.kind == RecognitionEvent::Kind::kProgress) {
-          j["stage"] = e.stage;
-          j["stages"] = e.stages;
-          j["distance"] = e.distance;
-        } else {
-          j["start"] = e.start + rec->offset;
-        }
-        std::string text = "id: " + std::to_string(s->next_event) + "\nevent: " + std::string(event_name(e.kind)) +
-                           "\ndata: " + j.dump() + "\n\n";
-        s->events.emplace_back(s->next_event, std::move(text));
-        ++s->next_event;
-        if (s->events.size() > options_.max_buffered_events) s->events.pop_front();
-        out.push_back(std::move(j));
+      for (auto& e : evs) {
+        e.step += rec->offset;
+        if (e.kind != RecognitionEvent::Kind::kProgress) e.start += rec->offset;
+        step_events.emplace_back(rec.get(), e);
       }
+    }
+    // Rival assignments of the same objects: the best fitting report.
+    const auto kept = best_fits(
+        step_events.size(),
+        [&](std::size_t i) {
+          const auto& [rec, e] = step_events[i];
+          return std::make_tuple(rec->vm->verb, static_cast<int>(e.kind), e.step, e.start, e.stage, e.distance,
+                                 bound_objects(rec->binding));
+        },
+        [&](std::size_t i) { return step_events[i].first->misfit; });
+    for (std::size_t i : kept) {
+      const auto& [rec, e] = step_events[i];
+      json j{{"id", s->next_event},
+             {"event", std::string(event_name(e.kind))},
+             {"verb", rec->vm->verb},
+             {"binding", binding_object(rec->binding)},
+             {"step", e.step}};
+      if (e.kind == RecognitionEvent::Kind::kProgress) {
+        j["stage"] = e.stage;
+        j["stages"] = e.stages;
+        j["distance"] = e.distance;
+      } else {
+        j["start"] = e.start;
+      }
+      std::string text = "id: " + std::to_string(s->next_event) + "\nevent: " + std::string(event_name(e.kind)) +
+                         "\ndata: " + j.dump() + "\n\n";
+      s->events.emplace_back(s->next_event, std::move(text));
+      ++s->next_event;
+      if (s->events.size() > options_.max_buffered_events) s->events.pop_front();
+      out.push_back(std::move(j));
     }
     ++s->step;
   }

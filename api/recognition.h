@@ -17,6 +17,13 @@
 // states, starting at the step where the object first appeared. Idle
 // streams (no states posted, no event connection) expire.
 //
+// Who did it: when several assignments of the same objects to a verb's
+// roles find the same occurrence (or violation, or event) — a machine made
+// of contacts cannot tell go's agent from its place, a contact holds both
+// ways — only the assignments that fit the demonstrations best are
+// reported: the fewest propositions over the roles that the demonstrations
+// never held (InFrontOf(place,agent): a place never faces anything).
+//
 // Thread-safe: every public method may be called from many threads.
 #pragma once
 
@@ -28,6 +35,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -49,6 +57,14 @@ struct VerbMachines {
   Vfsm negative;
   std::int64_t positive_version = 0;
   std::int64_t negative_version = 0;
+  // The lifted propositions the positive machine's demonstrations held (its
+  // stage stats) or its labels name; empty for a machine without stage
+  // stats (then every binding fits equally).
+  std::set<std::string> seen;
+  // How many of `names` (grounded proposition names), lifted under
+  // `binding`, are over this verb's roles alone and were never seen: the
+  // misfit of an assignment of roles to objects.
+  std::size_t unseen(const std::vector<std::string>& names, const RoleBinding& binding) const;
 };
 
 struct RecognitionSnapshot {

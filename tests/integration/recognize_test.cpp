@@ -134,6 +134,37 @@ TEST_F(RecognizeTest, RecognizeFindsWhenAndWho) {
   EXPECT_TRUE(none.body["occurrences"].empty());
 }
 
+TEST_F(RecognizeTest, RivalAssignmentsOfTheSameObjectsReportTheOneThatFits) {
+  // The contact holds both ways, as the simulator and tracks give it: the
+  // machine (the touch) accepts (agent=wall-e, place=box) and (agent=box,
+  // place=wall-e) alike. The second lifts InFrontOf(wall-e,box) to
+  // InFrontOf(place,agent), which no demonstration held: only the first is
+  // reported, offline and live.
+  auto c = daemon_->client();
+  const json states = json::array({json::array({"InFrontOf(wall-e,box)"}),
+                                   json::array({"InFrontOf(wall-e,box)", "DistanceDecreased(wall-e,box)",
+                                                "DistanceDecreased(box,wall-e)"}),
+                                   json::array({"Collision(wall-e,box)", "Collision(box,wall-e)"})});
+  auto r = post(*c, "/v1/recognize", {{"trace", {{"states", states}}}, {"verbs", {"go"}}});
+  ASSERT_EQ(r.status, 200) << r.body.dump();
+  EXPECT_EQ(r.body["bindings_searched"], 2);
+  ASSERT_EQ(r.body["occurrences"].size(), 1u) << r.body.dump();
+  EXPECT_EQ(r.body["occurrences"][0]["binding"], json({{"agent", "wall-e"}, {"place", "box"}}));
+
+  auto s = post(*c, "/v1/streams", {{"verbs", {"go"}}});
+  ASSERT_EQ(s.status, 201) << s.body.dump();
+  auto pushed = post(*c, "/v1/streams/" + s.body["id"].get<std::string>() + "/states", {{"states", states}});
+  ASSERT_EQ(pushed.status, 200) << pushed.body.dump();
+  EXPECT_EQ(pushed.body["recognizers"], 2);
+  int accepted = 0;
+  for (const auto& e : pushed.body["events"]) {
+    if (e["event"] != "accepted") continue;
+    ++accepted;
+    EXPECT_EQ(e["binding"], json({{"agent", "wall-e"}, {"place", "box"}})) << pushed.body.dump();
+  }
+  EXPECT_EQ(accepted, 1) << pushed.body.dump();
+}
+
 TEST_F(RecognizeTest, RecognizeBadInput) {
   auto c = daemon_->client();
   const json trace{{"states", go_states("wall-e", "box", 2)}};

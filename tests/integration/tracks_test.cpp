@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <set>
 
 #include "shared_daemon.h"
 
@@ -107,22 +106,21 @@ TEST_F(TracksTest, ClassifyAndRecognizeTakeTracks) {
 
   // Recognition finds who did it without a binding. go is learned as the
   // touch, and a track's contact holds both ways, so both role assignments
-  // recognize; a partial binding fixes the agent.
+  // recognize; (agent=pad, place=robot) has the robot's bearing of the pad
+  // as InFrontOf(place,agent), which no demonstration held, so only the
+  // assignment that fits is reported. A partial binding gives the same.
   auto g = post(*c, "/v1/recognize", {{"trace", tracks("robot", "pad", 0.0)}, {"verbs", {"go"}}});
   ASSERT_EQ(g.status, 200) << g.body.dump();
-  ASSERT_EQ(g.body["occurrences"].size(), 2u) << g.body.dump();
-  std::set<json> bindings;
-  for (const auto& o : g.body["occurrences"]) {
-    EXPECT_EQ(o["verb"], "go");
-    bindings.insert(o["binding"]);
-  }
-  EXPECT_EQ(bindings, (std::set<json>{json{{"agent", "robot"}, {"place", "pad"}}, json{{"agent", "pad"}, {"place", "robot"}}}));
+  ASSERT_EQ(g.body["occurrences"].size(), 1u) << g.body.dump();
+  EXPECT_EQ(g.body["occurrences"][0]["verb"], "go");
+  EXPECT_EQ(g.body["occurrences"][0]["binding"], (json{{"agent", "robot"}, {"place", "pad"}}));
+  EXPECT_EQ(g.body["bindings_searched"], 2);
   EXPECT_EQ(g.body["steps"], 4);
   auto fixed = post(*c, "/v1/recognize",
                     {{"trace", tracks("robot", "pad", 0.0)}, {"verbs", {"go"}}, {"binding", {{"agent", "robot"}}}});
   ASSERT_EQ(fixed.status, 200) << fixed.body.dump();
   ASSERT_EQ(fixed.body["occurrences"].size(), 1u) << fixed.body.dump();
-  EXPECT_EQ(fixed.body["occurrences"][0]["binding"], (json{{"agent", "robot"}, {"place", "pad"}}));
+  EXPECT_EQ(fixed.body["occurrences"][0], g.body["occurrences"][0]);
 }
 
 TEST_F(TracksTest, BadTracksAreProblemsNamingTheField) {
