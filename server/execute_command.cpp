@@ -59,7 +59,10 @@ int run_learn(const LearnArgs& a) {
     const Vfsm negative;  // teacher demonstrations are all successes
     model["positive"] = positive.to_json(symbols);
     model["negative"] = negative.to_json(symbols);
-    summary = std::to_string(positive.node_count()) + " nodes, " + std::to_string(positive.edge_count()) + " edges";
+    auto count = [](std::size_t n, const char* what) {
+      return std::to_string(n) + " " + what + (n == 1 ? "" : "s");
+    };
+    summary = count(positive.node_count(), "node") + ", " + count(positive.edge_count(), "edge");
   }
   std::ofstream out(a.out);
   out << model.dump(2) << "\n";
