@@ -95,9 +95,14 @@ RecognitionScore score_recognition(const Vfsm& machine, const std::vector<Pmts>&
   for (const RecognitionCase* t : test) {
     bool predicted = t->bindable && !recognize(t->lifted, machine, nullptr).occurrences.empty();
     if (predicted && !forbid_relations.empty()) {
+      // A proposition that holds at every step is the scene, not something
+      // done in it (a waypoint that overlaps the place).
+      auto throughout = [&](PropId p) {
+        return std::all_of(t->lifted.begin(), t->lifted.end(), [&](const State& st) { return st.contains(p); });
+      };
       for (const State& st : t->lifted) {
         for (PropId p : st.props()) {
-          if (!seen.count(p) && role_only(p)) predicted = false;
+          if (predicted && !seen.count(p) && role_only(p) && !throughout(p)) predicted = false;
         }
       }
     }

@@ -59,7 +59,9 @@ struct RecognitionScore {
 // Scores V's machine on `test`: a case is predicted V when it is bindable,
 // the machine finds an occurrence in it, and (with `forbid_relations`) it
 // holds no proposition of those relations over V's roles that none of the
-// lifted `training` traces held. Precision is 1 when nothing is predicted
+// lifted `training` traces held — except one that holds at every step of
+// the case: that is its scene (a waypoint overlapping the place), not
+// something done in it. Precision is 1 when nothing is predicted
 // and nothing is gold (0 when gold cases were missed); recall is 1 when
 // nothing is gold.
 RecognitionScore score_recognition(const Vfsm& machine, const std::vector<Pmts>& training,
@@ -76,7 +78,8 @@ struct RecognizeEvalOptions {
   // Reject a recognized trace that holds a proposition of one of these
   // relations over the verb's roles that no training demonstration ever held
   // — e.g. Collision(agent,enemy) for avoid: "never touches" is evidence a
-  // machine learned from positives alone cannot express. Contact is the
+  // machine learned from positives alone cannot express. One that holds at
+  // every step of the trace is its scene and is not rejected. Contact is the
   // relation of WW2D whose absence defines verbs; the spatial relations
   // (LeftOf, Behind, Distance*) vary between demonstrations and are not
   // listed. Empty: off (the paper's recognizer).

@@ -53,6 +53,33 @@ TEST(RecognizeEval, RejectsUnknownVerbsAndTooFewDemonstrations) {
   EXPECT_FALSE(teacher_demonstrations("/nonexistent", {"go"}, symbols).ok());
 }
 
+TEST(RecognizeEval, AnUnseenContactRejectsUnlessItIsTheScene) {
+  // go_via's machine: touch the waypoint, then the place. No training trace
+  // had the waypoint on the place. A case where it lies on the place at
+  // every step (the scene) is recognized; one where the agent drags it
+  // onto the place on the way is not: that contact was done, and no
+  // demonstration did it.
+  SymbolTable symbols;
+  auto S = [&](std::initializer_list<const char*> names) {
+    std::vector<PropId> ids;
+    for (const char* n : names) ids.push_back(symbols.intern(n));
+    return State(ids);
+  };
+  const Vfsm machine = Vfsm::from_paths({{S({"Collision(agent,waypoint)"}), S({"Collision(agent,place)"})}});
+  const std::vector<Pmts> training = {{S({}), S({"Collision(agent,waypoint)"}), S({"Collision(agent,place)"})}};
+  RecognitionCase scene, done;
+  scene.bindable = done.bindable = true;
+  scene.gold = done.gold = true;
+  scene.lifted = {S({"Collision(waypoint,place)"}), S({"Collision(waypoint,place)", "Collision(agent,waypoint)"}),
+                  S({"Collision(waypoint,place)", "Collision(agent,place)"})};
+  done.lifted = {S({}), S({"Collision(waypoint,place)", "Collision(agent,waypoint)"}),
+                 S({"Collision(waypoint,place)", "Collision(agent,place)"})};
+  const std::vector<std::string> forbid = {"Collision"};
+  EXPECT_DOUBLE_EQ(score_recognition(machine, training, {&scene}, "go_via", forbid, symbols).recall, 1.0);
+  EXPECT_DOUBLE_EQ(score_recognition(machine, training, {&done}, "go_via", forbid, symbols).recall, 0.0);
+  EXPECT_DOUBLE_EQ(score_recognition(machine, training, {&done}, "go_via", {}, symbols).recall, 1.0);
+}
+
 // The teacher's demonstrations of the original scenarios, read once for
 // the tests below; they skip when the authors' data is absent.
 class OriginalScenarios : public ::testing::Test {
