@@ -65,6 +65,12 @@ VerbMdp::VerbMdp(const sim::Scene& scene, const sim::RelationExtractor& extracto
       if (share >= kStageHintShare - 1e-9) hints_[a].push_back(p);
     }
   }
+  // A contact the episode starts with is its scene (a waypoint lying on the
+  // place), not one the robot made: forbidding it would make every step a
+  // violation.
+  const verbd::State start =
+      lift(extractor_.extract(sim::object_states(sim::initial_snapshot(scene_)), nullptr, nullptr));
+  std::erase_if(contacts, [&](PropId c) { return start.contains(c); });
   if (positive.has_stage_stats()) forbidden_ = std::move(contacts);
   if (forbid_unseen_contacts) {
     for (const auto& [a, b] : positive.contact_orders()) {

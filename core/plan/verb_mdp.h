@@ -21,7 +21,9 @@
 //  - the forbidden contacts, the Collision propositions between two roles
 //    that no stage's demonstrations held and no edge asks for: touching one
 //    is a violation (cost and terminal) — "never the enemy" — what positive
-//    demonstrations say by never doing it.
+//    demonstrations say by never doing it. A contact the episode's first
+//    state holds is its scene (a waypoint lying on the place) and is not
+//    forbidden.
 //  - the contact orders (Vfsm::with_contact_orders): b holding while a has
 //    not held yet (nor holds now) is a violation — "not the place before
 //    the waypoint".

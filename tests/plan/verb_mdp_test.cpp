@@ -110,6 +110,17 @@ TEST(VerbMdp, AContactNoDemonstrationMadeIsAViolation) {
   }
   const VerbMdp permissive(scene, extractor, binding, m.positive, nullptr, m.symbols, 30, 0.5, false);
   EXPECT_NE(forward_into_other(permissive), 30.0);
+
+  // The same contact held from the first state is the scene: not forbidden.
+  sim::Scenario touching = sc;
+  touching.objects.back().start.x = 10.45;  // centres 0.45 m apart, radii 0.25
+  const sim::Scene scene2 = sim::make_scene(touching).value();
+  const sim::RelationExtractor extractor2(scene2.objects, m.symbols);
+  const VerbMdp from_start(scene2, extractor2, binding, m.positive, nullptr, m.symbols, 30, 0.5, true);
+  const auto s0 = from_start.initial();
+  ASSERT_TRUE(s0.lifted.contains(*m.symbols.find("Collision(agent,other)")));
+  EXPECT_FALSE(from_start.forbidden(s0));
+  EXPECT_NE(forward_into_other(from_start), 30.0);
 }
 
 // go_via's order, taught by two demonstrations that touch a waypoint before
