@@ -8,16 +8,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include "support/states.h"
+
 namespace verbd {
 namespace {
 
 class VfsmTest : public ::testing::Test {
  protected:
-  State S(std::initializer_list<const char*> names) {
-    std::vector<PropId> ids;
-    for (const char* n : names) ids.push_back(symbols.intern(n));
-    return State(ids);
-  }
+  State S(std::initializer_list<const char*> names) { return testing::state_of(symbols, names); }
   SymbolTable symbols;
 };
 

@@ -10,6 +10,7 @@
 #include "core/teach/recognize_eval.h"
 #include "support/open_field.h"
 #include "support/go_demonstrations.h"
+#include "support/states.h"
 
 namespace verbd {
 namespace {
@@ -127,11 +128,7 @@ TEST(VerbMdp, AContactNoDemonstrationMadeIsAViolation) {
 // the place: touching the place first is a violation, after it is not.
 TEST(VerbMdp, AContactOutOfTheDemonstrationsOrderIsAViolation) {
   SymbolTable symbols;
-  auto S = [&](std::initializer_list<const char*> names) {
-    std::vector<PropId> ids;
-    for (const char* n : names) ids.push_back(symbols.intern(n));
-    return State(ids);
-  };
+  auto S = [&](std::initializer_list<const char*> names) { return testing::state_of(symbols, names); };
   const Pmts demo = {S({}), S({"Collision(agent,waypoint)"}), S({}), S({"Collision(agent,place)"})};
   const Vfsm positive = Vfsm::from_paths({{S({"Collision(agent,place)"})}}).with_contact_orders({demo, demo}, symbols);
   ASSERT_EQ(positive.contact_orders().size(), 1u);

@@ -3,16 +3,14 @@
 
 #include <gtest/gtest.h>
 
+#include "support/states.h"
+
 namespace verbd {
 namespace {
 
 class RecognizerTest : public ::testing::Test {
  protected:
-  State S(std::initializer_list<const char*> names) {
-    std::vector<PropId> ids;
-    for (const char* n : names) ids.push_back(symbols.intern(n));
-    return State(ids);
-  }
+  State S(std::initializer_list<const char*> names) { return testing::state_of(symbols, names); }
   Vfsm chain(std::initializer_list<std::initializer_list<const char*>> states) {
     Pmts p;
     for (auto s : states) p.push_back(S(s));

@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "support/states.h"
+
 namespace verbd {
 namespace {
 
@@ -60,11 +62,7 @@ TEST(RecognizeEval, AnUnseenContactRejectsUnlessItIsTheScene) {
   // onto the place on the way is not: that contact was done, and no
   // demonstration did it.
   SymbolTable symbols;
-  auto S = [&](std::initializer_list<const char*> names) {
-    std::vector<PropId> ids;
-    for (const char* n : names) ids.push_back(symbols.intern(n));
-    return State(ids);
-  };
+  auto S = [&](std::initializer_list<const char*> names) { return testing::state_of(symbols, names); };
   const Vfsm machine = Vfsm::from_paths({{S({"Collision(agent,waypoint)"}), S({"Collision(agent,place)"})}});
   const std::vector<Pmts> training = {{S({}), S({"Collision(agent,waypoint)"}), S({"Collision(agent,place)"})}};
   RecognitionCase scene, done;
