@@ -100,7 +100,7 @@ void add_seen(const Vfsm& m, const SymbolTable& symbols, std::set<std::string>* 
   }
 }
 
-// Among found items of one verb, keeps those whose assignment fits best:
+// Among found items, keeps those whose assignment fits best:
 // items with the same key — their kind and steps, and the set of objects
 // bound — are rivals (the same objects doing the same thing, their roles
 // assigned differently), and only the rivals with the fewest unseen
@@ -108,14 +108,18 @@ void add_seen(const Vfsm& m, const SymbolTable& symbols, std::set<std::string>* 
 // indices kept, in order.
 template <class Key, class Misfit>
 std::vector<std::size_t> best_fits(std::size_t n, Key key, Misfit misfit) {
-  std::map<decltype(key(0)), std::size_t> best;
+  using K = decltype(key(0));
+  std::vector<K> keys;
+  keys.reserve(n);
+  std::map<K, std::size_t> best;
   for (std::size_t i = 0; i < n; ++i) {
-    auto [it, added] = best.try_emplace(key(i), misfit(i));
+    keys.push_back(key(i));
+    auto [it, added] = best.try_emplace(keys.back(), misfit(i));
     if (!added) it->second = std::min(it->second, misfit(i));
   }
   std::vector<std::size_t> kept;
   for (std::size_t i = 0; i < n; ++i) {
-    if (misfit(i) == best.at(key(i))) kept.push_back(i);
+    if (misfit(i) == best.at(keys[i])) kept.push_back(i);
   }
   return kept;
 }
@@ -126,11 +130,6 @@ std::vector<std::string> bound_objects(const RoleBinding& b) {
   for (const auto& [role, object] : b) out.push_back(object);
   std::sort(out.begin(), out.end());
   return out;
-}
-
-// The lifted id of a grounded proposition name, if any edge could use it.
-std::optional<PropId> lifted_id(const SymbolTable& symbols, const std::string& name, const RoleBinding& b) {
-  return symbols.find(lift_proposition(name, b));
 }
 
 std::string new_stream_id() {
@@ -145,20 +144,12 @@ std::string new_stream_id() {
 
 }  // namespace
 
-std::size_t VerbMachines::unseen(const std::vector<std::string>& names, const RoleBinding& binding) const {
-  if (seen.empty()) return 0;
-  std::size_t n = 0;
-  for (const auto& name : names) {
-    const std::string lifted = lift_proposition(name, binding);
-    if (seen.count(lifted)) continue;
-    auto p = parse_proposition(lifted);
-    if (!p || p->args.empty()) continue;
-    const bool over_roles = std::all_of(p->args.begin(), p->args.end(), [&](const std::string& a) {
-      return std::find(roles.begin(), roles.end(), a) != roles.end();
-    });
-    if (over_roles) ++n;
-  }
-  return n;
+bool VerbMachines::unseen(const std::string& lifted) const {
+  if (seen.empty() || seen.count(lifted)) return false;
+  auto p = parse_proposition(lifted);
+  return p && !p->args.empty() && std::all_of(p->args.begin(), p->args.end(), [&](const std::string& a) {
+           return std::find(roles.begin(), roles.end(), a) != roles.end();
+         });
 }
 
 // ---------------------------------------------------------------- snapshot
@@ -306,9 +297,15 @@ std::optional<json> Recognizers::recognize(const RecognitionSnapshot& snap, cons
   };
   std::vector<Found> found;
   const auto length = static_cast<std::size_t>(std::max(trace.length, 0));
+  // Per name under the binding: the lifted name, and its id when a label
+  // could use it (a proposition the table lacks is in no label).
+  std::vector<std::string> lifted(names.size());
   std::vector<std::optional<PropId>> ids(names.size());
   for (const auto& [vm, b] : work) {
-    for (std::size_t n = 0; n < names.size(); ++n) ids[n] = lifted_id(snap.symbols, names[n], b);
+    for (std::size_t n = 0; n < names.size(); ++n) {
+      lifted[n] = lift_proposition(names[n], b);
+      ids[n] = snap.symbols.find(lifted[n]);
+    }
     std::vector<std::vector<PropId>> steps(length);
     for (std::size_t i = 0; i < trace.fluents.size(); ++i) {
       const auto& id = ids[fluent_name[i]];
@@ -323,7 +320,10 @@ std::optional<json> Recognizers::recognize(const RecognitionSnapshot& snap, cons
     for (auto& s : steps) pmts.emplace_back(std::move(s));
     const auto r = verbd::recognize(pmts, vm->positive, vm->negative.empty() ? nullptr : &vm->negative);
     if (r.occurrences.empty() && r.violations.empty()) continue;
-    const std::size_t misfit = vm->unseen(names, b);
+    const std::size_t misfit =
+        static_cast<std::size_t>(std::count_if(lifted.begin(), lifted.end(), [&](const std::string& l) {
+          return vm->unseen(l);
+        }));
     for (const auto& o : r.occurrences) found.push_back({vm, &b, false, o, misfit});
     for (const auto& v : r.violations) found.push_back({vm, &b, true, v, misfit});
   }
@@ -511,8 +511,9 @@ std::optional<json> Streams::push(const std::string& id, const std::vector<std::
       for (const auto& name : st) {
         auto [it, added] = rec->cache.try_emplace(name);
         if (added) {
-          it->second = lifted_id(symbols, name, rec->binding);
-          rec->misfit += rec->vm->unseen({name}, rec->binding);
+          const std::string lifted = lift_proposition(name, rec->binding);
+          it->second = symbols.find(lifted);
+          rec->misfit += rec->vm->unseen(lifted) ? 1 : 0;
         }
         if (it->second) props.push_back(*it->second);
       }

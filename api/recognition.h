@@ -61,10 +61,10 @@ struct VerbMachines {
   // stage stats) or its labels name; empty for a machine without stage
   // stats (then every binding fits equally).
   std::set<std::string> seen;
-  // How many of `names` (grounded proposition names), lifted under
-  // `binding`, are over this verb's roles alone and were never seen: the
-  // misfit of an assignment of roles to objects.
-  std::size_t unseen(const std::vector<std::string>& names, const RoleBinding& binding) const;
+  // Whether a lifted proposition name is over this verb's roles alone and
+  // was never seen; summed over a trace's names under one binding, the
+  // misfit of that assignment of roles to objects.
+  bool unseen(const std::string& lifted) const;
 };
 
 struct RecognitionSnapshot {

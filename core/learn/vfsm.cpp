@@ -219,13 +219,11 @@ std::vector<FluentTrace> until_outcome(const std::vector<FluentTrace>& traces, c
 // is done when its contacts hold, whatever else held at that step (go_via's
 // agent moving away from the waypoint as it reached the place, which
 // generated scenarios do not repeat), and closed_paths leaves that stage
-// open. Paths that become equal merge.
-std::vector<Pmts> outcome_ends(std::vector<Pmts> paths, const std::set<PropId>& outcome) {
+// open. `end` is the outcome as a state. Paths that become equal merge.
+std::vector<Pmts> outcome_ends(std::vector<Pmts> paths, const State& end) {
   std::vector<Pmts> out;
   for (Pmts& p : paths) {
-    if (!p.empty() && std::all_of(outcome.begin(), outcome.end(), [&](PropId q) { return p.back().contains(q); })) {
-      p.back() = State(std::vector<PropId>(outcome.begin(), outcome.end()));
-    }
+    if (!p.empty() && p.back().is_superset_of(end)) p.back() = end;
     add_most_general(out, std::move(p));
   }
   return out;
@@ -615,7 +613,7 @@ SignatureVfsm learn_signature_vfsm(const std::vector<FluentTrace>& given,
     if (!paths.empty()) {
       const bool outcome_end = !outcome.empty() && options.generalize;
       const State end(std::vector<PropId>(outcome.begin(), outcome.end()));
-      if (outcome_end) paths = outcome_ends(std::move(paths), outcome);
+      if (outcome_end) paths = outcome_ends(std::move(paths), end);
       if (options.closed) paths = closed_paths(paths, symbols, outcome_end ? &end : nullptr);
       result.machine = Vfsm::from_paths(paths);
       result.paths = std::move(paths);
