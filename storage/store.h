@@ -23,45 +23,18 @@
 #include <vector>
 
 #include "core/qual/proposition.h"
+#include "core/qual/result.h"
 #include "storage/relational_trace.h"
 
 namespace verbd::storage {
 
-enum class StoreCode {
-  kNotFound,     // the named verb, demonstration or model does not exist
-  kConflict,     // the resource already exists (e.g. a verb of that name)
-  kInvalid,      // the request contradicts stored data (e.g. unknown role)
-  kReplay,       // the idempotency key was already used: replay its record
-  kUnavailable,  // the database cannot be reached or is busy beyond the timeout
-  kInternal,     // anything else; the message is for the log, not the client
-};
-
-struct StoreError {
-  StoreCode code = StoreCode::kInternal;
-  std::string message;
-  std::string where;  // the field the error is about, when there is one
-};
-
-// A value or a StoreError. Plain value type.
+// Transitional: the store's errors are the one Error of core/qual/result.h.
+// These aliases keep the old names compiling until the sweep of issue #15
+// removes them.
+using StoreCode = ErrorCode;
+using StoreError = Error;
 template <typename T>
-class [[nodiscard]] StoreResult {
- public:
-  StoreResult(T value) : v_(std::move(value)) {}            // NOLINT: implicit by design
-  StoreResult(StoreError error) : v_(std::move(error)) {}   // NOLINT: implicit by design
-  bool ok() const { return std::holds_alternative<T>(v_); }
-  explicit operator bool() const { return ok(); }
-  const T& value() const& { return std::get<T>(v_); }
-  T& value() & { return std::get<T>(v_); }
-  T&& value() && { return std::get<T>(std::move(v_)); }
-  const T& operator*() const& { return value(); }
-  T& operator*() & { return value(); }
-  const T* operator->() const { return &value(); }
-  T* operator->() { return &value(); }
-  const StoreError& error() const { return std::get<StoreError>(v_); }
-
- private:
-  std::variant<T, StoreError> v_;
-};
+using StoreResult = Result<T>;
 
 struct Done {};  // the value of a StoreResult that carries nothing
 

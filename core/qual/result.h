@@ -1,10 +1,14 @@
-// Result<T>: a value or an error a user can act on. Errors cross module
-// boundaries as values; exceptions never do (DESIGN.md §6).
+// Result<T> and Status: a value, or an Error a user can act on. Errors cross
+// module boundaries as values; exceptions never do (DESIGN.md §6). This is
+// the one error style of verbd: core, storage and the job runner return
+// these, and the API maps an Error to an HTTP problem in one place
+// (api/problem.h).
 //
-// An Error carries a human-readable message and, where the error is about a
-// piece of input, the path of the offending field ("trace.fluents[3].end") or
-// the place in a file ("approach.lisp:12"). Result is a plain value type:
-// copyable when T is, not thread-safe beyond that.
+// An Error carries a code (what kind of failure, which the API turns into a
+// status), a human-readable message and, where the error is about a piece
+// of input, the path of the offending field ("trace.fluents[3].end") or the
+// place in a file ("approach.lisp:12"). Result and Status are plain value
+// types: copyable when T is, not thread-safe beyond that.
 #pragma once
 
 #include <cassert>
@@ -14,9 +18,25 @@
 
 namespace verbd {
 
+enum class ErrorCode {
+  kInvalid,      // the input is malformed or contradicts stored data (the default)
+  kNotFound,     // the named thing does not exist
+  kConflict,     // it exists already, or the request clashes with its state
+  kReplay,       // an idempotency key was used already: replay its record
+  kUnavailable,  // a resource is busy or cannot be reached; retrying may help
+  kInternal,     // anything else; the message is for the log, not the client
+};
+
 struct Error {
+  ErrorCode code = ErrorCode::kInvalid;
   std::string message;  // what went wrong and what was expected
   std::string where;    // field path or file:line; empty when not about input
+
+  Error() = default;
+  Error(std::string message_, std::string where_ = {})  // NOLINT: implicit by design
+      : message(std::move(message_)), where(std::move(where_)) {}
+  Error(ErrorCode code_, std::string message_, std::string where_ = {})
+      : code(code_), message(std::move(message_)), where(std::move(where_)) {}
 
   std::string describe() const { return where.empty() ? message : where + ": " + message; }
 };
