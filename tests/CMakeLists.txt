@@ -40,3 +40,15 @@ endif()
 if(VERBD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# The layering check (tests/layering/check_layering.py): no file includes a
+# layer above its own (server -> api -> server/jobs -> storage -> core), and
+# core includes no HTTP, SQL or logging library. The second test checks the
+# checker on a temporary tree with one violation per rule.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME layering
+         COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering.py
+                 --root ${PROJECT_SOURCE_DIR})
+add_test(NAME layering_self_test
+         COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering.py --self-test)
+set_tests_properties(layering layering_self_test PROPERTIES LABELS layering TIMEOUT 60)
