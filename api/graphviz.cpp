@@ -6,56 +6,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <vector>
 
 namespace verbd::api {
 
-std::string dot_escape_label(const std::string& text) {
-  std::string out;
-  out.reserve(text.size());
-  for (unsigned char c : text) {
-    if (c == '\\') out += "\\\\";
-    else if (c == '"') out += "\\\"";
-    else if (c == '\n') out += "\\n";
-    else if (c == '&') out += "&amp;";
-    else if (c < 0x20 || c == 0x7f) continue;
-    else out += static_cast<char>(c);
-  }
-  return out;
-}
-
 namespace {
-
-void machine_dot(std::string& out, const std::string& prefix, const std::string& title, const Vfsm& m,
-                 const SymbolTable& symbols, const char* color) {
-  out += "  subgraph \"cluster_" + prefix + "\" {\n    label=\"" + dot_escape_label(title) + "\";\n";
-  for (NodeId a = 0; a < m.node_count(); ++a) {
-    out += "    " + prefix + std::to_string(a);
-    if (m.is_terminal(a)) {
-      out += std::string(" [shape=doublecircle, color=\"") + color + "\", label=\"" + std::to_string(a) + "\"]";
-    } else if (a == Vfsm::kStart) {
-      out += " [shape=circle, style=bold, label=\"start\"]";
-    } else {
-      out += " [shape=circle, label=\"" + std::to_string(a) + "\"]";
-    }
-    out += ";\n";
-  }
-  for (NodeId a = 0; a < m.node_count(); ++a) {
-    for (const auto& e : m.out_edges(a)) {
-      std::vector<std::string> label;
-      for (PropId p : e.label.props()) label.push_back(literal_name(symbols, p));
-      std::sort(label.begin(), label.end());
-      std::string text;
-      for (std::size_t i = 0; i < label.size(); ++i) text += (i ? "\n" : "") + label[i];
-      out += "    " + prefix + std::to_string(a) + " -> " + prefix + std::to_string(e.to) + " [label=\"" +
-             dot_escape_label(text) + "\"];\n";
-    }
-  }
-  out += "  }\n";
-}
 
 std::optional<std::string> find_dot() {
   const char* path = std::getenv("PATH");
@@ -75,14 +32,6 @@ std::optional<std::string> find_dot() {
 }
 
 }  // namespace
-
-std::string vfsm_pair_dot(const std::string& verb, const Vfsm& positive, const Vfsm& negative,
-                          const SymbolTable& symbols) {
-  std::string out = "digraph \"" + dot_escape_label(verb) + "\" {\n  rankdir=LR;\n  node [shape=circle];\n";
-  machine_dot(out, "p", verb + ": positive", positive, symbols, "green");
-  machine_dot(out, "n", verb + ": negative", negative, symbols, "red");
-  return out + "}\n";
-}
 
 std::optional<std::string> render_svg(const std::string& dot, std::chrono::milliseconds timeout, Problem* problem) {
   const auto exe = find_dot();

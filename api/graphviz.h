@@ -1,7 +1,8 @@
-// Graphviz output of Verb FSMs: one DOT document with a verb's positive and
-// negative machines as two clusters (labels escaped for DOT), and SVG by
-// running Graphviz `dot -Tsvg` as a subprocess with a timeout (killed when it
-// runs over). Thread-safe: each call forks its own child.
+// SVG of a DOT document, by running Graphviz `dot -Tsvg` as a subprocess with
+// a timeout (killed when it runs over). The DOT itself is written by core's
+// one DOT writer, core/learn/vfsm_dot.h (vfsm_pair_dot), included here for
+// the routes that render a verb's machines. Thread-safe: each call forks its
+// own child.
 #pragma once
 
 #include <chrono>
@@ -9,20 +10,9 @@
 #include <string>
 
 #include "api/problem.h"
-#include "core/learn/vfsm.h"
-#include "core/qual/symbol_table.h"
+#include "core/learn/vfsm_dot.h"
 
 namespace verbd::api {
-
-// A DOT string literal's content: backslashes, quotes and line breaks
-// escaped, other control characters dropped, '&' written as an entity so
-// that Graphviz does not read it as the start of one.
-std::string dot_escape_label(const std::string& text);
-
-// The two machines as one digraph: cluster "positive" (accepting nodes
-// green) and cluster "negative" (violating nodes red).
-std::string vfsm_pair_dot(const std::string& verb, const Vfsm& positive, const Vfsm& negative,
-                          const SymbolTable& symbols);
 
 // Runs `dot -Tsvg` on `dot`; the SVG, or a problem: 503 when Graphviz is not
 // installed, 503 when it ran over `timeout` (it is killed), 500 when it failed.

@@ -1,2 +1,2 @@
-add_library(verbd_learn STATIC alignment.cpp lcs.cpp signature.cpp knn.cpp vfsm.cpp ml_model.cpp)
+add_library(verbd_learn STATIC alignment.cpp lcs.cpp signature.cpp knn.cpp vfsm.cpp vfsm_core_learner.cpp vfsm_signature_learner.cpp vfsm_json.cpp vfsm_dot.cpp ml_model.cpp)
 target_link_libraries(verbd_learn PUBLIC verbd_qual nlohmann_json::nlohmann_json)

@@ -6,6 +6,10 @@
 // it and none of the negated ones (State::satisfies) — the signature
 // learner closes its stages this way.
 //
+// This header holds the machine (vfsm.cpp) and the two learners' entry
+// points (vfsm_core_learner.cpp, vfsm_signature_learner.cpp); the JSON codec
+// is vfsm_json.cpp, the DOT writer vfsm_dot.h.
+//
 // Learners:
 //  - core paths: each labelled trace (a collapsed PMTS) is a path; only the
 //    most general paths are kept (path A contains path B when B is shorter
@@ -109,12 +113,11 @@ class Vfsm {
   //  "stages":[{"node","steps","share":{prop: share,…}}] and
   //  "before":[[a, b],…] (both optional on input).
   nlohmann::json to_json(const SymbolTable& symbols) const;
+  // (Both in vfsm_json.cpp.) from_json errors, naming the field, on a wrong
+  // format, node ids out of range, a cycle, or a share outside (0, 1];
+  // proposition names are interned into `symbols`. Graphviz DOT of a
+  // machine: core/learn/vfsm_dot.h.
   static Result<Vfsm> from_json(const nlohmann::json& j, SymbolTable& symbols);
-  // Graphviz DOT: edge labels are proposition sets; terminals are double
-  // circles, drawn in `accept_color` (green for a positive machine, red for a
-  // negative one).
-  std::string to_dot(const SymbolTable& symbols, const std::string& name,
-                     const std::string& accept_color) const;
 
  private:
   void finish();  // computes in-labels, distances, depth

@@ -1,5 +1,5 @@
 // Verb FSM learners: containment, most-general paths, machine shape, the
-// signature-pruned learner's fraction semantics and fallback, JSON and DOT.
+// signature-pruned learner's fraction semantics and fallback, JSON.
 #include "core/learn/vfsm.h"
 
 #include <gtest/gtest.h>
@@ -497,14 +497,6 @@ TEST_F(VfsmTest, ContactOrdersAreWhatEveryTraceDidFirst) {
   EXPECT_EQ(back->contact_orders().size(), 2u);
   j["before"] = {{"Collision(a,w)"}};
   EXPECT_EQ(Vfsm::from_json(j, other).error().where, "before");
-}
-
-TEST_F(VfsmTest, DotMarksTerminalsAndEscapesLabels) {
-  const Vfsm m = Vfsm::from_paths({{S({"Say(\"hi\")"})}});
-  const std::string dot = m.to_dot(symbols, "go", "green");
-  EXPECT_NE(dot.find("doublecircle"), std::string::npos);
-  EXPECT_NE(dot.find("Say(\\\"hi\\\")"), std::string::npos);
-  EXPECT_NE(dot.find("digraph \"go\""), std::string::npos);
 }
 
 }  // namespace
