@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/qual/random.h"
+
 namespace verbd::sim {
 
 namespace {
@@ -12,23 +14,9 @@ constexpr double kGrid = 0.2;                                // metres per posit
 constexpr double kHeadingGrid = std::numbers::pi / 32.0;     // radians per heading step
 constexpr double kWallMargin = 3.0;                          // metres from every wall
 
-// SplitMix64: a tiny, fully specified generator (the same numbers on every
-// platform), seeded per scenario so that scenario i depends only on (seed, i).
-class SplitMix {
- public:
-  explicit SplitMix(std::uint64_t seed) : s_(seed) {}
-  std::uint64_t next() {
-    std::uint64_t z = (s_ += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  double uniform(double lo, double hi) { return lo + (hi - lo) * static_cast<double>(next() >> 11) * 0x1.0p-53; }
-  double angle() { return static_cast<double>(next() % 64) * kHeadingGrid; }
-
- private:
-  std::uint64_t s_;
-};
+// A heading on the π/32 grid (64 steps). `next() % 64` is exact: 64
+// divides 2^64.
+double angle(SplitMixRng& rng) { return static_cast<double>(rng.next() % 64) * kHeadingGrid; }
 
 struct Point {
   double x, y;
@@ -48,11 +36,11 @@ double segment_distance(Point p, Point a, Point b) {
 }
 
 // A grid point at a random distance in [lo, hi] and direction from `from`.
-Point around(SplitMix& rng, Point from, double lo, double hi) {
+Point around(SplitMixRng& rng, Point from, double lo, double hi) {
   const double r = rng.uniform(lo, hi), a = rng.uniform(0, 2 * std::numbers::pi);
   return snap(Point{from.x + r * std::cos(a), from.y + r * std::sin(a)});
 }
-Point anywhere(SplitMix& rng) {
+Point anywhere(SplitMixRng& rng) {
   return snap(Point{rng.uniform(kWallMargin, kRoomSize - kWallMargin), rng.uniform(kWallMargin, kRoomSize - kWallMargin)});
 }
 
@@ -68,7 +56,7 @@ ObjectSpec object(const char* name, ObjectClass cls, Point p, double heading) {
 }
 
 // One attempt at a layout; false when a constraint fails (the caller draws again).
-bool layout(const std::string& verb, SplitMix& rng, std::vector<ObjectSpec>& out) {
+bool layout(const std::string& verb, SplitMixRng& rng, std::vector<ObjectSpec>& out) {
   out.clear();
   const Point place = anywhere(rng);
   Point agent{}, other{}, waypoint{};
@@ -112,8 +100,8 @@ bool layout(const std::string& verb, SplitMix& rng, std::vector<ObjectSpec>& out
       if (dist(points[i], points[j]) < kMinSeparation) return false;
     }
   }
-  out.push_back(object("person", ObjectClass::kAgent, agent, rng.angle()));
-  if (has_other) out.push_back(object("enemy", ObjectClass::kAgent, other, rng.angle()));
+  out.push_back(object("person", ObjectClass::kAgent, agent, angle(rng)));
+  if (has_other) out.push_back(object("enemy", ObjectClass::kAgent, other, angle(rng)));
   if (has_waypoint) out.push_back(object("waypoint", ObjectClass::kObstacle, waypoint, 0));
   out.push_back(object("place", ObjectClass::kObstacle, place, 0));
   return true;
@@ -125,7 +113,8 @@ Result<Scenario> generate_scenario(const std::string& verb, std::uint64_t seed, 
   if (find_verb(verb) == nullptr) {
     return Error{"unknown verb '" + verb + "' (known: go, go_via, follow, intercept, avoid, meet)", "verb"};
   }
-  SplitMix rng(seed * 0x9E3779B97F4A7C15ull ^ (index + 1) * 0xD1B54A32D192ED03ull);
+  // Seeded per scenario, so that scenario i depends only on (seed, i).
+  SplitMixRng rng(seed * 0x9E3779B97F4A7C15ull ^ (index + 1) * 0xD1B54A32D192ED03ull);
   Scenario s;
   s.verb = verb;
   s.source = "generated:" + verb + ":" + std::to_string(seed) + "#" + std::to_string(index);

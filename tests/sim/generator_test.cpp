@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstring>
 
 #include "core/sim/scenario_yaml.h"
 #include "core/sim/world.h"
@@ -61,6 +63,47 @@ TEST(Generator, YamlRoundTripIsExact) {
       EXPECT_EQ((*back)[i].objects[k].start, (*scenarios)[i].objects[k].start) << i << " " << k;
       EXPECT_EQ((*back)[i].objects[k].name, (*scenarios)[i].objects[k].name);
     }
+  }
+}
+
+// The generator's numbers are part of the experiments: the same (verb, seed,
+// index) must give the same layout bit for bit, so that generated teaching
+// and generalization runs stay comparable across versions. The digest is of
+// the scenarios the generator produced before it moved onto core/qual/random.h.
+std::uint64_t layout_digest(const std::string& verb, std::uint64_t seed, std::size_t count) {
+  std::uint64_t h = 1469598103934665603ull;  // FNV-1a
+  auto mix = [&](std::uint64_t v) {
+    for (int b = 0; b < 8; ++b) {
+      h ^= (v >> (8 * b)) & 0xff;
+      h *= 1099511628211ull;
+    }
+  };
+  auto scenarios = generate_scenarios(verb, count, seed);
+  EXPECT_TRUE(scenarios.ok());
+  if (!scenarios.ok()) return 0;
+  for (const Scenario& s : *scenarios) {
+    mix(s.objects.size());
+    for (const ObjectSpec& o : s.objects) {
+      for (char c : o.name) mix(static_cast<unsigned char>(c));
+      mix(std::bit_cast<std::uint64_t>(o.start.x));
+      mix(std::bit_cast<std::uint64_t>(o.start.y));
+      mix(std::bit_cast<std::uint64_t>(o.start.heading));
+      mix(std::bit_cast<std::uint64_t>(o.radius));
+    }
+  }
+  return h;
+}
+
+TEST(Generator, LayoutsAreThoseOfEarlierVersions) {
+  const std::pair<const char*, std::uint64_t> expected[] = {
+      {"go", 0xcacab682ef5a902cull},        {"go_via", 0xb6b98955ce72eff2ull},
+      {"follow", 0x4fab611e8266a5beull},    {"intercept", 0x3e50d5067e28fa3cull},
+      {"avoid", 0x6c3a5fa7a585f07cull},     {"meet", 0xa237cfa72ac6a923ull},
+  };
+  for (const auto& [verb, digest] : expected) {
+    std::uint64_t h = 0;
+    for (std::uint64_t seed : {1ull, 7ull, 42ull}) h = h * 31 + layout_digest(verb, seed, 25);
+    EXPECT_EQ(h, digest) << verb << ": 0x" << std::hex << h;
   }
 }
 
