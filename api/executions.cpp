@@ -4,7 +4,7 @@
 #include <chrono>
 
 #include "core/learn/ml_model.h"
-#include "core/plan/ml_planner.h"
+#include "core/plan/execute.h"
 #include "core/sim/tracks.h"
 #include "core/sim/world.h"
 #include "storage/relational_trace.h"
@@ -399,7 +399,7 @@ void Executions::run(const std::shared_ptr<Job>& job) {
   std::int64_t version = pos_version + (neg ? neg->version : 0);
   std::optional<Vfsm> positive, negative;
   std::optional<MlModel> ml;
-  if (request->planner == "ml") {
+  if (parse_planner(request->planner) == PlannerKind::kMl) {
     auto traces = store_.training_traces(rec->verb);
     if (!traces) return fail("cannot read the success demonstrations: " + traces.error().message);
     std::vector<Pmts> successes;
@@ -432,23 +432,18 @@ void Executions::run(const std::shared_ptr<Job>& job) {
                                   {"action", last_action ? json(*last_action) : json(nullptr)},
                                   {"planning_seconds", std::chrono::duration<double>(Clock::now() - t0).count()}});
   };
-  Result<Execution> ex = Error{"no planner ran", ""};
-  if (ml) {
-    MlPlanOptions o;
-    o.max_actions = request->max_actions;
-    o.threads = request->threads;
-    o.on_step = [&](const sim::TrajectoryStep& step) { last_action = step.action.str(); };
-    ex = execute_ml(*scenario, rec->verb, request->binding, *ml, symbols, o, &job->cancel, progress);
-  } else {
-    ExecuteOptions o;
-    o.uct.iterations = request->iterations;
-    o.uct.seed = request->seed;
-    o.uct.threads = request->threads;
-    o.max_actions = request->max_actions;
-    o.on_step = [&](const sim::TrajectoryStep& step) { last_action = step.action.str(); };
-    ex = execute(*scenario, rec->verb, request->binding, *positive, negative ? &*negative : nullptr, symbols, o,
-                 &job->cancel, progress);
-  }
+  PlannerOptions options;
+  options.planner = ml ? PlannerKind::kMl : PlannerKind::kUct;
+  options.ml.max_actions = request->max_actions;
+  options.ml.threads = request->threads;
+  options.ml.on_step = [&](const sim::TrajectoryStep& step) { last_action = step.action.str(); };
+  options.uct.uct.iterations = request->iterations;
+  options.uct.uct.seed = request->seed;
+  options.uct.uct.threads = request->threads;
+  options.uct.max_actions = request->max_actions;
+  options.uct.on_step = options.ml.on_step;
+  const VerbModels models{positive ? &*positive : nullptr, negative ? &*negative : nullptr, ml ? &*ml : nullptr};
+  auto ex = execute_verb(*scenario, rec->verb, request->binding, models, symbols, options, &job->cancel, progress);
   if (!ex) return fail(ex.error().describe(), version);
 
   bool interrupted = false;

@@ -11,11 +11,11 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
-#include "core/plan/ml_planner.h"
-#include "core/plan/verb_mdp.h"
+#include "core/plan/execute.h"
 #include "core/sim/scenario_yaml.h"
 #include "core/teach/demonstrations.h"
 #include "core/teach/recognize_eval.h"
+#include "core/teach/teach_model.h"
 #include "server/commands.h"
 
 namespace verbd::cli {
@@ -50,12 +50,13 @@ int run_learn(const LearnArgs& a) {
                           {"kind", a.model},
                           {"demonstrations", own.size()}};
   std::string summary;
-  if (a.model == "ml") {
+  const TeachModel kind = *parse_teach_model(a.model);  // checked by the flag
+  if (!vfsm_kind_of(kind)) {
     const MlModel ml = MlModel::fit(lifted);
     model["ml"] = ml.to_json(symbols);
     summary = std::to_string(ml.features().size()) + " features";
   } else {
-    const Vfsm positive = learn_vfsm(*parse_vfsm_kind(a.model), lifted, symbols, a.fraction);
+    const Vfsm positive = learn_vfsm(*vfsm_kind_of(kind), lifted, symbols, a.fraction);
     const Vfsm negative;  // teacher demonstrations are all successes
     model["positive"] = positive.to_json(symbols);
     model["negative"] = negative.to_json(symbols);
@@ -78,7 +79,7 @@ int run_learn(const LearnArgs& a) {
 struct ExecuteArgs {
   std::string verb, model, scenarios;
   std::size_t index = 0;
-  std::string planner;  // uct or ml; empty: by the model's kind
+  std::string planner;  // a planner_name; empty: by the model's kind
   ExecuteOptions execute;
   MlPlanOptions ml;
   bool json = false;
@@ -102,29 +103,32 @@ int run_execute(const ExecuteArgs& a) {
     return 2;
   }
   const std::string kind = j.value("kind", "");
-  const std::string planner = !a.planner.empty() ? a.planner : kind == "ml" ? "ml" : "uct";
-  if (planner == "ml" && kind != "ml") {
+  const bool ml_model = parse_teach_model(kind) == TeachModel::kMl;
+  // The model's own planner unless --planner says otherwise (checked by the flag).
+  const PlannerKind planner = !a.planner.empty()           ? *parse_planner(a.planner)
+                              : ml_model ? PlannerKind::kMl : PlannerKind::kUct;
+  if (planner == PlannerKind::kMl && !ml_model) {
     std::cerr << "verbd execute: --planner ml needs a model learned with --model ml; " << a.model
               << " is of kind '" << kind << "'\n";
     return 2;
   }
-  if (planner == "uct" && kind == "ml") {
+  if (planner == PlannerKind::kUct && ml_model) {
     std::cerr << "verbd execute: " << a.model << " is an ML model (kind 'ml'), which has no Verb FSM for UCT; "
               << "use --planner ml\n";
     return 2;
   }
-  if (planner == "ml" && a.uct_flags) {
+  if (planner == PlannerKind::kMl && a.uct_flags) {
     std::cerr << "verbd execute: --iterations and --seed apply to --planner uct\n";
     return 2;
   }
-  if (planner == "uct" && a.depth_flag) {
+  if (planner == PlannerKind::kUct && a.depth_flag) {
     std::cerr << "verbd execute: --depth applies to --planner ml\n";
     return 2;
   }
   SymbolTable symbols;
   Result<Vfsm> positive = Vfsm(), negative = Vfsm();
   Result<MlModel> ml = MlModel();
-  if (planner == "ml") {
+  if (planner == PlannerKind::kMl) {
     ml = j.contains("ml") ? MlModel::from_json(j.at("ml"), symbols)
                           : Result<MlModel>(Error{"an ML model file needs an \"ml\" member", "ml"});
   } else {
@@ -155,8 +159,11 @@ int run_execute(const ExecuteArgs& a) {
     std::cerr << "verbd execute: the scenario cannot bind the roles of " << a.verb << "\n";
     return 2;
   }
-  auto ex = planner == "ml" ? execute_ml(sc, a.verb, *binding, *ml, symbols, a.ml)
-                            : execute(sc, a.verb, *binding, *positive, &*negative, symbols, a.execute);
+  PlannerOptions options;
+  options.planner = planner;
+  options.uct = a.execute;
+  options.ml = a.ml;
+  auto ex = execute_verb(sc, a.verb, *binding, {&*positive, &*negative, &*ml}, symbols, options);
   if (!ex) {
     std::cerr << "verbd execute: " << ex.error().describe() << "\n";
     return 1;
@@ -165,7 +172,7 @@ int run_execute(const ExecuteArgs& a) {
   for (const auto& act : ex->trajectory.actions()) actions.push_back(act.str());
   nlohmann::json out = {{"verb", a.verb},
                         {"scenario", sc.source},
-                        {"planner", planner},
+                        {"planner", std::string(planner_name(planner))},
                         {"label", sim::label_name(ex->verdict.label)},
                         {"decided_step", ex->verdict.step},
                         {"accepted", ex->accepted},
@@ -193,7 +200,7 @@ void add_learn_execute(CLI::App& app, Runner& run) {
   learn->add_option("--scenarios", la->scenarios, "Teacher file (e.g. ../shared/data/teacher/ww2d/go.yaml)")->required();
   learn->add_option("--model", la->model, "sig, sig-paper (the paper's signature learner) or core (Verb FSMs), or ml (the Kollar maximum-likelihood baseline)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"sig", "sig-paper", "core", "ml"}));
+      ->check(CLI::IsMember(kTeachModels));
   learn->add_option("--fraction", la->fraction, "sig: token fraction")->capture_default_str()->check(CLI::Range(0.0, 1.0));
   learn->add_option("--out", la->out, "Model file to write (JSON)")->required();
   learn->callback([la, &run] { run = [la] { return run_learn(*la); }; });
@@ -207,7 +214,7 @@ void add_learn_execute(CLI::App& app, Runner& run) {
   exec->add_option("--index", ea->index, "Scenario index in the file (0-based)")->capture_default_str();
   exec->add_option("--planner", ea->planner,
                    "Planner: uct (sig/core models) or ml (ml models); default: by the model's kind")
-      ->check(CLI::IsMember({"uct", "ml"}));
+      ->check(CLI::IsMember(kPlannerNames));
   auto* iterations = exec->add_option("--iterations", ea->execute.uct.iterations, "UCT simulations per decision")
       ->capture_default_str()->check(CLI::PositiveNumber);
   exec->add_option("--threads", ea->execute.uct.threads,

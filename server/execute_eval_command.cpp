@@ -20,8 +20,7 @@ struct ExecuteEvalArgs {
 };
 
 int run_execute_eval(ExecuteEvalArgs args) {
-  args.eval.ml = args.model == "ml";
-  if (!args.eval.ml) args.eval.model = *parse_vfsm_kind(args.model);
+  args.eval.model = *parse_teach_model(args.model);  // checked by the flag
   args.eval.execute.uct.seed = args.seed;
   args.eval.ml_plan.threads = args.eval.execute.uct.threads;
   args.eval.ml_plan.max_actions = args.eval.execute.max_actions;
@@ -67,7 +66,7 @@ void add_execute_eval(CLI::App& app, Runner& run) {
   cmd->add_option("--verb", args->eval.verb, "The verb")->required()->check(CLI::IsMember(kExperimentVerbs));
   cmd->add_option("--model", args->model, "sig, sig-paper or core (Verb FSM learner, UCT), or ml (the Kollar baseline)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"sig", "sig-paper", "core", "ml"}));
+      ->check(CLI::IsMember(kTeachModels));
   cmd->add_option("--scenarios", args->scenarios,
                   "A teacher file (e.g. ../shared/data/teacher/ww2d/go.yaml), a folder of them, or "
                   "'generated'")

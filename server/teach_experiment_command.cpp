@@ -1,8 +1,9 @@
 // `verbd teach-experiment`: the learning-curve experiment of the teaching
-// protocol (core/teach/teaching.h), the paper's Figure 2. Runs every
-// (verb × model × trajectory) learning trajectory on a pool of threads —
-// each trajectory single-threaded, so results do not depend on --threads —
-// and writes into --out:
+// protocol (core/teach/teaching.h), the paper's Figure 2. The runner — every
+// (verb × model × trajectory) learning trajectory on a pool of threads, each
+// single-threaded so results do not depend on --threads — is
+// core/teach/teach_experiment.h; this command holds the settings, the files
+// and the resume. It writes into --out:
 //   config.json                         the settings (a rerun must match them;
 //                                       it may choose other verbs, models or
 //                                       trajectory counts: they only pick
@@ -18,23 +19,22 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
 
 #include "core/teach/figure.h"
 #include "core/teach/learning_curve.h"
-#include "core/teach/teaching.h"
+#include "core/teach/teach_experiment.h"
+#include "server/atomic_file.h"
 #include "server/commands.h"
+#include "server/progress_bar.h"
 
 namespace verbd::cli {
 
@@ -78,27 +78,6 @@ nlohmann::json config_json(const TeachExperimentArgs& a, const std::string& scen
           {"fraction", a.fraction}};
 }
 
-// Writes `text` to `path` atomically: a temporary file beside it, renamed.
-bool write_atomically(const fs::path& path, const std::string& text, std::string* error) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f << text;
-    f.flush();
-    if (!f) {
-      *error = "cannot write " + tmp.string();
-      return false;
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    *error = "cannot rename " + tmp.string() + " to " + path.string() + ": " + ec.message();
-    return false;
-  }
-  return true;
-}
-
 std::string read_file(const fs::path& p) {
   std::ifstream f(p, std::ios::binary);
   std::stringstream ss;
@@ -106,97 +85,32 @@ std::string read_file(const fs::path& p) {
   return ss.str();
 }
 
-std::string duration(double seconds) {
-  const auto s = static_cast<long>(std::lround(seconds));
-  char buf[32];
-  if (s >= 3600) {
-    std::snprintf(buf, sizeof buf, "%ldh%02ldm", s / 3600, (s / 60) % 60);
-  } else if (s >= 60) {
-    std::snprintf(buf, sizeof buf, "%ldm%02lds", s / 60, s % 60);
-  } else {
-    std::snprintf(buf, sizeof buf, "%.1fs", seconds);
-  }
-  return buf;
+// A trajectory's result files.
+fs::path trajectory_file(const fs::path& out, const TrajectoryJob& job, const char* ext) {
+  return out / job.verb / std::string(teach_model_name(job.model)) / ("trajectory-" + std::to_string(job.n) + ext);
 }
 
-struct Job {
-  std::string verb, model;
-  std::int32_t n = 0;
-  std::int32_t episodes = 0;  // incl. generalization runs, for the progress bar
-  fs::path csv, json;
-};
-
-// Progress on stderr: a redrawn bar on a terminal, one line per finished
-// trajectory otherwise. Thread-safe.
-class Progress {
- public:
-  Progress(std::size_t jobs, std::int64_t total_episodes)
-      : tty_(isatty(STDERR_FILENO) != 0), jobs_(jobs), total_(total_episodes), start_(Clock::now()) {}
-
-  void episode() {
-    std::lock_guard lock(mu_);
-    ++done_episodes_;
-    if (tty_) draw(false);
+// "go sig trajectory 3: 12/20 episodes successful, last success, …".
+std::string finished_line(const TrajectoryJob& job, const TrajectoryResult& r, double seconds) {
+  std::int32_t successes = 0;
+  for (const auto& e : r.episodes) successes += e.label == sim::Label::kSuccess;
+  std::ostringstream line;
+  line << job.verb << " " << teach_model_name(job.model) << " trajectory " << job.n << ": " << successes << "/"
+       << r.episodes.size() << " episodes successful, last " << sim::label_name(r.episodes.back().label);
+  if (r.generalization.scenarios > 0) {
+    line << ", generalization " << r.generalization.success << "/" << r.generalization.scenarios;
   }
-
-  void finished(const Job& job, const TrajectoryResult& r, double seconds) {
-    std::lock_guard lock(mu_);
-    ++done_jobs_;
-    std::int32_t successes = 0;
-    for (const auto& e : r.episodes) successes += e.label == sim::Label::kSuccess;
-    std::ostringstream line;
-    line << kName << ": [" << done_jobs_ << "/" << jobs_ << "] " << job.verb << " " << job.model << " trajectory "
-         << job.n << ": " << successes << "/" << r.episodes.size() << " episodes successful, last "
-         << sim::label_name(r.episodes.back().label);
-    if (r.generalization.scenarios > 0) {
-      line << ", generalization " << r.generalization.success << "/" << r.generalization.scenarios;
-    }
-    line << " (" << duration(seconds) << ")";
-    if (tty_) {
-      std::cerr << "\r\033[K" << line.str() << "\n";
-      draw(true);
-    } else {
-      std::cerr << line.str() << "\n";
-    }
-  }
-
-  void end() {
-    std::lock_guard lock(mu_);
-    if (tty_ && jobs_ > 0) std::cerr << "\n";
-  }
-
- private:
-  void draw(bool force) {
-    const auto now = Clock::now();
-    if (!force && now - last_draw_ < std::chrono::milliseconds(200)) return;
-    last_draw_ = now;
-    const double f = total_ > 0 ? static_cast<double>(done_episodes_) / static_cast<double>(total_) : 1.0;
-    const int width = 30;
-    const int filled = static_cast<int>(f * width);
-    const double elapsed = std::chrono::duration<double>(now - start_).count();
-    std::cerr << "\r\033[K[" << std::string(static_cast<std::size_t>(filled), '#')
-              << std::string(static_cast<std::size_t>(width - filled), '.') << "] " << done_jobs_ << "/" << jobs_
-              << " trajectories, " << static_cast<int>(f * 100) << "% of episodes, " << duration(elapsed)
-              << " elapsed";
-    if (f > 0.02 && f < 1) std::cerr << ", ~" << duration(elapsed / f - elapsed) << " left";
-    std::cerr << std::flush;
-  }
-
-  std::mutex mu_;
-  bool tty_;
-  std::size_t jobs_, done_jobs_ = 0;
-  std::int64_t total_, done_episodes_ = 0;
-  Clock::time_point start_, last_draw_{};
-};
+  line << " (" << format_duration(seconds) << ")";
+  return line.str();
+}
 
 // Refuses an --out folder holding another run's settings. Returns the exit
 // code on refusal, 0 to go on.
 int check_config(const fs::path& path, const nlohmann::json& config) {
   std::error_code ec;
   if (!fs::exists(path, ec)) {
-    std::string error;
-    if (!write_atomically(path, config.dump(2) + "\n", &error)) {
-      std::cerr << kName << ": " << error << "\n";
+    if (Status st = write_file_atomically(path, config.dump(2) + "\n"); !st) {
+      std::cerr << kName << ": " << st.error().describe() << "\n";
       return 1;
     }
     return 0;
@@ -289,39 +203,30 @@ int run_teach_experiment(TeachExperimentArgs a) {
     }
   }
 
-  TeachingOptions options;
-  options.execute.uct.iterations = a.iterations;
-  options.execute.uct.threads = 1;
-  options.execute.max_actions = a.max_actions;
-  options.ml.depth = a.ml_depth;
-  options.ml.threads = 1;
-  options.fraction = a.fraction;
-  options.generalization = a.generalization;
-  options.generalization_seed = a.seed;
+  TeachExperimentSettings settings;
+  settings.verbs = a.verbs;
+  for (const auto& m : a.models) settings.models.push_back(*parse_teach_model(m));  // checked by the flag
+  settings.trajectories = a.trajectories;
+  settings.seed = a.seed;
+  settings.iterations = a.iterations;
+  settings.max_actions = a.max_actions;
+  settings.generalization = a.generalization;
+  settings.ml_depth = a.ml_depth;
+  settings.fraction = a.fraction;
   // Generated training scenarios are indices 0…generated−1 of the stream
   // --seed: the generalization ones start after them.
-  options.generalization_offset = scenarios == "generated" ? a.generated : 0;
+  settings.generalization_offset = scenarios == "generated" ? a.generated : 0;
 
-  // Jobs, the slowest model first so the pool ends together.
-  std::vector<Job> all, todo;
-  auto cost_rank = [](const std::string& m) { return m == "ml" ? 0 : m == "core" ? 1 : 2; };
-  std::vector<std::string> by_cost = a.models;
-  std::stable_sort(by_cost.begin(), by_cost.end(),
-                   [&](const auto& x, const auto& y) { return cost_rank(x) < cost_rank(y); });
-  for (const auto& model : by_cost) {
-    for (std::int32_t n = 0; n < a.trajectories; ++n) {
-      for (const auto& verb : a.verbs) {
-        Job j{verb, model, n, static_cast<std::int32_t>(demos->by_verb[verb].size()) + a.generalization, {}, {}};
-        const fs::path dir = out / verb / model;
-        fs::create_directories(dir, ec);
-        j.csv = dir / ("trajectory-" + std::to_string(n) + ".csv");
-        j.json = dir / ("trajectory-" + std::to_string(n) + ".json");
-        all.push_back(j);
-        if (!(fs::exists(j.csv, ec) && fs::exists(j.json, ec))) todo.push_back(j);
-      }
+  // A trajectory whose files exist finished in an earlier run.
+  const std::vector<TrajectoryJob> all = trajectory_jobs(settings, *demos);
+  std::vector<TrajectoryJob> todo;
+  for (const auto& j : all) {
+    fs::create_directories(trajectory_file(out, j, "").parent_path(), ec);
+    if (!(fs::exists(trajectory_file(out, j, ".csv"), ec) && fs::exists(trajectory_file(out, j, ".json"), ec))) {
+      todo.push_back(j);
     }
   }
-  const std::int32_t threads = std::max<std::int32_t>(1, std::min<std::int32_t>(a.threads, static_cast<std::int32_t>(std::max<std::size_t>(todo.size(), 1))));
+  const std::int32_t threads = trajectory_threads(a.threads, todo.size());
   std::cerr << kName << ": " << all.size() << " trajectories (" << a.verbs.size() << " verbs x " << a.models.size()
             << " models x " << a.trajectories << ")";
   if (all.size() != todo.size()) std::cerr << ", skipped " << all.size() - todo.size() << " finished earlier";
@@ -329,50 +234,28 @@ int run_teach_experiment(TeachExperimentArgs a) {
 
   std::int64_t total_episodes = 0;
   for (const auto& j : todo) total_episodes += j.episodes;
-  Progress progress(todo.size(), total_episodes);
-  std::atomic<std::size_t> next{0};
-  std::atomic<bool> cancel{false};
-  std::mutex error_mu;
-  std::string first_error;
-  auto worker = [&] {
-    for (;;) {
-      const std::size_t i = next.fetch_add(1);
-      if (i >= todo.size() || cancel.load()) return;
-      const Job& job = todo[i];
-      const auto t0 = Clock::now();
-      auto r = run_trajectory(*demos, symbols, job.verb, *parse_teach_model(job.model),
-                              trajectory_seed(a.seed, job.n), options, &cancel,
-                              [&](std::int32_t, std::int32_t) { progress.episode(); });
-      std::string error;
-      if (r) {
-        const nlohmann::json side = {{"format", "verbd.teach-trajectory/1"},
-                                     {"verb", job.verb},
-                                     {"model", job.model},
-                                     {"trajectory", job.n},
-                                     {"order_seed", r->order_seed},
-                                     {"generalization", to_json(r->generalization)}};
-        if (write_atomically(job.json, side.dump(2) + "\n", &error) &&
-            write_atomically(job.csv, trajectory_csv(r->episodes), &error)) {
-          progress.finished(job, *r, std::chrono::duration<double>(Clock::now() - t0).count());
-          continue;
-        }
-      } else {
-        error = r.error().describe();
-      }
-      std::lock_guard lock(error_mu);
-      if (first_error.empty() && !(cancel.load() && error.find("cancelled") != std::string::npos)) {
-        first_error = job.verb + " " + job.model + " trajectory " + std::to_string(job.n) + ": " + error;
-      }
-      cancel = true;
-      return;
+  ProgressBar progress(kName, todo.size(), total_episodes, "trajectories", "episodes");
+  TrajectoryCallbacks callbacks;
+  callbacks.episode = [&] { progress.unit(); };
+  // The JSON first, the CSV last: a trajectory whose CSV exists is done.
+  callbacks.finished = [&](const TrajectoryJob& job, const TrajectoryResult& r, double seconds) -> Status {
+    const nlohmann::json side = {{"format", "verbd.teach-trajectory/1"},
+                                 {"verb", job.verb},
+                                 {"model", std::string(teach_model_name(job.model))},
+                                 {"trajectory", job.n},
+                                 {"order_seed", r.order_seed},
+                                 {"generalization", to_json(r.generalization)}};
+    if (Status st = write_file_atomically(trajectory_file(out, job, ".json"), side.dump(2) + "\n"); !st) return st;
+    if (Status st = write_file_atomically(trajectory_file(out, job, ".csv"), trajectory_csv(r.episodes)); !st) {
+      return st;
     }
+    progress.job_done(finished_line(job, r, seconds));
+    return Status::Ok();
   };
-  std::vector<std::thread> pool;
-  for (std::int32_t t = 0; t < threads; ++t) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
+  const Status run = run_trajectories(*demos, symbols, todo, settings, threads, callbacks);
   progress.end();
-  if (!first_error.empty()) {
-    std::cerr << kName << ": " << first_error << "\n"
+  if (!run) {
+    std::cerr << kName << ": " << run.error().message << "\n"
               << kName << ": finished trajectories are kept; rerun the same command to resume\n";
     return 1;
   }
@@ -384,12 +267,13 @@ int run_teach_experiment(TeachExperimentArgs a) {
       std::vector<std::vector<EpisodeRecord>> episodes;
       std::vector<GeneralizationResult> gen;
       for (const auto& j : all) {
-        if (j.verb != verb || j.model != model) continue;
-        auto e = parse_trajectory_csv(read_file(j.csv), j.csv.string());
-        const auto side = nlohmann::json::parse(read_file(j.json), nullptr, false);
+        if (j.verb != verb || teach_model_name(j.model) != model) continue;
+        const fs::path csv = trajectory_file(out, j, ".csv"), json = trajectory_file(out, j, ".json");
+        auto e = parse_trajectory_csv(read_file(csv), csv.string());
+        const auto side = nlohmann::json::parse(read_file(json), nullptr, false);
         auto g = side.is_object() && side.contains("generalization")
                      ? generalization_from_json(side["generalization"])
-                     : Result<GeneralizationResult>(Error{"not a trajectory file", j.json.string()});
+                     : Result<GeneralizationResult>(Error{"not a trajectory file", json.string()});
         if (!e || !g) {
           std::cerr << kName << ": " << (e ? g.error() : e.error()).describe()
                     << " (delete it to rerun that trajectory)\n";
@@ -403,29 +287,17 @@ int run_teach_experiment(TeachExperimentArgs a) {
   }
   nlohmann::json summary = {{"format", "verbd.teach-summary/1"}, {"config", config}, {"curves", nlohmann::json::array()}};
   for (const auto& c : curves) summary["curves"].push_back(to_json(c));
-  std::string error;
-  if (!write_atomically(out / "summary.json", summary.dump(2) + "\n", &error) ||
-      !write_atomically(out / "figure.svg", learning_curve_svg(curves, a.verbs, a.models), &error)) {
-    std::cerr << kName << ": " << error << "\n";
+  Status written = write_file_atomically(out / "summary.json", summary.dump(2) + "\n");
+  if (written) written = write_file_atomically(out / "figure.svg", learning_curve_svg(curves, a.verbs, a.models));
+  if (!written) {
+    std::cerr << kName << ": " << written.error().describe() << "\n";
     return 1;
   }
 
   // The table, on stdout.
-  auto opt = [](const std::optional<double>& x) {
-    char buf[16];
-    if (!x) return std::string("-");
-    std::snprintf(buf, sizeof buf, "%.2f", *x);
-    return std::string(buf);
-  };
-  std::printf("%-10s %-5s %6s %6s %6s %6s %10s %8s\n", "verb", "model", "P_fin", "P_mean", "F1_fin", "F1_mean",
-              "plan_ms", "general");
-  for (const auto& c : curves) {
-    std::printf("%-10s %-5s %6.2f %6.2f %6s %6s %10.1f %8s\n", c.verb.c_str(), c.model.c_str(), c.final_p_success,
-                c.mean_p_success, opt(c.final_f1).c_str(), opt(c.mean_f1).c_str(), c.mean_planning_ms,
-                opt(c.generalization_rate).c_str());
-  }
+  std::fputs(curve_table(curves).c_str(), stdout);
   std::printf("wrote %s and %s in %s\n", (out / "summary.json").c_str(), (out / "figure.svg").c_str(),
-              duration(std::chrono::duration<double>(Clock::now() - started).count()).c_str());
+              format_duration(std::chrono::duration<double>(Clock::now() - started).count()).c_str());
   return 0;
 }
 

@@ -46,9 +46,10 @@ VerbMdp::VerbMdp(const sim::Scene& scene, const sim::RelationExtractor& extracto
     contacts.erase(std::unique(contacts.begin(), contacts.end()), contacts.end());
   }
   // Forbidden: the contacts no stage's demonstrations made and no edge asks
-  // for. (Per stage — "not the place before the waypoint" — was tried: the
-  // stages the consistent learner keeps are too coarse for it, and it cost
-  // follow and intercept their successes.)
+  // for. Not per stage: the stages the consistent learner keeps are too
+  // coarse to say "not the place before the waypoint" (the contact orders
+  // say it), and forbidding per stage would forbid follow's and intercept's
+  // successful approaches.
   std::erase_if(contacts, [&](PropId c) {
     for (NodeId a = 0; a < nodes; ++a) {
       if (positive.stage_stats(a).of(c) > 0) return true;

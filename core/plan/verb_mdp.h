@@ -112,8 +112,8 @@ class VerbMdp {
 // simulations per decision (the paper's), rollouts of 10 actions below the
 // tree that hold their action with probability 0.8 (uniform ones barely
 // leave the spot), and an exploration constant matched to the cost scale
-// (shaped step costs near 1, discounted returns near 10). Measured on the
-// original scenarios: README, verbd execute-eval.
+// (shaped step costs near 1, discounted returns near 10), chosen with
+// `verbd execute-eval` on the original scenarios.
 inline UctOptions execution_uct_defaults() {
   UctOptions o;
   o.iterations = 500;
@@ -130,9 +130,9 @@ struct ExecuteOptions {
   // The weight of the missing share of the stage's hints in the potential
   // (0: h alone). Up to 1, a stage's hints never outweigh one stage of h.
   // 1: a machine learned as contacts has few stages (intercept's is "touch
-  // the enemy"), and the hints carry the shaping the approach stage used to
-  // — at 0.5 closing on and facing the enemy was worth 0.29 of the stage it
-  // replaced, and intercept lost a race to the place in 2 of 39 episodes.
+  // the enemy"), so the hints carry the shaping of the approach — closing
+  // on and facing the enemy — and a lower weight lets the enemy win the race
+  // to the place.
   double stage_hint_weight = 1.0;
   // Touching a contact no demonstration made, or out of the demonstrations'
   // contact order, is a violation (see VerbMdp).

@@ -22,23 +22,27 @@ Result<ExecuteEvalReport> execute_eval(const DemonstrationSet& demos, const Symb
   }
   ExecuteEvalReport r;
   r.verb = o.verb;
-  r.model = o.ml ? "ml" : std::string(vfsm_kind_name(o.model));
+  r.model = std::string(teach_model_name(o.model));
   r.scenarios = static_cast<std::int32_t>(own.size());
   double planning = 0;
+  PlannerOptions planner;
+  planner.planner = planner_of(o.model);
+  planner.uct = o.execute;
+  planner.ml = o.ml_plan;
   for (std::size_t hold = 0; hold < own.size(); ++hold) {
     std::vector<Pmts> training;
     for (std::size_t i = 0; i < own.size(); ++i) {
       if (i != hold) training.push_back(lifted[i]);
     }
-    Result<Execution> ex = Error{"no planner ran", ""};
-    if (o.ml) {
-      // The demonstrations' traces hold one state per step: fractions of time.
-      const MlModel model = MlModel::fit(training);
-      ex = execute_ml(own[hold].scenario, o.verb, bindings[hold], model, symbols, o.ml_plan);
+    Vfsm positive;
+    MlModel ml;
+    if (const auto kind = vfsm_kind_of(o.model)) {
+      positive = learn_vfsm(*kind, training, symbols, o.fraction);
     } else {
-      const Vfsm positive = learn_vfsm(o.model, training, symbols, o.fraction);
-      ex = execute(own[hold].scenario, o.verb, bindings[hold], positive, nullptr, symbols, o.execute);
+      // The demonstrations' traces hold one state per step: fractions of time.
+      ml = MlModel::fit(training);
     }
+    auto ex = execute_verb(own[hold].scenario, o.verb, bindings[hold], {&positive, nullptr, &ml}, symbols, planner);
     if (!ex) return ex.error();
     planning += ex->planning_seconds;
     r.labels.emplace_back(sim::label_name(ex->verdict.label));

@@ -5,8 +5,11 @@
 // Kollar baseline instead: an MlModel fitted on the other scenarios'
 // (uncollapsed, lifted) teacher traces, executed with its look-ahead planner.
 //
-// Deterministic for a seed and thread count; not thread-safe itself (it
-// interns into its own copy of the symbol table and runs planner threads).
+// Both run through execute_verb (core/plan/execute.h), as the daemon does.
+// Deterministic for a seed and thread count; safe to run beside other calls
+// on the same const inputs (it interns into its own copy of the symbol
+// table); it runs planner threads itself. Errors: a verb with fewer than 2
+// demonstrations, or a planner error.
 #pragma once
 
 #include <cstdint>
@@ -14,20 +17,18 @@
 
 #include <nlohmann/json_fwd.hpp>
 
-#include "core/plan/ml_planner.h"
-#include "core/plan/verb_mdp.h"
+#include "core/plan/execute.h"
 #include "core/teach/demonstrations.h"
-#include "core/teach/recognize_eval.h"
+#include "core/teach/teach_model.h"
 
 namespace verbd {
 
 struct ExecuteEvalOptions {
   std::string verb;
-  VfsmKind model = VfsmKind::kSignature;
-  ExecuteOptions execute;
+  TeachModel model = TeachModel::kSignature;  // ml: the ML baseline instead of a Verb FSM
+  ExecuteOptions execute;  // the UCT planner's settings (Verb FSM models)
   double fraction = 0.8;
-  bool ml = false;      // the ML baseline instead of a Verb FSM (`model` is then unused)
-  MlPlanOptions ml_plan;  // its planner settings, max_actions included
+  MlPlanOptions ml_plan;  // the ML planner's settings, max_actions included
 };
 
 struct ExecuteEvalReport {

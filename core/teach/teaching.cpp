@@ -7,24 +7,6 @@
 
 namespace verbd {
 
-std::optional<TeachModel> parse_teach_model(std::string_view name) {
-  if (name == "sig") return TeachModel::kSignature;
-  if (name == "core") return TeachModel::kCore;
-  if (name == "ml") return TeachModel::kMl;
-  if (name == "sig-paper") return TeachModel::kPaperSignature;
-  return std::nullopt;
-}
-
-std::string_view teach_model_name(TeachModel m) {
-  switch (m) {
-    case TeachModel::kSignature: return "sig";
-    case TeachModel::kCore: return "core";
-    case TeachModel::kMl: return "ml";
-    case TeachModel::kPaperSignature: return "sig-paper";
-  }
-  return "?";
-}
-
 TraceUse trace_use(sim::Label label) {
   switch (label) {
     case sim::Label::kSuccess: return TraceUse::kPositive;
@@ -32,15 +14,6 @@ TraceUse trace_use(sim::Label label) {
     case sim::Label::kNeither: return TraceUse::kDropped;
   }
   return TraceUse::kDropped;
-}
-
-std::string_view trace_use_name(TraceUse u) {
-  switch (u) {
-    case TraceUse::kPositive: return "positive";
-    case TraceUse::kNegative: return "negative";
-    case TraceUse::kDropped: return "dropped";
-  }
-  return "?";
 }
 
 VerbLearner::VerbLearner(std::string verb, TeachModel model, double fraction)
@@ -62,9 +35,7 @@ void VerbLearner::relearn(const SymbolTable& symbols) {
     ml_ = MlModel::fit(positives_);
     return;
   }
-  const VfsmKind kind = model_ == TeachModel::kCore             ? VfsmKind::kCore
-                        : model_ == TeachModel::kPaperSignature ? VfsmKind::kPaperSignature
-                                                                : VfsmKind::kSignature;
+  const VfsmKind kind = *vfsm_kind_of(model_);
   positive_ = positives_.empty() ? Vfsm() : learn_vfsm(kind, positives_, symbols, fraction_);
   negative_ = negatives_.empty() ? Vfsm() : learn_vfsm(kind, negatives_, symbols, fraction_, true);
 }
@@ -72,13 +43,13 @@ void VerbLearner::relearn(const SymbolTable& symbols) {
 Result<Execution> VerbLearner::perform(const sim::Scenario& scenario, const RoleBinding& binding,
                                        SymbolTable& symbols, const TeachingOptions& options,
                                        const std::atomic<bool>* cancel) const {
-  if (model_ == TeachModel::kMl) {
-    MlPlanOptions ml = options.ml;
-    ml.max_actions = options.execute.max_actions;
-    return execute_ml(scenario, verb_, binding, ml_, symbols, ml, cancel);
-  }
-  return execute(scenario, verb_, binding, positive_, negative_.empty() ? nullptr : &negative_, symbols,
-                 options.execute, cancel);
+  PlannerOptions planner;
+  planner.planner = planner_of(model_);
+  planner.uct = options.execute;
+  planner.ml = options.ml;
+  planner.ml.max_actions = options.execute.max_actions;
+  const VerbModels models{&positive_, negative_.empty() ? nullptr : &negative_, &ml_};
+  return execute_verb(scenario, verb_, binding, models, symbols, planner, cancel);
 }
 
 namespace {
@@ -130,10 +101,7 @@ namespace {
 
 // A planner seed per episode, from the trajectory's seed.
 std::uint64_t episode_seed(std::uint64_t order_seed, std::uint64_t episode) {
-  std::uint64_t z = order_seed + 0x9E3779B97F4A7C15ull * (episode + 1);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
+  return splitmix64_mix(order_seed + SplitMix64::kGamma * (episode + 1));
 }
 
 }  // namespace

@@ -53,23 +53,16 @@
 
 #include "core/learn/ml_model.h"
 #include "core/learn/vfsm.h"
-#include "core/plan/ml_planner.h"
-#include "core/plan/verb_mdp.h"
+#include "core/plan/execute.h"
 #include "core/teach/demonstrations.h"
 #include "core/teach/recognize_eval.h"
+#include "core/teach/teach_model.h"
 
 namespace verbd {
-
-enum class TeachModel : std::uint8_t { kSignature, kCore, kMl, kPaperSignature };
-// "sig" / "core" / "ml" / "sig-paper" (recognize_eval.h VfsmKind)
-std::optional<TeachModel> parse_teach_model(std::string_view name);
-std::string_view teach_model_name(TeachModel m);
-inline const std::vector<std::string> kTeachModels = {"sig", "core", "ml", "sig-paper"};
 
 // What a labelled robot trace becomes.
 enum class TraceUse : std::uint8_t { kPositive, kNegative, kDropped };
 TraceUse trace_use(sim::Label label);  // success → positive, violation → negative, neither → dropped
-std::string_view trace_use_name(TraceUse u);
 
 struct TeachingOptions {
   // UCT for sig/core. run_trajectory derives each episode's planner seed
@@ -116,8 +109,8 @@ class VerbLearner {
   const MlModel& ml_model() const { return ml_; }
 
   // Executes the verb on `scenario` with the current model: UCT over the
-  // machines for sig/core, the look-ahead planner for ml. Errors as
-  // execute(). Interns into `symbols`.
+  // machines for sig/core, the look-ahead planner for ml (execute_verb,
+  // core/plan/execute.h). Errors as execute_verb(). Interns into `symbols`.
   Result<Execution> perform(const sim::Scenario& scenario, const RoleBinding& binding, SymbolTable& symbols,
                             const TeachingOptions& options, const std::atomic<bool>* cancel = nullptr) const;
 

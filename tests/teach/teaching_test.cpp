@@ -52,7 +52,6 @@ TEST(TeachingNames, ModelsAndTraceUsesRoundTrip) {
   EXPECT_EQ(trace_use(sim::Label::kSuccess), TraceUse::kPositive);
   EXPECT_EQ(trace_use(sim::Label::kViolation), TraceUse::kNegative);
   EXPECT_EQ(trace_use(sim::Label::kNeither), TraceUse::kDropped);
-  EXPECT_EQ(trace_use_name(TraceUse::kDropped), "dropped");
 }
 
 TEST_F(Teaching, ASuccessfulRobotTraceBecomesAPositive) {
