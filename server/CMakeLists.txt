@@ -8,5 +8,10 @@ add_library(verbd_serve STATIC serve_command.cpp serve_config.cpp json_log.cpp)
 target_link_libraries(verbd_serve PUBLIC verbd_api CLI11::CLI11 spdlog::spdlog Threads::Threads)
 target_link_libraries(verbd_cli PUBLIC verbd_serve)
 
+# The process-wide settings main() opts into (process_tuning.h). A library of
+# its own: only programs that call tune_process() link its gettimeofday.
+add_library(verbd_process STATIC process_tuning.cpp)
+target_include_directories(verbd_process PUBLIC ${PROJECT_SOURCE_DIR})
+
 add_executable(verbd main.cpp)
-target_link_libraries(verbd PRIVATE verbd_cli)
+target_link_libraries(verbd PRIVATE verbd_cli verbd_process)

@@ -27,6 +27,9 @@ if(TARGET cli_test)
   # Runs the verbd binary as a user would.
   add_dependencies(cli_test verbd)
   target_compile_definitions(cli_test PRIVATE VERBD_BINARY="$<TARGET_FILE:verbd>")
+  # process_tuning_test opts in as verbd does and checks the clocks.
+  find_package(spdlog REQUIRED)
+  target_link_libraries(cli_test PRIVATE verbd_process sqlite3 spdlog::spdlog)
 endif()
 verbd_test(integration verbd_api)
 if(TARGET integration_test)

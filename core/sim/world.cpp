@@ -2,30 +2,9 @@
 
 #include <box2d/box2d.h>
 
-#include <malloc.h>
-#include <sys/time.h>
-#include <time.h>
-
 #include <cmath>
 #include <mutex>
 #include <numbers>
-
-// Box2D 2.4.1 (Debian's libbox2d2) times every b2World::Step for its
-// b2Profile, unconditionally: about 12 gettimeofday calls per step, 10 steps
-// per action. On this 2-core VM (kvm-clock) a call costs 27 ns, and perf put
-// 45 % of a planner's time in them. verbd never reads b2Profile, so the
-// executable defines gettimeofday itself, which the dynamic linker binds
-// libbox2d's calls (and every other caller's) to: the same wall clock, read
-// from the kernel's coarse clock (vDSO, ~4 ns, a few ms of resolution — what
-// SQLite and the others ask of it: timestamps, not intervals; std::chrono
-// does not use it).
-extern "C" int gettimeofday(struct timeval* tv, void* /*tz*/) noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME_COARSE, &ts);
-  tv->tv_sec = ts.tv_sec;  // glibc declares tv nonnull
-  tv->tv_usec = static_cast<suseconds_t>(ts.tv_nsec / 1000);
-  return 0;
-}
 
 namespace verbd::sim {
 
@@ -74,16 +53,9 @@ std::vector<ObjectState> object_states(const WorldSnapshot& snapshot) {
 void init_physics() {
   static std::once_flag once;
   std::call_once(once, [] {
-    // Every transition builds a b2World (about 103 KB, its stack allocator
-    // inline) and frees it. With glibc's default 128 KB trim threshold a
-    // free at the top of a thread's heap hands the pages back (madvise), and
-    // the next world faults them in again; in a process with several
-    // threads each round trip is also a TLB shootdown. perf put half of a
-    // two-thread teach-experiment's time in the kernel, and an ML episode
-    // took 10-25 s instead of about 1.5 s. Keep freed memory instead (the
-    // planners' working set is a few MB).
-    mallopt(M_TRIM_THRESHOLD, 256 << 20);
-    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    // (The process-wide settings that make rebuilding worlds cheap — malloc
+    // keeping freed memory, a coarse gettimeofday for Box2D's profile — are
+    // the executable's choice: server/process_tuning.h.)
     // b2Contact::InitializeRegisters runs on the first contact creation;
     // two overlapping circles force it.
     b2World world(b2Vec2(0, 0));

@@ -13,6 +13,8 @@
 // Run: build-sim/tests/bench/bench_plan
 #include <benchmark/benchmark.h>
 
+#include "bench/tuned_main.h"
+
 #include "core/plan/ml_planner.h"
 #include "core/plan/verb_mdp.h"
 #include "core/recognize/recognizer.h"
@@ -150,4 +152,4 @@ BENCHMARK(BM_MlEpisode)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(2);
 }  // namespace
 }  // namespace verbd
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) { return verbd::bench::tuned_main(argc, argv); }

@@ -4,6 +4,8 @@
 // Run: build-sim/tests/bench/bench_sim
 #include <benchmark/benchmark.h>
 
+#include "bench/tuned_main.h"
+
 #include "core/sim/generator.h"
 #include "core/sim/teacher.h"
 #include "core/sim/trajectory.h"
@@ -93,4 +95,4 @@ BENCHMARK(BM_TeacherEpisode);
 }  // namespace
 }  // namespace verbd::sim
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) { return verbd::bench::tuned_main(argc, argv); }

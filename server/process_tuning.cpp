@@ -1,0 +1,42 @@
+#include "server/process_tuning.h"
+
+#include <malloc.h>
+#include <sys/time.h>
+#include <time.h>
+
+#include <atomic>
+
+namespace verbd {
+namespace {
+
+std::atomic<bool> coarse_clock{false};
+
+}  // namespace
+
+void tune_process() {
+  if (coarse_clock.load()) return;
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  coarse_clock.store(true);
+}
+
+bool process_tuned() { return coarse_clock.load(); }
+
+}  // namespace verbd
+
+// Defined in the executable, this gettimeofday is the one the dynamic linker
+// binds every caller to (libbox2d's, libsqlite3's, libc's own users'): this
+// object file is linked only into programs that call tune_process(). Until
+// they do, it reads the precise real-time clock, as libc's does.
+extern "C" int gettimeofday(struct timeval* tv, void* tz) noexcept {
+  timespec ts{};
+  clock_gettime(verbd::coarse_clock.load(std::memory_order_relaxed) ? CLOCK_REALTIME_COARSE : CLOCK_REALTIME, &ts);
+  tv->tv_sec = ts.tv_sec;  // glibc declares tv nonnull
+  tv->tv_usec = static_cast<suseconds_t>(ts.tv_nsec / 1000);
+  if (tz != nullptr) {  // obsolete; glibc reports UTC with no DST
+    auto* zone = static_cast<struct timezone*>(tz);
+    zone->tz_minuteswest = 0;
+    zone->tz_dsttime = 0;
+  }
+  return 0;
+}

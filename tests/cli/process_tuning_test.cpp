@@ -1,0 +1,97 @@
+// The process tuning verbd's main() opts into (server/process_tuning.h):
+// once opted in, every timestamp the process writes is still the real time —
+// gettimeofday's (which the tuning replaces), SQLite's datetime('now') (which
+// reads it), and spdlog's log timestamps with the daemon's pattern — each
+// within a second or two of std::chrono::system_clock / clock_gettime.
+#include "server/process_tuning.h"
+
+#include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
+#include <sqlite3.h>
+#include <sys/time.h>
+#include <time.h>
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <sstream>
+#include <string>
+
+namespace verbd {
+namespace {
+
+double real_now() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+}
+
+double system_clock_now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+class ProcessTuning : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { tune_process(); }
+};
+
+TEST_F(ProcessTuning, IsOnAndIdempotent) {
+  EXPECT_TRUE(process_tuned());
+  tune_process();
+  EXPECT_TRUE(process_tuned());
+}
+
+TEST_F(ProcessTuning, GettimeofdayIsTheRealTime) {
+  for (int i = 0; i < 100; ++i) {
+    timeval tv{};
+    ASSERT_EQ(gettimeofday(&tv, nullptr), 0);
+    const double t = static_cast<double>(tv.tv_sec) + static_cast<double>(tv.tv_usec) * 1e-6;
+    // The coarse clock lags by at most a tick (a few ms).
+    EXPECT_NEAR(t, real_now(), 0.1);
+    EXPECT_NEAR(t, system_clock_now(), 0.1);
+  }
+}
+
+TEST_F(ProcessTuning, DatabaseTimestampsAreTheRealTime) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(":memory:", &db), SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(db, "SELECT (julianday('now') - 2440587.5) * 86400.0, strftime('%s', 'now')", -1,
+                               &st, nullptr),
+            SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
+  const double julian = sqlite3_column_double(st, 0);
+  const double seconds = static_cast<double>(sqlite3_column_int64(st, 1));
+  sqlite3_finalize(st);
+  sqlite3_close(db);
+  EXPECT_NEAR(julian, system_clock_now(), 2.0);
+  EXPECT_NEAR(seconds, real_now(), 2.0);
+}
+
+TEST_F(ProcessTuning, LogTimestampsAreTheRealTime) {
+  std::ostringstream out;
+  auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(out);
+  spdlog::logger logger("tuning-test", sink);
+  // The daemon's pattern (server/json_log.cpp), UTC.
+  logger.set_pattern(R"({"time":"%Y-%m-%dT%H:%M:%S.%eZ","level":"%l",%v})", spdlog::pattern_time_type::utc);
+  const double before = real_now();
+  logger.info(R"("msg":"x")");
+  logger.flush();
+  const std::string line = out.str();
+  const auto at = line.find("\"time\":\"");
+  ASSERT_NE(at, std::string::npos) << line;
+  std::tm tm{};
+  int ms = 0;
+  ASSERT_EQ(std::sscanf(line.c_str() + at + 8, "%4d-%2d-%2dT%2d:%2d:%2d.%3d", &tm.tm_year, &tm.tm_mon, &tm.tm_mday,
+                        &tm.tm_hour, &tm.tm_min, &tm.tm_sec, &ms),
+            7)
+      << line;
+  tm.tm_year -= 1900;
+  tm.tm_mon -= 1;
+  const double logged = static_cast<double>(timegm(&tm)) + ms * 1e-3;
+  EXPECT_NEAR(logged, before, 2.0) << line;
+}
+
+}  // namespace
+}  // namespace verbd
