@@ -101,6 +101,10 @@ TEST_F(ExtractorTest, BearingsAtTheBoundariesThroughTheExtractor) {
 
 TEST_F(ExtractorTest, ObstaclesHaveNoBearingRelations) {
   const State s = extractor.extract({{0, 0, 0, 0, 0, 0}, {3, 0, 0, 0, 0, 0}}, nullptr, nullptr);
+  // The agent's bearing to the place is there (the loop below has something
+  // to look at), the place's to the agent is not.
+  ASSERT_FALSE(names(s).empty());
+  EXPECT_TRUE(s.contains(*extractor.prop(Relation::kInFrontOf, 0, 1)));
   for (const std::string& n : names(s)) EXPECT_EQ(n.find("(place,person)"), std::string::npos) << n;
 }
 

@@ -105,6 +105,7 @@ TEST(TeacherPolicy, SucceedsOnEveryOriginalLayout) {
   for (const VerbInfo& v : verbs()) {
     auto scenarios = load_scenarios(teacher_dir() + "/" + v.name + ".yaml");
     ASSERT_TRUE(scenarios.ok());
+    ASSERT_GE(scenarios->size(), 10u) << v.name;  // every teacher file holds 10 to 20 layouts
     for (const Scenario& s : *scenarios) {
       auto scene = make_scene(s);
       SymbolTable symbols;

@@ -360,6 +360,7 @@ TEST(OrderDataset, EveryClassHasTheSameBagOfPropositions) {
     o.noise = 0;
     o.seed = seed;
     const Dataset d = make_order_dataset(t, o);
+    ASSERT_EQ(d.episodes.size(), 80u);
     const auto reference = bag(d.episodes.front(), t);
     EXPECT_EQ(reference, (std::vector<std::string>{"P0(a,b)", "P1(a,b)", "P2(a,b)", "P3(a,b)",
                                                    "P4(a,b)", "P5(a,b)", "P6(a,b)", "P7(a,b)"}));
