@@ -11,8 +11,10 @@
 // returned ok is durable.
 //
 // Threading: every method is safe to call from any number of threads at
-// once. Errors are values (StoreResult) whose code the API maps to an HTTP
-// status; no exception leaves a Store method.
+// once. Errors are values (Result<T>, Status; core/qual/result.h) whose
+// ErrorCode the API maps to an HTTP status; no exception leaves a Store
+// method. kUnavailable means the database was busy or could not be written
+// (retrying may help); kInternal means a stored row could not be read.
 #pragma once
 
 #include <cstdint>
@@ -22,29 +24,29 @@
 #include <variant>
 #include <vector>
 
+#include "core/learn/training.h"
+#include "core/qual/label.h"
 #include "core/qual/proposition.h"
+#include "core/qual/relational_trace.h"
 #include "core/qual/result.h"
-#include "storage/relational_trace.h"
+#include "storage/relational_trace.h"  // transitional: removed in the merge sweep (old names of api/)
 
 namespace verbd::storage {
 
-// Transitional: the store's errors are the one Error of core/qual/result.h.
-// These aliases keep the old names compiling until the sweep of issue #15
-// removes them.
+// transitional: removed in the merge sweep. The store's errors are the one
+// Error of core/qual/result.h; the Label is core/qual/label.h's.
 using StoreCode = ErrorCode;
 using StoreError = Error;
 template <typename T>
 using StoreResult = Result<T>;
+using verbd::Label;
+using verbd::label_name;
+using verbd::parse_label;
 
-struct Done {};  // the value of a StoreResult that carries nothing
-
+// Who made a demonstration: the teacher, or the robot (an execution's trace).
 enum class Source { kTeacher, kRobot };
-enum class Label { kSuccess, kViolation, kNeither };
-
-std::string_view source_name(Source s);
+std::string_view source_name(Source s);  // "teacher" / "robot"
 std::optional<Source> parse_source(std::string_view s);
-std::string_view label_name(Label l);
-std::optional<Label> parse_label(std::string_view s);
 
 struct Verb {
   std::int64_t id = 0;
@@ -82,8 +84,6 @@ struct Demonstration {
   std::optional<RelationalTrace> relational;
 };
 
-// A learned model of a verb: `body` is the model's own JSON
-// (Signature::to_json for kind "signature").
 // One version of a model in its history: what it was trained on. Bodies of
 // past versions are not kept (a signature is rewritten on every labelled
 // upload); training is deterministic, so retraining on `trained_on`, in id
@@ -94,9 +94,11 @@ struct ModelVersion {
   std::string created_at;
 };
 
+// A learned model of a verb: `body` is the model's own JSON
+// (Signature::to_json for kind signature, train_vfsm_body for the Verb FSMs).
 struct Model {
   std::string verb;
-  std::string kind;
+  ModelKind kind = ModelKind::kSignature;
   std::int64_t version = 0;  // 1 for the first training, +1 on each change
   std::string body;
   std::vector<std::int64_t> trained_on;  // demonstration ids, ascending
@@ -122,13 +124,17 @@ struct ApiKey {
   bool can_write = false;
 };
 
+// Which page of a list to read: up to `size` items with ids above
+// `after_id`, in id order.
 struct Page {
   std::int32_t size = 50;
-  std::int64_t after_id = 0;  // resume after this demonstration id (0: first page)
+  std::int64_t after_id = 0;  // resume after this id (0: first page)
 };
 
-struct DemonstrationPage {
-  std::vector<Demonstration> items;
+// One page of a list: the items, and where the next page starts.
+template <typename T>
+struct Paged {
+  std::vector<T> items;
   std::optional<std::int64_t> next_after_id;  // set when more items follow
 };
 
@@ -143,10 +149,6 @@ struct ScenarioSet {
   std::optional<std::string> scenarios_json;
 };
 
-struct ScenarioSetPage {
-  std::vector<ScenarioSet> items;
-  std::optional<std::int64_t> next_after_id;
-};
 
 // The life of an execution job. queued → running → succeeded (the planner
 // ran to the end and the trajectory was labelled) | failed (an error) |
@@ -155,8 +157,6 @@ struct ScenarioSetPage {
 enum class JobStatus { kQueued, kRunning, kSucceeded, kFailed, kCancelled, kInterrupted };
 std::string_view job_status_name(JobStatus s);
 std::optional<JobStatus> parse_job_status(std::string_view s);
-// Succeeded, failed or cancelled: the job will not run again.
-bool job_finished(JobStatus s);
 inline constexpr JobStatus kJobStatuses[] = {JobStatus::kQueued,    JobStatus::kRunning,
                                              JobStatus::kSucceeded, JobStatus::kFailed,
                                              JobStatus::kCancelled, JobStatus::kInterrupted};
@@ -207,10 +207,10 @@ struct ExecutionFilter {
   Page page;
 };
 
-struct ExecutionPage {
-  std::vector<ExecutionRecord> items;
-  std::optional<std::int64_t> next_after_id;
-};
+// transitional: removed in the merge sweep (the old names of the pages).
+using DemonstrationPage = Paged<Demonstration>;
+using ScenarioSetPage = Paged<ScenarioSet>;
+using ExecutionPage = Paged<ExecutionRecord>;
 
 // Counts for /metrics and /readyz.
 struct StoreStats {
@@ -226,87 +226,106 @@ class Store {
  public:
   virtual ~Store() = default;
 
-  // Verbs. create_verb fails with kConflict when the name exists.
-  virtual StoreResult<Verb> create_verb(const std::string& name,
-                                        const std::vector<std::string>& roles,
-                                        const std::optional<IdempotencyKey>& idem) = 0;
-  virtual StoreResult<std::vector<Verb>> list_verbs() = 0;
-  virtual StoreResult<Verb> get_verb(const std::string& name) = 0;
-  virtual StoreResult<Verb> get_verb_by_id(std::int64_t id) = 0;
+  // Verbs. create_verb fails with kConflict when the name exists (and
+  // kReplay when `idem` was used already); get_verb / get_verb_by_id /
+  // delete_verb with kNotFound naming "verb" when there is none.
+  virtual Result<Verb> create_verb(const std::string& name, const std::vector<std::string>& roles,
+                                   const std::optional<IdempotencyKey>& idem) = 0;
+  virtual Result<std::vector<Verb>> list_verbs() = 0;  // by name
+  virtual Result<Verb> get_verb(const std::string& name) = 0;
+  virtual Result<Verb> get_verb_by_id(std::int64_t id) = 0;
   // Deletes the verb with its demonstrations and models.
-  virtual StoreResult<Done> delete_verb(const std::string& name) = 0;
+  virtual Status delete_verb(const std::string& name) = 0;
 
   // Demonstrations. The binding's roles must be roles of the verb (kInvalid
   // naming "binding.<role>" otherwise). A success label trains the signature
-  // in the same transaction.
-  virtual StoreResult<Demonstration> add_demonstration(
-      const std::string& verb, const NewDemonstration& demo,
-      const std::optional<IdempotencyKey>& idem) = 0;
-  // Adds many in one transaction (the Lisp import): all or none.
-  virtual StoreResult<std::vector<std::int64_t>> add_demonstrations(
-      const std::string& verb, const std::vector<NewDemonstration>& demos,
-      const std::optional<IdempotencyKey>& idem) = 0;
-  virtual StoreResult<DemonstrationPage> list_demonstrations(const std::string& verb,
-                                                             const Page& page) = 0;
-  virtual StoreResult<Demonstration> get_demonstration(std::int64_t id, bool with_trace) = 0;
-  virtual StoreResult<Done> delete_demonstration(std::int64_t id) = 0;
-  virtual StoreResult<Demonstration> set_label(std::int64_t id, std::optional<Label> label) = 0;
+  // and a success or violation label the Verb FSMs in the same transaction.
+  virtual Result<Demonstration> add_demonstration(const std::string& verb, const NewDemonstration& demo,
+                                                  const std::optional<IdempotencyKey>& idem) = 0;
+  // Adds many in one transaction (the Lisp import): all or none. Returns
+  // their ids in order.
+  virtual Result<std::vector<std::int64_t>> add_demonstrations(const std::string& verb,
+                                                               const std::vector<NewDemonstration>& demos,
+                                                               const std::optional<IdempotencyKey>& idem) = 0;
+  // kNotFound for an unknown verb.
+  virtual Result<Paged<Demonstration>> list_demonstrations(const std::string& verb, const Page& page) = 0;
+  // kNotFound naming "id" when there is none; delete_demonstration and
+  // set_label retrain the verb's models when the label that trained them
+  // changes.
+  virtual Result<Demonstration> get_demonstration(std::int64_t id, bool with_trace) = 0;
+  virtual Status delete_demonstration(std::int64_t id) = 0;
+  virtual Result<Demonstration> set_label(std::int64_t id, std::optional<Label> label) = 0;
 
-  // Models. get_model fails with kNotFound when the verb has none of `kind`.
-  virtual StoreResult<Model> get_model(const std::string& verb, const std::string& kind) = 0;
-  virtual StoreResult<std::vector<Model>> list_models(const std::string& kind) = 0;
+  // Models. get_model fails with kNotFound when the verb (naming "verb") or
+  // its model of `kind` (naming "kind") does not exist.
+  virtual Result<Model> get_model(const std::string& verb, ModelKind kind) = 0;
+  // Every verb's model of `kind` (bodies, without training sets), by verb name.
+  virtual Result<std::vector<Model>> list_models(ModelKind kind) = 0;
   // The verb's model history of `kind`, oldest first; empty when it never
   // had one. kNotFound for an unknown verb.
-  virtual StoreResult<std::vector<ModelVersion>> list_model_versions(const std::string& verb,
-                                                                     const std::string& kind) = 0;
+  virtual Result<std::vector<ModelVersion>> list_model_versions(const std::string& verb, ModelKind kind) = 0;
   // The lifted relational traces of a verb's success demonstrations, in id
   // order: what its models are trained on.
-  virtual StoreResult<std::vector<std::pair<std::int64_t, RelationalTrace>>> training_traces(
-      const std::string& verb) = 0;
+  virtual Result<std::vector<std::pair<std::int64_t, RelationalTrace>>> training_traces(const std::string& verb) = 0;
+
+  // transitional: removed in the merge sweep. The model kind by name, for
+  // the callers of api/ that still pass strings; an unknown name is kNotFound.
+  Result<Model> get_model(const std::string& verb, const std::string& kind);
+  Result<std::vector<Model>> list_models(const std::string& kind);
+  Result<std::vector<ModelVersion>> list_model_versions(const std::string& verb, const std::string& kind);
 
   // Scenario sets. `scenarios_json` must already be validated (a JSON array
-  // of `count` scenarios); the store keeps it as given.
-  virtual StoreResult<ScenarioSet> create_scenario_set(const std::string& name, const std::string& scenarios_json,
-                                                       std::int64_t count,
-                                                       const std::optional<IdempotencyKey>& idem) = 0;
-  virtual StoreResult<ScenarioSetPage> list_scenario_sets(const Page& page) = 0;
-  virtual StoreResult<ScenarioSet> get_scenario_set(std::int64_t id, bool with_scenarios) = 0;
+  // of `count` scenarios); the store keeps it as given. get_scenario_set:
+  // kNotFound naming "scenario".
+  virtual Result<ScenarioSet> create_scenario_set(const std::string& name, const std::string& scenarios_json,
+                                                  std::int64_t count, const std::optional<IdempotencyKey>& idem) = 0;
+  virtual Result<Paged<ScenarioSet>> list_scenario_sets(const Page& page) = 0;
+  virtual Result<ScenarioSet> get_scenario_set(std::int64_t id, bool with_scenarios) = 0;
 
   // Execution jobs. create_execution stores a queued job (kNotFound naming
-  // "verb" or "scenario"); update_execution changes its status (kNotFound
-  // naming "id"). Job writes do not advance generation(): they change no
-  // demonstration or model.
-  virtual StoreResult<ExecutionRecord> create_execution(const NewExecution& job) = 0;
-  virtual StoreResult<ExecutionRecord> get_execution(std::int64_t id) = 0;
-  virtual StoreResult<ExecutionPage> list_executions(const ExecutionFilter& filter) = 0;
-  virtual StoreResult<ExecutionRecord> update_execution(std::int64_t id, const ExecutionUpdate& update) = 0;
+  // "verb" or "scenario", kInvalid naming "index"); get_execution and
+  // update_execution fail with kNotFound naming "id". Job writes do not
+  // advance generation(): they change no demonstration or model.
+  virtual Result<ExecutionRecord> create_execution(const NewExecution& job) = 0;
+  virtual Result<ExecutionRecord> get_execution(std::int64_t id) = 0;
+  virtual Result<Paged<ExecutionRecord>> list_executions(const ExecutionFilter& filter) = 0;
+  virtual Result<ExecutionRecord> update_execution(std::int64_t id, const ExecutionUpdate& update) = 0;
   // update_execution for a teaching episode, storing in the same
   // transaction its robot trace as an unlabelled demonstration of the verb
   // and linking it (demonstration_id) — unless an earlier attempt already
   // did. kInvalid when the job is not an episode or the trace has a label.
-  virtual StoreResult<ExecutionRecord> finish_episode(std::int64_t id, const ExecutionUpdate& update,
-                                                      const NewDemonstration& robot_trace) = 0;
+  // This write does advance generation() (a new demonstration).
+  virtual Result<ExecutionRecord> finish_episode(std::int64_t id, const ExecutionUpdate& update,
+                                                 const NewDemonstration& robot_trace) = 0;
   // At start: jobs left running (a crash) or interrupted (a stop) go back to
   // queued with attempts + 1. Returns every queued job's id, oldest first.
-  virtual StoreResult<std::vector<std::int64_t>> requeue_executions() = 0;
+  virtual Result<std::vector<std::int64_t>> requeue_executions() = 0;
 
-  // Idempotency: the record of a key, if it was used.
-  virtual StoreResult<std::optional<IdempotencyRecord>> find_idempotency(
-      const std::string& key) = 0;
+  // Idempotency: the record of a key, if it was used (nullopt otherwise).
+  virtual Result<std::optional<IdempotencyRecord>> find_idempotency(const std::string& key) = 0;
 
-  // API keys: replace the stored set, and read it back.
-  virtual StoreResult<Done> replace_api_keys(const std::vector<ApiKey>& keys) = 0;
-  virtual StoreResult<std::vector<ApiKey>> list_api_keys() = 0;
+  // API keys: replace the stored set (hashes and scopes, a record of the
+  // keys the server was started with) in one transaction; kInvalid naming
+  // "api_keys" for a duplicate name or hash.
+  virtual Status replace_api_keys(const std::vector<ApiKey>& keys) = 0;
 
   // Operations.
-  virtual StoreResult<StoreStats> stats() = 0;
-  // Cheap round trip to the database, for /readyz.
-  virtual StoreResult<Done> ping() = 0;
-  // Checkpoints the WAL into the main file (used at shutdown).
-  virtual StoreResult<Done> checkpoint() = 0;
+  virtual Result<StoreStats> stats() = 0;
+  // Cheap round trip to the database, for /readyz: kUnavailable when the
+  // file cannot be read or its schema is not this code's.
+  virtual Status ping() = 0;
+  // Checkpoints the WAL into the main file (used at shutdown); kUnavailable
+  // when a reader blocks it.
+  virtual Status checkpoint() = 0;
   // Increases on every committed change to demonstrations or models, so that
   // readers can tell when cached models are stale. Never blocks.
   virtual std::uint64_t generation() const = 0;
 };
 
 }  // namespace verbd::storage
+
+namespace verbd {
+// transitional: removed in the merge sweep. Lets api/ code that built
+// messages from the old string Model::kind ("the stored " + m.kind) compile.
+inline std::string operator+(const char* text, ModelKind kind) { return std::string(text) + model_kind_name(kind); }
+}  // namespace verbd

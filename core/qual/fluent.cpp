@@ -53,7 +53,6 @@ std::int32_t trace_length(const std::vector<Fluent>& fluents) {
 Result<Pmts> pmts_from_fluents(const std::vector<Fluent>& fluents, std::int32_t length) {
   if (length < 0) return Error{"length " + std::to_string(length) + " is negative", "length"};
   if (auto s = validate_fluents(fluents); !s) return s.error();
-  std::vector<std::vector<PropId>> props(static_cast<std::size_t>(length));
   for (std::size_t i = 0; i < fluents.size(); ++i) {
     const Fluent& f = fluents[i];
     if (f.end > length) {
@@ -61,7 +60,16 @@ Result<Pmts> pmts_from_fluents(const std::vector<Fluent>& fluents, std::int32_t 
                        std::to_string(length),
                    "fluents[" + std::to_string(i) + "]"};
     }
-    for (std::int32_t t = f.start; t < f.end; ++t) props[static_cast<std::size_t>(t)].push_back(f.prop);
+  }
+  return states_of(fluents, length);
+}
+
+Pmts states_of(const std::vector<Fluent>& fluents, std::int32_t length) {
+  std::vector<std::vector<PropId>> props(static_cast<std::size_t>(std::max(length, 0)));
+  for (const Fluent& f : fluents) {
+    for (std::int32_t t = std::max(f.start, 0); t < f.end && t < length; ++t) {
+      props[static_cast<std::size_t>(t)].push_back(f.prop);
+    }
   }
   Pmts out;
   out.reserve(props.size());

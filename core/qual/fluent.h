@@ -29,6 +29,12 @@ std::vector<Fluent> fluents_from_pmts(const Pmts& trace);
 // index) for a negative start, end < start, or end > length.
 Result<Pmts> pmts_from_fluents(const std::vector<Fluent>& fluents, std::int32_t length);
 
+// The one fluents → PMTS conversion: `length` states (none when length is
+// negative) in which p holds at step t when some fluent of p has
+// start <= t < end, each fluent clipped to [0, length). For input already
+// checked (stored traces); pmts_from_fluents is the checking form.
+Pmts states_of(const std::vector<Fluent>& fluents, std::int32_t length);
+
 // The smallest length that holds every fluent (the largest end, or 0).
 std::int32_t trace_length(const std::vector<Fluent>& fluents);
 

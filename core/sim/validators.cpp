@@ -4,15 +4,6 @@
 
 namespace verbd::sim {
 
-const char* label_name(Label l) {
-  switch (l) {
-    case Label::kSuccess: return "success";
-    case Label::kViolation: return "violation";
-    case Label::kNeither: return "neither";
-  }
-  return "neither";
-}
-
 namespace {
 
 // Collision(a,b) or Collision(b,a) in a state; ids looked up once.

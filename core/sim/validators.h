@@ -34,6 +34,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/qual/label.h"
 #include "core/qual/proposition.h"
 #include "core/qual/result.h"
 #include "core/qual/state.h"
@@ -42,8 +43,10 @@
 
 namespace verbd::sim {
 
-enum class Label : std::uint8_t { kSuccess, kViolation, kNeither };
-const char* label_name(Label l);  // "success", "violation", "neither"
+// The verdict's Label is verbd::Label (core/qual/label.h).
+// transitional: removed in the merge sweep (sim::Label in server/ and api/).
+using verbd::Label;
+using verbd::label_name;
 
 struct Verdict {
   Label label = Label::kNeither;

@@ -52,9 +52,9 @@ Result<DemonstrationSet> teacher_demonstrations(const std::string& source,
       }
       Pmts trace = demo->states();
       auto verdict = sim::validate(verb, trace, symbols, *binding);
-      if (!verdict || verdict->label != sim::Label::kSuccess) {
+      if (!verdict || verdict->label != Label::kSuccess) {
         out.skipped.push_back(where + ": the teacher's demonstration is not a success (" +
-                              (verdict ? sim::label_name(verdict->label) : verdict.error().describe()) + ")");
+                              (verdict ? label_name(verdict->label) : verdict.error().describe()) + ")");
         continue;
       }
       list.push_back({verb, sc, std::move(trace)});

@@ -41,11 +41,11 @@ Result<ExecuteEvalReport> execute_eval(const DemonstrationSet& demos, const Symb
     }
     if (!ex) return ex.error();
     planning += ex->planning_seconds;
-    r.labels.emplace_back(sim::label_name(ex->verdict.label));
+    r.labels.emplace_back(label_name(ex->verdict.label));
     switch (ex->verdict.label) {
-      case sim::Label::kSuccess: ++r.success; break;
-      case sim::Label::kViolation: ++r.violation; break;
-      case sim::Label::kNeither: ++r.neither; break;
+      case Label::kSuccess: ++r.success; break;
+      case Label::kViolation: ++r.violation; break;
+      case Label::kNeither: ++r.neither; break;
     }
     if (progress) progress(static_cast<int>(hold + 1), static_cast<int>(own.size()));
   }

@@ -63,13 +63,6 @@ std::optional<double> parse_double(const std::string& s) {
   return v;
 }
 
-std::optional<sim::Label> parse_label(const std::string& s) {
-  for (sim::Label l : {sim::Label::kSuccess, sim::Label::kViolation, sim::Label::kNeither}) {
-    if (s == sim::label_name(l)) return l;
-  }
-  return std::nullopt;
-}
-
 double mean(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += x;
@@ -91,7 +84,7 @@ std::string trajectory_csv(const std::vector<EpisodeRecord>& episodes) {
   std::string out(kTrajectoryCsvHeader);
   out += "\n";
   for (const EpisodeRecord& e : episodes) {
-    out += std::to_string(e.episode) + "," + csv_field(e.scenario) + "," + sim::label_name(e.label) + "," +
+    out += std::to_string(e.episode) + "," + csv_field(e.scenario) + "," + label_name(e.label) + "," +
            number(e.planning_ms) + "," + optional_number(e.precision) + "," + optional_number(e.recall) + "," +
            optional_number(e.f1) + "\n";
   }
@@ -190,7 +183,7 @@ CurveSummary summarize_curve(const std::string& verb, const std::string& model,
     std::vector<double> success, f1, ms;
     for (const auto& t : trajectories) {
       if (e >= t.size()) continue;
-      success.push_back(t[e].label == sim::Label::kSuccess ? 1.0 : 0.0);
+      success.push_back(t[e].label == Label::kSuccess ? 1.0 : 0.0);
       if (t[e].f1) f1.push_back(*t[e].f1);
       ms.push_back(t[e].planning_ms);
     }

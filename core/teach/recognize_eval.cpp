@@ -12,53 +12,13 @@
 
 namespace verbd {
 
-std::optional<VfsmKind> parse_vfsm_kind(std::string_view name) {
-  if (name == "sig") return VfsmKind::kSignature;
-  if (name == "core") return VfsmKind::kCore;
-  if (name == "sig-paper") return VfsmKind::kPaperSignature;
-  return std::nullopt;
-}
-
-std::string_view vfsm_kind_name(VfsmKind k) {
-  switch (k) {
-    case VfsmKind::kSignature: return "sig";
-    case VfsmKind::kCore: return "core";
-    case VfsmKind::kPaperSignature: return "sig-paper";
-  }
-  return "sig";
-}
-
-Vfsm learn_vfsm(VfsmKind kind, const std::vector<Pmts>& lifted, const SymbolTable& symbols,
-                double fraction, bool negative) {
-  if (kind == VfsmKind::kCore) return learn_core_vfsm(lifted);
-  std::vector<FluentTrace> traces;
-  std::vector<Pmts> collapsed;
-  for (const Pmts& t : lifted) {
-    collapsed.push_back(collapse(t));
-    traces.push_back({fluents_from_pmts(collapsed.back()), static_cast<std::int32_t>(collapsed.back().size())});
-  }
-  SignatureVfsmOptions o;
-  o.fraction = fraction;
-  o.generalize = !negative;
-  if (kind == VfsmKind::kPaperSignature) {
-    o.support = TokenSupport::kSignatureWeight;
-    o.consistent = false;
-    o.closed = false;
-  }
-  Vfsm machine = learn_signature_vfsm(traces, symbols, o).machine;
-  // Our learner also keeps what the demonstrations did at each stage, for
-  // the planner (the paper's and core-path learners stay as published).
-  return kind == VfsmKind::kSignature ? machine.with_stage_stats(collapsed).with_contact_orders(collapsed, symbols)
-                                      : machine;
-}
-
 RecognitionCase prepare_recognition_case(const Demonstration& d, const std::string& verb, SymbolTable& symbols) {
   RecognitionCase c;
   const auto binding = sim::bind_roles(d.scenario, verb);
   if (!binding) return c;
   c.bindable = true;
   auto v = sim::validate(verb, d.trace, symbols, *binding);
-  c.gold = v && v->label == sim::Label::kSuccess;
+  c.gold = v && v->label == Label::kSuccess;
   c.lifted = lift_trace(d.trace, *binding, symbols);
   return c;
 }

@@ -23,23 +23,11 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "core/learn/training.h"  // VfsmKind, learn_vfsm: the one training recipe
 #include "core/learn/vfsm.h"
 #include "core/teach/demonstrations.h"
 
 namespace verbd {
-
-// sig: the signature learner as verbd runs it (core/learn/vfsm.h
-// SignatureVfsmOptions defaults); sig-paper: the paper's (signature weights,
-// no consistency step, open labels); core: core paths.
-enum class VfsmKind : std::uint8_t { kSignature, kCore, kPaperSignature };
-std::optional<VfsmKind> parse_vfsm_kind(std::string_view name);  // "sig" / "core" / "sig-paper"
-std::string_view vfsm_kind_name(VfsmKind k);
-
-// Learns V's positive machine from lifted traces (each the grounded trace
-// lifted under its binding); with `negative`, the negative machine from
-// violations (SignatureVfsmOptions::generalize off).
-Vfsm learn_vfsm(VfsmKind kind, const std::vector<Pmts>& lifted, const SymbolTable& symbols,
-                double fraction = 0.8, bool negative = false);
 
 // The recognition test (also one step of the teaching protocol, teaching.h):
 // a trace prepared for V's test — whether the scenario binds V's roles, the

@@ -25,11 +25,11 @@ std::string_view teach_model_name(TeachModel m) {
   return "?";
 }
 
-TraceUse trace_use(sim::Label label) {
+TraceUse trace_use(Label label) {
   switch (label) {
-    case sim::Label::kSuccess: return TraceUse::kPositive;
-    case sim::Label::kViolation: return TraceUse::kNegative;
-    case sim::Label::kNeither: return TraceUse::kDropped;
+    case Label::kSuccess: return TraceUse::kPositive;
+    case Label::kViolation: return TraceUse::kNegative;
+    case Label::kNeither: return TraceUse::kDropped;
   }
   return TraceUse::kDropped;
 }
@@ -216,9 +216,9 @@ Result<TrajectoryResult> run_trajectory(const DemonstrationSet& demos, const Sym
     if (ex->cancelled) return Error{"cancelled", sc->source};
     ++out.generalization.scenarios;
     switch (ex->verdict.label) {
-      case sim::Label::kSuccess: ++out.generalization.success; break;
-      case sim::Label::kViolation: ++out.generalization.violation; break;
-      case sim::Label::kNeither: ++out.generalization.neither; break;
+      case Label::kSuccess: ++out.generalization.success; break;
+      case Label::kViolation: ++out.generalization.violation; break;
+      case Label::kNeither: ++out.generalization.neither; break;
     }
     if (progress) progress(static_cast<std::int32_t>(own.size()) + i + 1, total);
   }

@@ -68,7 +68,7 @@ inline const std::vector<std::string> kTeachModels = {"sig", "core", "ml", "sig-
 
 // What a labelled robot trace becomes.
 enum class TraceUse : std::uint8_t { kPositive, kNegative, kDropped };
-TraceUse trace_use(sim::Label label);  // success → positive, violation → negative, neither → dropped
+TraceUse trace_use(Label label);  // success → positive, violation → negative, neither → dropped
 std::string_view trace_use_name(TraceUse u);
 
 struct TeachingOptions {
@@ -163,7 +163,7 @@ Result<TeachingStepResult> teach_step(VerbLearner& learner, const Demonstration&
 struct EpisodeRecord {
   std::int32_t episode = 0;          // 0-based; the model has learned `episode` teacher demonstrations
   std::string scenario;              // its source ("…/go.yaml#3", "generated:go:1#7")
-  sim::Label label = sim::Label::kNeither;
+  Label label = Label::kNeither;
   double planning_ms = 0;            // wall time of the execution (planning + simulation)
   // Recognition test before the step: none at episode 0 and for ml.
   std::optional<double> precision, recall, f1;

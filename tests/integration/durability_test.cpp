@@ -11,7 +11,8 @@
 
 #include "daemon.h"
 #include "http_util.h"
-#include "storage/relational_trace.h"
+#include "core/learn/training.h"
+#include "core/qual/relational_trace.h"
 
 namespace verbd::testing {
 namespace {
@@ -81,7 +82,7 @@ TEST(Durability, SigkillDuringABurstLosesNoAcknowledgedUpload) {
   for (auto id : acknowledged) EXPECT_EQ(get(*c, "/v1/demonstrations/" + std::to_string(id)).status, 200) << id;
   // The model equals a retrain from everything stored (acknowledged or not).
   std::vector<std::int64_t> success_ids;
-  std::vector<storage::RelationalTrace> lifted;
+  std::vector<RelationalTrace> lifted;
   std::string token;
   do {
     auto page = get(*c, "/v1/verbs/go/demonstrations?page_size=500" + (token.empty() ? "" : "&page_token=" + token));
@@ -89,20 +90,20 @@ TEST(Durability, SigkillDuringABurstLosesNoAcknowledgedUpload) {
     for (const auto& item : page.body["demonstrations"]) {
       if (item["label"] != "success") continue;
       auto full = get(*c, "/v1/demonstrations/" + std::to_string(item["id"].get<std::int64_t>()));
-      storage::RelationalTrace t;
+      RelationalTrace t;
       for (const auto& f : full.body["trace"]["fluents"]) {
         t.fluents.push_back({f["p"], f["start"], f["end"]});
         t.length = std::max(t.length, f["end"].get<std::int32_t>());
       }
       RoleBinding b;
       for (auto& [role, obj] : full.body["binding"].items()) b.emplace_back(role, obj.get<std::string>());
-      lifted.push_back(storage::lift(t, b));
+      lifted.push_back(verbd::lift(t, b));
       success_ids.push_back(item["id"]);
     }
     token = page.body["next_page_token"].is_null() ? "" : page.body["next_page_token"].get<std::string>();
   } while (!token.empty());
   SymbolTable symbols;
-  const json expected = storage::train_signature(lifted, symbols).to_json(symbols);
+  const json expected = train_signature(lifted, symbols).to_json(symbols);
   auto model = get(*c, "/v1/verbs/go/model");
   ASSERT_EQ(model.status, 200);
   EXPECT_EQ(model.body["trained_on"].get<std::vector<std::int64_t>>(), success_ids);

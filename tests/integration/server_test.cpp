@@ -11,7 +11,8 @@
 #include <sstream>
 
 #include "shared_daemon.h"
-#include "storage/relational_trace.h"
+#include "core/learn/training.h"
+#include "core/qual/relational_trace.h"
 
 namespace verbd::testing {
 namespace {
@@ -38,11 +39,11 @@ json avoid_states(const std::string& agent, const std::string& place, int n) {
 // The signature the server should hold: trained on the success
 // demonstrations in id order, each lifted by its binding.
 json expected_signature(httplib::Client& c, const std::vector<std::int64_t>& ids) {
-  std::vector<storage::RelationalTrace> lifted;
+  std::vector<RelationalTrace> lifted;
   for (auto id : ids) {
     auto d = get(c, "/v1/demonstrations/" + std::to_string(id));
     EXPECT_EQ(d.status, 200);
-    storage::RelationalTrace t;
+    RelationalTrace t;
     RoleBinding b;
     for (auto& [role, obj] : d.body["binding"].items()) b.emplace_back(role, obj.get<std::string>());
     std::sort(b.begin(), b.end());
@@ -55,10 +56,10 @@ json expected_signature(httplib::Client& c, const std::vector<std::int64_t>& ids
     } else {
       ADD_FAILURE() << "expected_signature handles fluent traces only";
     }
-    lifted.push_back(storage::lift(t, b));
+    lifted.push_back(verbd::lift(t, b));
   }
   SymbolTable symbols;
-  return storage::train_signature(lifted, symbols).to_json(symbols);
+  return train_signature(lifted, symbols).to_json(symbols);
 }
 
 class ServerTest : public SharedDaemonTest<ServerTest> {

@@ -95,7 +95,7 @@ TEST(MlPlanner, MovesTheAgentTowardThePlaceAndRaisesTheLikelihood) {
   ASSERT_TRUE(ex.ok()) << ex.error().describe();
   ASSERT_GE(ex->trajectory.steps.size(), 2u);
   EXPECT_LT(distance_to_place(ex->trajectory.steps.back()), distance_to_place(ex->trajectory.steps.front()));
-  EXPECT_EQ(ex->verdict.label, sim::Label::kSuccess);
+  EXPECT_EQ(ex->verdict.label, Label::kSuccess);
   EXPECT_LT(ex->trajectory.steps.size(), 31u);  // stopped by itself before the horizon
   // The executed trace is likelier under the model than its start.
   const Pmts lifted = lift_trace(ex->trajectory.states(), kGo, m.symbols);
@@ -171,7 +171,7 @@ TEST(MlPlanner, AVerbWithoutAValidatorIsPlannedAndLabelledNeither) {
   auto ex = execute_ml(open_field(), "approach", kGo, m.model, m.symbols, o);
   ASSERT_TRUE(ex.ok()) << ex.error().describe();
   EXPECT_GE(ex->trajectory.steps.size(), 2u);
-  EXPECT_EQ(ex->verdict.label, sim::Label::kNeither);
+  EXPECT_EQ(ex->verdict.label, Label::kNeither);
 }
 
 TEST(MlPlanner, BadInputIsAnErrorNamingTheField) {

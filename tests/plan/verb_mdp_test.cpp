@@ -68,7 +68,7 @@ TEST(Execute, ReachesThePlaceInAnObstacleFreeGoScenario) {
   auto ex = execute(open_field(), "go", {{"agent", "person"}, {"place", "place"}}, m.positive, nullptr,
                     m.symbols, o);
   ASSERT_TRUE(ex.ok()) << ex.error().describe();
-  EXPECT_EQ(ex->verdict.label, sim::Label::kSuccess);
+  EXPECT_EQ(ex->verdict.label, Label::kSuccess);
   EXPECT_TRUE(ex->accepted);
   EXPECT_LE(ex->trajectory.steps.size(), 31u);
   // Determinism for a seed: the same run again gives the same actions.

@@ -80,7 +80,7 @@ TEST_F(JobStoreTest, ScenarioSetsRoundTripAndPaginate) {
   auto full = store_->get_scenario_set(a->id, true);
   ASSERT_TRUE(full.ok());
   EXPECT_EQ(*full->scenarios_json, R"([{"verb":"go"}])");
-  EXPECT_EQ(store_->get_scenario_set(999, false).error().code, StoreCode::kNotFound);
+  EXPECT_EQ(store_->get_scenario_set(999, false).error().code, ErrorCode::kNotFound);
   auto p1 = store_->list_scenario_sets({2, 0});
   ASSERT_TRUE(p1.ok());
   ASSERT_EQ(p1->items.size(), 2u);
@@ -95,13 +95,13 @@ TEST_F(JobStoreTest, UnknownVerbScenarioOrIndexIsRefused) {
   ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
   const auto set = scenarios(1);
   auto v = store_->create_execution({"nope", set, 0, "{}"});
-  EXPECT_EQ(v.error().code, StoreCode::kNotFound);
+  EXPECT_EQ(v.error().code, ErrorCode::kNotFound);
   EXPECT_EQ(v.error().where, "verb");
   auto s = store_->create_execution({"go", set + 7, 0, "{}"});
-  EXPECT_EQ(s.error().code, StoreCode::kNotFound);
+  EXPECT_EQ(s.error().code, ErrorCode::kNotFound);
   EXPECT_EQ(s.error().where, "scenario");
   auto i = store_->create_execution({"go", set, 1, "{}"});
-  EXPECT_EQ(i.error().code, StoreCode::kInvalid);
+  EXPECT_EQ(i.error().code, ErrorCode::kInvalid);
   EXPECT_EQ(i.error().where, "index");
 }
 
@@ -126,7 +126,7 @@ TEST_F(JobStoreTest, LifeCycleStampsTimesAndJobWritesKeepTheGeneration) {
   EXPECT_TRUE(done->finished_at);
   EXPECT_EQ(store_->generation(), gen);
   EXPECT_EQ(store_->update_execution(99, {JobStatus::kFailed, std::nullopt, "x", std::nullopt}).error().code,
-            StoreCode::kNotFound);
+            ErrorCode::kNotFound);
   auto st = store_->stats();
   ASSERT_TRUE(st.ok());
   for (const auto& [status, n] : st->executions) EXPECT_EQ(n, status == JobStatus::kSucceeded ? 1 : 0);
@@ -182,10 +182,10 @@ TEST_F(JobStoreTest, ListFiltersByVerbAndStatus) {
   EXPECT_EQ(store_->list_executions(all)->items.size(), 1u);
   ExecutionFilter unknown;
   unknown.verb = "nope";
-  EXPECT_EQ(store_->list_executions(unknown).error().code, StoreCode::kNotFound);
+  EXPECT_EQ(store_->list_executions(unknown).error().code, ErrorCode::kNotFound);
   // Deleting a verb deletes its jobs.
   ASSERT_TRUE(store_->delete_verb("go").ok());
-  EXPECT_EQ(store_->get_execution(a).error().code, StoreCode::kNotFound);
+  EXPECT_EQ(store_->get_execution(a).error().code, ErrorCode::kNotFound);
   EXPECT_TRUE(store_->get_execution(b).ok());
 }
 
@@ -256,7 +256,7 @@ TEST_F(JobStoreTest, AnEpisodeStoresItsRobotTraceOnceWithItsOutcome) {
 
   // Not an episode, or a trace that already has a label: refused, nothing stored.
   EXPECT_EQ(store_->finish_episode(plain, {JobStatus::kSucceeded, "{}", std::nullopt, 1}, robot_trace()).error().code,
-            StoreCode::kInvalid);
+            ErrorCode::kInvalid);
   auto labelled = robot_trace();
   labelled.label = Label::kSuccess;
   EXPECT_EQ(store_->finish_episode(id, {JobStatus::kSucceeded, "{}", std::nullopt, 1}, labelled).error().where, "label");

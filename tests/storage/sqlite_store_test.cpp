@@ -74,7 +74,7 @@ TEST_F(StoreTest, RefusesNewerAndForeignFiles) {
   sqlite3_close(db);
   auto newer = SqliteStore::open({path_, 2000});
   ASSERT_FALSE(newer.ok());
-  EXPECT_EQ(newer.error().code, StoreCode::kInvalid);
+  EXPECT_EQ(newer.error().code, ErrorCode::kInvalid);
   EXPECT_NE(newer.error().message.find("newer"), std::string::npos);
 
   const auto foreign = (dir_ / "foreign.db").string();
@@ -96,13 +96,13 @@ TEST_F(StoreTest, VerbsAreUniqueAndDeleteCascades) {
   ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
   auto dup = store_->create_verb("go", {}, std::nullopt);
   ASSERT_FALSE(dup.ok());
-  EXPECT_EQ(dup.error().code, StoreCode::kConflict);
+  EXPECT_EQ(dup.error().code, ErrorCode::kConflict);
   auto d = store_->add_demonstration("go", demo(Label::kSuccess, 3), std::nullopt);
   ASSERT_TRUE(d.ok()) << d.error().message;
   ASSERT_TRUE(store_->delete_verb("go").ok());
-  EXPECT_EQ(store_->get_demonstration(d->id, false).error().code, StoreCode::kNotFound);
+  EXPECT_EQ(store_->get_demonstration(d->id, false).error().code, ErrorCode::kNotFound);
   EXPECT_EQ(store_->stats()->models, 0);
-  EXPECT_EQ(store_->delete_verb("go").error().code, StoreCode::kNotFound);
+  EXPECT_EQ(store_->delete_verb("go").error().code, ErrorCode::kNotFound);
 }
 
 TEST_F(StoreTest, BindingRolesMustBeRolesOfTheVerb) {
@@ -111,7 +111,7 @@ TEST_F(StoreTest, BindingRolesMustBeRolesOfTheVerb) {
   d.binding = {{"pilot", "r2"}};
   auto r = store_->add_demonstration("go", d, std::nullopt);
   ASSERT_FALSE(r.ok());
-  EXPECT_EQ(r.error().code, StoreCode::kInvalid);
+  EXPECT_EQ(r.error().code, ErrorCode::kInvalid);
   EXPECT_EQ(r.error().where, "binding.pilot");
   EXPECT_EQ(store_->stats()->demonstrations, 0);  // rolled back
 }
@@ -123,40 +123,40 @@ TEST_F(StoreTest, SuccessTrainsInTheSameTransactionAndRelabelOrDeleteRetrains) {
                                       demo(Label::kSuccess, 6, "e")};
   std::vector<std::int64_t> ids;
   for (const auto& d : ds) ids.push_back(store_->add_demonstration("go", d, std::nullopt)->id);
-  auto m = store_->get_model("go", "signature");
+  auto m = store_->get_model("go", ModelKind::kSignature);
   ASSERT_TRUE(m.ok());
   EXPECT_EQ(m->version, 3);
   EXPECT_EQ(m->trained_on, (std::vector<std::int64_t>{ids[0], ids[2], ids[4]}));
   EXPECT_EQ(body_of(*m), trained({ds[0], ds[2], ds[4]}));
 
   ASSERT_TRUE(store_->set_label(ids[2], Label::kNeither).ok());
-  m = store_->get_model("go", "signature");
+  m = store_->get_model("go", ModelKind::kSignature);
   EXPECT_EQ(m->version, 4);
   EXPECT_EQ(body_of(*m), trained({ds[0], ds[4]}));
   ASSERT_TRUE(store_->set_label(ids[3], Label::kSuccess).ok());
-  EXPECT_EQ(body_of(*store_->get_model("go", "signature")), trained({ds[0], ds[3], ds[4]}));
+  EXPECT_EQ(body_of(*store_->get_model("go", ModelKind::kSignature)), trained({ds[0], ds[3], ds[4]}));
   ASSERT_TRUE(store_->delete_demonstration(ids[0]).ok());
-  EXPECT_EQ(body_of(*store_->get_model("go", "signature")), trained({ds[3], ds[4]}));
+  EXPECT_EQ(body_of(*store_->get_model("go", ModelKind::kSignature)), trained({ds[3], ds[4]}));
   // An incremental update after a retrain continues from the retrained model.
   auto extra = demo(Label::kSuccess, 7, "f");
   ASSERT_TRUE(store_->add_demonstration("go", extra, std::nullopt).ok());
-  EXPECT_EQ(body_of(*store_->get_model("go", "signature")), trained({ds[3], ds[4], extra}));
+  EXPECT_EQ(body_of(*store_->get_model("go", ModelKind::kSignature)), trained({ds[3], ds[4], extra}));
   // Losing every success removes the model.
   for (auto id : {ids[3], ids[4]}) ASSERT_TRUE(store_->delete_demonstration(id).ok());
   auto last = store_->list_demonstrations("go", {})->items.back().id;
   ASSERT_TRUE(store_->set_label(last, std::nullopt).ok());
-  EXPECT_EQ(store_->get_model("go", "signature").error().code, StoreCode::kNotFound);
+  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature).error().code, ErrorCode::kNotFound);
 }
 
 TEST_F(StoreTest, EveryModelVersionRecordsWhatItWasTrainedOn) {
   ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
-  EXPECT_TRUE(store_->list_model_versions("go", "signature")->empty());
-  EXPECT_EQ(store_->list_model_versions("fly", "signature").error().code, StoreCode::kNotFound);
+  EXPECT_TRUE(store_->list_model_versions("go", ModelKind::kSignature)->empty());
+  EXPECT_EQ(store_->list_model_versions("fly", ModelKind::kSignature).error().code, ErrorCode::kNotFound);
   const auto a = store_->add_demonstration("go", demo(Label::kSuccess, 3, "a"), std::nullopt)->id;
   const auto b = store_->add_demonstration("go", demo(Label::kSuccess, 4, "b"), std::nullopt)->id;
   ASSERT_TRUE(store_->add_demonstration("go", demo(Label::kViolation, 4, "c"), std::nullopt).ok());
   ASSERT_TRUE(store_->set_label(a, Label::kNeither).ok());  // retrain on {b}
-  auto v = store_->list_model_versions("go", "signature");
+  auto v = store_->list_model_versions("go", ModelKind::kSignature);
   ASSERT_TRUE(v.ok());
   ASSERT_EQ(v->size(), 3u);  // a; a+b; b (the violation trains nothing)
   EXPECT_EQ((*v)[0].version, 1);
@@ -164,14 +164,14 @@ TEST_F(StoreTest, EveryModelVersionRecordsWhatItWasTrainedOn) {
   EXPECT_EQ((*v)[1].trained_on, (std::vector<std::int64_t>{a, b}));
   EXPECT_EQ((*v)[2].version, 3);
   EXPECT_EQ((*v)[2].trained_on, (std::vector<std::int64_t>{b}));
-  EXPECT_EQ(store_->get_model("go", "signature")->version, 3);
+  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature)->version, 3);
   // The model disappears with its last success; a new one continues the
   // history rather than starting again at 1.
   ASSERT_TRUE(store_->delete_demonstration(b).ok());
-  EXPECT_EQ(store_->get_model("go", "signature").error().code, StoreCode::kNotFound);
+  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature).error().code, ErrorCode::kNotFound);
   const auto d = store_->add_demonstration("go", demo(Label::kSuccess, 5, "d"), std::nullopt)->id;
-  EXPECT_EQ(store_->get_model("go", "signature")->version, 4);
-  v = store_->list_model_versions("go", "signature");
+  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature)->version, 4);
+  v = store_->list_model_versions("go", ModelKind::kSignature);
   ASSERT_EQ(v->size(), 4u);
   EXPECT_EQ(v->back().trained_on, (std::vector<std::int64_t>{d}));
 }
@@ -182,10 +182,10 @@ TEST_F(StoreTest, ImportIsAllOrNothing) {
   ds[1].binding = {{"nobody", "x"}};
   EXPECT_FALSE(store_->add_demonstrations("go", ds, std::nullopt).ok());
   EXPECT_EQ(store_->stats()->demonstrations, 0);
-  EXPECT_EQ(store_->get_model("go", "signature").error().code, StoreCode::kNotFound);
+  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature).error().code, ErrorCode::kNotFound);
   // The cached signature was rolled back too: the next upload trains from scratch.
   ASSERT_TRUE(store_->add_demonstration("go", ds[0], std::nullopt).ok());
-  EXPECT_EQ(body_of(*store_->get_model("go", "signature")), trained({ds[0]}));
+  EXPECT_EQ(body_of(*store_->get_model("go", ModelKind::kSignature)), trained({ds[0]}));
 }
 
 TEST_F(StoreTest, PaginationWalksEveryDemonstrationOnce) {
@@ -211,9 +211,9 @@ TEST_F(StoreTest, IdempotencyKeyIsClaimedOnce) {
   ASSERT_TRUE(first.ok());
   auto second = store_->add_demonstration("go", demo(Label::kSuccess, 3), key);
   ASSERT_FALSE(second.ok());
-  EXPECT_EQ(second.error().code, StoreCode::kReplay);
+  EXPECT_EQ(second.error().code, ErrorCode::kReplay);
   EXPECT_EQ(store_->stats()->demonstrations, 1);
-  EXPECT_EQ(store_->get_model("go", "signature")->version, 1);
+  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature)->version, 1);
   auto rec = store_->find_idempotency("k1");
   ASSERT_TRUE(rec.ok() && rec->has_value());
   EXPECT_EQ((*rec)->fingerprint, "POST /x abc");
@@ -234,37 +234,25 @@ TEST_F(StoreTest, ConcurrentReadersAndWriters) {
     threads.emplace_back([&] {
       for (int i = 0; i < 50; ++i) {
         if (!store_->list_verbs().ok()) ++failures;
-        auto m = store_->get_model("go", "signature");
-        if (!m.ok() && m.error().code != StoreCode::kNotFound) ++failures;
+        auto m = store_->get_model("go", ModelKind::kSignature);
+        if (!m.ok() && m.error().code != ErrorCode::kNotFound) ++failures;
       }
     });
   }
   for (auto& th : threads) th.join();
   EXPECT_EQ(failures.load(), 0);
-  auto m = store_->get_model("go", "signature");
+  auto m = store_->get_model("go", ModelKind::kSignature);
   EXPECT_EQ(m->trained_on.size(), 45u);
   EXPECT_EQ(m->version, 45);
   EXPECT_TRUE(store_->checkpoint().ok());
-}
-
-TEST(RelationalTrace, JsonRoundTripAndLift) {
-  RelationalTrace t{{{"Collision(r2,home)", 0, 3}, {"Motion(r2,)", 1, 2}}, 4};
-  auto back = relational_from_json(relational_to_json(t));
-  ASSERT_TRUE(back.ok());
-  EXPECT_EQ(*back, t);
-  auto l = lift(t, {{"agent", "r2"}, {"place", "home"}});
-  EXPECT_EQ(l.fluents[0].prop, "Collision(agent,place)");
-  EXPECT_EQ(l.fluents[1].prop, "Motion(agent,)");
-  EXPECT_FALSE(relational_from_json("{\"length\":1}").ok());
-  EXPECT_FALSE(relational_from_json("nonsense").ok());
 }
 
 TEST_F(StoreTest, VfsmsAreRetrainedWithTheDemonstrationsAndVersioned) {
   ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
   auto s1 = store_->add_demonstration("go", demo(Label::kSuccess, 3, "a"), std::nullopt);
   ASSERT_TRUE(s1.ok());
-  auto pos = store_->get_model("go", "vfsm-positive");
-  auto neg = store_->get_model("go", "vfsm-negative");
+  auto pos = store_->get_model("go", ModelKind::kVfsmPositive);
+  auto neg = store_->get_model("go", ModelKind::kVfsmNegative);
   ASSERT_TRUE(pos.ok());
   ASSERT_TRUE(neg.ok());
   EXPECT_EQ(pos->version, 1);
@@ -281,31 +269,31 @@ TEST_F(StoreTest, VfsmsAreRetrainedWithTheDemonstrationsAndVersioned) {
 
   // An unlabelled upload trains nothing; a violation only the negative machine.
   ASSERT_TRUE(store_->add_demonstration("go", demo(std::nullopt, 2, "b"), std::nullopt).ok());
-  EXPECT_EQ(store_->get_model("go", "vfsm-positive")->version, 1);
+  EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmPositive)->version, 1);
   auto v = store_->add_demonstration("go", demo(Label::kViolation, 4, "c"), std::nullopt);
   ASSERT_TRUE(v.ok());
-  EXPECT_EQ(store_->get_model("go", "vfsm-positive")->version, 1);
-  EXPECT_EQ(store_->get_model("go", "vfsm-negative")->version, 2);
-  EXPECT_EQ(store_->get_model("go", "vfsm-negative")->trained_on, (std::vector<std::int64_t>{v->id}));
+  EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmPositive)->version, 1);
+  EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmNegative)->version, 2);
+  EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmNegative)->trained_on, (std::vector<std::int64_t>{v->id}));
   // Relabel and delete retrain in their transactions.
   ASSERT_TRUE(store_->set_label(v->id, Label::kSuccess).ok());
-  EXPECT_EQ(store_->get_model("go", "vfsm-positive")->trained_on, (std::vector<std::int64_t>{s1->id, v->id}));
-  EXPECT_TRUE(store_->get_model("go", "vfsm-negative")->trained_on.empty());
-  auto hist = store_->list_model_versions("go", "vfsm-positive");
+  EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmPositive)->trained_on, (std::vector<std::int64_t>{s1->id, v->id}));
+  EXPECT_TRUE(store_->get_model("go", ModelKind::kVfsmNegative)->trained_on.empty());
+  auto hist = store_->list_model_versions("go", ModelKind::kVfsmPositive);
   ASSERT_TRUE(hist.ok());
   ASSERT_EQ(hist->size(), 2u);
   EXPECT_EQ(hist->back().trained_on, (std::vector<std::int64_t>{s1->id, v->id}));
   ASSERT_TRUE(store_->delete_demonstration(s1->id).ok());
   ASSERT_TRUE(store_->delete_demonstration(v->id).ok());
   // No labelled demonstration left: no machines.
-  EXPECT_EQ(store_->get_model("go", "vfsm-positive").error().code, StoreCode::kNotFound);
-  EXPECT_EQ(store_->get_model("go", "vfsm-negative").error().code, StoreCode::kNotFound);
+  EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmPositive).error().code, ErrorCode::kNotFound);
+  EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmNegative).error().code, ErrorCode::kNotFound);
 }
 
 TEST_F(StoreTest, OpenTrainsMissingVfsmsOfAnOlderFile) {
   ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
   ASSERT_TRUE(store_->add_demonstration("go", demo(Label::kSuccess, 3, "a"), std::nullopt).ok());
-  const std::string before = store_->get_model("go", "vfsm-positive")->body;
+  const std::string before = store_->get_model("go", ModelKind::kVfsmPositive)->body;
   store_.reset();
   {  // what a file from before Verb FSMs looks like
     sqlite3* db = nullptr;
@@ -318,10 +306,10 @@ TEST_F(StoreTest, OpenTrainsMissingVfsmsOfAnOlderFile) {
   auto s = SqliteStore::open({path_, 2000});
   ASSERT_TRUE(s.ok()) << s.error().message;
   store_ = std::move(s).value();
-  auto m = store_->get_model("go", "vfsm-positive");
+  auto m = store_->get_model("go", ModelKind::kVfsmPositive);
   ASSERT_TRUE(m.ok());
   EXPECT_EQ(m->body, before);
-  EXPECT_TRUE(store_->get_model("go", "vfsm-negative").ok());
+  EXPECT_TRUE(store_->get_model("go", ModelKind::kVfsmNegative).ok());
 }
 
 }  // namespace

@@ -10,7 +10,7 @@
 namespace verbd {
 namespace {
 
-EpisodeRecord episode(std::int32_t e, sim::Label label, std::optional<double> f1, double ms = 10) {
+EpisodeRecord episode(std::int32_t e, Label label, std::optional<double> f1, double ms = 10) {
   EpisodeRecord r;
   r.episode = e;
   r.scenario = "go.yaml#" + std::to_string(e);
@@ -25,8 +25,8 @@ EpisodeRecord episode(std::int32_t e, sim::Label label, std::optional<double> f1
 }
 
 TEST(TrajectoryCsv, RoundTripsIncludingEmptyRecognitionColumnsAndQuotedScenarios) {
-  std::vector<EpisodeRecord> eps = {episode(0, sim::Label::kNeither, std::nullopt, 12.5),
-                                    episode(1, sim::Label::kSuccess, 0.5), episode(2, sim::Label::kViolation, 1.0)};
+  std::vector<EpisodeRecord> eps = {episode(0, Label::kNeither, std::nullopt, 12.5),
+                                    episode(1, Label::kSuccess, 0.5), episode(2, Label::kViolation, 1.0)};
   eps[2].scenario = "a,b \"c\"";
   const std::string csv = trajectory_csv(eps);
   EXPECT_EQ(csv.substr(0, csv.find('\n')), kTrajectoryCsvHeader);
@@ -34,12 +34,12 @@ TEST(TrajectoryCsv, RoundTripsIncludingEmptyRecognitionColumnsAndQuotedScenarios
   auto back = parse_trajectory_csv(csv, "t.csv");
   ASSERT_TRUE(back.ok()) << back.error().describe();
   ASSERT_EQ(back->size(), 3u);
-  EXPECT_EQ((*back)[0].label, sim::Label::kNeither);
+  EXPECT_EQ((*back)[0].label, Label::kNeither);
   EXPECT_FALSE((*back)[0].f1.has_value());
   EXPECT_DOUBLE_EQ((*back)[0].planning_ms, 12.5);
   EXPECT_DOUBLE_EQ(*(*back)[1].f1, 0.5);
   EXPECT_EQ((*back)[2].scenario, "a,b \"c\"");
-  EXPECT_EQ((*back)[2].label, sim::Label::kViolation);
+  EXPECT_EQ((*back)[2].label, Label::kViolation);
 }
 
 TEST(TrajectoryCsv, BadFilesAreRejectedWithTheLineAndField) {
@@ -73,7 +73,7 @@ TEST(Generalization, RoundTripsAndChecksItsCounts) {
 }
 
 TEST(CurveSummary, PerEpisodeRatesStandardErrorsAndHeadlines) {
-  using sim::Label;
+  using verbd::Label;
   // Two trajectories of three episodes.
   const std::vector<std::vector<EpisodeRecord>> t = {
       {episode(0, Label::kNeither, std::nullopt, 10), episode(1, Label::kSuccess, 0.5, 20),
@@ -105,7 +105,7 @@ TEST(CurveSummary, PerEpisodeRatesStandardErrorsAndHeadlines) {
 
 TEST(CurveSummary, AModelWithoutRecognitionHasNoF1) {
   const std::vector<std::vector<EpisodeRecord>> t = {
-      {episode(0, sim::Label::kNeither, std::nullopt), episode(1, sim::Label::kSuccess, std::nullopt)}};
+      {episode(0, Label::kNeither, std::nullopt), episode(1, Label::kSuccess, std::nullopt)}};
   const CurveSummary s = summarize_curve("go", "ml", t, {GeneralizationResult{}});
   EXPECT_FALSE(s.final_f1.has_value());
   EXPECT_FALSE(s.mean_f1.has_value());

@@ -49,9 +49,9 @@ DemonstrationSet* Teaching::demos_ = nullptr;
 TEST(TeachingNames, ModelsAndTraceUsesRoundTrip) {
   for (const auto& name : kTeachModels) EXPECT_EQ(teach_model_name(*parse_teach_model(name)), name);
   EXPECT_FALSE(parse_teach_model("knn").has_value());
-  EXPECT_EQ(trace_use(sim::Label::kSuccess), TraceUse::kPositive);
-  EXPECT_EQ(trace_use(sim::Label::kViolation), TraceUse::kNegative);
-  EXPECT_EQ(trace_use(sim::Label::kNeither), TraceUse::kDropped);
+  EXPECT_EQ(trace_use(Label::kSuccess), TraceUse::kPositive);
+  EXPECT_EQ(trace_use(Label::kViolation), TraceUse::kNegative);
+  EXPECT_EQ(trace_use(Label::kNeither), TraceUse::kDropped);
   EXPECT_EQ(trace_use_name(TraceUse::kDropped), "dropped");
 }
 
@@ -59,7 +59,7 @@ TEST_F(Teaching, ASuccessfulRobotTraceBecomesAPositive) {
   SymbolTable symbols = *symbols_;
   VerbLearner learner("go", TeachModel::kSignature);
   ASSERT_TRUE(learner.positive_machine().empty());
-  EXPECT_EQ(learn_from_robot(learner, go(0).trace, binding(go(0)), {sim::Label::kSuccess, 3}, symbols),
+  EXPECT_EQ(learn_from_robot(learner, go(0).trace, binding(go(0)), {Label::kSuccess, 3}, symbols),
             TraceUse::kPositive);
   EXPECT_EQ(learner.positives().size(), 1u);
   EXPECT_TRUE(learner.negatives().empty());
@@ -74,7 +74,7 @@ TEST_F(Teaching, AViolatingRobotTraceBecomesANegative) {
   SymbolTable symbols = *symbols_;
   VerbLearner learner("go", TeachModel::kCore);
   ASSERT_GT(go(1).trace.size(), 3u);
-  EXPECT_EQ(learn_from_robot(learner, go(1).trace, binding(go(1)), {sim::Label::kViolation, 2}, symbols),
+  EXPECT_EQ(learn_from_robot(learner, go(1).trace, binding(go(1)), {Label::kViolation, 2}, symbols),
             TraceUse::kNegative);
   EXPECT_TRUE(learner.positives().empty());
   ASSERT_EQ(learner.negatives().size(), 1u);
@@ -88,7 +88,7 @@ TEST_F(Teaching, AViolatingRobotTraceBecomesANegative) {
 TEST_F(Teaching, ARobotTraceThatIsNeitherIsDropped) {
   SymbolTable symbols = *symbols_;
   VerbLearner learner("go", TeachModel::kMl);
-  EXPECT_EQ(learn_from_robot(learner, go(2).trace, binding(go(2)), {sim::Label::kNeither, 5}, symbols),
+  EXPECT_EQ(learn_from_robot(learner, go(2).trace, binding(go(2)), {Label::kNeither, 5}, symbols),
             TraceUse::kDropped);
   EXPECT_TRUE(learner.positives().empty());
   EXPECT_TRUE(learner.negatives().empty());

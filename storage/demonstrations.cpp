@@ -1,0 +1,193 @@
+// SqliteStore: demonstrations (the `demonstrations` table). Every write
+// that changes which demonstrations are labelled success or violation
+// retrains the verb's models in its transaction (models.cpp).
+#include <algorithm>
+
+#include "storage/sqlite_store_internal.h"
+
+namespace verbd::storage {
+
+namespace {
+
+constexpr const char* kDemoColumns =
+    "d.id, v.name, d.source, d.label, d.binding, d.trace_format, d.steps, d.fluents, d.scenario, "
+    "d.created_at, d.updated_at";
+
+Demonstration demo_from_row(const Query& q) {
+  Demonstration d;
+  d.id = q.int64(0);
+  d.verb = q.text(1);
+  d.source = parse_source(q.text(2)).value_or(Source::kTeacher);
+  if (!q.is_null(3)) d.label = parse_label(q.text(3));
+  d.binding = parse_binding(q.text(4));
+  d.trace_format = q.text(5);
+  d.steps = static_cast<std::int32_t>(q.int64(6));
+  d.fluents = q.int64(7);
+  if (!q.is_null(8)) d.scenario = q.text(8);
+  d.created_at = q.text(9);
+  d.updated_at = q.text(10);
+  return d;
+}
+
+// The stored label column as a Label (none when NULL).
+std::optional<Label> label_of(const Query& q, int col) {
+  if (q.is_null(col)) return std::nullopt;
+  return parse_label(q.text(col));
+}
+
+}  // namespace
+
+std::string_view source_name(Source s) { return s == Source::kTeacher ? "teacher" : "robot"; }
+std::optional<Source> parse_source(std::string_view s) {
+  if (s == "teacher") return Source::kTeacher;
+  if (s == "robot") return Source::kRobot;
+  return std::nullopt;
+}
+
+Result<std::int64_t> SqliteStore::insert_demo(SqliteDb& db, const Verb& verb, const NewDemonstration& demo) {
+  for (const auto& [role, object] : demo.binding) {
+    if (std::find(verb.roles.begin(), verb.roles.end(), role) == verb.roles.end()) {
+      return Error{ErrorCode::kInvalid,
+                   "'" + role + "' is not a role of verb '" + verb.name + "' (roles: " + roles_json(verb.roles) + ")",
+                   "binding." + role};
+    }
+  }
+  // Store the binding in the verb's role order.
+  RoleBinding ordered;
+  for (const auto& r : verb.roles)
+    for (const auto& p : demo.binding)
+      if (p.first == r) ordered.push_back(p);
+  const auto now = now_rfc3339();
+  auto q = db.query(
+      "INSERT INTO demonstrations(verb_id, source, label, binding, trace_format, trace, relational, steps, "
+      "fluents, scenario, created_at, updated_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?11)");
+  q.bind(1, verb.id).bind(2, source_name(demo.source));
+  if (demo.label) q.bind(3, label_name(*demo.label)); else q.bind_null(3);
+  q.bind(4, binding_json(ordered)).bind(5, demo.trace_format).bind(6, demo.trace_json)
+      .bind(7, relational_to_json(demo.relational)).bind(8, std::int64_t{demo.relational.length})
+      .bind(9, static_cast<std::int64_t>(demo.relational.fluents.size())).bind_opt(10, demo.scenario).bind(11, now);
+  if (!q.run()) return from_query(q, "storing demonstration");
+  return db.last_insert_rowid();
+}
+
+Result<Demonstration> SqliteStore::add_demonstration(const std::string& verb, const NewDemonstration& demo,
+                                                     const std::optional<IdempotencyKey>& idem) {
+  auto ids = add_demonstrations(verb, {demo}, idem);
+  if (!ids) return ids.error();
+  return get_demonstration(ids->front(), false);
+}
+
+Result<std::vector<std::int64_t>> SqliteStore::add_demonstrations(const std::string& verb,
+                                                                  const std::vector<NewDemonstration>& demos,
+                                                                  const std::optional<IdempotencyKey>& idem) {
+  using Ids = std::vector<std::int64_t>;
+  return write<Result<Ids>>([&](SqliteDb& db) -> Result<Ids> {
+    auto v = verb_row(db, verb);
+    if (!v) return v.error();
+    Ids ids;
+    std::vector<std::pair<std::int64_t, RelationalTrace>> successes;
+    bool labelled = false;
+    for (const auto& d : demos) {
+      labelled = labelled || d.label == Label::kSuccess || d.label == Label::kViolation;
+      auto id = insert_demo(db, *v, d);
+      if (!id) return id.error();
+      ids.push_back(*id);
+      if (d.label == Label::kSuccess) successes.emplace_back(*id, lift(d.relational, d.binding));
+    }
+    if (idem) {
+      auto c = claim_idempotency(db, *idem, demos.size() == 1 ? "demonstration" : "import", ids);
+      if (!c) return c.error();
+    }
+    auto t = train_incremental(db, *v, successes);
+    if (!t) return t.error();
+    if (labelled) {
+      auto m = rebuild_vfsms(db, v->id);
+      if (!m) return m.error();
+    }
+    return ids;
+  });
+}
+
+Status SqliteStore::delete_demonstration(std::int64_t id) {
+  return write<Status>([&](SqliteDb& db) -> Status {
+    auto q = db.query("DELETE FROM demonstrations WHERE id = ?1 RETURNING verb_id, label");
+    q.bind(1, id);
+    if (!q.step()) {
+      if (q.error()) return from_query(q, "deleting demonstration");
+      return Error{ErrorCode::kNotFound, "no demonstration " + std::to_string(id), "id"};
+    }
+    const auto verb_id = q.int64(0);
+    const auto was = label_of(q, 1);
+    q.run();
+    if (q.error()) return from_query(q, "deleting demonstration");
+    if (was == Label::kSuccess) {
+      auto r = retrain(db, verb_id);
+      if (!r) return r;
+    }
+    if (was == Label::kSuccess || was == Label::kViolation) return rebuild_vfsms(db, verb_id);
+    return Status::Ok();
+  });
+}
+
+Result<Demonstration> SqliteStore::set_label(std::int64_t id, std::optional<Label> label) {
+  auto w = write<Status>([&](SqliteDb& db) -> Status {
+    auto q = db.query("SELECT verb_id, label FROM demonstrations WHERE id = ?1");
+    q.bind(1, id);
+    if (!q.step()) {
+      if (q.error()) return from_query(q, "reading demonstration");
+      return Error{ErrorCode::kNotFound, "no demonstration " + std::to_string(id), "id"};
+    }
+    const auto verb_id = q.int64(0);
+    const auto was = label_of(q, 1);
+    const bool was_success = was == Label::kSuccess, was_violation = was == Label::kViolation;
+    const bool is_success = label == Label::kSuccess, is_violation = label == Label::kViolation;
+    auto u = db.query("UPDATE demonstrations SET label = ?2, updated_at = ?3 WHERE id = ?1");
+    u.bind(1, id);
+    if (label) u.bind(2, label_name(*label)); else u.bind_null(2);
+    u.bind(3, now_rfc3339());
+    if (!u.run()) return from_query(u, "relabelling demonstration");
+    if (was_success != is_success) {
+      auto r = retrain(db, verb_id);
+      if (!r) return r;
+    }
+    if (was_success != is_success || was_violation != is_violation) return rebuild_vfsms(db, verb_id);
+    return Status::Ok();
+  });
+  if (!w) return w.error();
+  return get_demonstration(id, false);
+}
+
+Result<Paged<Demonstration>> SqliteStore::list_demonstrations(const std::string& verb, const Page& page) {
+  VERBD_READER(r);
+  auto v = verb_row(*r.get(), verb);
+  if (!v) return v.error();
+  auto q = r->query(std::string("SELECT ") + kDemoColumns +
+                    " FROM demonstrations d JOIN verbs v ON v.id = d.verb_id WHERE d.verb_id = ?1 AND d.id > ?2 "
+                    "ORDER BY d.id LIMIT ?3");
+  q.bind(1, v->id).bind(2, page.after_id).bind(3, std::int64_t{page.size} + 1);
+  std::vector<Demonstration> rows;
+  while (q.step()) rows.push_back(demo_from_row(q));
+  if (q.error()) return from_query(q, "listing demonstrations");
+  return page_of(std::move(rows), page);
+}
+
+Result<Demonstration> SqliteStore::get_demonstration(std::int64_t id, bool with_trace) {
+  VERBD_READER(r);
+  auto q = r->query(std::string("SELECT ") + kDemoColumns +
+                    ", d.trace, d.relational FROM demonstrations d JOIN verbs v ON v.id = d.verb_id WHERE d.id = ?1");
+  q.bind(1, id);
+  if (!q.step()) {
+    if (q.error()) return from_query(q, "reading demonstration");
+    return Error{ErrorCode::kNotFound, "no demonstration " + std::to_string(id), "id"};
+  }
+  Demonstration d = demo_from_row(q);
+  if (with_trace) {
+    d.trace_json = q.text(11);
+    auto rel = relational_from_json(q.text(12));
+    if (!rel) return internal("stored demonstration " + std::to_string(id), rel.error().describe());
+    d.relational = std::move(rel).value();
+  }
+  return d;
+}
+
+}  // namespace verbd::storage

@@ -1,0 +1,46 @@
+// SqliteStore: API keys (hashed; the secret is never stored) and the
+// idempotency records of create requests.
+#include "storage/sqlite_store_internal.h"
+
+namespace verbd::storage {
+
+Status SqliteStore::claim_idempotency(SqliteDb& db, const IdempotencyKey& idem, const std::string& kind,
+                                     const std::vector<std::int64_t>& ids) {
+  auto q = db.query(
+      "INSERT INTO idempotency_keys(key, fingerprint, kind, ids, created_at) VALUES (?1, ?2, ?3, ?4, ?5) "
+      "ON CONFLICT(key) DO NOTHING");
+  q.bind(1, idem.key).bind(2, idem.fingerprint).bind(3, kind).bind(4, ids_json(ids)).bind(5, now_rfc3339());
+  if (!q.run()) return from_query(q, "recording idempotency key");
+  if (db.changes() == 0) return Error{ErrorCode::kReplay, "idempotency key already used", "Idempotency-Key"};
+  return Status::Ok();
+}
+
+Result<std::optional<IdempotencyRecord>> SqliteStore::find_idempotency(const std::string& key) {
+  VERBD_READER(r);
+  auto q = r->query("SELECT fingerprint, kind, ids FROM idempotency_keys WHERE key = ?1");
+  q.bind(1, key);
+  if (!q.step()) {
+    if (q.error()) return from_query(q, "reading idempotency key");
+    return std::optional<IdempotencyRecord>{};
+  }
+  IdempotencyRecord rec{q.text(0), q.text(1), parse_ids(q.text(2))};
+  return std::optional<IdempotencyRecord>(std::move(rec));
+}
+
+Status SqliteStore::replace_api_keys(const std::vector<ApiKey>& keys) {
+  return write<Status>([&](SqliteDb& db) -> Status {
+    auto d = db.query("DELETE FROM api_keys");
+    if (!d.run()) return from_query(d, "replacing api keys");
+    const auto now = now_rfc3339();
+    for (const auto& k : keys) {
+      auto q = db.query("INSERT INTO api_keys(name, sha256, scope, created_at) VALUES (?1, ?2, ?3, ?4)");
+      q.bind(1, k.name).bind(2, k.sha256_hex).bind(3, k.can_write ? "write" : "read").bind(4, now);
+      if (!q.run()) {
+        return Error{ErrorCode::kInvalid, "api key '" + k.name + "': " + q.error().value_or(""), "api_keys"};
+      }
+    }
+    return Status::Ok();
+  });
+}
+
+}  // namespace verbd::storage

@@ -1,0 +1,182 @@
+#include "storage/schema.h"
+
+namespace verbd::storage {
+
+namespace {
+
+// Schema migrations: migrations[i] takes a file from user_version i to i+1.
+// All pending ones run in one transaction with the version bump.
+//
+// Planned tables, each added by its own migration when its issue is built:
+//   streams(id, verb_id → verbs, state, cursor, created_at, updated_at)
+// and further model kinds ("vfsm-positive", "vfsm-negative", "ml") as rows of
+// `models`, which needs no migration.
+const char* const kMigrations[] = {
+    R"sql(
+CREATE TABLE verbs (
+  id          INTEGER PRIMARY KEY,
+  name        TEXT NOT NULL UNIQUE,
+  roles       TEXT NOT NULL,            -- JSON array of role names, in order
+  created_at  TEXT NOT NULL
+) STRICT;
+
+CREATE TABLE demonstrations (
+  -- AUTOINCREMENT: ids are never reused, so page tokens and idempotency
+  -- records never point at a different demonstration later.
+  id            INTEGER PRIMARY KEY AUTOINCREMENT,
+  verb_id       INTEGER NOT NULL REFERENCES verbs(id) ON DELETE CASCADE,
+  source        TEXT NOT NULL CHECK (source IN ('teacher', 'robot')),
+  label         TEXT CHECK (label IN ('success', 'violation', 'neither')),
+  binding       TEXT NOT NULL,          -- JSON [[role, object], ...] in role order
+  trace_format  TEXT NOT NULL,          -- states | fluents (| tracks)
+  trace         TEXT NOT NULL,          -- the trace as uploaded (JSON)
+  relational    TEXT NOT NULL,          -- its relational form (JSON, not lifted)
+  steps         INTEGER NOT NULL,
+  fluents       INTEGER NOT NULL,
+  scenario      TEXT,
+  created_at    TEXT NOT NULL,
+  updated_at    TEXT NOT NULL
+) STRICT;
+CREATE INDEX demonstrations_by_verb ON demonstrations(verb_id, id);
+
+CREATE TABLE models (
+  verb_id     INTEGER NOT NULL REFERENCES verbs(id) ON DELETE CASCADE,
+  kind        TEXT NOT NULL,            -- signature (later: vfsm-positive, ...)
+  version     INTEGER NOT NULL,         -- 1, 2, ...: +1 on every change
+  body        TEXT NOT NULL,            -- the model's JSON
+  updated_at  TEXT NOT NULL,
+  PRIMARY KEY (verb_id, kind)
+) STRICT;
+
+-- The demonstrations the current version of each model was trained on.
+CREATE TABLE model_training (
+  verb_id           INTEGER NOT NULL,
+  kind              TEXT NOT NULL,
+  demonstration_id  INTEGER NOT NULL REFERENCES demonstrations(id) ON DELETE CASCADE,
+  PRIMARY KEY (verb_id, kind, demonstration_id),
+  FOREIGN KEY (verb_id, kind) REFERENCES models(verb_id, kind) ON DELETE CASCADE
+) STRICT, WITHOUT ROWID;
+
+CREATE TABLE api_keys (
+  name        TEXT PRIMARY KEY,
+  sha256      TEXT NOT NULL UNIQUE,     -- hex SHA-256 of the secret
+  scope       TEXT NOT NULL CHECK (scope IN ('read', 'write')),
+  created_at  TEXT NOT NULL
+) STRICT;
+
+CREATE TABLE idempotency_keys (
+  key          TEXT PRIMARY KEY,
+  fingerprint  TEXT NOT NULL,           -- method, path and body hash of the first request
+  kind         TEXT NOT NULL,           -- verb | demonstration | import
+  ids          TEXT NOT NULL,           -- JSON array of the ids it created
+  created_at   TEXT NOT NULL
+) STRICT;
+)sql",
+    // 2: the history of every model: its version numbers and what each was
+    // trained on (the bodies of past versions are not kept).
+    R"sql(
+CREATE TABLE model_versions (
+  verb_id     INTEGER NOT NULL REFERENCES verbs(id) ON DELETE CASCADE,
+  kind        TEXT NOT NULL,
+  version     INTEGER NOT NULL,
+  trained_on  TEXT NOT NULL,            -- JSON array of demonstration ids, ascending
+  created_at  TEXT NOT NULL,
+  PRIMARY KEY (verb_id, kind, version)
+) STRICT, WITHOUT ROWID;
+INSERT INTO model_versions(verb_id, kind, version, trained_on, created_at)
+  SELECT m.verb_id, m.kind, m.version,
+         (SELECT json_group_array(demonstration_id) FROM
+            (SELECT demonstration_id FROM model_training t
+             WHERE t.verb_id = m.verb_id AND t.kind = m.kind ORDER BY 1)),
+         m.updated_at
+  FROM models m;
+)sql",
+    // 3: scenario sets and execution jobs (issue #6 §5). A job keeps its
+    // request, so that a restart can run it again, and its outcome.
+    R"sql(
+CREATE TABLE scenarios (
+  id          INTEGER PRIMARY KEY AUTOINCREMENT,
+  name        TEXT NOT NULL,
+  scenarios   TEXT NOT NULL,            -- JSON array of scenarios (SI units, scenario_to_json)
+  count       INTEGER NOT NULL,
+  created_at  TEXT NOT NULL
+) STRICT;
+
+CREATE TABLE executions (
+  id              INTEGER PRIMARY KEY AUTOINCREMENT,
+  verb_id         INTEGER NOT NULL REFERENCES verbs(id) ON DELETE CASCADE,
+  scenario_id     INTEGER NOT NULL REFERENCES scenarios(id),
+  scenario_index  INTEGER NOT NULL,
+  request         TEXT NOT NULL,        -- JSON: binding, planner and its options
+  status          TEXT NOT NULL CHECK (status IN
+                    ('queued', 'running', 'succeeded', 'failed', 'cancelled', 'interrupted')),
+  attempts        INTEGER NOT NULL DEFAULT 1,
+  result          TEXT,                 -- JSON: label, trajectory, planning time …
+  error           TEXT,
+  model_version   INTEGER,
+  created_at      TEXT NOT NULL,
+  started_at      TEXT,
+  finished_at     TEXT
+) STRICT;
+CREATE INDEX executions_by_status ON executions(status, id);
+CREATE INDEX executions_by_verb ON executions(verb_id, id);
+)sql",
+    // 4: teaching episodes (issue #7 §2c). An episode is an execution job
+    // whose robot trace becomes a demonstration waiting for its label; the
+    // job remembers it (not a foreign key: deleting the demonstration must
+    // not make a restart store it again).
+    R"sql(
+ALTER TABLE executions ADD COLUMN episode INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE executions ADD COLUMN demonstration_id INTEGER;
+CREATE INDEX executions_episodes ON executions(verb_id, episode, id);
+)sql",
+};
+constexpr int kMigrationCount = static_cast<int>(sizeof(kMigrations) / sizeof(kMigrations[0]));
+static_assert(kMigrationCount == kSchemaVersion);
+
+}  // namespace
+
+Status migrate(SqliteDb& db, const std::string& path) {
+  std::string error;
+  if (!db.exec("BEGIN IMMEDIATE", &error)) {
+    return Error{ErrorCode::kUnavailable, "cannot lock " + path + ": " + error, "db"};
+  }
+  int version = 0;
+  {
+    auto q = db.query("PRAGMA user_version");
+    if (!q.step()) {
+      db.exec("ROLLBACK", nullptr);
+      return Error{ErrorCode::kInvalid, path + " is not a SQLite database: " + q.error().value_or(""), "db"};
+    }
+    version = static_cast<int>(q.int64(0));
+  }
+  if (version > kSchemaVersion) {
+    db.exec("ROLLBACK", nullptr);
+    return Error{ErrorCode::kInvalid,
+                 path + " has schema version " + std::to_string(version) + ", newer than this verbd knows (" +
+                     std::to_string(kSchemaVersion) + "): upgrade verbd or use another file",
+                 "db"};
+  }
+  if (version == 0) {
+    // A file without our schema must also be empty: never migrate someone else's database.
+    auto q = db.query("SELECT count(*) FROM sqlite_schema");
+    if (!q.step() || q.int64(0) != 0) {
+      db.exec("ROLLBACK", nullptr);
+      return Error{ErrorCode::kInvalid, path + " holds tables but is not a verbd database", "db"};
+    }
+  }
+  for (int v = version; v < kSchemaVersion; ++v) {
+    if (!db.exec(kMigrations[v], &error)) {
+      db.exec("ROLLBACK", nullptr);
+      return Error{ErrorCode::kInternal, "migration to version " + std::to_string(v + 1) + " failed: " + error, "db"};
+    }
+  }
+  if (!db.exec("PRAGMA user_version=" + std::to_string(kSchemaVersion), &error) ||
+      !db.exec("COMMIT", &error)) {
+    db.exec("ROLLBACK", nullptr);
+    return Error{ErrorCode::kInternal, "migration commit failed: " + error, "db"};
+  }
+  return Status::Ok();
+}
+
+}  // namespace verbd::storage

@@ -1,0 +1,111 @@
+// INTERNAL to storage/: the helpers the SqliteStore files (sqlite_store.cpp
+// and one .cpp per stored entity) share — the pooled read connection, the
+// write-transaction template, error mapping from SQLite and the paging of
+// list queries. Not part of the Store contract; include only from
+// storage/*.cpp.
+#pragma once
+
+#include <sqlite3.h>
+
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "storage/codecs.h"
+#include "storage/sqlite_store.h"
+
+namespace verbd::storage {
+
+// A kInternal error: `what` failed because of `detail` (a damaged row, an
+// unexpected SQLite error); for the log, not the client.
+inline Error internal(const std::string& what, const std::string& detail) {
+  return {ErrorCode::kInternal, what + ": " + detail, ""};
+}
+
+// The error of a failed query: kUnavailable when the database is busy or
+// cannot be written (retrying or freeing space may help), else kInternal.
+inline Error from_query(const Query& q, const std::string& what) {
+  const int rc = q.result_code() & 0xff;
+  if (rc == SQLITE_BUSY || rc == SQLITE_LOCKED) {
+    return {ErrorCode::kUnavailable, "the database is busy; retry later", ""};
+  }
+  if (rc == SQLITE_FULL || rc == SQLITE_IOERR || rc == SQLITE_CANTOPEN) {
+    return {ErrorCode::kUnavailable, "the database cannot be written: " + q.error().value_or(""), ""};
+  }
+  return internal(what, q.error().value_or("unknown error"));
+}
+
+inline std::optional<std::string> opt_text(const Query& q, int col) {
+  if (q.is_null(col)) return std::nullopt;
+  return q.text(col);
+}
+
+// A page from rows read with LIMIT page.size + 1: the extra row, when there
+// is one, only says that more follow.
+template <typename T>
+Paged<T> page_of(std::vector<T> rows, const Page& page) {
+  Paged<T> out{std::move(rows), std::nullopt};
+  if (out.items.size() > static_cast<std::size_t>(page.size)) {
+    out.items.pop_back();
+    out.next_after_id = out.items.back().id;
+  }
+  return out;
+}
+
+class SqliteStore::Reader {
+ public:
+  Reader(SqliteStore* store, std::unique_ptr<SqliteDb> db) : store_(store), db_(std::move(db)) {}
+  Reader(Reader&& o) noexcept : store_(o.store_), db_(std::move(o.db_)) {}
+  ~Reader() {
+    if (db_) {
+      std::lock_guard lock(store_->pool_mu_);
+      store_->idle_readers_.push_back(std::move(db_));
+    }
+  }
+  SqliteDb* get() const { return db_.get(); }
+  SqliteDb* operator->() const { return db_.get(); }
+  explicit operator bool() const { return db_ != nullptr; }
+
+ private:
+  SqliteStore* store_;
+  std::unique_ptr<SqliteDb> db_;
+};
+
+// Declares `name`, a pooled read connection, returning kUnavailable from
+// the enclosing method when none can be opened.
+#define VERBD_READER(name) \
+  Reader name = reader();  \
+  if (!name) return Error{ErrorCode::kUnavailable, "cannot open a read connection", ""}
+
+template <typename R, typename F>
+R SqliteStore::write(F&& body, bool job_only) {
+  std::optional<R> out;
+  writer_.run([&] { out.emplace(write_here<R>(body, job_only)); });
+  return std::move(*out);
+}
+
+template <typename R, typename F>
+R SqliteStore::write_here(F& body, bool job_only) {
+  std::string error;
+  if (!writer_db_->exec("BEGIN IMMEDIATE", &error)) {
+    return Error{ErrorCode::kUnavailable, "the database is busy: " + error, ""};
+  }
+  touched_.clear();
+  R result = body(*writer_db_);
+  if (result.ok() && writer_db_->exec("COMMIT", &error)) {
+    if (!job_only) generation_.fetch_add(1, std::memory_order_acq_rel);
+    touched_.clear();
+    return result;
+  }
+  writer_db_->exec("ROLLBACK", nullptr);
+  // The cached signatures changed in this transaction no longer match the file.
+  for (auto id : touched_) signatures_.erase(id);
+  touched_.clear();
+  if (result.ok()) return Error{ErrorCode::kUnavailable, "commit failed: " + error, ""};
+  return result;
+}
+
+}  // namespace verbd::storage
