@@ -11,6 +11,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "core/learn/vfsm_dot.h"
 #include "core/plan/execute.h"
 #include "core/sim/scenario_yaml.h"
 #include "core/teach/demonstrations.h"
@@ -24,10 +25,16 @@ namespace {
 
 struct LearnArgs {
   std::string verb, scenarios, out, model = "sig";
+  std::string dot;  // also write the machines as Graphviz DOT here; empty: no
   double fraction = 0.8;
 };
 
 int run_learn(const LearnArgs& a) {
+  const TeachModel kind = *parse_teach_model(a.model);  // checked by the flag
+  if (!a.dot.empty() && !vfsm_kind_of(kind)) {
+    std::cerr << "verbd learn: --dot needs a Verb FSM model (sig, sig-paper, core); ml has no machine to draw\n";
+    return 2;
+  }
   SymbolTable symbols;
   auto demos = teacher_demonstrations(a.scenarios, {a.verb}, symbols);
   if (!demos) {
@@ -50,7 +57,6 @@ int run_learn(const LearnArgs& a) {
                           {"kind", a.model},
                           {"demonstrations", own.size()}};
   std::string summary;
-  const TeachModel kind = *parse_teach_model(a.model);  // checked by the flag
   if (!vfsm_kind_of(kind)) {
     const MlModel ml = MlModel::fit(lifted);
     model["ml"] = ml.to_json(symbols);
@@ -60,6 +66,14 @@ int run_learn(const LearnArgs& a) {
     const Vfsm negative;  // teacher demonstrations are all successes
     model["positive"] = positive.to_json(symbols);
     model["negative"] = negative.to_json(symbols);
+    if (!a.dot.empty()) {
+      std::ofstream dot(a.dot);
+      dot << vfsm_pair_dot(a.verb, positive, negative, symbols);
+      if (!dot) {
+        std::cerr << "verbd learn: cannot write " << a.dot << "\n";
+        return 1;
+      }
+    }
     auto count = [](std::size_t n, const char* what) {
       return std::to_string(n) + " " + what + (n == 1 ? "" : "s");
     };
@@ -203,6 +217,7 @@ void add_learn_execute(CLI::App& app, Runner& run) {
       ->check(CLI::IsMember(kTeachModels));
   learn->add_option("--fraction", la->fraction, "sig: token fraction")->capture_default_str()->check(CLI::Range(0.0, 1.0));
   learn->add_option("--out", la->out, "Model file to write (JSON)")->required();
+  learn->add_option("--dot", la->dot, "Also write the Verb FSMs as Graphviz DOT to this file (not for ml)");
   learn->callback([la, &run] { run = [la] { return run_learn(*la); }; });
 
   auto ea = std::make_shared<ExecuteArgs>();

@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <unistd.h>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -46,6 +47,19 @@ TEST_F(LearnExecute, FromAScenarioFileToAnExecutedVerb) {
   ASSERT_TRUE(out.is_object()) << ex.out;
   EXPECT_EQ(out["label"], "success");
   EXPECT_EQ(out["trajectory"]["steps"].size(), out["actions"].size() + 1);
+}
+
+TEST_F(LearnExecute, LearnWritesTheMachinesAsDot) {
+  const std::string dot = (dir_ / "go.dot").string();
+  const CommandResult learn = run("learn --verb go --scenarios " + scenarios_ + " --out " + model_ + " --dot " + dot);
+  ASSERT_EQ(learn.status, 0) << learn.out;
+  std::ifstream in(dot);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text.rfind("digraph \"go\" {", 0), 0u) << text;
+  EXPECT_NE(text.find("subgraph \"cluster_p\""), std::string::npos);
+  EXPECT_NE(text.find("Collision(agent,place)"), std::string::npos);
+  // The ML baseline has no machine to draw.
+  EXPECT_EQ(run("learn --verb go --model ml --scenarios " + scenarios_ + " --out " + model_ + " --dot " + dot).status, 2);
 }
 
 TEST_F(LearnExecute, BadUseIsAClearError) {
