@@ -11,6 +11,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "core/learn/training.h"  // learn_vfsm, VfsmKind: the one training recipe
 #include "core/plan/ml_planner.h"
 #include "core/plan/verb_mdp.h"
 #include "core/sim/scenario_yaml.h"

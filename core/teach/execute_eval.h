@@ -14,6 +14,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "core/learn/training.h"  // learn_vfsm, VfsmKind: the one training recipe
 #include "core/plan/ml_planner.h"
 #include "core/plan/verb_mdp.h"
 #include "core/teach/demonstrations.h"
