@@ -149,7 +149,6 @@ struct ScenarioSet {
   std::optional<std::string> scenarios_json;
 };
 
-
 // The life of an execution job. queued → running → succeeded (the planner
 // ran to the end and the trajectory was labelled) | failed (an error) |
 // cancelled (by a client) | interrupted (the server stopped while it ran;
