@@ -11,6 +11,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "core/learn/training.h"  // learn_vfsm, VfsmKind: the one training recipe
 #include "core/learn/vfsm_dot.h"
 #include "core/plan/execute.h"
 #include "core/sim/scenario_yaml.h"

@@ -17,6 +17,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "core/learn/training.h"  // learn_vfsm, VfsmKind: the one training recipe
 #include "core/plan/execute.h"
 #include "core/teach/demonstrations.h"
 #include "core/teach/teach_model.h"
