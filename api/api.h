@@ -26,7 +26,7 @@
 
 #include "api/auth.h"
 #include "api/classifier.h"
-#include "api/executions.h"
+#include "server/jobs/executions.h"
 #include "api/metrics.h"
 #include "api/recognition.h"
 #include "api/trace_codec.h"

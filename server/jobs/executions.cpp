@@ -1,4 +1,4 @@
-#include "api/executions.h"
+#include "server/jobs/executions.h"
 
 #include <algorithm>
 #include <chrono>
