@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.25)
 project(verbd VERSION 0.1.0 LANGUAGES CXX)
 
 # verbd: one static library per layer folder, one `verbd` executable.
-# Dependencies point one way: server -> api -> storage -> core.
+# Dependencies point one way: server -> api -> server/jobs -> storage -> core.
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -36,6 +36,7 @@ set(VERBD_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
 
 add_subdirectory(core)
 add_subdirectory(storage)
+add_subdirectory(server/jobs)  # the job runners: below api, above storage
 add_subdirectory(api)
 add_subdirectory(server)
 

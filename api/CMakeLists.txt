@@ -5,8 +5,10 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(OpenSSL REQUIRED)
 add_library(verbd_api STATIC
-  api.cpp auth.cpp classifier.cpp execution_routes.cpp graphviz.cpp metrics.cpp openapi.cpp
-  problem.cpp recognition.cpp ../server/jobs/executions.cpp sse.cpp trace_codec.cpp)
+  api.cpp input.cpp views.cpp ids.cpp idempotency.cpp problem.cpp auth.cpp metrics.cpp sse.cpp trace_codec.cpp
+  classifier.cpp recognition.cpp graphviz.cpp openapi.cpp
+  verbs_routes.cpp models_routes.cpp demonstrations_routes.cpp classify_routes.cpp scenarios_routes.cpp
+  executions_routes.cpp episodes_routes.cpp operations_routes.cpp)
 target_link_libraries(verbd_api
-  PUBLIC verbd_storage verbd_recognize verbd_plan PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
+  PUBLIC verbd_jobs verbd_storage verbd_recognize verbd_plan PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
   PRIVATE OpenSSL::Crypto)

@@ -9,6 +9,11 @@
 // content reader, so the size bound holds for chunked and for compressed
 // bodies (counted after decompression) alike.
 //
+// Files: api.cpp holds the route table and install() (the middleware); the
+// handlers live in one file per resource (verbs_routes.cpp, …); input.h
+// parses requests, views.h writes stored things, problem.h maps an Error to
+// problem+json. The execution jobs run in server/jobs/.
+//
 // Ownership and threading: an Api borrows the Store (which must outlive it)
 // and is shared by all server threads; its handlers are thread-safe. The
 // route table is fixed by the constructor.
@@ -26,10 +31,10 @@
 
 #include "api/auth.h"
 #include "api/classifier.h"
-#include "server/jobs/executions.h"
 #include "api/metrics.h"
 #include "api/recognition.h"
 #include "api/trace_codec.h"
+#include "server/jobs/executions.h"
 #include "storage/store.h"
 
 namespace httplib {
@@ -51,7 +56,7 @@ struct ApiOptions {
   LogLevel log_level = LogLevel::kInfo;               // records below are not even built
   TraceLimits trace_limits;
   StreamOptions streams;                              // live recognition
-  ExecutionOptions executions;                        // execution jobs: workers, queue
+  jobs::ExecutionOptions executions;                  // execution jobs: workers, queue
   std::chrono::milliseconds graphviz_timeout{5000};   // dot -Tsvg
 };
 
@@ -99,22 +104,25 @@ class Api {
   const std::vector<Route>& routes() const { return routes_; }
   const nlohmann::json& openapi() const { return openapi_; }
   Metrics& metrics() { return metrics_; }
-  TraceCodecs& codecs() { return codecs_; }
   // The execution jobs: the server starts them after it listens and shuts
   // them down first on SIGTERM.
-  Executions& executions() { return executions_; }
+  jobs::Executions& executions() { return executions_; }
 
  private:
   void add(std::string method, std::string path, std::function<Reply(const Call&)> handler, bool needs_auth = true);
   void log(LogLevel level, nlohmann::json record) const;
 
-  // Route handlers.
+  // Route handlers, one file per resource: verbs_routes.cpp,
+  // models_routes.cpp, demonstrations_routes.cpp, classify_routes.cpp,
+  // scenarios_routes.cpp, executions_routes.cpp, episodes_routes.cpp,
+  // operations_routes.cpp; recognition and streams (still in api.cpp).
   Reply create_verb(const Call& c);
   Reply list_verbs(const Call& c);
   Reply get_verb(const Call& c);
   Reply delete_verb(const Call& c);
   Reply get_model(const Call& c);
   Reply list_model_versions(const Call& c);
+  Reply vfsm_model(const Call& c, const std::string& verb);
   Reply create_demonstration(const Call& c);
   Reply import_lisp(const Call& c);
   Reply list_demonstrations(const Call& c);
@@ -129,22 +137,17 @@ class Api {
   Reply delete_stream(const Call& c);
   Reply post_states(const Call& c);
   Reply stream_events(const Call& c);
-  Reply vfsm_model(const Call& c, const std::string& verb);
-  // Scenarios and executions (execution_routes.cpp).
   Reply create_scenarios(const Call& c);
   Reply list_scenarios(const Call& c);
   Reply get_scenarios(const Call& c);
   Reply create_execution(const Call& c);
-  Reply create_episode(const Call& c);
-  Reply list_episodes(const Call& c);
   Reply submit_job(const Call& c, bool episode);  // POST …/executions and …/episodes
-  // A created scenario set as POST /v1/scenarios answers (verbs from the
-  // stored scenarios; the parse warnings are not stored: empty).
-  nlohmann::json scenario_set_reply(const storage::ScenarioSet& s) const;
   Reply list_executions(const Call& c);
   Reply get_execution(const Call& c);
   Reply execution_events(const Call& c);
   Reply cancel_execution(const Call& c);
+  Reply create_episode(const Call& c);
+  Reply list_episodes(const Call& c);
   // 503 + Retry-After when every event connection is taken; `instead` says
   // what the client can do meanwhile.
   Reply too_many_event_connections(const std::string& instead) const;
@@ -153,7 +156,8 @@ class Api {
   Reply metrics_text(const Call& c);
   Reply openapi_doc(const Call& c);
 
-  // Idempotency: the replay of an earlier create, if the key was used.
+  // Idempotency: the replay of an earlier create, if the key was used
+  // (idempotency.cpp).
   std::optional<Reply> replay(const std::string& key, const std::string& fingerprint);
 
   storage::Store& store_;
@@ -162,7 +166,7 @@ class Api {
   Classifier classifier_;
   Recognizers recognizers_;
   Streams streams_;
-  Executions executions_;
+  jobs::Executions executions_;
   Metrics metrics_;
   std::vector<Route> routes_;
   nlohmann::json openapi_;

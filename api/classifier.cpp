@@ -26,35 +26,39 @@ struct Classifier::Snapshot {
 
   // k-NN data, built on first use (under knn_once) with its own table.
   mutable std::once_flag knn_once;
-  mutable std::optional<Problem> knn_problem;
+  mutable std::optional<Error> knn_error;
   mutable SymbolTable knn_symbols;
   mutable std::vector<std::pair<std::string, std::vector<TokenKey>>> knn_data;
   mutable KnnModel knn_default;  // every verb, default k
 };
 
-std::shared_ptr<const Classifier::Snapshot> Classifier::snapshot(Problem* problem) {
-  return cache_.get([&] { return store_.generation(); }, [&] { return build_snapshot(problem); });
+Result<std::shared_ptr<const Classifier::Snapshot>> Classifier::snapshot() {
+  Error failed;
+  auto snap = cache_.get([&] { return store_.generation(); }, [&]() -> std::shared_ptr<const Snapshot> {
+    auto built = build_snapshot();
+    if (!built) {
+      failed = built.error();
+      return nullptr;
+    }
+    return std::move(built).value();
+  });
+  if (!snap) return failed;
+  return snap;
 }
 
-std::shared_ptr<const Classifier::Snapshot> Classifier::build_snapshot(Problem* problem) {
+Result<std::shared_ptr<const Classifier::Snapshot>> Classifier::build_snapshot() {
   auto snap = std::make_shared<Snapshot>();
   snap->generation = store_.generation();  // read before the models: a later write makes it stale
   auto verbs = store_.list_verbs();
   auto models = store_.list_models("signature");
-  if (!verbs || !models) {
-    *problem = Problem::from_store(!verbs ? verbs.error() : models.error());
-    return nullptr;
-  }
+  if (!verbs || !models) return !verbs ? verbs.error() : models.error();
   for (const auto& v : *verbs) snap->all_verbs.push_back(v.name);
   for (const auto& m : *models) {
     auto sig = Signature::from_json(nlohmann::json::parse(m.body, nullptr, false), snap->symbols);
-    if (!sig) {
-      *problem = Problem{500, "internal", "a stored signature cannot be read", ""};
-      return nullptr;
-    }
+    if (!sig) return Error{ErrorCode::kInternal, "the stored signature of verb '" + m.verb + "' cannot be read"};
     snap->signatures.push_back({m.verb, m.version, sig->view()});
   }
-  return snap;
+  return std::shared_ptr<const Snapshot>(std::move(snap));
 }
 
 namespace {
@@ -78,14 +82,14 @@ std::vector<TokenKey> sequence_in(const storage::RelationalTrace& query, const S
 
 }  // namespace
 
-Classifier::Outcome Classifier::classify(const storage::RelationalTrace& query, const std::vector<std::string>& verbs,
-                                         const std::string& method, std::int32_t k) {
-  Problem problem;
-  auto snap = snapshot(&problem);
-  if (!snap) return {std::nullopt, problem};
+Result<Classification> Classifier::classify(const storage::RelationalTrace& query, const std::vector<std::string>& verbs,
+                                            const std::string& method, std::int32_t k) {
+  auto snapshot_or = snapshot();
+  if (!snapshot_or) return snapshot_or.error();
+  const std::shared_ptr<const Snapshot> snap = std::move(snapshot_or).value();
   for (std::size_t i = 0; i < verbs.size(); ++i) {
     if (std::find(snap->all_verbs.begin(), snap->all_verbs.end(), verbs[i]) == snap->all_verbs.end()) {
-      return {std::nullopt, Problem::not_found("no verb named '" + verbs[i] + "'", "verbs[" + std::to_string(i) + "]")};
+      return Error{ErrorCode::kNotFound, "no verb named '" + verbs[i] + "'", "verbs[" + std::to_string(i) + "]"};
     }
   }
   auto wanted = [&](const std::string& v) {
@@ -108,14 +112,14 @@ Classifier::Outcome Classifier::classify(const storage::RelationalTrace& query, 
       for (const auto& v : snap->all_verbs) {
         auto traces = store_.training_traces(v);
         if (!traces) {
-          snap->knn_problem = Problem::from_store(traces.error());
+          snap->knn_error = traces.error();
           return;
         }
         for (const auto& [id, t] : *traces) snap->knn_data.emplace_back(v, storage::sequence_of(t, snap->knn_symbols));
       }
       for (const auto& [v, seq] : snap->knn_data) snap->knn_default.add(v, seq);
     });
-    if (snap->knn_problem) return {std::nullopt, *snap->knn_problem};
+    if (snap->knn_error) return *snap->knn_error;
     const auto seq = sequence_in(query, snap->knn_symbols);
     c.sequence_length = seq.size();
     std::vector<ClassScore> scores;
@@ -130,10 +134,11 @@ Classifier::Outcome Classifier::classify(const storage::RelationalTrace& query, 
     for (const auto& s : scores) c.ranking.push_back({s.label, s.nearest, s.votes, 0});
   }
   if (c.ranking.empty()) {
-    return {std::nullopt, Problem::conflict("no verb asked for has a trained model yet: upload demonstrations "
-                                            "labelled success first", verbs.empty() ? "" : "verbs")};
+    return Error{ErrorCode::kConflict,
+                 "no verb asked for has a trained model yet: upload demonstrations labelled success first",
+                 verbs.empty() ? "" : "verbs"};
   }
-  return {std::move(c), {}};
+  return c;
 }
 
 }  // namespace verbd::api

@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "api/problem.h"
+#include "core/qual/result.h"
 #include "api/snapshot_cache.h"
 #include "core/learn/knn.h"
 #include "core/learn/signature.h"
@@ -43,19 +43,16 @@ class Classifier {
   explicit Classifier(storage::Store& store) : store_(store) {}
 
   // `verbs`: restrict the ranking to these (empty: every verb with a model).
-  // Problems: 404 naming verbs[i] for an unknown verb, 409 when no verb
-  // asked for has a trained model, 503 when the store cannot be read.
-  struct Outcome {
-    std::optional<Classification> value;
-    Problem problem;
-  };
-  Outcome classify(const storage::RelationalTrace& query, const std::vector<std::string>& verbs,
-                   const std::string& method, std::int32_t k);
+  // Errors: kNotFound naming verbs[i] for an unknown verb, kConflict when no
+  // verb asked for has a trained model, kInternal when a stored signature
+  // cannot be read, or the store's error.
+  Result<Classification> classify(const storage::RelationalTrace& query, const std::vector<std::string>& verbs,
+                                  const std::string& method, std::int32_t k);
 
  private:
   struct Snapshot;
-  std::shared_ptr<const Snapshot> snapshot(Problem* problem);
-  std::shared_ptr<const Snapshot> build_snapshot(Problem* problem);
+  Result<std::shared_ptr<const Snapshot>> snapshot();
+  Result<std::shared_ptr<const Snapshot>> build_snapshot();
 
   storage::Store& store_;
   SnapshotCache<Snapshot> cache_;

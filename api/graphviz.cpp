@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdlib>
+#include <optional>
 #include <vector>
 
 namespace verbd::api {
@@ -84,23 +85,20 @@ std::string vfsm_pair_dot(const std::string& verb, const Vfsm& positive, const V
   return out + "}\n";
 }
 
-std::optional<std::string> render_svg(const std::string& dot, std::chrono::milliseconds timeout, Problem* problem) {
+Result<std::string> render_svg(const std::string& dot, std::chrono::milliseconds timeout) {
   const auto exe = find_dot();
   if (!exe) {
-    *problem = Problem{503, "graphviz-missing",
-                       "SVG needs Graphviz `dot`, which is not installed on the server; ask for format=dot", "format"};
-    return std::nullopt;
+    return Error{ErrorCode::kNotFound,
+                 "SVG needs Graphviz `dot`, which is not installed on the server; ask for format=dot", "format"};
   }
   int in[2], out[2];
   if (pipe2(in, O_CLOEXEC) != 0) {
-    *problem = Problem{500, "internal", "cannot start graphviz", ""};
-    return std::nullopt;
+    return Error{ErrorCode::kInternal, "cannot start graphviz"};
   }
   if (pipe2(out, O_CLOEXEC) != 0) {
     close(in[0]);
     close(in[1]);
-    *problem = Problem{500, "internal", "cannot start graphviz", ""};
-    return std::nullopt;
+    return Error{ErrorCode::kInternal, "cannot start graphviz"};
   }
   const pid_t pid = fork();
   if (pid == 0) {
@@ -122,8 +120,7 @@ std::optional<std::string> render_svg(const std::string& dot, std::chrono::milli
   if (pid < 0) {
     close(in[1]);
     close(out[0]);
-    *problem = Problem{500, "internal", "cannot start graphviz", ""};
-    return std::nullopt;
+    return Error{ErrorCode::kInternal, "cannot start graphviz"};
   }
   fcntl(in[1], F_SETFL, O_NONBLOCK);
   fcntl(out[0], F_SETFL, O_NONBLOCK);
@@ -187,15 +184,13 @@ std::optional<std::string> render_svg(const std::string& dot, std::chrono::milli
     waitpid(pid, &status, 0);
   }
   if (timed_out) {
-    *problem = Problem{503, "graphviz-timeout",
-                       "Graphviz did not finish within " + std::to_string(timeout.count()) +
-                           " ms; ask for format=dot and render it yourself",
-                       "format"};
-    return std::nullopt;
+    return Error{ErrorCode::kUnavailable,
+                 "Graphviz did not finish within " + std::to_string(timeout.count()) +
+                     " ms; ask for format=dot and render it yourself",
+                 "format"};
   }
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || svg.empty() || svg.size() > kMaxSvg) {
-    *problem = Problem{500, "internal", "Graphviz failed to render the machine", ""};
-    return std::nullopt;
+    return Error{ErrorCode::kInternal, "Graphviz failed to render the machine"};
   }
   return svg;
 }

@@ -5,11 +5,10 @@
 #pragma once
 
 #include <chrono>
-#include <optional>
 #include <string>
 
-#include "api/problem.h"
 #include "core/learn/vfsm.h"
+#include "core/qual/result.h"
 #include "core/qual/symbol_table.h"
 
 namespace verbd::api {
@@ -24,8 +23,10 @@ std::string dot_escape_label(const std::string& text);
 std::string vfsm_pair_dot(const std::string& verb, const Vfsm& positive, const Vfsm& negative,
                           const SymbolTable& symbols);
 
-// Runs `dot -Tsvg` on `dot`; the SVG, or a problem: 503 when Graphviz is not
-// installed, 503 when it ran over `timeout` (it is killed), 500 when it failed.
-std::optional<std::string> render_svg(const std::string& dot, std::chrono::milliseconds timeout, Problem* problem);
+// Runs `dot -Tsvg` on `dot`; the SVG, or an error (where "format" when
+// asking for format=dot instead helps): kNotFound when Graphviz is not
+// installed, kUnavailable when it ran over `timeout` (it is killed),
+// kInternal when it failed.
+Result<std::string> render_svg(const std::string& dot, std::chrono::milliseconds timeout);
 
 }  // namespace verbd::api

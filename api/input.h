@@ -1,6 +1,8 @@
-// Request-parsing helpers of the route handlers (defined in api.cpp, used by
-// every route file): media types, bounded JSON parsing, member checks that
-// name the offending field, bindings and ids. Pure functions; thread-safe.
+// Request-parsing helpers of the route handlers (input.cpp, used by every
+// route file): media types, bounded JSON parsing, member checks that name
+// the offending field, bindings, ids and pagination. Each check answers the
+// Problem a client gets (naming the field), or nothing when the input is
+// good. Pure functions; thread-safe.
 #pragma once
 
 #include <cstdint>
@@ -13,6 +15,7 @@
 
 #include "api/api.h"
 #include "api/problem.h"
+#include "server/jobs/binding_json.h"
 
 namespace verbd::api::input {
 
@@ -22,6 +25,8 @@ inline constexpr int kMaxPageSize = 500;
 std::string dump(const nlohmann::json& j);
 // A name: a letter, then letters, digits, '-', '_' or '.'; at most 64.
 bool valid_name(const std::string& s);
+// 1..max letters, digits, '-', '_', '.' or ':' (request ids, idempotency keys).
+bool valid_token(const std::string& s, std::size_t max);
 // The request's media type, lower case, without parameters.
 std::string media_type(const httplib::Request& req);
 // JSON, +json, none, or form-urlencoded (what curl --data-binary sends).
@@ -50,7 +55,11 @@ std::optional<Problem> opt_string(const nlohmann::json& obj, const char* key, st
                                   std::size_t max = 1024);
 // {"role": "object", …} → RoleBinding; problems name path.role.
 std::optional<Problem> parse_binding(const nlohmann::json& obj, const std::string& path, RoleBinding* out);
-nlohmann::json binding_json(const RoleBinding& b);
+// Transitional: the one binding writer is verbd::binding_json (views.h).
+using verbd::binding_json;
+// The optional `verbs` (an array of at most 1000 names) and `binding`
+// members of a recognition request.
+std::optional<Problem> verbs_and_binding(const nlohmann::json& j, std::vector<std::string>* verbs, RoleBinding* binding);
 // A positive decimal id of at most 18 digits.
 std::optional<std::int64_t> parse_id(const std::string& s);
 // The page_size and page_token query parameters of a list route.

@@ -20,18 +20,19 @@ Problem Problem::conflict(std::string detail, std::string field) {
 }
 Problem Problem::too_large(std::string detail) { return {413, "body-too-large", std::move(detail), ""}; }
 
-Problem Problem::from_store(const storage::StoreError& e) {
-  using storage::StoreCode;
+Problem problem_from(const Error& e) {
   switch (e.code) {
-    case StoreCode::kNotFound: return not_found(e.message, e.where);
-    case StoreCode::kConflict: return conflict(e.message, e.where);
-    case StoreCode::kInvalid: return invalid(e.message, e.where);
-    case StoreCode::kReplay: return conflict(e.message, e.where);
-    case StoreCode::kUnavailable: return {503, "unavailable", e.message, ""};
-    case StoreCode::kInternal: break;
+    case ErrorCode::kNotFound: return Problem::not_found(e.message, e.where);
+    case ErrorCode::kConflict: return Problem::conflict(e.message, e.where);
+    case ErrorCode::kInvalid: return Problem::invalid(e.message, e.where);
+    case ErrorCode::kReplay: return Problem::conflict(e.message, e.where);
+    case ErrorCode::kUnavailable: return {503, "unavailable", e.message, ""};
+    case ErrorCode::kInternal: break;
   }
   return {500, "internal", "internal error; the server log has the details (search for the request id)", ""};
 }
+
+Problem Problem::from_store(const Error& e) { return problem_from(e); }
 
 const char* status_title(int status) {
   switch (status) {

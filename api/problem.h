@@ -2,13 +2,17 @@
 // a stable type, a title, a detail a user can act on, and the path of the
 // offending field ("trace.fluents[3].end", "binding.agent") when the error
 // is about one. Plain value; thread-safe as values are.
+//
+// problem_from() is the one place where an Error (core/qual/result.h) of
+// any layer becomes an HTTP status: routes return problem_from(e) for
+// every error they do not answer in their own words.
 #pragma once
 
 #include <string>
 
 #include <nlohmann/json_fwd.hpp>
 
-#include "storage/store.h"
+#include "core/qual/result.h"
 
 namespace httplib {
 struct Response;
@@ -27,9 +31,15 @@ struct Problem {
   static Problem not_found(std::string detail, std::string field = {});
   static Problem conflict(std::string detail, std::string field = {});
   static Problem too_large(std::string detail);
-  // Maps a store error to its HTTP status (internal details are not exposed).
-  static Problem from_store(const storage::StoreError& e);
+  // Transitional name of problem_from(), for files not yet moved to it.
+  static Problem from_store(const Error& e);
 };
+
+// An Error as a problem: kInvalid → 422, kNotFound → 404, kConflict and
+// kReplay → 409, kUnavailable → 503, kInternal → 500 with a generic detail
+// (internal messages are for the log, not the client). `where` becomes the
+// problem's field.
+Problem problem_from(const Error& e);
 
 // The reason phrase of a status ("Unprocessable Content").
 const char* status_title(int status);

@@ -97,10 +97,10 @@ int run_serve(const server::ServeConfig& cfg) {
                           std::to_string(port);
   std::thread listener([&svr] { svr.listen_after_bind(); });
   for (int i = 0; i < 500 && !svr.is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  if (std::string jobs_error; !api.executions().start(&jobs_error)) {
+  if (auto started = api.executions().start(); !started) {
     svr.stop();
     listener.join();
-    return fail(jobs_error);
+    return fail(started.error().message);
   }
 
   log(api::LogLevel::kInfo, {{"msg", "listening"}, {"url", url}, {"db", cfg.db}, {"http_threads", cfg.http_threads},

@@ -7,9 +7,10 @@
 #include "core/plan/ml_planner.h"
 #include "core/sim/tracks.h"
 #include "core/sim/world.h"
+#include "server/jobs/binding_json.h"
 #include "storage/relational_trace.h"
 
-namespace verbd::api {
+namespace verbd::jobs {
 
 namespace {
 
@@ -46,6 +47,12 @@ Result<Vfsm> machine_of(const storage::Model& m, SymbolTable& symbols) {
   return Vfsm::from_json(j["machine"], symbols);
 }
 
+// A store error about execution `id`, "no execution N" when it does not exist.
+Error unknown_execution(const Error& e, std::int64_t id) {
+  if (e.code == ErrorCode::kNotFound) return Error{ErrorCode::kNotFound, "no execution " + std::to_string(id), "id"};
+  return e;
+}
+
 }  // namespace
 
 storage::NewDemonstration episode_demonstration(const storage::ExecutionRecord& rec, const ExecutionRequest& request,
@@ -68,10 +75,8 @@ std::string episode_scenario_ref(std::int64_t scenario_set, std::int32_t index) 
 // ---------------------------------------------------------------- request
 
 json ExecutionRequest::to_json() const {
-  json b = json::object();
-  for (const auto& [role, object] : binding) b[role] = object;
-  return {{"binding", b},       {"planner", planner},         {"iterations", iterations},
-          {"seed", seed},       {"max_actions", max_actions}, {"threads", threads}};
+  return {{"binding", binding_json(binding)}, {"planner", planner}, {"iterations", iterations},
+          {"seed", seed},     {"max_actions", max_actions}, {"threads", threads}};
 }
 
 std::optional<ExecutionRequest> ExecutionRequest::from_json(const std::string& text) {
@@ -125,15 +130,12 @@ void Executions::retire_locked(std::int64_t id) {
   }
 }
 
-bool Executions::start(std::string* error) {
+Status Executions::start() {
   sim::init_physics();  // Box2D's lazy static tables, before any worker exists
   auto ids = store_.requeue_executions();
-  if (!ids) {
-    *error = "cannot re-queue execution jobs: " + ids.error().message;
-    return false;
-  }
+  if (!ids) return Error{ids.error().code, "cannot re-queue execution jobs: " + ids.error().message};
   std::lock_guard lock(mu_);
-  if (started_) return true;
+  if (started_) return Status::Ok();
   for (auto id : *ids) {
     if (jobs_.count(id)) continue;  // submitted before start()
     auto job = job_locked(id);
@@ -142,7 +144,7 @@ bool Executions::start(std::string* error) {
   }
   started_ = true;
   for (int i = 0; i < options_.workers; ++i) workers_.emplace_back([this] { worker_loop(); });
-  return true;
+  return Status::Ok();
 }
 
 void Executions::shutdown() {
@@ -179,25 +181,19 @@ int Executions::running() const {
   return running_;
 }
 
-std::optional<storage::ExecutionRecord> Executions::submit(const storage::NewExecution& job, Problem* problem) {
+Result<storage::ExecutionRecord> Executions::submit(const storage::NewExecution& job) {
   std::lock_guard lock(mu_);
   if (stopping_) {
-    *problem = Problem{503, "shutting-down", "the server is shutting down; submit the execution again later", ""};
-    return std::nullopt;
+    return Error{ErrorCode::kUnavailable, "the server is shutting down; submit the execution again later", kShuttingDown};
   }
   if (queue_.size() >= options_.queue_capacity) {
-    *problem = Problem{429, "execution-queue-full",
-                       "the execution queue is full (" + std::to_string(options_.queue_capacity) +
-                           " jobs wait for " + std::to_string(options_.workers) +
-                           " worker(s)); retry after a job has finished",
-                       ""};
-    return std::nullopt;
+    return Error{ErrorCode::kUnavailable,
+                 "the execution queue is full (" + std::to_string(options_.queue_capacity) + " jobs wait for " +
+                     std::to_string(options_.workers) + " worker(s)); retry after a job has finished",
+                 kQueueFull};
   }
   auto rec = store_.create_execution(job);
-  if (!rec) {
-    *problem = Problem::from_store(rec.error());
-    return std::nullopt;
-  }
+  if (!rec) return rec.error();
   auto j = job_locked(rec->id);
   j->log->append("queued", {{"execution", rec->id}, {"status", "queued"}, {"position", queue_.size() + 1}});
   queue_.push_back(rec->id);
@@ -205,7 +201,7 @@ std::optional<storage::ExecutionRecord> Executions::submit(const storage::NewExe
   return std::move(rec).value();
 }
 
-std::optional<json> Executions::cancel(std::int64_t id, Problem* problem) {
+Result<json> Executions::cancel(std::int64_t id) {
   std::shared_ptr<Job> queued_job;
   bool asked = false;
   {
@@ -223,36 +219,24 @@ std::optional<json> Executions::cancel(std::int64_t id, Problem* problem) {
   }
   if (asked) {
     auto rec = store_.get_execution(id);
-    if (!rec) {
-      *problem = Problem::from_store(rec.error());
-      return std::nullopt;
-    }
+    if (!rec) return rec.error();
     json j = describe(*rec);
     j["cancel_requested"] = true;
     return j;
   }
   if (queued_job) {
     auto rec = store_.update_execution(id, {storage::JobStatus::kCancelled, std::nullopt, std::nullopt, std::nullopt});
-    if (!rec) {
-      *problem = Problem::from_store(rec.error());
-      return std::nullopt;
-    }
+    if (!rec) return rec.error();
     json j = describe(*rec);
     queued_job->log->append("cancelled", j);
     queued_job->log->close();
     return j;
   }
   auto rec = store_.get_execution(id);
-  if (!rec) {
-    Problem p = Problem::from_store(rec.error());
-    if (p.status == 404) p = Problem::not_found("no execution " + std::to_string(id), "id");
-    *problem = p;
-    return std::nullopt;
-  }
-  *problem = Problem::conflict("execution " + std::to_string(id) + " is " +
-                               std::string(storage::job_status_name(rec->status)) + ": only queued or running "
-                               "executions can be cancelled");
-  return std::nullopt;
+  if (!rec) return unknown_execution(rec.error(), id);
+  return Error{ErrorCode::kConflict, "execution " + std::to_string(id) + " is " +
+                                         std::string(storage::job_status_name(rec->status)) +
+                                         ": only queued or running executions can be cancelled"};
 }
 
 json Executions::describe(const storage::ExecutionRecord& rec) const {
@@ -271,7 +255,7 @@ json Executions::describe(const storage::ExecutionRecord& rec) const {
          {"verb", rec.verb},
          {"scenario", rec.scenario_id},
          {"index", rec.index},
-         {"binding", req ? req->to_json()["binding"] : json(nullptr)},
+         {"binding", req ? binding_json(req->binding) : json(nullptr)},
          {"planner", req ? json(req->planner) : json(nullptr)},
          {"iterations", req ? json(req->iterations) : json(nullptr)},
          {"seed", req ? json(req->seed) : json(nullptr)},
@@ -297,19 +281,14 @@ json Executions::describe(const storage::ExecutionRecord& rec) const {
   return j;
 }
 
-std::shared_ptr<EventLog> Executions::events(std::int64_t id, Problem* problem) {
+Result<std::shared_ptr<EventLog>> Executions::events(std::int64_t id) {
   {
     std::lock_guard lock(mu_);
     auto it = jobs_.find(id);
     if (it != jobs_.end()) return it->second->log;
   }
   auto rec = store_.get_execution(id);
-  if (!rec) {
-    Problem p = Problem::from_store(rec.error());
-    if (p.status == 404) p = Problem::not_found("no execution " + std::to_string(id), "id");
-    *problem = p;
-    return nullptr;
-  }
+  if (!rec) return unknown_execution(rec.error(), id);
   // A job of an earlier run: its story from the record.
   auto log = std::make_shared<EventLog>();
   log->append("queued", {{"execution", id}, {"status", "queued"}});
@@ -469,4 +448,4 @@ void Executions::run(const std::shared_ptr<Job>& job) {
   finish(job, update, robot_trace ? &*robot_trace : nullptr);
 }
 
-}  // namespace verbd::api
+}  // namespace verbd::jobs

@@ -5,7 +5,7 @@
 //
 // Every job is a row of the store (storage/store.h ExecutionRecord): its
 // normalized request, status, attempts and outcome, so nothing is lost on a
-// crash. In memory each job of this process also has an EventLog (sse.h)
+// crash. In memory each job of this process also has an EventLog (event_log.h)
 // of its events — queued, started, progress (after each action), and one
 // final succeeded | failed | cancelled | interrupted event carrying the job —
 // after which the log closes. Jobs finished before this process started get
@@ -18,6 +18,9 @@
 // (storage::NewExecution::episode) that succeeds stores its trajectory as a
 // robot demonstration in the transaction that stores its outcome
 // (Store::finish_episode).
+//
+// Errors are Result/Status values (core/qual/result.h); the API turns them
+// into problem+json. Speaks no HTTP.
 //
 // Thread-safe: every public method may be called from any thread. The Store
 // must outlive the Executions.
@@ -37,17 +40,17 @@
 
 #include <nlohmann/json.hpp>
 
-#include "api/problem.h"
-#include "api/sse.h"
 #include "core/plan/verb_mdp.h"
+#include "core/qual/result.h"
 #include "core/sim/scenario.h"
+#include "server/jobs/event_log.h"
 #include "storage/store.h"
 
-namespace verbd::api {
+namespace verbd::jobs {
 
 struct ExecutionOptions {
   int workers = 1;                 // simulator threads (CPU-bound: at most the cores to spare)
-  std::size_t queue_capacity = 16; // queued jobs at most; past it submit() answers 429
+  std::size_t queue_capacity = 16; // queued jobs at most; past it submit() fails with kQueueFull
   std::size_t kept_logs = 1000;    // finished jobs whose event logs stay in memory
 };
 
@@ -75,6 +78,11 @@ storage::NewDemonstration episode_demonstration(const storage::ExecutionRecord& 
 // of the same scenario name it.
 std::string episode_scenario_ref(std::int64_t scenario_set, std::int32_t index);
 
+// The `where` of submit()'s errors when the job cannot be queued; the
+// message says why and when to retry.
+inline constexpr const char* kQueueFull = "execution-queue-full";
+inline constexpr const char* kShuttingDown = "shutting-down";
+
 class Executions {
  public:
   Executions(storage::Store& store, ExecutionOptions options);
@@ -82,25 +90,27 @@ class Executions {
   Executions& operator=(const Executions&) = delete;
   ~Executions();  // shutdown()
 
-  // Re-queues the jobs of an earlier run and starts the workers. False with
-  // a message when the store cannot be read.
-  bool start(std::string* error);
+  // Re-queues the jobs of an earlier run and starts the workers. An error
+  // when the store cannot be read.
+  Status start();
   // Cancels running jobs (marked interrupted) and joins the workers.
-  // Idempotent. Later submits answer 503.
+  // Idempotent. Later submits fail with kShuttingDown.
   void shutdown();
 
-  // Stores and queues a validated job. Problems: 429 when the queue is full
-  // (the caller adds Retry-After), 503 after shutdown, store errors.
-  std::optional<storage::ExecutionRecord> submit(const storage::NewExecution& job, Problem* problem);
+  // Stores and queues a validated job. Errors: kUnavailable with where
+  // kQueueFull when the queue is full, kUnavailable with where
+  // kShuttingDown after shutdown(), or the store's error.
+  Result<storage::ExecutionRecord> submit(const storage::NewExecution& job);
   // A queued job is cancelled at once; a running one is asked to stop (it
-  // stops within one decision; its record says so once it has). 404 for an
-  // unknown id, 409 for a finished job.
-  std::optional<nlohmann::json> cancel(std::int64_t id, Problem* problem);
+  // stops within one decision; its record says so once it has). Answers
+  // the job as describe() shows it. kNotFound (where "id") for an unknown
+  // id, kConflict for a finished job.
+  Result<nlohmann::json> cancel(std::int64_t id);
 
   // The job as the API shows it (request, status, live progress, outcome).
   nlohmann::json describe(const storage::ExecutionRecord& record) const;
-  // The job's event log (null with a 404 problem for an unknown id).
-  std::shared_ptr<EventLog> events(std::int64_t id, Problem* problem);
+  // The job's event log; kNotFound (where "id") for an unknown id.
+  Result<std::shared_ptr<EventLog>> events(std::int64_t id);
   // Wakes every event reader (shutdown of the HTTP server).
   void wake_readers();
 
@@ -133,4 +143,4 @@ class Executions {
   std::vector<std::thread> workers_;
 };
 
-}  // namespace verbd::api
+}  // namespace verbd::jobs

@@ -213,5 +213,59 @@ TEST(TracksFormat, ConcurrentDecodesAgree) {
   for (int s : same) EXPECT_EQ(s, 50);
 }
 
+// ---------------------------------------------------------------- the registry
+
+TEST(TraceCodecs, StatesAreCollapsedIntoFluents) {
+  TraceCodecs codecs;
+  auto d = codecs.decode({{"states", {{"A"}, {"A"}, {"A", "B"}, nlohmann::json::array()}}}, "trace");
+  ASSERT_TRUE(d.ok()) << d.problem.detail;
+  EXPECT_EQ(d.value->format, "states");
+  EXPECT_EQ(d.value->relational.length, 3);
+  ASSERT_EQ(d.value->relational.fluents.size(), 2u);
+  EXPECT_EQ(d.value->relational.fluents[0], (storage::NamedFluent{"A", 0, 2}));
+  EXPECT_EQ(d.value->relational.fluents[1], (storage::NamedFluent{"B", 1, 2}));
+}
+
+TEST(TraceCodecs, FluentsKeepTheirLength) {
+  TraceCodecs codecs;
+  auto d = codecs.decode({{"fluents", {{{"p", "A(x)"}, {"start", 1}, {"end", 4}}}}, {"length", 9}}, "trace");
+  ASSERT_TRUE(d.ok());
+  EXPECT_EQ(d.value->relational.length, 9);
+  auto no_len = codecs.decode({{"fluents", {{{"p", "A(x)"}, {"start", 1}, {"end", 4}}}}}, "trace");
+  EXPECT_EQ(no_len.value->relational.length, 4);
+}
+
+// A format added from outside, as "tracks" was added.
+class ConstantFormat final : public TraceFormat {
+ public:
+  std::string key() const override { return "constant"; }
+  Decoded<storage::RelationalTrace> decode(const nlohmann::json&, const std::string&, const TraceLimits&) const override {
+    return {storage::RelationalTrace{{{"Const()", 0, 1}}, 1}, {}};
+  }
+};
+
+TEST(TraceCodecs, AnotherFormatCanBeRegistered) {
+  TraceCodecs codecs;
+  codecs.add(std::make_unique<ConstantFormat>());
+  auto d = codecs.decode({{"constant", true}}, "trace");
+  ASSERT_TRUE(d.ok());
+  EXPECT_EQ(d.value->format, "constant");
+  auto none = codecs.decode({{"frames", 1}}, "trace");
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.problem.detail.find("states, fluents, tracks, constant"), std::string::npos);
+}
+
+TEST(TraceCodecs, ErrorsNameTheField) {
+  TraceCodecs codecs;
+  auto e = codecs.decode({{"fluents", {{{"p", "A"}, {"start", 3}, {"end", 1}}}}}, "trace");
+  ASSERT_FALSE(e.ok());
+  EXPECT_EQ(e.problem.status, 422);
+  EXPECT_EQ(e.problem.field, "trace.fluents[0].end");
+  auto s = codecs.decode({{"states", {{"ok"}, {std::string(2000, 'x')}}}}, "q");
+  EXPECT_EQ(s.problem.field, "q.states[1][0]");
+  auto c = codecs.decode({{"states", {{"bad\nline"}}}}, "trace");
+  EXPECT_EQ(c.problem.field, "trace.states[0][0]");
+}
+
 }  // namespace
 }  // namespace verbd::api

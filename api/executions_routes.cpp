@@ -1,8 +1,9 @@
-// The routes of scenarios and execution jobs (issue #6 §5): POST/GET
-// /v1/scenarios, POST /v1/verbs/{verb}/executions, GET /v1/executions[/{id}],
-// GET /v1/executions/{id}/events (SSE) and POST /v1/executions/{id}:cancel.
+// The routes of execution jobs (issue #6 §5): POST
+// /v1/verbs/{verb}/executions, GET /v1/executions[/{id}], GET
+// /v1/executions/{id}/events (SSE) and POST /v1/executions/{id}:cancel.
 // Everything a job needs is checked here, at POST time, so that a queued
-// job fails only when the store changed under it.
+// job fails only when the store changed under it. The jobs themselves run
+// in server/jobs/executions.h.
 #include <httplib.h>
 
 #include <algorithm>
@@ -11,7 +12,7 @@
 #include "api/api.h"
 #include "api/input.h"
 #include "api/sse.h"
-#include "core/sim/scenario_yaml.h"
+#include "core/sim/scenario.h"
 
 namespace verbd::api {
 
@@ -19,42 +20,6 @@ using namespace input;
 using nlohmann::json;
 
 namespace {
-
-constexpr std::size_t kMaxScenarios = 10000;
-
-bool is_yaml_type(const std::string& t) {
-  return t == "application/yaml" || t == "text/yaml" || t == "application/x-yaml" || t == "text/x-yaml";
-}
-
-// A parse_scenarios_yaml error as a problem: "body: document 2: start[0].x"
-// names scenarios[2].start[0].x; "body:3:7" is a syntax error at line 3.
-Problem yaml_problem(const Error& e) {
-  const std::string doc = "body: document ";
-  if (e.where.rfind(doc, 0) == 0) {
-    std::string rest = e.where.substr(doc.size());
-    const auto colon = rest.find(": ");
-    std::string field = "scenarios[" + rest.substr(0, colon) + "]";
-    if (colon != std::string::npos) field += "." + rest.substr(colon + 2);
-    return Problem::invalid(e.message, field);
-  }
-  if (e.where.rfind("body:", 0) == 0) {
-    std::string at = e.where.substr(5);
-    const auto colon = at.find(':');
-    const std::string where = colon == std::string::npos ? "line " + at
-                                                         : "line " + at.substr(0, colon) + ", column " + at.substr(colon + 1);
-    return Problem{400, "malformed-yaml", "the request body is not valid YAML (" + where + "): " + e.message, ""};
-  }
-  return Problem{400, "malformed-yaml", "the request body holds no scenario: " + e.message, ""};
-}
-
-json scenario_set_json(const storage::ScenarioSet& s) {
-  return {{"id", s.id},
-          {"name", s.name},
-          {"scenarios", s.count},
-          {"count", s.count},
-          {"created_at", s.created_at},
-          {"url", "/v1/scenarios/" + std::to_string(s.id)}};
-}
 
 // An optional integer member in [lo, hi].
 std::optional<Problem> opt_int(const json& j, const char* key, std::int64_t lo, std::int64_t hi, std::int64_t* out) {
@@ -70,141 +35,8 @@ std::optional<Problem> opt_int(const json& j, const char* key, std::int64_t lo, 
 
 }  // namespace
 
-// ---------------------------------------------------------------- scenarios
-
-Reply Api::create_scenarios(const Call& c) {
-  const std::string type = media_type(c.req);
-  std::string name;
-  std::vector<sim::Scenario> scenarios;
-  if (is_yaml_type(type)) {
-    std::string default_verb;
-    if (c.req.has_param("verb")) {
-      default_verb = c.req.get_param_value("verb");
-      if (!sim::find_verb(default_verb)) {
-        return Reply::fail(Problem::invalid("unknown WW2D verb '" + default_verb +
-                                                "' (known: go, go_via, follow, intercept, avoid, meet)",
-                                            "verb"));
-      }
-    }
-    if (c.req.has_param("name")) name = c.req.get_param_value("name");
-    auto parsed = sim::parse_scenarios_yaml(c.body, "body", default_verb);
-    if (!parsed) return Reply::fail(yaml_problem(parsed.error()));
-    scenarios = std::move(parsed).value();
-  } else if (is_json_type(type)) {
-    json j;
-    if (auto e = json_body(c, &j)) return Reply::fail(*e);
-    json list = json::array();
-    std::string prefix;
-    if (j.contains("scenarios")) {
-      if (auto e = only_members(j, {"name", "scenarios"}, "")) return Reply::fail(*e);
-      std::optional<std::string> n;
-      if (auto e = opt_string(j, "name", &n, 256)) return Reply::fail(*e);
-      if (n) name = *n;
-      if (!j["scenarios"].is_array()) {
-        return Reply::fail(Problem::invalid(std::string("expected an array of scenarios, got ") + j["scenarios"].type_name(),
-                                            "scenarios"));
-      }
-      list = j["scenarios"];
-      prefix = "scenarios";
-    } else {
-      list.push_back(j);  // a single scenario object
-    }
-    if (list.size() > kMaxScenarios) {
-      return Reply::fail(Problem::invalid("at most " + std::to_string(kMaxScenarios) + " scenarios per set", "scenarios"));
-    }
-    for (std::size_t i = 0; i < list.size(); ++i) {
-      auto s = sim::scenario_from_json(list[i]);
-      if (!s) {
-        const std::string at = prefix.empty() ? "" : prefix + "[" + std::to_string(i) + "]";
-        const std::string& w = s.error().where;
-        return Reply::fail(Problem::invalid(s.error().message, at.empty() ? w : w.empty() ? at : at + "." + w));
-      }
-      scenarios.push_back(std::move(s).value());
-    }
-  } else {
-    return Reply::fail({415, "unsupported-media-type",
-                        "send scenarios as application/yaml (the teacher files' format) or application/json",
-                        "Content-Type"});
-  }
-  if (scenarios.empty()) return Reply::fail(Problem::invalid("give at least one scenario", "scenarios"));
-  if (scenarios.size() > kMaxScenarios) {
-    return Reply::fail(Problem::invalid("at most " + std::to_string(kMaxScenarios) + " scenarios per set", "scenarios"));
-  }
-  if (name.size() > 256) return Reply::fail(Problem::invalid("longer than 256 bytes", "name"));
-  json stored = json::array();
-  json verbs = json::array();
-  json warnings = json::array();
-  for (std::size_t i = 0; i < scenarios.size(); ++i) {
-    stored.push_back(sim::scenario_to_json(scenarios[i]));
-    verbs.push_back(scenarios[i].verb.empty() ? json(nullptr) : json(scenarios[i].verb));
-    for (const auto& w : scenarios[i].warnings) warnings.push_back("scenarios[" + std::to_string(i) + "]: " + w);
-  }
-  if (name.empty()) name = scenarios.front().verb.empty() ? "scenarios" : scenarios.front().verb;
-  std::optional<Problem> ip;
-  auto idem = idempotency_of(c, &ip);
-  if (ip) return Reply::fail(*ip);
-  if (idem) {
-    if (auto r = replay(idem->key, idem->fingerprint)) return *r;
-  }
-  auto set = store_.create_scenario_set(name, dump(stored), static_cast<std::int64_t>(scenarios.size()), idem);
-  if (!set) {
-    if (set.error().code == storage::StoreCode::kReplay && idem) {
-      if (auto r = replay(idem->key, idem->fingerprint)) return *r;
-    }
-    return Reply::fail(Problem::from_store(set.error()));
-  }
-  json out = scenario_set_json(*set);
-  out["verbs"] = std::move(verbs);
-  out["warnings"] = std::move(warnings);
-  Reply r = Reply::json(201, out);
-  r.headers.emplace_back("Location", "/v1/scenarios/" + std::to_string(set->id));
-  return r;
-}
-
-json Api::scenario_set_reply(const storage::ScenarioSet& s) const {
-  json out = scenario_set_json(s);
-  json verbs = json::array();
-  const json list = json::parse(s.scenarios_json.value_or("[]"), nullptr, false);
-  if (list.is_array()) {
-    for (const auto& sc : list) {
-      const bool named = sc.contains("verb") && sc["verb"].is_string() && !sc["verb"].get<std::string>().empty();
-      verbs.push_back(named ? sc["verb"] : json(nullptr));
-    }
-  }
-  out["verbs"] = std::move(verbs);
-  out["warnings"] = json::array();
-  return out;
-}
-
-Reply Api::list_scenarios(const Call& c) {
-  storage::Page page;
-  if (auto e = parse_page(c.req, &page)) return Reply::fail(*e);
-  auto r = store_.list_scenario_sets(page);
-  if (!r) return Reply::fail(Problem::from_store(r.error()));
-  json items = json::array();
-  for (const auto& s : r->items) items.push_back(scenario_set_json(s));
-  return Reply::json(200, {{"scenario_sets", std::move(items)}, {"next_page_token", page_token(r->next_after_id)}});
-}
-
-Reply Api::get_scenarios(const Call& c) {
-  auto id = parse_id(c.req.matches[1]);
-  if (!id) return Reply::fail(Problem::not_found("scenario set ids are positive integers", "id"));
-  auto s = store_.get_scenario_set(*id, true);
-  if (!s) {
-    Problem p = Problem::from_store(s.error());
-    if (p.status == 404) p.field = "id";
-    return Reply::fail(p);
-  }
-  json out = scenario_set_json(*s);
-  out["scenarios"] = json::parse(s->scenarios_json.value_or("[]"), nullptr, false);
-  return Reply::json(200, out);
-}
-
-// ---------------------------------------------------------------- executions
-
 Reply Api::create_execution(const Call& c) { return submit_job(c, false); }
 
-Reply Api::create_episode(const Call& c) { return submit_job(c, true); }
 
 Reply Api::submit_job(const Call& c, bool episode) {
   const std::string verb_name = c.req.matches[1];
@@ -214,9 +46,9 @@ Reply Api::submit_job(const Call& c, bool episode) {
     return Reply::fail(*e);
   }
   auto verb = store_.get_verb(verb_name);
-  if (!verb) return Reply::fail(Problem::from_store(verb.error()));
+  if (!verb) return Reply::fail(problem_from(verb.error()));
 
-  ExecutionRequest req;
+  jobs::ExecutionRequest req;
   std::int64_t scenario_id = 0;
   if (!j.contains("scenario")) return Reply::fail(Problem::invalid("missing member: the id of a scenario set (POST /v1/scenarios)", "scenario"));
   if (j["scenario"].is_string()) {
@@ -253,7 +85,7 @@ Reply Api::submit_job(const Call& c, bool episode) {
 
   // The scenario.
   auto set = store_.get_scenario_set(scenario_id, true);
-  if (!set) return Reply::fail(Problem::from_store(set.error()));
+  if (!set) return Reply::fail(problem_from(set.error()));
   if (index >= set->count) {
     return Reply::fail(Problem::invalid("index " + std::to_string(index) + " is out of range: scenario set " +
                                             std::to_string(scenario_id) + " has " + std::to_string(set->count) +
@@ -327,12 +159,12 @@ Reply Api::submit_job(const Call& c, bool episode) {
 
   // The model. A teaching episode may start from none (an empty model).
   auto pos = store_.get_model(verb->name, "vfsm-positive");
-  if (!pos && !(episode && pos.error().code == storage::StoreCode::kNotFound)) {
-    if (pos.error().code == storage::StoreCode::kNotFound) {
+  if (!pos && !(episode && pos.error().code == ErrorCode::kNotFound)) {
+    if (pos.error().code == ErrorCode::kNotFound) {
       return Reply::fail(Problem::conflict("verb '" + verb->name + "' has no Verb FSM yet: executing it needs at least one "
                                            "demonstration labelled success (POST /v1/verbs/" + verb->name + "/demonstrations)"));
     }
-    return Reply::fail(Problem::from_store(pos.error()));
+    return Reply::fail(problem_from(pos.error()));
   }
 
   storage::NewExecution job{verb->name, scenario_id, static_cast<std::int32_t>(index), dump(req.to_json()), episode};
@@ -342,12 +174,15 @@ Reply Api::submit_job(const Call& c, bool episode) {
   if (job.idempotency) {  // a retry of a queued job replays it, even when the queue is full now
     if (auto r = replay(job.idempotency->key, job.idempotency->fingerprint)) return *r;
   }
-  Problem problem;
-  auto rec = executions_.submit(job, &problem);
-  if (!rec && job.idempotency && problem.status == 409 && problem.field == "Idempotency-Key") {  // a concurrent retry won
-    if (auto r = replay(job.idempotency->key, job.idempotency->fingerprint)) return *r;
-  }
+  auto rec = executions_.submit(job);
   if (!rec) {
+    const Error& e = rec.error();
+    const Problem problem = e.where == jobs::kQueueFull      ? Problem{429, jobs::kQueueFull, e.message, ""}
+                            : e.where == jobs::kShuttingDown ? Problem{503, jobs::kShuttingDown, e.message, ""}
+                                                             : problem_from(e);
+    if (job.idempotency && problem.status == 409 && problem.field == "Idempotency-Key") {  // a concurrent retry won
+      if (auto r = replay(job.idempotency->key, job.idempotency->fingerprint)) return *r;
+    }
     Reply r = Reply::fail(problem);
     if (problem.status == 429 || problem.status == 503) r.headers.emplace_back("Retry-After", "5");
     return r;
@@ -368,7 +203,7 @@ Reply Api::list_executions(const Call& c) {
     }
   }
   auto r = store_.list_executions(f);
-  if (!r) return Reply::fail(Problem::from_store(r.error()));
+  if (!r) return Reply::fail(problem_from(r.error()));
   json items = json::array();
   for (const auto& e : r->items) {
     json d = executions_.describe(e);
@@ -378,51 +213,11 @@ Reply Api::list_executions(const Call& c) {
   return Reply::json(200, {{"executions", std::move(items)}, {"next_page_token", page_token(r->next_after_id)}});
 }
 
-Reply Api::list_episodes(const Call& c) {
-  storage::ExecutionFilter f;
-  if (auto e = parse_page(c.req, &f.page)) return Reply::fail(*e);
-  f.verb = c.req.matches[1];
-  f.episode = true;
-  auto r = store_.list_executions(f);
-  if (!r) return Reply::fail(Problem::from_store(r.error()));
-  json items = json::array();
-  for (const auto& e : r->items) {
-    const json d = executions_.describe(e);
-    json demo = nullptr;  // the robot's trace as a demonstration, with the teacher's label
-    if (e.demonstration_id) {
-      auto stored = store_.get_demonstration(*e.demonstration_id, false);
-      if (stored) {
-        demo = {{"id", stored->id}, {"label", stored->label ? json(storage::label_name(*stored->label)) : json(nullptr)},
-                {"url", "/v1/demonstrations/" + std::to_string(stored->id)}};
-      } else if (stored.error().code == storage::StoreCode::kNotFound) {
-        demo = {{"id", *e.demonstration_id}, {"label", nullptr}, {"deleted", true}};
-      } else {
-        return Reply::fail(Problem::from_store(stored.error()));
-      }
-    }
-    items.push_back({{"id", e.id},
-                     {"execution_url", "/v1/executions/" + std::to_string(e.id)},
-                     {"scenario", e.scenario_id},
-                     {"index", e.index},
-                     {"scenario_ref", episode_scenario_ref(e.scenario_id, e.index)},
-                     {"status", d["status"]},
-                     {"label", d["label"]},
-                     {"actions", d["progress"]["actions"]},
-                     {"planning_seconds", d["planning_seconds"]},
-                     {"model_version", d["model_version"]},
-                     {"planner", d["planner"]},
-                     {"demonstration", std::move(demo)},
-                     {"created_at", e.created_at},
-                     {"finished_at", d["finished_at"]}});
-  }
-  return Reply::json(200, {{"verb", *f.verb}, {"episodes", std::move(items)}, {"next_page_token", page_token(r->next_after_id)}});
-}
-
 Reply Api::get_execution(const Call& c) {
   auto id = parse_id(c.req.matches[1]);
   if (!id) return Reply::fail(Problem::not_found("execution ids are positive integers", "id"));
   auto rec = store_.get_execution(*id);
-  if (!rec) return Reply::fail(Problem::from_store(rec.error()));
+  if (!rec) return Reply::fail(problem_from(rec.error()));
   return Reply::json(200, executions_.describe(*rec));
 }
 
@@ -431,9 +226,9 @@ Reply Api::execution_events(const Call& c) {
   if (!id) return Reply::fail(Problem::not_found("execution ids are positive integers", "id"));
   std::int64_t after = 0;
   if (auto e = last_event_id(c.req, &after)) return Reply::fail(*e);
-  Problem problem;
-  auto log = executions_.events(*id, &problem);
-  if (!log) return Reply::fail(problem);
+  auto events = executions_.events(*id);
+  if (!events) return Reply::fail(problem_from(events.error()));
+  std::shared_ptr<jobs::EventLog> log = std::move(events).value();
   // Execution and recognition event connections share one bound: each holds an HTTP thread.
   if (!streams_.acquire_connection()) return too_many_event_connections("poll GET /v1/executions/" + std::to_string(*id));
   Reply r;
@@ -449,9 +244,8 @@ Reply Api::execution_events(const Call& c) {
 Reply Api::cancel_execution(const Call& c) {
   auto id = parse_id(c.req.matches[1]);
   if (!id) return Reply::fail(Problem::not_found("execution ids are positive integers", "id"));
-  Problem problem;
-  auto out = executions_.cancel(*id, &problem);
-  if (!out) return Reply::fail(problem);
+  auto out = executions_.cancel(*id);
+  if (!out) return Reply::fail(problem_from(out.error()));
   return Reply::json(202, *out);
 }
 

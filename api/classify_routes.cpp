@@ -1,0 +1,63 @@
+// POST /v1/classify: ranks the verbs for a trace (api/classifier.h).
+#include <httplib.h>
+
+#include "api/api.h"
+#include "api/input.h"
+#include "storage/relational_trace.h"
+
+namespace verbd::api {
+
+using namespace input;
+using nlohmann::json;
+
+Reply Api::classify(const Call& c) {
+  if (!is_json_type(media_type(c.req))) {
+    return Reply::fail({415, "unsupported-media-type", "send the query as application/json", "Content-Type"});
+  }
+  auto p = parse_json(c.body);
+  if (p.problem) return Reply::fail(*p.problem);
+  const json& j = p.value;
+  if (auto e = expect_object(j, "")) return Reply::fail(*e);
+  if (auto e = only_members(j, {"trace", "verbs", "method", "binding", "k"}, "")) return Reply::fail(*e);
+  std::optional<std::string> method;
+  if (auto e = opt_string(j, "method", &method)) return Reply::fail(*e);
+  if (method && *method != "signature" && *method != "knn") {
+    return Reply::fail(Problem::invalid("method must be signature or knn", "method"));
+  }
+  std::int32_t k = KnnOptions{}.k;
+  if (j.contains("k")) {
+    if (!j["k"].is_number_integer() || j["k"].get<std::int64_t>() < 1 || j["k"].get<std::int64_t>() > 1000) {
+      return Reply::fail(Problem::invalid("k must be an integer in [1, 1000]", "k"));
+    }
+    k = j["k"].get<std::int32_t>();
+  }
+  std::vector<std::string> verbs;
+  if (j.contains("verbs") && !j["verbs"].is_null()) {
+    if (!j["verbs"].is_array()) return Reply::fail(Problem::invalid(std::string("expected an array of verb names, got ") + j["verbs"].type_name(), "verbs"));
+    for (std::size_t i = 0; i < j["verbs"].size(); ++i) {
+      if (!j["verbs"][i].is_string()) return Reply::fail(Problem::invalid("expected a verb name", "verbs[" + std::to_string(i) + "]"));
+      verbs.push_back(j["verbs"][i].get<std::string>());
+    }
+  }
+  RoleBinding binding;
+  if (j.contains("binding") && !j["binding"].is_null()) {
+    if (auto e = parse_binding(j["binding"], "binding", &binding)) return Reply::fail(*e);
+  }
+  if (!j.contains("trace")) return Reply::fail(Problem::invalid("missing member", "trace"));
+  auto t = codecs_.decode(j["trace"], "trace");
+  if (!t.ok()) return Reply::fail(t.problem);
+  const auto query = storage::lift(t.value->relational, binding);
+  auto out = classifier_.classify(query, verbs, method.value_or("signature"), k);
+  if (!out) return Reply::fail(problem_from(out.error()));
+  json ranking = json::array();
+  for (const auto& r : out->ranking) {
+    json e{{"verb", r.verb}, {"distance", r.distance}};
+    if (r.votes) e["votes"] = *r.votes;
+    if (r.model_version > 0) e["model_version"] = r.model_version;
+    ranking.push_back(std::move(e));
+  }
+  return Reply::json(200, {{"method", out->method}, {"sequence_length", out->sequence_length},
+                           {"ranking", std::move(ranking)}});
+}
+
+}  // namespace verbd::api

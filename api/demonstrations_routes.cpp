@@ -1,0 +1,294 @@
+// The demonstration routes: POST /v1/verbs/{verb}/demonstrations (JSON or
+// NDJSON), POST /v1/verbs/{verb}:import (a Kerr Lisp fluent file), GET
+// /v1/verbs/{verb}/demonstrations, GET/DELETE /v1/demonstrations/{id} and
+// PUT /v1/demonstrations/{id}/label (given, or ?auto=true: the validator's).
+#include <httplib.h>
+
+#include "api/api.h"
+#include "api/input.h"
+#include "api/views.h"
+#include "core/qual/lisp_reader.h"
+#include "core/sim/validators.h"
+#include "storage/relational_trace.h"
+
+namespace verbd::api {
+
+using namespace input;
+using nlohmann::json;
+
+namespace {
+
+// Turns an NDJSON upload into the equivalent JSON body: the first line is
+// the header {source, label, binding, scenario, format, length?, objects?};
+// each later line is one element of the trace (a state for "states", a
+// fluent object for "fluents", a frame — one state per object — for
+// "tracks", whose header carries the "objects").
+Parsed ndjson_to_body(const std::string& text) {
+  json header;
+  json elements = json::array();
+  std::size_t pos = 0;
+  int line_no = 0;
+  while (pos < text.size()) {
+    auto nl = text.find('\n', pos);
+    if (nl == std::string::npos) nl = text.size();
+    std::string line = text.substr(pos, nl - pos);
+    pos = nl + 1;
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    auto p = parse_json(line, "line " + std::to_string(line_no));
+    if (p.problem) return p;
+    if (header.is_null()) {
+      if (!p.value.is_object()) return {json(), Problem::invalid("the first NDJSON line must be the header object", "line 1")};
+      header = std::move(p.value);
+    } else {
+      elements.push_back(std::move(p.value));
+    }
+  }
+  if (header.is_null()) return {json(), Problem::bad_request("the NDJSON body is empty")};
+  if (!header.contains("format") || !header["format"].is_string()) {
+    return {json(), Problem::invalid("the header line needs \"format\": \"states\", \"fluents\" or \"tracks\"", "format")};
+  }
+  json trace = json::object();
+  if (header["format"] == "tracks") {
+    if (!header.contains("objects")) {
+      return {json(), Problem::invalid("a tracks upload's header line needs \"objects\" (the frames' objects, in order)",
+                                       "objects")};
+    }
+    trace["tracks"] = {{"objects", std::move(header["objects"])}, {"frames", std::move(elements)}};
+    header.erase("objects");
+  } else {
+    trace[header["format"].get<std::string>()] = std::move(elements);
+  }
+  if (header.contains("length")) trace["length"] = header["length"];
+  header.erase("format");
+  header.erase("length");
+  header["trace"] = std::move(trace);
+  return {std::move(header), std::nullopt};
+}
+
+}  // namespace
+
+Reply Api::create_demonstration(const Call& c) {
+  const auto type = media_type(c.req);
+  Parsed p;
+  if (type == "application/x-ndjson") {
+    p = ndjson_to_body(c.body);
+  } else if (is_json_type(type)) {
+    p = parse_json(c.body);
+  } else {
+    return Reply::fail({415, "unsupported-media-type", "send application/json or application/x-ndjson", "Content-Type"});
+  }
+  if (p.problem) return Reply::fail(*p.problem);
+  const json& j = p.value;
+  if (auto e = expect_object(j, "")) return Reply::fail(*e);
+  if (auto e = only_members(j, {"source", "label", "binding", "trace", "scenario"}, "")) return Reply::fail(*e);
+
+  storage::NewDemonstration demo;
+  std::optional<std::string> s;
+  if (auto e = opt_string(j, "source", &s)) return Reply::fail(*e);
+  if (s) {
+    auto src = storage::parse_source(*s);
+    if (!src) return Reply::fail(Problem::invalid("source must be teacher or robot", "source"));
+    demo.source = *src;
+  }
+  s.reset();
+  if (auto e = opt_string(j, "label", &s)) return Reply::fail(*e);
+  if (s) {
+    demo.label = storage::parse_label(*s);
+    if (!demo.label) return Reply::fail(Problem::invalid("label must be success, violation, neither or null", "label"));
+  }
+  if (auto e = opt_string(j, "scenario", &demo.scenario, 256)) return Reply::fail(*e);
+  if (j.contains("binding") && !j["binding"].is_null()) {
+    if (auto e = parse_binding(j["binding"], "binding", &demo.binding)) return Reply::fail(*e);
+  }
+  if (!j.contains("trace")) return Reply::fail(Problem::invalid("missing member", "trace"));
+  auto t = codecs_.decode(j["trace"], "trace");
+  if (!t.ok()) return Reply::fail(t.problem);
+  demo.trace_format = t.value->format;
+  demo.relational = std::move(t.value->relational);
+  demo.trace_json = dump(j["trace"]);
+
+  std::optional<Problem> ip;
+  auto idem = idempotency_of(c, &ip);
+  if (ip) return Reply::fail(*ip);
+  if (idem) {
+    if (auto r = replay(idem->key, idem->fingerprint)) return *r;
+  }
+  auto d = store_.add_demonstration(c.req.matches[1], demo, idem);
+  if (!d) {
+    if (d.error().code == ErrorCode::kReplay && idem) {
+      if (auto r = replay(idem->key, idem->fingerprint)) return *r;
+    }
+    return Reply::fail(problem_from(d.error()));
+  }
+  Reply r = Reply::json(201, demo_json(*d));
+  r.headers.emplace_back("Location", "/v1/demonstrations/" + std::to_string(d->id));
+  return r;
+}
+
+Reply Api::import_lisp(const Call& c) {
+  const auto type = media_type(c.req);
+  if (type == "application/json" || type == "application/x-ndjson") {
+    return Reply::fail({415, "unsupported-media-type", "send the Lisp fluent file as text/plain", "Content-Type"});
+  }
+  const std::string verb = c.req.matches[1];
+  const std::string label_text = c.req.has_param("label") ? c.req.get_param_value("label") : "success";
+  const auto label = storage::parse_label(label_text);
+  if (!label) return Reply::fail(Problem::invalid("label must be success, violation or neither", "label"));
+  const std::string source_text = c.req.has_param("source") ? c.req.get_param_value("source") : "teacher";
+  const auto source = storage::parse_source(source_text);
+  if (!source) return Reply::fail(Problem::invalid("source must be teacher or robot", "source"));
+  RoleBinding binding;
+  if (c.req.has_param("binding")) {
+    // binding=role:object,role:object
+    json b = json::object();
+    const std::string text = c.req.get_param_value("binding");
+    std::size_t start = 0;
+    while (start < text.size()) {
+      auto comma = text.find(',', start);
+      if (comma == std::string::npos) comma = text.size();
+      const std::string part = text.substr(start, comma - start);
+      const auto colon = part.find(':');
+      if (colon == std::string::npos) return Reply::fail(Problem::invalid("expected role:object[,role:object…]", "binding"));
+      b[part.substr(0, colon)] = part.substr(colon + 1);
+      start = comma + 1;
+    }
+    if (auto e = parse_binding(b, "binding", &binding)) return Reply::fail(*e);
+  }
+  if (c.body.empty()) return Reply::fail(Problem::bad_request("the body is empty; send a Kerr Lisp fluent file"));
+  SymbolTable symbols;
+  auto episodes = parse_kerr_text(c.body, verb + ".lisp", verb, symbols);
+  if (!episodes) return Reply::fail(Problem{422, "invalid-lisp", episodes.error().describe(), "body"});
+  if (episodes->empty()) return Reply::fail(Problem::invalid("the file holds no episode", "body"));
+  std::vector<storage::NewDemonstration> demos;
+  demos.reserve(episodes->size());
+  for (std::size_t i = 0; i < episodes->size(); ++i) {
+    const auto& e = (*episodes)[i];
+    storage::NewDemonstration d;
+    d.source = *source;
+    d.label = *label;
+    d.binding = binding;
+    d.trace_format = "fluents";
+    d.scenario = "kerr:" + verb + "#" + e.id;
+    json fl = json::array();
+    for (const auto& f : e.fluents) fl.push_back({{"p", symbols.name(f.prop)}, {"start", f.start}, {"end", f.end}});
+    const json trace{{"fluents", std::move(fl)}, {"length", e.length}};
+    auto t = codecs_.decode(trace, "episodes[" + std::to_string(i) + "]");
+    if (!t.ok()) return Reply::fail(t.problem);
+    d.relational = std::move(t.value->relational);
+    d.trace_json = dump(trace);
+    demos.push_back(std::move(d));
+  }
+  std::optional<Problem> ip;
+  auto idem = idempotency_of(c, &ip);
+  if (ip) return Reply::fail(*ip);
+  if (idem) {
+    if (auto r = replay(idem->key, idem->fingerprint)) return *r;
+  }
+  auto ids = store_.add_demonstrations(verb, demos, idem);
+  if (!ids) {
+    if (ids.error().code == ErrorCode::kReplay && idem) {
+      if (auto r = replay(idem->key, idem->fingerprint)) return *r;
+    }
+    return Reply::fail(problem_from(ids.error()));
+  }
+  return Reply::json(201, {{"verb", verb}, {"imported", ids->size()}, {"demonstrations", *ids}});
+}
+
+Reply Api::list_demonstrations(const Call& c) {
+  storage::Page page;
+  if (auto e = parse_page(c.req, &page)) return Reply::fail(*e);
+  auto r = store_.list_demonstrations(c.req.matches[1], page);
+  if (!r) return Reply::fail(problem_from(r.error()));
+  json items = json::array();
+  for (const auto& d : r->items) items.push_back(demo_json(d));
+  json out{{"demonstrations", items}};
+  out["next_page_token"] = page_token(r->next_after_id);
+  return Reply::json(200, out);
+}
+
+Reply Api::get_demonstration(const Call& c) {
+  auto id = parse_id(c.req.matches[1]);
+  if (!id) return Reply::fail(Problem::not_found("demonstration ids are positive integers", "id"));
+  auto d = store_.get_demonstration(*id, true);
+  if (!d) return Reply::fail(problem_from(d.error()));
+  return Reply::json(200, demo_json(*d));
+}
+
+Reply Api::delete_demonstration(const Call& c) {
+  auto id = parse_id(c.req.matches[1]);
+  if (!id) return Reply::fail(Problem::not_found("demonstration ids are positive integers", "id"));
+  auto d = store_.delete_demonstration(*id);
+  if (!d) return Reply::fail(problem_from(d.error()));
+  Reply r;
+  r.status = 204;
+  return r;
+}
+
+Reply Api::set_label(const Call& c) {
+  auto id = parse_id(c.req.matches[1]);
+  if (!id) return Reply::fail(Problem::not_found("demonstration ids are positive integers", "id"));
+  if (c.req.has_param("auto")) {
+    const std::string a = c.req.get_param_value("auto");
+    if (a != "true" && a != "false") return Reply::fail(Problem::invalid("auto must be true or false", "auto"));
+    if (a == "true") return auto_label(c, *id);
+  }
+  auto p = parse_json(c.body);
+  if (p.problem) return Reply::fail(*p.problem);
+  const json& j = p.value;
+  if (auto e = expect_object(j, "")) return Reply::fail(*e);
+  if (auto e = only_members(j, {"label"}, "")) return Reply::fail(*e);
+  if (!j.contains("label")) return Reply::fail(Problem::invalid("missing member (null clears the label)", "label"));
+  std::optional<storage::Label> label;
+  if (!j["label"].is_null()) {
+    if (!j["label"].is_string() || !(label = storage::parse_label(j["label"].get<std::string>()))) {
+      return Reply::fail(Problem::invalid("label must be success, violation, neither or null", "label"));
+    }
+  }
+  auto d = store_.set_label(*id, label);
+  if (!d) return Reply::fail(problem_from(d.error()));
+  return Reply::json(200, demo_json(*d));
+}
+
+// PUT /v1/demonstrations/{id}/label?auto=true: the server's validator of
+// the verb (core/sim/validators.h) labels the stored trace under its
+// binding. The validators read only the order of Collision events, which
+// the stored (collapsed) relational form keeps, so the label is the one
+// the validator gives the trace as uploaded or executed.
+Reply Api::auto_label(const Call& c, std::int64_t id) {
+  if (!c.body.empty()) {
+    auto p = parse_json(c.body);
+    if (p.problem) return Reply::fail(*p.problem);
+    if (!p.value.is_object() || !p.value.empty()) {
+      return Reply::fail(Problem::invalid("with auto=true the validator chooses the label: send no body (or {})", "label"));
+    }
+  }
+  auto d = store_.get_demonstration(id, true);
+  if (!d) return Reply::fail(problem_from(d.error()));
+  const sim::VerbInfo* info = sim::find_verb(d->verb);
+  if (!info) {
+    return Reply::fail(Problem{422, "no-validator",
+                               "verb '" + d->verb + "' has no validator (WW2D validates go, go_via, follow, intercept, "
+                               "avoid and meet): give the label yourself",
+                               "auto"});
+  }
+  SymbolTable symbols;
+  const Pmts trace = storage::pmts_of(*d->relational, symbols);
+  auto verdict = sim::validate(d->verb, trace, symbols, d->binding);
+  if (!verdict) {
+    return Reply::fail(Problem{422, "cannot-validate",
+                               "the validator of '" + d->verb + "' cannot judge demonstration " + std::to_string(id) +
+                                   ": " + verdict.error().message + " (its binding must name every role: " +
+                                   roles_list(info->roles) + ")",
+                               "binding"});
+  }
+  const auto label = storage::parse_label(sim::label_name(verdict->label));
+  auto labelled = store_.set_label(id, label);
+  if (!labelled) return Reply::fail(problem_from(labelled.error()));
+  json out = demo_json(*labelled);
+  out["labelled_by"] = "validator";
+  return Reply::json(200, out);
+}
+
+}  // namespace verbd::api

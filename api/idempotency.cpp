@@ -1,0 +1,50 @@
+// Idempotent creates: a POST with an Idempotency-Key that was used before
+// answers what the first one created (Idempotency-Replayed: true), read back
+// from the store, or 422 when the key was used for a different request.
+#include <httplib.h>
+
+#include "api/api.h"
+#include "api/input.h"
+#include "api/views.h"
+
+namespace verbd::api {
+
+using namespace input;
+using nlohmann::json;
+
+std::optional<Reply> Api::replay(const std::string& key, const std::string& fingerprint) {
+  auto rec = store_.find_idempotency(key);
+  if (!rec) return Reply::fail(problem_from(rec.error()));
+  if (!rec->has_value()) return std::nullopt;
+  const auto& r = **rec;
+  if (r.fingerprint != fingerprint) {
+    return Reply::fail({422, "idempotency-key-reused",
+                        "this Idempotency-Key was used for a different request; use a new key", "Idempotency-Key"});
+  }
+  Reply out;
+  if (r.kind == "verb" && !r.ids.empty()) {
+    auto v = store_.get_verb_by_id(r.ids.front());
+    if (!v) return Reply::fail(problem_from(v.error()));
+    out = Reply::json(201, verb_json(*v));
+  } else if (r.kind == "demonstration" && !r.ids.empty()) {
+    auto d = store_.get_demonstration(r.ids.front(), false);
+    if (!d) return Reply::fail(problem_from(d.error()));
+    out = Reply::json(201, demo_json(*d));
+  } else if ((r.kind == "execution" || r.kind == "episode") && !r.ids.empty()) {
+    auto e = store_.get_execution(r.ids.front());
+    if (!e) return Reply::fail(problem_from(e.error()));
+    out = Reply::json(202, executions_.describe(*e));  // as it is now: a retry sees the job's progress
+    out.headers.emplace_back("Location", "/v1/executions/" + std::to_string(e->id));
+  } else if (r.kind == "scenarios" && !r.ids.empty()) {
+    auto s = store_.get_scenario_set(r.ids.front(), true);
+    if (!s) return Reply::fail(problem_from(s.error()));
+    out = Reply::json(201, created_scenario_set_json(*s));
+    out.headers.emplace_back("Location", "/v1/scenarios/" + std::to_string(s->id));
+  } else {
+    out = Reply::json(201, {{"imported", r.ids.size()}, {"demonstrations", r.ids}});
+  }
+  out.headers.emplace_back("Idempotency-Replayed", "true");
+  return out;
+}
+
+}  // namespace verbd::api

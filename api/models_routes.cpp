@@ -1,0 +1,121 @@
+// The model routes: GET /v1/verbs/{verb}/model (the signature as JSON, or
+// the Verb FSM pair as JSON, DOT or SVG with kind=vfsm) and
+// GET /v1/verbs/{verb}/model/versions.
+#include <httplib.h>
+
+#include "api/api.h"
+#include "api/graphviz.h"
+#include "api/input.h"
+
+namespace verbd::api {
+
+using namespace input;
+using nlohmann::json;
+
+namespace {
+
+// render_svg's errors in Graphviz's words: each says what to ask for instead.
+Problem svg_problem(const Error& e) {
+  switch (e.code) {
+    case ErrorCode::kNotFound: return {503, "graphviz-missing", e.message, e.where};
+    case ErrorCode::kUnavailable: return {503, "graphviz-timeout", e.message, e.where};
+    default: return {500, "internal", e.message, ""};
+  }
+}
+
+}  // namespace
+
+Reply Api::get_model(const Call& c) {
+  const std::string kind = c.req.has_param("kind") ? c.req.get_param_value("kind") : "signature";
+  if (kind == "vfsm") return vfsm_model(c, c.req.matches[1]);
+  if (c.req.has_param("format") && c.req.get_param_value("format") != "json") {
+    return Reply::fail(Problem::invalid("kind=signature is only available as format=json", "format"));
+  }
+  if (kind != "signature") {
+    return Reply::fail(Problem::invalid("unknown model kind '" + kind + "'; available: signature, vfsm", "kind"));
+  }
+  auto m = store_.get_model(c.req.matches[1], kind);
+  if (!m) return Reply::fail(problem_from(m.error()));
+  return Reply::json(200, {{"verb", m->verb}, {"kind", m->kind}, {"version", m->version},
+                           {"trained_on", m->trained_on}, {"updated_at", m->updated_at},
+                           {"model", json::parse(m->body, nullptr, false)}});
+}
+
+Reply Api::list_model_versions(const Call& c) {
+  const std::string kind = c.req.has_param("kind") ? c.req.get_param_value("kind") : "signature";
+  if (kind != "signature" && kind != "vfsm-positive" && kind != "vfsm-negative") {
+    return Reply::fail(Problem::invalid("unknown model kind '" + kind +
+                                            "'; available: signature, vfsm-positive, vfsm-negative",
+                                        "kind"));
+  }
+  auto versions = store_.list_model_versions(c.req.matches[1], kind);
+  if (!versions) return Reply::fail(problem_from(versions.error()));
+  json list = json::array();
+  for (const auto& v : *versions) {
+    list.push_back({{"version", v.version}, {"trained_on", v.trained_on}, {"created_at", v.created_at}});
+  }
+  return Reply::json(200, {{"verb", std::string(c.req.matches[1])}, {"kind", kind}, {"versions", std::move(list)}});
+}
+
+Reply Api::vfsm_model(const Call& c, const std::string& verb) {
+  const std::string format = c.req.has_param("format") ? c.req.get_param_value("format") : "json";
+  if (format != "json" && format != "dot" && format != "svg") {
+    return Reply::fail(Problem::invalid("format must be json, dot or svg", "format"));
+  }
+  auto pos = store_.get_model(verb, "vfsm-positive");
+  if (!pos) {
+    Problem p = problem_from(pos.error());
+    if (p.status == 404 && pos.error().where == "kind") {
+      p.detail = "verb '" + verb + "' has no Verb FSM yet: upload a demonstration labelled success or violation";
+    }
+    return Reply::fail(p);
+  }
+  auto neg = store_.get_model(verb, "vfsm-negative");
+  if (!neg && neg.error().code != ErrorCode::kNotFound) return Reply::fail(problem_from(neg.error()));
+  auto part = [](const storage::Model& m) {
+    json body = json::parse(m.body, nullptr, false);
+    json j{{"version", m.version}, {"trained_on", m.trained_on}, {"updated_at", m.updated_at}};
+    if (body.is_object()) {
+      for (const char* k : {"learner", "fraction", "fraction_used", "note", "traces", "machine"}) {
+        if (body.contains(k)) j[k] = body[k];
+      }
+    }
+    return j;
+  };
+  const std::int64_t version = pos->version + (neg ? neg->version : 0);
+  if (format == "json") {
+    json negative = neg ? part(*neg) : json{{"version", 0}, {"trained_on", json::array()}, {"machine", Vfsm().to_json(SymbolTable())}};
+    return Reply::json(200, {{"verb", verb}, {"kind", "vfsm"}, {"version", version}, {"positive", part(*pos)},
+                             {"negative", std::move(negative)}});
+  }
+  SymbolTable symbols;
+  auto machine = [&](const storage::Model& m) -> std::optional<Vfsm> {
+    auto body = json::parse(m.body, nullptr, false);
+    if (!body.is_object() || !body.contains("machine")) return std::nullopt;
+    auto v = Vfsm::from_json(body["machine"], symbols);
+    if (!v) return std::nullopt;
+    return std::move(v).value();
+  };
+  auto p = machine(*pos);
+  std::optional<Vfsm> n = neg ? machine(*neg) : std::optional<Vfsm>(Vfsm());
+  if (!p || !n) return Reply::fail(Problem{500, "internal", "the stored Verb FSM of '" + verb + "' cannot be read", ""});
+  const std::string dot = vfsm_pair_dot(verb, *p, *n, symbols);
+  Reply r;
+  r.headers.emplace_back("X-Model-Version", std::to_string(version));
+  if (format == "dot") {
+    r.body = dot;
+    r.content_type = "text/vnd.graphviz; charset=utf-8";
+    return r;
+  }
+  auto svg = render_svg(dot, options_.graphviz_timeout);
+  if (!svg) {
+    Reply f = Reply::fail(svg_problem(svg.error()));
+    if (f.problem->status == 503) f.headers.emplace_back("Retry-After", "5");
+    return f;
+  }
+  r.body = std::move(svg).value();
+  r.content_type = "image/svg+xml";
+  return r;
+}
+
+}  // namespace verbd::api

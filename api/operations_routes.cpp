@@ -1,0 +1,63 @@
+// The routes an operator and a load balancer use, open without a key:
+// GET /livez, /readyz (503 while draining or when the store is not
+// reachable), /metrics (Prometheus text) and /v1/openapi.json.
+#include <httplib.h>
+
+#include <cstdio>
+
+#include "api/api.h"
+#include "api/input.h"
+
+namespace verbd::api {
+
+using namespace input;
+using nlohmann::json;
+
+Reply Api::livez(const Call&) { return Reply::json(200, {{"status", "alive"}}); }
+
+Reply Api::readyz(const Call&) {
+  if (draining()) return Reply::fail({503, "draining", "the server is shutting down", ""});
+  auto ping = store_.ping();
+  if (!ping) return Reply::fail({503, "store-unavailable", "the store is not reachable: " + ping.error().message, ""});
+  return Reply::json(200, {{"status", "ready"}});
+}
+
+Reply Api::metrics_text(const Call&) {
+  std::string out;
+  metrics_.render(out);
+  auto gauge = [&out](const char* name, const char* help, double v) {
+    out += std::string("# HELP ") + name + " " + help + "\n# TYPE " + name + " gauge\n" + name + " ";
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    out += buf;
+    out += "\n";
+  };
+  if (auto s = store_.stats()) {
+    gauge("verbd_verbs", "Verbs stored.", static_cast<double>(s->verbs));
+    gauge("verbd_demonstrations", "Demonstrations stored.", static_cast<double>(s->demonstrations));
+    gauge("verbd_models", "Learned models stored.", static_cast<double>(s->models));
+    gauge("verbd_schema_version", "Schema version of the database file.", s->schema_version);
+    gauge("verbd_scenario_sets", "Scenario sets stored.", static_cast<double>(s->scenario_sets));
+    out += "# HELP verbd_executions Execution jobs stored, by status.\n# TYPE verbd_executions gauge\n";
+    for (const auto& [status, n] : s->executions) {
+      out += "verbd_executions{status=\"" + std::string(storage::job_status_name(status)) + "\"} " + std::to_string(n) + "\n";
+    }
+  }
+  gauge("verbd_execution_queue_length", "Execution jobs waiting for a worker.", static_cast<double>(executions_.queued()));
+  gauge("verbd_execution_queue_capacity", "Execution jobs that may wait (--execution-queue).",
+        static_cast<double>(executions_.options().queue_capacity));
+  gauge("verbd_execution_workers", "Simulator worker threads (--workers).", executions_.options().workers);
+  gauge("verbd_executions_running", "Execution jobs running now.", executions_.running());
+  gauge("verbd_ready", "1 when the server accepts traffic, 0 while draining.", draining() ? 0 : 1);
+  gauge("verbd_store_generation", "Committed changes to demonstrations or models since start.",
+        static_cast<double>(store_.generation()));
+  gauge("verbd_resident_memory_bytes", "Resident set size of the process.", static_cast<double>(resident_bytes()));
+  Reply r;
+  r.body = std::move(out);
+  r.content_type = "text/plain; version=0.0.4";
+  return r;
+}
+
+Reply Api::openapi_doc(const Call&) { return Reply::json(200, openapi_); }
+
+}  // namespace verbd::api
