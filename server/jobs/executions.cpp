@@ -320,6 +320,14 @@ void Executions::worker_loop() {
 void Executions::finish(const std::shared_ptr<Job>& job, const storage::ExecutionUpdate& update,
                         const storage::NewDemonstration* robot_trace) {
   auto rec = robot_trace ? store_.finish_episode(job->id, update, *robot_trace) : store_.update_execution(job->id, update);
+  {
+    // Done before the final event is published: a client that has read it
+    // and cancels is told the job is finished (409), not that it will stop.
+    std::lock_guard lock(mu_);
+    job->state = Job::State::kDone;
+    --running_;
+    retire_locked(job->id);
+  }
   if (rec) {
     job->log->append(std::string(storage::job_status_name(rec->status)), describe(*rec));
   } else {
@@ -327,12 +335,6 @@ void Executions::finish(const std::shared_ptr<Job>& job, const storage::Executio
                                 {"error", "the job's outcome could not be stored: " + rec.error().message}});
   }
   job->log->close();
-  {
-    std::lock_guard lock(mu_);
-    job->state = Job::State::kDone;
-    --running_;
-    retire_locked(job->id);
-  }
 }
 
 void Executions::run(const std::shared_ptr<Job>& job) {
