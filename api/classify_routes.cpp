@@ -1,6 +1,8 @@
 // POST /v1/classify: ranks the verbs for a trace (api/classifier.h).
 #include <httplib.h>
 
+#include <limits>
+
 #include "api/api.h"
 #include "api/input.h"
 #include "storage/relational_trace.h"
@@ -32,17 +34,9 @@ Reply Api::classify(const Call& c) {
     k = j["k"].get<std::int32_t>();
   }
   std::vector<std::string> verbs;
-  if (j.contains("verbs") && !j["verbs"].is_null()) {
-    if (!j["verbs"].is_array()) return Reply::fail(Problem::invalid(std::string("expected an array of verb names, got ") + j["verbs"].type_name(), "verbs"));
-    for (std::size_t i = 0; i < j["verbs"].size(); ++i) {
-      if (!j["verbs"][i].is_string()) return Reply::fail(Problem::invalid("expected a verb name", "verbs[" + std::to_string(i) + "]"));
-      verbs.push_back(j["verbs"][i].get<std::string>());
-    }
-  }
   RoleBinding binding;
-  if (j.contains("binding") && !j["binding"].is_null()) {
-    if (auto e = parse_binding(j["binding"], "binding", &binding)) return Reply::fail(*e);
-  }
+  // No bound on `verbs`: a classification ranks every verb asked for.
+  if (auto e = verbs_and_binding(j, &verbs, &binding, std::numeric_limits<std::size_t>::max())) return Reply::fail(*e);
   if (!j.contains("trace")) return Reply::fail(Problem::invalid("missing member", "trace"));
   auto t = codecs_.decode(j["trace"], "trace");
   if (!t.ok()) return Reply::fail(t.problem);

@@ -171,12 +171,13 @@ nlohmann::json page_token(const std::optional<std::int64_t>& next_after_id) {
 
 
 // The optional `verbs` (array of names) and `binding` members of a request.
-std::optional<Problem> verbs_and_binding(const json& j, std::vector<std::string>* verbs, RoleBinding* binding) {
+std::optional<Problem> verbs_and_binding(const json& j, std::vector<std::string>* verbs, RoleBinding* binding,
+                                         std::size_t max_verbs) {
   if (j.contains("verbs") && !j["verbs"].is_null()) {
     if (!j["verbs"].is_array()) {
       return Problem::invalid(std::string("expected an array of verb names, got ") + j["verbs"].type_name(), "verbs");
     }
-    if (j["verbs"].size() > 1000) return Problem::invalid("at most 1000 verbs", "verbs");
+    if (j["verbs"].size() > max_verbs) return Problem::invalid("at most " + std::to_string(max_verbs) + " verbs", "verbs");
     for (std::size_t i = 0; i < j["verbs"].size(); ++i) {
       if (!j["verbs"][i].is_string()) return Problem::invalid("expected a verb name", "verbs[" + std::to_string(i) + "]");
       verbs->push_back(j["verbs"][i].get<std::string>());

@@ -5,6 +5,7 @@
 // good. Pure functions; thread-safe.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <initializer_list>
 #include <optional>
@@ -57,9 +58,10 @@ std::optional<Problem> opt_string(const nlohmann::json& obj, const char* key, st
 std::optional<Problem> parse_binding(const nlohmann::json& obj, const std::string& path, RoleBinding* out);
 // Transitional: the one binding writer is verbd::binding_json (views.h).
 using verbd::binding_json;
-// The optional `verbs` (an array of at most 1000 names) and `binding`
-// members of a recognition request.
-std::optional<Problem> verbs_and_binding(const nlohmann::json& j, std::vector<std::string>* verbs, RoleBinding* binding);
+// The optional `verbs` (an array of at most `max_verbs` names) and
+// `binding` members of a classify or recognition request.
+std::optional<Problem> verbs_and_binding(const nlohmann::json& j, std::vector<std::string>* verbs, RoleBinding* binding,
+                                         std::size_t max_verbs = 1000);
 // A positive decimal id of at most 18 digits.
 std::optional<std::int64_t> parse_id(const std::string& s);
 // The page_size and page_token query parameters of a list route.

@@ -82,6 +82,10 @@ const char* const kDocument = R"json(
       "Recognition": {"type": "object", "properties": {
         "occurrences": {"type": "array", "items": {"$ref": "#/components/schemas/Occurrence"}},
         "violations": {"type": "array", "items": {"$ref": "#/components/schemas/Occurrence"}},
+        "rejected": {"type": "array", "description": "occurrences not reported because the trace holds a contact between two of the verb's roles that no success demonstration held (and not at every step)",
+                     "items": {"type": "object", "properties": {
+                       "verb": {"type": "string"}, "binding": {"$ref": "#/components/schemas/Binding"},
+                       "start": {"type": "integer"}, "end": {"type": "integer"}, "contact": {"type": "string"}}}},
         "bindings_searched": {"type": "integer"}, "steps": {"type": "integer"}}},
       "NewStream": {"type": "object", "additionalProperties": false, "properties": {
         "verbs": {"type": "array", "items": {"type": "string"}},
@@ -91,9 +95,10 @@ const char* const kDocument = R"json(
         "steps": {"type": "integer"}, "recognizers": {"type": "integer"}, "idle_timeout_seconds": {"type": "number"},
         "states_url": {"type": "string"}, "events_url": {"type": "string"}, "last_event_id": {"type": "integer"}}},
       "StreamEvent": {"type": "object", "properties": {
-        "id": {"type": "integer"}, "event": {"type": "string", "enum": ["started", "progress", "accepted", "violated"]},
+        "id": {"type": "integer"}, "event": {"type": "string", "enum": ["started", "progress", "accepted", "rejected", "violated"], "description": "rejected: an acceptance that breaks the contact rule (the fields of accepted, plus contact)"},
         "verb": {"type": "string"}, "binding": {"$ref": "#/components/schemas/Binding"}, "step": {"type": "integer"},
-        "start": {"type": "integer"}, "stage": {"type": "integer"}, "stages": {"type": "integer"}, "distance": {"type": "integer"}}},
+        "start": {"type": "integer"}, "stage": {"type": "integer"}, "stages": {"type": "integer"}, "distance": {"type": "integer"},
+        "contact": {"type": "string", "description": "rejected only: the contact no demonstration held"}}},
       "ClassifyRequest": {"type": "object", "required": ["trace"], "additionalProperties": false, "properties": {
         "trace": {"$ref": "#/components/schemas/Trace"},
         "verbs": {"type": "array", "items": {"type": "string"}, "description": "default: every verb with a model"},
