@@ -109,9 +109,8 @@ Reply Api::create_demonstration(const Call& c) {
   demo.relational = std::move(t.value->relational);
   demo.trace_json = dump(j["trace"]);
 
-  std::optional<Problem> ip;
-  auto idem = idempotency_of(c, &ip);
-  if (ip) return Reply::fail(*ip);
+  std::optional<storage::IdempotencyKey> idem;
+  if (auto e = idempotency_of(c, &idem)) return Reply::fail(*e);
   if (idem) {
     if (auto r = replay(idem->key, idem->fingerprint)) return *r;
   }
@@ -180,9 +179,8 @@ Reply Api::import_lisp(const Call& c) {
     d.trace_json = dump(trace);
     demos.push_back(std::move(d));
   }
-  std::optional<Problem> ip;
-  auto idem = idempotency_of(c, &ip);
-  if (ip) return Reply::fail(*ip);
+  std::optional<storage::IdempotencyKey> idem;
+  if (auto e = idempotency_of(c, &idem)) return Reply::fail(*e);
   if (idem) {
     if (auto r = replay(idem->key, idem->fingerprint)) return *r;
   }

@@ -168,9 +168,7 @@ Reply Api::submit_job(const Call& c, bool episode) {
   }
 
   storage::NewExecution job{verb->name, scenario_id, static_cast<std::int32_t>(index), dump(req.to_json()), episode};
-  std::optional<Problem> ip;
-  job.idempotency = idempotency_of(c, &ip);
-  if (ip) return Reply::fail(*ip);
+  if (auto e = idempotency_of(c, &job.idempotency)) return Reply::fail(*e);
   if (job.idempotency) {  // a retry of a queued job replays it, even when the queue is full now
     if (auto r = replay(job.idempotency->key, job.idempotency->fingerprint)) return *r;
   }

@@ -131,14 +131,14 @@ std::string roles_list(const std::vector<std::string>& roles) {
   return out;
 }
 
-std::optional<storage::IdempotencyKey> idempotency_of(const Call& c, std::optional<Problem>* problem) {
+std::optional<Problem> idempotency_of(const Call& c, std::optional<storage::IdempotencyKey>* out) {
   if (!c.req.has_header("Idempotency-Key")) return std::nullopt;
   const auto key = c.req.get_header_value("Idempotency-Key");
   if (!valid_token(key, 200)) {
-    *problem = Problem::invalid("Idempotency-Key must be 1-200 letters, digits, '-', '_', '.' or ':'", "Idempotency-Key");
-    return std::nullopt;
+    return Problem::invalid("Idempotency-Key must be 1-200 letters, digits, '-', '_', '.' or ':'", "Idempotency-Key");
   }
-  return storage::IdempotencyKey{key, c.req.method + " " + c.req.path + " " + sha256_hex(c.body)};
+  *out = storage::IdempotencyKey{key, c.req.method + " " + c.req.path + " " + sha256_hex(c.body)};
+  return std::nullopt;
 }
 
 

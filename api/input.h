@@ -44,8 +44,9 @@ std::optional<Problem> json_body(const Call& c, nlohmann::json* out);
 // "a, b, c": names for a message.
 std::string roles_list(const std::vector<std::string>& roles);
 // The call's Idempotency-Key with the request's fingerprint (method, path,
-// body hash); none without the header; a 422 problem for a malformed key.
-std::optional<storage::IdempotencyKey> idempotency_of(const Call& c, std::optional<Problem>* problem);
+// body hash) into `out`, left empty without the header; a 422 problem for a
+// malformed key.
+std::optional<Problem> idempotency_of(const Call& c, std::optional<storage::IdempotencyKey>* out);
 
 // A 422 problem for a member of `obj` not in `allowed` (named path.member).
 std::optional<Problem> only_members(const nlohmann::json& obj, std::initializer_list<const char*> allowed,

@@ -112,9 +112,8 @@ Reply Api::create_scenarios(const Call& c) {
     for (const auto& w : scenarios[i].warnings) warnings.push_back("scenarios[" + std::to_string(i) + "]: " + w);
   }
   if (name.empty()) name = scenarios.front().verb.empty() ? "scenarios" : scenarios.front().verb;
-  std::optional<Problem> ip;
-  auto idem = idempotency_of(c, &ip);
-  if (ip) return Reply::fail(*ip);
+  std::optional<storage::IdempotencyKey> idem;
+  if (auto e = idempotency_of(c, &idem)) return Reply::fail(*e);
   if (idem) {
     if (auto r = replay(idem->key, idem->fingerprint)) return *r;
   }

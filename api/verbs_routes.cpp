@@ -41,9 +41,8 @@ Reply Api::create_verb(const Call& c) {
       roles.push_back(r.get<std::string>());
     }
   }
-  std::optional<Problem> ip;
-  auto idem = idempotency_of(c, &ip);
-  if (ip) return Reply::fail(*ip);
+  std::optional<storage::IdempotencyKey> idem;
+  if (auto e = idempotency_of(c, &idem)) return Reply::fail(*e);
   if (idem) {
     if (auto r = replay(idem->key, idem->fingerprint)) return *r;
   }
