@@ -2,7 +2,8 @@
 // which puts every request through request ids, authentication, body
 // limits, problem documents for bare errors, the exception handler and the
 // request log before and after its route handler. The handlers live in one
-// file per resource (*_routes.cpp).
+// file per resource (*_routes.cpp); the recognition and stream routes at the
+// end of this file are on their way to theirs.
 #include "api/api.h"
 
 #include <httplib.h>

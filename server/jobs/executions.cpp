@@ -53,8 +53,11 @@ Error unknown_execution(const Error& e, std::int64_t id) {
   return e;
 }
 
-}  // namespace
-
+// A teaching episode's robot trace as the demonstration it becomes: source
+// robot, no label yet, the job's binding, the object tracks of every step
+// as its trace ("tracks", what a client would upload) and, as its
+// relational form, exactly the states the planner and the validator saw.
+// Its scenario reference is episode_scenario_ref.
 storage::NewDemonstration episode_demonstration(const storage::ExecutionRecord& rec, const ExecutionRequest& request,
                                                 const Execution& ex, const SymbolTable& symbols) {
   storage::NewDemonstration d;
@@ -67,6 +70,8 @@ storage::NewDemonstration episode_demonstration(const storage::ExecutionRecord& 
   d.scenario = episode_scenario_ref(rec.scenario_id, rec.index);
   return d;
 }
+
+}  // namespace
 
 std::string episode_scenario_ref(std::int64_t scenario_set, std::int32_t index) {
   return "scenarios/" + std::to_string(scenario_set) + "#" + std::to_string(index);

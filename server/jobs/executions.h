@@ -67,13 +67,6 @@ struct ExecutionRequest {
   static std::optional<ExecutionRequest> from_json(const std::string& text);
 };
 
-// A teaching episode's robot trace as the demonstration it becomes: source
-// robot, no label yet, the job's binding, the object tracks of every step
-// as its trace ("tracks", what a client would upload) and, as its
-// relational form, exactly the states the planner and the validator saw.
-// Its scenario reference is episode_scenario_ref.
-storage::NewDemonstration episode_demonstration(const storage::ExecutionRecord& rec, const ExecutionRequest& request,
-                                                const Execution& ex, const SymbolTable& symbols);
 // "scenarios/{set}#{index}": how an episode and the teacher's demonstration
 // of the same scenario name it.
 std::string episode_scenario_ref(std::int64_t scenario_set, std::int32_t index);
