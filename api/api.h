@@ -156,9 +156,13 @@ class Api {
   Reply metrics_text(const Call& c);
   Reply openapi_doc(const Call& c);
 
-  // Idempotency: the replay of an earlier create, if the key was used
-  // (idempotency.cpp).
+  // Idempotency (idempotency.cpp): the replay of an earlier create, if the
+  // key was used; none without a key or for a new one.
   std::optional<Reply> replay(const std::string& key, const std::string& fingerprint);
+  std::optional<Reply> replay(const std::optional<storage::IdempotencyKey>& key);
+  // The answer to a create the store refused: the replay of what a
+  // concurrent request with the same key created (kReplay), else the problem.
+  Reply refused_create(const Error& e, const std::optional<storage::IdempotencyKey>& key);
 
   storage::Store& store_;
   ApiOptions options_;

@@ -111,16 +111,9 @@ Reply Api::create_demonstration(const Call& c) {
 
   std::optional<storage::IdempotencyKey> idem;
   if (auto e = idempotency_of(c, &idem)) return Reply::fail(*e);
-  if (idem) {
-    if (auto r = replay(idem->key, idem->fingerprint)) return *r;
-  }
+  if (auto r = replay(idem)) return *r;
   auto d = store_.add_demonstration(c.req.matches[1], demo, idem);
-  if (!d) {
-    if (d.error().code == ErrorCode::kReplay && idem) {
-      if (auto r = replay(idem->key, idem->fingerprint)) return *r;
-    }
-    return Reply::fail(problem_from(d.error()));
-  }
+  if (!d) return refused_create(d.error(), idem);
   Reply r = Reply::json(201, demo_json(*d));
   r.headers.emplace_back("Location", "/v1/demonstrations/" + std::to_string(d->id));
   return r;
@@ -181,16 +174,9 @@ Reply Api::import_lisp(const Call& c) {
   }
   std::optional<storage::IdempotencyKey> idem;
   if (auto e = idempotency_of(c, &idem)) return Reply::fail(*e);
-  if (idem) {
-    if (auto r = replay(idem->key, idem->fingerprint)) return *r;
-  }
+  if (auto r = replay(idem)) return *r;
   auto ids = store_.add_demonstrations(verb, demos, idem);
-  if (!ids) {
-    if (ids.error().code == ErrorCode::kReplay && idem) {
-      if (auto r = replay(idem->key, idem->fingerprint)) return *r;
-    }
-    return Reply::fail(problem_from(ids.error()));
-  }
+  if (!ids) return refused_create(ids.error(), idem);
   return Reply::json(201, {{"verb", verb}, {"imported", ids->size()}, {"demonstrations", *ids}});
 }
 

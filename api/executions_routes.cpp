@@ -169,17 +169,16 @@ Reply Api::submit_job(const Call& c, bool episode) {
 
   storage::NewExecution job{verb->name, scenario_id, static_cast<std::int32_t>(index), dump(req.to_json()), episode};
   if (auto e = idempotency_of(c, &job.idempotency)) return Reply::fail(*e);
-  if (job.idempotency) {  // a retry of a queued job replays it, even when the queue is full now
-    if (auto r = replay(job.idempotency->key, job.idempotency->fingerprint)) return *r;
-  }
+  // A retry of a queued job replays it, even when the queue is full now.
+  if (auto r = replay(job.idempotency)) return *r;
   auto rec = executions_.submit(job);
   if (!rec) {
     const Error& e = rec.error();
     const Problem problem = e.where == jobs::kQueueFull      ? Problem{429, jobs::kQueueFull, e.message, ""}
                             : e.where == jobs::kShuttingDown ? Problem{503, jobs::kShuttingDown, e.message, ""}
                                                              : problem_from(e);
-    if (job.idempotency && problem.status == 409 && problem.field == "Idempotency-Key") {  // a concurrent retry won
-      if (auto r = replay(job.idempotency->key, job.idempotency->fingerprint)) return *r;
+    if (problem.status == 409 && problem.field == "Idempotency-Key") {  // a concurrent retry won
+      if (auto r = replay(job.idempotency)) return *r;
     }
     Reply r = Reply::fail(problem);
     if (problem.status == 429 || problem.status == 503) r.headers.emplace_back("Retry-After", "5");

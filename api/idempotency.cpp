@@ -47,4 +47,17 @@ std::optional<Reply> Api::replay(const std::string& key, const std::string& fing
   return out;
 }
 
+
+std::optional<Reply> Api::replay(const std::optional<storage::IdempotencyKey>& key) {
+  if (!key) return std::nullopt;
+  return replay(key->key, key->fingerprint);
+}
+
+Reply Api::refused_create(const Error& e, const std::optional<storage::IdempotencyKey>& key) {
+  if (e.code == ErrorCode::kReplay) {
+    if (auto r = replay(key)) return *r;
+  }
+  return Reply::fail(problem_from(e));
+}
+
 }  // namespace verbd::api

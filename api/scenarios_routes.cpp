@@ -114,16 +114,9 @@ Reply Api::create_scenarios(const Call& c) {
   if (name.empty()) name = scenarios.front().verb.empty() ? "scenarios" : scenarios.front().verb;
   std::optional<storage::IdempotencyKey> idem;
   if (auto e = idempotency_of(c, &idem)) return Reply::fail(*e);
-  if (idem) {
-    if (auto r = replay(idem->key, idem->fingerprint)) return *r;
-  }
+  if (auto r = replay(idem)) return *r;
   auto set = store_.create_scenario_set(name, dump(stored), static_cast<std::int64_t>(scenarios.size()), idem);
-  if (!set) {
-    if (set.error().code == ErrorCode::kReplay && idem) {
-      if (auto r = replay(idem->key, idem->fingerprint)) return *r;
-    }
-    return Reply::fail(problem_from(set.error()));
-  }
+  if (!set) return refused_create(set.error(), idem);
   json out = scenario_set_json(*set);
   out["verbs"] = std::move(verbs);
   out["warnings"] = std::move(warnings);

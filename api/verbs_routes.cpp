@@ -43,16 +43,9 @@ Reply Api::create_verb(const Call& c) {
   }
   std::optional<storage::IdempotencyKey> idem;
   if (auto e = idempotency_of(c, &idem)) return Reply::fail(*e);
-  if (idem) {
-    if (auto r = replay(idem->key, idem->fingerprint)) return *r;
-  }
+  if (auto r = replay(idem)) return *r;
   auto v = store_.create_verb(j["name"].get<std::string>(), roles, idem);
-  if (!v) {
-    if (v.error().code == ErrorCode::kReplay && idem) {
-      if (auto r = replay(idem->key, idem->fingerprint)) return *r;
-    }
-    return Reply::fail(problem_from(v.error()));
-  }
+  if (!v) return refused_create(v.error(), idem);
   Reply r = Reply::json(201, verb_json(*v));
   r.headers.emplace_back("Location", "/v1/verbs/" + v->name);
   return r;
