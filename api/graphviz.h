@@ -6,16 +6,17 @@
 #pragma once
 
 #include <chrono>
-#include <optional>
 #include <string>
 
-#include "api/problem.h"
 #include "core/learn/vfsm_dot.h"
+#include "core/qual/result.h"
 
 namespace verbd::api {
 
-// Runs `dot -Tsvg` on `dot`; the SVG, or a problem: 503 when Graphviz is not
-// installed, 503 when it ran over `timeout` (it is killed), 500 when it failed.
-std::optional<std::string> render_svg(const std::string& dot, std::chrono::milliseconds timeout, Problem* problem);
+// Runs `dot -Tsvg` on `dot`; the SVG, or an error (where "format" when
+// asking for format=dot instead helps): kNotFound when Graphviz is not
+// installed, kUnavailable when it ran over `timeout` (it is killed),
+// kInternal when it failed.
+Result<std::string> render_svg(const std::string& dot, std::chrono::milliseconds timeout);
 
 }  // namespace verbd::api

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "core/plan/execute.h"
-#include "core/teach/recognize_eval.h"
+#include "core/learn/training.h"
 
 namespace verbd {
 
