@@ -28,7 +28,8 @@
 #include "api/classifier.h"
 #include "api/executions.h"
 #include "api/metrics.h"
-#include "api/recognition.h"
+#include "api/recognition_models.h"
+#include "api/streams.h"
 #include "api/trace_codec.h"
 #include "storage/store.h"
 
@@ -160,7 +161,7 @@ class Api {
   ApiOptions options_;
   TraceCodecs codecs_;
   Classifier classifier_;
-  Recognizers recognizers_;
+  RecognitionModels recognizers_;
   Streams streams_;
   Executions executions_;
   Metrics metrics_;

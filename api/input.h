@@ -51,6 +51,9 @@ std::optional<Problem> opt_string(const nlohmann::json& obj, const char* key, st
 // {"role": "object", …} → RoleBinding; problems name path.role.
 std::optional<Problem> parse_binding(const nlohmann::json& obj, const std::string& path, RoleBinding* out);
 nlohmann::json binding_json(const RoleBinding& b);
+// The optional `verbs` (array of names) and `binding` members of a
+// recognize or stream request.
+std::optional<Problem> verbs_and_binding(const nlohmann::json& j, std::vector<std::string>* verbs, RoleBinding* binding);
 // A positive decimal id of at most 18 digits.
 std::optional<std::int64_t> parse_id(const std::string& s);
 // The page_size and page_token query parameters of a list route.

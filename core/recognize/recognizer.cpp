@@ -223,59 +223,6 @@ Recognition recognize(const Pmts& trace, const Vfsm& positive, const Vfsm* negat
   return out;
 }
 
-std::vector<std::string> trace_objects(const Pmts& trace, const SymbolTable& symbols) {
-  std::set<PropId> props;
-  for (const State& s : trace) props.insert(s.props().begin(), s.props().end());
-  std::set<std::string> objects;
-  for (PropId p : props) {
-    auto parsed = parse_proposition(symbols.name(p));
-    if (!parsed) continue;
-    for (const auto& a : parsed->args) {
-      if (!a.empty()) objects.insert(a);
-    }
-  }
-  return {objects.begin(), objects.end()};
-}
-
-Result<std::vector<RoleBinding>> candidate_bindings(const std::vector<std::string>& roles,
-                                                    const std::vector<std::string>& objects,
-                                                    std::size_t limit) {
-  // Count first: n!/(n-r)! assignments.
-  if (roles.size() > objects.size()) {
-    return Error{"the trace mentions " + std::to_string(objects.size()) + " objects, fewer than the " +
-                     std::to_string(roles.size()) + " roles",
-                 "binding"};
-  }
-  double count = 1;
-  for (std::size_t k = 0; k < roles.size(); ++k) count *= static_cast<double>(objects.size() - k);
-  if (count > static_cast<double>(limit)) {
-    return Error{"binding search would try " + std::to_string(static_cast<long long>(count)) +
-                     " assignments of " + std::to_string(objects.size()) + " objects to " +
-                     std::to_string(roles.size()) + " roles (limit " + std::to_string(limit) +
-                     "): give a binding for some roles",
-                 "binding"};
-  }
-  std::vector<RoleBinding> out;
-  RoleBinding cur;
-  std::vector<std::uint8_t> used(objects.size(), 0);
-  auto rec = [&](auto&& self, std::size_t r) -> void {
-    if (r == roles.size()) {
-      out.push_back(cur);
-      return;
-    }
-    for (std::size_t o = 0; o < objects.size(); ++o) {
-      if (used[o]) continue;
-      used[o] = 1;
-      cur.emplace_back(roles[r], objects[o]);
-      self(self, r + 1);
-      cur.pop_back();
-      used[o] = 0;
-    }
-  };
-  rec(rec, 0);
-  return out;
-}
-
 Pmts lift_trace(const Pmts& trace, const RoleBinding& binding, SymbolTable& symbols) {
   Pmts out;
   out.reserve(trace.size());

@@ -143,16 +143,6 @@ struct Recognition {
 // Offline recognition of a whole trace (uncollapsed steps).
 Recognition recognize(const Pmts& trace, const Vfsm& positive, const Vfsm* negative);
 
-// The objects a trace mentions: every argument of its propositions, sorted.
-std::vector<std::string> trace_objects(const Pmts& trace, const SymbolTable& symbols);
-
-// The injective assignments of `objects` to `roles`, in lexicographic order.
-// Errors when there would be more than `limit` of them (the caller should
-// give a binding, or bind some roles).
-Result<std::vector<RoleBinding>> candidate_bindings(const std::vector<std::string>& roles,
-                                                    const std::vector<std::string>& objects,
-                                                    std::size_t limit = 10000);
-
 // The trace with every proposition lifted under `binding` (object → role),
 // interned into `symbols`.
 Pmts lift_trace(const Pmts& trace, const RoleBinding& binding, SymbolTable& symbols);

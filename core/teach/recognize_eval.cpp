@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/qual/random.h"
+#include "core/recognize/contact_rule.h"
 #include "core/recognize/recognizer.h"
 #include "core/sim/validators.h"
 
@@ -66,46 +67,15 @@ RecognitionCase prepare_recognition_case(const Demonstration& d, const std::stri
 RecognitionScore score_recognition(const Vfsm& machine, const std::vector<Pmts>& training,
                                    const std::vector<const RecognitionCase*>& test, const std::string& verb,
                                    const std::vector<std::string>& forbid_relations, const SymbolTable& symbols) {
-  // Propositions of a forbidden relation whose arguments are all roles of the verb.
+  // The contact rule (core/recognize/contact_rule.h) over the verb's roles,
+  // allowing what the training traces held.
   const sim::VerbInfo* info = sim::find_verb(verb);
-  std::set<std::string> roles;
-  if (info) roles.insert(info->roles.begin(), info->roles.end());
-  std::map<PropId, bool> role_only_cache;
-  auto role_only = [&](PropId p) {
-    auto [it, fresh] = role_only_cache.try_emplace(p, false);
-    if (fresh) {
-      auto parsed = parse_proposition(symbols.name(p));
-      bool all = parsed.ok() && !parsed->args.empty() &&
-                 std::find(forbid_relations.begin(), forbid_relations.end(), parsed->relation) !=
-                     forbid_relations.end();
-      if (all) {
-        for (const auto& a : parsed->args) all = all && roles.count(a);
-      }
-      it->second = all;
-    }
-    return it->second;
-  };
-  std::set<PropId> seen;
-  if (!forbid_relations.empty()) {
-    for (const Pmts& t : training) {
-      for (const State& st : t) seen.insert(st.props().begin(), st.props().end());
-    }
-  }
+  ContactRule rule(forbid_relations, info ? info->roles : std::vector<std::string>{});
+  for (const Pmts& t : training) rule.allow_trace(t, symbols);
   std::int32_t tp = 0, fp = 0, fn = 0;
   for (const RecognitionCase* t : test) {
     bool predicted = t->bindable && !recognize(t->lifted, machine, nullptr).occurrences.empty();
-    if (predicted && !forbid_relations.empty()) {
-      // A proposition that holds at every step is the scene, not something
-      // done in it (a waypoint that overlaps the place).
-      auto throughout = [&](PropId p) {
-        return std::all_of(t->lifted.begin(), t->lifted.end(), [&](const State& st) { return st.contains(p); });
-      };
-      for (const State& st : t->lifted) {
-        for (PropId p : st.props()) {
-          if (predicted && !seen.count(p) && role_only(p) && !throughout(p)) predicted = false;
-        }
-      }
-    }
+    if (predicted && rule.first_break(t->lifted, symbols)) predicted = false;
     tp += predicted && t->gold;
     fp += predicted && !t->gold;
     fn += !predicted && t->gold;

@@ -24,6 +24,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "core/learn/vfsm.h"
+#include "core/recognize/contact_rule.h"
 #include "core/teach/demonstrations.h"
 
 namespace verbd {
@@ -57,11 +58,11 @@ struct RecognitionScore {
 };
 
 // Scores V's machine on `test`: a case is predicted V when it is bindable,
-// the machine finds an occurrence in it, and (with `forbid_relations`) it
-// holds no proposition of those relations over V's roles that none of the
-// lifted `training` traces held — except one that holds at every step of
-// the case: that is its scene (a waypoint overlapping the place), not
-// something done in it. Precision is 1 when nothing is predicted
+// the machine finds an occurrence in it, and the contact rule
+// (core/recognize/contact_rule.h: ContactRule over `forbid_relations` and V's
+// roles, allowing what the lifted `training` traces held) passes over the
+// whole case; empty `forbid_relations`: no rule. POST /v1/recognize and live
+// streams apply the same rule. Precision is 1 when nothing is predicted
 // and nothing is gold (0 when gold cases were missed); recall is 1 when
 // nothing is gold.
 RecognitionScore score_recognition(const Vfsm& machine, const std::vector<Pmts>& training,
@@ -75,15 +76,11 @@ struct RecognizeEvalOptions {
   std::uint64_t seed = 1;
   std::int32_t negatives = 19;  // demonstrations of other verbs per test
   double fraction = 0.8;        // the signature learner's fraction
-  // Reject a recognized trace that holds a proposition of one of these
-  // relations over the verb's roles that no training demonstration ever held
-  // — e.g. Collision(agent,enemy) for avoid: "never touches" is evidence a
-  // machine learned from positives alone cannot express. One that holds at
-  // every step of the trace is its scene and is not rejected. Contact is the
-  // relation of WW2D whose absence defines verbs; the spatial relations
-  // (LeftOf, Behind, Distance*) vary between demonstrations and are not
-  // listed. Empty: off (the paper's recognizer).
-  std::vector<std::string> forbid_relations = {"Collision"};
+  // The contact rule's relations (core/recognize/contact_rule.h): reject a
+  // recognized trace holding a contact over the verb's roles that no
+  // training demonstration held — e.g. Collision(agent,enemy) for avoid.
+  // Empty: off (the paper's recognizer).
+  std::vector<std::string> forbid_relations = kContactRelations;
 };
 
 struct RecognitionPoint {

@@ -170,37 +170,6 @@ TEST_F(RecognizerTest, StreamingInChunksAgreesWithOffline) {
   }
 }
 
-TEST_F(RecognizerTest, BindingSearchEnumeratesInjectiveAssignments) {
-  auto b = candidate_bindings({"agent", "place"}, {"a", "b", "c"});
-  ASSERT_TRUE(b.ok());
-  ASSERT_EQ(b->size(), 6u);  // 3·2
-  EXPECT_EQ((*b)[0], (RoleBinding{{"agent", "a"}, {"place", "b"}}));
-  EXPECT_EQ((*b)[5], (RoleBinding{{"agent", "c"}, {"place", "b"}}));
-  auto too_many = candidate_bindings({"r1", "r2", "r3"}, {"a", "b", "c", "d", "e"}, 10);
-  ASSERT_FALSE(too_many.ok());  // 60 > 10
-  EXPECT_NE(too_many.error().message.find("60"), std::string::npos);
-  EXPECT_FALSE(candidate_bindings({"r1", "r2"}, {"a"}).ok());
-}
-
-TEST_F(RecognizerTest, WhoDidItFindsTheBinding) {
-  // A model lifted to roles: Near(agent,place) then At(agent,place).
-  const Vfsm pos = chain({{"Near(agent,place)"}, {"At(agent,place)"}});
-  const Pmts trace = {S({"Near(r2,dock)", "Near(dock,r2)"}), S({"At(r2,dock)"})};
-  const auto objects = trace_objects(trace, symbols);
-  EXPECT_EQ(objects, (std::vector<std::string>{"dock", "r2"}));
-  int hits = 0;
-  const auto bindings = candidate_bindings({"agent", "place"}, objects);
-  ASSERT_TRUE(bindings.ok());
-  for (const auto& binding : *bindings) {
-    const auto r = recognize(lift_trace(trace, binding, symbols), pos, nullptr);
-    if (!r.occurrences.empty()) {
-      ++hits;
-      EXPECT_EQ(binding, (RoleBinding{{"agent", "r2"}, {"place", "dock"}}));
-    }
-  }
-  EXPECT_EQ(hits, 1);
-}
-
 TEST_F(RecognizerTest, AVerbAlreadyUnderWayStartsAtTheStageItsFirstStateHolds) {
   const Vfsm pos = chain({{"A"}, {"B"}, {"C"}});
   auto accepts = [&](bool under_way, const std::vector<State>& trace) {

@@ -1,0 +1,34 @@
+// POST /v1/recognize: offline recognition of one trace (api/offline_recognition.h
+// says what is answered, including the contact rule's "rejected").
+#include <httplib.h>
+
+#include "api/api.h"
+#include "api/input.h"
+#include "api/offline_recognition.h"
+
+namespace verbd::api {
+
+using nlohmann::json;
+using namespace input;
+
+Reply Api::recognize(const Call& c) {
+  json j;
+  if (auto e = json_body(c, &j)) return Reply::fail(*e);
+  if (auto e = only_members(j, {"trace", "verbs", "binding"}, "")) return Reply::fail(*e);
+  std::vector<std::string> verbs;
+  RoleBinding binding;
+  if (auto e = verbs_and_binding(j, &verbs, &binding)) return Reply::fail(*e);
+  if (!j.contains("trace")) return Reply::fail(Problem::invalid("missing member", "trace"));
+  auto t = codecs_.decode(j["trace"], "trace");
+  if (!t.ok()) return Reply::fail(t.problem);
+  auto snap = recognizers_.snapshot();
+  if (!snap) return Reply::fail(Problem::from_store(snap.error()));
+  auto target = recognizers_.target(**snap, verbs, binding);
+  if (!target) return Reply::fail(Problem::from_store(target.error()));
+  auto out = recognize_trace(**snap, *target, t.value->relational);
+  if (!out) return Reply::fail(Problem::from_store(out.error()));
+  (*out)["steps"] = t.value->relational.length;
+  return Reply::json(200, *out);
+}
+
+}  // namespace verbd::api

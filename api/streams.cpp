@@ -1,0 +1,335 @@
+#include "api/streams.h"
+
+#include <algorithm>
+#include <condition_variable>
+#include <optional>
+#include <random>
+#include <set>
+#include <tuple>
+#include <unordered_map>
+
+#include "api/input.h"
+#include "api/sse.h"
+#include "core/recognize/recognizer.h"
+
+namespace verbd::api {
+
+namespace {
+
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+std::string binding_key(const std::string& verb, const RoleBinding& b) {
+  std::string k = verb;
+  for (const auto& [role, object] : b) k += '\n' + role + '=' + object;
+  return k;
+}
+
+// Stream ids: 128 random bits in hex. (The routes engineer's one random-id
+// helper replaces this when it lands.)
+std::string new_stream_id() {
+  static std::mutex mu;
+  static std::mt19937_64 rng{std::random_device{}()};
+  std::lock_guard lock(mu);
+  char buf[33];
+  std::snprintf(buf, sizeof buf, "%016llx%016llx", static_cast<unsigned long long>(rng()),
+                static_cast<unsigned long long>(rng()));
+  return buf;
+}
+
+Error no_stream(const std::string& id) {
+  return Error{ErrorCode::kNotFound, "no open stream '" + id + "' (unknown, closed, or expired after being idle)",
+               "id"};
+}
+
+}  // namespace
+
+struct Streams::Stream {
+  // One recognizer: a verb under one full binding, from stream step `offset`.
+  struct Rec {
+    // What a proposition name of the stream is under this binding.
+    struct Name {
+      std::optional<PropId> id;  // in the snapshot's table; none: in no label
+      int contact = -1;          // index in `contacts` when a forbidden contact
+    };
+    const VerbMachines* vm = nullptr;
+    RoleBinding binding;
+    std::int64_t offset = 0;  // the stream step of the recognizer's first state
+    StreamingRecognizer recognizer;
+    std::unordered_map<std::string, Name> names;
+    std::size_t misfit = 0;  // the unseen propositions of `names` (RoleFit::unseen)
+    // The forbidden contacts (ContactRule::forbidden) held so far, by lifted
+    // name: the trace name first seen for it and the states that held it.
+    std::map<std::string, int> contact_index;
+    std::vector<std::string> contact_names;
+    std::vector<std::int64_t> held, last_counted;
+    std::int64_t states = 0;  // states fed to the recognizer
+
+    Rec(const VerbMachines* m, RoleBinding b, std::int64_t off)
+        : vm(m), binding(std::move(b)), offset(off),
+          recognizer(&m->positive, m->negative.empty() ? nullptr : &m->negative) {}
+
+    // The ids of a state's names under the binding; counts the contacts.
+    std::vector<PropId> lift(const std::vector<std::string>& state, const SymbolTable& symbols) {
+      std::vector<PropId> props;
+      for (const auto& name : state) {
+        auto [it, added] = names.try_emplace(name);
+        if (added) {
+          const std::string lifted = lift_proposition(name, binding);
+          it->second.id = symbols.find(lifted);
+          misfit += vm->fit.unseen(lifted) ? 1 : 0;
+          if (vm->contacts.forbidden(lifted)) {
+            auto [c, fresh] = contact_index.try_emplace(lifted, static_cast<int>(contact_names.size()));
+            if (fresh) {
+              contact_names.push_back(name);
+              held.push_back(0);
+              last_counted.push_back(-1);
+            }
+            it->second.contact = c->second;
+          }
+        }
+        if (it->second.id) props.push_back(*it->second.id);
+        if (const int c = it->second.contact; c >= 0 && last_counted[c] != states) {
+          ++held[c];
+          last_counted[c] = states;
+        }
+      }
+      ++states;
+      return props;
+    }
+    // The contact that breaks the rule over the states so far: held in some
+    // (it is counted) but not in all of them.
+    std::optional<std::string> broken_contact() const {
+      for (std::size_t c = 0; c < held.size(); ++c) {
+        if (held[c] < states) return contact_names[c];
+      }
+      return std::nullopt;
+    }
+  };
+
+  explicit Stream(std::size_t max_events) : log(max_events) {}
+
+  std::string id;
+  std::shared_ptr<const RecognitionSnapshot> snap;
+  RecognitionTarget target;
+
+  std::mutex mu;  // guards everything below but `log` (which locks itself)
+  std::vector<std::unique_ptr<Rec>> recs;
+  std::set<std::string> keys;
+  std::set<std::string> objects;
+  std::int64_t step = 0;
+  EventLog log;
+  bool closed = false;
+  int watchers = 0;
+  Clock::time_point last_active = Clock::now();
+
+  void close_locked() {
+    closed = true;
+    log.close();
+  }
+
+  // Adds the recognizers of bindings not seen yet, starting at `step`.
+  Status extend() {
+    auto search = search_bindings(target.roles, target.binding, objects, kMaxBindings, "the stream's objects allow");
+    if (!search) return search.error();
+    for (std::size_t v = 0; v < target.verbs.size(); ++v) {
+      for (auto& b : (*search)[v]) {
+        if (keys.insert(binding_key(target.verbs[v]->verb, b)).second) {
+          recs.push_back(std::make_unique<Rec>(target.verbs[v], std::move(b), step));
+        }
+      }
+    }
+    return Status::Ok();
+  }
+};
+
+Result<json> Streams::create(std::shared_ptr<const RecognitionSnapshot> snap, RecognitionTarget target) {
+  auto s = std::make_shared<Stream>(options_.max_buffered_events);
+  s->id = new_stream_id();
+  s->snap = std::move(snap);
+  s->target = std::move(target);
+  for (const auto& [role, object] : s->target.binding) s->objects.insert(object);
+  if (auto st = s->extend(); !st) return st.error();
+  json verbs = json::array();
+  for (const auto* vm : s->target.verbs) verbs.push_back(vm->verb);
+  json out{{"id", s->id},
+           {"verbs", std::move(verbs)},
+           {"binding", input::binding_json(s->target.binding)},
+           {"steps", 0},
+           {"recognizers", s->recs.size()},
+           {"idle_timeout_seconds", std::chrono::duration<double>(options_.idle_timeout).count()},
+           {"states_url", "/v1/streams/" + s->id + "/states"},
+           {"events_url", "/v1/streams/" + s->id + "/events"}};
+  std::lock_guard lock(mu_);
+  expire_locked(Clock::now());
+  if (streams_.size() >= options_.max_streams) {
+    return Error{ErrorCode::kUnavailable,
+                 "at most " + std::to_string(options_.max_streams) + " streams may be open; close one first"};
+  }
+  streams_.emplace(s->id, std::move(s));
+  return out;
+}
+
+void Streams::expire_locked(Clock::time_point now) {
+  for (auto it = streams_.begin(); it != streams_.end();) {
+    auto& s = *it->second;
+    std::unique_lock lock(s.mu);
+    if (s.closed || (s.watchers == 0 && now - s.last_active > options_.idle_timeout)) {
+      s.close_locked();
+      lock.unlock();
+      it = streams_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+}
+
+std::shared_ptr<Streams::Stream> Streams::find(const std::string& id) {
+  std::lock_guard lock(mu_);
+  expire_locked(Clock::now());
+  auto it = streams_.find(id);
+  return it == streams_.end() ? nullptr : it->second;
+}
+
+Result<json> Streams::push(const std::string& id, const std::vector<std::vector<std::string>>& states) {
+  auto s = find(id);
+  if (!s) return no_stream(id);
+  std::lock_guard lock(s->mu);
+  if (s->closed) return no_stream(id);
+  // Check the binding search over every object of the batch before any
+  // state changes the stream, so that a refused batch leaves it as it was.
+  {
+    std::set<std::string> all = s->objects;
+    for (const auto& st : states) add_objects(st, all);
+    if (all.size() != s->objects.size()) {
+      auto search = search_bindings(s->target.roles, s->target.binding, all, kMaxBindings,
+                                    "these states' objects allow");
+      if (!search) return search.error();
+    }
+  }
+  struct StepEvent {
+    const Stream::Rec* rec;
+    RecognitionEvent event;
+    std::optional<std::string> rejected_by;  // an acceptance the contact rule refuses: the contact
+  };
+  json out = json::array();
+  std::vector<RecognitionEvent> evs;
+  std::vector<StepEvent> step_events;
+  const auto& symbols = s->snap->symbols;
+  for (const auto& st : states) {
+    const std::size_t before = s->objects.size();
+    add_objects(st, s->objects);
+    if (s->objects.size() != before) {
+      if (auto ok = s->extend(); !ok) return ok.error();  // checked above
+    }
+    step_events.clear();
+    for (auto& rec : s->recs) {
+      evs.clear();
+      rec->recognizer.push(State(rec->lift(st, symbols)), evs);
+      for (auto& e : evs) {
+        e.step += rec->offset;
+        if (e.kind != RecognitionEvent::Kind::kProgress) e.start += rec->offset;
+        std::optional<std::string> rejected_by;
+        if (e.kind == RecognitionEvent::Kind::kAccepted) rejected_by = rec->broken_contact();
+        step_events.push_back({rec.get(), e, std::move(rejected_by)});
+      }
+    }
+    // Rival assignments of the same objects: the best fitting report.
+    const auto kept = best_fits(
+        step_events.size(),
+        [&](std::size_t i) {
+          const auto& [rec, e, rejected_by] = step_events[i];
+          const int kind = rejected_by ? -1 : static_cast<int>(e.kind);
+          return std::make_tuple(rec->vm->verb, kind, e.step, e.start, e.stage, e.distance,
+                                 bound_objects(rec->binding));
+        },
+        [&](std::size_t i) { return step_events[i].rec->misfit; });
+    for (std::size_t i : kept) {
+      const auto& [rec, e, rejected_by] = step_events[i];
+      const std::string name = rejected_by ? "rejected" : std::string(event_name(e.kind));
+      const std::int64_t event_id = s->log.last_id() + 1;  // pushes hold s->mu: no other writer
+      json j{{"id", event_id}, {"event", name}, {"verb", rec->vm->verb}, {"binding", input::binding_json(rec->binding)},
+             {"step", e.step}};
+      if (e.kind == RecognitionEvent::Kind::kProgress) {
+        j["stage"] = e.stage;
+        j["stages"] = e.stages;
+        j["distance"] = e.distance;
+      } else {
+        j["start"] = e.start;
+      }
+      if (rejected_by) j["contact"] = *rejected_by;
+      s->log.append(name, j);
+      out.push_back(std::move(j));
+    }
+    ++s->step;
+  }
+  s->last_active = Clock::now();
+  return json{{"id", s->id}, {"steps", s->step}, {"recognizers", s->recs.size()}, {"events", std::move(out)}};
+}
+
+Result<json> Streams::describe(const std::string& id) {
+  auto s = find(id);
+  if (!s) return no_stream(id);
+  std::lock_guard lock(s->mu);
+  json verbs = json::array();
+  for (const auto* vm : s->target.verbs) verbs.push_back(vm->verb);
+  return json{{"id", s->id},
+              {"verbs", std::move(verbs)},
+              {"binding", input::binding_json(s->target.binding)},
+              {"steps", s->step},
+              {"recognizers", s->recs.size()},
+              {"last_event_id", s->log.last_id()},
+              {"event_connections", s->watchers},
+              {"idle_timeout_seconds", std::chrono::duration<double>(options_.idle_timeout).count()}};
+}
+
+bool Streams::close(const std::string& id) {
+  std::shared_ptr<Stream> s;
+  {
+    std::lock_guard lock(mu_);
+    auto it = streams_.find(id);
+    if (it == streams_.end()) return false;
+    s = it->second;
+    streams_.erase(it);
+  }
+  std::lock_guard lock(s->mu);
+  const bool was_open = !s->closed;
+  s->close_locked();
+  return was_open;
+}
+
+bool Streams::acquire_connection() {
+  std::lock_guard lock(mu_);
+  if (connections_ >= options_.max_event_connections) return false;
+  ++connections_;
+  return true;
+}
+
+void Streams::release_connection() {
+  std::lock_guard lock(mu_);
+  if (connections_ > 0) --connections_;
+}
+
+Result<std::shared_ptr<Streams::Stream>> Streams::begin_events(const std::string& id) {
+  auto s = find(id);
+  if (!s) return no_stream(id);
+  std::lock_guard lock(s->mu);
+  if (s->closed) return no_stream(id);
+  ++s->watchers;
+  return s;
+}
+
+void Streams::end_events(Stream& s) {
+  std::lock_guard lock(s.mu);
+  if (s.watchers > 0) --s.watchers;
+  s.last_active = Clock::now();
+}
+
+std::string Streams::next_events(Stream& s, std::int64_t* after, std::chrono::milliseconds wait, bool* finished) {
+  std::string text = s.log.next(after, wait, finished);  // waits without holding s.mu
+  std::lock_guard lock(s.mu);
+  s.last_active = Clock::now();
+  return text;
+}
+
+}  // namespace verbd::api

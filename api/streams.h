@@ -1,0 +1,96 @@
+// Streams: the registry of live-recognition streams (POST /v1/streams, …/states,
+// …/events as Server-Sent Events).
+//
+// Streams live in memory: they do not survive a restart. A stream keeps the
+// recognition snapshot it was created with (its machines stay valid while it
+// lives), one StreamingRecognizer per (verb, binding) and a bounded EventLog
+// of its events, numbered from 1 for SSE `id:` fields and Last-Event-ID
+// resumption. Without a full binding, recognizers are added as new objects
+// appear in the states, starting at the step where the object first
+// appeared. Idle streams (no states posted, no event connection) expire.
+//
+// Events: "started", "progress", "accepted", "violated" (core/recognize/
+// recognizer.h), and "rejected" — an acceptance the contact rule (core/
+// recognize/contact_rule.h) refuses. A stream cannot see the future, so it
+// judges the recognizer's states so far (from its first state to the
+// acceptance): an acceptance is rejected when a contact over the verb's roles
+// that no training demonstration held appeared in them and did not hold at
+// every one of them (the scene); its "contact" names it. A contact made after
+// an acceptance does not take it back. Among rival assignments of the same
+// objects only the best fitting report each event (core/recognize/
+// attribution.h).
+//
+// Thread-safe: every public method may be called from many threads.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "api/recognition_models.h"
+#include "core/qual/result.h"
+
+namespace verbd::api {
+
+struct StreamOptions {
+  std::chrono::milliseconds idle_timeout{std::chrono::minutes(10)};
+  int max_event_connections = 8;
+  std::size_t max_streams = 1000;
+  std::size_t max_buffered_events = 10000;  // per stream; older ones are dropped
+};
+
+class Streams {
+ public:
+  explicit Streams(StreamOptions options) : options_(options) {}
+  Streams(const Streams&) = delete;
+  Streams& operator=(const Streams&) = delete;
+
+  // Creates a stream; its description {"id","verbs","binding","steps",
+  // "recognizers","idle_timeout_seconds","states_url","events_url"}.
+  // Errors: kUnavailable past max_streams; kInvalid at binding when the
+  // binding search is too large.
+  Result<nlohmann::json> create(std::shared_ptr<const RecognitionSnapshot> snap, RecognitionTarget target);
+  // Feeds states (each the proposition names true at one step); the events
+  // they caused. kNotFound at id for an unknown, closed or expired stream;
+  // kInvalid at binding when new objects would need too many bindings (the
+  // stream is left as it was).
+  Result<nlohmann::json> push(const std::string& id, const std::vector<std::vector<std::string>>& states);
+  // {"id","verbs","binding","steps","recognizers","last_event_id",
+  //  "event_connections","idle_timeout_seconds"}; kNotFound as push().
+  Result<nlohmann::json> describe(const std::string& id);
+  // False when no such stream was open.
+  bool close(const std::string& id);
+
+  // Event connections: acquire() fails when max_event_connections are open.
+  bool acquire_connection();
+  void release_connection();
+
+  struct Stream;
+  // An event connection on a live stream (kNotFound at id when unknown,
+  // closed or expired); it keeps the stream from expiring until end_events().
+  Result<std::shared_ptr<Stream>> begin_events(const std::string& id);
+  void end_events(Stream& s);
+  // Waits up to `wait` for events after `*after`; returns them as SSE text
+  // and advances `*after`. `finished` is set when the stream is closed and
+  // every buffered event after `*after` has been returned.
+  std::string next_events(Stream& s, std::int64_t* after, std::chrono::milliseconds wait, bool* finished);
+
+  const StreamOptions& options() const { return options_; }
+
+ private:
+  std::shared_ptr<Stream> find(const std::string& id);  // live streams only; expires idle ones
+  void expire_locked(std::chrono::steady_clock::time_point now);
+
+  StreamOptions options_;
+  mutable std::mutex mu_;
+  std::map<std::string, std::shared_ptr<Stream>> streams_;
+  int connections_ = 0;
+};
+
+}  // namespace verbd::api
