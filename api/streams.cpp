@@ -119,6 +119,7 @@ struct Streams::Stream {
   std::set<std::string> objects;
   std::int64_t step = 0;
   EventLog log;
+  std::int64_t last_event = 0;  // the id of the last event appended to `log`
   bool closed = false;
   int watchers = 0;
   Clock::time_point last_active = Clock::now();
@@ -247,7 +248,7 @@ Result<json> Streams::push(const std::string& id, const std::vector<std::vector<
     for (std::size_t i : kept) {
       const auto& [rec, e, rejected_by] = step_events[i];
       const std::string name = rejected_by ? "rejected" : std::string(event_name(e.kind));
-      const std::int64_t event_id = s->log.last_id() + 1;  // pushes hold s->mu: no other writer
+      const std::int64_t event_id = ++s->last_event;  // the log numbers events the same way, from 1
       json j{{"id", event_id}, {"event", name}, {"verb", rec->vm->verb}, {"binding", input::binding_json(rec->binding)},
              {"step", e.step}};
       if (e.kind == RecognitionEvent::Kind::kProgress) {
@@ -278,7 +279,7 @@ Result<json> Streams::describe(const std::string& id) {
               {"binding", input::binding_json(s->target.binding)},
               {"steps", s->step},
               {"recognizers", s->recs.size()},
-              {"last_event_id", s->log.last_id()},
+              {"last_event_id", s->last_event},
               {"event_connections", s->watchers},
               {"idle_timeout_seconds", std::chrono::duration<double>(options_.idle_timeout).count()}};
 }

@@ -28,7 +28,7 @@ if(TARGET cli_test)
   add_dependencies(cli_test verbd)
   target_compile_definitions(cli_test PRIVATE VERBD_BINARY="$<TARGET_FILE:verbd>")
 endif()
-verbd_test(integration verbd_api)
+verbd_test(integration verbd_api verbd_teach)
 if(TARGET integration_test)
   # The integration tests start the real daemon and speak HTTP to it.
   add_dependencies(integration_test verbd)
