@@ -124,6 +124,7 @@ class Api {
   Reply set_label(const Call& c);
   Reply auto_label(const Call& c, std::int64_t id);
   Reply classify(const Call& c);
+  // Recognition (recognize_routes.cpp) and live streams (streams_routes.cpp).
   Reply recognize(const Call& c);
   Reply create_stream(const Call& c);
   Reply get_stream(const Call& c);
@@ -147,7 +148,7 @@ class Api {
   Reply execution_events(const Call& c);
   Reply cancel_execution(const Call& c);
   // 503 + Retry-After when every event connection is taken; `instead` says
-  // what the client can do meanwhile.
+  // what the client can do meanwhile (streams_routes.cpp).
   Reply too_many_event_connections(const std::string& instead) const;
   Reply livez(const Call& c);
   Reply readyz(const Call& c);

@@ -78,10 +78,12 @@ const char* const kDocument = R"json(
         "binding": {"$ref": "#/components/schemas/Binding"}}},
       "Occurrence": {"type": "object", "properties": {
         "verb": {"type": "string"}, "binding": {"$ref": "#/components/schemas/Binding"},
-        "start": {"type": "integer"}, "end": {"type": "integer"}, "step": {"type": "integer", "description": "violations: the step the negative machine accepted"}}},
+        "start": {"type": "integer"}, "end": {"type": "integer"}, "step": {"type": "integer", "description": "violations: the step the negative machine accepted"},
+        "contact": {"type": "string", "description": "rejected: the trace's contact no training demonstration held"}}},
       "Recognition": {"type": "object", "properties": {
         "occurrences": {"type": "array", "items": {"$ref": "#/components/schemas/Occurrence"}},
         "violations": {"type": "array", "items": {"$ref": "#/components/schemas/Occurrence"}},
+        "rejected": {"type": "array", "items": {"$ref": "#/components/schemas/Occurrence"}, "description": "occurrences the contact rule refuses (as recognize-eval): the whole trace holds a contact between two of the verb's roles that no success demonstration held and that does not hold at every step"},
         "bindings_searched": {"type": "integer"}, "steps": {"type": "integer"}}},
       "NewStream": {"type": "object", "additionalProperties": false, "properties": {
         "verbs": {"type": "array", "items": {"type": "string"}},
@@ -91,9 +93,10 @@ const char* const kDocument = R"json(
         "steps": {"type": "integer"}, "recognizers": {"type": "integer"}, "idle_timeout_seconds": {"type": "number"},
         "states_url": {"type": "string"}, "events_url": {"type": "string"}, "last_event_id": {"type": "integer"}}},
       "StreamEvent": {"type": "object", "properties": {
-        "id": {"type": "integer"}, "event": {"type": "string", "enum": ["started", "progress", "accepted", "violated"]},
+        "id": {"type": "integer"}, "event": {"type": "string", "enum": ["started", "progress", "accepted", "violated", "rejected"]},
         "verb": {"type": "string"}, "binding": {"$ref": "#/components/schemas/Binding"}, "step": {"type": "integer"},
-        "start": {"type": "integer"}, "stage": {"type": "integer"}, "stages": {"type": "integer"}, "distance": {"type": "integer"}}},
+        "start": {"type": "integer"}, "stage": {"type": "integer"}, "stages": {"type": "integer"}, "distance": {"type": "integer"},
+        "contact": {"type": "string", "description": "rejected: an acceptance the contact rule refuses, judged on the states so far; the contact"}}},
       "ClassifyRequest": {"type": "object", "required": ["trace"], "additionalProperties": false, "properties": {
         "trace": {"$ref": "#/components/schemas/Trace"},
         "verbs": {"type": "array", "items": {"type": "string"}, "description": "default: every verb with a model"},

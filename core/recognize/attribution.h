@@ -38,8 +38,6 @@ class RoleFit {
   // misfit of that assignment of roles to objects.
   bool unseen(const std::string& lifted) const;
 
-  const std::set<std::string>& seen() const { return seen_; }
-
  private:
   std::vector<std::string> roles_;
   std::set<std::string> seen_;

@@ -65,9 +65,6 @@ class ContactRule {
   // that breaks the rule; nullopt when the trace passes.
   std::optional<PropId> first_break(const Pmts& lifted, const SymbolTable& symbols) const;
 
-  // The contacts allowed, both orders of each (for tests and diagnostics).
-  const std::set<std::string>& allowed() const { return allowed_; }
-
  private:
   std::vector<std::string> relations_;
   std::vector<std::string> roles_;

@@ -23,7 +23,6 @@ TEST(Attribution, APropositionOverRolesNoDemonstrationHeldIsUnseen) {
   EXPECT_FALSE(fit.unseen("Noise"));
   // Without stage stats every assignment fits equally.
   const RoleFit blind({"agent", "place"}, Vfsm::from_paths({{S({"Collision(agent,place)"})}}), Vfsm(), symbols);
-  EXPECT_TRUE(blind.seen().empty());
   EXPECT_FALSE(blind.unseen("InFrontOf(place,agent)"));
 }
 

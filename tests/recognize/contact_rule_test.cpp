@@ -45,9 +45,8 @@ TEST_F(ContactRuleTest, AnUnseenContactBreaksTheRuleUnlessItIsTheScene) {
 TEST_F(ContactRuleTest, AContactHasNoDirection) {
   avoid.allow("Collision(agent,place)");
   EXPECT_FALSE(avoid.forbidden("Collision(place,agent)"));
-  EXPECT_EQ(avoid.allowed(), (std::set<std::string>{"Collision(agent,place)", "Collision(place,agent)"}));
-  avoid.allow("InFrontOf(agent,enemy)");  // not watched: not recorded
-  EXPECT_EQ(avoid.allowed().size(), 2u);
+  EXPECT_FALSE(avoid.forbidden("Collision(agent,place)"));
+  EXPECT_TRUE(avoid.forbidden("Collision(enemy,place)"));
 }
 
 }  // namespace
