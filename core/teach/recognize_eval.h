@@ -9,7 +9,8 @@
 // (the teaching protocol's recognition test) plus 19 others drawn with the
 // seed. Traces whose scenario cannot bind V's roles are negatives (gold and
 // prediction). A trace is recognized as V when the machine finds an
-// occurrence in it under the scenario's binding. Precision, recall and F1
+// occurrence in it under the scenario's binding and the contact rule
+// (core/recognize/contact_rule.h) passes over it. Precision, recall and F1
 // are computed per trajectory and step, then averaged over trajectories with
 // the standard error of F1.
 //
