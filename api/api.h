@@ -32,7 +32,8 @@
 #include "api/auth.h"
 #include "api/classifier.h"
 #include "api/metrics.h"
-#include "api/recognition.h"
+#include "api/recognition_models.h"
+#include "api/streams.h"
 #include "api/trace_codec.h"
 #include "server/jobs/executions.h"
 #include "storage/store.h"
@@ -131,6 +132,7 @@ class Api {
   Reply set_label(const Call& c);
   Reply auto_label(const Call& c, std::int64_t id);
   Reply classify(const Call& c);
+  // Recognition (recognize_routes.cpp) and live streams (streams_routes.cpp).
   Reply recognize(const Call& c);
   Reply create_stream(const Call& c);
   Reply get_stream(const Call& c);
@@ -149,7 +151,7 @@ class Api {
   Reply create_episode(const Call& c);
   Reply list_episodes(const Call& c);
   // 503 + Retry-After when every event connection is taken; `instead` says
-  // what the client can do meanwhile.
+  // what the client can do meanwhile (streams_routes.cpp).
   Reply too_many_event_connections(const std::string& instead) const;
   Reply livez(const Call& c);
   Reply readyz(const Call& c);
@@ -168,7 +170,7 @@ class Api {
   ApiOptions options_;
   TraceCodecs codecs_;
   Classifier classifier_;
-  Recognizers recognizers_;
+  RecognitionModels recognizers_;
   Streams streams_;
   jobs::Executions executions_;
   Metrics metrics_;

@@ -57,8 +57,6 @@ std::optional<Problem> opt_string(const nlohmann::json& obj, const char* key, st
                                   std::size_t max = 1024);
 // {"role": "object", …} → RoleBinding; problems name path.role.
 std::optional<Problem> parse_binding(const nlohmann::json& obj, const std::string& path, RoleBinding* out);
-// Transitional: the one binding writer is verbd::binding_json (views.h).
-using verbd::binding_json;
 // The optional `verbs` (an array of at most `max_verbs` names) and
 // `binding` members of a classify or recognition request.
 std::optional<Problem> verbs_and_binding(const nlohmann::json& j, std::vector<std::string>* verbs, RoleBinding* binding,

@@ -78,7 +78,8 @@ const char* const kDocument = R"json(
         "binding": {"$ref": "#/components/schemas/Binding"}}},
       "Occurrence": {"type": "object", "properties": {
         "verb": {"type": "string"}, "binding": {"$ref": "#/components/schemas/Binding"},
-        "start": {"type": "integer"}, "end": {"type": "integer"}, "step": {"type": "integer", "description": "violations: the step the negative machine accepted"}}},
+        "start": {"type": "integer"}, "end": {"type": "integer"}, "step": {"type": "integer", "description": "violations: the step the negative machine accepted"},
+        "contact": {"type": "string", "description": "rejected: the trace's contact no training demonstration held"}}},
       "Recognition": {"type": "object", "properties": {
         "occurrences": {"type": "array", "items": {"$ref": "#/components/schemas/Occurrence"}},
         "violations": {"type": "array", "items": {"$ref": "#/components/schemas/Occurrence"}},

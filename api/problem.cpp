@@ -32,7 +32,6 @@ Problem problem_from(const Error& e) {
   return {500, "internal", "internal error; the server log has the details (search for the request id)", ""};
 }
 
-Problem Problem::from_store(const Error& e) { return problem_from(e); }
 
 const char* status_title(int status) {
   switch (status) {

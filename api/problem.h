@@ -31,8 +31,6 @@ struct Problem {
   static Problem not_found(std::string detail, std::string field = {});
   static Problem conflict(std::string detail, std::string field = {});
   static Problem too_large(std::string detail);
-  // Transitional name of problem_from(), for files not yet moved to it.
-  static Problem from_store(const Error& e);
 };
 
 // An Error as a problem: kInvalid → 422, kNotFound → 404, kConflict and
