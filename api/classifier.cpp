@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
-#include "storage/relational_trace.h"
+#include "core/learn/training.h"
+#include "core/qual/relational_trace.h"
+#include "storage/codecs.h"
 
 namespace verbd::api {
 
@@ -50,7 +52,7 @@ Result<std::shared_ptr<const Classifier::Snapshot>> Classifier::build_snapshot()
   auto snap = std::make_shared<Snapshot>();
   snap->generation = store_.generation();  // read before the models: a later write makes it stale
   auto verbs = store_.list_verbs();
-  auto models = store_.list_models("signature");
+  auto models = store_.list_models(ModelKind::kSignature);
   if (!verbs || !models) return !verbs ? verbs.error() : models.error();
   for (const auto& v : *verbs) snap->all_verbs.push_back(v.name);
   for (const auto& m : *models) {
@@ -64,9 +66,9 @@ Result<std::shared_ptr<const Classifier::Snapshot>> Classifier::build_snapshot()
 namespace {
 
 // The query's sequence in the ids of `table` (unknown propositions → kUnknownProp).
-std::vector<TokenKey> sequence_in(const storage::RelationalTrace& query, const SymbolTable& table) {
+std::vector<TokenKey> sequence_in(const RelationalTrace& query, const SymbolTable& table) {
   SymbolTable local;
-  const auto seq = storage::sequence_of(query, local);
+  const auto seq = sequence_of(query, local);
   std::vector<PropId> map(local.size());
   for (PropId i = 0; i < local.size(); ++i) map[i] = table.find(local.name(i)).value_or(kUnknownProp);
   std::vector<TokenKey> out;
@@ -82,7 +84,7 @@ std::vector<TokenKey> sequence_in(const storage::RelationalTrace& query, const S
 
 }  // namespace
 
-Result<Classification> Classifier::classify(const storage::RelationalTrace& query, const std::vector<std::string>& verbs,
+Result<Classification> Classifier::classify(const RelationalTrace& query, const std::vector<std::string>& verbs,
                                             const std::string& method, std::int32_t k) {
   auto snapshot_or = snapshot();
   if (!snapshot_or) return snapshot_or.error();
@@ -115,7 +117,7 @@ Result<Classification> Classifier::classify(const storage::RelationalTrace& quer
           snap->knn_error = traces.error();
           return;
         }
-        for (const auto& [id, t] : *traces) snap->knn_data.emplace_back(v, storage::sequence_of(t, snap->knn_symbols));
+        for (const auto& [id, t] : *traces) snap->knn_data.emplace_back(v, sequence_of(t, snap->knn_symbols));
       }
       for (const auto& [v, seq] : snap->knn_data) snap->knn_default.add(v, seq);
     });

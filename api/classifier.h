@@ -46,7 +46,7 @@ class Classifier {
   // Errors: kNotFound naming verbs[i] for an unknown verb, kConflict when no
   // verb asked for has a trained model, kInternal when a stored signature
   // cannot be read, or the store's error.
-  Result<Classification> classify(const storage::RelationalTrace& query, const std::vector<std::string>& verbs,
+  Result<Classification> classify(const RelationalTrace& query, const std::vector<std::string>& verbs,
                                   const std::string& method, std::int32_t k);
 
  private:

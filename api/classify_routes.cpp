@@ -5,7 +5,9 @@
 
 #include "api/api.h"
 #include "api/input.h"
-#include "storage/relational_trace.h"
+#include "core/learn/training.h"
+#include "core/qual/relational_trace.h"
+#include "storage/codecs.h"
 
 namespace verbd::api {
 
@@ -40,7 +42,7 @@ Reply Api::classify(const Call& c) {
   if (!j.contains("trace")) return Reply::fail(Problem::invalid("missing member", "trace"));
   auto t = codecs_.decode(j["trace"], "trace");
   if (!t.ok()) return Reply::fail(t.problem);
-  const auto query = storage::lift(t.value->relational, binding);
+  const auto query = lift(t.value->relational, binding);
   auto out = classifier_.classify(query, verbs, method.value_or("signature"), k);
   if (!out) return Reply::fail(problem_from(out.error()));
   json ranking = json::array();

@@ -9,7 +9,9 @@
 #include "api/views.h"
 #include "core/qual/lisp_reader.h"
 #include "core/sim/validators.h"
-#include "storage/relational_trace.h"
+#include "core/learn/training.h"
+#include "core/qual/relational_trace.h"
+#include "storage/codecs.h"
 
 namespace verbd::api {
 
@@ -95,7 +97,7 @@ Reply Api::create_demonstration(const Call& c) {
   s.reset();
   if (auto e = opt_string(j, "label", &s)) return Reply::fail(*e);
   if (s) {
-    demo.label = storage::parse_label(*s);
+    demo.label = parse_label(*s);
     if (!demo.label) return Reply::fail(Problem::invalid("label must be success, violation, neither or null", "label"));
   }
   if (auto e = opt_string(j, "scenario", &demo.scenario, 256)) return Reply::fail(*e);
@@ -126,7 +128,7 @@ Reply Api::import_lisp(const Call& c) {
   }
   const std::string verb = c.req.matches[1];
   const std::string label_text = c.req.has_param("label") ? c.req.get_param_value("label") : "success";
-  const auto label = storage::parse_label(label_text);
+  const auto label = parse_label(label_text);
   if (!label) return Reply::fail(Problem::invalid("label must be success, violation or neither", "label"));
   const std::string source_text = c.req.has_param("source") ? c.req.get_param_value("source") : "teacher";
   const auto source = storage::parse_source(source_text);
@@ -224,9 +226,9 @@ Reply Api::set_label(const Call& c) {
   if (auto e = expect_object(j, "")) return Reply::fail(*e);
   if (auto e = only_members(j, {"label"}, "")) return Reply::fail(*e);
   if (!j.contains("label")) return Reply::fail(Problem::invalid("missing member (null clears the label)", "label"));
-  std::optional<storage::Label> label;
+  std::optional<Label> label;
   if (!j["label"].is_null()) {
-    if (!j["label"].is_string() || !(label = storage::parse_label(j["label"].get<std::string>()))) {
+    if (!j["label"].is_string() || !(label = parse_label(j["label"].get<std::string>()))) {
       return Reply::fail(Problem::invalid("label must be success, violation, neither or null", "label"));
     }
   }
@@ -258,7 +260,7 @@ Reply Api::auto_label(const Call& c, std::int64_t id) {
                                "auto"});
   }
   SymbolTable symbols;
-  const Pmts trace = storage::pmts_of(*d->relational, symbols);
+  const Pmts trace = pmts_of(*d->relational, symbols);
   auto verdict = sim::validate(d->verb, trace, symbols, d->binding);
   if (!verdict) {
     return Reply::fail(Problem{422, "cannot-validate",
@@ -267,8 +269,7 @@ Reply Api::auto_label(const Call& c, std::int64_t id) {
                                    roles_list(info->roles) + ")",
                                "binding"});
   }
-  const auto label = storage::parse_label(sim::label_name(verdict->label));
-  auto labelled = store_.set_label(id, label);
+  auto labelled = store_.set_label(id, verdict->label);
   if (!labelled) return Reply::fail(problem_from(labelled.error()));
   json out = demo_json(*labelled);
   out["labelled_by"] = "validator";

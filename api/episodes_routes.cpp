@@ -29,7 +29,7 @@ Reply Api::list_episodes(const Call& c) {
     if (e.demonstration_id) {
       auto stored = store_.get_demonstration(*e.demonstration_id, false);
       if (stored) {
-        demo = {{"id", stored->id}, {"label", stored->label ? json(storage::label_name(*stored->label)) : json(nullptr)},
+        demo = {{"id", stored->id}, {"label", stored->label ? json(label_name(*stored->label)) : json(nullptr)},
                 {"url", "/v1/demonstrations/" + std::to_string(stored->id)}};
       } else if (stored.error().code == ErrorCode::kNotFound) {
         demo = {{"id", *e.demonstration_id}, {"label", nullptr}, {"deleted", true}};

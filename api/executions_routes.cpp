@@ -67,17 +67,18 @@ Reply Api::submit_job(const Call& c, bool episode) {
   if (auto e = opt_int(j, "threads", 1, 64, &threads)) return Reply::fail(*e);
   std::optional<std::string> planner;
   if (auto e = opt_string(j, "planner", &planner)) return Reply::fail(*e);
-  if (planner && *planner != "uct" && *planner != "ml") {
+  const auto planner_kind = parse_planner(planner.value_or("uct"));
+  if (!planner_kind) {
     return Reply::fail(Problem::invalid("planner must be uct (UCT over the verb's Verb FSMs) or ml (the maximum-likelihood "
                                         "baseline)", "planner"));
   }
-  req.planner = planner.value_or("uct");
+  req.planner = *planner_kind;
   req.iterations = static_cast<std::int32_t>(iterations);
   req.seed = static_cast<std::uint64_t>(seed);
   req.max_actions = static_cast<std::int32_t>(max_actions);
   req.threads = static_cast<std::int32_t>(threads);
   const sim::VerbInfo* info = sim::find_verb(verb->name);
-  if (req.planner == "ml" && !info) {
+  if (req.planner == PlannerKind::kMl && !info) {
     return Reply::fail(Problem::invalid("the ml planner needs a verb WW2D knows (go, go_via, follow, intercept, avoid, meet); "
                                         "'" + verb->name + "' is not one: use planner uct",
                                         "planner"));
@@ -133,7 +134,7 @@ Reply Api::submit_job(const Call& c, bool episode) {
     req.binding.emplace_back(role, *object);
   }
   if (auto s = validate_binding(req.binding); !s) return Reply::fail(Problem::invalid(s.error().message, "binding"));
-  if (info && req.planner == "ml") {
+  if (info && req.planner == PlannerKind::kMl) {
     for (const auto& r : info->roles) {
       if (std::find(verb->roles.begin(), verb->roles.end(), r) == verb->roles.end()) {
         return Reply::fail(Problem::invalid("the ml planner binds WW2D's roles of '" + verb->name + "' (" + roles_list(info->roles) +
@@ -158,7 +159,7 @@ Reply Api::submit_job(const Call& c, bool episode) {
   }
 
   // The model. A teaching episode may start from none (an empty model).
-  auto pos = store_.get_model(verb->name, "vfsm-positive");
+  auto pos = store_.get_model(verb->name, ModelKind::kVfsmPositive);
   if (!pos && !(episode && pos.error().code == ErrorCode::kNotFound)) {
     if (pos.error().code == ErrorCode::kNotFound) {
       return Reply::fail(Problem::conflict("verb '" + verb->name + "' has no Verb FSM yet: executing it needs at least one "

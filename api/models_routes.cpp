@@ -34,21 +34,22 @@ Reply Api::get_model(const Call& c) {
   if (kind != "signature") {
     return Reply::fail(Problem::invalid("unknown model kind '" + kind + "'; available: signature, vfsm", "kind"));
   }
-  auto m = store_.get_model(c.req.matches[1], kind);
+  auto m = store_.get_model(c.req.matches[1], ModelKind::kSignature);
   if (!m) return Reply::fail(problem_from(m.error()));
-  return Reply::json(200, {{"verb", m->verb}, {"kind", m->kind}, {"version", m->version},
+  return Reply::json(200, {{"verb", m->verb}, {"kind", model_kind_name(m->kind)}, {"version", m->version},
                            {"trained_on", m->trained_on}, {"updated_at", m->updated_at},
                            {"model", json::parse(m->body, nullptr, false)}});
 }
 
 Reply Api::list_model_versions(const Call& c) {
   const std::string kind = c.req.has_param("kind") ? c.req.get_param_value("kind") : "signature";
-  if (kind != "signature" && kind != "vfsm-positive" && kind != "vfsm-negative") {
+  const auto model_kind = parse_model_kind(kind);
+  if (!model_kind) {
     return Reply::fail(Problem::invalid("unknown model kind '" + kind +
                                             "'; available: signature, vfsm-positive, vfsm-negative",
                                         "kind"));
   }
-  auto versions = store_.list_model_versions(c.req.matches[1], kind);
+  auto versions = store_.list_model_versions(c.req.matches[1], *model_kind);
   if (!versions) return Reply::fail(problem_from(versions.error()));
   json list = json::array();
   for (const auto& v : *versions) {
@@ -62,7 +63,7 @@ Reply Api::vfsm_model(const Call& c, const std::string& verb) {
   if (format != "json" && format != "dot" && format != "svg") {
     return Reply::fail(Problem::invalid("format must be json, dot or svg", "format"));
   }
-  auto pos = store_.get_model(verb, "vfsm-positive");
+  auto pos = store_.get_model(verb, ModelKind::kVfsmPositive);
   if (!pos) {
     Problem p = problem_from(pos.error());
     if (p.status == 404 && pos.error().where == "kind") {
@@ -70,7 +71,7 @@ Reply Api::vfsm_model(const Call& c, const std::string& verb) {
     }
     return Reply::fail(p);
   }
-  auto neg = store_.get_model(verb, "vfsm-negative");
+  auto neg = store_.get_model(verb, ModelKind::kVfsmNegative);
   if (!neg && neg.error().code != ErrorCode::kNotFound) return Reply::fail(problem_from(neg.error()));
   auto part = [](const storage::Model& m) {
     json body = json::parse(m.body, nullptr, false);

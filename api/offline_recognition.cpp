@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "api/input.h"
+#include "core/qual/fluent.h"
 #include "core/recognize/recognizer.h"
 
 namespace verbd::api {
@@ -21,7 +22,7 @@ using nlohmann::json;
 // ContactRule::breaks. The first name (in `names` order) that breaks it.
 std::optional<std::size_t> contact_break(const ContactRule& rule, const std::vector<std::string>& lifted,
                                          const std::vector<std::size_t>& fluent_name,
-                                         const storage::RelationalTrace& trace) {
+                                         const RelationalTrace& trace) {
   if (!rule.enabled()) return std::nullopt;
   const auto length = static_cast<std::size_t>(std::max(trace.length, 0));
   std::unordered_map<std::string, std::vector<char>> held;  // forbidden lifted name → steps held
@@ -51,7 +52,7 @@ std::optional<std::size_t> contact_break(const ContactRule& rule, const std::vec
 }  // namespace
 
 Result<json> recognize_trace(const RecognitionSnapshot& snap, const RecognitionTarget& target,
-                             const storage::RelationalTrace& trace) {
+                             const RelationalTrace& trace) {
   // Distinct proposition names, and the objects they mention.
   std::vector<std::string> names;
   std::unordered_map<std::string, std::size_t> index;
@@ -82,7 +83,6 @@ Result<json> recognize_trace(const RecognitionSnapshot& snap, const RecognitionT
     std::size_t contact = 0;  // kRejected: the index in `names` of the contact that broke the rule
   };
   std::vector<Found> found;
-  const auto length = static_cast<std::size_t>(std::max(trace.length, 0));
   // Per name under the binding: the lifted name, and its id when a label
   // could use it (a proposition the table lacks is in no label).
   std::vector<std::string> lifted(names.size());
@@ -92,18 +92,12 @@ Result<json> recognize_trace(const RecognitionSnapshot& snap, const RecognitionT
       lifted[n] = lift_proposition(names[n], b);
       ids[n] = snap.symbols.find(lifted[n]);
     }
-    std::vector<std::vector<PropId>> steps(length);
+    std::vector<Fluent> known;  // the fluents whose lifted name a label could use
+    known.reserve(trace.fluents.size());
     for (std::size_t i = 0; i < trace.fluents.size(); ++i) {
-      const auto& id = ids[fluent_name[i]];
-      if (!id) continue;
-      const auto& f = trace.fluents[i];
-      for (std::int32_t s = std::max(f.start, 0); s < f.end && s < trace.length; ++s) {
-        steps[static_cast<std::size_t>(s)].push_back(*id);
-      }
+      if (const auto& id = ids[fluent_name[i]]) known.push_back({*id, trace.fluents[i].start, trace.fluents[i].end});
     }
-    Pmts pmts;
-    pmts.reserve(length);
-    for (auto& s : steps) pmts.emplace_back(std::move(s));
+    const Pmts pmts = states_of(known, trace.length);
     const auto r = verbd::recognize(pmts, vm->positive, vm->negative.empty() ? nullptr : &vm->negative);
     if (r.occurrences.empty() && r.violations.empty()) continue;
     const std::size_t misfit =

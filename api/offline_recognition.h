@@ -23,7 +23,9 @@
 
 #include "api/recognition_models.h"
 #include "core/qual/result.h"
-#include "storage/relational_trace.h"
+#include "core/learn/training.h"
+#include "core/qual/relational_trace.h"
+#include "storage/codecs.h"
 
 namespace verbd::api {
 
@@ -35,6 +37,6 @@ namespace verbd::api {
 // Errors (kInvalid): at binding.<role> for an object not in the trace, at
 // binding when the search would be too large (kMaxBindings).
 Result<nlohmann::json> recognize_trace(const RecognitionSnapshot& snap, const RecognitionTarget& target,
-                                       const storage::RelationalTrace& trace);
+                                       const RelationalTrace& trace);
 
 }  // namespace verbd::api

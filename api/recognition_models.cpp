@@ -44,8 +44,8 @@ std::shared_ptr<const RecognitionSnapshot> RecognitionModels::build_snapshot(Err
     *error = verbs.error();
     return nullptr;
   }
-  auto pos = store_.list_models("vfsm-positive");
-  auto neg = store_.list_models("vfsm-negative");
+  auto pos = store_.list_models(ModelKind::kVfsmPositive);
+  auto neg = store_.list_models(ModelKind::kVfsmNegative);
   if (!pos || !neg) {
     *error = !pos ? pos.error() : neg.error();
     return nullptr;
@@ -58,7 +58,7 @@ std::shared_ptr<const RecognitionSnapshot> RecognitionModels::build_snapshot(Err
     return std::move(v).value();
   };
   auto unreadable = [](const storage::Model& m) {
-    return Error{ErrorCode::kInternal, "the stored " + m.kind + " of verb '" + m.verb + "' cannot be read"};
+    return Error{ErrorCode::kInternal, "the stored " + std::string(model_kind_name(m.kind)) + " of verb '" + m.verb + "' cannot be read"};
   };
   for (const auto& m : *pos) {
     auto v = std::find_if(verbs->begin(), verbs->end(), [&](const storage::Verb& x) { return x.name == m.verb; });

@@ -14,18 +14,16 @@ namespace verbd::api {
 
 namespace {
 
-using storage::NamedFluent;
-using storage::RelationalTrace;
 
 Decoded<RelationalTrace> fail(Problem p) { return {std::nullopt, std::move(p)}; }
 
 std::string type_name(const nlohmann::json& j) { return j.type_name(); }
 
-// storage::relational_of within the limits. `path` names the trace's steps
+// relational_of within the limits. `path` names the trace's steps
 // in the fluent-count problem.
 Decoded<RelationalTrace> relational_from_states(const Pmts& pmts, const SymbolTable& symbols,
                                                 const TraceLimits& limits, const std::string& path) {
-  RelationalTrace out = storage::relational_of(pmts, symbols);
+  RelationalTrace out = relational_of(pmts, symbols);
   if (out.fluents.size() > limits.max_fluents) {
     return fail(Problem::invalid("the trace has more than " + std::to_string(limits.max_fluents) + " fluents", path));
   }

@@ -1,5 +1,5 @@
 // Trace decoding: turns the `trace` member of a request — whatever format it
-// comes in — into the relational form (storage::RelationalTrace) that the
+// comes in — into the relational form (RelationalTrace) that the
 // store and the classifiers read, validating every field on the way.
 //
 // Formats are pluggable: a TraceFormat names its key in the trace object
@@ -23,7 +23,9 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "api/problem.h"
-#include "storage/relational_trace.h"
+#include "core/learn/training.h"
+#include "core/qual/relational_trace.h"
+#include "storage/codecs.h"
 
 namespace verbd::api {
 
@@ -36,7 +38,7 @@ struct TraceLimits {
 // A decode result: the relational form or the problem (422 naming the field).
 struct DecodedTrace {
   std::string format;
-  storage::RelationalTrace relational;
+  RelationalTrace relational;
 };
 
 template <typename T>
@@ -52,7 +54,7 @@ class TraceFormat {
   // The member of the trace object that selects this format.
   virtual std::string key() const = 0;
   // Decodes `trace` (the whole trace object); `path` prefixes field paths.
-  virtual Decoded<storage::RelationalTrace> decode(const nlohmann::json& trace, const std::string& path,
+  virtual Decoded<RelationalTrace> decode(const nlohmann::json& trace, const std::string& path,
                                                    const TraceLimits& limits) const = 0;
 };
 

@@ -12,7 +12,7 @@ json demo_json(const storage::Demonstration& d) {
   json j{{"id", d.id},
          {"verb", d.verb},
          {"source", storage::source_name(d.source)},
-         {"label", d.label ? json(storage::label_name(*d.label)) : json(nullptr)},
+         {"label", d.label ? json(label_name(*d.label)) : json(nullptr)},
          {"binding", binding_json(d.binding)},
          {"trace_format", d.trace_format},
          {"steps", d.steps},

@@ -188,7 +188,7 @@ int run_execute(const ExecuteArgs& a) {
   nlohmann::json out = {{"verb", a.verb},
                         {"scenario", sc.source},
                         {"planner", std::string(planner_name(planner))},
-                        {"label", sim::label_name(ex->verdict.label)},
+                        {"label", label_name(ex->verdict.label)},
                         {"decided_step", ex->verdict.step},
                         {"accepted", ex->accepted},
                         {"violated", ex->violated},

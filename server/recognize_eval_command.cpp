@@ -64,7 +64,7 @@ void add_recognize_eval(CLI::App& app, Runner& run) {
   cmd->add_option("--model", args->model,
                   "sig (signature-pruned VFSM), sig-paper (the paper's signature learner) or core (core paths)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"sig", "sig-paper", "core"}));
+      ->check(CLI::IsMember(kVfsmKindNames));
   cmd->add_option("--trajectories", args->eval.trajectories, "Learning trajectories (orders)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);

@@ -93,10 +93,10 @@ fs::path trajectory_file(const fs::path& out, const TrajectoryJob& job, const ch
 // "go sig trajectory 3: 12/20 episodes successful, last success, …".
 std::string finished_line(const TrajectoryJob& job, const TrajectoryResult& r, double seconds) {
   std::int32_t successes = 0;
-  for (const auto& e : r.episodes) successes += e.label == sim::Label::kSuccess;
+  for (const auto& e : r.episodes) successes += e.label == Label::kSuccess;
   std::ostringstream line;
   line << job.verb << " " << teach_model_name(job.model) << " trajectory " << job.n << ": " << successes << "/"
-       << r.episodes.size() << " episodes successful, last " << sim::label_name(r.episodes.back().label);
+       << r.episodes.size() << " episodes successful, last " << label_name(r.episodes.back().label);
   if (r.generalization.scenarios > 0) {
     line << ", generalization " << r.generalization.success << "/" << r.generalization.scenarios;
   }

@@ -260,24 +260,4 @@ Result<std::vector<std::pair<std::int64_t, RelationalTrace>>> SqliteStore::train
   return out;
 }
 
-// ---------------------------------------------------------------- by name (transitional)
-
-Result<Model> Store::get_model(const std::string& verb, const std::string& kind) {
-  if (auto k = parse_model_kind(kind)) return get_model(verb, *k);
-  if (auto v = get_verb(verb); !v) return v.error();
-  return Error{ErrorCode::kNotFound,
-               "verb '" + verb + "' has no " + kind + " yet: upload a demonstration labelled success", "kind"};
-}
-
-Result<std::vector<Model>> Store::list_models(const std::string& kind) {
-  if (auto k = parse_model_kind(kind)) return list_models(*k);
-  return std::vector<Model>{};
-}
-
-Result<std::vector<ModelVersion>> Store::list_model_versions(const std::string& verb, const std::string& kind) {
-  if (auto k = parse_model_kind(kind)) return list_model_versions(verb, *k);
-  if (auto v = get_verb(verb); !v) return v.error();
-  return std::vector<ModelVersion>{};
-}
-
 }  // namespace verbd::storage

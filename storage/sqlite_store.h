@@ -74,9 +74,6 @@ class SqliteStore final : public Store {
   Status delete_demonstration(std::int64_t id) override;
   Result<Demonstration> set_label(std::int64_t id, std::optional<Label> label) override;
 
-  using Store::get_model;  // transitional: removed in the merge sweep (the by-name overloads)
-  using Store::list_model_versions;
-  using Store::list_models;
   Result<Model> get_model(const std::string& verb, ModelKind kind) override;
   Result<std::vector<ModelVersion>> list_model_versions(const std::string& verb, ModelKind kind) override;
   Result<std::vector<Model>> list_models(ModelKind kind) override;

@@ -29,19 +29,8 @@
 #include "core/qual/proposition.h"
 #include "core/qual/relational_trace.h"
 #include "core/qual/result.h"
-#include "storage/relational_trace.h"  // transitional: removed in the merge sweep (old names of api/)
 
 namespace verbd::storage {
-
-// transitional: removed in the merge sweep. The store's errors are the one
-// Error of core/qual/result.h; the Label is core/qual/label.h's.
-using StoreCode = ErrorCode;
-using StoreError = Error;
-template <typename T>
-using StoreResult = Result<T>;
-using verbd::Label;
-using verbd::label_name;
-using verbd::parse_label;
 
 // Who made a demonstration: the teacher, or the robot (an execution's trace).
 enum class Source { kTeacher, kRobot };
@@ -206,11 +195,6 @@ struct ExecutionFilter {
   Page page;
 };
 
-// transitional: removed in the merge sweep (the old names of the pages).
-using DemonstrationPage = Paged<Demonstration>;
-using ScenarioSetPage = Paged<ScenarioSet>;
-using ExecutionPage = Paged<ExecutionRecord>;
-
 // Counts for /metrics and /readyz.
 struct StoreStats {
   std::int64_t verbs = 0;
@@ -267,12 +251,6 @@ class Store {
   // order: what its models are trained on.
   virtual Result<std::vector<std::pair<std::int64_t, RelationalTrace>>> training_traces(const std::string& verb) = 0;
 
-  // transitional: removed in the merge sweep. The model kind by name, for
-  // the callers of api/ that still pass strings; an unknown name is kNotFound.
-  Result<Model> get_model(const std::string& verb, const std::string& kind);
-  Result<std::vector<Model>> list_models(const std::string& kind);
-  Result<std::vector<ModelVersion>> list_model_versions(const std::string& verb, const std::string& kind);
-
   // Scenario sets. `scenarios_json` must already be validated (a JSON array
   // of `count` scenarios); the store keeps it as given. get_scenario_set:
   // kNotFound naming "scenario".
@@ -322,9 +300,3 @@ class Store {
 };
 
 }  // namespace verbd::storage
-
-namespace verbd {
-// transitional: removed in the merge sweep. Lets api/ code that built
-// messages from the old string Model::kind ("the stored " + m.kind) compile.
-inline std::string operator+(const char* text, ModelKind kind) { return std::string(text) + model_kind_name(kind); }
-}  // namespace verbd

@@ -46,6 +46,8 @@ Signature train_signature(const std::vector<RelationalTrace>& lifted, SymbolTabl
 enum class VfsmKind : std::uint8_t { kSignature, kCore, kPaperSignature };
 std::optional<VfsmKind> parse_vfsm_kind(std::string_view name);  // "sig" / "core" / "sig-paper"
 std::string_view vfsm_kind_name(VfsmKind k);
+// Every name parse_vfsm_kind accepts, for CLI checks.
+inline const std::vector<std::string> kVfsmKindNames = {"sig", "sig-paper", "core"};
 
 // The signature learner's default fraction (keep tokens seen in at least
 // 80 % of the traces; learn_signature_vfsm lowers it when pruning leaves

@@ -44,10 +44,6 @@
 namespace verbd::sim {
 
 // The verdict's Label is verbd::Label (core/qual/label.h).
-// transitional: removed in the merge sweep (sim::Label in server/ and api/).
-using verbd::Label;
-using verbd::label_name;
-
 struct Verdict {
   Label label = Label::kNeither;
   std::int64_t step = -1;

@@ -8,7 +8,9 @@
 #include "core/sim/tracks.h"
 #include "core/sim/world.h"
 #include "server/jobs/binding_json.h"
-#include "storage/relational_trace.h"
+#include "core/learn/training.h"
+#include "core/qual/relational_trace.h"
+#include "storage/codecs.h"
 
 namespace verbd::jobs {
 
@@ -27,7 +29,7 @@ json parse_or_null(const std::optional<std::string>& text) {
 
 // The outcome of a run as stored in the job's result.
 json result_json(const Execution& ex, bool labelled, const SymbolTable& symbols) {
-  return {{"label", labelled ? json(sim::label_name(ex.verdict.label)) : json(nullptr)},
+  return {{"label", labelled ? json(label_name(ex.verdict.label)) : json(nullptr)},
           {"decided_step", labelled ? json(ex.verdict.step) : json(nullptr)},
           {"accepted", ex.accepted},
           {"violated", ex.violated},
@@ -42,7 +44,7 @@ json result_json(const Execution& ex, bool labelled, const SymbolTable& symbols)
 Result<Vfsm> machine_of(const storage::Model& m, SymbolTable& symbols) {
   auto j = json::parse(m.body, nullptr, false);
   if (!j.is_object() || !j.contains("machine")) {
-    return Error{"the stored " + m.kind + " of verb '" + m.verb + "' cannot be read", ""};
+    return Error{"the stored " + std::string(model_kind_name(m.kind)) + " of verb '" + m.verb + "' cannot be read", ""};
   }
   return Vfsm::from_json(j["machine"], symbols);
 }
@@ -66,7 +68,7 @@ storage::NewDemonstration episode_demonstration(const storage::ExecutionRecord& 
   std::sort(d.binding.begin(), d.binding.end());
   d.trace_format = "tracks";
   d.trace_json = json{{"tracks", sim::tracks_to_json(ex.trajectory.tracks())}}.dump();
-  d.relational = storage::relational_of(ex.trajectory.states(), symbols);
+  d.relational = relational_of(ex.trajectory.states(), symbols);
   d.scenario = episode_scenario_ref(rec.scenario_id, rec.index);
   return d;
 }
@@ -80,7 +82,7 @@ std::string episode_scenario_ref(std::int64_t scenario_set, std::int32_t index) 
 // ---------------------------------------------------------------- request
 
 json ExecutionRequest::to_json() const {
-  return {{"binding", binding_json(binding)}, {"planner", planner}, {"iterations", iterations},
+  return {{"binding", binding_json(binding)}, {"planner", planner_name(planner)}, {"iterations", iterations},
           {"seed", seed},     {"max_actions", max_actions}, {"threads", threads}};
 }
 
@@ -90,7 +92,9 @@ std::optional<ExecutionRequest> ExecutionRequest::from_json(const std::string& t
   ExecutionRequest r;
   try {
     for (const auto& [role, object] : j.at("binding").items()) r.binding.emplace_back(role, object.get<std::string>());
-    r.planner = j.at("planner").get<std::string>();
+    const auto planner = parse_planner(j.at("planner").get<std::string>());
+    if (!planner) return std::nullopt;
+    r.planner = *planner;
     r.iterations = j.at("iterations").get<std::int32_t>();
     r.seed = j.at("seed").get<std::uint64_t>();
     r.max_actions = j.at("max_actions").get<std::int32_t>();
@@ -261,7 +265,7 @@ json Executions::describe(const storage::ExecutionRecord& rec) const {
          {"scenario", rec.scenario_id},
          {"index", rec.index},
          {"binding", req ? binding_json(req->binding) : json(nullptr)},
-         {"planner", req ? json(req->planner) : json(nullptr)},
+         {"planner", req ? json(planner_name(req->planner)) : json(nullptr)},
          {"iterations", req ? json(req->iterations) : json(nullptr)},
          {"seed", req ? json(req->seed) : json(nullptr)},
          {"threads", req ? json(req->threads) : json(nullptr)},
@@ -376,20 +380,20 @@ void Executions::run(const std::shared_ptr<Job>& job) {
   SymbolTable symbols;
   // A teaching episode may start from nothing: its first robot has an
   // empty model (version 0), as in the paper's protocol.
-  auto pos = store_.get_model(rec->verb, "vfsm-positive");
-  if (!pos && !(rec->episode && pos.error().code == storage::StoreCode::kNotFound)) {
+  auto pos = store_.get_model(rec->verb, ModelKind::kVfsmPositive);
+  if (!pos && !(rec->episode && pos.error().code == ErrorCode::kNotFound)) {
     return fail("verb '" + rec->verb + "' has no Verb FSM any more (no success demonstration)");
   }
-  auto neg = store_.get_model(rec->verb, "vfsm-negative");
+  auto neg = store_.get_model(rec->verb, ModelKind::kVfsmNegative);
   const std::int64_t pos_version = pos ? pos->version : 0;
   std::int64_t version = pos_version + (neg ? neg->version : 0);
   std::optional<Vfsm> positive, negative;
   std::optional<MlModel> ml;
-  if (parse_planner(request->planner) == PlannerKind::kMl) {
+  if (request->planner == PlannerKind::kMl) {
     auto traces = store_.training_traces(rec->verb);
     if (!traces) return fail("cannot read the success demonstrations: " + traces.error().message);
     std::vector<Pmts> successes;
-    for (const auto& [demo_id, trace] : *traces) successes.push_back(storage::pmts_of(trace, symbols));
+    for (const auto& [demo_id, trace] : *traces) successes.push_back(pmts_of(trace, symbols));
     if (successes.empty() && !rec->episode) {
       return fail("verb '" + rec->verb + "' has no success demonstration to fit the ML model on");
     }

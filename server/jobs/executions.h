@@ -40,6 +40,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/plan/execute.h"
 #include "core/plan/verb_mdp.h"
 #include "core/qual/result.h"
 #include "core/sim/scenario.h"
@@ -57,7 +58,7 @@ struct ExecutionOptions {
 // The normalized request of a job, as stored (request_json) and rerun.
 struct ExecutionRequest {
   RoleBinding binding;            // role → object, every role of the verb
-  std::string planner = "uct";    // "uct" | "ml"
+  PlannerKind planner = PlannerKind::kUct;
   std::int32_t iterations = 500;  // UCT simulations per decision
   std::uint64_t seed = 1;
   std::int32_t max_actions = 30;

@@ -28,7 +28,7 @@ json approach() {
             {"frames", frames}}}};
 }
 
-const storage::NamedFluent* find(const storage::RelationalTrace& t, const std::string& prop) {
+const NamedFluent* find(const RelationalTrace& t, const std::string& prop) {
   for (const auto& f : t.fluents) {
     if (f.prop == prop) return &f;
   }
@@ -44,7 +44,7 @@ TEST(TracksFormat, AnAgentApproachingAPlaceGivesItsRelationalStates) {
   // Collapsed states: {InFrontOf} · {InFrontOf, DistanceDecreased×2} (steps
   // 1–4) · {Collision×2, DistanceDecreased×2} · {Collision×2, DistanceConstant×2}.
   EXPECT_EQ(r.length, 4);
-  const std::vector<storage::NamedFluent> expected{
+  const std::vector<NamedFluent> expected{
       {"InFrontOf(r2,dock)", 0, 2},         {"DistanceDecreased(r2,dock)", 1, 3},
       {"DistanceDecreased(dock,r2)", 1, 3}, {"Collision(r2,dock)", 2, 4},
       {"Collision(dock,r2)", 2, 4},         {"DistanceConstant(r2,dock)", 3, 4},
@@ -222,8 +222,8 @@ TEST(TraceCodecs, StatesAreCollapsedIntoFluents) {
   EXPECT_EQ(d.value->format, "states");
   EXPECT_EQ(d.value->relational.length, 3);
   ASSERT_EQ(d.value->relational.fluents.size(), 2u);
-  EXPECT_EQ(d.value->relational.fluents[0], (storage::NamedFluent{"A", 0, 2}));
-  EXPECT_EQ(d.value->relational.fluents[1], (storage::NamedFluent{"B", 1, 2}));
+  EXPECT_EQ(d.value->relational.fluents[0], (NamedFluent{"A", 0, 2}));
+  EXPECT_EQ(d.value->relational.fluents[1], (NamedFluent{"B", 1, 2}));
 }
 
 TEST(TraceCodecs, FluentsKeepTheirLength) {
@@ -239,8 +239,8 @@ TEST(TraceCodecs, FluentsKeepTheirLength) {
 class ConstantFormat final : public TraceFormat {
  public:
   std::string key() const override { return "constant"; }
-  Decoded<storage::RelationalTrace> decode(const nlohmann::json&, const std::string&, const TraceLimits&) const override {
-    return {storage::RelationalTrace{{{"Const()", 0, 1}}, 1}, {}};
+  Decoded<RelationalTrace> decode(const nlohmann::json&, const std::string&, const TraceLimits&) const override {
+    return {RelationalTrace{{{"Const()", 0, 1}}, 1}, {}};
   }
 };
 

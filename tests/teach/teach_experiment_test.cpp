@@ -91,7 +91,7 @@ TEST_F(TeachExperimentRunner, ResultsDoNotDependOnThePool) {
     };
     cb.finished = [&](const TrajectoryJob& job, const TrajectoryResult& r, double) -> Status {
       std::string labels;
-      for (const auto& e : r.episodes) labels += std::string(sim::label_name(e.label)) + ",";
+      for (const auto& e : r.episodes) labels += std::string(label_name(e.label)) + ",";
       labels += std::to_string(r.generalization.success);
       std::lock_guard lock(mu);
       out[{static_cast<int>(job.model), job.n}] = labels;
