@@ -105,11 +105,8 @@ Reply Api::submit_job(const Call& c, bool episode) {
   if (j.contains("binding") && !j["binding"].is_null()) {
     if (auto e = parse_binding(j["binding"], "binding", &given)) return Reply::fail(*e);
   }
+  if (auto s = check_roles_of(verb->name, verb->roles, given); !s) return Reply::fail(problem_from(s.error()));
   for (const auto& [role, object] : given) {
-    if (std::find(verb->roles.begin(), verb->roles.end(), role) == verb->roles.end()) {
-      return Reply::fail(Problem::invalid("'" + role + "' is not a role of verb '" + verb->name + "' (roles: " +
-                                          roles_list(verb->roles) + ")", "binding." + role));
-    }
     if (!scenario->find(object)) {
       return Reply::fail(Problem::invalid("the scenario has no object named '" + object + "'", "binding." + role));
     }

@@ -45,13 +45,7 @@ std::optional<Source> parse_source(std::string_view s) {
 }
 
 Result<std::int64_t> SqliteStore::insert_demo(SqliteDb& db, const Verb& verb, const NewDemonstration& demo) {
-  for (const auto& [role, object] : demo.binding) {
-    if (std::find(verb.roles.begin(), verb.roles.end(), role) == verb.roles.end()) {
-      return Error{ErrorCode::kInvalid,
-                   "'" + role + "' is not a role of verb '" + verb.name + "' (roles: " + roles_json(verb.roles) + ")",
-                   "binding." + role};
-    }
-  }
+  if (auto s = check_roles_of(verb.name, verb.roles, demo.binding); !s) return s.error();
   // Store the binding in the verb's role order.
   RoleBinding ordered;
   for (const auto& r : verb.roles)

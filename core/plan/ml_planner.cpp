@@ -151,10 +151,10 @@ Choice decide(const Context& c, const sim::WorldSnapshot& world, const std::vect
 // knows, it must bind exactly the verb's roles.
 Status check_binding(const sim::Scenario& scenario, const sim::VerbInfo* verb, const RoleBinding& binding) {
   if (auto s = validate_binding(binding); !s) return s.error();
+  if (verb) {
+    if (auto s = check_roles_of(verb->name, verb->roles, binding); !s) return s.error();
+  }
   for (const auto& [role, object] : binding) {
-    if (verb && std::find(verb->roles.begin(), verb->roles.end(), role) == verb->roles.end()) {
-      return Error{"'" + std::string(verb->name) + "' has no role named '" + role + "'", "binding." + role};
-    }
     if (!scenario.find(object)) {
       return Error{"the scenario has no object named '" + object + "'", "binding." + role};
     }

@@ -1,5 +1,7 @@
 #include "core/qual/proposition.h"
 
+#include <algorithm>
+
 namespace verbd {
 
 std::string Proposition::str() const {
@@ -39,6 +41,17 @@ Result<Proposition> parse_proposition(std::string_view text) {
     start = comma + 1;
   }
   return p;
+}
+
+Status check_roles_of(const std::string& verb, const std::vector<std::string>& roles, const RoleBinding& binding) {
+  for (const auto& [role, object] : binding) {
+    if (std::find(roles.begin(), roles.end(), role) != roles.end()) continue;
+    std::string list;
+    for (const auto& r : roles) list += (list.empty() ? "" : ", ") + r;
+    return Error{ErrorCode::kInvalid, "'" + role + "' is not a role of verb '" + verb + "' (roles: " + list + ")",
+                 "binding." + role};
+  }
+  return Status::Ok();
 }
 
 Status validate_binding(const RoleBinding& binding) {

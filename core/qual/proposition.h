@@ -35,6 +35,11 @@ using RoleBinding = std::vector<std::pair<std::string, std::string>>;
 // Checks that roles and objects are non-empty and each appears once.
 Status validate_binding(const RoleBinding& binding);
 
+// The one check that a binding names only roles of a verb: kInvalid naming
+// "binding.<role>" for the first role that is not one of `roles`, with the
+// verb's roles listed ("agent, place") so that the client can correct it.
+Status check_roles_of(const std::string& verb, const std::vector<std::string>& roles, const RoleBinding& binding);
+
 // Replaces each argument equal to a bound object by its role. Arguments that
 // name no bound object, and opaque propositions, are returned unchanged.
 std::string lift_proposition(std::string_view text, const RoleBinding& binding);

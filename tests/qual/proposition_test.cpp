@@ -141,6 +141,16 @@ TEST(Roles, ValidateBinding) {
   EXPECT_THAT(shared.error().message, HasSubstr("'leader'"));
 }
 
+TEST(RoleCheck, NamesTheFirstRoleTheVerbDoesNotHaveAndListsItsRoles) {
+  EXPECT_TRUE(check_roles_of("go", {"agent", "place"}, {{"agent", "r2"}, {"place", "dock"}}).ok());
+  EXPECT_TRUE(check_roles_of("go", {"agent", "place"}, {}).ok());
+  const auto s = check_roles_of("go", {"agent", "place"}, {{"agent", "r2"}, {"leader", "x"}, {"enemy", "y"}});
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.error().code, ErrorCode::kInvalid);
+  EXPECT_EQ(s.error().where, "binding.leader");
+  EXPECT_EQ(s.error().message, "'leader' is not a role of verb 'go' (roles: agent, place)");
+}
+
 }  // namespace
 }  // namespace verbd
 
