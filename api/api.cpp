@@ -15,6 +15,7 @@
 #include "api/ids.h"
 #include "api/input.h"
 #include "api/sse.h"
+#include "core/qual/utf8.h"
 
 namespace verbd::api {
 
@@ -32,6 +33,31 @@ struct RequestContext {
   Clock::time_point start;
 };
 thread_local RequestContext tl_request;
+
+// A 400 problem when the body, a path segment or a query parameter is not
+// valid UTF-8 (every body verbd takes is text: JSON, NDJSON, YAML, Lisp).
+std::optional<Problem> invalid_text(const httplib::Request& req, const std::string& body) {
+  auto bad = [](const std::string& what, std::size_t at) {
+    return Problem{400, "invalid-utf8", what + " is not valid UTF-8 (byte " + std::to_string(at) + ")", ""};
+  };
+  for (std::size_t i = 1; i < req.matches.size(); ++i) {
+    if (auto at = first_invalid_utf8(req.matches[i].str())) return bad("the path", *at);
+  }
+  for (const auto& [name, value] : req.params) {
+    if (auto at = first_invalid_utf8(name)) return bad("a query parameter name", *at);
+    if (auto at = first_invalid_utf8(value)) {
+      auto p = bad("query parameter '" + name + "'", *at);
+      p.field = name;
+      return p;
+    }
+  }
+  if (auto at = first_invalid_utf8(body)) {
+    auto p = bad("the request body", *at);
+    p.field = "body";
+    return p;
+  }
+  return std::nullopt;
+}
 
 // The regex cpp-httplib matches for an OpenAPI path template.
 std::string route_regex(const std::string& path) {
@@ -233,6 +259,13 @@ void Api::install(httplib::Server& server) {
     const auto* r = &route;
     auto run = [this, r](const httplib::Request& req, httplib::Response& res, const std::string& body) {
       tl_request.route = r->path;
+      // Text from outside is checked once, here, before any route reads it:
+      // everything verbd stores or answers is JSON, whose writer throws on
+      // invalid UTF-8.
+      if (auto p = invalid_text(req, body)) {
+        send_problem(res, *p, req.path, tl_request.id);
+        return;
+      }
       Reply reply = r->handler(Call{req, body, tl_request.id});
       if (reply.raw) {
         for (const auto& [k, v] : reply.headers) res.set_header(k, v);

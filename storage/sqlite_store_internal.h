@@ -83,7 +83,8 @@ class SqliteStore::Reader {
 template <typename R, typename F>
 R SqliteStore::write(F&& body, bool job_only) {
   std::optional<R> out;
-  writer_.run([&] { out.emplace(write_here<R>(body, job_only)); });
+  auto ran = writer_.run([&] { out.emplace(write_here<R>(body, job_only)); });
+  if (!out) return ran.ok() ? R(Error{ErrorCode::kInternal, "the write produced no result", ""}) : R(ran.error());
   return std::move(*out);
 }
 
@@ -94,7 +95,17 @@ R SqliteStore::write_here(F& body, bool job_only) {
     return Error{ErrorCode::kUnavailable, "the database is busy: " + error, ""};
   }
   touched_.clear();
-  R result = body(*writer_db_);
+  // An exception inside a write (a bug, or memory running out) must not
+  // leave the transaction open nor the thread dead: it rolls back like any
+  // failed write and comes back as a kInternal error.
+  R result = Error{ErrorCode::kInternal, "", ""};
+  try {
+    result = body(*writer_db_);
+  } catch (const std::exception& e) {
+    result = Error{ErrorCode::kInternal, std::string("a write threw: ") + e.what(), ""};
+  } catch (...) {
+    result = Error{ErrorCode::kInternal, "a write threw an unknown exception", ""};
+  }
   if (result.ok() && writer_db_->exec("COMMIT", &error)) {
     if (!job_only) generation_.fetch_add(1, std::memory_order_acq_rel);
     touched_.clear();

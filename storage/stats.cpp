@@ -43,12 +43,13 @@ Status SqliteStore::ping() {
 
 Status SqliteStore::checkpoint() {
   std::optional<Status> out;
-  writer_.run([&] {
+  auto ran = writer_.run([&] {
     auto q = writer_db_->query("PRAGMA wal_checkpoint(TRUNCATE)");
     if (!q.step()) out.emplace(from_query(q, "checkpoint"));
     else if (q.int64(0) != 0) out.emplace(Error{ErrorCode::kUnavailable, "checkpoint blocked by a reader", ""});
     else out.emplace(Status::Ok());
   });
+  if (!out) return ran;
   return std::move(*out);
 }
 

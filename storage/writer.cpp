@@ -27,12 +27,19 @@ void Writer::loop() {
   }
 }
 
-void Writer::run(const std::function<void()>& job) {
+Status Writer::run(const std::function<void()>& job) {
   std::mutex done_mu;
   std::condition_variable done_cv;
   bool done = false;
+  std::string thrown;  // what() of an exception the job threw; empty: none
   std::function<void()> wrapped = [&] {
-    job();
+    try {
+      job();
+    } catch (const std::exception& e) {
+      thrown = std::string("a write threw: ") + e.what();
+    } catch (...) {
+      thrown = "a write threw an unknown exception";
+    }
     std::lock_guard lock(done_mu);
     done = true;
     done_cv.notify_one();
@@ -44,6 +51,8 @@ void Writer::run(const std::function<void()>& job) {
   cv_.notify_one();
   std::unique_lock lock(done_mu);
   done_cv.wait(lock, [&] { return done; });
+  if (!thrown.empty()) return Error{ErrorCode::kInternal, thrown, ""};
+  return Status::Ok();
 }
 
 }  // namespace verbd::storage

@@ -15,6 +15,8 @@
 #include <mutex>
 #include <thread>
 
+#include "core/qual/result.h"
+
 namespace verbd::storage {
 
 class Writer {
@@ -24,8 +26,10 @@ class Writer {
   Writer& operator=(const Writer&) = delete;
   ~Writer();
 
-  // Runs `job` on the writer thread and waits for it.
-  void run(const std::function<void()>& job);
+  // Runs `job` on the writer thread and waits for it. An exception the job
+  // throws does not end the thread: it comes back as a kInternal error
+  // naming it, and the writer goes on with the next job.
+  Status run(const std::function<void()>& job);
 
  private:
   void loop();

@@ -7,6 +7,8 @@
 #include <memory>
 #include <sstream>
 
+#include "core/qual/utf8.h"
+
 namespace verbd {
 
 namespace {
@@ -133,6 +135,10 @@ std::string describe(const SExpr& e) {
 Result<std::vector<Episode>> parse_kerr_text(std::string_view text, const std::string& source,
                                              const std::string& label, SymbolTable& symbols) {
   if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);  // a UTF-8 byte-order mark
+  if (const auto bad = first_invalid_utf8(text)) {
+    const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(*bad), '\n');
+    return Error{"not valid UTF-8 (byte " + std::to_string(*bad) + ")", source + ":" + std::to_string(line)};
+  }
   Parser parser(text, source);
   auto top = parser.parse_all();
   if (!top) return top.error();

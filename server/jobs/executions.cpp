@@ -322,7 +322,30 @@ void Executions::worker_loop() {
       job->state = Job::State::kRunning;
       ++running_;
     }
-    run(job);
+    // No exception may end a worker: one from a job (a bug, or memory
+    // running out) fails that job, and the worker takes the next.
+    std::string thrown;
+    try {
+      run(job);
+    } catch (const std::exception& e) {
+      thrown = e.what();
+    } catch (...) {
+      thrown = "unknown exception";
+    }
+    if (!thrown.empty()) fail_thrown(job, thrown);
+  }
+}
+
+void Executions::fail_thrown(const std::shared_ptr<Job>& job, const std::string& what) noexcept {
+  try {
+    {
+      std::lock_guard lock(mu_);
+      if (job->state == Job::State::kDone) return;  // it was finished before the exception
+    }
+    finish(job, {storage::JobStatus::kFailed, std::nullopt, "internal error: " + what, std::nullopt});
+  } catch (...) {
+    // Storing the failure failed too: the job stays running in the store and
+    // is re-queued at the next start, as after a crash.
   }
 }
 

@@ -115,6 +115,8 @@ class Executions {
  private:
   struct Job;
   void worker_loop();
+  // A job whose run() threw `what`: failed, unless it already finished.
+  void fail_thrown(const std::shared_ptr<Job>& job, const std::string& what) noexcept;
   void run(const std::shared_ptr<Job>& job);
   // Stores the final status, closes the log and calls the callback.
   // A teaching episode's robot trace is stored with the final status.

@@ -38,6 +38,21 @@ TEST_F(BadInputTest, MalformedJson) {
   expect_problem(post_raw(*c, "/v1/verbs", std::string(100000, '[') + std::string(100000, ']'), "application/json"), 400);
 }
 
+// Invalid UTF-8 used to reach the store's strict JSON writer, whose
+// exception ended the writer thread and the process (issue #17, finding 1).
+TEST_F(BadInputTest, InvalidUtf8IsRefusedAtTheEdgeAndTheServerGoesOn) {
+  auto c = daemon_->client();
+  expect_problem(post_raw(*c, "/v1/verbs/go:import", "(e1 ((\"A\xff(x)\" 0 1)))", "text/plain"), 400, "body");
+  expect_problem(post_raw(*c, "/v1/verbs/go:import?binding=agent:%FF", "(e1 ((\"A(x)\" 0 1)))", "text/plain"), 400,
+                 "binding");
+  expect_problem(post_raw(*c, "/v1/verbs/go/demonstrations?label=succ%C0%80ess", kGood.dump(), "application/json"), 400,
+                 "label");
+  EXPECT_EQ(get(*c, "/livez").status, 200);
+  // The same import with valid text (a multi-byte name) is stored.
+  auto ok = post_raw(*c, "/v1/verbs/go:import?binding=agent:x", "(e1 ((\"Über(x)\" 0 1)))", "text/plain");
+  EXPECT_EQ(ok.status, 201) << ok.body.dump();
+}
+
 TEST_F(BadInputTest, WrongTypes) {
   auto c = daemon_->client();
   expect_problem(post(*c, "/v1/verbs", {{"name", 5}}), 422, "name");

@@ -314,5 +314,14 @@ TEST(LispReader, RandomInputNeverCrashes) {
   }
 }
 
+TEST(LispReader, InvalidUtf8IsAnErrorNamingTheLine) {
+  SymbolTable t;
+  auto r = parse("(e1\n ((\"A\xff(x)\" 0 1)))", t);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().where, "f.lisp:2");
+  EXPECT_THAT(r.error().message, HasSubstr("not valid UTF-8"));
+  EXPECT_TRUE(parse("(e1 ((\"\xC3\x9C" "ber(x)\" 0 1)))", t).ok());
+}
+
 }  // namespace
 }  // namespace verbd
