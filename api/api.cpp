@@ -9,6 +9,7 @@
 #include <httplib.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <regex>
 
@@ -195,7 +196,11 @@ void Api::install(httplib::Server& server) {
                                      req.path == "/v1/openapi.json")) {
       const auto auth = req.get_header_value("Authorization");
       Access access = Access::kNone;
-      if (auth.size() > 7 && auth.compare(0, 7, "Bearer ") == 0) access = options_.keys.check(auth.substr(7));
+      // The scheme is case-insensitive (RFC 9110 §11.1): "bearer" is as good as "Bearer".
+      if (auth.size() > 7 && auth[6] == ' ' &&
+          std::equal(auth.begin(), auth.begin() + 6, "bearer", [](char a, char b) { return std::tolower(static_cast<unsigned char>(a)) == b; })) {
+        access = options_.keys.check(auth.substr(7));
+      }
       if (access == Access::kNone) {
         res.set_header("WWW-Authenticate", "Bearer realm=\"verbd\"");
         return reject(Problem{401, "unauthenticated",
@@ -203,7 +208,10 @@ void Api::install(httplib::Server& server) {
                                            : "the bearer key is not valid",
                               "Authorization"});
       }
-      if (access == Access::kRead && req.method != "GET" && req.method != "HEAD") {
+      // classify and recognize are POSTs that read: they change nothing.
+      const bool reads = req.method == "GET" || req.method == "HEAD" ||
+                         (req.method == "POST" && (req.path == "/v1/classify" || req.path == "/v1/recognize"));
+      if (access == Access::kRead && !reads) {
         return reject(Problem{403, "forbidden", "this key is read-only; writes need a write key", "Authorization"});
       }
     }

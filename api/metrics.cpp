@@ -7,10 +7,39 @@
 
 namespace verbd::api {
 
+namespace {
+
+// The method label: a request line that never parsed brings any bytes as its
+// "method", and each would become a series of its own, written unescaped
+// (issue #17, finding 5). Only the methods of RFC 9110 (and HTTP/2's PRI)
+// are labels; anything else counts as "other".
+std::string method_label(const std::string& method) {
+  static const char* const kMethods[] = {"GET",     "HEAD",  "POST",    "PUT", "PATCH", "DELETE",
+                                         "OPTIONS", "TRACE", "CONNECT", "PRI"};
+  for (const char* m : kMethods)
+    if (method == m) return method;
+  return "other";
+}
+
+// A label value in the text format: backslash, quote and line feed escaped.
+std::string escaped(const std::string& v) {
+  std::string out;
+  out.reserve(v.size());
+  for (char c : v) {
+    if (c == '\\') out += "\\\\";
+    else if (c == '"') out += "\\\"";
+    else if (c == '\n') out += "\\n";
+    else out += c;
+  }
+  return out;
+}
+
+}  // namespace
+
 void Metrics::observe(const std::string& route, const std::string& method, int status, double seconds) {
   total_.fetch_add(1, std::memory_order_relaxed);
   std::lock_guard lock(mu_);
-  ++requests_[{route, method, status}];
+  ++requests_[{route, method_label(method), status}];
   auto& h = latency_[route];
   ++h.count;
   h.sum += seconds;
@@ -23,7 +52,7 @@ void Metrics::render(std::string& out) const {
   out += "# HELP verbd_http_requests_total HTTP requests by route template, method and status.\n";
   out += "# TYPE verbd_http_requests_total counter\n";
   for (const auto& [k, n] : requests_) {
-    out += "verbd_http_requests_total{route=\"" + std::get<0>(k) + "\",method=\"" + std::get<1>(k) +
+    out += "verbd_http_requests_total{route=\"" + escaped(std::get<0>(k)) + "\",method=\"" + std::get<1>(k) +
            "\",status=\"" + std::to_string(std::get<2>(k)) + "\"} " + std::to_string(n) + "\n";
   }
   out += "# HELP verbd_http_request_duration_seconds Time from routing to the response, by route template.\n";
@@ -32,14 +61,14 @@ void Metrics::render(std::string& out) const {
   for (const auto& [route, h] : latency_) {
     for (std::size_t i = 0; i < kBuckets.size(); ++i) {
       std::snprintf(buf, sizeof buf, "%g", kBuckets[i]);
-      out += "verbd_http_request_duration_seconds_bucket{route=\"" + route + "\",le=\"" + buf + "\"} " +
+      out += "verbd_http_request_duration_seconds_bucket{route=\"" + escaped(route) + "\",le=\"" + buf + "\"} " +
              std::to_string(h.buckets[i]) + "\n";
     }
-    out += "verbd_http_request_duration_seconds_bucket{route=\"" + route + "\",le=\"+Inf\"} " +
+    out += "verbd_http_request_duration_seconds_bucket{route=\"" + escaped(route) + "\",le=\"+Inf\"} " +
            std::to_string(h.count) + "\n";
     std::snprintf(buf, sizeof buf, "%.9g", h.sum);
-    out += "verbd_http_request_duration_seconds_sum{route=\"" + route + "\"} " + buf + "\n";
-    out += "verbd_http_request_duration_seconds_count{route=\"" + route + "\"} " + std::to_string(h.count) + "\n";
+    out += "verbd_http_request_duration_seconds_sum{route=\"" + escaped(route) + "\"} " + buf + "\n";
+    out += "verbd_http_request_duration_seconds_count{route=\"" + escaped(route) + "\"} " + std::to_string(h.count) + "\n";
   }
 }
 

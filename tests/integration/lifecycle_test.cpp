@@ -60,6 +60,15 @@ TEST(Lifecycle, ApiKeysGuardReadsAndWrites) {
   EXPECT_EQ(get(*c, "/v1/verbs", r).status, 200);
   EXPECT_EQ(get(*c, "/v1/verbs", w).status, 200);
   expect_problem(del(*c, "/v1/verbs/go", r), 403);
+  // The scheme is case-insensitive; classify and recognize only read, so a
+  // read key may use them (issue #17, finding 6).
+  EXPECT_EQ(get(*c, "/v1/verbs", {{"Authorization", "bearer 0123456789abcdef-read"}}).status, 200);
+  EXPECT_EQ(get(*c, "/v1/verbs", {{"Authorization", "BEARER 0123456789abcdef-write"}}).status, 200);
+  const json trace{{"trace", {{"states", {{"A(r,h)"}}}}}};
+  EXPECT_NE(post(*c, "/v1/classify", trace, r).status, 403);
+  EXPECT_NE(post(*c, "/v1/recognize", trace, r).status, 403);
+  EXPECT_NE(post(*c, "/v1/classify", trace, r).status, 401);
+  expect_problem(post(*c, "/v1/streams", json::object(), r), 403);
   EXPECT_EQ(get(*c, "/livez").status, 200);
   EXPECT_EQ(get(*c, "/readyz").status, 200);
   EXPECT_EQ(get(*c, "/v1/openapi.json").status, 200);
