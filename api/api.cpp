@@ -171,7 +171,8 @@ void Api::install(httplib::Server& server) {
       send_problem(res, p, req.path, ctx.id);
       return httplib::Server::HandlerResponse::Handled;
     };
-    const bool chunked = req.get_header_value("Transfer-Encoding").find("chunked") != std::string::npos;
+    // Any Transfer-Encoding frames a body (cpp-httplib reads `Chunked` in any case).
+    const bool chunked = req.has_header("Transfer-Encoding");
     const bool has_length = req.has_header("Content-Length");
     std::uint64_t length = 0;
     if (has_length) {

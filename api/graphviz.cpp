@@ -58,6 +58,9 @@ Result<std::string> render_svg(const std::string& dot, std::chrono::milliseconds
     dup2(out[1], STDOUT_FILENO);
     const int devnull = open("/dev/null", O_WRONLY);
     if (devnull >= 0) dup2(devnull, STDERR_FILENO);
+    // Nothing else of the daemon's reaches dot, whatever was opened without
+    // close-on-exec (a socket accepted a moment ago, for instance).
+    close_range(3, ~0U, 0);
     char arg0[] = "dot";
     char arg1[] = "-Tsvg";
     char* argv[] = {arg0, arg1, nullptr};

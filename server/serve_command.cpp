@@ -16,6 +16,7 @@
 
 #include "api/api.h"
 #include "server/commands.h"
+#include "server/http_server.h"
 #include "server/json_log.h"
 #include "server/serve_config.h"
 #include "storage/sqlite_store.h"
@@ -52,11 +53,6 @@ int run_serve(const server::ServeConfig& cfg) {
   if (!opened) return fail(opened.error().message);
   std::unique_ptr<storage::SqliteStore> store = std::move(opened).value();
 
-  if (cfg.max_event_connections >= cfg.http_threads) {
-    return fail("--max-event-connections (" + std::to_string(cfg.max_event_connections) +
-                ") must be below --http-threads (" + std::to_string(cfg.http_threads) +
-                "): each event connection holds an HTTP thread");
-  }
   api::ApiOptions options;
   options.max_body_bytes = cfg.max_body_bytes;
   options.streams.idle_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(cfg.stream_idle_seconds * 1000));
@@ -77,21 +73,15 @@ int run_serve(const server::ServeConfig& cfg) {
   }
   api::Api api(*store, std::move(options));
 
-  httplib::Server svr;
-  const int threads = cfg.http_threads;
-  svr.new_task_queue = [threads] { return new httplib::ThreadPool(static_cast<std::size_t>(threads)); };
-  svr.set_keep_alive_timeout(cfg.keep_alive_seconds);
-  svr.set_keep_alive_max_count(1000);
-  svr.set_read_timeout(cfg.read_timeout_seconds, 0);
-  svr.set_write_timeout(cfg.read_timeout_seconds, 0);
+  server::GuardedServer svr(server::edge_limits(cfg));
   svr.set_tcp_nodelay(true);
   api.install(svr);
 
-  if (port == 0) {
-    port = svr.bind_to_any_port(host);
-    if (port < 0) return fail("cannot listen on " + host + ": no free port");
-  } else if (!svr.bind_to_port(host, port)) {
-    return fail("cannot listen on " + cfg.listen + " (address in use or not local?)");
+  if (const int bound = svr.bind(host, port); bound < 0) {
+    return fail(port == 0 ? "cannot listen on " + host + ": no free port"
+                          : "cannot listen on " + cfg.listen + " (address in use or not local?)");
+  } else {
+    port = bound;
   }
   const std::string url = "http://" + (host.find(':') != std::string::npos ? "[" + host + "]" : host) + ":" +
                           std::to_string(port);

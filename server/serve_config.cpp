@@ -8,7 +8,8 @@ void add_serve_options(CLI::App& cmd, ServeConfig& c) {
   cmd.add_option("--db", c.db, "SQLite database file (created when missing)")
       ->envname("VERBD_DB")->capture_default_str();
   cmd.add_option("--http-threads", c.http_threads,
-                 "HTTP worker threads; each open keep-alive connection holds one")
+                 "Connections served at once, one thread each (event streams have --max-event-connections more); "
+                 "past them a new connection is answered 503 with Retry-After and closed")
       ->envname("VERBD_HTTP_THREADS")->check(CLI::Range(1, 1024))->capture_default_str();
   cmd.add_option("--workers", c.workers,
                  "Simulator threads running execution jobs, one job each; planning is CPU-bound, so give at most "
@@ -42,9 +43,21 @@ void add_serve_options(CLI::App& cmd, ServeConfig& c) {
                  "(streams live in memory and do not survive a restart)")
       ->envname("VERBD_STREAM_IDLE_SECONDS")->check(CLI::Range(0.1, 86400.0))->capture_default_str();
   cmd.add_option("--max-event-connections", c.max_event_connections,
-                 "Open Server-Sent-Events connections at once (each holds an HTTP thread; must be below "
-                 "--http-threads); past it GET .../events answers 503 with Retry-After")
+                 "Open Server-Sent-Events connections at once (each holds a thread, added to --http-threads); past "
+                 "it GET .../events answers 503 with Retry-After")
       ->envname("VERBD_MAX_EVENT_CONNECTIONS")->check(CLI::Range(1, 1023))->capture_default_str();
+  cmd.add_option("--request-timeout-seconds", c.request_timeout_seconds,
+                 "A request's line, headers and body must all arrive within this time after its first byte; past "
+                 "it the connection is closed (408 while the headers are incomplete)")
+      ->envname("VERBD_REQUEST_TIMEOUT_SECONDS")->check(CLI::Range(0.1, 3600.0))->capture_default_str();
+  cmd.add_option("--max-header-bytes", c.max_header_bytes,
+                 "Largest request line plus headers; past it 431 and the connection is closed (request lines past "
+                 "8192 bytes get 414)")
+      ->envname("VERBD_MAX_HEADER_BYTES")->check(CLI::Range(std::size_t{1024}, std::size_t{1} << 24))
+      ->capture_default_str();
+  cmd.add_option("--max-header-count", c.max_header_count,
+                 "Most header lines in one request; past it 431 and the connection is closed")
+      ->envname("VERBD_MAX_HEADER_COUNT")->check(CLI::Range(8, 10000))->capture_default_str();
 }
 
 bool split_listen(const std::string& listen, std::string* host, int* port, std::string* error) {
@@ -62,6 +75,18 @@ bool split_listen(const std::string& listen, std::string* host, int* port, std::
   if (host->size() > 2 && host->front() == '[' && host->back() == ']') *host = host->substr(1, host->size() - 2);
   *port = std::stoi(p);
   return true;
+}
+
+EdgeLimits edge_limits(const ServeConfig& c) {
+  EdgeLimits e;
+  e.request_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(c.request_timeout_seconds * 1000));
+  e.idle_timeout = std::chrono::seconds(c.keep_alive_seconds);
+  e.io_timeout = std::chrono::seconds(c.read_timeout_seconds);
+  e.max_header_bytes = c.max_header_bytes;
+  e.max_header_count = static_cast<std::size_t>(c.max_header_count);
+  e.max_body_bytes = c.max_body_bytes;
+  e.max_connections = c.http_threads + c.max_event_connections;
+  return e;
 }
 
 }  // namespace verbd::server

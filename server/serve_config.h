@@ -7,12 +7,14 @@
 #include <cstddef>
 #include <string>
 
+#include "server/edge_limits.h"
+
 namespace verbd::server {
 
 struct ServeConfig {
   std::string listen = "127.0.0.1:8080";  // host:port; port 0 picks a free one
   std::string db = "./verbd.db";
-  int http_threads = 16;   // one per open connection (cpp-httplib keeps a thread per keep-alive connection)
+  int http_threads = 64;   // connections served at once besides event streams, one thread each; past them 503
   int workers = 1;         // simulator threads of execution jobs (CPU-bound: one per core to spare)
   int execution_queue = 16;  // queued execution jobs at most; past it POST .../executions answers 429
   std::string api_keys;    // key file; empty: no authentication
@@ -23,12 +25,20 @@ struct ServeConfig {
   double drain_seconds = 0;    // after SIGTERM, answer /readyz 503 this long before closing
   int busy_timeout_ms = 5000;
   double stream_idle_seconds = 600;  // live-recognition streams expire after this long idle
-  int max_event_connections = 4;     // open SSE connections; each holds an HTTP thread (< http_threads)
+  int max_event_connections = 4;     // open SSE connections; each holds a thread of its own, on top of http_threads
+  double request_timeout_seconds = 30;  // request line, headers and body must arrive within this
+  std::size_t max_header_bytes = std::size_t{64} << 10;  // request line + headers; past it 431
+  int max_header_count = 100;                           // header lines; past it 431
 };
 
 void add_serve_options(CLI::App& cmd, ServeConfig& config);
 
 // Splits "host:port"; false (with a message) when malformed.
 bool split_listen(const std::string& listen, std::string* host, int* port, std::string* error);
+
+// The transport's limits (server/http_server.h) from the settings: its
+// threads are http_threads plus max_event_connections, so event streams at
+// their limit leave http_threads for requests.
+EdgeLimits edge_limits(const ServeConfig& config);
 
 }  // namespace verbd::server

@@ -12,6 +12,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -49,7 +50,11 @@ class Daemon {
       close(out[0]);
       close(out[1]);
       std::vector<std::string> args = {VERBD_BINARY, "serve", "--listen", "127.0.0.1:0", "--db", db_,
-                                       "--log-level", "warn", "--http-threads", "8"};
+                                       "--log-level", "warn"};
+      // 8 HTTP threads unless the test chooses (a flag may be given once).
+      if (std::find(extra_.begin(), extra_.end(), "--http-threads") == extra_.end()) {
+        args.insert(args.end(), {"--http-threads", "8"});
+      }
       args.insert(args.end(), extra_.begin(), extra_.end());
       std::vector<char*> argv;
       for (auto& a : args) argv.push_back(a.data());

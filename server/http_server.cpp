@@ -1,0 +1,198 @@
+#include "server/http_server.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "server/request_stream.h"
+
+namespace verbd::server {
+
+namespace {
+
+// How a connection handed to process_and_close_socket is to be treated;
+// set by ConnectionPool around the call, on the thread that makes it.
+enum class Admission { kServe, kRefuse, kRefuseAtOnce };
+thread_local Admission tl_admission = Admission::kServe;
+
+// The pool cpp-httplib hands accepted connections to. Unlike
+// httplib::ThreadPool its queue never outgrows its threads: a connection
+// that would wait is refused (503) by a separate thread, which lingers a
+// moment so the client reads the answer rather than a reset; when even that
+// thread is behind, the accepting thread refuses without lingering.
+class ConnectionPool : public httplib::TaskQueue {
+ public:
+  explicit ConnectionPool(std::size_t threads) {
+    for (std::size_t i = 0; i < threads; ++i) workers_.emplace_back([this] { work(jobs_, Admission::kServe); });
+    refuser_ = std::thread([this] { work(refusals_, Admission::kRefuse); });
+  }
+
+  void enqueue(std::function<void()> fn) override {
+    {
+      std::lock_guard lock(mutex_);
+      if (jobs_.size() + busy_ < workers_.size()) {
+        jobs_.push_back(std::move(fn));
+        cond_.notify_all();
+        return;
+      }
+      if (refusals_.size() < kMaxPendingRefusals) {
+        refusals_.push_back(std::move(fn));
+        cond_.notify_all();
+        return;
+      }
+    }
+    run(fn, Admission::kRefuseAtOnce);
+  }
+
+  void shutdown() override {
+    {
+      std::lock_guard lock(mutex_);
+      stopping_ = true;
+    }
+    cond_.notify_all();
+    for (auto& t : workers_) t.join();
+    refuser_.join();
+  }
+
+ private:
+  static constexpr std::size_t kMaxPendingRefusals = 256;
+
+  static void run(const std::function<void()>& fn, Admission admission) {
+    tl_admission = admission;
+    try {
+      fn();
+    } catch (...) {
+      // A connection's failure must not end the thread; the socket is closed by then.
+    }
+    tl_admission = Admission::kServe;
+  }
+
+  void work(std::deque<std::function<void()>>& queue, Admission admission) {
+    for (;;) {
+      std::function<void()> fn;
+      {
+        std::unique_lock lock(mutex_);
+        cond_.wait(lock, [&] { return !queue.empty() || stopping_; });
+        if (queue.empty()) return;
+        fn = std::move(queue.front());
+        queue.pop_front();
+        if (admission == Admission::kServe) ++busy_;
+      }
+      run(fn, admission);
+      if (admission == Admission::kServe) {
+        std::lock_guard lock(mutex_);
+        --busy_;
+      }
+    }
+  }
+
+  std::mutex mutex_;
+  std::condition_variable cond_;
+  std::deque<std::function<void()>> jobs_;
+  std::deque<std::function<void()>> refusals_;
+  std::size_t busy_ = 0;
+  bool stopping_ = false;
+  std::vector<std::thread> workers_;
+  std::thread refuser_;
+};
+
+// Closes a connection so that the client reads what was written: half-close,
+// then read and drop what the client still sends for a moment (closing with
+// unread data makes the kernel send a reset, which can discard our answer
+// on the client's side before it is read).
+void linger_close(int sock, std::chrono::milliseconds linger) {
+  ::shutdown(sock, SHUT_WR);
+  const auto end = std::chrono::steady_clock::now() + linger;
+  char scratch[16384];
+  std::size_t dropped = 0;
+  while (dropped < (std::size_t{1} << 20)) {
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now()).count();
+    if (left <= 0) break;
+    pollfd p{sock, POLLIN, 0};
+    if (::poll(&p, 1, static_cast<int>(left)) <= 0) break;
+    const auto n = ::recv(sock, scratch, sizeof scratch, MSG_DONTWAIT);
+    if (n <= 0) break;
+    dropped += static_cast<std::size_t>(n);
+  }
+  ::close(sock);
+}
+
+}  // namespace
+
+GuardedServer::GuardedServer(EdgeLimits limits) : limits_(limits) {
+  const auto threads = static_cast<std::size_t>(limits_.max_connections);
+  new_task_queue = [threads] { return new ConnectionPool(threads); };
+  keep_alive_max_count_ = limits_.keep_alive_max_count;
+  // Only for the Keep-Alive header cpp-httplib writes; RequestStream keeps the time.
+  keep_alive_timeout_sec_ = std::max<time_t>(1, std::chrono::duration_cast<std::chrono::seconds>(limits_.idle_timeout).count());
+}
+
+int GuardedServer::bind(const std::string& host, int port) {
+  if (port == 0) {
+    port = bind_to_any_port(host);
+    if (port < 0) return -1;
+  } else if (!bind_to_port(host, port)) {
+    return -1;
+  }
+  const int sock = svr_sock_;
+  fcntl(sock, F_SETFD, fcntl(sock, F_GETFD) | FD_CLOEXEC);
+  // Listening again only resizes the backlog: room for a burst of connects
+  // while the accepting thread hands them out or refuses them.
+  ::listen(sock, 1024);
+  return port;
+}
+
+bool GuardedServer::process_and_close_socket(socket_t sock) {
+  // Accepted sockets do not inherit close-on-exec; the window until here is
+  // closed for `dot` by its launcher, which closes every descriptor it does not need.
+  fcntl(sock, F_SETFD, fcntl(sock, F_GETFD) | FD_CLOEXEC);
+  if (tl_admission != Admission::kServe) {
+    RequestStream stream(sock, limits_);
+    stream.write_refusal(503, "too-many-connections",
+                         "the server is serving " + std::to_string(limits_.max_connections) +
+                             " connections, its limit (--http-threads plus --max-event-connections); retry later",
+                         "1");
+    linger_close(sock, tl_admission == Admission::kRefuse ? std::chrono::milliseconds(200)
+                                                          : std::chrono::milliseconds(0));
+    return false;
+  }
+  serve(sock);
+  return true;
+}
+
+void GuardedServer::serve(socket_t sock) {
+  RequestStream stream(sock, limits_);
+  bool linger = false;
+  for (std::size_t left = keep_alive_max_count_; left > 0; --left) {
+    if (!stream.wait_for_request(svr_sock_)) break;
+    stream.begin_request();
+    bool client_closes = false;
+    const bool ok = process_request(stream, left == 1, client_closes, [&stream](httplib::Request& req) {
+      // No range is ever applied: a response is sent whole (RFC 9110 lets a
+      // server ignore Range), however many ranges a client asks for.
+      req.ranges.clear();
+      req.headers.erase("Range");
+      stream.headers_parsed(req);
+    });
+    // A refused or unread body, or a response that said `Connection: close`.
+    linger = !stream.reusable();
+    if (!ok || client_closes || linger) break;
+  }
+  if (linger) {
+    linger_close(sock, std::chrono::milliseconds(500));
+  } else {
+    ::shutdown(sock, SHUT_RDWR);
+    ::close(sock);
+  }
+}
+
+}  // namespace verbd::server

@@ -1,0 +1,347 @@
+// The HTTP edge against hostile clients (issue #17, findings 3 and 4, and
+// close-on-exec): slow senders, huge request lines and header blocks,
+// multi-range requests, bodies the daemon must not read, pipelined requests
+// hidden in refused bodies, more connections than threads, event streams at
+// their limit. Each test talks raw TCP to a real `verbd serve`.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "integration/daemon.h"
+#include "integration/http_util.h"
+
+namespace verbd::testing {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Resident memory of a process in MiB (VmRSS), -1 when unreadable.
+double rss_mib(pid_t pid) {
+  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+  }
+  return -1;
+}
+
+std::unique_ptr<Daemon> start(const std::string& tag, std::vector<std::string> extra = {}) {
+  auto d = std::make_unique<Daemon>(temp_dir(tag) + "/verbd.db", std::move(extra));
+  if (!d->start()) return nullptr;
+  return d;
+}
+
+// Sends `head` and then `filler` over and over until `total` bytes went out,
+// the server answered, or the server stopped reading. Returns the bytes sent
+// and the answer (empty when none).
+struct Flood {
+  std::size_t sent = 0;
+  std::string answer;
+};
+Flood flood(int port, const std::string& head, const std::string& filler, std::size_t total) {
+  RawConnection conn(port);
+  Flood f;
+  if (!conn.connected() || !conn.send_all(head)) return f;
+  f.sent = head.size();
+  while (f.sent < total && !conn.readable(0)) {
+    if (!conn.send_all(filler)) break;
+    f.sent += filler.size();
+  }
+  f.answer = conn.read_response(5000);
+  return f;
+}
+
+// A client that sent part of a request head and sends one byte a second.
+class SlowSender {
+ public:
+  explicit SlowSender(int port) : conn_(port) {
+    conn_.send_all("GET /livez HTTP/1.1\r\nHost: x\r\nX-Slow: ");
+    thread_ = std::thread([this] {
+      while (!stop_) {
+        for (int i = 0; i < 10 && !stop_; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        if (conn_.readable(0) || !conn_.send_all("a")) break;
+      }
+      answer_ = conn_.read_response(1000);
+      done_ = true;
+    });
+  }
+  ~SlowSender() {
+    stop_ = true;
+    thread_.join();
+  }
+  bool done() const { return done_; }
+  const std::string& answer() const { return answer_; }
+
+ private:
+  RawConnection conn_;
+  std::atomic<bool> stop_{false};
+  std::atomic<bool> done_{false};
+  std::string answer_;
+  std::thread thread_;
+};
+
+// GET /livez on a new connection: the status, 0 when no answer within `seconds`.
+int livez(const Daemon& d, int seconds) {
+  auto c = d.client();
+  c->set_read_timeout(seconds, 0);
+  c->set_write_timeout(seconds, 0);
+  auto r = c->Get("/livez");
+  return r ? r->status : 0;
+}
+
+TEST(Edge, SixteenSlowSendersLeaveRoomForLivezWithDefaultThreads) {
+  // The finding: 16 sockets sending a byte every few seconds took every
+  // thread of the default pool of 16; the default is 64 now (checked in
+  // --help) and is given explicitly, as tests run with 8 otherwise.
+  auto d = start("edge-slow-default", {"--http-threads", "64"});
+  ASSERT_TRUE(d);
+  {
+    // The default, read back from --help, is what this test relies on.
+    FILE* p = popen((std::string(VERBD_BINARY) + " serve --help").c_str(), "r");
+    std::string help;
+    char buf[4096];
+    while (p && std::fgets(buf, sizeof buf, p)) help += buf;
+    if (p) pclose(p);
+    EXPECT_NE(help.find("--http-threads INT:INT in [1 - 1024] [64]"), std::string::npos) << help;
+  }
+  std::vector<std::unique_ptr<SlowSender>> slow;
+  for (int i = 0; i < 20; ++i) slow.push_back(std::make_unique<SlowSender>(d->port()));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const auto t0 = Clock::now();
+  EXPECT_EQ(livez(*d, 5), 200);
+  EXPECT_LT(Clock::now() - t0, std::chrono::seconds(5));
+}
+
+TEST(Edge, SlowSendersAreCutOffAtTheRequestDeadline) {
+  // More slow senders than threads: each is cut off when its request has
+  // not arrived after --request-timeout-seconds, so /livez gets through.
+  auto d = start("edge-slow", {"--http-threads", "8", "--max-event-connections", "1", "--request-timeout-seconds", "2"});
+  ASSERT_TRUE(d);
+  std::vector<std::unique_ptr<SlowSender>> slow;
+  for (int i = 0; i < 16; ++i) slow.push_back(std::make_unique<SlowSender>(d->port()));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const auto t0 = Clock::now();
+  int status = 0;
+  while (status != 200 && Clock::now() - t0 < std::chrono::seconds(10)) {
+    status = livez(*d, 10);
+    if (status != 200) std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  EXPECT_EQ(status, 200);
+  // Every slow sender was answered (408 at the deadline, or 503 when it
+  // found no free thread) and its connection closed.
+  for (int i = 0; i < 100 && !std::all_of(slow.begin(), slow.end(), [](auto& s) { return s->done(); }); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  int timed_out = 0;
+  for (auto& s : slow) {
+    ASSERT_TRUE(s->done());
+    const int st = status_of(s->answer());
+    EXPECT_TRUE(st == 408 || st == 503) << s->answer();
+    timed_out += st == 408;
+  }
+  EXPECT_GE(timed_out, 8);
+}
+
+TEST(Edge, HugeRequestLineIsRefusedWithoutBeingRead) {
+  auto d = start("edge-line");
+  ASSERT_TRUE(d);
+  const double before = rss_mib(d->pid());
+  // 300 MiB of request target.
+  const auto f = flood(d->port(), "GET /", std::string(1 << 16, 'a'), std::size_t{300} << 20);
+  EXPECT_EQ(status_of(f.answer), 414) << f.answer.substr(0, 200);
+  EXPECT_LT(f.sent, std::size_t{64} << 20);
+  EXPECT_LT(rss_mib(d->pid()), before + 64) << "before: " << before;
+  EXPECT_EQ(livez(*d, 5), 200);
+}
+
+TEST(Edge, FortyThousandHeaderLinesAreRefusedWithoutBeingRead) {
+  auto d = start("edge-headers");
+  ASSERT_TRUE(d);
+  const double before = rss_mib(d->pid());
+  // 40 000 header lines of 8 KB.
+  const std::string line = "X-Filler: " + std::string(8000, 'b') + "\r\n";
+  const auto f = flood(d->port(), "GET /livez HTTP/1.1\r\nHost: x\r\n", line, 40000 * line.size());
+  EXPECT_EQ(status_of(f.answer), 431) << f.answer.substr(0, 200);
+  EXPECT_EQ(body_of(f.answer).value("type", ""), "urn:verbd:problem:headers-too-large");
+  EXPECT_LT(f.sent, std::size_t{64} << 20);
+  EXPECT_LT(rss_mib(d->pid()), before + 64) << "before: " << before;
+  // Many small header lines are counted too.
+  const auto g = flood(d->port(), "GET /livez HTTP/1.1\r\n", "X-A: b\r\n", 40000 * 8);
+  EXPECT_EQ(status_of(g.answer), 431) << g.answer.substr(0, 200);
+  EXPECT_EQ(body_of(g.answer).value("type", ""), "urn:verbd:problem:too-many-headers");
+  EXPECT_EQ(livez(*d, 5), 200);
+}
+
+TEST(Edge, RangeIsIgnoredEvenWithThousandsOfRanges) {
+  const auto dir = temp_dir("edge-range");
+  {
+    std::ofstream keys(dir + "/keys");
+    keys << "write ops 0123456789abcdef-write\n";
+  }
+  Daemon d(dir + "/verbd.db", {"--api-keys", dir + "/keys"});
+  ASSERT_TRUE(d.start());
+  auto c = d.client();
+  auto whole = c->Get("/v1/openapi.json");
+  ASSERT_TRUE(whole);
+  ASSERT_EQ(whole->status, 200);
+  std::string ranges = "bytes=";
+  for (int i = 0; i < 2700; ++i) ranges += (i ? "," : "") + std::string("0-") + std::to_string(whole->body.size());
+  auto r = c->Get("/v1/openapi.json", {{"Range", ranges}});
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200);
+  EXPECT_EQ(r->body.size(), whole->body.size());
+  auto one = c->Get("/v1/openapi.json", {{"Range", "bytes=0-9"}});
+  ASSERT_TRUE(one);
+  EXPECT_EQ(one->status, 200);
+  EXPECT_EQ(one->body, whole->body);
+}
+
+TEST(Edge, ChunkedBodyOfAMethodWithoutBodyIsNotRead) {
+  auto d = start("edge-pri");
+  ASSERT_TRUE(d);
+  const double before = rss_mib(d->pid());
+  // `Chunked` capitalised, on PRI: 400 MiB of chunks.
+  const std::string chunk = "10000\r\n" + std::string(0x10000, 'c') + "\r\n";
+  for (const std::string method : {"PRI", "GET", "OPTIONS"}) {
+    const auto f = flood(d->port(), method + " /v1/verbs HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: Chunked\r\n\r\n",
+                         chunk, std::size_t{400} << 20);
+    EXPECT_EQ(status_of(f.answer), 400) << method << ": " << f.answer.substr(0, 300);
+    EXPECT_LT(f.sent, std::size_t{64} << 20) << method;
+  }
+  EXPECT_LT(rss_mib(d->pid()), before + 64) << "before: " << before;
+  EXPECT_EQ(livez(*d, 5), 200);
+}
+
+// A refused request whose body is a complete second request, sent on one
+// connection: the second must not run.
+std::string smuggled_create(const std::string& verb, const std::string& key) {
+  const std::string body = json{{"name", verb}, {"roles", {"agent"}}}.dump();
+  return "POST /v1/verbs HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " + key +
+         "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body;
+}
+
+TEST(Edge, AnUnreadBodyIsNeverParsedAsTheNextRequest) {
+  const auto dir = temp_dir("edge-smuggle");
+  const std::string key = "0123456789abcdef-write";
+  {
+    std::ofstream keys(dir + "/keys");
+    keys << "write ops " << key << "\n";
+  }
+  Daemon d(dir + "/verbd.db", {"--api-keys", dir + "/keys", "--max-body-bytes", "4096"});
+  ASSERT_TRUE(d.start());
+  const httplib::Headers auth{{"Authorization", "Bearer " + key}};
+  {
+    // 401: no key on the outer request.
+    const auto inner = smuggled_create("smuggled401", key);
+    RawConnection conn(d.port());
+    ASSERT_TRUE(conn.send_all("POST /v1/verbs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: " +
+                              std::to_string(inner.size()) + "\r\n\r\n" + inner));
+    const auto answer = conn.read_response(5000);
+    EXPECT_EQ(status_of(answer), 401) << answer;
+    EXPECT_NE(answer.find("Connection: close"), std::string::npos) << answer;
+    // Nothing more comes on this connection: it is closed.
+    const auto rest = conn.read_response(2000);
+    EXPECT_EQ(rest.find("HTTP/1.1"), std::string::npos) << rest;
+  }
+  {
+    // 413: the outer body is over --max-body-bytes.
+    const auto inner = smuggled_create("smuggled413", key) + std::string(5000, ' ');
+    RawConnection conn(d.port());
+    ASSERT_TRUE(conn.send_all("POST /v1/verbs HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " + key +
+                              "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(inner.size()) +
+                              "\r\n\r\n" + inner));
+    const auto answer = conn.read_response(5000);
+    EXPECT_EQ(status_of(answer), 413) << answer;
+    const auto rest = conn.read_response(2000);
+    EXPECT_EQ(rest.find("HTTP/1.1"), std::string::npos) << rest;
+  }
+  auto c = d.client();
+  EXPECT_EQ(get(*c, "/v1/verbs/smuggled401", auth).status, 404);
+  EXPECT_EQ(get(*c, "/v1/verbs/smuggled413", auth).status, 404);
+  // A request the daemon answers normally keeps its connection.
+  RawConnection conn(d.port());
+  ASSERT_TRUE(conn.send_all("GET /livez HTTP/1.1\r\nHost: x\r\n\r\nGET /livez HTTP/1.1\r\nHost: x\r\n\r\n"));
+  std::string both;
+  for (int i = 0; i < 50 && both.find("HTTP/1.1", both.find("HTTP/1.1") + 1) == std::string::npos; ++i) {
+    both += conn.read_response(1000);
+  }
+  EXPECT_NE(both.find("HTTP/1.1", both.find("HTTP/1.1") + 1), std::string::npos) << both;
+}
+
+TEST(Edge, ConnectionsPastTheLimitGet503AtOnce) {
+  // 2 threads for requests and 1 for event streams: 3 connections at most.
+  auto d = start("edge-cap", {"--http-threads", "2", "--max-event-connections", "1"});
+  ASSERT_TRUE(d);
+  std::vector<std::unique_ptr<RawConnection>> held;
+  for (int i = 0; i < 3; ++i) {
+    held.push_back(std::make_unique<RawConnection>(d->port()));
+    ASSERT_TRUE(held.back()->send_all("GET /livez HTTP/1.1\r\nHost: x\r\n"));  // headers never end
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  RawConnection extra(d->port());
+  const auto t0 = Clock::now();
+  ASSERT_TRUE(extra.send_all("GET /livez HTTP/1.1\r\nHost: x\r\n\r\n"));
+  const auto answer = extra.read_response(5000);
+  EXPECT_EQ(status_of(answer), 503) << answer;
+  EXPECT_NE(answer.find("Retry-After: "), std::string::npos) << answer;
+  EXPECT_EQ(body_of(answer).value("type", ""), "urn:verbd:problem:too-many-connections");
+  EXPECT_LT(Clock::now() - t0, std::chrono::seconds(3));
+  held.clear();
+  const auto t1 = Clock::now();
+  int status = 0;
+  while (status != 200 && Clock::now() - t1 < std::chrono::seconds(5)) status = livez(*d, 5);
+  EXPECT_EQ(status, 200);
+}
+
+TEST(Edge, EventStreamsAtTheirLimitLeaveRoomForRequests) {
+  auto d = start("edge-sse", {"--http-threads", "2", "--max-event-connections", "2"});
+  ASSERT_TRUE(d);
+  auto c = d->client();
+  ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
+  auto s = post(*c, "/v1/streams", {{"verbs", {"go"}}});
+  ASSERT_EQ(s.status, 201) << s.body.dump();
+  const std::string events = "/v1/streams/" + s.body["id"].get<std::string>() + "/events";
+  std::vector<std::unique_ptr<RawConnection>> streams;
+  for (int i = 0; i < 2; ++i) {
+    streams.push_back(std::make_unique<RawConnection>(d->port()));
+    ASSERT_TRUE(streams.back()->send_all("GET " + events + " HTTP/1.1\r\nHost: x\r\nAccept: text/event-stream\r\n\r\n"));
+    ASSERT_TRUE(streams.back()->readable(5000));
+  }
+  // Both streams hold their threads; requests still have theirs.
+  EXPECT_EQ(livez(*d, 5), 200);
+  auto other = d->client();
+  other->set_read_timeout(5, 0);
+  EXPECT_EQ(get(*other, "/v1/verbs").status, 200);
+  EXPECT_EQ(get(*other, "/v1/verbs/go").status, 200);
+}
+
+TEST(Edge, TheDaemonsSocketsAreCloseOnExec) {
+  auto d = start("edge-cloexec");
+  ASSERT_TRUE(d);
+  RawConnection open(d->port());
+  ASSERT_TRUE(open.send_all("GET /livez HTTP/1.1\r\nHost: x\r\n\r\n"));
+  ASSERT_FALSE(open.read_response(5000).empty());  // accepted and served; still open
+  const std::string proc = "/proc/" + std::to_string(d->pid());
+  int sockets = 0;
+  for (const auto& fd : std::filesystem::directory_iterator(proc + "/fd")) {
+    std::error_code ec;
+    const auto target = std::filesystem::read_symlink(fd.path(), ec).string();
+    if (ec || target.rfind("socket:", 0) != 0) continue;
+    ++sockets;
+    std::ifstream info(proc + "/fdinfo/" + fd.path().filename().string());
+    std::string key, flags;
+    while (info >> key >> flags && key != "flags:") {
+    }
+    // O_CLOEXEC is 02000000 in the octal flags.
+    EXPECT_NE(std::stoul(flags, nullptr, 8) & 02000000, 0u) << "fd " << fd.path().filename() << " flags " << flags;
+  }
+  EXPECT_GE(sockets, 2);  // the listening socket and the open connection
+}
+
+}  // namespace
+}  // namespace verbd::testing
