@@ -183,11 +183,10 @@ void GuardedServer::serve(socket_t sock) {
       req.headers.erase("Range");
       stream.headers_parsed(req);
     });
-    // A refused or unread body, or a response that said `Connection: close`.
-    linger = !stream.reusable();
-    if (!ok || client_closes || linger) break;
+    linger = stream.input_left_unread();
+    if (!ok || client_closes || !stream.reusable()) break;
   }
-  if (linger) {
+  if (linger) {  // a refused or unread body: let the client read the answer first
     linger_close(sock, std::chrono::milliseconds(500));
   } else {
     ::shutdown(sock, SHUT_RDWR);

@@ -23,8 +23,9 @@ bool iequals_prefix(const char* data, std::size_t n, std::string_view lower) {
   return true;
 }
 
+// Rounded up: a poll that returns early would look like a plain read timeout.
 int poll_ms(std::chrono::steady_clock::duration d) {
-  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(d).count();
+  const auto ms = std::chrono::ceil<std::chrono::milliseconds>(d).count();
   return static_cast<int>(std::clamp<std::int64_t>(ms, 0, 3'600'000));
 }
 
@@ -70,6 +71,8 @@ void RequestStream::begin_request() {
   head_lines_ = 0;
   body_allowed_ = 0;
   body_read_ = 0;
+  body_refused_ = false;
+  body_framed_ = false;
   response_started_ = false;
   close_after_ = false;
 }
@@ -90,8 +93,10 @@ void RequestStream::headers_parsed(const httplib::Request& req) {
   // the connection ends with the response, body unread.
   const bool refused = malformed || (framed && lengths > 0) || ((framed || length > 0) && !takes_body) ||
                        length > limits_.max_body_bytes;
+  body_framed_ = framed;
   if (refused) {
     body_allowed_ = 0;
+    body_refused_ = true;
     close_after_ = true;
   } else if (framed) {
     // The chunk-size lines and trailers are counted too: an allowance of
@@ -109,6 +114,10 @@ bool RequestStream::reusable() const {
   return !failed_ && !close_after_ && !peer_closed_ && phase_ == Phase::kBody && body_read_ == body_allowed_;
 }
 
+bool RequestStream::input_left_unread() const {
+  return failed_ || body_refused_ || phase_ == Phase::kHead || (!body_framed_ && body_read_ < body_allowed_);
+}
+
 bool RequestStream::fill() {
   buffer_off_ = 0;
   buffer_len_ = 0;
@@ -118,14 +127,15 @@ bool RequestStream::fill() {
     deadline_passed_ = true;
     return false;
   }
-  const auto wait = std::min<Clock::duration>(deadline_ - now, limits_.io_timeout);
+  const bool waits_for_deadline = deadline_ - now <= limits_.io_timeout;
+  const auto wait = waits_for_deadline ? deadline_ - now : Clock::duration(limits_.io_timeout);
   pollfd p{sock_, POLLIN, 0};
   int r;
   do {
     r = ::poll(&p, 1, poll_ms(wait));
   } while (r < 0 && errno == EINTR);
   if (r == 0) {
-    if (Clock::now() >= deadline_) deadline_passed_ = true;
+    deadline_passed_ = waits_for_deadline;
     return false;
   }
   if (r < 0) return false;

@@ -46,6 +46,9 @@ class RequestStream : public httplib::Stream {
   void headers_parsed(const httplib::Request& req);
   // Whether the connection may carry another request after this one.
   bool reusable() const;
+  // Whether bytes the client sent for this request may be left unread (a
+  // refused body, a head cut short): the connection then closes lingering.
+  bool input_left_unread() const;
 
   // Writes a complete problem+json response with `Connection: close` (for
   // refusals made before cpp-httplib has a request to answer).
@@ -85,7 +88,8 @@ class RequestStream : public httplib::Stream {
   bool failed_ = false;          // a limit refused the request
   std::uint64_t body_allowed_ = 0;
   std::uint64_t body_read_ = 0;
-  bool body_complete_when_read_ = true;  // false for chunked bodies: their end is not counted here
+  bool body_refused_ = false;
+  bool body_framed_ = false;  // Transfer-Encoding: where it ends is cpp-httplib's business
   bool response_started_ = false;
   bool close_after_ = false;
 };

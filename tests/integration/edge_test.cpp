@@ -66,7 +66,7 @@ class SlowSender {
         for (int i = 0; i < 10 && !stop_; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
         if (conn_.readable(0) || !conn_.send_all("a")) break;
       }
-      answer_ = conn_.read_response(1000);
+      if (!stop_) answer_ = conn_.read_response(1000);
       done_ = true;
     });
   }
@@ -107,7 +107,7 @@ TEST(Edge, SixteenSlowSendersLeaveRoomForLivezWithDefaultThreads) {
     char buf[4096];
     while (p && std::fgets(buf, sizeof buf, p)) help += buf;
     if (p) pclose(p);
-    EXPECT_NE(help.find("--http-threads INT:INT in [1 - 1024] [64]"), std::string::npos) << help;
+    EXPECT_NE(help.find("--http-threads INT:INT in [1 - 1024]=64"), std::string::npos) << help;
   }
   std::vector<std::unique_ptr<SlowSender>> slow;
   for (int i = 0; i < 20; ++i) slow.push_back(std::make_unique<SlowSender>(d->port()));
@@ -190,7 +190,8 @@ TEST(Edge, RangeIsIgnoredEvenWithThousandsOfRanges) {
   ASSERT_TRUE(whole);
   ASSERT_EQ(whole->status, 200);
   std::string ranges = "bytes=";
-  for (int i = 0; i < 2700; ++i) ranges += (i ? "," : "") + std::string("0-") + std::to_string(whole->body.size());
+  // Each `0-` is the whole document (the finding: 94 MB for 2 700 ranges).
+  for (int i = 0; i < 2700; ++i) ranges += i ? ",0-" : "0-";
   auto r = c->Get("/v1/openapi.json", {{"Range", ranges}});
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 200);
@@ -277,12 +278,14 @@ TEST(Edge, ConnectionsPastTheLimitGet503AtOnce) {
   // 2 threads for requests and 1 for event streams: 3 connections at most.
   auto d = start("edge-cap", {"--http-threads", "2", "--max-event-connections", "1"});
   ASSERT_TRUE(d);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // start()'s own connection has ended
   std::vector<std::unique_ptr<RawConnection>> held;
   for (int i = 0; i < 3; ++i) {
     held.push_back(std::make_unique<RawConnection>(d->port()));
     ASSERT_TRUE(held.back()->send_all("GET /livez HTTP/1.1\r\nHost: x\r\n"));  // headers never end
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  for (auto& h : held) ASSERT_FALSE(h->readable(0)) << h->read_response(100);  // all three are being served
   RawConnection extra(d->port());
   const auto t0 = Clock::now();
   ASSERT_TRUE(extra.send_all("GET /livez HTTP/1.1\r\nHost: x\r\n\r\n"));
@@ -303,6 +306,11 @@ TEST(Edge, EventStreamsAtTheirLimitLeaveRoomForRequests) {
   ASSERT_TRUE(d);
   auto c = d->client();
   ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
+  ASSERT_EQ(post(*c, "/v1/verbs/go/demonstrations",
+                 {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
+                  {"trace", {{"states", go_states("r2", "home", 2)}}}})
+                .status,
+            201);
   auto s = post(*c, "/v1/streams", {{"verbs", {"go"}}});
   ASSERT_EQ(s.status, 201) << s.body.dump();
   const std::string events = "/v1/streams/" + s.body["id"].get<std::string>() + "/events";
