@@ -11,6 +11,7 @@ packages=(
   libcli11-dev libyaml-cpp-dev libspdlog-dev libfmt-dev
   libssl-dev zlib1g-dev libbrotli-dev
   graphviz wrk curl jq python3
+  nginx
 )
 
 missing=()

@@ -1,0 +1,280 @@
+// deploy/nginx/verbd.conf in front of a real verbd (issue #17, findings 3
+// and 4 at the edge): nginx from Debian runs as a subprocess with the
+// shipped file (only its listen address and upstream rewritten) on a free
+// loopback port, and the hostile requests of the findings are replayed
+// through it. The daemon must stay healthy and every answer bounded.
+// Skips when /usr/sbin/nginx is not installed.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "integration/daemon.h"
+#include "integration/http_util.h"
+
+namespace verbd::testing {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr const char* kNginx = "/usr/sbin/nginx";
+
+int free_port() {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof addr;
+  int port = 0;
+  if (bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0 &&
+      getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len) == 0) {
+    port = ntohs(addr.sin_port);
+  }
+  close(fd);
+  return port;
+}
+
+double rss_mib(pid_t pid) {
+  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+  }
+  return -1;
+}
+
+std::string replace_once(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  if (at == std::string::npos) {
+    ADD_FAILURE() << "deploy/nginx/verbd.conf no longer has '" << from << "'";
+    return text;
+  }
+  return text.replace(at, from.size(), to);
+}
+
+// nginx in the foreground, one process, everything in its own folder.
+class Nginx {
+ public:
+  Nginx(const std::string& dir, int upstream_port) : dir_(dir), port_(free_port()) {
+    std::ifstream shipped(std::string(VERBD_SOURCE_DIR) + "/deploy/nginx/verbd.conf");
+    std::stringstream site;
+    site << shipped.rdbuf();
+    std::string conf = site.str();
+    conf = replace_once(conf, "listen 80;", "listen 127.0.0.1:" + std::to_string(port_) + ";");
+    conf = replace_once(conf, "server 127.0.0.1:8080;", "server 127.0.0.1:" + std::to_string(upstream_port) + ";");
+    std::ofstream out(dir + "/nginx.conf");
+    // CI runs as root: with master_process off nginx stays the invoking user.
+    out << "daemon off;\nmaster_process off;\nworker_processes 1;\npid " << dir << "/nginx.pid;\n"
+        << "error_log " << dir << "/error.log warn;\nevents { worker_connections 512; }\nhttp {\n"
+        << "  access_log " << dir << "/access.log;\n";
+    for (const char* t : {"client_body", "proxy", "fastcgi", "uwsgi", "scgi"}) {
+      out << "  " << t << "_temp_path " << dir << "/" << t << ";\n";
+    }
+    out << conf << "\n}\n";
+  }
+  Nginx(const Nginx&) = delete;
+  Nginx& operator=(const Nginx&) = delete;
+  ~Nginx() {
+    if (pid_ <= 0) return;
+    ::kill(pid_, SIGKILL);
+    int status = 0;
+    waitpid(pid_, &status, 0);
+  }
+
+  bool start() {
+    pid_ = fork();
+    if (pid_ == 0) {
+      prctl(PR_SET_PDEATHSIG, SIGKILL);
+      execl(kNginx, kNginx, "-p", dir_.c_str(), "-c", (dir_ + "/nginx.conf").c_str(), nullptr);
+      _exit(127);
+    }
+    for (int i = 0; i < 500; ++i) {
+      RawConnection probe(port_);
+      if (probe.connected()) return true;
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        return false;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return false;
+  }
+
+  int port() const { return port_; }
+  std::string error_log() const {
+    std::ifstream in(dir_ + "/error.log");
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  }
+  std::unique_ptr<httplib::Client> client() const {
+    auto c = std::make_unique<httplib::Client>("127.0.0.1", port_);
+    c->set_read_timeout(10, 0);
+    c->set_connection_timeout(5, 0);
+    return c;
+  }
+
+ private:
+  std::string dir_;
+  int port_;
+  pid_t pid_ = -1;
+};
+
+struct Flood {
+  std::size_t sent = 0;
+  std::string answer;
+};
+Flood flood(int port, const std::string& head, const std::string& filler, std::size_t total) {
+  RawConnection conn(port);
+  Flood f;
+  if (!conn.connected() || !conn.send_all(head)) return f;
+  f.sent = head.size();
+  while (f.sent < total && !conn.readable(0)) {
+    if (!conn.send_all(filler)) break;
+    f.sent += filler.size();
+  }
+  f.answer = conn.read_response(5000);
+  return f;
+}
+
+class ProxyTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (access(kNginx, X_OK) != 0) GTEST_SKIP() << kNginx << " is not installed (apt-get install nginx)";
+    dir_ = temp_dir("proxy");
+    {
+      std::ofstream keys(dir_ + "/keys");
+      keys << "write ops " << key_ << "\n";
+    }
+    daemon_ = std::make_unique<Daemon>(dir_ + "/verbd.db", std::vector<std::string>{"--api-keys", dir_ + "/keys"});
+    ASSERT_TRUE(daemon_->start());
+    nginx_ = std::make_unique<Nginx>(dir_, daemon_->port());
+    ASSERT_TRUE(nginx_->start()) << nginx_->error_log();
+    auto c = nginx_->client();
+    auto r = c->Get("/livez");
+    ASSERT_TRUE(r) << nginx_->error_log();
+    ASSERT_EQ(r->status, 200) << r->body;
+    rss_before_ = rss_mib(daemon_->pid());
+  }
+  void TearDown() override {
+    if (!daemon_) return;
+    // The daemon is healthy and small after every attack.
+    EXPECT_TRUE(daemon_->running());
+    auto direct = daemon_->client();
+    direct->set_read_timeout(5, 0);
+    auto r = direct->Get("/livez");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 200);
+    EXPECT_LT(rss_mib(daemon_->pid()), rss_before_ + 64) << "before: " << rss_before_;
+    nginx_.reset();
+    daemon_.reset();
+    std::filesystem::remove_all(dir_);
+  }
+
+  int status_via_proxy(const std::string& path, int seconds) {
+    auto c = nginx_->client();
+    c->set_read_timeout(seconds, 0);
+    auto r = c->Get(path);
+    return r ? r->status : 0;
+  }
+
+  const std::string key_ = "0123456789abcdef-write";
+  std::string dir_;
+  std::unique_ptr<Daemon> daemon_;
+  std::unique_ptr<Nginx> nginx_;
+  double rss_before_ = 0;
+};
+
+TEST_F(ProxyTest, RangeIsStrippedAndResponsesAreWhole) {
+  auto c = nginx_->client();
+  auto whole = c->Get("/v1/openapi.json");
+  ASSERT_TRUE(whole);
+  ASSERT_EQ(whole->status, 200);
+  std::string ranges = "bytes=0-";
+  for (int i = 1; i < 2700; ++i) ranges += ",0-";
+  auto r = c->Get("/v1/openapi.json", {{"Range", ranges}});
+  ASSERT_TRUE(r);
+  EXPECT_LT(r->body.size(), 2 * whole->body.size()) << r->status;
+  auto one = c->Get("/v1/openapi.json", {{"Range", "bytes=0-9"}});
+  ASSERT_TRUE(one);
+  EXPECT_EQ(one->status, 200);
+  EXPECT_EQ(one->body.size(), whole->body.size());
+}
+
+TEST_F(ProxyTest, HugeRequestLinesAndHeaderBlocksStopAtTheProxy) {
+  const auto line = flood(nginx_->port(), "GET /", std::string(1 << 16, 'a'), std::size_t{300} << 20);
+  EXPECT_EQ(status_of(line.answer) / 100, 4) << line.answer.substr(0, 200);
+  EXPECT_LT(line.sent, std::size_t{64} << 20);
+  const std::string header = "X-Filler: " + std::string(8000, 'b') + "\r\n";
+  const auto headers = flood(nginx_->port(), "GET /livez HTTP/1.1\r\nHost: x\r\n", header, 40000 * header.size());
+  EXPECT_EQ(status_of(headers.answer) / 100, 4) << headers.answer.substr(0, 200);
+  EXPECT_LT(headers.sent, std::size_t{64} << 20);
+  EXPECT_EQ(status_via_proxy("/livez", 5), 200);
+}
+
+TEST_F(ProxyTest, ChunkedBodiesPastTheLimitStopAtTheProxy) {
+  const std::string chunk = "10000\r\n" + std::string(0x10000, 'c') + "\r\n";
+  for (const std::string method : {"PRI", "POST", "GET"}) {
+    const auto f = flood(nginx_->port(),
+                         method + " /v1/verbs HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " + key_ +
+                             "\r\nContent-Type: application/json\r\nTransfer-Encoding: Chunked\r\n\r\n",
+                         chunk, std::size_t{400} << 20);
+    EXPECT_EQ(status_of(f.answer) / 100, 4) << method << ": " << f.answer.substr(0, 300);
+    EXPECT_LT(f.sent, std::size_t{64} << 20) << method;
+  }
+}
+
+TEST_F(ProxyTest, ARequestHiddenInARefusedBodyDoesNotRun) {
+  const std::string body = json{{"name", "smuggled"}, {"roles", {"agent"}}}.dump();
+  const std::string inner = "POST /v1/verbs HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " + key_ +
+                            "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
+                            "\r\n\r\n" + body;
+  RawConnection conn(nginx_->port());
+  ASSERT_TRUE(conn.send_all("POST /v1/verbs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: " +
+                            std::to_string(inner.size()) + "\r\n\r\n" + inner));
+  const auto answer = conn.read_response(5000);
+  EXPECT_EQ(status_of(answer), 401) << answer;
+  auto c = nginx_->client();
+  auto got = c->Get("/v1/verbs/smuggled", {{"Authorization", "Bearer " + key_}});
+  ASSERT_TRUE(got);
+  EXPECT_EQ(got->status, 404) << got->body;
+}
+
+TEST_F(ProxyTest, SlowSendersDoNotReachTheDaemon) {
+  // More slow senders than verbd has threads (8 + 4 in tests) but fewer
+  // than nginx's limit per client (16): nginx holds them, verbd sees none.
+  std::vector<std::unique_ptr<RawConnection>> slow;
+  for (int i = 0; i < 14; ++i) {
+    slow.push_back(std::make_unique<RawConnection>(nginx_->port()));
+    ASSERT_TRUE(slow.back()->send_all("POST /v1/verbs HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\n{"));
+  }
+  std::atomic<bool> stop{false};
+  std::thread trickle([&] {
+    while (!stop) {
+      for (auto& s : slow) s->send_all(" ");
+      for (int i = 0; i < 10 && !stop; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  });
+  const auto t0 = Clock::now();
+  EXPECT_EQ(status_via_proxy("/livez", 5), 200);
+  EXPECT_LT(Clock::now() - t0, std::chrono::seconds(5));
+  // And directly: none of them holds a daemon thread.
+  auto direct = daemon_->client();
+  direct->set_read_timeout(5, 0);
+  auto r = direct->Get("/livez");
+  EXPECT_TRUE(r && r->status == 200);
+  stop = true;
+  trickle.join();
+}
+
+}  // namespace
+}  // namespace verbd::testing
