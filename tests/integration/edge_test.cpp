@@ -20,40 +20,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// Resident memory of a process in MiB (VmRSS), -1 when unreadable.
-double rss_mib(pid_t pid) {
-  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(status, line)) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
-  }
-  return -1;
-}
-
 std::unique_ptr<Daemon> start(const std::string& tag, std::vector<std::string> extra = {}) {
   auto d = std::make_unique<Daemon>(temp_dir(tag) + "/verbd.db", std::move(extra));
   if (!d->start()) return nullptr;
   return d;
-}
-
-// Sends `head` and then `filler` over and over until `total` bytes went out,
-// the server answered, or the server stopped reading. Returns the bytes sent
-// and the answer (empty when none).
-struct Flood {
-  std::size_t sent = 0;
-  std::string answer;
-};
-Flood flood(int port, const std::string& head, const std::string& filler, std::size_t total) {
-  RawConnection conn(port);
-  Flood f;
-  if (!conn.connected() || !conn.send_all(head)) return f;
-  f.sent = head.size();
-  while (f.sent < total && !conn.readable(0)) {
-    if (!conn.send_all(filler)) break;
-    f.sent += filler.size();
-  }
-  f.answer = conn.read_response(5000);
-  return f;
 }
 
 // A client that sent part of a request head and sends one byte a second.
@@ -179,11 +149,7 @@ TEST(Edge, FortyThousandHeaderLinesAreRefusedWithoutBeingRead) {
 
 TEST(Edge, RangeIsIgnoredEvenWithThousandsOfRanges) {
   const auto dir = temp_dir("edge-range");
-  {
-    std::ofstream keys(dir + "/keys");
-    keys << "write ops 0123456789abcdef-write\n";
-  }
-  Daemon d(dir + "/verbd.db", {"--api-keys", dir + "/keys"});
+  Daemon d(dir + "/verbd.db", {"--api-keys", write_key_file(dir, "write ops 0123456789abcdef-write\n")});
   ASSERT_TRUE(d.start());
   auto c = d.client();
   auto whole = c->Get("/v1/openapi.json");
@@ -229,11 +195,7 @@ std::string smuggled_create(const std::string& verb, const std::string& key) {
 TEST(Edge, AnUnreadBodyIsNeverParsedAsTheNextRequest) {
   const auto dir = temp_dir("edge-smuggle");
   const std::string key = "0123456789abcdef-write";
-  {
-    std::ofstream keys(dir + "/keys");
-    keys << "write ops " << key << "\n";
-  }
-  Daemon d(dir + "/verbd.db", {"--api-keys", dir + "/keys", "--max-body-bytes", "4096"});
+  Daemon d(dir + "/verbd.db", {"--api-keys", write_key_file(dir, "write ops " + key + "\n"), "--max-body-bytes", "4096"});
   ASSERT_TRUE(d.start());
   const httplib::Headers auth{{"Authorization", "Bearer " + key}};
   {

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -136,6 +137,44 @@ class RawConnection {
   int fd_ = -1;
   bool connected_ = false;
 };
+
+// Resident memory of a process in MiB (VmRSS of /proc/<pid>/status); -1
+// when unreadable.
+inline double rss_mib(pid_t pid) {
+  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+  }
+  return -1;
+}
+
+// Writes an API key file (`scope name secret` lines) into `dir`; its path.
+inline std::string write_key_file(const std::string& dir, const std::string& lines) {
+  const std::string path = dir + "/keys";
+  std::ofstream(path) << lines;
+  return path;
+}
+
+// What flood() sent and the answer it read (empty when none).
+struct Flood {
+  std::size_t sent = 0;
+  std::string answer;
+};
+// On a new connection: `head`, then `filler` again and again until `total`
+// bytes went out, the server answered or it stopped reading.
+inline Flood flood(int port, const std::string& head, const std::string& filler, std::size_t total) {
+  RawConnection conn(port);
+  Flood f;
+  if (!conn.connected() || !conn.send_all(head)) return f;
+  f.sent = head.size();
+  while (f.sent < total && !conn.readable(0)) {
+    if (!conn.send_all(filler)) break;
+    f.sent += filler.size();
+  }
+  f.answer = conn.read_response(5000);
+  return f;
+}
 
 // The states of a go-like trace: `n` approach steps by `agent` to `place`,
 // then the contact.

@@ -42,14 +42,6 @@ int free_port() {
   return port;
 }
 
-double rss_mib(pid_t pid) {
-  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(status, line)) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
-  }
-  return -1;
-}
 
 std::string replace_once(std::string text, const std::string& from, const std::string& to) {
   const auto at = text.find(from);
@@ -129,33 +121,14 @@ class Nginx {
   pid_t pid_ = -1;
 };
 
-struct Flood {
-  std::size_t sent = 0;
-  std::string answer;
-};
-Flood flood(int port, const std::string& head, const std::string& filler, std::size_t total) {
-  RawConnection conn(port);
-  Flood f;
-  if (!conn.connected() || !conn.send_all(head)) return f;
-  f.sent = head.size();
-  while (f.sent < total && !conn.readable(0)) {
-    if (!conn.send_all(filler)) break;
-    f.sent += filler.size();
-  }
-  f.answer = conn.read_response(5000);
-  return f;
-}
 
 class ProxyTest : public ::testing::Test {
  protected:
   void SetUp() override {
     if (access(kNginx, X_OK) != 0) GTEST_SKIP() << kNginx << " is not installed (apt-get install nginx)";
     dir_ = temp_dir("proxy");
-    {
-      std::ofstream keys(dir_ + "/keys");
-      keys << "write ops " << key_ << "\n";
-    }
-    daemon_ = std::make_unique<Daemon>(dir_ + "/verbd.db", std::vector<std::string>{"--api-keys", dir_ + "/keys"});
+    daemon_ = std::make_unique<Daemon>(dir_ + "/verbd.db",
+                                       std::vector<std::string>{"--api-keys", write_key_file(dir_, "write ops " + key_ + "\n")});
     ASSERT_TRUE(daemon_->start());
     nginx_ = std::make_unique<Nginx>(dir_, daemon_->port());
     ASSERT_TRUE(nginx_->start()) << nginx_->error_log();
