@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <condition_variable>
 #include <deque>
 #include <mutex>
@@ -18,21 +19,19 @@ namespace verbd::server {
 
 namespace {
 
-// How a connection handed to process_and_close_socket is to be treated;
-// set by ConnectionPool around the call, on the thread that makes it.
-enum class Admission { kServe, kRefuse, kRefuseAtOnce };
-thread_local Admission tl_admission = Admission::kServe;
+// Whether the connection handed to process_and_close_socket is to be
+// refused; set by ConnectionPool around the call, on the accepting thread.
+thread_local bool tl_refuse = false;
 
 // The pool cpp-httplib hands accepted connections to. Unlike
 // httplib::ThreadPool its queue never outgrows its threads: a connection
-// that would wait is refused (503) by a separate thread, which lingers a
-// moment so the client reads the answer rather than a reset; when even that
-// thread is behind, the accepting thread refuses without lingering.
+// that would have to wait is refused at once, on the accepting thread (a
+// 503 of a few hundred bytes, written without waiting, and the socket
+// closed), so accepted sockets never pile up behind busy threads.
 class ConnectionPool : public httplib::TaskQueue {
  public:
   explicit ConnectionPool(std::size_t threads) {
-    for (std::size_t i = 0; i < threads; ++i) workers_.emplace_back([this] { work(jobs_, Admission::kServe); });
-    refuser_ = std::thread([this] { work(refusals_, Admission::kRefuse); });
+    for (std::size_t i = 0; i < threads; ++i) workers_.emplace_back([this] { work(); });
   }
 
   void enqueue(std::function<void()> fn) override {
@@ -40,16 +39,13 @@ class ConnectionPool : public httplib::TaskQueue {
       std::lock_guard lock(mutex_);
       if (jobs_.size() + busy_ < workers_.size()) {
         jobs_.push_back(std::move(fn));
-        cond_.notify_all();
-        return;
-      }
-      if (refusals_.size() < kMaxPendingRefusals) {
-        refusals_.push_back(std::move(fn));
-        cond_.notify_all();
+        cond_.notify_one();
         return;
       }
     }
-    run(fn, Admission::kRefuseAtOnce);
+    tl_refuse = true;
+    run(fn);
+    tl_refuse = false;
   }
 
   void shutdown() override {
@@ -59,49 +55,40 @@ class ConnectionPool : public httplib::TaskQueue {
     }
     cond_.notify_all();
     for (auto& t : workers_) t.join();
-    refuser_.join();
   }
 
  private:
-  static constexpr std::size_t kMaxPendingRefusals = 256;
-
-  static void run(const std::function<void()>& fn, Admission admission) {
-    tl_admission = admission;
+  static void run(const std::function<void()>& fn) {
     try {
       fn();
     } catch (...) {
       // A connection's failure must not end the thread; the socket is closed by then.
     }
-    tl_admission = Admission::kServe;
   }
 
-  void work(std::deque<std::function<void()>>& queue, Admission admission) {
+  void work() {
     for (;;) {
       std::function<void()> fn;
       {
         std::unique_lock lock(mutex_);
-        cond_.wait(lock, [&] { return !queue.empty() || stopping_; });
-        if (queue.empty()) return;
-        fn = std::move(queue.front());
-        queue.pop_front();
-        if (admission == Admission::kServe) ++busy_;
+        cond_.wait(lock, [&] { return !jobs_.empty() || stopping_; });
+        if (jobs_.empty()) return;
+        fn = std::move(jobs_.front());
+        jobs_.pop_front();
+        ++busy_;
       }
-      run(fn, admission);
-      if (admission == Admission::kServe) {
-        std::lock_guard lock(mutex_);
-        --busy_;
-      }
+      run(fn);
+      std::lock_guard lock(mutex_);
+      --busy_;
     }
   }
 
   std::mutex mutex_;
   std::condition_variable cond_;
   std::deque<std::function<void()>> jobs_;
-  std::deque<std::function<void()>> refusals_;
   std::size_t busy_ = 0;
   bool stopping_ = false;
   std::vector<std::thread> workers_;
-  std::thread refuser_;
 };
 
 // Closes a connection so that the client reads what was written: half-close,
@@ -114,14 +101,18 @@ void linger_close(int sock, std::chrono::milliseconds linger) {
   char scratch[16384];
   std::size_t dropped = 0;
   while (dropped < (std::size_t{1} << 20)) {
+    // What has arrived already is dropped without waiting; then, while
+    // time is left, what still comes.
+    const auto n = ::recv(sock, scratch, sizeof scratch, MSG_DONTWAIT);
+    if (n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK)) break;
+    if (n > 0) {
+      dropped += static_cast<std::size_t>(n);
+      continue;
+    }
     const auto left =
         std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now()).count();
-    if (left <= 0) break;
     pollfd p{sock, POLLIN, 0};
-    if (::poll(&p, 1, static_cast<int>(left)) <= 0) break;
-    const auto n = ::recv(sock, scratch, sizeof scratch, MSG_DONTWAIT);
-    if (n <= 0) break;
-    dropped += static_cast<std::size_t>(n);
+    if (left <= 0 || ::poll(&p, 1, static_cast<int>(left)) <= 0) break;
   }
   ::close(sock);
 }
@@ -155,14 +146,13 @@ bool GuardedServer::process_and_close_socket(socket_t sock) {
   // Accepted sockets do not inherit close-on-exec; the window until here is
   // closed for `dot` by its launcher, which closes every descriptor it does not need.
   fcntl(sock, F_SETFD, fcntl(sock, F_GETFD) | FD_CLOEXEC);
-  if (tl_admission != Admission::kServe) {
+  if (tl_refuse) {
     RequestStream stream(sock, limits_);
     stream.write_refusal(503, "too-many-connections",
                          "the server is serving " + std::to_string(limits_.max_connections) +
                              " connections, its limit (--http-threads plus --max-event-connections); retry later",
                          "1");
-    linger_close(sock, tl_admission == Admission::kRefuse ? std::chrono::milliseconds(200)
-                                                          : std::chrono::milliseconds(0));
+    linger_close(sock, std::chrono::milliseconds(0));  // the accepting thread never waits
     return false;
   }
   serve(sock);

@@ -248,8 +248,12 @@ TEST(Edge, ConnectionsPastTheLimitGet503AtOnce) {
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   for (auto& h : held) ASSERT_FALSE(h->readable(0)) << h->read_response(100);  // all three are being served
-  RawConnection extra(d->port());
+  // Refusals do not wait for each other: 30 silent connections past the
+  // limit, then one more that asks.
   const auto t0 = Clock::now();
+  std::vector<std::unique_ptr<RawConnection>> refused;
+  for (int i = 0; i < 30; ++i) refused.push_back(std::make_unique<RawConnection>(d->port()));
+  RawConnection extra(d->port());
   ASSERT_TRUE(extra.send_all("GET /livez HTTP/1.1\r\nHost: x\r\n\r\n"));
   const auto answer = extra.read_response(5000);
   EXPECT_EQ(status_of(answer), 503) << answer;
