@@ -4,7 +4,7 @@
 # the answer, and the daemon's VmRSS / VmHWM (peak) in MiB after it.
 # Not a CI test (tests/integration/edge_test.cpp is); a figure for the notes.
 # Usage: python3 tests/bench/edge_attacks.py build/server/verbd
-import socket, subprocess, sys, time, os, tempfile, re
+import re, shutil, socket, subprocess, sys, tempfile, time
 verbd = sys.argv[1]
 d = tempfile.mkdtemp()
 p = subprocess.Popen([verbd, "serve", "--listen", "127.0.0.1:0", "--db", d + "/v.db", "--log-level", "error"], stdout=subprocess.PIPE, text=True)
@@ -59,3 +59,4 @@ def livez_with_slow(n, wait=1.0):
 print("16 slow senders:", livez_with_slow(16))
 print("100 slow senders:", livez_with_slow(100))
 p.terminate(); p.wait()
+shutil.rmtree(d)
