@@ -32,8 +32,6 @@ class GuardedServer : public httplib::Server {
   // Binds host:port (port 0: any free port); the bound port, or -1.
   int bind(const std::string& host, int port);
 
-  const EdgeLimits& limits() const { return limits_; }
-
  private:
   bool process_and_close_socket(socket_t sock) override;
   // The keep-alive loop of one accepted connection.
