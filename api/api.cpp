@@ -32,6 +32,9 @@ struct RequestContext {
   std::string id;
   std::string route = "unmatched";
   Clock::time_point start;
+  // Whose per-client quotas the request counts against: its API key (a hash
+  // prefix, never the secret), or its remote address when keys are off.
+  std::string client;
 };
 thread_local RequestContext tl_request;
 
@@ -160,6 +163,7 @@ void Api::install(httplib::Server& server) {
     ctx.active = true;
     ctx.start = Clock::now();
     ctx.route = "unmatched";
+    ctx.client = "addr:" + req.remote_addr;
     const auto given = req.get_header_value("X-Request-ID");
     ctx.id = valid_token(given, 128) ? given : random_hex_id();
     res.set_header("X-Request-ID", ctx.id);
@@ -200,6 +204,7 @@ void Api::install(httplib::Server& server) {
       if (auth.size() > 7 && auth[6] == ' ' &&
           std::equal(auth.begin(), auth.begin() + 6, "bearer", [](char a, char b) { return std::tolower(static_cast<unsigned char>(a)) == b; })) {
         access = options_.keys.check(auth.substr(7));
+        if (access != Access::kNone) ctx.client = "key:" + sha256_hex(auth.substr(7)).substr(0, 16);
       }
       if (access == Access::kNone) {
         res.set_header("WWW-Authenticate", "Bearer realm=\"verbd\"");
@@ -274,7 +279,7 @@ void Api::install(httplib::Server& server) {
         send_problem(res, *p, req.path, tl_request.id);
         return;
       }
-      Reply reply = r->handler(Call{req, body, tl_request.id});
+      Reply reply = r->handler(Call{req, body, tl_request.id, tl_request.client});
       if (reply.raw) {
         for (const auto& [k, v] : reply.headers) res.set_header(k, v);
         reply.raw(res);

@@ -81,6 +81,7 @@ struct Call {
   const httplib::Request& req;
   const std::string& body;
   const std::string& request_id;
+  const std::string& client;  // whom per-client quotas count: "key:…" (a key's hash prefix) or "addr:<ip>"
 };
 
 class Api {
@@ -153,6 +154,10 @@ class Api {
   // 503 + Retry-After when every event connection is taken; `instead` says
   // what the client can do meanwhile (streams_routes.cpp).
   Reply too_many_event_connections(const std::string& instead) const;
+  // The answer to a refused event connection (nullopt when admitted): the
+  // 503 above when all are taken, 429 + Retry-After when this client holds
+  // its share of them.
+  std::optional<Reply> event_connection_refused(Admission admission, const std::string& instead) const;
   Reply livez(const Call& c);
   Reply readyz(const Call& c);
   Reply metrics_text(const Call& c);

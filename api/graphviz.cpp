@@ -3,9 +3,12 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <optional>
@@ -30,6 +33,23 @@ std::optional<std::string> find_dot() {
     pos = colon + 1;
   }
   return std::nullopt;
+}
+
+// In the child between fork and exec: closes every descriptor above stderr.
+// The server's sockets (the listener, every client connection) and files
+// are not all close-on-exec (cpp-httplib does not set it), and `dot` must
+// hold none of them: it could keep a client's connection open past its
+// response, or read what it should not. Only async-signal-safe calls here.
+void close_inherited_fds() {
+#ifdef SYS_close_range
+  if (syscall(SYS_close_range, 3U, ~0U, 0U) == 0) return;
+#endif
+  rlimit lim{};
+  int top = 65536;
+  if (getrlimit(RLIMIT_NOFILE, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY) {
+    top = static_cast<int>(std::min<rlim_t>(lim.rlim_cur, rlim_t{1} << 20));
+  }
+  for (int fd = 3; fd < top; ++fd) close(fd);
 }
 
 }  // namespace
@@ -58,6 +78,7 @@ Result<std::string> render_svg(const std::string& dot, std::chrono::milliseconds
     dup2(out[1], STDOUT_FILENO);
     const int devnull = open("/dev/null", O_WRONLY);
     if (devnull >= 0) dup2(devnull, STDERR_FILENO);
+    close_inherited_fds();
     char arg0[] = "dot";
     char arg1[] = "-Tsvg";
     char* argv[] = {arg0, arg1, nullptr};

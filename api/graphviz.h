@@ -2,7 +2,8 @@
 // a timeout (killed when it runs over). The DOT itself is written by core's
 // one DOT writer, core/learn/vfsm_dot.h (vfsm_pair_dot), included here for
 // the routes that render a verb's machines. Thread-safe: each call forks its
-// own child.
+// own child, which inherits no descriptor but its stdin/stdout pipes and
+// /dev/null as stderr (no socket, no database file).
 #pragma once
 
 #include <chrono>

@@ -1,6 +1,6 @@
 // The model routes: GET /v1/verbs/{verb}/model (the signature as JSON, or
 // the Verb FSM pair as JSON, DOT or SVG with kind=vfsm) and
-// GET /v1/verbs/{verb}/model/versions.
+// GET /v1/verbs/{verb}/model/versions (paged, oldest first).
 #include <httplib.h>
 
 #include "api/api.h"
@@ -49,13 +49,16 @@ Reply Api::list_model_versions(const Call& c) {
                                             "'; available: signature, vfsm-positive, vfsm-negative",
                                         "kind"));
   }
-  auto versions = store_.list_model_versions(c.req.matches[1], *model_kind);
+  storage::Page page;
+  if (auto e = parse_page(c.req, &page)) return Reply::fail(*e);
+  auto versions = store_.list_model_versions(c.req.matches[1], *model_kind, page);
   if (!versions) return Reply::fail(problem_from(versions.error()));
   json list = json::array();
-  for (const auto& v : *versions) {
+  for (const auto& v : versions->items) {
     list.push_back({{"version", v.version}, {"trained_on", v.trained_on}, {"created_at", v.created_at}});
   }
-  return Reply::json(200, {{"verb", std::string(c.req.matches[1])}, {"kind", kind}, {"versions", std::move(list)}});
+  return Reply::json(200, {{"verb", std::string(c.req.matches[1])}, {"kind", kind}, {"versions", std::move(list)},
+                           {"next_page_token", page_token(versions->next_after_id)}});
 }
 
 Reply Api::vfsm_model(const Call& c, const std::string& verb) {

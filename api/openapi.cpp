@@ -170,8 +170,12 @@ const char* const kDocument = R"json(
         "requestBody": {"required": true, "content": {"application/json": {"schema": {"$ref": "#/components/schemas/NewVerb"}}}},
         "responses": {"201": {"description": "Created", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Verb"}}}},
           "409": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}},
-      "get": {"operationId": "listVerbs", "summary": "List verbs",
-        "responses": {"200": {"description": "The verbs by name", "content": {"application/json": {"schema": {"type": "object", "properties": {"verbs": {"type": "array", "items": {"$ref": "#/components/schemas/Verb"}}}}}}}}}
+      "get": {"operationId": "listVerbs", "summary": "List verbs, a page at a time, in creation order",
+        "parameters": [{"name": "page_size", "in": "query", "schema": {"type": "integer", "minimum": 1, "maximum": 500, "default": 50}},
+          {"name": "page_token", "in": "query", "schema": {"type": "string"}, "description": "next_page_token of the previous page"}],
+        "responses": {"200": {"description": "A page of verbs", "content": {"application/json": {"schema": {"type": "object", "properties": {"verbs": {"type": "array", "items": {"$ref": "#/components/schemas/Verb"}},
+          "next_page_token": {"type": "string", "nullable": true}}}}}},
+          "422": {"$ref": "#/components/responses/Problem"}}}
     },
     "/v1/verbs/{verb}": {
       "parameters": [{"$ref": "#/components/parameters/verb"}],
@@ -183,10 +187,13 @@ const char* const kDocument = R"json(
     "/v1/verbs/{verb}/model/versions": {
       "parameters": [{"$ref": "#/components/parameters/verb"},
         {"name": "kind", "in": "query", "schema": {"type": "string", "enum": ["signature", "vfsm-positive", "vfsm-negative"], "default": "signature"}}],
-      "get": {"operationId": "listModelVersions", "summary": "The model's history: every version and the demonstrations it was trained on (oldest first)",
-        "responses": {"200": {"description": "The versions", "content": {"application/json": {"schema": {"type": "object", "properties": {
+      "get": {"operationId": "listModelVersions", "summary": "The model's history, a page at a time: every version and the demonstrations it was trained on (oldest first)",
+        "parameters": [{"name": "page_size", "in": "query", "schema": {"type": "integer", "minimum": 1, "maximum": 500, "default": 50}},
+          {"name": "page_token", "in": "query", "schema": {"type": "string"}, "description": "next_page_token of the previous page"}],
+        "responses": {"200": {"description": "A page of versions", "content": {"application/json": {"schema": {"type": "object", "properties": {
           "verb": {"type": "string"}, "kind": {"type": "string"}, "versions": {"type": "array", "items": {"type": "object", "properties": {
-            "version": {"type": "integer"}, "trained_on": {"type": "array", "items": {"type": "integer"}}, "created_at": {"type": "string"}}}}}}}}},
+            "version": {"type": "integer"}, "trained_on": {"type": "array", "items": {"type": "integer"}}, "created_at": {"type": "string"}}}},
+          "next_page_token": {"type": "string", "nullable": true}}}}}},
           "404": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}}},
     "/v1/verbs/{verb}/model": {
       "parameters": [{"$ref": "#/components/parameters/verb"},
@@ -266,7 +273,9 @@ const char* const kDocument = R"json(
       "post": {"operationId": "createStream", "summary": "Open a live-recognition stream (in memory: streams do not survive a restart; idle streams expire)",
         "requestBody": {"required": true, "content": {"application/json": {"schema": {"$ref": "#/components/schemas/NewStream"}}}},
         "responses": {"201": {"description": "The stream", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Stream"}}}},
-          "404": {"$ref": "#/components/responses/Problem"}, "409": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}, "503": {"$ref": "#/components/responses/Problem"}}}
+          "404": {"$ref": "#/components/responses/Problem"}, "409": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"},
+          "429": {"description": "This client (API key, or remote address without keys) holds its share of the open streams, --max-streams-per-client (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
+          "503": {"$ref": "#/components/responses/Problem"}}}
     },
     "/v1/streams/{id}": {
       "parameters": [{"name": "id", "in": "path", "required": true, "schema": {"type": "string"}}],
@@ -294,6 +303,7 @@ const char* const kDocument = R"json(
       "get": {"operationId": "streamEvents", "summary": "The stream's events as Server-Sent Events (`id:`, `event:`, `data:` a StreamEvent JSON); ends when the stream closes",
         "responses": {"200": {"description": "An event stream", "content": {"text/event-stream": {"schema": {"type": "string"}}}},
           "400": {"$ref": "#/components/responses/Problem"}, "404": {"$ref": "#/components/responses/Problem"},
+          "429": {"description": "This client (API key, or remote address without keys) holds its share of the event connections, --max-event-connections-per-client (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
           "503": {"description": "Too many open event connections (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}}}
     },
     "/v1/scenarios": {
@@ -370,6 +380,7 @@ const char* const kDocument = R"json(
       "get": {"operationId": "executionEvents", "summary": "The job's events as Server-Sent Events: queued, started, progress (after each action: actions, max_actions, action, planning_seconds), then one final succeeded | failed | cancelled | interrupted event whose data is the Execution; the stream ends after it",
         "responses": {"200": {"description": "An event stream", "content": {"text/event-stream": {"schema": {"type": "string"}}}},
           "400": {"$ref": "#/components/responses/Problem"}, "404": {"$ref": "#/components/responses/Problem"},
+          "429": {"description": "This client (API key, or remote address without keys) holds its share of the event connections, --max-event-connections-per-client (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
           "503": {"description": "Too many open event connections (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}}}
     },
     "/v1/executions/{id}:cancel": {

@@ -99,6 +99,7 @@ struct Streams::Stream {
   explicit Stream(std::size_t max_events) : log(max_events) {}
 
   std::string id;
+  std::string client;  // who opened it, for the per-client share; set once at create
   std::shared_ptr<const RecognitionSnapshot> snap;
   RecognitionTarget target;
 
@@ -133,9 +134,11 @@ struct Streams::Stream {
   }
 };
 
-Result<json> Streams::create(std::shared_ptr<const RecognitionSnapshot> snap, RecognitionTarget target) {
+Result<json> Streams::create(std::shared_ptr<const RecognitionSnapshot> snap, RecognitionTarget target,
+                             const std::string& client) {
   auto s = std::make_shared<Stream>(options_.max_buffered_events);
   s->id = random_hex_id();
+  s->client = client;
   s->snap = std::move(snap);
   s->target = std::move(target);
   for (const auto& [role, object] : s->target.binding) s->objects.insert(object);
@@ -156,6 +159,16 @@ Result<json> Streams::create(std::shared_ptr<const RecognitionSnapshot> snap, Re
     return Error{ErrorCode::kUnavailable,
                  "at most " + std::to_string(options_.max_streams) + " streams may be open; close one first"};
   }
+  auto& held = client_streams_[client];
+  if (held >= options_.max_streams_per_client) {
+    if (held == 0) client_streams_.erase(client);
+    return Error{ErrorCode::kUnavailable,
+                 "this client (API key, or address without keys) holds " + std::to_string(held) +
+                     " open streams, its share (--max-streams-per-client " +
+                     std::to_string(options_.max_streams_per_client) + "); close one first",
+                 "client"};
+  }
+  ++held;
   streams_.emplace(s->id, std::move(s));
   return out;
 }
@@ -167,6 +180,7 @@ void Streams::expire_locked(Clock::time_point now) {
     if (s.closed || (s.watchers == 0 && now - s.last_active > options_.idle_timeout)) {
       s.close_locked();
       lock.unlock();
+      forget_stream_locked(s);
       it = streams_.erase(it);
     } else {
       ++it;
@@ -280,6 +294,7 @@ bool Streams::close(const std::string& id) {
     auto it = streams_.find(id);
     if (it == streams_.end()) return false;
     s = it->second;
+    forget_stream_locked(*s);
     streams_.erase(it);
   }
   std::lock_guard lock(s->mu);
@@ -288,16 +303,29 @@ bool Streams::close(const std::string& id) {
   return was_open;
 }
 
-bool Streams::acquire_connection() {
-  std::lock_guard lock(mu_);
-  if (connections_ >= options_.max_event_connections) return false;
-  ++connections_;
-  return true;
+void Streams::forget_stream_locked(const Stream& s) {
+  auto it = client_streams_.find(s.client);
+  if (it == client_streams_.end()) return;
+  if (--it->second == 0) client_streams_.erase(it);
 }
 
-void Streams::release_connection() {
+Admission Streams::acquire_connection(const std::string& client) {
+  std::lock_guard lock(mu_);
+  if (connections_ >= options_.max_event_connections) return Admission::kAllTaken;
+  auto it = client_connections_.find(client);
+  if (it != client_connections_.end() && it->second >= options_.max_event_connections_per_client) {
+    return Admission::kClientShareTaken;
+  }
+  ++connections_;
+  ++client_connections_[client];
+  return Admission::kAdmitted;
+}
+
+void Streams::release_connection(const std::string& client) {
   std::lock_guard lock(mu_);
   if (connections_ > 0) --connections_;
+  auto it = client_connections_.find(client);
+  if (it != client_connections_.end() && --it->second <= 0) client_connections_.erase(it);
 }
 
 Result<std::shared_ptr<Streams::Stream>> Streams::begin_events(const std::string& id) {

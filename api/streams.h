@@ -43,7 +43,16 @@ struct StreamOptions {
   int max_event_connections = 8;
   std::size_t max_streams = 1000;
   std::size_t max_buffered_events = 10000;  // per stream; older ones are dropped
+  // Per-client shares, so that one API key (or, without keys, one remote
+  // address) cannot take every slot: event connections (streams' and
+  // executions') and open streams one client may hold.
+  int max_event_connections_per_client = 4;
+  std::size_t max_streams_per_client = 500;
 };
+
+// Whether an event connection may open: yes, no because every connection is
+// taken, or no because this client holds its share.
+enum class Admission { kAdmitted, kAllTaken, kClientShareTaken };
 
 class Streams {
  public:
@@ -51,11 +60,13 @@ class Streams {
   Streams(const Streams&) = delete;
   Streams& operator=(const Streams&) = delete;
 
-  // Creates a stream; its description {"id","verbs","binding","steps",
-  // "recognizers","idle_timeout_seconds","states_url","events_url"}.
-  // Errors: kUnavailable past max_streams; kInvalid at binding when the
-  // binding search is too large.
-  Result<nlohmann::json> create(std::shared_ptr<const RecognitionSnapshot> snap, RecognitionTarget target);
+  // Creates a stream held by `client` (see Call::client); its description
+  // {"id","verbs","binding","steps","recognizers","idle_timeout_seconds",
+  // "states_url","events_url"}. Errors: kUnavailable past max_streams, and
+  // kUnavailable at "client" when `client` holds max_streams_per_client;
+  // kInvalid at binding when the binding search is too large.
+  Result<nlohmann::json> create(std::shared_ptr<const RecognitionSnapshot> snap, RecognitionTarget target,
+                                const std::string& client);
   // Feeds states (each the proposition names true at one step); the events
   // they caused. kNotFound at id for an unknown, closed or expired stream;
   // kInvalid at binding when new objects would need too many bindings (the
@@ -67,9 +78,11 @@ class Streams {
   // False when no such stream was open.
   bool close(const std::string& id);
 
-  // Event connections: acquire() fails when max_event_connections are open.
-  bool acquire_connection();
-  void release_connection();
+  // Event connections of `client`: refused when max_event_connections are
+  // open, or when the client holds max_event_connections_per_client. Each
+  // admitted one is released once, with the same client.
+  Admission acquire_connection(const std::string& client);
+  void release_connection(const std::string& client);
 
   struct Stream;
   // An event connection on a live stream (kNotFound at id when unknown,
@@ -91,6 +104,10 @@ class Streams {
   mutable std::mutex mu_;
   std::map<std::string, std::shared_ptr<Stream>> streams_;
   int connections_ = 0;
+  // Per client (only clients holding some): open event connections, open streams.
+  std::map<std::string, int> client_connections_;
+  std::map<std::string, std::size_t> client_streams_;
+  void forget_stream_locked(const Stream& s);
 };
 
 }  // namespace verbd::api

@@ -25,10 +25,19 @@ Reply Api::create_stream(const Call& c) {
   if (!snap) return Reply::fail(problem_from(snap.error()));
   auto target = recognizers_.target(**snap, verbs, binding);
   if (!target) return Reply::fail(problem_from(target.error()));
-  auto out = streams_.create(*snap, std::move(target).value());
+  auto out = streams_.create(*snap, std::move(target).value(), c.client);
   if (!out) {
     const Error& e = out.error();
-    if (e.code == ErrorCode::kUnavailable) return Reply::fail(Problem{503, "too-many-streams", e.message, ""});
+    if (e.code == ErrorCode::kUnavailable && e.where == "client") {
+      Reply r = Reply::fail(Problem{429, "client-stream-share-taken", e.message, ""});
+      r.headers.emplace_back("Retry-After", "5");
+      return r;
+    }
+    if (e.code == ErrorCode::kUnavailable) {
+      Reply r = Reply::fail(Problem{503, "too-many-streams", e.message + " (--max-streams)", ""});
+      r.headers.emplace_back("Retry-After", "5");
+      return r;
+    }
     return Reply::fail(problem_from(e));
   }
   Reply r = Reply::json(201, *out);
@@ -94,21 +103,22 @@ Reply Api::stream_events(const Call& c) {
   auto found = streams_.begin_events(c.req.matches[1]);
   if (!found) return Reply::fail(problem_from(found.error()));
   auto s = std::move(found).value();
-  if (!streams_.acquire_connection()) {
+  if (auto refused = event_connection_refused(streams_.acquire_connection(c.client),
+                                              "POST states and read the events from the response")) {
     streams_.end_events(*s);
-    return too_many_event_connections("POST states and read the events from the response");
+    return *refused;
   }
   Reply r;
-  r.raw = [this, s, after](httplib::Response& res) {
+  r.raw = [this, s, after, client = c.client](httplib::Response& res) {
     write_sse(
         res, after,
         [this, s](std::int64_t* cursor, bool* finished) {
           return streams_.next_events(*s, cursor, std::chrono::milliseconds(500), finished);
         },
         [this] { return draining(); },
-        [this, s] {
+        [this, s, client] {
           streams_.end_events(*s);
-          streams_.release_connection();
+          streams_.release_connection(client);
         });
   };
   return r;
@@ -118,6 +128,22 @@ Reply Api::too_many_event_connections(const std::string& instead) const {
   Reply r = Reply::fail(Problem{503, "too-many-event-connections",
                                 "at most " + std::to_string(streams_.options().max_event_connections) +
                                     " event connections may be open at once; retry later, or " + instead,
+                                ""});
+  r.headers.emplace_back("Retry-After", "5");
+  return r;
+}
+
+std::optional<Reply> Api::event_connection_refused(Admission admission, const std::string& instead) const {
+  switch (admission) {
+    case Admission::kAdmitted: return std::nullopt;
+    case Admission::kAllTaken: return too_many_event_connections(instead);
+    case Admission::kClientShareTaken: break;
+  }
+  Reply r = Reply::fail(Problem{429, "client-event-share-taken",
+                                "this client (API key, or address without keys) holds its share of the event "
+                                "connections (--max-event-connections-per-client " +
+                                    std::to_string(streams_.options().max_event_connections_per_client) +
+                                    "); close one, retry later, or " + instead,
                                 ""});
   r.headers.emplace_back("Retry-After", "5");
   return r;

@@ -1,4 +1,4 @@
-// The verb routes: POST/GET /v1/verbs, GET/DELETE /v1/verbs/{verb}.
+// The verb routes: POST/GET /v1/verbs (paged, in creation order), GET/DELETE /v1/verbs/{verb}.
 #include <httplib.h>
 
 #include <algorithm>
@@ -51,12 +51,14 @@ Reply Api::create_verb(const Call& c) {
   return r;
 }
 
-Reply Api::list_verbs(const Call&) {
-  auto vs = store_.list_verbs();
+Reply Api::list_verbs(const Call& c) {
+  storage::Page page;
+  if (auto e = parse_page(c.req, &page)) return Reply::fail(*e);
+  auto vs = store_.list_verbs(page);
   if (!vs) return Reply::fail(problem_from(vs.error()));
   json items = json::array();
-  for (const auto& v : *vs) items.push_back(verb_json(v));
-  return Reply::json(200, {{"verbs", items}});
+  for (const auto& v : vs->items) items.push_back(verb_json(v));
+  return Reply::json(200, {{"verbs", std::move(items)}, {"next_page_token", page_token(vs->next_after_id)}});
 }
 
 Reply Api::get_verb(const Call& c) {

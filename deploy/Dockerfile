@@ -1,6 +1,7 @@
 # verbd: multi-stage image on Debian 12.
 #   docker build -f deploy/Dockerfile -t verbd .
-#   docker run -p 8080:8080 -v verbd-data:/data verbd
+#   docker run -p 127.0.0.1:8080:8080 -v verbd-data:/data verbd
+#   (with keys: -v ./keys:/run/verbd-keys:ro -e VERBD_API_KEYS=/run/verbd-keys)
 # Stage 1 builds with the same dependency script as `make`; stage 2 holds
 # only the binary and the run-time libraries, and runs as a non-root user.
 FROM debian:12 AS build
@@ -25,7 +26,12 @@ COPY --from=build /build/server/verbd /usr/local/bin/verbd
 USER verbd
 VOLUME ["/data"]
 EXPOSE 8080
-ENV VERBD_LISTEN=0.0.0.0:8080 VERBD_DB=/data/verbd.db VERBD_LOG_LEVEL=info
+# Inside a container verbd must listen on 0.0.0.0 to be reachable through a
+# published port, and verbd refuses a non-loopback --listen without --api-keys.
+# The image opts in to serving without keys so that it starts as it is; who can
+# reach it is then decided by `-p`: publish on loopback as above, or give a key
+# file (VERBD_API_KEYS, which makes this setting moot) before publishing it wider.
+ENV VERBD_LISTEN=0.0.0.0:8080 VERBD_DB=/data/verbd.db VERBD_LOG_LEVEL=info VERBD_ALLOW_UNAUTHENTICATED=true
 STOPSIGNAL SIGTERM
 HEALTHCHECK --interval=10s --timeout=3s --start-period=5s --retries=3 \
   CMD curl -fsS http://127.0.0.1:8080/livez || exit 1

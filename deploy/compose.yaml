@@ -10,6 +10,10 @@ services:
     environment:
       VERBD_LOG_LEVEL: info
       VERBD_HTTP_THREADS: "16"
+      # verbd listens on 0.0.0.0 inside the container, which it refuses without keys
+      # unless told: the port below is published on loopback only, so serving without
+      # keys is allowed. Publish it wider only with a key file (VERBD_API_KEYS).
+      VERBD_ALLOW_UNAUTHENTICATED: "true"
       # VERBD_API_KEYS: /run/secrets/verbd-keys   # turn on bearer keys
     ports:
       - "127.0.0.1:8080:8080"

@@ -47,8 +47,17 @@ int run_serve(const server::ServeConfig& cfg) {
   int port = 0;
   std::string error;
   if (!server::split_listen(cfg.listen, &host, &port, &error)) return fail(error);
+  // Anyone who can reach a non-loopback address could change every model:
+  // serving it without keys must be asked for by name.
+  if (!server::is_loopback_host(host) && cfg.api_keys.empty() && !cfg.allow_unauthenticated) {
+    return fail("--listen " + cfg.listen + " is reachable from other machines, but no --api-keys were given: "
+                "give a key file (--api-keys / VERBD_API_KEYS), listen on 127.0.0.1, or pass "
+                "--allow-unauthenticated (VERBD_ALLOW_UNAUTHENTICATED=true) when something in front authenticates");
+  }
 
-  auto opened = storage::SqliteStore::open({cfg.db, cfg.busy_timeout_ms});
+  storage::SqliteOptions store_options{cfg.db, cfg.busy_timeout_ms};
+  store_options.idempotency_ttl = std::chrono::seconds(static_cast<std::int64_t>(cfg.idempotency_ttl_seconds));
+  auto opened = storage::SqliteStore::open(store_options);
   if (!opened) return fail(opened.error().message);
   std::unique_ptr<storage::SqliteStore> store = std::move(opened).value();
 
@@ -61,6 +70,11 @@ int run_serve(const server::ServeConfig& cfg) {
   options.max_body_bytes = cfg.max_body_bytes;
   options.streams.idle_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(cfg.stream_idle_seconds * 1000));
   options.streams.max_event_connections = cfg.max_event_connections;
+  options.streams.max_event_connections_per_client =
+      server::client_share(cfg.max_event_connections_per_client, cfg.max_event_connections);
+  options.streams.max_streams = static_cast<std::size_t>(cfg.max_streams);
+  options.streams.max_streams_per_client =
+      static_cast<std::size_t>(server::client_share(cfg.max_streams_per_client, cfg.max_streams));
   options.executions.workers = cfg.workers;
   options.executions.queue_capacity = static_cast<std::size_t>(cfg.execution_queue);
   options.log = log;

@@ -1,5 +1,9 @@
 #include "server/serve_config.h"
 
+#include <arpa/inet.h>
+
+#include <algorithm>
+
 namespace verbd::server {
 
 void add_serve_options(CLI::App& cmd, ServeConfig& c) {
@@ -45,6 +49,42 @@ void add_serve_options(CLI::App& cmd, ServeConfig& c) {
                  "Open Server-Sent-Events connections at once (each holds an HTTP thread; must be below "
                  "--http-threads); past it GET .../events answers 503 with Retry-After")
       ->envname("VERBD_MAX_EVENT_CONNECTIONS")->check(CLI::Range(1, 1023))->capture_default_str();
+  cmd.add_flag("--allow-unauthenticated", c.allow_unauthenticated,
+               "Allow --listen on a non-loopback address without --api-keys (only behind something that "
+               "authenticates); without it such a server refuses to start")
+      ->envname("VERBD_ALLOW_UNAUTHENTICATED");
+  cmd.add_option("--idempotency-ttl-seconds", c.idempotency_ttl_seconds,
+                 "How long an Idempotency-Key is remembered; a key reused after that is a new request (expired "
+                 "keys are purged at start and as writes go on)")
+      ->envname("VERBD_IDEMPOTENCY_TTL_SECONDS")->check(CLI::Range(1.0, 365.0 * 86400))->capture_default_str();
+  cmd.add_option("--max-event-connections-per-client", c.max_event_connections_per_client,
+                 "Event connections one API key (without keys: one remote address) may hold; 0: half of "
+                 "--max-event-connections, at least 1; past it GET .../events answers 429 with Retry-After")
+      ->envname("VERBD_MAX_EVENT_CONNECTIONS_PER_CLIENT")->check(CLI::Range(0, 1023))->capture_default_str();
+  cmd.add_option("--max-streams", c.max_streams,
+                 "Live-recognition streams open at once; past it POST /v1/streams answers 503 with Retry-After")
+      ->envname("VERBD_MAX_STREAMS")->check(CLI::Range(1, 1000000))->capture_default_str();
+  cmd.add_option("--max-streams-per-client", c.max_streams_per_client,
+                 "Streams one API key (without keys: one remote address) may hold open; 0: half of --max-streams, "
+                 "at least 1; past it POST /v1/streams answers 429 with Retry-After")
+      ->envname("VERBD_MAX_STREAMS_PER_CLIENT")->check(CLI::Range(0, 1000000))->capture_default_str();
+}
+
+bool is_loopback_host(const std::string& host) {
+  if (host == "localhost") return true;
+  in_addr v4{};
+  if (inet_pton(AF_INET, host.c_str(), &v4) == 1) return (ntohl(v4.s_addr) >> 24) == 127;
+  in6_addr v6{};
+  if (inet_pton(AF_INET6, host.c_str(), &v6) == 1) {
+    if (IN6_IS_ADDR_LOOPBACK(&v6)) return true;
+    return IN6_IS_ADDR_V4MAPPED(&v6) && v6.s6_addr[12] == 127;
+  }
+  return false;
+}
+
+int client_share(int per_client, int total) {
+  if (per_client > 0) return std::min(per_client, total);
+  return std::max(1, total / 2);
 }
 
 bool split_listen(const std::string& listen, std::string* host, int* port, std::string* error) {

@@ -24,11 +24,25 @@ struct ServeConfig {
   int busy_timeout_ms = 5000;
   double stream_idle_seconds = 600;  // live-recognition streams expire after this long idle
   int max_event_connections = 4;     // open SSE connections; each holds an HTTP thread (< http_threads)
+  bool allow_unauthenticated = false;  // listen beyond loopback without --api-keys
+  double idempotency_ttl_seconds = 86400;  // an Idempotency-Key is remembered this long
+  int max_event_connections_per_client = 0;  // 0: half of max_event_connections, at least 1
+  int max_streams = 1000;                    // live-recognition streams open at once
+  int max_streams_per_client = 0;            // 0: half of max_streams, at least 1
 };
 
 void add_serve_options(CLI::App& cmd, ServeConfig& config);
 
 // Splits "host:port"; false (with a message) when malformed.
 bool split_listen(const std::string& listen, std::string* host, int* port, std::string* error);
+
+// True for a host that only this machine can reach: 127.0.0.0/8, ::1 (and
+// ::ffff:127.x), "localhost". Anything else (0.0.0.0, ::, a name) may be
+// reachable from outside.
+bool is_loopback_host(const std::string& host);
+
+// The per-client share of `total` slots: `per_client` when given (> 0),
+// else half of them, at least 1; never more than `total`.
+int client_share(int per_client, int total);
 
 }  // namespace verbd::server

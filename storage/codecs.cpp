@@ -71,8 +71,9 @@ std::vector<std::int64_t> parse_ids(const std::string& text) {
   return ids;
 }
 
-std::string now_rfc3339() {
-  const auto now = std::chrono::system_clock::now();
+std::string now_rfc3339() { return rfc3339(std::chrono::system_clock::now()); }
+
+std::string rfc3339(std::chrono::system_clock::time_point now) {
   const auto t = std::chrono::system_clock::to_time_t(now);
   const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
   std::tm tm{};

@@ -6,6 +6,7 @@
 // Pure functions; thread-safe.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -36,5 +37,7 @@ std::vector<std::int64_t> parse_ids(const std::string& text);
 // The current time, RFC 3339 in UTC with milliseconds
 // ("2026-01-02T03:04:05.678Z"): every stored timestamp.
 std::string now_rfc3339();
+// `t` in the same form; such strings sort as their times do.
+std::string rfc3339(std::chrono::system_clock::time_point t);
 
 }  // namespace verbd::storage

@@ -221,18 +221,19 @@ Result<Model> SqliteStore::get_model(const std::string& verb, ModelKind model_ki
   return m;
 }
 
-Result<std::vector<ModelVersion>> SqliteStore::list_model_versions(const std::string& verb, ModelKind kind) {
+Result<Paged<ModelVersion>> SqliteStore::list_model_versions(const std::string& verb, ModelKind kind,
+                                                             const Page& page) {
   VERBD_READER(r);
   auto v = verb_row(*r.get(), verb);
   if (!v) return v.error();
   auto q = r->query(
       "SELECT version, trained_on, created_at FROM model_versions WHERE verb_id = ?1 AND kind = ?2 "
-      "ORDER BY version");
-  q.bind(1, v->id).bind(2, model_kind_name(kind));
+      "AND version > ?3 ORDER BY version LIMIT ?4");
+  q.bind(1, v->id).bind(2, model_kind_name(kind)).bind(3, page.after_id).bind(4, std::int64_t{page.size} + 1);
   std::vector<ModelVersion> out;
   while (q.step()) out.push_back(ModelVersion{q.int64(0), parse_ids(q.text(1)), q.text(2)});
   if (q.error()) return from_query(q, "listing model versions");
-  return out;
+  return page_of(std::move(out), page, [](const ModelVersion& m) { return m.version; });
 }
 
 Result<std::vector<Model>> SqliteStore::list_models(ModelKind kind) {

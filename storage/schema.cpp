@@ -130,6 +130,12 @@ ALTER TABLE executions ADD COLUMN episode INTEGER NOT NULL DEFAULT 0;
 ALTER TABLE executions ADD COLUMN demonstration_id INTEGER;
 CREATE INDEX executions_episodes ON executions(verb_id, episode, id);
 )sql",
+    // 5: idempotency keys expire (issue #17): the purge of expired ones
+    // reads them oldest first, a bounded batch at a time (IF NOT EXISTS: a
+    // file whose user_version was lowered by hand still migrates).
+    R"sql(
+CREATE INDEX IF NOT EXISTS idempotency_keys_by_age ON idempotency_keys(created_at);
+)sql",
 };
 constexpr int kMigrationCount = static_cast<int>(sizeof(kMigrations) / sizeof(kMigrations[0]));
 static_assert(kMigrationCount == kSchemaVersion);

@@ -42,6 +42,15 @@ Result<std::unique_ptr<SqliteStore>> SqliteStore::open(const SqliteOptions& opti
   // Files written before Verb FSMs were stored: train them once, now.
   auto backfill = store->write<Status>([&](SqliteDb& w) { return store->backfill_vfsms(w); });
   if (!backfill) return backfill.error();
+  // Keys that expired while the server was down go now, in bounded
+  // transactions so that a large backlog never holds the file lock long.
+  constexpr std::int64_t kPurgeBatch = 1000;
+  for (;;) {
+    auto purged = store->write<Result<std::int64_t>>(
+        [&](SqliteDb& w) { return store->purge_idempotency(w, kPurgeBatch); }, true);
+    if (!purged) return purged.error();
+    if (*purged < kPurgeBatch) break;
+  }
   return store;
 }
 

@@ -24,6 +24,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -41,6 +42,10 @@ namespace verbd::storage {
 struct SqliteOptions {
   std::string path = "verbd.db";
   int busy_timeout_ms = 5000;
+  // An idempotency record older than this is forgotten: find_idempotency
+  // no longer sees it and its key may be claimed again. Expired records are
+  // purged at open and, a bounded batch at a time, by every claim.
+  std::chrono::milliseconds idempotency_ttl = std::chrono::hours(24);
 };
 
 class SqliteStore final : public Store {
@@ -60,6 +65,7 @@ class SqliteStore final : public Store {
   Result<Verb> create_verb(const std::string& name, const std::vector<std::string>& roles,
                            const std::optional<IdempotencyKey>& idem) override;
   Result<std::vector<Verb>> list_verbs() override;
+  Result<Paged<Verb>> list_verbs(const Page& page) override;
   Result<Verb> get_verb(const std::string& name) override;
   Result<Verb> get_verb_by_id(std::int64_t id) override;
   Status delete_verb(const std::string& name) override;
@@ -75,7 +81,8 @@ class SqliteStore final : public Store {
   Result<Demonstration> set_label(std::int64_t id, std::optional<Label> label) override;
 
   Result<Model> get_model(const std::string& verb, ModelKind kind) override;
-  Result<std::vector<ModelVersion>> list_model_versions(const std::string& verb, ModelKind kind) override;
+  Result<Paged<ModelVersion>> list_model_versions(const std::string& verb, ModelKind kind,
+                                                  const Page& page) override;
   Result<std::vector<Model>> list_models(ModelKind kind) override;
   Result<std::vector<std::pair<std::int64_t, RelationalTrace>>> training_traces(const std::string& verb) override;
 
@@ -120,8 +127,14 @@ class SqliteStore final : public Store {
   // Helpers that run inside a transaction (writer) or a read.
   Result<Verb> verb_row(SqliteDb& db, const std::string& name);
   Result<std::int64_t> insert_demo(SqliteDb& db, const Verb& verb, const NewDemonstration& demo);
+  // Records `idem` (kReplay when a live record holds the key; an expired
+  // one is replaced) and purges a batch of expired records.
   Status claim_idempotency(SqliteDb& db, const IdempotencyKey& idem, const std::string& kind,
                            const std::vector<std::int64_t>& ids);
+  // Deletes up to `batch` expired idempotency records; how many it deleted.
+  Result<std::int64_t> purge_idempotency(SqliteDb& db, std::int64_t batch);
+  // The created_at before which an idempotency record has expired.
+  std::string idempotency_cutoff() const;
   Result<ExecutionRecord> execution_row(SqliteDb& db, std::int64_t id);
   Result<ExecutionRecord> write_execution(std::int64_t id, const ExecutionUpdate& update,
                                           const NewDemonstration* robot_trace);

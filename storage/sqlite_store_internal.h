@@ -45,14 +45,19 @@ inline std::optional<std::string> opt_text(const Query& q, int col) {
 
 // A page from rows read with LIMIT page.size + 1: the extra row, when there
 // is one, only says that more follow.
-template <typename T>
-Paged<T> page_of(std::vector<T> rows, const Page& page) {
+// `key` gives the cursor of a row (its id, unless the list pages by another column).
+template <typename T, typename Key>
+Paged<T> page_of(std::vector<T> rows, const Page& page, Key key) {
   Paged<T> out{std::move(rows), std::nullopt};
   if (out.items.size() > static_cast<std::size_t>(page.size)) {
     out.items.pop_back();
-    out.next_after_id = out.items.back().id;
+    out.next_after_id = key(out.items.back());
   }
   return out;
+}
+template <typename T>
+Paged<T> page_of(std::vector<T> rows, const Page& page) {
+  return page_of(std::move(rows), page, [](const T& row) { return row.id; });
 }
 
 class SqliteStore::Reader {

@@ -214,7 +214,9 @@ class Store {
   // delete_verb with kNotFound naming "verb" when there is none.
   virtual Result<Verb> create_verb(const std::string& name, const std::vector<std::string>& roles,
                                    const std::optional<IdempotencyKey>& idem) = 0;
-  virtual Result<std::vector<Verb>> list_verbs() = 0;  // by name
+  virtual Result<std::vector<Verb>> list_verbs() = 0;  // by name, every one (for the model caches)
+  // One page of the verbs, in id (creation) order.
+  virtual Result<Paged<Verb>> list_verbs(const Page& page) = 0;
   virtual Result<Verb> get_verb(const std::string& name) = 0;
   virtual Result<Verb> get_verb_by_id(std::int64_t id) = 0;
   // Deletes the verb with its demonstrations and models.
@@ -244,9 +246,11 @@ class Store {
   virtual Result<Model> get_model(const std::string& verb, ModelKind kind) = 0;
   // Every verb's model of `kind` (bodies, without training sets), by verb name.
   virtual Result<std::vector<Model>> list_models(ModelKind kind) = 0;
-  // The verb's model history of `kind`, oldest first; empty when it never
-  // had one. kNotFound for an unknown verb.
-  virtual Result<std::vector<ModelVersion>> list_model_versions(const std::string& verb, ModelKind kind) = 0;
+  // One page of the verb's model history of `kind`, oldest first, paged by
+  // version number (Page::after_id is a version); empty when it never had
+  // one. kNotFound for an unknown verb.
+  virtual Result<Paged<ModelVersion>> list_model_versions(const std::string& verb, ModelKind kind,
+                                                          const Page& page) = 0;
   // The lifted relational traces of a verb's success demonstrations, in id
   // order: what its models are trained on.
   virtual Result<std::vector<std::pair<std::int64_t, RelationalTrace>>> training_traces(const std::string& verb) = 0;

@@ -64,6 +64,16 @@ Result<std::vector<Verb>> SqliteStore::list_verbs() {
   return out;
 }
 
+Result<Paged<Verb>> SqliteStore::list_verbs(const Page& page) {
+  VERBD_READER(r);
+  auto q = r->query(std::string(kVerbSelect) + " WHERE id > ?1 ORDER BY id LIMIT ?2");
+  q.bind(1, page.after_id).bind(2, std::int64_t{page.size} + 1);
+  std::vector<Verb> out;
+  while (q.step()) out.push_back(verb_from_row(q));
+  if (q.error()) return from_query(q, "listing verbs");
+  return page_of(std::move(out), page);
+}
+
 Result<Verb> SqliteStore::get_verb(const std::string& name) {
   VERBD_READER(r);
   return verb_row(*r.get(), name);

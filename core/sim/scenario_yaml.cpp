@@ -2,12 +2,15 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
 #include <sstream>
+
+#include "core/qual/utf8.h"
 
 namespace verbd::sim {
 
@@ -174,6 +177,18 @@ std::string units(double value, double unit) {
 
 Result<std::vector<Scenario>> parse_scenarios_yaml(std::string_view text, const std::string& source,
                                                    const std::string& default_verb) {
+  // Scenario text ends up in names and JSON (whose writer throws on bad
+  // UTF-8): a bad byte is an error naming its line, before yaml-cpp reads it.
+  if (auto at = first_invalid_utf8(text)) {
+    const auto before = text.substr(0, *at);
+    const auto line = std::count(before.begin(), before.end(), '\n') + 1;
+    const auto line_start = before.rfind('\n');
+    const auto column = *at - (line_start == std::string_view::npos ? 0 : line_start + 1) + 1;
+    char byte[8];
+    std::snprintf(byte, sizeof byte, "0x%02X", static_cast<unsigned char>(text[*at]));
+    return Error{std::string("invalid UTF-8 (byte ") + byte + "); scenario files must be UTF-8 text",
+                 source + ":" + std::to_string(line) + ":" + std::to_string(column)};
+  }
   std::vector<YAML::Node> docs;
   try {
     docs = YAML::LoadAll(std::string(text));

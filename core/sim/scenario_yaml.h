@@ -6,7 +6,9 @@
 //
 // Errors name the file, the document index (0-based, as `verbd simulate
 // --index` counts) and the field, e.g.
-// "go.yaml: document 3: start[1].attributes.x: expected a number, got 'abc'".
+// "go.yaml: document 3: start[1].attributes.x: expected a number, got 'abc'";
+// text that is not UTF-8 is refused naming its line and column
+// ("go.yaml:4:12: invalid UTF-8 (byte 0xFF)").
 // An item holding several actions ("person 1000 person 1000", a missing
 // comma in the original avoid file) is read as those actions and reported
 // in Scenario::warnings. Pure functions; thread-safe.

@@ -152,7 +152,14 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"UnknownVerb", "verb: dance\nstart:\n  - {name: a, className: agent, attributes: {x: 5, y: 5}}\n",
                 "bad.yaml: document 0: verb", "unknown verb"},
         BadCase{"SyntaxError", "start: [\n  - {name: a\n", "bad.yaml:2:3", "YAML syntax error"},
-        BadCase{"NotAMapping", "- just\n- a list\n", "bad.yaml: document 0", "expected a mapping"}),
+        BadCase{"NotAMapping", "- just\n- a list\n", "bad.yaml: document 0", "expected a mapping"},
+        // Issue #17: a byte that is not UTF-8 is an error naming its line and column, not a crash later.
+        BadCase{"InvalidUtf8InAName",
+                "start:\n  - name: pers\xFFon\n    className: agent\n    attributes: {x: 50, y: 50}\n",
+                "bad.yaml:2:15", "invalid UTF-8 (byte 0xFF)"},
+        BadCase{"TruncatedUtf8InActions",
+                "start:\n  - name: person\n    className: agent\n    attributes: {x: 50, y: 50}\nactions: [person \xC3]\n",
+                "bad.yaml:5:18", "invalid UTF-8 (byte 0xC3)"}),
     [](const ::testing::TestParamInfo<BadCase>& info) { return std::string(info.param.name); });
 
 TEST(ScenarioYaml, MissingFileIsAnError) {

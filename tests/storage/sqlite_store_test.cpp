@@ -150,14 +150,15 @@ TEST_F(StoreTest, SuccessTrainsInTheSameTransactionAndRelabelOrDeleteRetrains) {
 
 TEST_F(StoreTest, EveryModelVersionRecordsWhatItWasTrainedOn) {
   ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
-  EXPECT_TRUE(store_->list_model_versions("go", ModelKind::kSignature)->empty());
-  EXPECT_EQ(store_->list_model_versions("fly", ModelKind::kSignature).error().code, ErrorCode::kNotFound);
+  EXPECT_TRUE(store_->list_model_versions("go", ModelKind::kSignature, {})->items.empty());
+  EXPECT_EQ(store_->list_model_versions("fly", ModelKind::kSignature, {}).error().code, ErrorCode::kNotFound);
   const auto a = store_->add_demonstration("go", demo(Label::kSuccess, 3, "a"), std::nullopt)->id;
   const auto b = store_->add_demonstration("go", demo(Label::kSuccess, 4, "b"), std::nullopt)->id;
   ASSERT_TRUE(store_->add_demonstration("go", demo(Label::kViolation, 4, "c"), std::nullopt).ok());
   ASSERT_TRUE(store_->set_label(a, Label::kNeither).ok());  // retrain on {b}
-  auto v = store_->list_model_versions("go", ModelKind::kSignature);
-  ASSERT_TRUE(v.ok());
+  auto paged = store_->list_model_versions("go", ModelKind::kSignature, {});
+  ASSERT_TRUE(paged.ok());
+  auto* v = &paged->items;
   ASSERT_EQ(v->size(), 3u);  // a; a+b; b (the violation trains nothing)
   EXPECT_EQ((*v)[0].version, 1);
   EXPECT_EQ((*v)[0].trained_on, (std::vector<std::int64_t>{a}));
@@ -171,7 +172,8 @@ TEST_F(StoreTest, EveryModelVersionRecordsWhatItWasTrainedOn) {
   EXPECT_EQ(store_->get_model("go", ModelKind::kSignature).error().code, ErrorCode::kNotFound);
   const auto d = store_->add_demonstration("go", demo(Label::kSuccess, 5, "d"), std::nullopt)->id;
   EXPECT_EQ(store_->get_model("go", ModelKind::kSignature)->version, 4);
-  v = store_->list_model_versions("go", ModelKind::kSignature);
+  paged = store_->list_model_versions("go", ModelKind::kSignature, {});
+  v = &paged->items;
   ASSERT_EQ(v->size(), 4u);
   EXPECT_EQ(v->back().trained_on, (std::vector<std::int64_t>{d}));
 }
@@ -218,6 +220,106 @@ TEST_F(StoreTest, IdempotencyKeyIsClaimedOnce) {
   ASSERT_TRUE(rec.ok() && rec->has_value());
   EXPECT_EQ((*rec)->fingerprint, "POST /x abc");
   EXPECT_EQ((*rec)->ids, std::vector<std::int64_t>{first->id});
+}
+
+// Issue #17 finding 6: verbs and model versions page like the other lists.
+TEST_F(StoreTest, VerbsAndModelVersionsArePaged) {
+  for (int i = 0; i < 7; ++i) ASSERT_TRUE(store_->create_verb("v" + std::to_string(i), {"agent"}, std::nullopt).ok());
+  Page page{3, 0};
+  std::vector<std::string> names;
+  for (int n = 0; n < 5; ++n) {
+    auto p = store_->list_verbs(page);
+    ASSERT_TRUE(p.ok());
+    EXPECT_LE(p->items.size(), 3u);
+    for (const auto& v : p->items) names.push_back(v.name);
+    if (!p->next_after_id) break;
+    page.after_id = *p->next_after_id;
+  }
+  EXPECT_EQ(names, (std::vector<std::string>{"v0", "v1", "v2", "v3", "v4", "v5", "v6"}));
+
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(store_->add_demonstration("v0", demo(Label::kSuccess, 3 + i), std::nullopt).ok());
+  auto first = store_->list_model_versions("v0", ModelKind::kSignature, {2, 0});
+  ASSERT_TRUE(first.ok());
+  ASSERT_EQ(first->items.size(), 2u);
+  EXPECT_EQ(first->items[0].version, 1);
+  ASSERT_TRUE(first->next_after_id.has_value());
+  EXPECT_EQ(*first->next_after_id, 2);
+  auto rest = store_->list_model_versions("v0", ModelKind::kSignature, {10, *first->next_after_id});
+  ASSERT_TRUE(rest.ok());
+  ASSERT_EQ(rest->items.size(), 3u);
+  EXPECT_EQ(rest->items.front().version, 3);
+  EXPECT_EQ(rest->items.back().version, 5);
+  EXPECT_FALSE(rest->next_after_id.has_value());
+}
+
+// Issue #17 finding 6: an idempotency key expires; reused after its TTL it
+// is a new request, and expired records are purged (at open and by claims).
+TEST_F(StoreTest, IdempotencyKeysExpireAndArePurged) {
+  store_.reset();
+  SqliteOptions short_ttl{path_, 2000};
+  short_ttl.idempotency_ttl = std::chrono::milliseconds(300);
+  auto s = SqliteStore::open(short_ttl);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  store_ = std::move(s).value();
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  const IdempotencyKey key{"k1", "POST /x abc"};
+  ASSERT_TRUE(store_->add_demonstration("go", demo(std::nullopt, 3), key).ok());
+  for (int i = 0; i < 5; ++i) {
+    ASSERT_TRUE(store_->add_demonstration("go", demo(std::nullopt, 2), IdempotencyKey{"old" + std::to_string(i), "f"}).ok());
+  }
+  EXPECT_EQ(store_->add_demonstration("go", demo(std::nullopt, 3), key).error().code, ErrorCode::kReplay);
+  ASSERT_TRUE(store_->find_idempotency("k1")->has_value());
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  // Expired: not found, and the key may be claimed again by another request.
+  EXPECT_FALSE(store_->find_idempotency("k1")->has_value());
+  const IdempotencyKey reused{"k1", "POST /x other"};
+  auto again = store_->add_demonstration("go", demo(std::nullopt, 4), reused);
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  auto rec = store_->find_idempotency("k1");
+  ASSERT_TRUE(rec.ok() && rec->has_value());
+  EXPECT_EQ((*rec)->fingerprint, "POST /x other");
+  EXPECT_EQ((*rec)->ids, std::vector<std::int64_t>{again->id});
+
+  auto rows = [&] {
+    sqlite3* db = nullptr;
+    EXPECT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
+    sqlite3_stmt* st = nullptr;
+    sqlite3_prepare_v2(db, "SELECT count(*) FROM idempotency_keys", -1, &st, nullptr);
+    sqlite3_step(st);
+    const auto n = sqlite3_column_int64(st, 0);
+    sqlite3_finalize(st);
+    sqlite3_close(db);
+    return n;
+  };
+  // The claim purged the expired "old" records; only the live k1 is left.
+  EXPECT_EQ(rows(), 1);
+  // At open, whatever expired meanwhile is purged too.
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  store_.reset();
+  s = SqliteStore::open(short_ttl);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  store_ = std::move(s).value();
+  EXPECT_EQ(rows(), 0);
+}
+
+// A version-4 file (before keys expired) opens and is migrated.
+TEST_F(StoreTest, AVersion4FileOpensWithItsIdempotencyKeys) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, IdempotencyKey{"k1", "f"}).ok());
+  store_.reset();
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db, "DROP INDEX idempotency_keys_by_age; PRAGMA user_version=4", nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(db);
+  }
+  auto s = SqliteStore::open({path_, 2000});
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  store_ = std::move(s).value();
+  EXPECT_EQ(store_->stats()->schema_version, SqliteStore::kSchemaVersion);
+  auto rec = store_->find_idempotency("k1");
+  ASSERT_TRUE(rec.ok() && rec->has_value());
+  EXPECT_EQ((*rec)->kind, "verb");
 }
 
 TEST_F(StoreTest, ConcurrentReadersAndWriters) {
@@ -279,10 +381,10 @@ TEST_F(StoreTest, VfsmsAreRetrainedWithTheDemonstrationsAndVersioned) {
   ASSERT_TRUE(store_->set_label(v->id, Label::kSuccess).ok());
   EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmPositive)->trained_on, (std::vector<std::int64_t>{s1->id, v->id}));
   EXPECT_TRUE(store_->get_model("go", ModelKind::kVfsmNegative)->trained_on.empty());
-  auto hist = store_->list_model_versions("go", ModelKind::kVfsmPositive);
+  auto hist = store_->list_model_versions("go", ModelKind::kVfsmPositive, {});
   ASSERT_TRUE(hist.ok());
-  ASSERT_EQ(hist->size(), 2u);
-  EXPECT_EQ(hist->back().trained_on, (std::vector<std::int64_t>{s1->id, v->id}));
+  ASSERT_EQ(hist->items.size(), 2u);
+  EXPECT_EQ(hist->items.back().trained_on, (std::vector<std::int64_t>{s1->id, v->id}));
   ASSERT_TRUE(store_->delete_demonstration(s1->id).ok());
   ASSERT_TRUE(store_->delete_demonstration(v->id).ok());
   // No labelled demonstration left: no machines.
