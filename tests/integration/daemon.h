@@ -14,6 +14,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -121,5 +122,16 @@ class Daemon {
   pid_t pid_ = -1;
   int port_ = 0;
 };
+
+// Starts `d` with PATH set to `path` for the daemon only (what it finds as
+// Graphviz `dot`); the test's own PATH is restored before returning.
+inline bool start_with_path(Daemon& d, const std::string& path) {
+  const char* was = std::getenv("PATH");
+  const std::string saved = was != nullptr ? was : "";
+  setenv("PATH", path.c_str(), 1);
+  const bool started = d.start();
+  setenv("PATH", saved.c_str(), 1);
+  return started;
+}
 
 }  // namespace verbd::testing

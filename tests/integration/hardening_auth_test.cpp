@@ -18,6 +18,14 @@
 namespace verbd::testing {
 namespace {
 
+// The verb go(agent, place) with one success demonstration: it has Verb
+// FSMs, so it can be rendered and recognized in streams.
+void add_go_with_a_machine(httplib::Client& c, const httplib::Headers& h = {}) {
+  ASSERT_EQ(post(c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}, h).status, 201);
+  ASSERT_EQ(post(c, "/v1/verbs/go/demonstrations", {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
+                                                     {"trace", {{"states", go_states("r2", "home", 1)}}}}, h).status, 201);
+}
+
 // `verbd serve <args>` for at most `seconds` (then SIGTERM): exit status and output.
 CommandResult serve_briefly(const std::string& args, int seconds) {
   return run_shell("timeout " + std::to_string(seconds) + " " + std::string(VERBD_BINARY) + " serve " + args +
@@ -96,16 +104,11 @@ TEST(GraphvizChild, InheritsNoSocket) {
            "echo '<svg xmlns=\"http://www.w3.org/2000/svg\"/>'\n";
   }
   ASSERT_EQ(chmod((fake + "/dot").c_str(), 0755), 0);
-  const std::string path = std::getenv("PATH") != nullptr ? std::getenv("PATH") : "/usr/bin:/bin";
-  setenv("PATH", (fake + ":" + path).c_str(), 1);
+  const char* path = std::getenv("PATH");
   Daemon d(dir + "/verbd.db");
-  const bool started = d.start();
-  setenv("PATH", path.c_str(), 1);
-  ASSERT_TRUE(started);
+  ASSERT_TRUE(start_with_path(d, fake + ":" + (path != nullptr ? path : "/usr/bin:/bin")));
   auto c = d.client();
-  ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
-  ASSERT_EQ(post(*c, "/v1/verbs/go/demonstrations", {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
-                                                      {"trace", {{"states", go_states("r2", "home", 1)}}}}).status, 201);
+  add_go_with_a_machine(*c);
   // Other connections stay open meanwhile: their sockets must not leak either.
   auto other = d.client();
   other->set_keep_alive(true);
@@ -176,9 +179,7 @@ TEST_F(ClientQuotas, OneKeyCannotTakeEveryEventConnection) {
   Daemon d(dir_ + "/verbd.db", {"--api-keys", dir_ + "/keys", "--max-event-connections", "4"});
   ASSERT_TRUE(d.start());
   auto c = d.client();
-  ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}, alice_).status, 201);
-  ASSERT_EQ(post(*c, "/v1/verbs/go/demonstrations", {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
-                                                      {"trace", {{"states", go_states("r2", "home", 1)}}}}, alice_).status, 201);
+  add_go_with_a_machine(*c, alice_);
   auto s = post(*c, "/v1/streams", {{"verbs", {"go"}}}, alice_);
   ASSERT_EQ(s.status, 201) << s.body.dump();
   const std::string id = s.body["id"];
@@ -205,9 +206,7 @@ TEST_F(ClientQuotas, WithoutKeysTheShareIsPerAddressAndCoversStreams) {
   Daemon d(dir_ + "/verbd.db", {"--max-event-connections", "4", "--max-streams", "4"});
   ASSERT_TRUE(d.start());
   auto c = d.client();
-  ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
-  ASSERT_EQ(post(*c, "/v1/verbs/go/demonstrations", {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
-                                                      {"trace", {{"states", go_states("r2", "home", 1)}}}}).status, 201);
+  add_go_with_a_machine(*c);
   std::vector<std::string> ids;
   for (int i = 0; i < 2; ++i) {
     auto s = post(*c, "/v1/streams", {{"verbs", {"go"}}});

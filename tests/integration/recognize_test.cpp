@@ -370,12 +370,8 @@ TEST(RecognizeShutdown, OpenEventConnectionsDoNotHoldUpSigterm) {
 TEST(RecognizeGraphviz, SvgWithoutGraphvizIs503) {
   const std::string dir = temp_dir("recognize-nodot");
   {
-    const std::string path = std::getenv("PATH") != nullptr ? std::getenv("PATH") : "";
-    setenv("PATH", "/nonexistent", 1);
     Daemon d(dir + "/verbd.db");
-    const bool started = d.start();
-    setenv("PATH", path.c_str(), 1);
-    ASSERT_TRUE(started);
+    ASSERT_TRUE(start_with_path(d, "/nonexistent"));
     auto c = d.client();
     ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
     ASSERT_EQ(post(*c, "/v1/verbs/go/demonstrations", {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
