@@ -22,7 +22,7 @@ const char* const kDocument = R"json(
     "parameters": {
       "verb": {"name": "verb", "in": "path", "required": true, "schema": {"type": "string", "pattern": "^[A-Za-z][A-Za-z0-9._-]{0,63}$"}},
       "id": {"name": "id", "in": "path", "required": true, "schema": {"type": "integer", "minimum": 1}},
-      "idempotency": {"name": "Idempotency-Key", "in": "header", "required": false, "description": "Replays the first response of a create with the same key and body; 422 when reused with another body.", "schema": {"type": "string", "maxLength": 200}}
+      "idempotency": {"name": "Idempotency-Key", "in": "header", "required": false, "description": "Replays the first response of a create with the same key and body; 422 when reused with another body. A key is remembered for --idempotency-ttl-seconds (default 24 h); reused after that it is a new request.", "schema": {"type": "string", "maxLength": 200}}
     },
     "responses": {
       "Problem": {"description": "An error", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}
