@@ -29,6 +29,12 @@ struct ServeConfig {
   double request_timeout_seconds = 30;  // request line, headers and body must arrive within this
   std::size_t max_header_bytes = std::size_t{64} << 10;  // request line + headers; past it 431
   int max_header_count = 100;                           // header lines; past it 431
+  int max_event_connections = 4;     // open SSE connections; each holds an HTTP thread (< http_threads)
+  bool allow_unauthenticated = false;  // listen beyond loopback without --api-keys
+  double idempotency_ttl_seconds = 86400;  // an Idempotency-Key is remembered this long
+  int max_event_connections_per_client = 0;  // 0: half of max_event_connections, at least 1
+  int max_streams = 1000;                    // live-recognition streams open at once
+  int max_streams_per_client = 0;            // 0: half of max_streams, at least 1
 };
 
 void add_serve_options(CLI::App& cmd, ServeConfig& config);
@@ -40,5 +46,13 @@ bool split_listen(const std::string& listen, std::string* host, int* port, std::
 // threads are http_threads plus max_event_connections, so event streams at
 // their limit leave http_threads for requests.
 EdgeLimits edge_limits(const ServeConfig& config);
+// True for a host that only this machine can reach: 127.0.0.0/8, ::1 (and
+// ::ffff:127.x), "localhost". Anything else (0.0.0.0, ::, a name) may be
+// reachable from outside.
+bool is_loopback_host(const std::string& host);
+
+// The per-client share of `total` slots: `per_client` when given (> 0),
+// else half of them, at least 1; never more than `total`.
+int client_share(int per_client, int total);
 
 }  // namespace verbd::server
