@@ -12,3 +12,5 @@ add_library(verbd_api STATIC
 target_link_libraries(verbd_api
   PUBLIC verbd_jobs verbd_storage verbd_recognize verbd_plan PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
   PRIVATE OpenSSL::Crypto)
+# Work limits and the memory budget (finding 2 of issue #17).
+target_sources(verbd_api PRIVATE limits.cpp memory_budget.cpp)

@@ -105,6 +105,7 @@ Api::Api(storage::Store& store, ApiOptions options)
       executions_(store, options_.executions),
       openapi_(openapi_document()) {
   codecs_.set_limits(options_.trace_limits);
+  codecs_.set_work_limits(options_.work_limits);
   using C = const Call&;
   add("POST", "/v1/verbs", [this](C c) { return create_verb(c); });
   add("GET", "/v1/verbs", [this](C c) { return list_verbs(c); });
@@ -305,7 +306,7 @@ void Api::install(httplib::Server& server) {
       });
       continue;
     }
-    auto h = [run, limit](const httplib::Request& req, httplib::Response& res, const httplib::ContentReader& reader) {
+    auto h = [this, run, limit](const httplib::Request& req, httplib::Response& res, const httplib::ContentReader& reader) {
       // Without Content-Length or Transfer-Encoding a request has no body
       // (RFC 9112 §6.3); cpp-httplib would read one until the connection
       // closed or timed out (`curl -X PUT` sends neither).
@@ -336,6 +337,25 @@ void Api::install(httplib::Server& server) {
         } else {
           send_problem(res, Problem::bad_request("the request body could not be read (broken chunked encoding, "
                                                  "corrupt compression or early end)"),
+                       req.path, tl_request.id);
+        }
+        return;
+      }
+      // What handling the body will hold, reserved before the work starts.
+      const std::size_t need = body.size() * kBodyMemoryFactor;
+      auto held = memory_.reserve(need);
+      if (!held) {
+        if (need > memory_.capacity()) {
+          send_problem(res, Problem{413, "memory-budget", "this request would hold about " + std::to_string(need) +
+                                    " bytes (" + std::to_string(kBodyMemoryFactor) + " x its body), more than the "
+                                    "server's whole memory budget of " + std::to_string(memory_.capacity()) +
+                                    " bytes (--memory-budget)", "body"},
+                       req.path, tl_request.id);
+        } else {
+          res.set_header("Retry-After", "1");
+          send_problem(res, Problem{503, "memory-budget", "the requests in flight hold the server's memory budget "
+                                    "(--memory-budget, " + std::to_string(memory_.capacity()) + " bytes); this one "
+                                    "needs about " + std::to_string(need) + ": retry shortly", ""},
                        req.path, tl_request.id);
         }
         return;

@@ -31,6 +31,8 @@
 
 #include "api/auth.h"
 #include "api/classifier.h"
+#include "api/limits.h"
+#include "api/memory_budget.h"
 #include "api/metrics.h"
 #include "api/recognition_models.h"
 #include "api/streams.h"
@@ -59,6 +61,9 @@ struct ApiOptions {
   StreamOptions streams;                              // live recognition
   jobs::ExecutionOptions executions;                  // execution jobs: workers, queue
   std::chrono::milliseconds graphviz_timeout{5000};   // dot -Tsvg
+  WorkLimits work_limits;                             // work one request may cause (api/limits.h)
+  // In-flight request memory, all requests together (api/memory_budget.h); 0: unbounded.
+  std::size_t memory_budget_bytes = std::size_t{1} << 30;
 };
 
 // A reply of a route handler: a JSON (or text) body, or a problem.
@@ -177,6 +182,7 @@ class Api {
   std::vector<Route> routes_;
   nlohmann::json openapi_;
   std::atomic<bool> draining_{false};
+  MemoryBudget memory_{options_.memory_budget_bytes};
 };
 
 // The OpenAPI 3 document of every route (openapi.cpp).

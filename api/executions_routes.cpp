@@ -65,6 +65,16 @@ Reply Api::submit_job(const Call& c, bool episode) {
   if (auto e = opt_int(j, "seed", 0, std::numeric_limits<std::int64_t>::max(), &seed)) return Reply::fail(*e);
   if (auto e = opt_int(j, "max_actions", 1, 1000, &max_actions)) return Reply::fail(*e);
   if (auto e = opt_int(j, "threads", 1, 64, &threads)) return Reply::fail(*e);
+  // Every iteration of every planner thread adds to a search tree that lives
+  // for the whole decision: bound their product.
+  const auto planning_limit = options_.work_limits.max_planning_iterations;
+  if (iterations * threads > planning_limit) {
+    return Reply::fail(too_much_work("iterations x threads (" + std::to_string(iterations) + " x " +
+                                         std::to_string(threads) + ")",
+                                     static_cast<std::size_t>(iterations * threads),
+                                     static_cast<std::size_t>(planning_limit), "max-planning-iterations",
+                                     j.contains("threads") ? "threads" : "iterations"));
+  }
   std::optional<std::string> planner;
   if (auto e = opt_string(j, "planner", &planner)) return Reply::fail(*e);
   const auto planner_kind = parse_planner(planner.value_or("uct"));

@@ -49,19 +49,38 @@ std::optional<std::size_t> contact_break(const ContactRule& rule, const std::vec
   return std::nullopt;
 }
 
+// The distinct proposition names of the trace in order of first use, with
+// the index into them of each fluent's name.
+std::vector<std::string> distinct_names(const RelationalTrace& trace, std::vector<std::size_t>* fluent_name) {
+  std::vector<std::string> names;
+  std::unordered_map<std::string, std::size_t> index;
+  fluent_name->assign(trace.fluents.size(), 0);
+  for (std::size_t i = 0; i < trace.fluents.size(); ++i) {
+    auto [it, added] = index.emplace(trace.fluents[i].prop, names.size());
+    if (added) names.push_back(trace.fluents[i].prop);
+    (*fluent_name)[i] = it->second;
+  }
+  return names;
+}
+
 }  // namespace
+
+Result<std::size_t> recognition_pairs(const RecognitionTarget& target, const RelationalTrace& trace) {
+  std::vector<std::size_t> fluent_name;
+  std::set<std::string> objects;
+  add_objects(distinct_names(trace, &fluent_name), objects);
+  auto search = search_bindings(target.roles, target.binding, objects, kMaxBindings, "the binding search would try");
+  if (!search) return search.error();
+  std::size_t pairs = 0;
+  for (const auto& bindings : *search) pairs += bindings.size();
+  return pairs;
+}
 
 Result<json> recognize_trace(const RecognitionSnapshot& snap, const RecognitionTarget& target,
                              const RelationalTrace& trace) {
   // Distinct proposition names, and the objects they mention.
-  std::vector<std::string> names;
-  std::unordered_map<std::string, std::size_t> index;
-  std::vector<std::size_t> fluent_name(trace.fluents.size());
-  for (std::size_t i = 0; i < trace.fluents.size(); ++i) {
-    auto [it, added] = index.emplace(trace.fluents[i].prop, names.size());
-    if (added) names.push_back(trace.fluents[i].prop);
-    fluent_name[i] = it->second;
-  }
+  std::vector<std::size_t> fluent_name;
+  const std::vector<std::string> names = distinct_names(trace, &fluent_name);
   std::set<std::string> objects;
   add_objects(names, objects);
   for (const auto& [role, object] : target.binding) {

@@ -36,6 +36,10 @@ namespace verbd::api {
 //    "bindings_searched"}.
 // Errors (kInvalid): at binding.<role> for an object not in the trace, at
 // binding when the search would be too large (kMaxBindings).
+// How many (verb, binding) pairs recognize_trace would run (each over the
+// whole trace), so that a route can bound the work first; its errors.
+Result<std::size_t> recognition_pairs(const RecognitionTarget& target, const RelationalTrace& trace);
+
 Result<nlohmann::json> recognize_trace(const RecognitionSnapshot& snap, const RecognitionTarget& target,
                                        const RelationalTrace& trace);
 

@@ -25,6 +25,16 @@ Reply Api::recognize(const Call& c) {
   if (!snap) return Reply::fail(problem_from(snap.error()));
   auto target = recognizers_.target(**snap, verbs, binding);
   if (!target) return Reply::fail(problem_from(target.error()));
+  // Each (verb, binding) pair runs over the whole trace: bound the product.
+  auto pairs = recognition_pairs(*target, t.value->relational);
+  if (!pairs) return Reply::fail(problem_from(pairs.error()));
+  const std::size_t cells = trace_cells(t.value->relational);
+  const WorkLimits& limits = options_.work_limits;
+  if (*pairs > 0 && cells > limits.max_recognition_work / *pairs) {
+    return Reply::fail(too_much_work("the recognition work, " + std::to_string(*pairs) + " (verb, binding) pairs x " +
+                                         std::to_string(cells) + " trace cells,",
+                                     *pairs * cells, limits.max_recognition_work, "max-recognition-work", "trace"));
+  }
   auto out = recognize_trace(**snap, *target, t.value->relational);
   if (!out) return Reply::fail(problem_from(out.error()));
   (*out)["steps"] = t.value->relational.length;

@@ -59,6 +59,8 @@ Reply Api::create_scenarios(const Call& c) {
       }
     }
     if (c.req.has_param("name")) name = c.req.get_param_value("name");
+    // A YAML node costs hundreds of bytes once built: bound them first.
+    if (auto e = check_yaml_shape(c.body, options_.work_limits)) return Reply::fail(*e);
     auto parsed = sim::parse_scenarios_yaml(c.body, "body", default_verb);
     if (!parsed) return Reply::fail(yaml_problem(parsed.error()));
     scenarios = std::move(parsed).value();

@@ -1,6 +1,7 @@
 #include "api/streams.h"
 
 #include <algorithm>
+#include <atomic>
 #include <condition_variable>
 #include <optional>
 #include <random>
@@ -113,15 +114,54 @@ struct Streams::Stream {
   int watchers = 0;
   Clock::time_point last_active = Clock::now();
 
+  // The recognizers of all streams (Streams::total_recognizers_), and the
+  // limits of this stream and of all of them.
+  std::shared_ptr<std::atomic<std::size_t>> total;
+  std::size_t max_recognizers = kMaxBindings;
+  std::size_t max_total_recognizers = kMaxBindings;
+
   void close_locked() {
+    if (!closed && total) total->fetch_sub(recs.size());
     closed = true;
     log.close();
   }
 
+  // The binding search over `objs` within this stream's limit; its error
+  // names the flag.
+  Result<std::vector<std::vector<RoleBinding>>> search(const std::set<std::string>& objs, std::string_view subject) const {
+    auto found = search_bindings(target.roles, target.binding, objs, max_recognizers, subject);
+    if (!found) {
+      Error e = found.error();
+      e.message += " (the server's --max-stream-recognizers)";
+      return e;
+    }
+    return found;
+  }
+  Error too_many(std::size_t used, std::size_t more) const {
+    return Error{ErrorCode::kUnavailable, "the open streams hold " + std::to_string(used) + " recognizers; " +
+                                              std::to_string(more) + " more would pass the server's " +
+                                              "--max-total-recognizers (" + std::to_string(max_total_recognizers) +
+                                              "): close a stream or retry later"};
+  }
+  // An error when `more` recognizers would pass the limit of all streams
+  // together; otherwise they are counted.
+  Status count(std::size_t more) {
+    std::size_t used = total->load();
+    do {
+      if (used + more > max_total_recognizers) return too_many(used, more);
+    } while (!total->compare_exchange_weak(used, used + more));
+    return Status::Ok();
+  }
+
   // Adds the recognizers of bindings not seen yet, starting at `step`.
   Status extend() {
-    auto search = search_bindings(target.roles, target.binding, objects, kMaxBindings, "the stream's objects allow");
+    auto search = this->search(objects, "the stream's objects allow");
     if (!search) return search.error();
+    std::size_t fresh = 0;
+    for (std::size_t v = 0; v < target.verbs.size(); ++v) {
+      for (const auto& b : (*search)[v]) fresh += keys.count(binding_key(target.verbs[v]->verb, b)) ? 0 : 1;
+    }
+    if (auto st = count(fresh); !st) return st;
     for (std::size_t v = 0; v < target.verbs.size(); ++v) {
       for (auto& b : (*search)[v]) {
         if (keys.insert(binding_key(target.verbs[v]->verb, b)).second) {
@@ -138,6 +178,9 @@ Result<json> Streams::create(std::shared_ptr<const RecognitionSnapshot> snap, Re
   s->id = random_hex_id();
   s->snap = std::move(snap);
   s->target = std::move(target);
+  s->total = total_recognizers_;
+  s->max_recognizers = options_.max_recognizers;
+  s->max_total_recognizers = options_.max_total_recognizers;
   for (const auto& [role, object] : s->target.binding) s->objects.insert(object);
   if (auto st = s->extend(); !st) return st.error();
   json verbs = json::array();
@@ -153,6 +196,7 @@ Result<json> Streams::create(std::shared_ptr<const RecognitionSnapshot> snap, Re
   std::lock_guard lock(mu_);
   expire_locked(Clock::now());
   if (streams_.size() >= options_.max_streams) {
+    s->close_locked();  // gives its recognizers back
     return Error{ErrorCode::kUnavailable,
                  "at most " + std::to_string(options_.max_streams) + " streams may be open; close one first"};
   }
@@ -192,9 +236,13 @@ Result<json> Streams::push(const std::string& id, const std::vector<std::vector<
     std::set<std::string> all = s->objects;
     for (const auto& st : states) add_objects(st, all);
     if (all.size() != s->objects.size()) {
-      auto search = search_bindings(s->target.roles, s->target.binding, all, kMaxBindings,
-                                    "these states' objects allow");
+      auto search = s->search(all, "these states' objects allow");
       if (!search) return search.error();
+      std::size_t pairs = 0;
+      for (const auto& bindings : *search) pairs += bindings.size();
+      if (pairs > s->recs.size() && s->total->load() + (pairs - s->recs.size()) > s->max_total_recognizers) {
+        return s->too_many(s->total->load(), pairs - s->recs.size());
+      }
     }
   }
   struct StepEvent {

@@ -23,6 +23,7 @@
 // Thread-safe: every public method may be called from many threads.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <map>
@@ -43,6 +44,10 @@ struct StreamOptions {
   int max_event_connections = 8;
   std::size_t max_streams = 1000;
   std::size_t max_buffered_events = 10000;  // per stream; older ones are dropped
+  // (verb, binding) recognizers of one stream, and of all open streams (each
+  // holds its machines' state until the stream closes).
+  std::size_t max_recognizers = 1000;
+  std::size_t max_total_recognizers = 10000;
 };
 
 class Streams {
@@ -91,6 +96,9 @@ class Streams {
   mutable std::mutex mu_;
   std::map<std::string, std::shared_ptr<Stream>> streams_;
   int connections_ = 0;
+  // Recognizers of the open streams; shared with each stream, which may
+  // outlive the registry on an event connection.
+  std::shared_ptr<std::atomic<std::size_t>> total_recognizers_ = std::make_shared<std::atomic<std::size_t>>(0);
 };
 
 }  // namespace verbd::api

@@ -28,7 +28,11 @@ Reply Api::create_stream(const Call& c) {
   auto out = streams_.create(*snap, std::move(target).value());
   if (!out) {
     const Error& e = out.error();
-    if (e.code == ErrorCode::kUnavailable) return Reply::fail(Problem{503, "too-many-streams", e.message, ""});
+    if (e.code == ErrorCode::kUnavailable) {
+      Reply busy = Reply::fail(Problem{503, "too-many-streams", e.message, ""});
+      busy.headers.emplace_back("Retry-After", "5");
+      return busy;
+    }
     return Reply::fail(problem_from(e));
   }
   Reply r = Reply::json(201, *out);

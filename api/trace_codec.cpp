@@ -295,6 +295,7 @@ Decoded<DecodedTrace> TraceCodecs::decode(const nlohmann::json& trace, const std
   if (chosen == nullptr) return {std::nullopt, Problem::invalid("the trace holds none of: " + expected, path)};
   auto d = chosen->decode(trace, path, limits_);
   if (!d.ok()) return {std::nullopt, d.problem};
+  if (auto p = check_trace_work(*d.value, work_, path)) return {std::nullopt, *p};
   return {DecodedTrace{chosen->key(), std::move(*d.value)}, {}};
 }
 

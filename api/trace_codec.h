@@ -8,7 +8,9 @@
 // into relational states by the WW2D extractor, core/sim/relations.h; at
 // most sim::kMaxTrackObjects objects, min(kMaxTrackFrames, max_steps)
 // frames and 10 million (object pair, frame) combinations). A trace object
-// must hold exactly one registered format key.
+// must hold exactly one registered format key. A decoded trace whose
+// expansion (Allen pairs, one state per step) passes the WorkLimits is
+// refused with 422 "too-much-work".
 //
 // A TraceCodecs is filled once at start-up and then only read: concurrent
 // decode() calls are safe (each decode interns into its own SymbolTable).
@@ -22,6 +24,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "api/limits.h"
 #include "api/problem.h"
 #include "core/learn/training.h"
 #include "core/qual/relational_trace.h"
@@ -66,12 +69,15 @@ class TraceCodecs {
   std::vector<std::string> keys() const;
   const TraceLimits& limits() const { return limits_; }
   void set_limits(const TraceLimits& l) { limits_ = l; }
+  // decode() refuses a trace past these (check_trace_work, api/limits.h).
+  void set_work_limits(const WorkLimits& l) { work_ = l; }
 
   Decoded<DecodedTrace> decode(const nlohmann::json& trace, const std::string& path) const;
 
  private:
   std::vector<std::unique_ptr<TraceFormat>> formats_;
   TraceLimits limits_;
+  WorkLimits work_;
 };
 
 // Checks one proposition string: non-empty, not longer than the limit, no

@@ -61,6 +61,10 @@ int run_serve(const server::ServeConfig& cfg) {
   options.max_body_bytes = cfg.max_body_bytes;
   options.streams.idle_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(cfg.stream_idle_seconds * 1000));
   options.streams.max_event_connections = cfg.max_event_connections;
+  options.work_limits = cfg.work_limits;
+  options.memory_budget_bytes = cfg.memory_budget_bytes;
+  options.streams.max_recognizers = cfg.max_stream_recognizers;
+  options.streams.max_total_recognizers = cfg.max_total_recognizers;
   options.executions.workers = cfg.workers;
   options.executions.queue_capacity = static_cast<std::size_t>(cfg.execution_queue);
   options.log = log;

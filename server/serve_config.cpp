@@ -1,5 +1,7 @@
 #include "server/serve_config.h"
 
+#include <limits>
+
 namespace verbd::server {
 
 void add_serve_options(CLI::App& cmd, ServeConfig& c) {
@@ -45,6 +47,38 @@ void add_serve_options(CLI::App& cmd, ServeConfig& c) {
                  "Open Server-Sent-Events connections at once (each holds an HTTP thread; must be below "
                  "--http-threads); past it GET .../events answers 503 with Retry-After")
       ->envname("VERBD_MAX_EVENT_CONNECTIONS")->check(CLI::Range(1, 1023))->capture_default_str();
+  add_work_limit_options(cmd, c);
+}
+
+void add_work_limit_options(CLI::App& cmd, ServeConfig& c) {
+  // Work limits (api/limits.h): past one, the request gets 422 too-much-work naming the flag.
+  auto& w = c.work_limits;
+  const auto positive = CLI::Range(std::size_t{1}, std::numeric_limits<std::size_t>::max());
+  cmd.add_option("--max-allen-pairs", w.max_allen_pairs,
+                 "Related fluent pairs (Allen relations, tokens of the qualitative sequence) of one trace")
+      ->envname("VERBD_MAX_ALLEN_PAIRS")->check(positive)->capture_default_str();
+  cmd.add_option("--max-trace-cells", w.max_trace_cells,
+                 "Steps plus the sum of fluent durations of one trace (its size as one state per step)")
+      ->envname("VERBD_MAX_TRACE_CELLS")->check(positive)->capture_default_str();
+  cmd.add_option("--max-recognition-work", w.max_recognition_work,
+                 "POST /v1/recognize: (verb, binding) pairs searched times the trace's cells")
+      ->envname("VERBD_MAX_RECOGNITION_WORK")->check(positive)->capture_default_str();
+  cmd.add_option("--max-planning-iterations", w.max_planning_iterations,
+                 "Executions and episodes: iterations per decision times planner threads")
+      ->envname("VERBD_MAX_PLANNING_ITERATIONS")->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 40))
+      ->capture_default_str();
+  cmd.add_option("--max-scenario-nodes", w.max_scenario_nodes, "POST /v1/scenarios: YAML nodes of one body")
+      ->envname("VERBD_MAX_SCENARIO_NODES")->check(positive)->capture_default_str();
+  cmd.add_option("--max-stream-recognizers", c.max_stream_recognizers,
+                 "(verb, binding) recognizers of one live-recognition stream (422 past it)")
+      ->envname("VERBD_MAX_STREAM_RECOGNIZERS")->check(positive)->capture_default_str();
+  cmd.add_option("--max-total-recognizers", c.max_total_recognizers,
+                 "Recognizers of all open streams together (503 with Retry-After past it)")
+      ->envname("VERBD_MAX_TOTAL_RECOGNIZERS")->check(positive)->capture_default_str();
+  cmd.add_option("--memory-budget", c.memory_budget_bytes,
+                 "Bytes all in-flight requests may hold together, each reserving 40 x its body; past it a request "
+                 "gets 503 with Retry-After (413 when it alone needs more); 0: unbounded")
+      ->envname("VERBD_MEMORY_BUDGET")->capture_default_str();
 }
 
 bool split_listen(const std::string& listen, std::string* host, int* port, std::string* error) {

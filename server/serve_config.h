@@ -7,6 +7,9 @@
 #include <cstddef>
 #include <string>
 
+#include "api/limits.h"
+#include "api/streams.h"
+
 namespace verbd::server {
 
 struct ServeConfig {
@@ -24,9 +27,15 @@ struct ServeConfig {
   int busy_timeout_ms = 5000;
   double stream_idle_seconds = 600;  // live-recognition streams expire after this long idle
   int max_event_connections = 4;     // open SSE connections; each holds an HTTP thread (< http_threads)
+  api::WorkLimits work_limits;       // work one request may cause (api/limits.h)
+  std::size_t memory_budget_bytes = std::size_t{1} << 30;  // in-flight request memory, all requests
+  std::size_t max_stream_recognizers = api::StreamOptions{}.max_recognizers;
+  std::size_t max_total_recognizers = api::StreamOptions{}.max_total_recognizers;
 };
 
 void add_serve_options(CLI::App& cmd, ServeConfig& config);
+// The work-limit and memory-budget flags (called by add_serve_options).
+void add_work_limit_options(CLI::App& cmd, ServeConfig& config);
 
 // Splits "host:port"; false (with a message) when malformed.
 bool split_listen(const std::string& listen, std::string* host, int* port, std::string* error);
