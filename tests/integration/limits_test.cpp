@@ -112,9 +112,9 @@ TEST_F(LimitsTest, LongFluentsAreRefusedInDemonstrationsClassifyAndRecognize) {
 
 TEST_F(LimitsTest, BindingSearchTimesStepsIsRefused) {
   within_memory([&] {
-    // 71 objects: 4 970 (agent, place) bindings, each over 10^6 steps.
+    // 70 objects: 4 830 (agent, place) bindings, each over 10^6 steps.
     json fl = json::array();
-    for (int i = 0; i < 71; ++i) fl.push_back({{"p", "InFrontOf(o" + std::to_string(i) + ",x)"}, {"start", 0}, {"end", 1}});
+    for (int i = 0; i < 69; ++i) fl.push_back({{"p", "InFrontOf(o" + std::to_string(i) + ",x)"}, {"start", 0}, {"end", 1}});
     auto c = daemon_->client();
     const auto sent = Clock::now();
     auto a = post(*c, "/v1/recognize", {{"trace", {{"fluents", fl}, {"length", 1'000'000}}}});
