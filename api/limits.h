@@ -36,8 +36,9 @@ struct WorkLimits {
   std::size_t max_recognition_work = 200'000'000;
   // (Recognizers per stream and in all streams: StreamOptions, api/streams.h.)
   // Executions and episodes: UCT iterations per decision x planner threads
-  // (each iteration adds a tree node per thread). --max-planning-iterations
-  std::int64_t max_planning_iterations = 200'000;
+  // (each iteration adds a tree node per thread, kept for the decision; 2
+  // million on one thread is a job of minutes). --max-planning-iterations
+  std::int64_t max_planning_iterations = 4'000'000;
   // POST /v1/scenarios: YAML nodes (scalars, sequences, maps) of one body,
   // counted by a scan before the document is built (a node costs ~0.5 KB).
   // --max-scenario-nodes

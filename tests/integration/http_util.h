@@ -148,6 +148,22 @@ inline json go_states(const std::string& agent, const std::string& place, int n)
   return states;
 }
 
+// Creates the verb go(agent, place) and teaches it three go demonstrations
+// by r2 to home (lengths 1-3); false (with a test failure) when one fails.
+inline bool teach_go(httplib::Client& c) {
+  const auto v = post(c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}});
+  EXPECT_EQ(v.status, 201) << v.body.dump();
+  if (v.status != 201) return false;
+  for (int n = 1; n <= 3; ++n) {
+    auto d = post(c, "/v1/verbs/go/demonstrations",
+                  {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
+                   {"trace", {{"states", go_states("r2", "home", n)}}}});
+    EXPECT_EQ(d.status, 201) << d.body.dump();
+    if (d.status != 201) return false;
+  }
+  return true;
+}
+
 inline int status_of(const std::string& raw) {
   if (raw.size() < 12 || raw.compare(0, 5, "HTTP/") != 0) return 0;
   return std::stoi(raw.substr(9, 3));

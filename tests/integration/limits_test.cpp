@@ -54,13 +54,7 @@ class LimitsTest : public SharedDaemonTest<LimitsTest> {
   static void SetUpTestSuite() {
     ASSERT_TRUE(start_daemon("limits"));
     auto c = daemon_->client();
-    ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
-    for (int n = 1; n <= 3; ++n) {
-      auto d = post(*c, "/v1/verbs/go/demonstrations",
-                    {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
-                     {"trace", {{"states", go_states("r2", "home", n)}}}});
-      ASSERT_EQ(d.status, 201) << d.body.dump();
-    }
+    ASSERT_TRUE(teach_go(*c));
   }
   // Runs `send`, then checks the daemon grew by less than 200 MiB.
   template <typename F>
@@ -144,7 +138,7 @@ TEST_F(LimitsTest, ExecutionIterationsTimesThreadsIsRefused) {
   auto a = post(*c, "/v1/verbs/go/executions", {{"scenario", 1}, {"iterations", 10'000'000}, {"threads", 64}});
   expect_too_much_work(a, "max-planning-iterations", sent);
   EXPECT_EQ(a.body.value("field", std::string()), "threads");
-  auto e = post(*c, "/v1/verbs/go/episodes", {{"scenario", 1}, {"iterations", 1'000'000}});
+  auto e = post(*c, "/v1/verbs/go/episodes", {{"scenario", 1}, {"iterations", 10'000'000}});
   expect_too_much_work(e, "max-planning-iterations", sent);
 }
 

@@ -26,13 +26,7 @@ class RecognizeTest : public SharedDaemonTest<RecognizeTest> {
   static void SetUpTestSuite() {
     ASSERT_TRUE(start_daemon("recognize", {"--max-event-connections", "1", "--stream-idle-seconds", "1"}));
     auto c = daemon_->client();
-    ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
-    for (int n = 1; n <= 3; ++n) {
-      auto d = post(*c, "/v1/verbs/go/demonstrations",
-                    {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
-                     {"trace", {{"states", go_states("r2", "home", n)}}}});
-      ASSERT_EQ(d.status, 201) << d.body.dump();
-    }
+    ASSERT_TRUE(teach_go(*c));
     ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "bare"}, {"roles", {"agent"}}}).status, 201);
   }
 };
