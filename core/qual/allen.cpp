@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <numeric>
+#include <tuple>
 
 namespace verbd {
 
@@ -49,14 +50,33 @@ QualitativeSequence make_sequence(const std::vector<Fluent>& fluents, const Symb
   };
   std::vector<Pair> pairs;
   const std::size_t n = fluents.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t j = i + 1; j < n; ++j) {
-      auto a = static_cast<std::uint32_t>(i), b = static_cast<std::uint32_t>(j);
-      if (!canonical_order(fluents[a], fluents[b], symbols)) std::swap(a, b);
-      const Fluent& fa = fluents[a];
-      const Fluent& fb = fluents[b];
-      if (options.window > 0 && std::int64_t{fb.start} - fa.end >= options.window) continue;
-      pairs.push_back({a, b, allen_relation(fa, fb)});
+  auto relate = [&](std::uint32_t a, std::uint32_t b) {
+    if (!canonical_order(fluents[a], fluents[b], symbols)) std::swap(a, b);
+    const Fluent& fa = fluents[a];
+    const Fluent& fb = fluents[b];
+    if (options.window > 0 && std::int64_t{fb.start} - fa.end >= options.window) return;
+    pairs.push_back({a, b, allen_relation(fa, fb)});
+  };
+  if (options.window <= 0) {
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = i + 1; j < n; ++j) relate(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j));
+    }
+  } else {
+    // Only pairs within the window can relate: with the fluents ordered by
+    // end, the partners of j that end earlier (or at the same step) are the
+    // ones whose end lies after start_j - window, a run just before j. This
+    // keeps the work proportional to the related pairs, not to n^2 (the
+    // pair set, and so the sorted sequence, is the same).
+    std::vector<std::uint32_t> by_end(n);
+    for (std::size_t i = 0; i < n; ++i) by_end[i] = static_cast<std::uint32_t>(i);
+    std::sort(by_end.begin(), by_end.end(), [&](std::uint32_t x, std::uint32_t y) {
+      return std::tie(fluents[x].end, x) < std::tie(fluents[y].end, y);
+    });
+    for (std::size_t j = 0; j < n; ++j) {
+      const std::int64_t bound = std::int64_t{fluents[by_end[j]].start} - options.window;
+      const auto first = std::upper_bound(by_end.begin(), by_end.begin() + static_cast<std::ptrdiff_t>(j), bound,
+                                          [&](std::int64_t v, std::uint32_t x) { return v < fluents[x].end; });
+      for (auto it = first; it != by_end.begin() + static_cast<std::ptrdiff_t>(j); ++it) relate(*it, by_end[j]);
     }
   }
   std::sort(pairs.begin(), pairs.end(), [&](const Pair& x, const Pair& y) {

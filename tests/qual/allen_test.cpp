@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 
 namespace verbd {
 namespace {
@@ -244,6 +245,18 @@ TEST_F(AllenTest, SequenceDoesNotDependOnInputOrder) {
                                  [](const Fluent& x, const Fluent& y) { return x.prop < y.prop; }));
   std::reverse(fl.begin(), fl.end());
   EXPECT_EQ(seq(fl).tokens, ref);
+}
+
+// The work follows the related pairs, not n^2: 100 000 fluents one after
+// another relate only to their neighbour (issue #17: an 8 MB trace of such
+// fluents took 47 s of pair comparisons in /v1/classify).
+TEST_F(AllenTest, ManyFluentsFarApartAreSequencedInTimeOfTheirPairs) {
+  std::vector<Fluent> fl;
+  for (int i = 0; i < 100000; ++i) fl.push_back(f(static_cast<char>('A' + i % 26), 5 * i, 5 * i + 1));
+  const auto start = std::chrono::steady_clock::now();
+  const auto q = seq(fl);
+  EXPECT_EQ(q.tokens.size(), fl.size() - 1);
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
 }
 
 }  // namespace
