@@ -191,3 +191,43 @@ TEST_F(MemoryBudgetTest, ARequestThatAloneWouldHoldMoreThanTheBudgetIs413) {
 
 }  // namespace
 }  // namespace verbd::testing
+
+namespace verbd::testing {
+namespace {
+
+// A daemon whose open streams may hold 2 recognizers in all.
+class TotalRecognizersTest : public SharedDaemonTest<TotalRecognizersTest> {
+ protected:
+  static void SetUpTestSuite() {
+    ASSERT_TRUE(start_daemon("total-recognizers", {"--max-total-recognizers", "2"}));
+    auto c = daemon_->client();
+    ASSERT_TRUE(teach_go(*c));
+  }
+};
+
+TEST_F(TotalRecognizersTest, StreamsTogetherHoldAtMostTheTotalAndGiveItBackWhenClosed) {
+  auto c = daemon_->client();
+  const json two_places = {{"states", json::array({json::array({"InFrontOf(r2,home)", "InFrontOf(r2,park)"})})}};
+  auto first = post(*c, "/v1/streams", {{"binding", {{"agent", "r2"}}}});
+  ASSERT_EQ(first.status, 201) << first.body.dump();
+  const std::string a = first.body["id"];
+  auto fed = post(*c, "/v1/streams/" + a + "/states", two_places);
+  ASSERT_EQ(fed.status, 200) << fed.body.dump();
+  EXPECT_EQ(fed.body["recognizers"], 2);
+
+  auto second = post(*c, "/v1/streams", {{"binding", {{"agent", "r2"}}}});
+  ASSERT_EQ(second.status, 201) << second.body.dump();
+  const std::string b = second.body["id"];
+  auto refused = post(*c, "/v1/streams/" + b + "/states", two_places);
+  expect_problem(refused, 503);
+  EXPECT_NE(refused.body.value("detail", std::string()).find("--max-total-recognizers"), std::string::npos)
+      << refused.body.dump();
+
+  EXPECT_EQ(del(*c, "/v1/streams/" + a).status, 204);
+  auto now = post(*c, "/v1/streams/" + b + "/states", two_places);
+  EXPECT_EQ(now.status, 200) << now.body.dump();
+  EXPECT_EQ(now.body["recognizers"], 2);
+}
+
+}  // namespace
+}  // namespace verbd::testing
