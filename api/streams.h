@@ -23,6 +23,7 @@
 // Thread-safe: every public method may be called from many threads.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <map>
@@ -48,6 +49,10 @@ struct StreamOptions {
   // executions') and open streams one client may hold.
   int max_event_connections_per_client = 4;
   std::size_t max_streams_per_client = 500;
+  // (verb, binding) recognizers of one stream, and of all open streams (each
+  // holds its machines' state until the stream closes).
+  std::size_t max_recognizers = 1000;
+  std::size_t max_total_recognizers = 10000;
 };
 
 // Whether an event connection may open: yes, no because every connection is
@@ -108,6 +113,9 @@ class Streams {
   std::map<std::string, int> client_connections_;
   std::map<std::string, std::size_t> client_streams_;
   void forget_stream_locked(const Stream& s);
+  // Recognizers of the open streams; shared with each stream, which may
+  // outlive the registry on an event connection.
+  std::shared_ptr<std::atomic<std::size_t>> total_recognizers_ = std::make_shared<std::atomic<std::size_t>>(0);
 };
 
 }  // namespace verbd::api

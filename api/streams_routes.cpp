@@ -34,7 +34,7 @@ Reply Api::create_stream(const Call& c) {
       return r;
     }
     if (e.code == ErrorCode::kUnavailable) {
-      Reply r = Reply::fail(Problem{503, "too-many-streams", e.message + " (--max-streams)", ""});
+      Reply r = Reply::fail(Problem{503, "too-many-streams", e.message, ""});
       r.headers.emplace_back("Retry-After", "5");
       return r;
     }

@@ -71,6 +71,10 @@ int run_serve(const server::ServeConfig& cfg) {
   options.streams.max_streams = static_cast<std::size_t>(cfg.max_streams);
   options.streams.max_streams_per_client =
       static_cast<std::size_t>(server::client_share(cfg.max_streams_per_client, cfg.max_streams));
+  options.work_limits = cfg.work_limits;
+  options.memory_budget_bytes = cfg.memory_budget_bytes;
+  options.streams.max_recognizers = cfg.max_stream_recognizers;
+  options.streams.max_total_recognizers = cfg.max_total_recognizers;
   options.executions.workers = cfg.workers;
   options.executions.queue_capacity = static_cast<std::size_t>(cfg.execution_queue);
   options.log = log;

@@ -8,6 +8,8 @@
 #include <string>
 
 #include "server/edge_limits.h"
+#include "api/limits.h"
+#include "api/streams.h"
 
 namespace verbd::server {
 
@@ -35,9 +37,15 @@ struct ServeConfig {
   int max_event_connections_per_client = 0;  // 0: half of max_event_connections, at least 1
   int max_streams = 1000;                    // live-recognition streams open at once
   int max_streams_per_client = 0;            // 0: half of max_streams, at least 1
+  api::WorkLimits work_limits;       // work one request may cause (api/limits.h)
+  std::size_t memory_budget_bytes = std::size_t{1} << 30;  // in-flight request memory, all requests
+  std::size_t max_stream_recognizers = api::StreamOptions{}.max_recognizers;
+  std::size_t max_total_recognizers = api::StreamOptions{}.max_total_recognizers;
 };
 
 void add_serve_options(CLI::App& cmd, ServeConfig& config);
+// The work-limit and memory-budget flags (called by add_serve_options).
+void add_work_limit_options(CLI::App& cmd, ServeConfig& config);
 
 // Splits "host:port"; false (with a message) when malformed.
 bool split_listen(const std::string& listen, std::string* host, int* port, std::string* error);
