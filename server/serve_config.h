@@ -31,7 +31,6 @@ struct ServeConfig {
   double request_timeout_seconds = 30;  // request line, headers and body must arrive within this
   std::size_t max_header_bytes = std::size_t{64} << 10;  // request line + headers; past it 431
   int max_header_count = 100;                           // header lines; past it 431
-  int max_event_connections = 4;     // open SSE connections; each holds an HTTP thread (< http_threads)
   bool allow_unauthenticated = false;  // listen beyond loopback without --api-keys
   double idempotency_ttl_seconds = 86400;  // an Idempotency-Key is remembered this long
   int max_event_connections_per_client = 0;  // 0: half of max_event_connections, at least 1
