@@ -60,11 +60,11 @@ std::string Query::text(int col) const {
 bool Query::is_null(int col) const { return sqlite3_column_type(stmt_, col) == SQLITE_NULL; }
 
 std::unique_ptr<SqliteDb> SqliteDb::open(const std::string& path, bool create, int busy_timeout_ms,
-                                         std::string* error) {
+                                         const std::string& vfs, std::string* error) {
   sqlite3* raw = nullptr;
   const int flags =
       SQLITE_OPEN_READWRITE | SQLITE_OPEN_NOMUTEX | (create ? SQLITE_OPEN_CREATE : 0);
-  const int rc = sqlite3_open_v2(path.c_str(), &raw, flags, nullptr);
+  const int rc = sqlite3_open_v2(path.c_str(), &raw, flags, vfs.empty() ? nullptr : vfs.c_str());
   std::unique_ptr<SqliteDb> db(new SqliteDb(raw));
   if (rc != SQLITE_OK) {
     *error = "cannot open " + path + ": " + (raw ? sqlite3_errmsg(raw) : sqlite3_errstr(rc));
@@ -108,5 +108,7 @@ bool SqliteDb::exec(const std::string& sql, std::string* error) {
 std::int64_t SqliteDb::last_insert_rowid() const { return sqlite3_last_insert_rowid(db_); }
 int SqliteDb::changes() const { return sqlite3_changes(db_); }
 std::string SqliteDb::errmsg() const { return sqlite3_errmsg(db_); }
+int SqliteDb::error_code() const { return sqlite3_extended_errcode(db_); }
+bool SqliteDb::in_transaction() const { return sqlite3_get_autocommit(db_) == 0; }
 
 }  // namespace verbd::storage

@@ -57,8 +57,9 @@ class SqliteDb {
  public:
   // Opens (creating when `create`) the database file and applies the
   // per-connection pragmas: busy_timeout, foreign_keys=ON, synchronous=FULL.
+  // `vfs` names a registered SQLite VFS; empty: the default one.
   static std::unique_ptr<SqliteDb> open(const std::string& path, bool create, int busy_timeout_ms,
-                                        std::string* error);
+                                        const std::string& vfs, std::string* error);
   SqliteDb(const SqliteDb&) = delete;
   SqliteDb& operator=(const SqliteDb&) = delete;
   ~SqliteDb();
@@ -71,6 +72,10 @@ class SqliteDb {
   std::int64_t last_insert_rowid() const;
   int changes() const;
   std::string errmsg() const;
+  // The extended result code of the last failed call on this connection.
+  int error_code() const;
+  // True while a transaction is open (BEGIN without COMMIT or ROLLBACK).
+  bool in_transaction() const;
   sqlite3* handle() const { return db_; }
 
  private:

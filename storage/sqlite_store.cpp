@@ -14,7 +14,7 @@ SqliteStore::Reader SqliteStore::reader() {
     }
   }
   std::string error;
-  auto db = SqliteDb::open(options_.path, false, options_.busy_timeout_ms, &error);
+  auto db = SqliteDb::open(options_.path, false, options_.busy_timeout_ms, options_.vfs, &error);
   if (db) db->exec("PRAGMA query_only=ON;", nullptr);
   return Reader(this, std::move(db));
 }
@@ -26,7 +26,7 @@ SqliteStore::~SqliteStore() = default;  // writer_ goes first: the queued writes
 
 Result<std::unique_ptr<SqliteStore>> SqliteStore::open(const SqliteOptions& options) {
   std::string error;
-  auto db = SqliteDb::open(options.path, true, options.busy_timeout_ms, &error);
+  auto db = SqliteDb::open(options.path, true, options.busy_timeout_ms, options.vfs, &error);
   if (!db) return Error{ErrorCode::kUnavailable, error, "db"};
   {
     auto q = db->query("PRAGMA journal_mode=WAL");

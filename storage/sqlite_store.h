@@ -41,6 +41,10 @@ namespace verbd::storage {
 struct SqliteOptions {
   std::string path = "verbd.db";
   int busy_timeout_ms = 5000;
+  // The SQLite VFS (registered by name) every connection opens the file
+  // with; empty: SQLite's default. Lets a process put its own layer under
+  // the store (encryption, tracing, or a test's fault injection).
+  std::string vfs{};
 };
 
 class SqliteStore final : public Store {
@@ -100,6 +104,7 @@ class SqliteStore final : public Store {
   Status ping() override;
   Status checkpoint() override;
   std::uint64_t generation() const override { return generation_.load(std::memory_order_acquire); }
+  std::optional<Error> write_fault() const override;
 
  private:
   explicit SqliteStore(SqliteOptions options, std::unique_ptr<SqliteDb> writer);
@@ -116,6 +121,10 @@ class SqliteStore final : public Store {
   R write(F&& body, bool job_only = false);
   template <typename R, typename F>
   R write_here(F& body, bool job_only);
+  // Records how a write ended for write_fault(): `rc` is the SQLite code it
+  // failed with (SQLITE_OK and no error: it committed). Only a full disk or
+  // an I/O error sets the fault; only a commit clears it.
+  void note_write(int rc, const Error* error);
 
   // Helpers that run inside a transaction (writer) or a read.
   Result<Verb> verb_row(SqliteDb& db, const std::string& name);
@@ -157,6 +166,9 @@ class SqliteStore final : public Store {
   std::vector<std::unique_ptr<SqliteDb>> idle_readers_;
 
   std::atomic<std::uint64_t> generation_{1};
+
+  mutable std::mutex fault_mu_;
+  std::optional<Error> write_fault_;  // see write_fault()
 
   Writer writer_;  // last: its thread stops (after the queued writes) before the rest goes
 };

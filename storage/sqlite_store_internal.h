@@ -25,17 +25,27 @@ inline Error internal(const std::string& what, const std::string& detail) {
   return {ErrorCode::kInternal, what + ": " + detail, ""};
 }
 
-// The error of a failed query: kUnavailable when the database is busy or
-// cannot be written (retrying or freeing space may help), else kInternal.
+// The error of a failed SQLite call with result code `rc` (extended or
+// primary) and message `detail`: kUnavailable when the database is busy,
+// the disk is full (where = kStorageFull) or the file cannot be opened
+// (retrying or freeing space may help); kInternal for an I/O error (a
+// failing disk needs an operator, not a retry) and anything else.
+inline Error from_sqlite(int rc, const std::string& what, const std::string& detail) {
+  switch (rc & 0xff) {
+    case SQLITE_BUSY:
+    case SQLITE_LOCKED: return {ErrorCode::kUnavailable, "the database is busy; retry later", ""};
+    case SQLITE_FULL:
+      return {ErrorCode::kUnavailable,
+              "the disk holding the database is full; writes succeed again once space is freed (" + detail + ")",
+              kStorageFull};
+    case SQLITE_CANTOPEN: return {ErrorCode::kUnavailable, "the database cannot be opened: " + detail, ""};
+    default: return internal(what, detail);
+  }
+}
+
+// The error of a failed query (see from_sqlite).
 inline Error from_query(const Query& q, const std::string& what) {
-  const int rc = q.result_code() & 0xff;
-  if (rc == SQLITE_BUSY || rc == SQLITE_LOCKED) {
-    return {ErrorCode::kUnavailable, "the database is busy; retry later", ""};
-  }
-  if (rc == SQLITE_FULL || rc == SQLITE_IOERR || rc == SQLITE_CANTOPEN) {
-    return {ErrorCode::kUnavailable, "the database cannot be written: " + q.error().value_or(""), ""};
-  }
-  return internal(what, q.error().value_or("unknown error"));
+  return from_sqlite(q.result_code(), what, q.error().value_or("unknown error"));
 }
 
 inline std::optional<std::string> opt_text(const Query& q, int col) {
@@ -92,7 +102,9 @@ template <typename R, typename F>
 R SqliteStore::write_here(F& body, bool job_only) {
   std::string error;
   if (!writer_db_->exec("BEGIN IMMEDIATE", &error)) {
-    return Error{ErrorCode::kUnavailable, "the database is busy: " + error, ""};
+    R failed = from_sqlite(writer_db_->error_code(), "beginning a write", error);
+    note_write(writer_db_->error_code(), &failed.error());
+    return failed;
   }
   touched_.clear();
   // An exception inside a write (a bug, or memory running out) must not
@@ -109,13 +121,23 @@ R SqliteStore::write_here(F& body, bool job_only) {
   if (result.ok() && writer_db_->exec("COMMIT", &error)) {
     if (!job_only) generation_.fetch_add(1, std::memory_order_acq_rel);
     touched_.clear();
+    note_write(SQLITE_OK, nullptr);
     return result;
   }
-  writer_db_->exec("ROLLBACK", nullptr);
+  // Read before ROLLBACK replaces it: what the body's last query or the
+  // COMMIT failed with.
+  const int rc = writer_db_->error_code();
+  if (result.ok()) result = from_sqlite(rc, "committing a write", error);
+  // SQLite rolls a transaction back by itself after some I/O errors; then
+  // this ROLLBACK fails harmlessly. A transaction still open after it would
+  // make every later BEGIN fail, so the writer insists.
+  if (!writer_db_->exec("ROLLBACK", nullptr) && writer_db_->in_transaction()) {
+    writer_db_->exec("ROLLBACK", nullptr);
+  }
   // The cached signatures changed in this transaction no longer match the file.
   for (auto id : touched_) signatures_.erase(id);
   touched_.clear();
-  if (result.ok()) return Error{ErrorCode::kUnavailable, "commit failed: " + error, ""};
+  note_write(rc, &result.error());
   return result;
 }
 

@@ -1,5 +1,5 @@
-// SqliteStore: operations — counts for /metrics, the /readyz ping, and the
-// WAL checkpoint at shutdown.
+// SqliteStore: operations — counts for /metrics, the /readyz ping and
+// write fault, and the WAL checkpoint at shutdown.
 #include "storage/sqlite_store_internal.h"
 
 namespace verbd::storage {
@@ -39,6 +39,21 @@ Status SqliteStore::ping() {
                  "schema version " + std::to_string(q.int64(0)) + " is not " + std::to_string(kSchemaVersion), "db"};
   }
   return Status::Ok();
+}
+
+void SqliteStore::note_write(int rc, const Error* error) {
+  const int primary = rc & 0xff;
+  std::lock_guard lock(fault_mu_);
+  if (error == nullptr) {
+    write_fault_.reset();
+  } else if (primary == SQLITE_FULL || primary == SQLITE_IOERR) {
+    write_fault_ = *error;
+  }
+}
+
+std::optional<Error> SqliteStore::write_fault() const {
+  std::lock_guard lock(fault_mu_);
+  return write_fault_;
 }
 
 Status SqliteStore::checkpoint() {

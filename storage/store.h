@@ -14,7 +14,10 @@
 // once. Errors are values (Result<T>, Status; core/qual/result.h) whose
 // ErrorCode the API maps to an HTTP status; no exception leaves a Store
 // method. kUnavailable means the database was busy or could not be written
-// (retrying may help); kInternal means a stored row could not be read.
+// (retrying may help); its `where` is kStorageFull when the disk is full.
+// kInternal means a stored row could not be read or the disk failed a read,
+// write or sync (SQLITE_IOERR). A failed write changes nothing: its
+// transaction is rolled back and the next write starts afresh.
 #pragma once
 
 #include <cstdint>
@@ -31,6 +34,10 @@
 #include "core/qual/result.h"
 
 namespace verbd::storage {
+
+// Error::where of a kUnavailable write refused because the disk holding the
+// database is full; writes succeed again once space is freed.
+inline constexpr const char* kStorageFull = "storage-full";
 
 // Who made a demonstration: the teacher, or the robot (an execution's trace).
 enum class Source { kTeacher, kRobot };
@@ -297,6 +304,10 @@ class Store {
   // Increases on every committed change to demonstrations or models, so that
   // readers can tell when cached models are stale. Never blocks.
   virtual std::uint64_t generation() const = 0;
+  // Why the last write failed (the disk full, an I/O error), or nullopt
+  // when it succeeded: for /readyz, which reports the store degraded while
+  // reads are still served. Never blocks.
+  virtual std::optional<Error> write_fault() const { return std::nullopt; }
 };
 
 }  // namespace verbd::storage

@@ -40,6 +40,17 @@ if(TARGET integration_test)
   target_link_libraries(integration_test PRIVATE z)
 endif()
 
+# The SQLite VFS that injects write, sync and full-disk faults
+# (tests/support/fault_vfs.h), for the storage and integration fault tests.
+add_library(verbd_fault_vfs STATIC support/fault_vfs.cpp)
+target_include_directories(verbd_fault_vfs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(verbd_fault_vfs PUBLIC sqlite3)
+foreach(t storage_test integration_test)
+  if(TARGET ${t})
+    target_link_libraries(${t} PRIVATE verbd_fault_vfs)
+  endif()
+endforeach()
+
 if(VERBD_BENCH)
   add_subdirectory(bench)
 endif()
