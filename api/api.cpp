@@ -282,6 +282,11 @@ void Api::install(httplib::Server& server) {
       }
       if (reply.problem) {
         send_problem(res, *reply.problem, req.path, tl_request.id);
+        // Every 503 says when to come back (a full disk, a busy database, …).
+        const auto retry = [](const auto& h) { return h.first == "Retry-After"; };
+        if (reply.problem->status == 503 && std::none_of(reply.headers.begin(), reply.headers.end(), retry)) {
+          res.set_header("Retry-After", "5");
+        }
         if (reply.problem->status == 500) {
           log(LogLevel::kError, {{"msg", "request failed"}, {"request_id", tl_request.id},
                                  {"detail", reply.problem->detail}});

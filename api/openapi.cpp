@@ -387,7 +387,7 @@ const char* const kDocument = R"json(
     },
     "/readyz": {
       "get": {"operationId": "readyz", "summary": "Ready for traffic: store reachable, migrations done, not draining", "security": [],
-        "responses": {"200": {"description": "Ready", "content": {"application/json": {}}}, "503": {"$ref": "#/components/responses/Problem"}}}
+        "responses": {"200": {"description": "Ready: status ready, or degraded (with writes: why) while writes fail and reads are served", "content": {"application/json": {}}}, "503": {"$ref": "#/components/responses/Problem"}}}
     },
     "/metrics": {
       "get": {"operationId": "metrics", "summary": "Prometheus metrics: requests by route and status, latency histograms, stored counts", "security": [],

@@ -1,6 +1,6 @@
 // The routes an operator and a load balancer use, open without a key:
 // GET /livez, /readyz (503 while draining or when the store is not
-// reachable), /metrics (Prometheus text) and /v1/openapi.json.
+// reachable; 200 "degraded" while writes fail), /metrics (Prometheus text) and /v1/openapi.json.
 #include <httplib.h>
 
 #include <cstdio>
@@ -19,6 +19,9 @@ Reply Api::readyz(const Call&) {
   if (draining()) return Reply::fail({503, "draining", "the server is shutting down", ""});
   auto ping = store_.ping();
   if (!ping) return Reply::fail({503, "store-unavailable", "the store is not reachable: " + ping.error().message, ""});
+  // Writes failing (a full disk, an I/O error) while reads still work: the
+  // server stays in rotation for reads, and says why writes fail.
+  if (auto fault = store_.write_fault()) return Reply::json(200, {{"status", "degraded"}, {"writes", fault->message}});
   return Reply::json(200, {{"status", "ready"}});
 }
 

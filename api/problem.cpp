@@ -4,6 +4,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "storage/store.h"
+
 namespace verbd::api {
 
 Problem Problem::bad_request(std::string detail, std::string field) {
@@ -26,7 +28,8 @@ Problem problem_from(const Error& e) {
     case ErrorCode::kConflict: return Problem::conflict(e.message, e.where);
     case ErrorCode::kInvalid: return Problem::invalid(e.message, e.where);
     case ErrorCode::kReplay: return Problem::conflict(e.message, e.where);
-    case ErrorCode::kUnavailable: return {503, "unavailable", e.message, ""};
+    case ErrorCode::kUnavailable:
+      return {503, e.where == storage::kStorageFull ? storage::kStorageFull : "unavailable", e.message, ""};
     case ErrorCode::kInternal: break;
   }
   return {500, "internal", "internal error; the server log has the details (search for the request id)", ""};

@@ -6,7 +6,6 @@
 // acknowledged write is there, the file passes PRAGMA integrity_check and
 // the stored signature is the one its acknowledged successes train.
 #include <gtest/gtest.h>
-#include <sqlite3.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -14,11 +13,13 @@
 
 #include "storage/sqlite_store.h"
 #include "support/fault_vfs.h"
+#include "support/integrity.h"
 
 namespace verbd::storage {
 namespace {
 
 using testing::FaultVfs;
+using testing::integrity_check;
 
 class FaultTest : public ::testing::Test {
  protected:
@@ -76,14 +77,7 @@ class FaultTest : public ::testing::Test {
   // every acknowledged demonstration, nothing else, and the signature.
   void expect_durable() {
     store_.reset();
-    sqlite3* db = nullptr;
-    ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
-    sqlite3_stmt* st = nullptr;
-    ASSERT_EQ(sqlite3_prepare_v2(db, "PRAGMA integrity_check", -1, &st, nullptr), SQLITE_OK);
-    ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
-    EXPECT_STREQ(reinterpret_cast<const char*>(sqlite3_column_text(st, 0)), "ok");
-    sqlite3_finalize(st);
-    sqlite3_close(db);
+    EXPECT_EQ(integrity_check(path_), "ok");
 
     auto s = SqliteStore::open({path_, 2000});
     ASSERT_TRUE(s.ok()) << s.error().message;
