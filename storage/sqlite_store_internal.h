@@ -101,6 +101,9 @@ R SqliteStore::write(F&& body, bool job_only) {
 template <typename R, typename F>
 R SqliteStore::write_here(F& body, bool job_only) {
   std::string error;
+  // A transaction a failed write left open (its ROLLBACK failed too) would
+  // make every later BEGIN fail and wedge the writer: end it first.
+  if (writer_db_->in_transaction()) writer_db_->exec("ROLLBACK", nullptr);
   if (!writer_db_->exec("BEGIN IMMEDIATE", &error)) {
     R failed = from_sqlite(writer_db_->error_code(), "beginning a write", error);
     note_write(writer_db_->error_code(), &failed.error());
@@ -129,11 +132,8 @@ R SqliteStore::write_here(F& body, bool job_only) {
   const int rc = writer_db_->error_code();
   if (result.ok()) result = from_sqlite(rc, "committing a write", error);
   // SQLite rolls a transaction back by itself after some I/O errors; then
-  // this ROLLBACK fails harmlessly. A transaction still open after it would
-  // make every later BEGIN fail, so the writer insists.
-  if (!writer_db_->exec("ROLLBACK", nullptr) && writer_db_->in_transaction()) {
-    writer_db_->exec("ROLLBACK", nullptr);
-  }
+  // this ROLLBACK fails harmlessly.
+  writer_db_->exec("ROLLBACK", nullptr);
   // The cached signatures changed in this transaction no longer match the file.
   for (auto id : touched_) signatures_.erase(id);
   touched_.clear();
