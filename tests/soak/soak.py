@@ -68,6 +68,22 @@ def scenario(dx, dy):
         {"name": "place", "className": "obstacle", "x": 10 + dx, "y": 10 + dy, "radius": 0.5}]}
 
 
+# How often each operation is picked (relative weights); --mix changes them.
+DEFAULT_MIX = {"upload": 20, "label": 8, "classify": 15, "recognize": 15, "stream": 10, "execution": 4, "cancel": 3,
+               "reads": 10}
+
+
+def parse_mix(text):
+    """'execution=0,cancel=0' -> {'execution': 0, 'cancel': 0}."""
+    out = {}
+    for part in filter(None, text.split(",")):
+        name, _, weight = part.partition("=")
+        if name not in DEFAULT_MIX or not weight.isdigit():
+            raise argparse.ArgumentTypeError(f"expected NAME=WEIGHT with NAME one of {', '.join(DEFAULT_MIX)}: {part}")
+        out[name] = int(weight)
+    return out
+
+
 class Client:
     """One keep-alive HTTP connection; reconnects after a failure."""
 
@@ -298,10 +314,9 @@ class Soak:
     def worker(self, index):
         rng = random.Random(self.args.seed * 1000 + index)
         c = self.client()
-        ops = [(self.upload, 20), (self.label, 8), (self.classify, 15), (self.recognize, 15), (self.stream, 10),
-               (self.execution, 4), (self.cancel, 3), (self.reads, 10)]
-        funcs = [f for f, _ in ops]
-        weights = [w for _, w in ops]
+        weights = dict(DEFAULT_MIX, **self.args.mix)
+        funcs = [getattr(self, name) for name in weights]
+        weights = list(weights.values())
         while not self.stop.is_set():
             f = rng.choices(funcs, weights)[0]
             try:
@@ -389,6 +404,9 @@ def main():
     ap.add_argument("--sample-seconds", type=float, default=5)
     ap.add_argument("--max-demonstrations", type=int, default=150, help="older uploads are deleted past this many")
     ap.add_argument("--rss-tolerance", type=float, default=0.10)
+    ap.add_argument("--mix", type=parse_mix, default={},
+                    help="operation weights, e.g. execution=0,cancel=0 (default: " +
+                         ",".join(f"{k}={v}" for k, v in DEFAULT_MIX.items()) + ")")
     ap.add_argument("--url", help="a running daemon (default: start one on a fresh database)")
     ap.add_argument("--key", default=os.environ.get("VERBD_KEY"), help="write API key (default $VERBD_KEY)")
     ap.add_argument("--binary", default=os.path.join(here, "..", "..", "build", "server", "verbd"))
@@ -397,6 +415,13 @@ def main():
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args()
 
+    # Interrupted (Ctrl-C, or SIGTERM; SIGINT is ignored when started with &):
+    # stop the daemon this script started before leaving.
+    def interrupted(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, interrupted)
+    signal.signal(signal.SIGTERM, interrupted)
     proc = None
     workdir = tempfile.mkdtemp(prefix="verbd-soak-")
     try:
@@ -414,6 +439,9 @@ def main():
         soak = Soak(args, url, rss)
         samples, warm, final, window = soak.run()
         alive = proc is None or proc.poll() is None
+    except KeyboardInterrupt:
+        print("soak: interrupted", file=sys.stderr)
+        return 130
     finally:
         if proc is not None:
             code = proc.poll()
