@@ -468,6 +468,13 @@ def main():
     mib = 2 ** 20
     print(f"rss (median of {window:.0f} s windows): after warm-up {warm / mib:.1f} MiB, end {final / mib:.1f} MiB"
           f" ({growth:+.1%}); peak {peak / mib:.1f} MiB; {len(samples)} samples")
+    after = [(t, r) for t, r in samples if t >= args.warmup_minutes * 60]
+    if len(after) >= 2:
+        tm = statistics.mean(t for t, _ in after)
+        rm = statistics.mean(r for _, r in after)
+        var = sum((t - tm) ** 2 for t, _ in after)
+        slope = sum((t - tm) * (r - rm) for t, r in after) / var if var else 0.0
+        print(f"rss trend after warm-up (least squares): {slope * 60 / mib:+.2f} MiB/min")
     if not alive:
         print("the daemon died during the run")
     ok = alive and unexpected == 0 and growth <= args.rss_tolerance
