@@ -38,11 +38,13 @@ class StorageFaultsTest : public ::testing::Test {
     port_ = server_.bind_to_any_port("127.0.0.1");
     ASSERT_GT(port_, 0);
     listener_ = std::thread([this] { server_.listen_after_bind(); });
-    for (int i = 0; i < 500 && !server_.is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    for (int i = 0; i < 500 && !server_.is_running(); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
     ASSERT_TRUE(server_.is_running());
     client_ = std::make_unique<httplib::Client>("127.0.0.1", port_);
     client_->set_read_timeout(30, 0);
-    ASSERT_EQ(post(*client_, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
+    ASSERT_EQ(post(*client_, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status,
+              201);
   }
   void TearDown() override {
     vfs().reset();
@@ -64,7 +66,8 @@ class StorageFaultsTest : public ::testing::Test {
   // acknowledged.
   Answer upload(int n) {
     auto a = post(*client_, "/v1/verbs/go/demonstrations",
-                  {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
+                  {{"label", "success"},
+                   {"binding", {{"agent", "r2"}, {"place", "home"}}},
                    {"trace", {{"states", go_states("r2", "home", n)}}}});
     if (a.status == 201) acked_.push_back(a.body["id"].get<std::int64_t>());
     return a;
@@ -89,7 +92,8 @@ class StorageFaultsTest : public ::testing::Test {
     EXPECT_EQ(integrity_check(path_), "ok");
     auto s = storage::SqliteStore::open({path_, 2000});
     ASSERT_TRUE(s.ok()) << s.error().message;
-    for (auto id : acked_) EXPECT_TRUE((*s)->get_demonstration(id, false).ok()) << "acknowledged demonstration " << id;
+    for (auto id : acked_)
+      EXPECT_TRUE((*s)->get_demonstration(id, false).ok()) << "acknowledged demonstration " << id;
     auto list = (*s)->list_demonstrations("go", storage::Page{500, 0});
     ASSERT_TRUE(list.ok());
     EXPECT_EQ(list->items.size(), acked_.size());
@@ -142,11 +146,16 @@ TEST_F(StorageFaultsTest, AFailedFsyncIs500AndTheNextWriteSucceeds) {
   EXPECT_EQ(put(*client_, label, {{"label", "neither"}}).status, 200);
   vfs().fail_all_syncs(true);
   expect_problem(put(*client_, label, {{"label", "violation"}}), 500);
-  expect_problem(post(*client_, "/v1/verbs", {{"name", "meet"}, {"roles", {"agent", "other", "place"}}}), 500);
+  expect_problem(
+      post(*client_, "/v1/verbs", {{"name", "meet"}, {"roles", {"agent", "other", "place"}}}), 500);
   vfs().fail_all_syncs(false);
-  EXPECT_EQ(get(*client_, "/v1/demonstrations/" + std::to_string(acked_[0])).body.value("label", ""), "neither");
+  EXPECT_EQ(
+      get(*client_, "/v1/demonstrations/" + std::to_string(acked_[0])).body.value("label", ""),
+      "neither");
   EXPECT_EQ(upload(4).status, 201);
-  EXPECT_EQ(post(*client_, "/v1/verbs", {{"name", "meet"}, {"roles", {"agent", "other", "place"}}}).status, 201);
+  EXPECT_EQ(post(*client_, "/v1/verbs", {{"name", "meet"}, {"roles", {"agent", "other", "place"}}})
+                .status,
+            201);
   expect_durable();
 }
 

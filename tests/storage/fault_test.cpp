@@ -87,14 +87,16 @@ class FaultTest : public ::testing::Test {
     std::vector<RelationalTrace> lifted;
     for (std::size_t i = 0; i < acked_.size(); ++i) {
       EXPECT_EQ(list->items[i].id, acked_[i].first);
-      EXPECT_EQ(list->items[i].fluents, static_cast<std::int64_t>(acked_[i].second.relational.fluents.size()));
+      EXPECT_EQ(list->items[i].fluents,
+                static_cast<std::int64_t>(acked_[i].second.relational.fluents.size()));
       lifted.push_back(lift(acked_[i].second.relational, acked_[i].second.binding));
     }
     if (lifted.empty()) return;
     SymbolTable symbols;
     auto m = (*s)->get_model("go", ModelKind::kSignature);
     ASSERT_TRUE(m.ok()) << m.error().message;
-    EXPECT_EQ(nlohmann::json::parse(m->body).dump(), train_signature(lifted, symbols).to_json(symbols).dump());
+    EXPECT_EQ(nlohmann::json::parse(m->body).dump(),
+              train_signature(lifted, symbols).to_json(symbols).dump());
   }
 
   std::filesystem::path dir_;

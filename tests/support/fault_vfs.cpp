@@ -16,48 +16,83 @@ struct FaultFile {
   sqlite3_file* real;
 };
 
-sqlite3_file* real_of(sqlite3_file* f) { return reinterpret_cast<FaultFile*>(f)->real; }
-const sqlite3_io_methods* m(sqlite3_file* f) { return real_of(f)->pMethods; }
+sqlite3_file* real_of(sqlite3_file* f) {
+  return reinterpret_cast<FaultFile*>(f)->real;
+}
+const sqlite3_io_methods* m(sqlite3_file* f) {
+  return real_of(f)->pMethods;
+}
 
-int x_close(sqlite3_file* f) { return m(f)->xClose(real_of(f)); }
-int x_read(sqlite3_file* f, void* p, int n, sqlite3_int64 off) { return m(f)->xRead(real_of(f), p, n, off); }
+int x_close(sqlite3_file* f) {
+  return m(f)->xClose(real_of(f));
+}
+int x_read(sqlite3_file* f, void* p, int n, sqlite3_int64 off) {
+  return m(f)->xRead(real_of(f), p, n, off);
+}
 int x_write(sqlite3_file* f, const void* p, int n, sqlite3_int64 off) {
   sqlite3_int64 size = 0;
   if (m(f)->xFileSize(real_of(f), &size) != SQLITE_OK) size = 0;
   if (int rc = FaultVfs::instance().on_write(off + n, size); rc != 0) return rc;
   return m(f)->xWrite(real_of(f), p, n, off);
 }
-int x_truncate(sqlite3_file* f, sqlite3_int64 size) { return m(f)->xTruncate(real_of(f), size); }
+int x_truncate(sqlite3_file* f, sqlite3_int64 size) {
+  return m(f)->xTruncate(real_of(f), size);
+}
 int x_sync(sqlite3_file* f, int flags) {
   if (int rc = FaultVfs::instance().on_sync(); rc != 0) return rc;
   return m(f)->xSync(real_of(f), flags);
 }
-int x_file_size(sqlite3_file* f, sqlite3_int64* size) { return m(f)->xFileSize(real_of(f), size); }
-int x_lock(sqlite3_file* f, int l) { return m(f)->xLock(real_of(f), l); }
-int x_unlock(sqlite3_file* f, int l) { return m(f)->xUnlock(real_of(f), l); }
-int x_check_reserved(sqlite3_file* f, int* out) { return m(f)->xCheckReservedLock(real_of(f), out); }
-int x_file_control(sqlite3_file* f, int op, void* arg) { return m(f)->xFileControl(real_of(f), op, arg); }
-int x_sector_size(sqlite3_file* f) { return m(f)->xSectorSize(real_of(f)); }
-int x_device(sqlite3_file* f) { return m(f)->xDeviceCharacteristics(real_of(f)); }
+int x_file_size(sqlite3_file* f, sqlite3_int64* size) {
+  return m(f)->xFileSize(real_of(f), size);
+}
+int x_lock(sqlite3_file* f, int l) {
+  return m(f)->xLock(real_of(f), l);
+}
+int x_unlock(sqlite3_file* f, int l) {
+  return m(f)->xUnlock(real_of(f), l);
+}
+int x_check_reserved(sqlite3_file* f, int* out) {
+  return m(f)->xCheckReservedLock(real_of(f), out);
+}
+int x_file_control(sqlite3_file* f, int op, void* arg) {
+  return m(f)->xFileControl(real_of(f), op, arg);
+}
+int x_sector_size(sqlite3_file* f) {
+  return m(f)->xSectorSize(real_of(f));
+}
+int x_device(sqlite3_file* f) {
+  return m(f)->xDeviceCharacteristics(real_of(f));
+}
 int x_shm_map(sqlite3_file* f, int pg, int sz, int extend, void volatile** pp) {
   return m(f)->xShmMap(real_of(f), pg, sz, extend, pp);
 }
-int x_shm_lock(sqlite3_file* f, int off, int n, int flags) { return m(f)->xShmLock(real_of(f), off, n, flags); }
-void x_shm_barrier(sqlite3_file* f) { m(f)->xShmBarrier(real_of(f)); }
-int x_shm_unmap(sqlite3_file* f, int del) { return m(f)->xShmUnmap(real_of(f), del); }
-int x_fetch(sqlite3_file* f, sqlite3_int64 off, int n, void** pp) { return m(f)->xFetch(real_of(f), off, n, pp); }
-int x_unfetch(sqlite3_file* f, sqlite3_int64 off, void* p) { return m(f)->xUnfetch(real_of(f), off, p); }
+int x_shm_lock(sqlite3_file* f, int off, int n, int flags) {
+  return m(f)->xShmLock(real_of(f), off, n, flags);
+}
+void x_shm_barrier(sqlite3_file* f) {
+  m(f)->xShmBarrier(real_of(f));
+}
+int x_shm_unmap(sqlite3_file* f, int del) {
+  return m(f)->xShmUnmap(real_of(f), del);
+}
+int x_fetch(sqlite3_file* f, sqlite3_int64 off, int n, void** pp) {
+  return m(f)->xFetch(real_of(f), off, n, pp);
+}
+int x_unfetch(sqlite3_file* f, sqlite3_int64 off, void* p) {
+  return m(f)->xUnfetch(real_of(f), off, p);
+}
 
 // Version 1 for files whose real methods are version 1 (no shared memory),
 // version 3 for the others, so SQLite asks ours only for what theirs has.
-const sqlite3_io_methods kMethodsV3 = {
-    3,           x_close,          x_read,    x_write,        x_truncate,   x_sync,      x_file_size,
-    x_lock,      x_unlock,         x_check_reserved, x_file_control, x_sector_size, x_device, x_shm_map,
-    x_shm_lock,  x_shm_barrier,    x_shm_unmap, x_fetch,      x_unfetch};
+const sqlite3_io_methods kMethodsV3 = {3,           x_close,          x_read,         x_write,
+                                       x_truncate,  x_sync,           x_file_size,    x_lock,
+                                       x_unlock,    x_check_reserved, x_file_control, x_sector_size,
+                                       x_device,    x_shm_map,        x_shm_lock,     x_shm_barrier,
+                                       x_shm_unmap, x_fetch,          x_unfetch};
 const sqlite3_io_methods kMethodsV1 = {
-    1,      x_close,  x_read,           x_write,        x_truncate,    x_sync,   x_file_size, x_lock,
-    x_unlock, x_check_reserved, x_file_control, x_sector_size, x_device, nullptr, nullptr, nullptr,
-    nullptr, nullptr, nullptr};
+    1,       x_close,  x_read,           x_write,        x_truncate,    x_sync,   x_file_size,
+    x_lock,  x_unlock, x_check_reserved, x_file_control, x_sector_size, x_device, nullptr,
+    nullptr, nullptr,  nullptr,          nullptr,        nullptr};
 
 int v_open(sqlite3_vfs*, sqlite3_filename name, sqlite3_file* f, int flags, int* out_flags) {
   auto* ff = reinterpret_cast<FaultFile*>(f);
@@ -69,20 +104,42 @@ int v_open(sqlite3_vfs*, sqlite3_filename name, sqlite3_file* f, int flags, int*
   ff->base.pMethods = rm == nullptr ? nullptr : rm->iVersion >= 3 ? &kMethodsV3 : &kMethodsV1;
   return rc;
 }
-int v_delete(sqlite3_vfs*, const char* name, int sync) { return g_real->xDelete(g_real, name, sync); }
-int v_access(sqlite3_vfs*, const char* name, int flags, int* out) { return g_real->xAccess(g_real, name, flags, out); }
+int v_delete(sqlite3_vfs*, const char* name, int sync) {
+  return g_real->xDelete(g_real, name, sync);
+}
+int v_access(sqlite3_vfs*, const char* name, int flags, int* out) {
+  return g_real->xAccess(g_real, name, flags, out);
+}
 int v_full_pathname(sqlite3_vfs*, const char* name, int n, char* out) {
   return g_real->xFullPathname(g_real, name, n, out);
 }
-void* v_dl_open(sqlite3_vfs*, const char* name) { return g_real->xDlOpen(g_real, name); }
-void v_dl_error(sqlite3_vfs*, int n, char* msg) { g_real->xDlError(g_real, n, msg); }
-void (*v_dl_sym(sqlite3_vfs*, void* h, const char* sym))(void) { return g_real->xDlSym(g_real, h, sym); }
-void v_dl_close(sqlite3_vfs*, void* h) { g_real->xDlClose(g_real, h); }
-int v_randomness(sqlite3_vfs*, int n, char* out) { return g_real->xRandomness(g_real, n, out); }
-int v_sleep(sqlite3_vfs*, int us) { return g_real->xSleep(g_real, us); }
-int v_current_time(sqlite3_vfs*, double* t) { return g_real->xCurrentTime(g_real, t); }
-int v_last_error(sqlite3_vfs*, int n, char* msg) { return g_real->xGetLastError(g_real, n, msg); }
-int v_current_time64(sqlite3_vfs*, sqlite3_int64* t) { return g_real->xCurrentTimeInt64(g_real, t); }
+void* v_dl_open(sqlite3_vfs*, const char* name) {
+  return g_real->xDlOpen(g_real, name);
+}
+void v_dl_error(sqlite3_vfs*, int n, char* msg) {
+  g_real->xDlError(g_real, n, msg);
+}
+void (*v_dl_sym(sqlite3_vfs*, void* h, const char* sym))(void) {
+  return g_real->xDlSym(g_real, h, sym);
+}
+void v_dl_close(sqlite3_vfs*, void* h) {
+  g_real->xDlClose(g_real, h);
+}
+int v_randomness(sqlite3_vfs*, int n, char* out) {
+  return g_real->xRandomness(g_real, n, out);
+}
+int v_sleep(sqlite3_vfs*, int us) {
+  return g_real->xSleep(g_real, us);
+}
+int v_current_time(sqlite3_vfs*, double* t) {
+  return g_real->xCurrentTime(g_real, t);
+}
+int v_last_error(sqlite3_vfs*, int n, char* msg) {
+  return g_real->xGetLastError(g_real, n, msg);
+}
+int v_current_time64(sqlite3_vfs*, sqlite3_int64* t) {
+  return g_real->xCurrentTimeInt64(g_real, t);
+}
 
 sqlite3_vfs g_vfs;
 
