@@ -54,6 +54,8 @@ Reply Api::metrics_text(const Call&) {
   gauge("verbd_ready", "1 when the server accepts traffic, 0 while draining.", draining() ? 0 : 1);
   gauge("verbd_store_generation", "Committed changes to demonstrations or models since start.",
         static_cast<double>(store_.generation()));
+  gauge("verbd_store_write_failing", "1 while writes fail (disk full, I/O error; see /readyz), 0 after a commit.",
+        store_.write_fault() ? 1 : 0);
   gauge("verbd_resident_memory_bytes", "Resident set size of the process.", static_cast<double>(resident_bytes()));
   Reply r;
   r.body = std::move(out);

@@ -125,12 +125,14 @@ TEST_F(StorageFaultsTest, AFullDiskIs503WithRetryAfterReadsGoOnAndWritesResumeWh
     auto ready = get(*client_, "/readyz");
     EXPECT_EQ(ready.status, 200);
     EXPECT_EQ(ready.body.value("status", ""), "degraded") << ready.body.dump();
+    EXPECT_NE(client_->Get("/metrics")->body.find("\nverbd_store_write_failing 1\n"), std::string::npos);
   }
   ASSERT_EQ(refused, 3);
   vfs().set_disk_full(false);
   auto after = upload(5);
   EXPECT_EQ(after.status, 201) << after.body.dump();
   EXPECT_EQ(get(*client_, "/readyz").body.value("status", ""), "ready");
+  EXPECT_NE(client_->Get("/metrics")->body.find("\nverbd_store_write_failing 0\n"), std::string::npos);
   expect_reads_served();
   expect_durable();
 }
