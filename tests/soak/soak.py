@@ -9,8 +9,8 @@ jobs followed to their end and jobs cancelled while they run. Every answer
 is checked against the statuses that request may get; anything else (or no
 answer) counts as an unexpected error. The daemon's resident set size is
 sampled every few seconds from /proc/<pid>/status (or from the
-verbd_resident_memory_bytes gauge of /metrics with --url) and reported after
-the warm-up and at the end (medians of a window of samples each).
+verbd_resident_memory_bytes gauge of /metrics with --url) and reported for
+the minute after the warm-up and the last minute (lowest and median sample).
 
 Python 3 standard library only; not part of CI (it runs for minutes).
 
@@ -18,9 +18,10 @@ Python 3 standard library only; not part of CI (it runs for minutes).
     python3 tests/soak/soak.py --minutes 1 --threads 2     # a quick look
     python3 tests/soak/soak.py --url http://127.0.0.1:8080 --key KEY
 
-Exit status: 0 when there were no unexpected errors and the median RSS of
-the last minute is within --rss-tolerance of the median RSS of the minute
-after the warm-up, 1 otherwise, 2 when the daemon could not be started.
+Exit status: 0 when there were no unexpected errors and the lowest RSS of
+the last minute is within --rss-tolerance of the lowest RSS of the minute
+after the warm-up (5 minutes: it fills the daemon's bounded caches), 1
+otherwise, 2 when the daemon could not be started.
 """
 
 import argparse
@@ -351,13 +352,15 @@ class Soak:
         self.stop.set()
         for t in threads:
             t.join(timeout=150)
-        # RSS moves with what is in flight at the sampling instant (and with
-        # malloc_trim): compare the median of a window after the warm-up with
-        # the median of the last window, not two single samples.
+        # RSS moves by tens of MiB with what is in flight at the sampling
+        # instant (a planner's search tree, until the daemon's malloc_trim):
+        # compare windows of samples, not two single samples. The lowest
+        # sample of a window is what the daemon keeps between requests; the
+        # median includes work in flight.
         window = min(60.0, (duration - warmup) / 2)
         warm = [r for t, r in samples if warmup <= t < warmup + window] or [after_warmup]
         end = [r for t, r in samples if t >= duration - window] or [samples[-1][1]]
-        return samples, statistics.median(warm), statistics.median(end), window
+        return samples, warm, end, window
 
 
 def start_daemon(args, workdir):
@@ -398,7 +401,11 @@ def main():
     here = os.path.dirname(os.path.abspath(__file__))
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--minutes", type=float, default=10)
-    ap.add_argument("--warmup-minutes", type=float, default=2, help="RSS is compared from here (at most half the run)")
+    # The warm-up must fill the daemon's bounded caches: the event logs of the
+    # last 1000 finished executions (server/jobs, kept_logs), which the
+    # default mix fills in about 5 minutes, and SQLite's page caches.
+    ap.add_argument("--warmup-minutes", type=float, default=5,
+                    help="RSS is compared from here (at most half the run; default 5)")
     ap.add_argument("--threads", type=int, default=4)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--sample-seconds", type=float, default=5)
@@ -464,10 +471,14 @@ def main():
     for e in t.examples:
         print("  " + e)
     peak = max(r for _, r in samples)
-    growth = (final - warm) / warm if warm else float("inf")
     mib = 2 ** 20
-    print(f"rss (median of {window:.0f} s windows): after warm-up {warm / mib:.1f} MiB, end {final / mib:.1f} MiB"
-          f" ({growth:+.1%}); peak {peak / mib:.1f} MiB; {len(samples)} samples")
+    for what, pick in (("lowest", min), ("median", statistics.median)):
+        w, f = pick(warm), pick(final)
+        g = (f - w) / w if w else float("inf")
+        print(f"rss ({what} of {window:.0f} s windows): after warm-up {w / mib:.1f} MiB, end {f / mib:.1f} MiB ({g:+.1%})")
+        if what == "lowest":
+            growth = g
+    print(f"rss peak {peak / mib:.1f} MiB; {len(samples)} samples")
     after = [(t, r) for t, r in samples if t >= args.warmup_minutes * 60]
     if len(after) >= 2:
         tm = statistics.mean(t for t, _ in after)
