@@ -3,12 +3,14 @@
 #   make test   install what is missing, build, and run the whole test suite
 #   make bench  build and run the benchmarks (tests/bench/)
 #   make bench-http  load the daemon with wrk (tests/bench/bench_http.sh)
+#   make asan   the whole test suite under ASan+UBSan (clang, build-asan/)
+#   make tsan   the threaded tests (integration, storage, api, sim) under TSan (clang, build-tsan/)
 BUILD ?= build
 JOBS ?= 2
 DATA ?= ../shared/data
 CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=Release
 
-.PHONY: deps configure build run test bench bench-http clean
+.PHONY: deps configure build run test bench bench-http clean asan tsan
 
 deps:
 	bash deploy/install-deps.sh
@@ -36,4 +38,32 @@ bench-http: build
 	bash tests/bench/bench_http.sh $(BUILD) $(DATA) 10
 
 clean:
-	rm -rf $(BUILD)
+	rm -rf $(BUILD) $(ASAN_BUILD) $(TSAN_BUILD)
+
+# Sanitizer builds: clang, one folder each, benchmarks off (timings under a
+# sanitizer mean nothing). -O1 keeps the suite fast enough for CI; line tables
+# are enough for symbolised stacks. Reports fail the run (tests/sanitizers/run.sh).
+ASAN_BUILD ?= build-asan
+TSAN_BUILD ?= build-tsan
+SAN_CMAKE = -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	-DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only -fno-omit-frame-pointer" \
+	-DVERBD_BENCH=OFF -DVERBD_SHARED_DATA=$(abspath $(DATA)) \
+	$(if $(shell command -v ccache),-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+ASAN_FLAGS = -fsanitize=address,undefined -fno-sanitize-recover=all
+TSAN_FLAGS = -fsanitize=thread
+TSAN_TARGETS = verbd integration_test storage_test api_test sim_test
+TSAN_LABELS = integration|storage|api|sim
+
+asan:
+	bash deploy/install-deps.sh clang
+	cmake -S . -B $(ASAN_BUILD) $(SAN_CMAKE) -DCMAKE_CXX_FLAGS="$(ASAN_FLAGS)" \
+		-DCMAKE_EXE_LINKER_FLAGS="$(ASAN_FLAGS)"
+	cmake --build $(ASAN_BUILD) -j $(JOBS)
+	bash tests/sanitizers/run.sh asan $(ASAN_BUILD) -j $(JOBS)
+
+tsan:
+	bash deploy/install-deps.sh clang
+	cmake -S . -B $(TSAN_BUILD) $(SAN_CMAKE) -DCMAKE_CXX_FLAGS="$(TSAN_FLAGS)" \
+		-DCMAKE_EXE_LINKER_FLAGS="$(TSAN_FLAGS)"
+	cmake --build $(TSAN_BUILD) -j $(JOBS) --target $(TSAN_TARGETS)
+	bash tests/sanitizers/run.sh tsan $(TSAN_BUILD) -j $(JOBS) -L '$(TSAN_LABELS)'

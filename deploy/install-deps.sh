@@ -12,6 +12,11 @@ packages=(
   libssl-dev zlib1g-dev libbrotli-dev
   graphviz wrk curl jq python3
 )
+# `install-deps.sh clang` adds what the sanitizer builds (make asan, make tsan)
+# need: the compiler, its sanitizer runtimes and llvm-symbolizer (in llvm-14).
+if [ "${1:-}" = "clang" ]; then
+  packages+=(clang libclang-rt-14-dev llvm-14)
+fi
 
 missing=()
 for p in "${packages[@]}"; do
