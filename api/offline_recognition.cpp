@@ -87,7 +87,10 @@ Result<json> recognize_trace(const RecognitionSnapshot& snap, const RecognitionT
   // could use it (a proposition the table lacks is in no label).
   std::vector<std::string> lifted(names.size());
   std::vector<std::optional<PropId>> ids(names.size());
-  for (const auto& [vm, b] : work) {
+  for (const auto& entry : work) {
+    // Not a structured binding: clang 14 (the sanitizer builds) cannot capture one in a lambda.
+    const auto& vm = entry.first;
+    const auto& b = entry.second;
     for (std::size_t n = 0; n < names.size(); ++n) {
       lifted[n] = lift_proposition(names[n], b);
       ids[n] = snap.symbols.find(lifted[n]);

@@ -123,7 +123,8 @@ Result<RecognitionTarget> RecognitionModels::target(const RecognitionSnapshot& s
       if (std::find(t.verbs.begin(), t.verbs.end(), &it->second) == t.verbs.end()) t.verbs.push_back(&it->second);
     }
   }
-  for (const auto& [role, object] : binding) {
+  for (const auto& entry : binding) {
+    const std::string& role = entry.first;  // not a structured binding: clang 14 cannot capture one
     const bool known = std::any_of(t.verbs.begin(), t.verbs.end(), [&](const VerbMachines* vm) {
       return std::find(vm->roles.begin(), vm->roles.end(), role) != vm->roles.end();
     });
