@@ -47,7 +47,7 @@ ASAN_BUILD ?= build-asan
 TSAN_BUILD ?= build-tsan
 SAN_CMAKE = -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	-DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only -fno-omit-frame-pointer" \
-	-DVERBD_BENCH=OFF -DVERBD_SHARED_DATA=$(abspath $(DATA)) \
+	-DVERBD_BENCH=OFF -DVERBD_WERROR=OFF -DVERBD_SHARED_DATA=$(abspath $(DATA)) \
 	$(if $(shell command -v ccache),-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 ASAN_FLAGS = -fsanitize=address,undefined -fno-sanitize-recover=all
 TSAN_FLAGS = -fsanitize=thread
