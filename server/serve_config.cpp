@@ -82,6 +82,7 @@ void add_serve_options(CLI::App& cmd, ServeConfig& c) {
                  "Streams one API key (without keys: one remote address) may hold open; 0: half of --max-streams, "
                  "at least 1; past it POST /v1/streams answers 429 with Retry-After")
       ->envname("VERBD_MAX_STREAMS_PER_CLIENT")->check(CLI::Range(0, 1000000))->capture_default_str();
+  add_work_limit_options(cmd, c);
 }
 
 bool is_loopback_host(const std::string& host) {
@@ -99,7 +100,6 @@ bool is_loopback_host(const std::string& host) {
 int client_share(int per_client, int total) {
   if (per_client > 0) return std::min(per_client, total);
   return std::max(1, total / 2);
-  add_work_limit_options(cmd, c);
 }
 
 void add_work_limit_options(CLI::App& cmd, ServeConfig& c) {
