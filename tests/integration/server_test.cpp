@@ -97,7 +97,7 @@ TEST_F(ServerTest, UploadsInEveryFormatTrainTheSignature) {
   auto m1 = get(*c, "/v1/verbs/go/model?kind=signature");
   ASSERT_EQ(m1.status, 200) << m1.body.dump();
   EXPECT_EQ(m1.body["version"], 1);
-  EXPECT_EQ(m1.body["trained_on"], json({s.body["id"]}));
+  EXPECT_EQ(m1.body["trained_on"], json::array({s.body["id"]}));
 
   // Fluents, with another robot's name: lifted to the same roles.
   json fluents{{"fluents", {{{"p", "InFrontOf(bb8,dock)"}, {"start", 0}, {"end", 2}},
@@ -127,7 +127,7 @@ TEST_F(ServerTest, UploadsInEveryFormatTrainTheSignature) {
   EXPECT_EQ(hist.status, 200);
   ASSERT_EQ(hist.body["versions"].size(), 2u);
   EXPECT_EQ(hist.body["versions"][0]["version"], 1);
-  EXPECT_EQ(hist.body["versions"][0]["trained_on"], json({s.body["id"]}));
+  EXPECT_EQ(hist.body["versions"][0]["trained_on"], json::array({s.body["id"]}));
   EXPECT_EQ(hist.body["versions"][1]["trained_on"], json({s.body["id"], f.body["id"]}));
   EXPECT_EQ(get(*c, "/v1/verbs/nope/model/versions").status, 404);
   EXPECT_EQ(get(*c, "/v1/verbs/go/model/versions?kind=vfsm").status, 422);
