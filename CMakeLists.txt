@@ -15,6 +15,9 @@ endif()
 option(VERBD_WERROR "Treat compiler warnings as errors" ON)
 option(VERBD_TESTS "Build the unit and integration tests" ON)
 option(VERBD_BENCH "Build the Google Benchmark programs" ON)
+# libFuzzer harnesses (tests/fuzz, `make fuzz`): needs clang; every library is
+# instrumented for coverage and built with ASan + UBSan.
+option(VERBD_FUZZ "Build the libFuzzer harnesses (clang) instead of the tests" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
@@ -24,6 +27,11 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_L
 endif()
 if(VERBD_WERROR)
   add_compile_options(-Werror)
+endif()
+if(VERBD_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -gline-tables-only -O1)
+  add_link_options(-fsanitize=address,undefined)
 endif()
 
 find_package(Threads REQUIRED)
@@ -45,4 +53,7 @@ if(VERBD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_subdirectory(tests)
+endif()
+if(VERBD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

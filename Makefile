@@ -37,3 +37,21 @@ bench-http: build
 
 clean:
 	rm -rf $(BUILD)
+
+# libFuzzer harnesses (tests/fuzz/): clang, every library built with
+# ASan+UBSan and coverage, in $(FUZZ_BUILD)/; each harness runs FUZZ_SECONDS
+# with -rss_limit_mb=2048 -timeout=10, FUZZ_JOBS at a time; crash inputs go to
+# $(FUZZ_BUILD)/artifacts/. Fails on any crash, leak, OOM or timeout.
+#   make fuzz [FUZZ_SECONDS=600] [FUZZ_JOBS=1] [FUZZ_HARNESSES="lisp http"]
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 600
+FUZZ_JOBS ?= 1
+FUZZ_HARNESSES ?=
+.PHONY: fuzz
+fuzz:
+	bash deploy/install-deps.sh clang
+	cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++ -DVERBD_FUZZ=ON \
+		-DVERBD_TESTS=OFF -DVERBD_BENCH=OFF -DVERBD_WERROR=OFF \
+		$(if $(shell command -v ccache),-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzzers
+	FUZZ_JOBS=$(FUZZ_JOBS) bash tests/fuzz/run_fuzz.sh $(FUZZ_BUILD) $(FUZZ_SECONDS) $(FUZZ_HARNESSES)

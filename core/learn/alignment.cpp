@@ -46,8 +46,15 @@ Encoded encode(std::span<const TokenKey> sig, std::span<const TokenKey> seq) {
 // The last row of H' for rows a[0..n), columns b[0..m): row[j] for j=0..m.
 // Two passes per row: the first (candidates from above and the diagonal) has
 // no loop-carried dependency and vectorises; the second is the running max.
+// GCC clones the loop for AVX2; clang 14 (the sanitizer builds) cannot clone
+// a template, so it gets the default code only.
+#if defined(__clang__)
+#define VERBD_AVX2_CLONES
+#else
+#define VERBD_AVX2_CLONES __attribute__((target_clones("avx2", "default")))
+#endif
 template <typename S>
-__attribute__((target_clones("avx2", "default"))) void last_row(
+VERBD_AVX2_CLONES void last_row(
     const std::uint32_t* a, const S* s, std::size_t n, const std::uint32_t* b, std::size_t m, S c,
     S* row, S* tmp) {
   for (std::size_t j = 0; j <= m; ++j) row[j] = -c * static_cast<S>(j);
