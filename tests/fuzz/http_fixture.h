@@ -5,6 +5,7 @@
 // so a harness-local subclass exposes it and feeds it a MemoryStream over the
 // input; up to kMaxRequests pipelined requests per input run as on one
 // keep-alive connection, so request smuggling after a refusal is reached.
+// A created stream's random id replaces "/v1/streams/$" in later requests.
 //
 // The database grows with what the inputs create, which would slow every
 // later upload; the fixture starts over (new file, new Api) every
@@ -26,7 +27,9 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
 
 #include "api/api.h"
 #include "storage/sqlite_store.h"
@@ -38,22 +41,26 @@ namespace verbd::fuzz {
 inline constexpr const char* kWriteSecret = "fuzz-write-secret-0123456789";
 inline constexpr const char* kReadSecret = "fuzz-read-secret-0123456789";
 
-// A connection's bytes in memory: reads come from the input, writes are
-// counted and dropped (or echoed to stderr with VERBD_FUZZ_ECHO set).
+// A connection's bytes in memory: reads come from (a copy of) the input;
+// the start of each response is kept for the fixture, the rest counted and
+// dropped (all echoed to stderr with VERBD_FUZZ_ECHO set).
 class MemoryStream final : public httplib::Stream {
  public:
-  MemoryStream(const char* data, std::size_t size) : data_(data), size_(size) {}
-  bool is_readable() const override { return pos_ < size_; }
+  MemoryStream(const char* data, std::size_t size) : data_(data, size) {}
+  bool is_readable() const override { return pos_ < data_.size(); }
   // Only streaming responses ask; keep them short once the client is done.
-  bool is_writable() const override { return pos_ < size_ && ++writable_checks_ <= 4 && written_ < kMaxOutput; }
+  bool is_writable() const override {
+    return pos_ < data_.size() && ++writable_checks_ <= 4 && written_ < kMaxOutput;
+  }
   ssize_t read(char* ptr, std::size_t size) override {
-    const std::size_t n = std::min(size, size_ - pos_);
-    std::memcpy(ptr, data_ + pos_, n);
+    const std::size_t n = std::min(size, data_.size() - pos_);
+    std::memcpy(ptr, data_.data() + pos_, n);
     pos_ += n;
     return static_cast<ssize_t>(n);
   }
   ssize_t write(const char* ptr, std::size_t size) override {
     if (echo_) std::fwrite(ptr, 1, size, stderr);
+    if (response_.size() < kKeptResponse) response_.append(ptr, std::min(size, kKeptResponse - response_.size()));
     written_ += size;
     return written_ > kMaxOutput ? -1 : static_cast<ssize_t>(size);
   }
@@ -66,27 +73,52 @@ class MemoryStream final : public httplib::Stream {
     port = 8080;
   }
   socket_t socket() const override { return INVALID_SOCKET; }
-  std::size_t remaining() const { return size_ - pos_; }
+
+  std::size_t remaining() const { return data_.size() - pos_; }
+  // The start of the last response (since the last call).
+  std::string take_response() { return std::exchange(response_, std::string()); }
+  // Replaces `from` by `to` in the bytes not read yet.
+  void substitute(const std::string& from, const std::string& to) {
+    for (auto at = data_.find(from, pos_); at != std::string::npos; at = data_.find(from, at + to.size())) {
+      data_.replace(at, from.size(), to);
+    }
+  }
 
  private:
   static constexpr std::size_t kMaxOutput = std::size_t{64} << 20;
-  const char* data_;
-  std::size_t size_;
+  static constexpr std::size_t kKeptResponse = 4096;
+  std::string data_;
   std::size_t pos_ = 0;
+  std::string response_;
   std::size_t written_ = 0;
   mutable int writable_checks_ = 0;
-  // VERBD_FUZZ_ECHO=1 prints the responses (to see how far a seed gets).
   const bool echo_ = std::getenv("VERBD_FUZZ_ECHO") != nullptr;
 };
 
 class FuzzServer final : public httplib::Server {
  public:
   // As Server::process_and_close_socket does for one keep-alive connection.
+  // Stream ids are random, so after a create the placeholder
+  // "/v1/streams/$" in the rest of the input becomes the new stream's path:
+  // the stream routes are reachable too.
   void serve(MemoryStream& strm, int max_requests) {
     for (int count = max_requests; count > 0 && strm.remaining() > 0; --count) {
       bool connection_closed = false;
-      if (!process_request(strm, count == 1, connection_closed, nullptr) || connection_closed) break;
+      const bool ok = process_request(strm, count == 1, connection_closed, nullptr);
+      if (const auto id = created_stream(strm.take_response())) strm.substitute("/v1/streams/$", "/v1/streams/" + *id);
+      if (!ok || connection_closed) break;
     }
+  }
+
+ private:
+  static std::optional<std::string> created_stream(const std::string& response) {
+    static const std::string kLocation = "Location: /v1/streams/";
+    const auto at = response.find(kLocation);
+    if (at == std::string::npos) return std::nullopt;
+    const auto begin = at + kLocation.size();
+    const auto end = response.find_first_not_of("0123456789abcdef", begin);
+    if (end == std::string::npos || end == begin) return std::nullopt;
+    return response.substr(begin, end - begin);
   }
 };
 
