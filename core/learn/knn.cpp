@@ -4,6 +4,8 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "core/learn/json_integer.h"
+
 #include "core/learn/lcs.h"
 
 namespace verbd {
@@ -98,7 +100,7 @@ Result<KnnModel> KnnModel::from_json(const nlohmann::json& j, SymbolTable& symbo
     }
     const auto vote = parse_knn_vote(j.value("vote", "inverse"));
     if (!vote) return Error{"must be \"dudani\" or \"inverse\"", "vote"};
-    KnnModel m(KnnOptions{j.at("k").get<std::int32_t>(), *vote});
+    KnnModel m(KnnOptions{json_integer<std::int32_t>(j.at("k")), *vote});
     if (m.options_.k < 1) return Error{"must be at least 1", "k"};
     const auto& items = j.at("sequences");
     for (std::size_t i = 0; i < items.size(); ++i) {

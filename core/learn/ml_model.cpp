@@ -6,6 +6,8 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 
+#include "core/learn/json_integer.h"
+
 namespace verbd {
 
 std::vector<std::int32_t> true_step_counts(const Pmts& trace) {
@@ -89,7 +91,7 @@ Result<MlModel> MlModel::from_json(const nlohmann::json& j, SymbolTable& symbols
       return Error{"expected an object with \"format\": \"verbd.ml/1\"", "format"};
     }
     MlModel m;
-    m.traces_ = j.at("traces").get<std::int32_t>();
+    m.traces_ = json_integer<std::int32_t>(j.at("traces"));
     m.options_.variance_floor = j.at("variance_floor").get<double>();
     m.options_.probability_floor = j.at("probability_floor").get<double>();
     if (!(m.options_.variance_floor > 0) || !(m.options_.probability_floor > 0)) {

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "core/learn/json_integer.h"
+
 namespace verbd {
 
 std::string_view signature_distance_name(SignatureDistance d) {
@@ -151,11 +153,11 @@ Result<Signature> Signature::from_json(const nlohmann::json& j, SymbolTable& sym
     }
     SignatureOptions o;
     const auto& jo = j.at("options");
-    o.costs.match_bonus = jo.at("match_bonus").get<std::int32_t>();
-    o.costs.skip_signature_per_weight = jo.at("skip_signature_per_weight").get<std::int32_t>();
-    o.costs.skip_sequence = jo.at("skip_sequence").get<std::int32_t>();
-    o.prune_every = jo.at("prune_every").get<std::int32_t>();
-    o.prune_weight = jo.at("prune_weight").get<std::int32_t>();
+    o.costs.match_bonus = json_integer<std::int32_t>(jo.at("match_bonus"));
+    o.costs.skip_signature_per_weight = json_integer<std::int32_t>(jo.at("skip_signature_per_weight"));
+    o.costs.skip_sequence = json_integer<std::int32_t>(jo.at("skip_sequence"));
+    o.prune_every = json_integer<std::int32_t>(jo.at("prune_every"));
+    o.prune_weight = json_integer<std::int32_t>(jo.at("prune_weight"));
     o.test_fraction = jo.at("test_fraction").get<double>();
     o.keep_rows = jo.at("keep_rows").get<bool>();
     const auto measure = parse_signature_distance(jo.value("distance", "original"));
@@ -165,8 +167,8 @@ Result<Signature> Signature::from_json(const nlohmann::json& j, SymbolTable& sym
       return Error{"must be a fraction in [0, 1]", "options.test_fraction"};
     }
     Signature s(o);
-    s.count_ = j.at("count").get<std::int32_t>();
-    s.next_uid_ = j.at("next_uid").get<std::uint32_t>();
+    s.count_ = json_integer<std::int32_t>(j.at("count"));
+    s.next_uid_ = json_integer<std::uint32_t>(j.at("next_uid"));
     const auto& jt = j.at("tokens");
     for (std::size_t i = 0; i < jt.size(); ++i) {
       const auto& t = jt[i];
@@ -174,16 +176,19 @@ Result<Signature> Signature::from_json(const nlohmann::json& j, SymbolTable& sym
       if (!rel) return Error{"unknown Allen relation", "tokens[" + std::to_string(i) + "].rel"};
       const AllenToken a{symbols.intern(t.at("p").get<std::string>()), *rel,
                          symbols.intern(t.at("q").get<std::string>())};
-      const auto uid = t.at("uid").get<std::uint32_t>();
+      const auto uid = json_integer<std::uint32_t>(t.at("uid"));
       if (uid >= s.next_uid_) {
         return Error{"uid not below next_uid", "tokens[" + std::to_string(i) + "].uid"};
       }
-      const auto weight = t.at("weight").get<std::int32_t>();
+      const auto weight = json_integer<std::int32_t>(t.at("weight"));
       if (weight < 0) return Error{"must be >= 0", "tokens[" + std::to_string(i) + "].weight"};
       s.tokens_.push_back({a.key(), weight, uid});
     }
     if (s.count_ < 0) return Error{"must be >= 0", "count"};
-    s.rows_ = j.at("rows").get<std::vector<std::vector<std::uint32_t>>>();
+    for (const auto& row : json_array(j.at("rows"))) {
+      auto& r = s.rows_.emplace_back();
+      for (const auto& uid : json_array(row)) r.push_back(json_integer<std::uint32_t>(uid));
+    }
     for (std::size_t r = 0; r < s.rows_.size(); ++r) {
       for (std::uint32_t uid : s.rows_[r]) {
         if (uid >= s.next_uid_) return Error{"uid not below next_uid", "rows[" + std::to_string(r) + "]"};

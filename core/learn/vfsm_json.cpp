@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
+#include "core/learn/json_integer.h"
 #include "core/learn/vfsm.h"
 
 namespace verbd {
@@ -46,19 +47,20 @@ Result<Vfsm> Vfsm::from_json(const nlohmann::json& j, SymbolTable& symbols) {
     if (!j.is_object() || j.value("format", "") != "verbd.vfsm/1") {
       return Error{"expected an object with \"format\": \"verbd.vfsm/1\"", "format"};
     }
-    const auto n = j.at("nodes").get<std::size_t>();
+    const auto n = json_integer<std::size_t>(j.at("nodes"));
     if (n < 1 || n > (std::size_t{1} << 24)) return Error{"must be between 1 and 2^24", "nodes"};
     Vfsm m;
     m.out_.assign(n, {});
     m.terminal_.assign(n, 0);
-    for (auto t : j.at("terminal").get<std::vector<std::size_t>>()) {
+    for (const auto& terminal : json_array(j.at("terminal"))) {
+      const auto t = json_integer<std::size_t>(terminal);
       if (t >= n) return Error{"node " + std::to_string(t) + " out of range", "terminal"};
       m.terminal_[t] = 1;
     }
     const auto& edges = j.at("edges");
     for (std::size_t k = 0; k < edges.size(); ++k) {
-      const auto from = edges[k].at("from").get<std::size_t>();
-      const auto to = edges[k].at("to").get<std::size_t>();
+      const auto from = json_integer<std::size_t>(edges[k].at("from"));
+      const auto to = json_integer<std::size_t>(edges[k].at("to"));
       if (from >= n || to >= n) return Error{"node out of range", "edges[" + std::to_string(k) + "]"};
       std::vector<PropId> label;
       for (const auto& p : edges[k].at("label")) label.push_back(intern_literal(symbols, p.get<std::string>()));
@@ -95,10 +97,10 @@ Result<Vfsm> Vfsm::from_json(const nlohmann::json& j, SymbolTable& symbols) {
       const auto& stages = j.at("stages");
       for (std::size_t k = 0; k < stages.size(); ++k) {
         const std::string where = "stages[" + std::to_string(k) + "]";
-        const auto node = stages[k].at("node").get<std::size_t>();
+        const auto node = json_integer<std::size_t>(stages[k].at("node"));
         if (node >= n) return Error{"node out of range", where};
         StageStats& st = m.stages_[node];
-        st.steps = stages[k].at("steps").get<std::int64_t>();
+        st.steps = json_integer<std::int64_t>(stages[k].at("steps"));
         if (st.steps < 0) return Error{"steps must not be negative", where};
         st.share.clear();
         for (const auto& [name, v] : stages[k].at("share").items()) {
