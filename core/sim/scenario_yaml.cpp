@@ -1,5 +1,6 @@
 #include "core/sim/scenario_yaml.h"
 
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -170,13 +171,52 @@ std::string units(double value, double unit) {
   return s == "-0" ? "0" : s;
 }
 
+// Counts the documents of a YAML stream without building them.
+class DocumentCounter final : public YAML::EventHandler {
+ public:
+  void OnDocumentStart(const YAML::Mark& mark) override {
+    ++documents;
+    last = mark;
+  }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+  std::size_t documents = 0;
+  YAML::Mark last;
+};
+
+// YAML::LoadAll, bounded. yaml-cpp 0.7 loops for ever on some malformed
+// streams (a lone ",": jbeder/yaml-cpp#1040, fixed upstream in PR #1319),
+// adding an empty document each turn until memory runs out. A stream has at
+// most one document more than it has `---` and `...` markers, so a first pass
+// that counts documents stops there with a syntax error; the second builds
+// them. Throws YAML::Exception as LoadAll does.
+std::vector<YAML::Node> load_all_documents(const std::string& text) {
+  std::size_t markers = 0;
+  for (const char* m : {"---", "..."}) {
+    for (auto at = text.find(m); at != std::string::npos; at = text.find(m, at + 3)) ++markers;
+  }
+  std::istringstream in(text);
+  YAML::Parser parser(in);
+  DocumentCounter counter;
+  while (parser.HandleNextDocument(counter)) {
+    if (counter.documents > markers + 1) throw YAML::ParserException(counter.last, "unexpected character");
+  }
+  return YAML::LoadAll(text);
+}
+
 }  // namespace
 
 Result<std::vector<Scenario>> parse_scenarios_yaml(std::string_view text, const std::string& source,
                                                    const std::string& default_verb) {
   std::vector<YAML::Node> docs;
   try {
-    docs = YAML::LoadAll(std::string(text));
+    docs = load_all_documents(std::string(text));
   } catch (const YAML::Exception& e) {
     return Error{"YAML syntax error: " + e.msg,
                  source + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1)};
