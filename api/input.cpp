@@ -86,7 +86,8 @@ Parsed parse_json(const std::string& text, const std::string& what) {
 }
 
 std::optional<Problem> only_members(const json& obj, std::initializer_list<const char*> allowed, const std::string& path) {
-  for (const auto& [k, v] : obj.items()) {
+  for (const auto& item : obj.items()) {
+    const std::string& k = item.key();  // not a structured binding: clang 14 cannot capture one
     if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; })) {
       std::string list;
       for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);

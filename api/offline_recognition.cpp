@@ -100,8 +100,9 @@ Result<json> recognize_trace(const RecognitionSnapshot& snap, const RecognitionT
     const Pmts pmts = states_of(known, trace.length);
     const auto r = verbd::recognize(pmts, vm->positive, vm->negative.empty() ? nullptr : &vm->negative);
     if (r.occurrences.empty() && r.violations.empty()) continue;
+    // vm = vm: clang 14 cannot capture a structured binding.
     const std::size_t misfit =
-        static_cast<std::size_t>(std::count_if(lifted.begin(), lifted.end(), [&](const std::string& l) {
+        static_cast<std::size_t>(std::count_if(lifted.begin(), lifted.end(), [&, vm = vm](const std::string& l) {
           return vm->fit.unseen(l);
         }));
     const auto contact = r.occurrences.empty() ? std::nullopt : contact_break(vm->contacts, lifted, fluent_name, trace);

@@ -124,7 +124,8 @@ Result<RecognitionTarget> RecognitionModels::target(const RecognitionSnapshot& s
     }
   }
   for (const auto& [role, object] : binding) {
-    const bool known = std::any_of(t.verbs.begin(), t.verbs.end(), [&](const VerbMachines* vm) {
+    // &role = role: clang 14 cannot capture a structured binding.
+    const bool known = std::any_of(t.verbs.begin(), t.verbs.end(), [&, &role = role](const VerbMachines* vm) {
       return std::find(vm->roles.begin(), vm->roles.end(), role) != vm->roles.end();
     });
     if (!known) {
