@@ -139,9 +139,13 @@ class HttpFixture {
     api_.reset();
     store_.reset();
     if (dir_.empty()) {
-      char tmpl[] = "/tmp/verbd-fuzz-XXXXXX";
-      if (!mkdtemp(tmpl)) std::abort();
+      // tmpfs when there is one: every write ends in an fsync.
+      const bool shm = std::filesystem::is_directory("/dev/shm");
+      std::string tmpl = shm ? "/dev/shm/verbd-fuzz-XXXXXX" : "/tmp/verbd-fuzz-XXXXXX";
+      if (!mkdtemp(tmpl.data())) std::abort();
       dir_ = tmpl;
+      static const std::string* const kRemoveAtExit = new std::string(dir_);
+      std::atexit([] { std::filesystem::remove_all(*kRemoveAtExit); });
     }
     const std::string db = dir_ + "/fuzz.db";
     for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
