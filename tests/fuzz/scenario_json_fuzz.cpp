@@ -1,8 +1,8 @@
 // Fuzz harness: the JSON scenario codec (core/sim/scenario.h
 // scenario_from_json), which reads POST /v1/scenarios JSON bodies and the
-// scenarios of execution requests. The input is parsed by nlohmann::json, as the
-// API and the store do; an array is read as the list of a scenario set. A scenario that
-// parses is written back and read again.
+// scenarios of execution requests. The input is parsed by nlohmann::json, as
+// the API and the store do; an array is read as the list of a scenario set.
+// A scenario that parses is written back and read again.
 #include <cstddef>
 #include <cstdint>
 

@@ -1,30 +1,10 @@
-// Fuzz harness: Vfsm::from_json (core/learn/vfsm.h): a Verb FSM as PUT on a verb's model (api/models_routes.cpp) and read back by recognition and execution.
-// The input is parsed by nlohmann::json, as the API and the store do; an object holding a
-// "machine" member is read as that member too (the route's shape). A model
-// that parses is written back and read again.
-#include <cstddef>
-#include <cstdint>
-
-#include <nlohmann/json.hpp>
-
+// Fuzz harness: Vfsm::from_json (core/learn/vfsm.h): a Verb FSM as PUT on a
+// verb's model (api/models_routes.cpp), read back by recognition and
+// execution.
+// The shared body is in model_json_fuzz.h.
 #include "core/learn/vfsm.h"
-
-namespace {
-
-void one(const nlohmann::json& j) {
-  verbd::SymbolTable symbols;
-  auto m = verbd::Vfsm::from_json(j, symbols);
-  if (!m) return;
-  verbd::SymbolTable again;
-  (void)verbd::Vfsm::from_json(m->to_json(symbols), again);
-}
-
-}  // namespace
+#include "tests/fuzz/model_json_fuzz.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const auto parsed = nlohmann::json::parse(data, data + size, nullptr, false);
-  if (parsed.is_discarded()) return 0;
-  one(parsed);
-  if (parsed.is_object() && parsed.contains("machine")) one(parsed["machine"]);
-  return 0;
+  return verbd::fuzz::read_model<verbd::Vfsm>(data, size);
 }
