@@ -150,7 +150,10 @@ class HttpFixture {
     const std::string db = dir_ + "/fuzz.db";
     for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
     auto opened = storage::SqliteStore::open({db, 5000});
-    if (!opened) std::abort();
+    if (!opened) {
+      std::fprintf(stderr, "http fixture: cannot open %s: %s\n", db.c_str(), opened.error().message.c_str());
+      std::abort();
+    }
     store_ = std::move(opened).value();
     api::ApiOptions options;
     options.max_body_bytes = std::size_t{1} << 20;
