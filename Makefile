@@ -5,6 +5,7 @@
 #   make bench-http  load the daemon with wrk (tests/bench/bench_http.sh)
 #   make asan   the whole test suite under ASan+UBSan (clang, build-asan/)
 #   make tsan   the threaded tests (integration, storage, api, sim) under TSan (clang, build-tsan/)
+#   make fuzz   every libFuzzer harness for FUZZ_SECONDS each (clang, build-fuzz/)
 BUILD ?= build
 JOBS ?= 2
 DATA ?= ../shared/data
@@ -38,7 +39,7 @@ bench-http: build
 	bash tests/bench/bench_http.sh $(BUILD) $(DATA) 10
 
 clean:
-	rm -rf $(BUILD) $(ASAN_BUILD) $(TSAN_BUILD)
+	rm -rf $(BUILD) $(ASAN_BUILD) $(TSAN_BUILD) $(FUZZ_BUILD)
 
 # Sanitizer builds: clang, one folder each, benchmarks off (timings under a
 # sanitizer mean nothing). -O1 keeps the suite fast enough for CI; line tables
@@ -67,3 +68,21 @@ tsan:
 		-DCMAKE_EXE_LINKER_FLAGS="$(TSAN_FLAGS)"
 	cmake --build $(TSAN_BUILD) -j $(JOBS) --target $(TSAN_TARGETS)
 	bash tests/sanitizers/run.sh tsan $(TSAN_BUILD) -j $(JOBS) -L '$(TSAN_LABELS)'
+
+# libFuzzer harnesses (tests/fuzz/): clang, every library built with
+# ASan+UBSan and coverage, in $(FUZZ_BUILD)/; each harness runs FUZZ_SECONDS
+# with -rss_limit_mb=2048 -timeout=10, FUZZ_JOBS at a time; crash inputs go to
+# $(FUZZ_BUILD)/artifacts/. Fails on any crash, leak, OOM or timeout.
+#   make fuzz [FUZZ_SECONDS=600] [FUZZ_JOBS=1] [FUZZ_HARNESSES="lisp http"]
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 600
+FUZZ_JOBS ?= 1
+FUZZ_HARNESSES ?=
+.PHONY: fuzz
+fuzz:
+	bash deploy/install-deps.sh clang
+	cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++ -DVERBD_FUZZ=ON \
+		-DVERBD_TESTS=OFF -DVERBD_BENCH=OFF -DVERBD_WERROR=OFF \
+		$(if $(shell command -v ccache),-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzzers
+	FUZZ_JOBS=$(FUZZ_JOBS) bash tests/fuzz/run_fuzz.sh $(FUZZ_BUILD) $(FUZZ_SECONDS) $(FUZZ_HARNESSES)
