@@ -14,7 +14,7 @@ const char* const kDocument = R"json(
   "info": {
     "title": "verbd",
     "version": "0.1.0",
-    "description": "Learns verb meanings from labelled demonstrations and classifies episodes. Errors are RFC 9457 application/problem+json documents whose `field` names the offending input. Every response carries X-Request-ID (given by the client or generated). POSTs that create (all but streams) accept Idempotency-Key. Request bodies are bounded (default 16 MiB, counted after decompression). When the server runs with --api-keys, /v1 routes need `Authorization: Bearer <key>`; GET needs a read or write key, other methods a write key."
+    "description": "Learns verb meanings from labelled demonstrations and classifies episodes. Errors are RFC 9457 application/problem+json documents whose `field` names the offending input. Every response carries X-Request-ID (given by the client or generated). POSTs that create (all but streams) accept Idempotency-Key. Request bodies are bounded (default 16 MiB, counted after decompression); every route estimates the work its input asks for and answers 422 too-much-work past a limit, naming the limit and its flag; Range headers are ignored; every 429 and 503 carries Retry-After. When the server runs with --api-keys, /v1 routes need `Authorization: Bearer <key>`; GET needs a read or write key, other methods a write key."
   },
   "servers": [{"url": "http://127.0.0.1:8080"}],
   "components": {
@@ -25,7 +25,12 @@ const char* const kDocument = R"json(
       "idempotency": {"name": "Idempotency-Key", "in": "header", "required": false, "description": "Replays the first response of a create with the same key and body; 422 when reused with another body. A key is remembered for --idempotency-ttl-seconds (default 24 h); reused after that it is a new request.", "schema": {"type": "string", "maxLength": 200}}
     },
     "responses": {
-      "Problem": {"description": "An error", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}
+      "Problem": {"description": "An error", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
+      "RequestTimeout": {"description": "request-timeout: the request line, headers and body did not arrive within --request-timeout-seconds; the connection is closed", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
+      "RequestLineTooLong": {"description": "request-line-too-long: the request line is longer than 8192 bytes; the connection is closed", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
+      "HeadersTooLarge": {"description": "headers-too-large or too-many-headers: past --max-header-bytes or --max-header-count; the connection is closed", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
+      "BodyTooLarge": {"description": "The body is larger than --max-body-bytes, or (memory-budget) it alone would need more than --memory-budget", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
+      "Unavailable": {"description": "too-many-connections (past --http-threads + --max-event-connections), memory-budget (the requests in flight hold --memory-budget), storage-full, or another temporary refusal; Retry-After says when to try again", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}
     },
     "schemas": {
       "Problem": {"type": "object", "required": ["type", "title", "status", "detail"], "properties": {
@@ -408,8 +413,31 @@ const char* const kDocument = R"json(
 }
 )json";
 
+// The refusals any request may get before (or instead of) its route: the
+// transport's deadline and header caps, and the overload answers. Added to
+// every operation here rather than written into each one.
+void add_common_refusals(nlohmann::json& doc) {
+  auto ref = [](const char* name) { return nlohmann::json{{"$ref", std::string("#/components/responses/") + name}}; };
+  for (auto& [path, item] : doc["paths"].items()) {
+    for (auto& [method, op] : item.items()) {
+      if (method == "parameters") continue;
+      auto& responses = op["responses"];
+      if (!responses.contains("408")) responses["408"] = ref("RequestTimeout");
+      if (!responses.contains("414")) responses["414"] = ref("RequestLineTooLong");
+      if (!responses.contains("431")) responses["431"] = ref("HeadersTooLarge");
+      if (!responses.contains("503")) responses["503"] = ref("Unavailable");
+      const bool takes_body = method == "post" || method == "put" || method == "patch";
+      if (takes_body && !responses.contains("413")) responses["413"] = ref("BodyTooLarge");
+    }
+  }
+}
+
 }  // namespace
 
-nlohmann::json openapi_document() { return nlohmann::json::parse(kDocument); }
+nlohmann::json openapi_document() {
+  auto doc = nlohmann::json::parse(kDocument);
+  add_common_refusals(doc);
+  return doc;
+}
 
 }  // namespace verbd::api

@@ -61,5 +61,23 @@ TEST(OpenApi, EveryRegisteredRouteIsDocumentedAndViceVersa) {
   std::filesystem::remove(path.string() + "-shm");
 }
 
+// The transport and the overload answers reach every route: each operation
+// documents them, and each that takes a body documents 413.
+TEST(OpenApi, EveryOperationListsTheRefusalsAnyRequestMayGet) {
+  const auto doc = openapi_document();
+  for (const auto& [p, item] : doc["paths"].items()) {
+    for (const auto& [method, op] : item.items()) {
+      if (method == "parameters") continue;
+      for (const char* status : {"408", "414", "431", "503"}) {
+        EXPECT_TRUE(op["responses"].contains(status)) << method << " " << p << " lacks " << status;
+      }
+      if (method == "post" || method == "put") {
+        EXPECT_TRUE(op["responses"].contains("413")) << method << " " << p << " lacks 413";
+      }
+    }
+  }
+  EXPECT_EQ(doc["paths"]["/livez"]["get"]["responses"]["503"]["$ref"], "#/components/responses/Unavailable");
+}
+
 }  // namespace
 }  // namespace verbd::api
