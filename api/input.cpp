@@ -72,10 +72,15 @@ Parsed parse_json(const std::string& text, const std::string& what) {
   }
   try {
     return {json::parse(text), std::nullopt};
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // parse_error, or out_of_range 406: a number too large for a double.
     std::string m = e.what();
     const auto colon = m.find("parse error");
-    if (colon != std::string::npos) m = m.substr(colon);
+    if (colon != std::string::npos) {
+      m = m.substr(colon);
+    } else if (const auto tag = m.find("] "); tag != std::string::npos) {
+      m = m.substr(tag + 2);
+    }
     return {json(), Problem{400, "malformed-json", "the " + what + " is not valid JSON: " + m, ""}};
   }
 }
