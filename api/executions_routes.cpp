@@ -232,6 +232,9 @@ Reply Api::execution_events(const Call& c) {
   std::int64_t after = 0;
   if (auto e = last_event_id(c.req, &after)) return Reply::fail(*e);
   auto events = executions_.events(*id);
+  if (!events && events.error().where == jobs::kLogEvicted) {
+    return Reply::fail(Problem{410, jobs::kLogEvicted, events.error().message, ""});
+  }
   if (!events) return Reply::fail(problem_from(events.error()));
   std::shared_ptr<jobs::EventLog> log = std::move(events).value();
   // Execution and recognition event connections share one bound: each holds an HTTP thread.

@@ -385,6 +385,7 @@ const char* const kDocument = R"json(
       "get": {"operationId": "executionEvents", "summary": "The job's events as Server-Sent Events: queued, started, progress (after each action: actions, max_actions, action, planning_seconds), then one final succeeded | failed | cancelled | interrupted event whose data is the Execution; the stream ends after it",
         "responses": {"200": {"description": "An event stream", "content": {"text/event-stream": {"schema": {"type": "string"}}}},
           "400": {"$ref": "#/components/responses/Problem"}, "404": {"$ref": "#/components/responses/Problem"},
+          "410": {"description": "execution-log-evicted: the job finished and its log is no longer kept (--kept-execution-logs, --kept-execution-log-bytes); GET /v1/executions/{id} has its outcome", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
           "429": {"description": "This client (API key, or remote address without keys) holds its share of the event connections, --max-event-connections-per-client (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
           "503": {"description": "Too many open event connections (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}}}
     },

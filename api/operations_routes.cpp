@@ -51,6 +51,10 @@ Reply Api::metrics_text(const Call&) {
         static_cast<double>(executions_.options().queue_capacity));
   gauge("verbd_execution_workers", "Simulator worker threads (--workers).", executions_.options().workers);
   gauge("verbd_executions_running", "Execution jobs running now.", executions_.running());
+  gauge("verbd_kept_execution_logs", "Finished executions whose event logs are kept (--kept-execution-logs).",
+        static_cast<double>(executions_.kept_logs()));
+  gauge("verbd_kept_execution_log_bytes", "Bytes of the kept event logs (--kept-execution-log-bytes).",
+        static_cast<double>(executions_.kept_log_bytes()));
   gauge("verbd_ready", "1 when the server accepts traffic, 0 while draining.", draining() ? 0 : 1);
   gauge("verbd_store_generation", "Committed changes to demonstrations or models since start.",
         static_cast<double>(store_.generation()));

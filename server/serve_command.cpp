@@ -77,6 +77,8 @@ int run_serve(const server::ServeConfig& cfg) {
   options.streams.max_total_recognizers = cfg.max_total_recognizers;
   options.executions.workers = cfg.workers;
   options.executions.queue_capacity = static_cast<std::size_t>(cfg.execution_queue);
+  options.executions.kept_logs = cfg.kept_execution_logs;
+  options.executions.kept_log_bytes = cfg.kept_execution_log_bytes;
   options.log = log;
   options.log_level = cfg.log_level == "debug"  ? api::LogLevel::kDebug
                       : cfg.log_level == "info" ? api::LogLevel::kInfo

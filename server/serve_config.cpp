@@ -131,6 +131,16 @@ void add_work_limit_options(CLI::App& cmd, ServeConfig& c) {
                  "Bytes all in-flight requests may hold together, each reserving 40 x its body; past it a request "
                  "gets 503 with Retry-After (413 when it alone needs more); 0: unbounded")
       ->envname("VERBD_MEMORY_BUDGET")->capture_default_str();
+  // The event logs of finished executions (server/jobs/executions.h): past either bound the oldest is evicted.
+  cmd.add_option("--kept-execution-logs", c.kept_execution_logs,
+                 "Finished executions whose event logs stay in memory for GET /v1/executions/{id}/events; "
+                 "an evicted one answers 410")
+      ->envname("VERBD_KEPT_EXECUTION_LOGS")->check(CLI::Range(std::size_t{0}, std::size_t{1} << 24))
+      ->capture_default_str();
+  cmd.add_option("--kept-execution-log-bytes", c.kept_execution_log_bytes,
+                 "Bytes of event text those kept logs may hold together")
+      ->envname("VERBD_KEPT_EXECUTION_LOG_BYTES")->check(CLI::Range(std::size_t{0}, std::size_t{1} << 40))
+      ->capture_default_str();
 }
 
 bool split_listen(const std::string& listen, std::string* host, int* port, std::string* error) {

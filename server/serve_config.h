@@ -10,6 +10,7 @@
 #include "server/edge_limits.h"
 #include "api/limits.h"
 #include "api/streams.h"
+#include "server/jobs/executions.h"
 
 namespace verbd::server {
 
@@ -40,6 +41,8 @@ struct ServeConfig {
   std::size_t memory_budget_bytes = std::size_t{1} << 30;  // in-flight request memory, all requests
   std::size_t max_stream_recognizers = api::StreamOptions{}.max_recognizers;
   std::size_t max_total_recognizers = api::StreamOptions{}.max_total_recognizers;
+  std::size_t kept_execution_logs = jobs::ExecutionOptions{}.kept_logs;
+  std::size_t kept_execution_log_bytes = jobs::ExecutionOptions{}.kept_log_bytes;
 };
 
 void add_serve_options(CLI::App& cmd, ServeConfig& config);

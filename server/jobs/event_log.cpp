@@ -12,7 +12,11 @@ std::int64_t EventLog::append(const std::string& event, const nlohmann::json& da
   if (closed_) return next_id_ - 1;
   const std::int64_t id = next_id_++;
   events_.emplace_back(id, sse_text(id, event, data));
-  if (events_.size() > max_events_) events_.pop_front();
+  bytes_ += events_.back().second.size();
+  if (events_.size() > max_events_) {
+    bytes_ -= events_.front().second.size();
+    events_.pop_front();
+  }
   cv_.notify_all();
   return id;
 }
@@ -35,6 +39,11 @@ std::string EventLog::next(std::int64_t* after, std::chrono::milliseconds wait, 
   }
   *finished = closed_;
   return text;
+}
+
+std::size_t EventLog::bytes() const {
+  std::lock_guard lock(mu_);
+  return bytes_;
 }
 
 void EventLog::wake() {

@@ -6,7 +6,8 @@
 //
 // Ownership and threading: shared (std::shared_ptr) between the job runner
 // that appends and the readers; every method is thread-safe. Appending never
-// fails; once closed, appends are ignored.
+// fails; once closed, appends are ignored. bytes() is what the buffered
+// events hold, for the owner's memory bounds.
 #pragma once
 
 #include <chrono>
@@ -37,12 +38,15 @@ class EventLog {
   std::string next(std::int64_t* after, std::chrono::milliseconds wait, bool* finished);
   // Wakes waiting readers (shutdown).
   void wake();
+  // The bytes of the buffered events' text.
+  std::size_t bytes() const;
 
  private:
   const std::size_t max_events_;
   mutable std::mutex mu_;
   std::condition_variable cv_;
   std::deque<std::pair<std::int64_t, std::string>> events_;
+  std::size_t bytes_ = 0;
   std::int64_t next_id_ = 1;
   bool closed_ = false;
 };

@@ -131,12 +131,20 @@ std::shared_ptr<Executions::Job> Executions::job_locked(std::int64_t id) {
   return j;
 }
 
-void Executions::retire_locked(std::int64_t id) {
-  finished_.push_back(id);
-  while (finished_.size() > options_.kept_logs) {
-    jobs_.erase(finished_.front());
+void Executions::retire(const std::shared_ptr<Job>& job) {
+  const std::size_t bytes = job->log->bytes();  // closed: final
+  std::lock_guard lock(mu_);
+  finished_.push_back({job->id, bytes});
+  kept_bytes_ += bytes;
+  while (!finished_.empty() && (finished_.size() > options_.kept_logs || kept_bytes_ > options_.kept_log_bytes)) {
+    jobs_.erase(finished_.front().id);
+    kept_bytes_ -= finished_.front().bytes;
     finished_.pop_front();
   }
+}
+
+bool Executions::ours_locked(std::int64_t id) const {
+  return requeued_.count(id) || (first_submitted_ && id >= *first_submitted_);
 }
 
 Status Executions::start() {
@@ -148,6 +156,7 @@ Status Executions::start() {
   for (auto id : *ids) {
     if (jobs_.count(id)) continue;  // submitted before start()
     auto job = job_locked(id);
+    requeued_.insert(id);
     job->log->append("queued", {{"execution", id}, {"status", "queued"}, {"requeued", true}});
     queue_.push_back(id);
   }
@@ -190,6 +199,16 @@ int Executions::running() const {
   return running_;
 }
 
+std::size_t Executions::kept_logs() const {
+  std::lock_guard lock(mu_);
+  return finished_.size();
+}
+
+std::size_t Executions::kept_log_bytes() const {
+  std::lock_guard lock(mu_);
+  return kept_bytes_;
+}
+
 Result<storage::ExecutionRecord> Executions::submit(const storage::NewExecution& job) {
   std::lock_guard lock(mu_);
   if (stopping_) {
@@ -203,6 +222,7 @@ Result<storage::ExecutionRecord> Executions::submit(const storage::NewExecution&
   }
   auto rec = store_.create_execution(job);
   if (!rec) return rec.error();
+  if (!first_submitted_) first_submitted_ = rec->id;
   auto j = job_locked(rec->id);
   j->log->append("queued", {{"execution", rec->id}, {"status", "queued"}, {"position", queue_.size() + 1}});
   queue_.push_back(rec->id);
@@ -222,7 +242,6 @@ Result<json> Executions::cancel(std::int64_t id) {
     } else if (it != jobs_.end() && it->second->state == Job::State::kQueued) {
       queue_.erase(std::remove(queue_.begin(), queue_.end(), id), queue_.end());
       it->second->state = Job::State::kDone;
-      retire_locked(id);
       queued_job = it->second;
     }
   }
@@ -239,6 +258,7 @@ Result<json> Executions::cancel(std::int64_t id) {
     json j = describe(*rec);
     queued_job->log->append("cancelled", j);
     queued_job->log->close();
+    retire(queued_job);
     return j;
   }
   auto rec = store_.get_execution(id);
@@ -291,13 +311,23 @@ json Executions::describe(const storage::ExecutionRecord& rec) const {
 }
 
 Result<std::shared_ptr<EventLog>> Executions::events(std::int64_t id) {
+  bool ours = false;
   {
     std::lock_guard lock(mu_);
     auto it = jobs_.find(id);
     if (it != jobs_.end()) return it->second->log;
+    ours = ours_locked(id);
   }
   auto rec = store_.get_execution(id);
   if (!rec) return unknown_execution(rec.error(), id);
+  if (ours) {
+    return Error{ErrorCode::kNotFound,
+                 "the events of execution " + std::to_string(id) + " were evicted: the server keeps the logs of the last " +
+                     std::to_string(options_.kept_logs) + " finished executions (--kept-execution-logs), " +
+                     std::to_string(options_.kept_log_bytes) + " bytes at most (--kept-execution-log-bytes); " +
+                     "GET /v1/executions/" + std::to_string(id) + " has its outcome",
+                 kLogEvicted};
+  }
   // A job of an earlier run: its story from the record.
   auto log = std::make_shared<EventLog>();
   log->append("queued", {{"execution", id}, {"status", "queued"}});
@@ -358,7 +388,6 @@ void Executions::finish(const std::shared_ptr<Job>& job, const storage::Executio
     std::lock_guard lock(mu_);
     job->state = Job::State::kDone;
     --running_;
-    retire_locked(job->id);
   }
   if (rec) {
     job->log->append(std::string(storage::job_status_name(rec->status)), describe(*rec));
@@ -367,6 +396,7 @@ void Executions::finish(const std::shared_ptr<Job>& job, const storage::Executio
                                 {"error", "the job's outcome could not be stored: " + rec.error().message}});
   }
   job->log->close();
+  retire(job);
 }
 
 void Executions::run(const std::shared_ptr<Job>& job) {
@@ -379,10 +409,12 @@ void Executions::run(const std::shared_ptr<Job>& job) {
   if (!rec) {  // deleted with its verb since it was queued
     job->log->append("failed", {{"execution", id}, {"status", "failed"}, {"error", rec.error().message}});
     job->log->close();
-    std::lock_guard lock(mu_);
-    job->state = Job::State::kDone;
-    --running_;
-    retire_locked(id);
+    {
+      std::lock_guard lock(mu_);
+      job->state = Job::State::kDone;
+      --running_;
+    }
+    retire(job);
     return;
   }
   job->log->append("started", {{"execution", id}, {"attempt", rec->attempts}, {"started_at", rec->started_at.value_or("")}});

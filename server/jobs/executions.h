@@ -9,7 +9,12 @@
 // of its events — queued, started, progress (after each action), and one
 // final succeeded | failed | cancelled | interrupted event carrying the job —
 // after which the log closes. Jobs finished before this process started get
-// a log rebuilt from their row (queued, started, final).
+// a log rebuilt from their row (queued, started, final). A running job's log
+// holds at most max_actions (≤ 1000, the API's bound) progress events plus
+// four others. The logs of finished jobs are kept for the last kept_logs
+// jobs and at most kept_log_bytes of event text, whichever is smaller; the
+// oldest finished log past either bound is evicted, and events() of an
+// evicted job answers kLogEvicted (its record still has the outcome).
 //
 // start() re-queues the jobs a stopped or crashed server left running or
 // interrupted, then starts the workers. shutdown() cancels the running jobs
@@ -34,6 +39,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -53,6 +59,7 @@ struct ExecutionOptions {
   int workers = 1;                 // simulator threads (CPU-bound: at most the cores to spare)
   std::size_t queue_capacity = 16; // queued jobs at most; past it submit() fails with kQueueFull
   std::size_t kept_logs = 1000;    // finished jobs whose event logs stay in memory
+  std::size_t kept_log_bytes = std::size_t{64} << 20;  // their event text at most, all together
 };
 
 // The normalized request of a job, as stored (request_json) and rerun.
@@ -76,6 +83,9 @@ std::string episode_scenario_ref(std::int64_t scenario_set, std::int32_t index);
 // message says why and when to retry.
 inline constexpr const char* kQueueFull = "execution-queue-full";
 inline constexpr const char* kShuttingDown = "shutting-down";
+// The `where` of events()'s kNotFound for a job of this process whose
+// finished log was evicted (ExecutionOptions::kept_logs, kept_log_bytes).
+inline constexpr const char* kLogEvicted = "execution-log-evicted";
 
 class Executions {
  public:
@@ -103,13 +113,17 @@ class Executions {
 
   // The job as the API shows it (request, status, live progress, outcome).
   nlohmann::json describe(const storage::ExecutionRecord& record) const;
-  // The job's event log; kNotFound (where "id") for an unknown id.
+  // The job's event log; kNotFound (where "id") for an unknown id, and
+  // kNotFound (where kLogEvicted) when the finished job's log was evicted.
   Result<std::shared_ptr<EventLog>> events(std::int64_t id);
   // Wakes every event reader (shutdown of the HTTP server).
   void wake_readers();
 
   std::size_t queued() const;
   int running() const;
+  // Finished jobs whose logs are kept, and those logs' bytes.
+  std::size_t kept_logs() const;
+  std::size_t kept_log_bytes() const;
   const ExecutionOptions& options() const { return options_; }
 
  private:
@@ -123,7 +137,10 @@ class Executions {
   void finish(const std::shared_ptr<Job>& job, const storage::ExecutionUpdate& update,
               const storage::NewDemonstration* robot_trace = nullptr);
   std::shared_ptr<Job> job_locked(std::int64_t id);  // creates the in-memory entry
-  void retire_locked(std::int64_t id);
+  // Keeps the finished job's closed log, evicting the oldest past the bounds.
+  void retire(const std::shared_ptr<Job>& job);
+  // Whether this process ran or queued job `id` (so a missing log was evicted).
+  bool ours_locked(std::int64_t id) const;
 
   storage::Store& store_;
   const ExecutionOptions options_;
@@ -132,7 +149,16 @@ class Executions {
   std::condition_variable cv_;
   std::deque<std::int64_t> queue_;
   std::map<std::int64_t, std::shared_ptr<Job>> jobs_;  // queued, running, recently finished
-  std::deque<std::int64_t> finished_;                  // retired oldest first
+  struct Kept {
+    std::int64_t id;
+    std::size_t bytes;
+  };
+  std::deque<Kept> finished_;  // retired oldest first
+  std::size_t kept_bytes_ = 0;  // sum of finished_'s bytes
+  // Jobs of this process: the ones re-queued at start, and every id from the
+  // first submitted one on (ids grow).
+  std::set<std::int64_t> requeued_;
+  std::optional<std::int64_t> first_submitted_;
   int running_ = 0;
   bool started_ = false;
   bool stopping_ = false;

@@ -367,3 +367,81 @@ TEST(ExecutionRestart, AnInterruptedJobRunsAgainAtTheNextStart) {
 
 }  // namespace
 }  // namespace verbd::testing
+
+namespace verbd::testing {
+namespace {
+
+// A daemon that keeps the logs of the last two finished executions.
+class KeptLogsTest : public SharedDaemonTest<KeptLogsTest> {
+ protected:
+  static void SetUpTestSuite() {
+    ASSERT_TRUE(start_daemon("kept-logs", {"--workers", "1", "--kept-execution-logs", "2"}));
+    auto c = daemon_->client();
+    set_ = set_up_go(*c);
+    ASSERT_GT(set_, 0);
+  }
+  // Runs a short job to its end; its path.
+  static std::string run_short_job(httplib::Client& c) {
+    auto job = post(c, "/v1/verbs/go/executions", {{"scenario", set_}, {"iterations", 10}, {"max_actions", 3}});
+    EXPECT_EQ(job.status, 202) << job.body.dump();
+    const std::string path = "/v1/executions/" + std::to_string(job.body.value("id", std::int64_t{0}));
+    wait_for(c, path, [](const json& j) { return status_of(j) != "queued" && status_of(j) != "running"; });
+    return path;
+  }
+  static inline std::int64_t set_ = 0;
+};
+
+TEST_F(KeptLogsTest, TheOldestFinishedLogPastTheCountIsEvictedWithAProblem) {
+  auto c = daemon_->client();
+  const std::string first = run_short_job(*c);
+  const std::string second = run_short_job(*c);
+  const std::string third = run_short_job(*c);
+  // The first log is evicted; its record still has the outcome.
+  auto evicted = get(*c, first + "/events");
+  expect_problem(evicted, 410);
+  EXPECT_EQ(evicted.body.value("type", std::string()), "urn:verbd:problem:execution-log-evicted") << evicted.body.dump();
+  EXPECT_NE(evicted.body.value("detail", std::string()).find("--kept-execution-logs"), std::string::npos)
+      << evicted.body.dump();
+  EXPECT_EQ(get(*c, first).status, 200);
+  // The last two are kept, with every event.
+  for (const auto& path : {second, third}) {
+    int status = 0;
+    const auto events = read_events(*daemon_, path + "/events", {}, &status);
+    EXPECT_EQ(status, 200);
+    ASSERT_GE(events.size(), 3u);
+    EXPECT_EQ(events.front().name, "queued");
+  }
+  auto metrics = c->Get("/metrics");
+  ASSERT_TRUE(metrics);
+  EXPECT_NE(metrics->body.find("verbd_kept_execution_logs 2\n"), std::string::npos) << metrics->body;
+  // An unknown id is still 404.
+  expect_problem(get(*c, "/v1/executions/999999/events"), 404);
+}
+
+TEST(KeptLogBytes, ALogOverTheByteBoundIsEvicted) {
+  const auto dir = std::filesystem::temp_directory_path() / ("verbd-kept-bytes-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  {
+    // 100 bytes: less than any finished log, so none is kept.
+    Daemon d((dir / "v.db").string(), {"--workers", "1", "--kept-execution-log-bytes", "100"});
+    ASSERT_TRUE(d.start());
+    auto c = d.client();
+    const auto set = set_up_go(*c);
+    auto job = post(*c, "/v1/verbs/go/executions", {{"scenario", set}, {"iterations", 10}, {"max_actions", 3}});
+    ASSERT_EQ(job.status, 202) << job.body.dump();
+    const std::string path = "/v1/executions/" + std::to_string(job.body.value("id", std::int64_t{0}));
+    wait_for(*c, path, [](const json& j) { return status_of(j) != "queued" && status_of(j) != "running"; });
+    auto evicted = get(*c, path + "/events");
+    expect_problem(evicted, 410);
+    EXPECT_NE(evicted.body.value("detail", std::string()).find("--kept-execution-log-bytes"), std::string::npos)
+        << evicted.body.dump();
+    auto metrics = c->Get("/metrics");
+    ASSERT_TRUE(metrics);
+    EXPECT_NE(metrics->body.find("verbd_kept_execution_log_bytes 0\n"), std::string::npos) << metrics->body;
+    EXPECT_EQ(d.terminate(), 0);
+  }
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace verbd::testing
