@@ -145,7 +145,8 @@ struct Streams::Stream {
                                               "): close a stream or retry later"};
   }
   // An error when `more` recognizers would pass the limit of all streams
-  // together; otherwise they are counted.
+  // together; otherwise they are counted (one compare-exchange, so that
+  // concurrent batches cannot pass the limit together).
   Status count(std::size_t more) {
     std::size_t used = total->load();
     do {
@@ -153,6 +154,9 @@ struct Streams::Stream {
     } while (!total->compare_exchange_weak(used, used + more));
     return Status::Ok();
   }
+  // Recognizers counted by push() before its batch, that extend() takes
+  // before counting more; push() gives back what is left.
+  std::size_t reserved = 0;
 
   // Adds the recognizers of bindings not seen yet, starting at `step`.
   Status extend() {
@@ -162,7 +166,9 @@ struct Streams::Stream {
     for (std::size_t v = 0; v < target.verbs.size(); ++v) {
       for (const auto& b : (*search)[v]) fresh += keys.count(binding_key(target.verbs[v]->verb, b)) ? 0 : 1;
     }
-    if (auto st = count(fresh); !st) return st;
+    const std::size_t taken = std::min(fresh, reserved);
+    if (auto st = count(fresh - taken); !st) return st;
+    reserved -= taken;
     for (std::size_t v = 0; v < target.verbs.size(); ++v) {
       for (auto& b : (*search)[v]) {
         if (keys.insert(binding_key(target.verbs[v]->verb, b)).second) {
@@ -244,8 +250,16 @@ Result<json> Streams::push(const std::string& id, const std::vector<std::vector<
   if (!s) return no_stream(id);
   std::lock_guard lock(s->mu);
   if (s->closed) return no_stream(id);
-  // Check the binding search over every object of the batch before any
-  // state changes the stream, so that a refused batch leaves it as it was.
+  // Check the binding search over every object of the batch and count its
+  // new recognizers before any state changes the stream, so that a refused
+  // batch leaves it (and the total) as it was.
+  struct GiveBack {
+    Stream& s;
+    ~GiveBack() {
+      if (s.reserved) s.total->fetch_sub(s.reserved);
+      s.reserved = 0;
+    }
+  } give_back{*s};
   {
     std::set<std::string> all = s->objects;
     for (const auto& st : states) add_objects(st, all);
@@ -254,8 +268,9 @@ Result<json> Streams::push(const std::string& id, const std::vector<std::vector<
       if (!search) return search.error();
       std::size_t pairs = 0;
       for (const auto& bindings : *search) pairs += bindings.size();
-      if (pairs > s->recs.size() && s->total->load() + (pairs - s->recs.size()) > s->max_total_recognizers) {
-        return s->too_many(s->total->load(), pairs - s->recs.size());
+      if (pairs > s->recs.size()) {
+        if (auto st = s->count(pairs - s->recs.size()); !st) return st.error();
+        s->reserved = pairs - s->recs.size();
       }
     }
   }

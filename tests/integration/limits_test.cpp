@@ -9,6 +9,11 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <atomic>
+#include <iostream>
+#include <mutex>
+#include <thread>
+#include <vector>
 
 #include "shared_daemon.h"
 
@@ -227,6 +232,111 @@ TEST_F(TotalRecognizersTest, StreamsTogetherHoldAtMostTheTotalAndGiveItBackWhenC
   auto now = post(*c, "/v1/streams/" + b + "/states", two_places);
   EXPECT_EQ(now.status, 200) << now.body.dump();
   EXPECT_EQ(now.body["recognizers"], 2);
+}
+
+// Eight streams hold kPlaces recognizers each, and the total allows one
+// more. A long batch on one stream needs that one at its last state while
+// other clients open streams that need it too. Whoever counts first gets
+// it: the batch is either served whole or refused before any of its states
+// is applied, every refused create is a clean 503, and the total is never
+// passed. (A check at the start of the batch and a count at its end let a
+// create take the recognizer in between: the batch then failed midway,
+// 503 with its first states applied.) The creates start at a different
+// delay each round so that some land while the batch runs.
+class ConcurrentRecognizersTest : public SharedDaemonTest<ConcurrentRecognizersTest> {
+ protected:
+  static constexpr int kStreams = 8;
+  static constexpr int kPlaces = 100;
+  static constexpr std::size_t kTotal = kStreams * kPlaces + 1;
+  static void SetUpTestSuite() {
+    // Threads to spare: a refused create closes its connection, and the
+    // transport counts it until its thread sees the close.
+    ASSERT_TRUE(start_daemon("concurrent-recognizers",
+                             {"--max-total-recognizers", std::to_string(kTotal), "--http-threads", "32"}));
+    auto c = daemon_->client();
+    ASSERT_TRUE(teach_go(*c));
+  }
+};
+
+TEST_F(ConcurrentRecognizersTest, ABatchAndConcurrentStreamsCannotPassTheTotalAndARefusedBatchChangesNothing) {
+  auto c = daemon_->client();
+  const auto places = [](const std::string& agent) {
+    json props = json::array();
+    for (int p = 0; p < kPlaces; ++p) props.push_back("InFrontOf(" + agent + ",p" + std::to_string(p) + ")");
+    return props;
+  };
+  // Every recognizer sees each state change: all places, then none, 400 times; then a new place.
+  json batch = json::array();
+  for (int k = 0; k < 400; ++k) batch.push_back(k % 2 ? places("r0") : json::array());
+  batch.push_back(json::array({"InFrontOf(r0,park)"}));
+  const json batch_body = {{"states", batch}};
+  int batches_refused = 0;
+  // One client per thread for every round.
+  auto fc = daemon_->client();
+  std::vector<std::unique_ptr<httplib::Client>> ocs;
+  for (int t = 0; t < 2; ++t) ocs.push_back(daemon_->client());
+  for (int round = 0; round < 12; ++round) {
+    std::vector<std::string> ids(kStreams);
+    for (int i = 0; i < kStreams; ++i) {
+      const std::string agent = "r" + std::to_string(i);
+      auto made = post(*c, "/v1/streams", {{"binding", {{"agent", agent}}}});
+      ASSERT_EQ(made.status, 201) << made.body.dump();
+      ids[i] = made.body["id"];
+      auto first = post(*c, "/v1/streams/" + ids[i] + "/states", {{"states", json::array({places(agent)})}});
+      ASSERT_EQ(first.status, 200) << first.body.dump();
+      ASSERT_EQ(first.body["recognizers"], kPlaces);
+    }
+    std::atomic<bool> done{false};
+    Answer fed;
+    std::thread feeder([&] {
+      fed = post(*fc, "/v1/streams/" + ids[0] + "/states", batch_body);
+      done = true;
+    });
+    std::mutex mu;
+    std::vector<std::string> opened;
+    std::vector<std::thread> openers;
+    for (int t = 0; t < 2; ++t) {
+      openers.emplace_back([&, round, t] {
+        std::this_thread::sleep_for(std::chrono::milliseconds(25 * round));
+        auto& oc = ocs[t];
+        do {
+          auto a = post(*oc, "/v1/streams", {{"binding", {{"agent", "q"}, {"place", "home"}}}});
+          std::lock_guard lock(mu);
+          if (a.status == 201) {
+            opened.push_back(a.body["id"]);
+          } else {
+            EXPECT_EQ(a.status, 503) << a.body.dump();
+            EXPECT_NE(a.body.value("detail", std::string()).find("--max-total-recognizers"), std::string::npos)
+                << a.body.dump();
+          }
+        } while (!done);
+      });
+    }
+    feeder.join();
+    for (auto& t : openers) t.join();
+
+    auto now = get(*c, "/v1/streams/" + ids[0]);
+    ASSERT_EQ(now.status, 200) << now.body.dump();
+    if (fed.status == 200) {
+      EXPECT_EQ(fed.body["recognizers"], kPlaces + 1) << fed.body.dump();
+      EXPECT_EQ(now.body["steps"], 402) << now.body.dump();
+    } else {
+      ++batches_refused;
+      expect_problem(fed, 503);
+      EXPECT_NE(fed.body.value("detail", std::string()).find("--max-total-recognizers"), std::string::npos)
+          << fed.body.dump();
+      EXPECT_EQ(now.body["steps"], 1) << "round " << round << ": a refused batch moved its stream " << now.body.dump();
+      EXPECT_EQ(now.body["recognizers"], kPlaces) << now.body.dump();
+    }
+    EXPECT_EQ((fed.status == 200 ? 1u : 0u) + opened.size(), 1u) << "round " << round << ": one recognizer was left";
+    std::size_t held = 0;
+    for (const auto& id : ids) held += get(*c, "/v1/streams/" + id).body.value("recognizers", std::size_t{0});
+    for (const auto& id : opened) held += get(*c, "/v1/streams/" + id).body.value("recognizers", std::size_t{0});
+    EXPECT_LE(held, kTotal) << "round " << round;
+    for (const auto& id : ids) EXPECT_EQ(del(*c, "/v1/streams/" + id).status, 204);
+    for (const auto& id : opened) EXPECT_EQ(del(*c, "/v1/streams/" + id).status, 204);
+  }
+  std::cout << "[ concurrent recognizers ] the batch was refused in " << batches_refused << " of 12 rounds\n";
 }
 
 }  // namespace
