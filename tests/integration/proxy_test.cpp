@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 
 #include <atomic>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -122,6 +123,21 @@ class Nginx {
 };
 
 
+// nginx's own refusals are problem+json as verbd's are: the content type,
+// and a body with verbd's fields whose status is the status line's.
+void expect_problem_answer(const std::string& raw, const std::string& what) {
+  const auto head_end = raw.find("\r\n\r\n");
+  ASSERT_NE(head_end, std::string::npos) << what << ": no answer: " << raw.substr(0, 200);
+  std::string head = raw.substr(0, head_end);
+  for (auto& ch : head) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  EXPECT_NE(head.find("\r\ncontent-type: application/problem+json"), std::string::npos) << what << ": " << raw.substr(0, 400);
+  const json body = body_of(raw);
+  ASSERT_TRUE(body.is_object()) << what << ": " << raw.substr(0, 400);
+  EXPECT_EQ(body.value("status", 0), status_of(raw)) << what << ": " << body.dump();
+  EXPECT_EQ(body.value("type", std::string()).rfind("urn:verbd:problem:", 0), 0u) << what << ": " << body.dump();
+  EXPECT_TRUE(body["title"].is_string() && body["detail"].is_string()) << what << ": " << body.dump();
+}
+
 class ProxyTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -186,10 +202,12 @@ TEST_F(ProxyTest, RangeIsStrippedAndResponsesAreWhole) {
 TEST_F(ProxyTest, HugeRequestLinesAndHeaderBlocksStopAtTheProxy) {
   const auto line = flood(nginx_->port(), "GET /", std::string(1 << 16, 'a'), std::size_t{300} << 20);
   EXPECT_EQ(status_of(line.answer) / 100, 4) << line.answer.substr(0, 200);
+  expect_problem_answer(line.answer, "request line");
   EXPECT_LT(line.sent, std::size_t{64} << 20);
   const std::string header = "X-Filler: " + std::string(8000, 'b') + "\r\n";
   const auto headers = flood(nginx_->port(), "GET /livez HTTP/1.1\r\nHost: x\r\n", header, 40000 * header.size());
   EXPECT_EQ(status_of(headers.answer) / 100, 4) << headers.answer.substr(0, 200);
+  expect_problem_answer(headers.answer, "header block");
   EXPECT_LT(headers.sent, std::size_t{64} << 20);
   EXPECT_EQ(status_via_proxy("/livez", 5), 200);
 }
@@ -202,6 +220,7 @@ TEST_F(ProxyTest, ChunkedBodiesPastTheLimitStopAtTheProxy) {
                              "\r\nContent-Type: application/json\r\nTransfer-Encoding: Chunked\r\n\r\n",
                          chunk, std::size_t{400} << 20);
     EXPECT_EQ(status_of(f.answer) / 100, 4) << method << ": " << f.answer.substr(0, 300);
+    expect_problem_answer(f.answer, method + " chunked");
     EXPECT_LT(f.sent, std::size_t{64} << 20) << method;
   }
 }
@@ -247,6 +266,56 @@ TEST_F(ProxyTest, SlowSendersDoNotReachTheDaemon) {
   EXPECT_TRUE(r && r->status == 200);
   stop = true;
   trickle.join();
+}
+
+TEST_F(ProxyTest, TheProxysOwnRefusalsAreProblems) {
+  // A body over client_max_body_size, refused from its Content-Length: 413.
+  RawConnection big(nginx_->port());
+  ASSERT_TRUE(big.send_all("POST /v1/verbs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                           "Content-Length: 17000000\r\n\r\n"));
+  const auto too_large = big.read_response(5000);
+  EXPECT_EQ(status_of(too_large), 413) << too_large.substr(0, 300);
+  expect_problem_answer(too_large, "413");
+  EXPECT_EQ(body_of(too_large).value("type", std::string()), "urn:verbd:problem:body-too-large");
+  // A request line nginx cannot parse: 400.
+  RawConnection garbage(nginx_->port());
+  ASSERT_TRUE(garbage.send_all("GARBAGE\r\n\r\n"));
+  const auto bad = garbage.read_response(5000);
+  EXPECT_EQ(status_of(bad), 400) << bad.substr(0, 300);
+  expect_problem_answer(bad, "400");
+  // A header line over large_client_header_buffers: 494, sent as 431.
+  RawConnection header(nginx_->port());
+  ASSERT_TRUE(header.send_all("GET /livez HTTP/1.1\r\nHost: x\r\nX-Long: " + std::string(20000, 'h') + "\r\n\r\n"));
+  const auto long_header = header.read_response(5000);
+  EXPECT_EQ(status_of(long_header), 431) << long_header.substr(0, 300);
+  expect_problem_answer(long_header, "431");
+  // A URI over large_client_header_buffers: 414.
+  RawConnection uri(nginx_->port());
+  ASSERT_TRUE(uri.send_all("GET /" + std::string(17000, 'u') + " HTTP/1.1\r\nHost: x\r\n\r\n"));
+  const auto long_uri = uri.read_response(5000);
+  EXPECT_EQ(status_of(long_uri), 414) << long_uri.substr(0, 300);
+  expect_problem_answer(long_uri, "414");
+  // verbd's own problems pass through unchanged.
+  RawConnection unauth(nginx_->port());
+  ASSERT_TRUE(unauth.send_all("GET /v1/verbs HTTP/1.1\r\nHost: x\r\n\r\n"));
+  const auto refused = unauth.read_response(5000);
+  EXPECT_EQ(status_of(refused), 401) << refused.substr(0, 300);
+  expect_problem_answer(refused, "401");
+  EXPECT_TRUE(body_of(refused).contains("instance")) << refused;  // verbd's, not nginx's
+}
+
+TEST_F(ProxyTest, AnUnreachableDaemonIsAProblemFromTheProxy) {
+  // A second nginx whose upstream port has nobody listening: 502.
+  const std::string dead_dir = dir_ + "/dead";
+  std::filesystem::create_directories(dead_dir);
+  Nginx dead(dead_dir, free_port());
+  ASSERT_TRUE(dead.start()) << dead.error_log();
+  RawConnection conn(dead.port());
+  ASSERT_TRUE(conn.send_all("GET /livez HTTP/1.1\r\nHost: x\r\n\r\n"));
+  const auto answer = conn.read_response(5000);
+  EXPECT_EQ(status_of(answer), 502) << answer.substr(0, 300);
+  expect_problem_answer(answer, "502");
+  EXPECT_NE(answer.find("Retry-After: 1\r\n"), std::string::npos) << answer.substr(0, 300);
 }
 
 }  // namespace
