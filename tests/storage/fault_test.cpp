@@ -6,7 +6,10 @@
 // acknowledged write is there, the file passes PRAGMA integrity_check and
 // the stored signature is the one its acknowledged successes train.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <iostream>
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -186,6 +189,105 @@ TEST_F(FaultTest, AFullDiskRefusesWritesServesReadsAndRecoversWhenSpaceReturns) 
   EXPECT_FALSE(store_->write_fault().has_value());
   EXPECT_TRUE(store_->create_verb("meet", {"agent", "other"}, std::nullopt).ok());
   expect_durable();
+}
+
+// A crash right after a failed fsync: in a child process the store acknowledges
+// one upload, the nth sync of the next upload's commit fails (the upload
+// reports an error), and the child _exit()s with the store open: no
+// checkpoint, no clean close, the WAL left as the crash left it. Reopened,
+// the file is sound, every acknowledged upload is there, and the failed one
+// is either absent or there whole, with the signature trained on exactly
+// the demonstrations that are there (SQLite may have written its WAL frames
+// before the failed fsync; a later write would overwrite them, a crash
+// keeps them). The reopened store takes writes.
+TEST_F(FaultTest, ACrashRightAfterAFailedFsyncLosesNoAcknowledgedWrite) {
+  store_.reset();
+  // The syncs of one commit, counted on the first (acknowledged) upload.
+  int syncs = 0;
+  {
+    auto s = SqliteStore::open({path_, 2000, FaultVfs::kName});
+    ASSERT_TRUE(s.ok());
+    vfs().reset();
+    ASSERT_TRUE((*s)->add_demonstration("go", demo(4, 0), std::nullopt).ok());
+    syncs = vfs().syncs();
+    acked_.emplace_back(0, demo(4, 0));  // id filled from the listing below
+  }
+  ASSERT_GT(syncs, 0);
+  {
+    auto s = SqliteStore::open({path_, 2000});
+    ASSERT_TRUE(s.ok());
+    auto list = (*s)->list_demonstrations("go", Page{10, 0});
+    ASSERT_TRUE(list.ok() && list->items.size() == 1);
+    acked_[0].first = list->items[0].id;
+  }
+  int kept_failed = 0;
+  for (int n = 1; n <= syncs; ++n) {
+    int fds[2];
+    ASSERT_EQ(::pipe(fds), 0);
+    const NewDemonstration ok = demo(5, 10 * n), doomed = demo(7, 10 * n + 1);
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      ::close(fds[0]);
+      // {id of the acknowledged upload, id of the failed one or 0, faults}
+      std::int64_t out[3] = {0, 0, 0};
+      auto s = SqliteStore::open({path_, 2000, FaultVfs::kName});
+      if (s.ok()) {
+        auto* store = s->release();  // never destroyed: the crash closes nothing
+        vfs().reset();
+        if (auto a = store->add_demonstration("go", ok, std::nullopt); a.ok()) out[0] = a->id;
+        vfs().fail_nth_sync(n);
+        if (auto b = store->add_demonstration("go", doomed, std::nullopt); b.ok()) out[1] = b->id;
+        out[2] = vfs().faults();
+      }
+      (void)!::write(fds[1], out, sizeof out);
+      ::_exit(0);
+    }
+    ::close(fds[1]);
+    std::int64_t got[3] = {0, 0, 0};
+    ASSERT_EQ(::read(fds[0], got, sizeof got), static_cast<ssize_t>(sizeof got));
+    ::close(fds[0]);
+    int status = 0;
+    ASSERT_EQ(::waitpid(child, &status, 0), child);
+    ASSERT_GT(got[0], 0) << "sync " << n << ": the upload before the fault was not acknowledged";
+    ASSERT_EQ(got[1], 0) << "sync " << n << ": the upload whose fsync failed was acknowledged";
+    ASSERT_EQ(got[2], 1) << "sync " << n;
+    acked_.emplace_back(got[0], ok);
+
+    EXPECT_EQ(integrity_check(path_), "ok") << "sync " << n;
+    auto s = SqliteStore::open({path_, 2000});
+    ASSERT_TRUE(s.ok()) << s.error().message;
+    auto list = (*s)->list_demonstrations("go", Page{500, 0});
+    ASSERT_TRUE(list.ok());
+    std::size_t next = 0;
+    std::vector<RelationalTrace> there;
+    for (const auto& d : list->items) {
+      if (next < acked_.size() && d.id == acked_[next].first) {
+        EXPECT_EQ(d.fluents, static_cast<std::int64_t>(acked_[next].second.relational.fluents.size()));
+        there.push_back(lift(acked_[next].second.relational, acked_[next].second.binding));
+        ++next;
+      } else {
+        // Only the failed upload may be there besides them, whole.
+        EXPECT_GT(d.id, got[0]) << "sync " << n << ": unexpected demonstration " << d.id;
+        EXPECT_EQ(d.fluents, static_cast<std::int64_t>(doomed.relational.fluents.size()));
+        there.push_back(lift(doomed.relational, doomed.binding));
+        acked_.emplace_back(d.id, doomed);  // from now on it is part of the store
+        ++next;
+        ++kept_failed;
+      }
+    }
+    EXPECT_EQ(next, acked_.size()) << "sync " << n << ": an acknowledged demonstration is missing";
+    SymbolTable symbols;
+    auto m = (*s)->get_model("go", ModelKind::kSignature);
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    EXPECT_EQ(nlohmann::json::parse(m->body).dump(), train_signature(there, symbols).to_json(symbols).dump())
+        << "sync " << n << ": the signature is not the one the stored demonstrations train";
+    auto more = (*s)->add_demonstration("go", demo(3, 100 + n), std::nullopt);
+    ASSERT_TRUE(more.ok()) << more.error().message;
+    acked_.emplace_back(more->id, demo(3, 100 + n));
+  }
+  std::cout << "[ crash after failed fsync ] " << syncs << " sync(s) per commit; the failed upload was kept "
+            << kept_failed << " time(s)\n";
 }
 
 }  // namespace
