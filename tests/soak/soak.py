@@ -9,19 +9,34 @@ jobs followed to their end and jobs cancelled while they run. Every answer
 is checked against the statuses that request may get; anything else (or no
 answer) counts as an unexpected error. The daemon's resident set size is
 sampled every few seconds from /proc/<pid>/status (or from the
-verbd_resident_memory_bytes gauge of /metrics with --url) and reported for
-the minute after the warm-up and the last minute (lowest and median sample).
+verbd_resident_memory_bytes gauge of /metrics with --url) and judged by the
+rule below.
 
 Python 3 standard library only; not part of CI (it runs for minutes).
 
-    nice -n 10 python3 tests/soak/soak.py                  # 10 minutes, build/server/verbd
+    nice -n 10 python3 tests/soak/soak.py                  # warm-up + 10 minutes, build/server/verbd
     python3 tests/soak/soak.py --minutes 1 --threads 2     # a quick look
     python3 tests/soak/soak.py --url http://127.0.0.1:8080 --key KEY
 
-Exit status: 0 when there were no unexpected errors and the lowest RSS of
-the last minute is within --rss-tolerance of the lowest RSS of the minute
-after the warm-up (5 minutes: it fills the daemon's bounded caches), 1
-otherwise, 2 when the daemon could not be started.
+The pass rule, fixed before the run that it judges (session 9):
+
+  1. The soak starts its daemon with small bounded caches, so that they fill
+     in the warm-up: --kept-execution-logs 50 (--kept-logs) and
+     --http-threads 8 (each HTTP thread that reads holds a SQLite read
+     connection with up to 2 MiB of page cache).
+  2. The warm-up lasts until every bounded cache the soak can see is full,
+     and at least --min-warmup-minutes (1): the gauge
+     verbd_kept_execution_logs of /metrics equals --kept-logs, and the
+     database file plus its WAL hold at least 2 MiB (a page cache can be
+     full). Not full after --max-warmup-minutes (10): FAIL.
+  3. Then --minutes (10) of the same load are measured.
+  4. PASS when the daemon is alive, no answer was unexpected, and the median
+     RSS sample of the last minute is at most --rss-tolerance (10 %) above
+     the median RSS sample of the first minute after the warm-up. A drop
+     passes. The median, not the lowest sample: it is what the daemon holds
+     under this load, work in flight included.
+
+Exit status: 0 on PASS, 1 on FAIL, 2 when the daemon could not be started.
 """
 
 import argparse
@@ -181,10 +196,11 @@ class Tally:
 
 
 class Soak:
-    def __init__(self, args, url, rss):
+    def __init__(self, args, url, rss, db_bytes):
         self.args = args
         self.url = url
         self.rss = rss
+        self.db_bytes = db_bytes  # None with --url
         self.tally = Tally()
         self.demo_ids = collections.deque()
         self.demo_lock = threading.Lock()
@@ -254,7 +270,7 @@ class Soak:
             s, b, _ = c.request("POST", f"/v1/streams/{sid}/states", {"states": chunk})
             self.tally.check("stream-states", s, b, {200})
         s, _ = c.read_events(f"/v1/streams/{sid}/events", 0.5)
-        self.tally.check("stream-events", s, None, {200, 503})  # 503: every event connection is taken
+        self.tally.check("stream-events", s, None, {200, 429, 503})  # 429: this client holds its share; 503: all taken
         s, b, _ = c.request("DELETE", f"/v1/streams/{sid}")
         self.tally.check("stream-delete", s, b, {204})
 
@@ -288,7 +304,7 @@ class Soak:
             return
         if rng.random() < 0.3:
             s, _ = c.read_events(f"/v1/executions/{job}/events", 2)
-            self.tally.check("execution-events", s, None, {200, 503})
+            self.tally.check("execution-events", s, None, {200, 429, 503})
         status = self.wait_execution(c, job, 120)
         if status is not None:
             self.tally.check("execution-end", status, None, {"succeeded", "failed"})
@@ -327,45 +343,58 @@ class Soak:
             self.tally.done(f.__name__)
         c.close()
 
+    def caches_full(self):
+        """Rule 2: the kept execution logs at their bound and the database big enough to fill a page cache."""
+        c = Client(self.url, self.args.key, timeout=10)
+        s, b, _ = c.request("GET", "/metrics")
+        c.close()
+        m = re.search(r"^verbd_kept_execution_logs (\S+)$", b, re.M) if s == 200 and isinstance(b, str) else None
+        logs_full = m is not None and int(float(m.group(1))) >= self.args.kept_logs
+        db_full = self.db_bytes() >= 2 * 2 ** 20 if self.db_bytes else True
+        return logs_full and db_full
+
     def run(self):
         self.setup()
         threads = [threading.Thread(target=self.worker, args=(i,), daemon=True) for i in range(self.args.threads)]
         for t in threads:
             t.start()
         start = time.monotonic()
-        duration = self.args.minutes * 60
-        warmup = min(self.args.warmup_minutes * 60, duration / 2)
+        measured = self.args.minutes * 60
+        warm_end = None  # seconds from the start when rule 2 was met
         samples = []
-        after_warmup = None
         while True:
             now = time.monotonic() - start
             r = self.rss()
             samples.append((now, r))
-            if after_warmup is None and now >= warmup:
-                after_warmup = r
-            if now >= duration:
+            if warm_end is None and now >= self.args.min_warmup_minutes * 60 and self.caches_full():
+                warm_end = now
+                print(f"  warm-up over at {now:.0f} s: the bounded caches are full", flush=True)
+            if warm_end is None and now >= self.args.max_warmup_minutes * 60:
+                print(f"  warm-up not over after {now:.0f} s: the bounded caches did not fill", flush=True)
+                break
+            if warm_end is not None and now >= warm_end + measured:
                 break
             if not self.args.quiet:
                 print(f"  {now:6.0f} s  rss {r / 2 ** 20 if r else 0:7.1f} MiB  ops {sum(self.tally.ops.values()):6d}"
                       f"  unexpected {sum(self.tally.unexpected.values())}", flush=True)
-            time.sleep(min(self.args.sample_seconds, max(0.1, duration - now)))
+            time.sleep(self.args.sample_seconds)
         self.stop.set()
         for t in threads:
             t.join(timeout=150)
-        # RSS moves by tens of MiB with what is in flight at the sampling
-        # instant (a planner's search tree, until the daemon's malloc_trim):
-        # compare windows of samples, not two single samples. The lowest
-        # sample of a window is what the daemon keeps between requests; the
-        # median includes work in flight.
-        window = min(60.0, (duration - warmup) / 2)
-        warm = [r for t, r in samples if warmup <= t < warmup + window] or [after_warmup]
-        end = [r for t, r in samples if t >= duration - window] or [samples[-1][1]]
-        return samples, warm, end, window
+        if warm_end is None:
+            return samples, None, None, None
+        # Rule 4: the first and the last minute of the measured time.
+        window = min(60.0, measured / 2)
+        end = samples[-1][0]
+        first = [r for t, r in samples if warm_end <= t < warm_end + window]
+        last = [r for t, r in samples if t > end - window]
+        return samples, warm_end, first, last
 
 
 def start_daemon(args, workdir):
     db = os.path.join(workdir, "soak.db")
-    cmd = [args.binary, "serve", "--listen", "127.0.0.1:0", "--db", db, "--log-level", "warn"] + args.serve_arg
+    cmd = [args.binary, "serve", "--listen", "127.0.0.1:0", "--db", db, "--log-level", "warn",
+           "--kept-execution-logs", str(args.kept_logs), "--http-threads", "8"] + args.serve_arg
     log = open(os.path.join(workdir, "verbd.log"), "w")
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=log, text=True)
     line = p.stdout.readline()
@@ -397,15 +426,19 @@ def metrics_rss(url, key):
     return int(float(m.group(1))) if m else 0
 
 
+def file_bytes(*paths):
+    return sum(os.path.getsize(p) for p in paths if os.path.exists(p))
+
+
 def main():
     here = os.path.dirname(os.path.abspath(__file__))
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--minutes", type=float, default=10)
-    # The warm-up must fill the daemon's bounded caches: the event logs of the
-    # last 1000 finished executions (server/jobs, kept_logs), which the
-    # default mix fills in about 5 minutes, and SQLite's page caches.
-    ap.add_argument("--warmup-minutes", type=float, default=5,
-                    help="RSS is compared from here (at most half the run; default 5)")
+    ap.add_argument("--minutes", type=float, default=10, help="measured minutes after the warm-up (default 10)")
+    ap.add_argument("--min-warmup-minutes", type=float, default=1)
+    ap.add_argument("--max-warmup-minutes", type=float, default=10,
+                    help="FAIL when the bounded caches are not full by then")
+    ap.add_argument("--kept-logs", type=int, default=50,
+                    help="the daemon's --kept-execution-logs (pass the same value with --url)")
     ap.add_argument("--threads", type=int, default=4)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--sample-seconds", type=float, default=5)
@@ -435,6 +468,7 @@ def main():
         if args.url:
             url = args.url.rstrip("/")
             rss = lambda: metrics_rss(url, args.key)  # noqa: E731
+            db_bytes = None
         else:
             try:
                 proc, url = start_daemon(args, workdir)
@@ -442,9 +476,11 @@ def main():
                 print(f"soak: {e}", file=sys.stderr)
                 return 2
             rss = lambda: proc_rss(proc.pid)  # noqa: E731
+            db = os.path.join(workdir, "soak.db")
+            db_bytes = lambda: file_bytes(db, db + "-wal")  # noqa: E731
         print(f"soak: {args.minutes:g} min, {args.threads} threads, seed {args.seed}, against {url}", flush=True)
-        soak = Soak(args, url, rss)
-        samples, warm, final, window = soak.run()
+        soak = Soak(args, url, rss, db_bytes)
+        samples, warm_end, first, last = soak.run()
         alive = proc is None or proc.poll() is None
     except KeyboardInterrupt:
         print("soak: interrupted", file=sys.stderr)
@@ -472,20 +508,29 @@ def main():
         print("  " + e)
     peak = max(r for _, r in samples)
     mib = 2 ** 20
-    for what, pick in (("lowest", min), ("median", statistics.median)):
-        w, f = pick(warm), pick(final)
-        g = (f - w) / w if w else float("inf")
-        print(f"rss ({what} of {window:.0f} s windows): after warm-up {w / mib:.1f} MiB, end {f / mib:.1f} MiB ({g:+.1%})")
-        if what == "lowest":
-            growth = g
     print(f"rss peak {peak / mib:.1f} MiB; {len(samples)} samples")
-    after = [(t, r) for t, r in samples if t >= args.warmup_minutes * 60]
-    if len(after) >= 2:
-        tm = statistics.mean(t for t, _ in after)
-        rm = statistics.mean(r for _, r in after)
-        var = sum((t - tm) ** 2 for t, _ in after)
-        slope = sum((t - tm) * (r - rm) for t, r in after) / var if var else 0.0
-        print(f"rss trend after warm-up (least squares): {slope * 60 / mib:+.2f} MiB/min")
+    for minute in range(int(samples[-1][0] // 60) + 1):
+        inside = [r for t, r in samples if minute * 60 <= t < (minute + 1) * 60]
+        if inside:
+            print(f"  minute {minute:2d}: lowest {min(inside) / mib:6.1f}  median {statistics.median(inside) / mib:6.1f} MiB")
+    growth = float("inf")
+    if warm_end is None:
+        print(f"warm-up: the bounded caches were not full after {args.max_warmup_minutes:g} min")
+    elif not first or not last:
+        print("too few samples to compare")
+    else:
+        w, f = statistics.median(first), statistics.median(last)
+        growth = (f - w) / w if w else float("inf")
+        print(f"warm-up {warm_end:.0f} s; rss median of the first minute after it {w / mib:.1f} MiB "
+              f"({len(first)} samples), of the last minute {f / mib:.1f} MiB ({len(last)} samples): {growth:+.1%} "
+              f"(at most {args.rss_tolerance:+.0%} passes)")
+        after = [(t, r) for t, r in samples if t >= warm_end]
+        if len(after) >= 2:
+            tm = statistics.mean(t for t, _ in after)
+            rm = statistics.mean(r for _, r in after)
+            var = sum((t - tm) ** 2 for t, _ in after)
+            slope = sum((t - tm) * (r - rm) for t, r in after) / var if var else 0.0
+            print(f"rss trend after warm-up (least squares): {slope * 60 / mib:+.2f} MiB/min")
     if not alive:
         print("the daemon died during the run")
     ok = alive and unexpected == 0 and growth <= args.rss_tolerance
