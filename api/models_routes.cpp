@@ -1,6 +1,8 @@
 // The model routes: GET /v1/verbs/{verb}/model (the signature as JSON, or
 // the Verb FSM pair as JSON, DOT or SVG with kind=vfsm) and
-// GET /v1/verbs/{verb}/model/versions (paged, oldest first).
+// GET /v1/verbs/{verb}/model/versions (paged, oldest first). The model's
+// `excluded` lists the stored demonstrations over today's work limits,
+// which train none of the verb's models (storage::Store::excluded_from_training).
 #include <httplib.h>
 
 #include "api/api.h"
@@ -23,6 +25,16 @@ Problem svg_problem(const Error& e) {
   }
 }
 
+// The verb's stored demonstrations over today's work limits, which train
+// none of its models: [{"demonstration", "why"}] (empty when it cannot be read).
+json excluded_json(storage::Store& store, const std::string& verb) {
+  json out = json::array();
+  auto excluded = store.excluded_from_training(verb);
+  if (!excluded) return out;
+  for (const auto& e : *excluded) out.push_back({{"demonstration", e.id}, {"why", e.why}});
+  return out;
+}
+
 }  // namespace
 
 Reply Api::get_model(const Call& c) {
@@ -37,7 +49,8 @@ Reply Api::get_model(const Call& c) {
   auto m = store_.get_model(c.req.matches[1], ModelKind::kSignature);
   if (!m) return Reply::fail(problem_from(m.error()));
   return Reply::json(200, {{"verb", m->verb}, {"kind", model_kind_name(m->kind)}, {"version", m->version},
-                           {"trained_on", m->trained_on}, {"updated_at", m->updated_at},
+                           {"trained_on", m->trained_on}, {"excluded", excluded_json(store_, m->verb)},
+                           {"updated_at", m->updated_at},
                            {"model", json::parse(m->body, nullptr, false)}});
 }
 
@@ -90,7 +103,7 @@ Reply Api::vfsm_model(const Call& c, const std::string& verb) {
   if (format == "json") {
     json negative = neg ? part(*neg) : json{{"version", 0}, {"trained_on", json::array()}, {"machine", Vfsm().to_json(SymbolTable())}};
     return Reply::json(200, {{"verb", verb}, {"kind", "vfsm"}, {"version", version}, {"positive", part(*pos)},
-                             {"negative", std::move(negative)}});
+                             {"negative", std::move(negative)}, {"excluded", excluded_json(store_, verb)}});
   }
   SymbolTable symbols;
   auto machine = [&](const storage::Model& m) -> std::optional<Vfsm> {

@@ -210,7 +210,8 @@ const char* const kDocument = R"json(
           "application/json": {"schema": {"type": "object", "properties": {
             "verb": {"type": "string"}, "kind": {"type": "string"}, "version": {"type": "integer"},
             "trained_on": {"type": "array", "items": {"type": "integer"}}, "updated_at": {"type": "string"}, "model": {"type": "object"},
-            "positive": {"$ref": "#/components/schemas/VfsmPart"}, "negative": {"$ref": "#/components/schemas/VfsmPart"}}}},
+            "positive": {"$ref": "#/components/schemas/VfsmPart"}, "negative": {"$ref": "#/components/schemas/VfsmPart"},
+            "excluded": {"type": "array", "description": "Labelled demonstrations stored before today's work limits and over them (--max-trace-cells, --max-allen-pairs): they train none of the verb's models", "items": {"type": "object", "properties": {"demonstration": {"type": "integer"}, "why": {"type": "string"}}}}}}},
           "text/vnd.graphviz": {"schema": {"type": "string"}},
           "image/svg+xml": {"schema": {"type": "string"}}}},
           "404": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"},

@@ -58,6 +58,16 @@ int run_serve(const server::ServeConfig& cfg) {
 
   storage::SqliteOptions store_options{cfg.db, cfg.busy_timeout_ms};
   store_options.idempotency_ttl = std::chrono::seconds(static_cast<std::int64_t>(cfg.idempotency_ttl_seconds));
+  // Stored demonstrations get the upload route's work-limit check before they train.
+  store_options.training_check = [limits = cfg.work_limits](const RelationalTrace& trace) -> std::optional<std::string> {
+    auto refused = api::check_trace_work(trace, limits, "trace");
+    if (!refused) return std::nullopt;
+    return refused->detail;
+  };
+  store_options.on_excluded = [log](const std::string& verb, std::int64_t id, const std::string& why) {
+    log(api::LogLevel::kWarn, {{"msg", "stored demonstration left out of training: over the work limits"},
+                               {"verb", verb}, {"demonstration", id}, {"why", why}});
+  };
   auto opened = storage::SqliteStore::open(store_options);
   if (!opened) return fail(opened.error().message);
   std::unique_ptr<storage::SqliteStore> store = std::move(opened).value();

@@ -114,6 +114,7 @@ Status SqliteStore::delete_demonstration(std::int64_t id) {
     const auto was = label_of(q, 1);
     q.run();
     if (q.error()) return from_query(q, "deleting demonstration");
+    forget_excluded(id);
     if (was == Label::kSuccess) {
       auto r = retrain(db, verb_id);
       if (!r) return r;
@@ -140,6 +141,7 @@ Result<Demonstration> SqliteStore::set_label(std::int64_t id, std::optional<Labe
     if (label) u.bind(2, label_name(*label)); else u.bind_null(2);
     u.bind(3, now_rfc3339());
     if (!u.run()) return from_query(u, "relabelling demonstration");
+    if (!is_success && !is_violation) forget_excluded(id);  // it trains nothing now
     if (was_success != is_success) {
       auto r = retrain(db, verb_id);
       if (!r) return r;

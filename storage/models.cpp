@@ -2,6 +2,9 @@
 // `model_versions`) — training them inside the write transactions with the
 // one training recipe (core/learn/training.h) and caching each verb's
 // signature on the writer.
+#include <algorithm>
+#include <functional>
+
 #include <nlohmann/json.hpp>
 
 #include "storage/sqlite_store_internal.h"
@@ -11,13 +14,16 @@ namespace verbd::storage {
 namespace {
 
 // The lifted traces, with their ids, of a verb's demonstrations labelled
-// success (and, `with_violations`, violation), in id order.
+// success (and, `with_violations`, violation) that `may_train`, in id order.
 struct LabelledTraces {
   std::vector<RelationalTrace> success, violation;
   std::vector<std::int64_t> success_ids, violation_ids;
 };
 
-Result<LabelledTraces> read_labelled(SqliteDb& db, std::int64_t verb_id, bool with_violations) {
+using MayTrain = std::function<bool(std::int64_t id, const RelationalTrace& trace)>;
+
+Result<LabelledTraces> read_labelled(SqliteDb& db, std::int64_t verb_id, bool with_violations,
+                                     const MayTrain& may_train) {
   auto q = db.query(with_violations ? "SELECT id, binding, relational, label FROM demonstrations "
                                       "WHERE verb_id = ?1 AND label IN ('success', 'violation') ORDER BY id"
                                     : "SELECT id, binding, relational, label FROM demonstrations "
@@ -27,6 +33,7 @@ Result<LabelledTraces> read_labelled(SqliteDb& db, std::int64_t verb_id, bool wi
   while (q.step()) {
     auto rel = relational_from_json(q.text(2));
     if (!rel) return internal("stored demonstration " + std::to_string(q.int64(0)), rel.error().describe());
+    if (!may_train(q.int64(0), *rel)) continue;
     const bool success = q.text(3) == label_name(Label::kSuccess);
     (success ? out.success : out.violation).push_back(lift(*rel, parse_binding(q.text(1))));
     (success ? out.success_ids : out.violation_ids).push_back(q.int64(0));
@@ -36,6 +43,81 @@ Result<LabelledTraces> read_labelled(SqliteDb& db, std::int64_t verb_id, bool wi
 }
 
 }  // namespace
+
+bool SqliteStore::may_train(SqliteDb& db, std::int64_t verb_id, std::int64_t id, const RelationalTrace& trace) {
+  if (!options_.training_check) return true;
+  auto why = options_.training_check(trace);
+  bool fresh = false;
+  {
+    std::lock_guard lock(excluded_mu_);
+    if (!why) {
+      auto it = excluded_.find(verb_id);
+      if (it != excluded_.end()) it->second.erase(id);
+      return true;
+    }
+    fresh = excluded_[verb_id].insert_or_assign(id, *why).second;
+  }
+  if (fresh && options_.on_excluded) {
+    auto q = db.query("SELECT name FROM verbs WHERE id = ?1");
+    q.bind(1, verb_id);
+    options_.on_excluded(q.step() ? q.text(0) : "#" + std::to_string(verb_id), id, *why);
+  }
+  return false;
+}
+
+void SqliteStore::forget_excluded(std::int64_t id) {
+  std::lock_guard lock(excluded_mu_);
+  for (auto& [verb, ids] : excluded_) ids.erase(id);
+}
+
+Result<std::vector<Store::Excluded>> SqliteStore::excluded_from_training(const std::string& verb) {
+  std::int64_t verb_id = 0;
+  {
+    VERBD_READER(r);
+    auto v = verb_row(*r.get(), verb);
+    if (!v) return v.error();
+    verb_id = v->id;
+  }
+  std::lock_guard lock(excluded_mu_);
+  std::vector<Excluded> out;
+  auto it = excluded_.find(verb_id);
+  if (it != excluded_.end()) {
+    for (const auto& [id, why] : it->second) out.push_back({id, why});
+  }
+  return out;
+}
+
+Status SqliteStore::recheck_training(SqliteDb& db) {
+  if (!options_.training_check) return Status::Ok();
+  auto q = db.query("SELECT id, verb_id, relational FROM demonstrations WHERE label IN ('success', 'violation') "
+                    "ORDER BY id");
+  std::vector<std::int64_t> verbs;
+  while (q.step()) {
+    auto rel = relational_from_json(q.text(2));
+    if (!rel) return internal("stored demonstration " + std::to_string(q.int64(0)), rel.error().describe());
+    if (!may_train(db, q.int64(1), q.int64(0), *rel) &&
+        std::find(verbs.begin(), verbs.end(), q.int64(1)) == verbs.end()) {
+      verbs.push_back(q.int64(1));
+    }
+  }
+  if (q.error()) return from_query(q, "checking stored demonstrations");
+  for (auto verb_id : verbs) {
+    // Retrained only when a stored model was trained on a demonstration now left out.
+    bool trained_on_excluded = false;
+    {
+      std::lock_guard lock(excluded_mu_);
+      for (const auto& [id, why] : excluded_[verb_id]) {
+        auto t = db.query("SELECT 1 FROM model_training WHERE verb_id = ?1 AND demonstration_id = ?2");
+        t.bind(1, verb_id).bind(2, id);
+        trained_on_excluded = trained_on_excluded || t.step();
+      }
+    }
+    if (!trained_on_excluded) continue;
+    if (auto r = retrain(db, verb_id); !r) return r;
+    if (auto r = rebuild_vfsms(db, verb_id); !r) return r;
+  }
+  return Status::Ok();
+}
 
 Result<Signature*> SqliteStore::cached_signature(SqliteDb& db, std::int64_t verb_id) {
   auto it = signatures_.find(verb_id);
@@ -111,7 +193,9 @@ Status SqliteStore::train_incremental(SqliteDb& db, const Verb& verb,
 }
 
 Status SqliteStore::retrain(SqliteDb& db, std::int64_t verb_id) {
-  auto traces = read_labelled(db, verb_id, false);
+  auto traces = read_labelled(db, verb_id, false, [&](std::int64_t id, const RelationalTrace& t) {
+    return may_train(db, verb_id, id, t);
+  });
   if (!traces) return traces.error();
   touched_.push_back(verb_id);
   Signature sig = train_signature(traces->success, writer_symbols_);
@@ -164,7 +248,9 @@ Status SqliteStore::write_model(SqliteDb& db, std::int64_t verb_id, ModelKind mo
 }
 
 Status SqliteStore::rebuild_vfsms(SqliteDb& db, std::int64_t verb_id) {
-  auto traces = read_labelled(db, verb_id, true);
+  auto traces = read_labelled(db, verb_id, true, [&](std::int64_t id, const RelationalTrace& t) {
+    return may_train(db, verb_id, id, t);
+  });
   if (!traces) return traces.error();
   if (traces->success.empty() && traces->violation.empty()) {
     auto d = db.query("DELETE FROM models WHERE verb_id = ?1 AND kind IN ('vfsm-positive', 'vfsm-negative')");
@@ -252,7 +338,9 @@ Result<std::vector<std::pair<std::int64_t, RelationalTrace>>> SqliteStore::train
   VERBD_READER(r);
   auto v = verb_row(*r.get(), verb);
   if (!v) return v.error();
-  auto traces = read_labelled(*r.get(), v->id, false);
+  auto traces = read_labelled(*r.get(), v->id, false, [&](std::int64_t id, const RelationalTrace& t) {
+    return may_train(*r.get(), v->id, id, t);
+  });
   if (!traces) return traces.error();
   std::vector<std::pair<std::int64_t, RelationalTrace>> out;
   for (std::size_t i = 0; i < traces->success.size(); ++i) {

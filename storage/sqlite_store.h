@@ -25,8 +25,11 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -50,6 +53,18 @@ struct SqliteOptions {
   // no longer sees it and its key may be claimed again. Expired records are
   // purged at open and, a bounded batch at a time, by every claim.
   std::chrono::milliseconds idempotency_ttl = std::chrono::hours(24);
+  // Today's work limits for stored demonstrations: why a stored trace must
+  // train no model (a message naming the limit's flag), or nothing. The
+  // server passes the upload route's own check (api/limits.h), so that a
+  // demonstration stored before a limit existed, or written around the API,
+  // cannot make every later training of its verb pay its work. It is
+  // applied wherever stored traces are read for training (the signature,
+  // the Verb FSMs, training_traces) and once at open. Called on the writer
+  // and on reader threads. Empty: every stored demonstration trains.
+  std::function<std::optional<std::string>(const RelationalTrace&)> training_check{};
+  // Told once per process of each demonstration training_check leaves out
+  // (the server logs a warning).
+  std::function<void(const std::string& verb, std::int64_t demonstration, const std::string& why)> on_excluded{};
 };
 
 class SqliteStore final : public Store {
@@ -89,6 +104,7 @@ class SqliteStore final : public Store {
                                                   const Page& page) override;
   Result<std::vector<Model>> list_models(ModelKind kind) override;
   Result<std::vector<std::pair<std::int64_t, RelationalTrace>>> training_traces(const std::string& verb) override;
+  Result<std::vector<Excluded>> excluded_from_training(const std::string& verb) override;
 
   Result<ScenarioSet> create_scenario_set(const std::string& name, const std::string& scenarios_json,
                                           std::int64_t count, const std::optional<IdempotencyKey>& idem) override;
@@ -167,6 +183,15 @@ class SqliteStore final : public Store {
   Status backfill_vfsms(SqliteDb& db);
   Status write_model(SqliteDb& db, std::int64_t verb_id, ModelKind kind, const std::string& body,
                      const std::vector<std::int64_t>& ids);
+  // Whether stored demonstration `id` of the verb may train
+  // (options_.training_check); one that may not is remembered in
+  // excluded_ and reported once to options_.on_excluded.
+  bool may_train(SqliteDb& db, std::int64_t verb_id, std::int64_t id, const RelationalTrace& trace);
+  // A deleted or unlabelled demonstration is no longer excluded.
+  void forget_excluded(std::int64_t id);
+  // At open: checks every labelled demonstration, and retrains the verbs
+  // whose stored models were trained on one that is now left out.
+  Status recheck_training(SqliteDb& db);
 
   SqliteOptions options_;
   std::unique_ptr<SqliteDb> writer_db_;
@@ -177,6 +202,10 @@ class SqliteStore final : public Store {
 
   std::mutex pool_mu_;
   std::vector<std::unique_ptr<SqliteDb>> idle_readers_;
+
+  // Demonstrations training_check left out: verb id -> demonstration id -> why.
+  mutable std::mutex excluded_mu_;
+  std::map<std::int64_t, std::map<std::int64_t, std::string>> excluded_;
 
   std::atomic<std::uint64_t> generation_{1};
 

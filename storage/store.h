@@ -261,6 +261,19 @@ class Store {
   // The lifted relational traces of a verb's success demonstrations, in id
   // order: what its models are trained on.
   virtual Result<std::vector<std::pair<std::int64_t, RelationalTrace>>> training_traces(const std::string& verb) = 0;
+  // The verb's labelled demonstrations that train none of its models because
+  // they are over today's work limits (stored before the limits existed, or
+  // written around the API), in id order, each with why (naming the limit's
+  // flag). Empty for a store that checks nothing; kNotFound for an unknown
+  // verb.
+  struct Excluded {
+    std::int64_t id = 0;
+    std::string why;
+  };
+  virtual Result<std::vector<Excluded>> excluded_from_training(const std::string& verb) {
+    (void)verb;
+    return std::vector<Excluded>{};
+  }
 
   // Scenario sets. `scenarios_json` must already be validated (a JSON array
   // of `count` scenarios); the store keeps it as given. get_scenario_set:
