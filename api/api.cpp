@@ -35,8 +35,28 @@ struct RequestContext {
   // Whose per-client quotas the request counts against: its API key (a hash
   // prefix, never the secret), or its remote address when keys are off.
   std::string client;
+  // The memory budget its body holds (reserved before the body is read,
+  // given back by the logger once the response is written).
+  std::optional<MemoryBudget::Reservation> held;
 };
 thread_local RequestContext tl_request;
+
+// The answer when a body's memory estimate does not fit the budget: 413 when
+// it would not fit even alone, else 503 (the caller adds Retry-After).
+Problem memory_refusal(const MemoryBudget& budget, std::size_t need) {
+  if (need > budget.capacity()) {
+    return Problem{413, "memory-budget", "this request would hold about " + std::to_string(need) + " bytes (" +
+                   std::to_string(kBodyMemoryFactor) + " x its body), more than the server's whole memory budget of " +
+                   std::to_string(budget.capacity()) + " bytes (--memory-budget)", "body"};
+  }
+  return Problem{503, "memory-budget", "the requests in flight hold the server's memory budget (--memory-budget, " +
+                 std::to_string(budget.capacity()) + " bytes); this one needs about " + std::to_string(need) +
+                 ": retry shortly", ""};
+}
+
+// A chunked body's reservation grows in steps of this many body bytes, so a
+// large upload takes the budget's atomic a few hundred times, not per chunk.
+constexpr std::size_t kChunkedReserveStep = std::size_t{64} << 10;
 
 // A 400 problem when the body, a path segment or a query parameter is not
 // valid UTF-8 (every body verbd takes is text: JSON, NDJSON, YAML, Lisp).
@@ -153,14 +173,31 @@ void Api::log(LogLevel level, nlohmann::json record) const {
   if (options_.log && level >= options_.log_level) options_.log(level, record);
 }
 
+void Api::record_refusal(const Refusal& r) {
+  metrics_.refused(r.reason);
+  nlohmann::json record = {{"msg", "request refused"}, {"status", r.status}, {"reason", r.reason},
+                           {"detail", r.detail}, {"remote", r.remote}, {"route", "transport"}};
+  if (!r.request_id.empty()) record["request_id"] = r.request_id;
+  if (!r.method.empty()) {
+    record["method"] = r.method;
+    record["path"] = r.path;
+  }
+  log(LogLevel::kWarn, std::move(record));
+}
+
 void Api::install(httplib::Server& server) {
   const std::size_t max_body = options_.max_body_bytes;
   // Content-Length is checked here as well; httplib itself would first read
   // and discard an oversized body.
   server.set_payload_max_length(max_body);
 
-  server.set_pre_routing_handler([this, max_body](const httplib::Request& req, httplib::Response& res) {
+  // The framing of a body (Content-Length well-formed and within
+  // --max-body-bytes, none on methods without one, not both Content-Length
+  // and Transfer-Encoding) was checked by the transport before this runs
+  // (server/request_stream.h).
+  server.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
     auto& ctx = tl_request;
+    ctx.held.reset();
     ctx.active = true;
     ctx.start = Clock::now();
     ctx.route = "unmatched";
@@ -176,25 +213,6 @@ void Api::install(httplib::Server& server) {
       send_problem(res, p, req.path, ctx.id);
       return httplib::Server::HandlerResponse::Handled;
     };
-    // Any Transfer-Encoding frames a body (cpp-httplib reads `Chunked` in any case).
-    const bool chunked = req.has_header("Transfer-Encoding");
-    const bool has_length = req.has_header("Content-Length");
-    std::uint64_t length = 0;
-    if (has_length) {
-      const auto v = req.get_header_value("Content-Length");
-      if (v.empty() || v.size() > 19 || !std::all_of(v.begin(), v.end(), ::isdigit)) {
-        return reject(Problem::bad_request("Content-Length is not a number", "Content-Length"));
-      }
-      length = std::stoull(v);
-    }
-    const bool takes_body = req.method == "POST" || req.method == "PUT" || req.method == "PATCH";
-    if (!takes_body && (chunked || length > 0)) {
-      return reject(Problem::bad_request(req.method + " requests take no body"));
-    }
-    if (length > max_body) {
-      return reject(Problem::too_large("the request body is " + std::to_string(length) + " bytes; at most " +
-                                       std::to_string(max_body) + " are accepted"));
-    }
     if (media_type(req).starts_with("multipart/")) {
       return reject(Problem{415, "unsupported-media-type", "multipart bodies are not accepted; send JSON", ""});
     }
@@ -221,6 +239,18 @@ void Api::install(httplib::Server& server) {
       if (access == Access::kRead && !reads) {
         return reject(Problem{403, "forbidden", "this key is read-only; writes need a write key", "Authorization"});
       }
+    }
+    // What handling the body will hold, reserved before its first byte is
+    // read. A chunked body starts with nothing and grows its reservation
+    // as it arrives (the content reader below): reserving --max-body-bytes
+    // up front would refuse every chunked upload on a budget below 40 of them.
+    const auto length = req.get_header_value<std::uint64_t>("Content-Length");
+    const std::size_t need = static_cast<std::size_t>(length) * kBodyMemoryFactor;
+    if (auto held = memory_.reserve(need)) {
+      ctx.held.emplace(std::move(*held));
+    } else {
+      if (need <= memory_.capacity()) res.set_header("Retry-After", "1");
+      return reject(memory_refusal(memory_, need));
     }
     return httplib::Server::HandlerResponse::Unhandled;
   });
@@ -265,6 +295,7 @@ void Api::install(httplib::Server& server) {
                   {"route", route}, {"status", res.status}, {"duration_ms", seconds * 1000.0},
                   {"remote", req.remote_addr}});
     }
+    ctx.held.reset();  // the response is written: the body's memory is given back
     ctx.active = false;
   });
 
@@ -327,17 +358,32 @@ void Api::install(httplib::Server& server) {
       }
       std::string body;
       bool too_large = false;
+      std::optional<Problem> over_budget;
+      auto& held = tl_request.held;
       const bool ok = reader([&](const char* data, std::size_t n) {
         if (body.size() + n > limit) {
           too_large = true;
           return false;
+        }
+        // A chunked (or decompressed) body past what was reserved for it
+        // reserves more before it is kept.
+        const std::size_t need = (body.size() + n) * kBodyMemoryFactor;
+        if (held && need > held->bytes()) {
+          const std::size_t ahead = std::min(limit, body.size() + n + kChunkedReserveStep) * kBodyMemoryFactor;
+          if (!held->grow_to(ahead) && !held->grow_to(need)) {
+            over_budget = memory_refusal(memory_, need);
+            return false;
+          }
         }
         body.append(data, n);
         return true;
       });
       if (!ok) {
         res.set_header("Connection", "close");
-        if (too_large) {
+        if (over_budget) {
+          if (over_budget->status == 503) res.set_header("Retry-After", "1");
+          send_problem(res, *over_budget, req.path, tl_request.id);
+        } else if (too_large) {
           send_problem(res, Problem::too_large("the request body is larger than " + std::to_string(limit) +
                                                " bytes (counted after decompression)"),
                        req.path, tl_request.id);
@@ -348,25 +394,6 @@ void Api::install(httplib::Server& server) {
         } else {
           send_problem(res, Problem::bad_request("the request body could not be read (broken chunked encoding, "
                                                  "corrupt compression or early end)"),
-                       req.path, tl_request.id);
-        }
-        return;
-      }
-      // What handling the body will hold, reserved before the work starts.
-      const std::size_t need = body.size() * kBodyMemoryFactor;
-      auto held = memory_.reserve(need);
-      if (!held) {
-        if (need > memory_.capacity()) {
-          send_problem(res, Problem{413, "memory-budget", "this request would hold about " + std::to_string(need) +
-                                    " bytes (" + std::to_string(kBodyMemoryFactor) + " x its body), more than the "
-                                    "server's whole memory budget of " + std::to_string(memory_.capacity()) +
-                                    " bytes (--memory-budget)", "body"},
-                       req.path, tl_request.id);
-        } else {
-          res.set_header("Retry-After", "1");
-          send_problem(res, Problem{503, "memory-budget", "the requests in flight hold the server's memory budget "
-                                    "(--memory-budget, " + std::to_string(memory_.capacity()) + " bytes); this one "
-                                    "needs about " + std::to_string(need) + ": retry shortly", ""},
                        req.path, tl_request.id);
         }
         return;

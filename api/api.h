@@ -35,6 +35,7 @@
 #include "api/memory_budget.h"
 #include "api/metrics.h"
 #include "api/recognition_models.h"
+#include "api/refusal.h"
 #include "api/streams.h"
 #include "api/trace_codec.h"
 #include "server/jobs/executions.h"
@@ -114,6 +115,9 @@ class Api {
   // The execution jobs: the server starts them after it listens and shuts
   // them down first on SIGTERM.
   jobs::Executions& executions() { return executions_; }
+  // A request the transport answered itself, before routing: one log record
+  // (warn) and verbd_http_refusals_total{reason}. Thread-safe.
+  void record_refusal(const Refusal& r);
 
  private:
   void add(std::string method, std::string path, std::function<Reply(const Call&)> handler, bool needs_auth = true);

@@ -1,10 +1,11 @@
 // MemoryBudget: a server-wide bound on the memory all in-flight requests may
 // hold. Each request reserves an estimate (its body size times the factor its
-// parsing and processing measured at, kBodyMemoryFactor) before its handler
-// runs and gives it back when the handler returns; a reservation that would
-// pass the capacity is refused, so the daemon answers 503 + Retry-After
-// instead of running out of memory. An estimate larger than the whole
-// capacity can never fit: the caller answers 413.
+// parsing and processing measured at, kBodyMemoryFactor) before the first
+// byte of its body is read (by its Content-Length; a chunked body grows its
+// reservation as it arrives) and gives it back when its response is done; a
+// reservation that would pass the capacity is refused, so the daemon answers
+// 503 + Retry-After instead of running out of memory. An estimate larger than
+// the whole capacity can never fit: the caller answers 413.
 //
 // Ownership: a Reservation returns its bytes when destroyed and must not
 // outlive its MemoryBudget. Thread-safe: reserve() and in_use() may be called
@@ -31,6 +32,9 @@ class MemoryBudget {
     Reservation& operator=(Reservation&&) = delete;
     ~Reservation();
     std::size_t bytes() const { return bytes_; }
+    // Raises the reservation to `bytes` (no change when it holds that much
+    // already); false, holding what it held, when that would pass the capacity.
+    bool grow_to(std::size_t bytes);
 
    private:
     friend class MemoryBudget;
@@ -50,6 +54,9 @@ class MemoryBudget {
   std::size_t capacity() const { return capacity_; }
 
  private:
+  // Adds `bytes` to in_use() unless that would pass the capacity.
+  bool take(std::size_t bytes);
+
   const std::size_t capacity_;
   std::atomic<std::size_t> in_use_{0};
 };

@@ -47,7 +47,20 @@ void Metrics::observe(const std::string& route, const std::string& method, int s
     if (seconds <= kBuckets[i]) ++h.buckets[i];
 }
 
+void Metrics::refused(std::string_view reason) {
+  std::size_t i = 0;
+  while (i + 1 < kRefusalReasons.size() && kRefusalReasons[i] != reason) ++i;
+  refusals_[i].fetch_add(1, std::memory_order_relaxed);
+}
+
 void Metrics::render(std::string& out) const {
+  // Every reason, zero or not: the series exist from the start.
+  out += "# HELP verbd_http_refusals_total Requests the HTTP transport answered itself, before routing, by reason.\n";
+  out += "# TYPE verbd_http_refusals_total counter\n";
+  for (std::size_t i = 0; i < kRefusalReasons.size(); ++i) {
+    out += "verbd_http_refusals_total{reason=\"" + std::string(kRefusalReasons[i]) + "\"} " +
+           std::to_string(refusals_[i].load(std::memory_order_relaxed)) + "\n";
+  }
   std::lock_guard lock(mu_);
   out += "# HELP verbd_http_requests_total HTTP requests by route template, method and status.\n";
   out += "# TYPE verbd_http_requests_total counter\n";

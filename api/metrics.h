@@ -1,4 +1,5 @@
-// Metrics: request counters and latency histograms by route, rendered in the
+// Metrics: request counters and latency histograms by route, and the
+// transport's refusals by reason (a fixed set), rendered in the
 // Prometheus text format (version 0.0.4) for GET /metrics. Routes are the
 // route templates ("/v1/verbs/{verb}"), never raw paths, so the number of
 // series stays bounded.
@@ -12,7 +13,10 @@
 #include <map>
 #include <mutex>
 #include <string>
+#include <string_view>
 #include <tuple>
+
+#include "api/refusal.h"
 
 namespace verbd::api {
 
@@ -22,6 +26,8 @@ class Metrics {
                                                       0.05,   0.1,   0.25,   0.5,   1.0,  5.0};
 
   void observe(const std::string& route, const std::string& method, int status, double seconds);
+  // A transport refusal (api/refusal.h); a reason outside kRefusalReasons counts as "other".
+  void refused(std::string_view reason);
   // Appends the request metrics to `out`.
   void render(std::string& out) const;
   // Requests observed since start.
@@ -36,6 +42,7 @@ class Metrics {
   mutable std::mutex mu_;
   std::map<std::tuple<std::string, std::string, int>, std::uint64_t> requests_;
   std::map<std::string, Histogram> latency_;
+  std::array<std::atomic<std::uint64_t>, kRefusalReasons.size()> refusals_{};
   std::atomic<std::uint64_t> total_{0};
 };
 

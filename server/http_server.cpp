@@ -91,6 +91,12 @@ class ConnectionPool : public httplib::TaskQueue {
   std::vector<std::thread> workers_;
 };
 
+// Thrown from cpp-httplib's setup_request hook when the transport answered a
+// request's framing itself: it leaves process_request before routing (the
+// hook runs outside the library's exception handler), so no route, handler
+// or API middleware ever sees the request.
+struct Refused {};
+
 // Closes a connection so that the client reads what was written: half-close,
 // then read and drop what the client still sends for a moment (closing with
 // unread data makes the kernel send a reset, which can discard our answer
@@ -147,7 +153,7 @@ bool GuardedServer::process_and_close_socket(socket_t sock) {
   // closed for `dot` by its launcher, which closes every descriptor it does not need.
   fcntl(sock, F_SETFD, fcntl(sock, F_GETFD) | FD_CLOEXEC);
   if (tl_refuse) {
-    RequestStream stream(sock, limits_);
+    RequestStream stream(sock, limits_, on_refusal_);
     stream.write_refusal(503, "too-many-connections",
                          "the server is serving " + std::to_string(limits_.max_connections) +
                              " connections, its limit (--http-threads plus --max-event-connections); retry later",
@@ -155,24 +161,34 @@ bool GuardedServer::process_and_close_socket(socket_t sock) {
     linger_close(sock, std::chrono::milliseconds(0));  // the accepting thread never waits
     return false;
   }
-  serve(sock);
+  serve(sock, svr_sock_);
   return true;
 }
 
-void GuardedServer::serve(socket_t sock) {
-  RequestStream stream(sock, limits_);
+void GuardedServer::serve_connection(socket_t sock) {
+  static const std::atomic<socket_t> kAlwaysServing{0};
+  serve(sock, kAlwaysServing);
+}
+
+void GuardedServer::serve(socket_t sock, const std::atomic<socket_t>& listening) {
+  RequestStream stream(sock, limits_, on_refusal_);
   bool linger = false;
   for (std::size_t left = keep_alive_max_count_; left > 0; --left) {
-    if (!stream.wait_for_request(svr_sock_)) break;
+    if (!stream.wait_for_request(listening)) break;
     stream.begin_request();
     bool client_closes = false;
-    const bool ok = process_request(stream, left == 1, client_closes, [&stream](httplib::Request& req) {
-      // No range is ever applied: a response is sent whole (RFC 9110 lets a
-      // server ignore Range), however many ranges a client asks for.
-      req.ranges.clear();
-      req.headers.erase("Range");
-      stream.headers_parsed(req);
-    });
+    bool ok = false;
+    try {
+      ok = process_request(stream, left == 1, client_closes, [&stream](httplib::Request& req) {
+        // No range is ever applied: a response is sent whole (RFC 9110 lets a
+        // server ignore Range), however many ranges a client asks for.
+        req.ranges.clear();
+        req.headers.erase("Range");
+        if (!stream.headers_parsed(req)) throw Refused{};
+      });
+    } catch (const Refused&) {
+      ok = false;
+    }
     linger = stream.input_left_unread();
     if (!ok || client_closes || !stream.reusable()) break;
   }

@@ -45,7 +45,18 @@ void ip_and_port(const sockaddr_storage& addr, std::string& ip, int& port) {
 
 }  // namespace
 
-RequestStream::RequestStream(int sock, const EdgeLimits& limits) : sock_(sock), limits_(limits) {}
+// A request id worth repeating in a log record: what the API accepts as one
+// (api/input.h valid_token), so a refused request logs the id its client sent.
+static std::string request_id_of(const httplib::Request& req) {
+  const auto& id = req.get_header_value("X-Request-ID");
+  const bool ok = !id.empty() && id.size() <= 128 && std::all_of(id.begin(), id.end(), [](unsigned char c) {
+    return std::isalnum(c) || c == '-' || c == '_' || c == '.';
+  });
+  return ok ? id : std::string();
+}
+
+RequestStream::RequestStream(int sock, const EdgeLimits& limits, const RefusalSink& on_refusal)
+    : sock_(sock), limits_(limits), on_refusal_(on_refusal) {}
 
 bool RequestStream::wait_for_request(const std::atomic<int>& listening) {
   if (buffer_off_ < buffer_len_) return true;  // a pipelined request is already here
@@ -75,12 +86,19 @@ void RequestStream::begin_request() {
   body_framed_ = false;
   response_started_ = false;
   close_after_ = false;
+  method_.clear();
+  path_.clear();
+  request_id_.clear();
 }
 
-void RequestStream::headers_parsed(const httplib::Request& req) {
+bool RequestStream::headers_parsed(const httplib::Request& req) {
   phase_ = Phase::kBody;
+  method_ = req.method;
+  path_ = req.path;
+  request_id_ = request_id_of(req);
   const bool takes_body = req.method == "POST" || req.method == "PUT" || req.method == "PATCH";
   const auto lengths = req.headers.count("Content-Length");
+  // Any Transfer-Encoding frames a body (cpp-httplib reads `Chunked` in any case).
   const bool framed = req.has_header("Transfer-Encoding");
   std::uint64_t length = 0;
   bool malformed = lengths > 1;
@@ -89,16 +107,31 @@ void RequestStream::headers_parsed(const httplib::Request& req) {
     malformed = v.empty() || v.size() > 19 || v.find_first_not_of("0123456789") != std::string::npos;
     if (!malformed) length = std::stoull(v);
   }
-  // A refused body is never read; the route (or cpp-httplib) answers, and
-  // the connection ends with the response, body unread.
-  const bool refused = malformed || (framed && lengths > 0) || ((framed || length > 0) && !takes_body) ||
-                       length > limits_.max_body_bytes;
   body_framed_ = framed;
-  if (refused) {
+  // A refused body is never read: the answer is written here, and the
+  // connection ends with it, the body unread.
+  auto refuse = [&](int status, const char* type, const std::string& detail) {
     body_allowed_ = 0;
     body_refused_ = true;
-    close_after_ = true;
-  } else if (framed) {
+    write_refusal(status, type, detail);
+    return false;
+  };
+  if (malformed) {
+    return refuse(400, "invalid-content-length",
+                  lengths > 1 ? "the request has more than one Content-Length" : "Content-Length is not a number");
+  }
+  if (framed && lengths > 0) {
+    return refuse(400, "conflicting-framing", "the request has both Content-Length and Transfer-Encoding");
+  }
+  if ((framed || length > 0) && !takes_body) {
+    return refuse(400, "body-not-allowed", req.method + " requests take no body");
+  }
+  if (length > limits_.max_body_bytes) {
+    return refuse(413, "body-too-large", "the request body is " + std::to_string(length) + " bytes; at most " +
+                                             std::to_string(limits_.max_body_bytes) +
+                                             " are accepted (--max-body-bytes)");
+  }
+  if (framed) {
     // The chunk-size lines and trailers are counted too: an allowance of
     // 1/32 on top covers chunks of 256 bytes or more. The decoded body is
     // held to --max-body-bytes by the API's content reader. Where a chunked
@@ -108,6 +141,7 @@ void RequestStream::headers_parsed(const httplib::Request& req) {
   } else {
     body_allowed_ = length;
   }
+  return true;
 }
 
 bool RequestStream::reusable() const {
@@ -237,11 +271,18 @@ void RequestStream::write_refusal(int status, const std::string& type, const std
   close_after_ = true;
   if (response_started_) return;
   response_started_ = true;
-  const auto body = api::problem_json(api::Problem{status, type, detail, ""}, "", "").dump();
+  if (on_refusal_) {
+    api::Refusal r{status, type, detail, "", request_id_, method_, path_};
+    int port = 0;
+    get_remote_ip_and_port(r.remote, port);
+    on_refusal_(r);
+  }
+  const auto body = api::problem_json(api::Problem{status, type, detail, ""}, "", request_id_).dump();
   std::string out = "HTTP/1.1 " + std::to_string(status) + " " + api::status_title(status) +
                     "\r\nContent-Type: application/problem+json\r\nContent-Length: " + std::to_string(body.size()) +
                     "\r\nConnection: close\r\n";
   if (!retry_after.empty()) out += "Retry-After: " + retry_after + "\r\n";
+  if (!request_id_.empty()) out += "X-Request-ID: " + request_id_ + "\r\n";
   out += "\r\n" + body;
   std::size_t off = 0;
   while (off < out.size()) {

@@ -9,11 +9,15 @@
 // - body reads stop at the declared Content-Length, at --max-body-bytes
 //   (plus framing) for chunked bodies, and at zero for requests whose body is
 //   refused (a method that takes none, both Content-Length and
-//   Transfer-Encoding, a length past the limit);
+//   Transfer-Encoding, a malformed length, a length past the limit): such
+//   a request is answered here (400 or 413) and never routed; this is the
+//   one place these framing rules are checked;
 // - it watches the response header it writes: a response with
 //   `Connection: close`, or a request whose body was not read to its end, or
 //   any chunked request, ends the connection, so an unread body is never
 //   parsed as the next request.
+// Every answer the stream writes itself (write_refusal) is reported to the
+// refusal sink it was given, once, on the connection's thread.
 // One instance per connection, used by one thread; not copyable. Socket
 // errors are reported to cpp-httplib as failed reads and writes (-1).
 #pragma once
@@ -23,15 +27,20 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <string>
 
+#include "api/refusal.h"
 #include "server/edge_limits.h"
 
 namespace verbd::server {
 
+// Receives the refusals a stream answers itself; may be empty.
+using RefusalSink = std::function<void(const api::Refusal&)>;
+
 class RequestStream : public httplib::Stream {
  public:
-  RequestStream(int sock, const EdgeLimits& limits);
+  RequestStream(int sock, const EdgeLimits& limits, const RefusalSink& on_refusal);
   RequestStream(const RequestStream&) = delete;
   RequestStream& operator=(const RequestStream&) = delete;
 
@@ -43,7 +52,9 @@ class RequestStream : public httplib::Stream {
   void begin_request();
   // cpp-httplib parsed the request line and headers (its setup_request
   // hook): from here reads are body reads, within what `req` declares.
-  void headers_parsed(const httplib::Request& req);
+  // False when the framing of the body is refused: the stream has answered
+  // 400 or 413 itself, and the request must not be routed.
+  bool headers_parsed(const httplib::Request& req);
   // Whether the connection may carry another request after this one.
   bool reusable() const;
   // Whether bytes the client sent for this request may be left unread (a
@@ -75,6 +86,9 @@ class RequestStream : public httplib::Stream {
 
   int sock_;
   const EdgeLimits& limits_;
+  const RefusalSink& on_refusal_;
+  // What the refusal report says of the request, once its head is parsed.
+  std::string method_, path_, request_id_;
   char buffer_[4096];
   std::size_t buffer_off_ = 0;
   std::size_t buffer_len_ = 0;

@@ -93,6 +93,7 @@ int run_serve(const server::ServeConfig& cfg) {
 
   server::GuardedServer svr(server::edge_limits(cfg));
   svr.set_tcp_nodelay(true);
+  svr.set_refusal_sink([&api](const api::Refusal& r) { api.record_refusal(r); });
   api.install(svr);
 
   if (const int bound = svr.bind(host, port); bound < 0) {

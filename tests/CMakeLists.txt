@@ -31,7 +31,7 @@ if(TARGET cli_test)
   find_package(spdlog REQUIRED)
   target_link_libraries(cli_test PRIVATE verbd_process sqlite3 spdlog::spdlog)
 endif()
-verbd_test(integration verbd_api verbd_teach)
+verbd_test(integration verbd_api verbd_teach verbd_serve)
 if(TARGET integration_test)
   # The integration tests start the real daemon and speak HTTP to it.
   add_dependencies(integration_test verbd)

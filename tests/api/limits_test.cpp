@@ -139,3 +139,27 @@ TEST(MemoryBudget, ReservesUpToItsCapacityAndGivesBackOnRelease) {
 
 }  // namespace
 }  // namespace verbd::api
+
+namespace verbd::api {
+namespace {
+
+TEST(MemoryBudget, AReservationGrowsWhileTheCapacityAllowsAndKeepsWhatItHeldOtherwise) {
+  // A chunked body starts with nothing reserved and grows as it arrives.
+  MemoryBudget budget(100);
+  auto other = budget.reserve(30);
+  auto growing = budget.reserve(0);
+  ASSERT_TRUE(other && growing);
+  EXPECT_TRUE(growing->grow_to(50));
+  EXPECT_EQ(budget.in_use(), 80u);
+  EXPECT_TRUE(growing->grow_to(20));  // holds more already
+  EXPECT_EQ(growing->bytes(), 50u);
+  EXPECT_FALSE(growing->grow_to(71));  // 30 + 71 > 100
+  EXPECT_EQ(growing->bytes(), 50u);
+  EXPECT_EQ(budget.in_use(), 80u);
+  EXPECT_TRUE(growing->grow_to(70));
+  growing.reset();
+  EXPECT_EQ(budget.in_use(), 30u);
+}
+
+}  // namespace
+}  // namespace verbd::api

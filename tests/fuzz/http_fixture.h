@@ -1,16 +1,21 @@
 // The HTTP fuzz fixture (http_fuzz.cpp, ndjson_fuzz.cpp): raw request bytes
-// go through cpp-httplib's own request parser and verbd's real router,
-// middleware and handlers (Api::install) on a SqliteStore in a temporary
-// file, with API keys on — no socket. Server::process_request is protected,
-// so a harness-local subclass exposes it and feeds it a MemoryStream over the
-// input; up to kMaxRequests pipelined requests per input run as on one
-// keep-alive connection, so request smuggling after a refusal is reached.
-// A created stream's random id replaces "/v1/streams/$" in later requests.
+// go through verbd's own transport (server::GuardedServer and its
+// RequestStream: deadlines, header caps, body framing) and then verbd's real
+// router, middleware and handlers (Api::install) on a SqliteStore in a
+// temporary file, with API keys on: exactly what a TCP client reaches. Each
+// input is one connection: one end of a socketpair is served synchronously
+// (GuardedServer::serve_connection) while a helper thread writes the input
+// to the other end, shuts its write side and drains the replies. Up to
+// kMaxRequests pipelined requests per input run as on one keep-alive
+// connection, so request smuggling after a refusal is reached.
 //
-// The database grows with what the inputs create, which would slow every
-// later upload; the fixture starts over (new file, new Api) every
-// kResetEvery inputs. Event streams (SSE) end as soon as the input is used
-// up: the memory stream then stops being writable.
+// Stream ids are random; "/v1/streams/$" in an input becomes the path of a
+// stream the fixture created when it (re)started. The database grows with
+// what the inputs create, which would slow every later upload; the fixture
+// starts over (new file, new Api, new stream) every kResetEvery inputs.
+// Bounded: an input is cut at kMaxInput bytes, and the helper closes its end
+// kEventStreamGrace after an event stream (SSE) starts, or after kMaxConnection
+// in any case, so a held-open response ends too.
 //
 // Harness-local; not thread-safe (libFuzzer runs one input at a time). The
 // objects live for the whole process (reachable, so not reported as leaks).
@@ -29,9 +34,14 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <thread>
 #include <utility>
 
+#include <poll.h>
+#include <sys/socket.h>
+
 #include "api/api.h"
+#include "server/http_server.h"
 #include "storage/sqlite_store.h"
 
 namespace verbd::fuzz {
@@ -41,96 +51,92 @@ namespace verbd::fuzz {
 inline constexpr const char* kWriteSecret = "fuzz-write-secret-0123456789";
 inline constexpr const char* kReadSecret = "fuzz-read-secret-0123456789";
 
-// A connection's bytes in memory: reads come from (a copy of) the input;
-// the start of each response is kept for the fixture, the rest counted and
-// dropped (all echoed to stderr with VERBD_FUZZ_ECHO set).
-class MemoryStream final : public httplib::Stream {
+// The client side of one input's connection, on its own thread: writes the
+// input, shuts the write side, reads what the server answers until it closes
+// (all echoed to stderr with VERBD_FUZZ_ECHO set) and keeps its start.
+class ConnectionPeer {
  public:
-  MemoryStream(const char* data, std::size_t size) : data_(data, size) {}
-  bool is_readable() const override { return pos_ < data_.size(); }
-  // Only streaming responses ask; keep them short once the client is done.
-  bool is_writable() const override {
-    return pos_ < data_.size() && ++writable_checks_ <= 4 && written_ < kMaxOutput;
-  }
-  ssize_t read(char* ptr, std::size_t size) override {
-    const std::size_t n = std::min(size, data_.size() - pos_);
-    std::memcpy(ptr, data_.data() + pos_, n);
-    pos_ += n;
-    return static_cast<ssize_t>(n);
-  }
-  ssize_t write(const char* ptr, std::size_t size) override {
-    if (echo_) std::fwrite(ptr, 1, size, stderr);
-    if (response_.size() < kKeptResponse) response_.append(ptr, std::min(size, kKeptResponse - response_.size()));
-    written_ += size;
-    return written_ > kMaxOutput ? -1 : static_cast<ssize_t>(size);
-  }
-  void get_remote_ip_and_port(std::string& ip, int& port) const override {
-    ip = "127.0.0.1";
-    port = 40000;
-  }
-  void get_local_ip_and_port(std::string& ip, int& port) const override {
-    ip = "127.0.0.1";
-    port = 8080;
-  }
-  socket_t socket() const override { return INVALID_SOCKET; }
+  static constexpr std::size_t kKeptResponse = std::size_t{64} << 10;
+  static constexpr auto kEventStreamGrace = std::chrono::milliseconds(50);
+  static constexpr auto kMaxConnection = std::chrono::seconds(2);
 
-  std::size_t remaining() const { return data_.size() - pos_; }
-  // The start of the last response (since the last call).
-  std::string take_response() { return std::exchange(response_, std::string()); }
-  // Replaces `from` by `to` in the bytes not read yet.
-  void substitute(const std::string& from, const std::string& to) {
-    for (auto at = data_.find(from, pos_); at != std::string::npos; at = data_.find(from, at + to.size())) {
-      data_.replace(at, from.size(), to);
-    }
+  ConnectionPeer(int sock, std::string input) : sock_(sock), input_(std::move(input)) {
+    thread_ = std::thread([this] { talk(); });
+  }
+  ConnectionPeer(const ConnectionPeer&) = delete;
+  ConnectionPeer& operator=(const ConnectionPeer&) = delete;
+  // The start of everything the server wrote; waits for the connection to end.
+  std::string finish() {
+    thread_.join();
+    ::close(sock_);
+    return std::move(response_);
   }
 
  private:
-  static constexpr std::size_t kMaxOutput = std::size_t{64} << 20;
-  static constexpr std::size_t kKeptResponse = 4096;
-  std::string data_;
-  std::size_t pos_ = 0;
+  void talk() {
+    using Clock = std::chrono::steady_clock;
+    const auto start = Clock::now();
+    auto end = start + kMaxConnection;
+    std::size_t sent = 0;
+    bool write_open = true;
+    char buf[16384];
+    for (;;) {
+      if (write_open && sent == input_.size()) {
+        ::shutdown(sock_, SHUT_WR);
+        write_open = false;
+      }
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now()).count();
+      if (left <= 0) break;
+      pollfd p{sock_, static_cast<short>(POLLIN | (write_open ? POLLOUT : 0)), 0};
+      if (::poll(&p, 1, static_cast<int>(left)) <= 0) continue;
+      if (p.revents & POLLIN) {
+        const auto n = ::recv(sock_, buf, sizeof buf, 0);
+        if (n <= 0) break;  // the server closed the connection
+        if (echo_) std::fwrite(buf, 1, static_cast<std::size_t>(n), stderr);
+        const std::string_view got(buf, static_cast<std::size_t>(n));
+        if (response_.size() < kKeptResponse) response_.append(got.substr(0, kKeptResponse - response_.size()));
+        if (got.find("text/event-stream") != std::string_view::npos) end = std::min(end, Clock::now() + kEventStreamGrace);
+      } else if (write_open && (p.revents & POLLOUT)) {
+        const auto n = ::send(sock_, input_.data() + sent, input_.size() - sent, MSG_NOSIGNAL | MSG_DONTWAIT);
+        if (n > 0) sent += static_cast<std::size_t>(n);
+        else if (errno != EAGAIN && errno != EINTR) write_open = false;  // the server stopped reading
+      } else if (p.revents & (POLLHUP | POLLERR)) {
+        break;
+      }
+    }
+    ::shutdown(sock_, SHUT_RDWR);  // ends a response still being written (an event stream)
+  }
+
+  const int sock_;
+  const std::string input_;
   std::string response_;
-  std::size_t written_ = 0;
-  mutable int writable_checks_ = 0;
   const bool echo_ = std::getenv("VERBD_FUZZ_ECHO") != nullptr;
+  std::thread thread_;
 };
 
-class FuzzServer final : public httplib::Server {
- public:
-  // As Server::process_and_close_socket does for one keep-alive connection.
-  // Stream ids are random, so after a create the placeholder
-  // "/v1/streams/$" in the rest of the input becomes the new stream's path:
-  // the stream routes are reachable too.
-  void serve(MemoryStream& strm, int max_requests) {
-    for (int count = max_requests; count > 0 && strm.remaining() > 0; --count) {
-      bool connection_closed = false;
-      const bool ok = process_request(strm, count == 1, connection_closed, nullptr);
-      if (const auto id = created_stream(strm.take_response())) strm.substitute("/v1/streams/$", "/v1/streams/" + *id);
-      if (!ok || connection_closed) break;
-    }
-  }
-
- private:
-  static std::optional<std::string> created_stream(const std::string& response) {
-    static const std::string kLocation = "Location: /v1/streams/";
-    const auto at = response.find(kLocation);
-    if (at == std::string::npos) return std::nullopt;
-    const auto begin = at + kLocation.size();
-    const auto end = response.find_first_not_of("0123456789abcdef", begin);
-    if (end == std::string::npos || end == begin) return std::nullopt;
-    return response.substr(begin, end - begin);
-  }
-};
+// Serves `input` as one connection to `server`; the start of its replies.
+inline std::string serve_input(server::GuardedServer& server, std::string input) {
+  int pair[2];
+  if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, pair) != 0) std::abort();
+  ConnectionPeer peer(pair[1], std::move(input));
+  server.serve_connection(pair[0]);  // closes pair[0]
+  return peer.finish();
+}
 
 class HttpFixture {
  public:
   static constexpr int kMaxRequests = 8;
   static constexpr int kResetEvery = 2000;
+  static constexpr std::size_t kMaxInput = std::size_t{2} << 20;
 
   void run(const std::uint8_t* data, std::size_t size) {
     if (!server_ || ++inputs_ % kResetEvery == 0) reset();
-    MemoryStream strm(reinterpret_cast<const char*>(data), size);
-    server_->serve(strm, kMaxRequests);
+    std::string input(reinterpret_cast<const char*>(data), std::min(size, kMaxInput));
+    static const std::string kPlaceholder = "/v1/streams/$";
+    for (auto at = input.find(kPlaceholder); at != std::string::npos; at = input.find(kPlaceholder, at + 1)) {
+      input.replace(at, kPlaceholder.size(), stream_path_);
+    }
+    serve_input(*server_, std::move(input));
   }
 
  private:
@@ -164,14 +170,46 @@ class HttpFixture {
     options.keys = std::move(keys).value();
     options.graphviz_timeout = std::chrono::milliseconds(1000);
     api_ = std::make_unique<api::Api>(*store_, std::move(options));
-    server_ = std::make_unique<FuzzServer>();
+    server::EdgeLimits limits;
+    limits.max_body_bytes = std::size_t{1} << 20;
+    limits.keep_alive_max_count = kMaxRequests;
+    // The peer has sent everything before the server waits: no wait is long.
+    limits.request_timeout = std::chrono::milliseconds(2000);
+    limits.io_timeout = std::chrono::milliseconds(1000);
+    server_ = std::make_unique<server::GuardedServer>(limits);
+    server_->set_refusal_sink([api = api_.get()](const api::Refusal& r) { api->record_refusal(r); });
     api_->install(*server_);
+    stream_path_ = create_stream();
+  }
+
+  // A verb, one demonstration and a live stream of it: the stream's path.
+  std::string create_stream() {
+    const std::string auth = std::string("Authorization: Bearer ") + kWriteSecret + "\r\n";
+    auto post = [&](const std::string& path, const std::string& body) {
+      return "POST " + path + " HTTP/1.1\r\nHost: fuzz\r\n" + auth +
+             "Content-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body;
+    };
+    serve_input(*server_, post("/v1/verbs", R"({"name": "fuzz-stream", "roles": ["agent", "place"]})"));
+    serve_input(*server_, post("/v1/verbs/fuzz-stream/demonstrations",
+                               R"j({"source": "teacher", "label": "success", "binding": {"agent": "person", )j"
+                               R"j("place": "place"}, "trace": {"states": [["InFrontOf(person,place)"], )j"
+                               R"j(["InFrontOf(person,place)", "DistanceDecreased(person,place)"], )j"
+                               R"j(["Collision(person,place)"]]}})j"));
+    const auto response = serve_input(
+        *server_, post("/v1/streams", R"({"verbs": ["fuzz-stream"], "binding": {"agent": "r2", "place": "dock"}})"));
+    static const std::string kLocation = "Location: /v1/streams/";
+    const auto at = response.find(kLocation);
+    if (at == std::string::npos) return "/v1/streams/none";
+    const auto begin = at + kLocation.size() - std::string("/v1/streams/").size();
+    const auto end = response.find("\r\n", begin);
+    return response.substr(begin, end - begin);
   }
 
   std::string dir_;
   std::unique_ptr<storage::SqliteStore> store_;
   std::unique_ptr<api::Api> api_;
-  std::unique_ptr<FuzzServer> server_;
+  std::unique_ptr<server::GuardedServer> server_;
+  std::string stream_path_ = "/v1/streams/none";
   int inputs_ = 0;
 };
 

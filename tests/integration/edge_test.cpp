@@ -5,8 +5,13 @@
 // their limit. Each test talks raw TCP to a real `verbd serve`.
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <fstream>
+#include <map>
+#include <sstream>
 #include <memory>
 #include <string>
 #include <thread>
@@ -292,6 +297,192 @@ TEST(Edge, EventStreamsAtTheirLimitLeaveRoomForRequests) {
   other->set_read_timeout(5, 0);
   EXPECT_EQ(get(*other, "/v1/verbs").status, 200);
   EXPECT_EQ(get(*other, "/v1/verbs/go").status, 200);
+}
+
+// Starts `d` with its stderr (the JSON log) going to `log_path`; the test's
+// own stderr is restored before returning.
+bool start_logged(Daemon& d, const std::string& log_path) {
+  const int saved = dup(STDERR_FILENO);
+  const int fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  dup2(fd, STDERR_FILENO);
+  ::close(fd);
+  const bool started = d.start();
+  dup2(saved, STDERR_FILENO);
+  ::close(saved);
+  return started;
+}
+
+// The JSON log records with this "msg".
+std::vector<json> log_records(const std::string& log_path, const std::string& msg) {
+  std::ifstream in(log_path);
+  std::vector<json> out;
+  for (std::string line; std::getline(in, line);) {
+    auto j = json::parse(line, nullptr, false);
+    if (j.is_object() && j.value("msg", "") == msg) out.push_back(j);
+  }
+  return out;
+}
+
+// The value of a counter line `name{labels} N` in a /metrics text, -1 when absent.
+long counter(const std::string& metrics, const std::string& series) {
+  const auto at = metrics.find("\n" + series + " ");
+  if (at == std::string::npos) return -1;
+  return std::stol(metrics.substr(at + series.size() + 2));
+}
+
+TEST(Edge, EveryTransportRefusalIsLoggedAndCounted) {
+  // 4 + 1 connections; a request must arrive within a second; bodies of 4 KiB.
+  const auto dir = temp_dir("edge-refusals");
+  const std::string log = dir + "/verbd.log";
+  Daemon d(dir + "/verbd.db", {"--http-threads", "4", "--max-event-connections", "1", "--request-timeout-seconds",
+                               "1", "--max-body-bytes", "4096"});
+  ASSERT_TRUE(start_logged(d, log));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // start()'s own connection has ended
+  // The connection cap first: five held connections, the sixth is refused.
+  {
+    std::vector<std::unique_ptr<RawConnection>> held;
+    for (int i = 0; i < 5; ++i) {
+      held.push_back(std::make_unique<RawConnection>(d.port()));
+      ASSERT_TRUE(held.back()->send_all("GET /livez HTTP/1.1\r\nHost: x\r\n"));  // headers never end: 408 later
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    RawConnection extra(d.port());
+    EXPECT_EQ(status_of(extra.read_response(5000)), 503);
+    for (auto& h : held) EXPECT_EQ(status_of(h->read_response(5000)), 408);
+  }
+  const std::map<std::string, std::pair<int, std::string>> provoke = {
+      {"request-line-too-long", {414, "GET /" + std::string(9000, 'a') + " HTTP/1.1\r\nHost: x\r\n\r\n"}},
+      {"headers-too-large", {431, "GET /livez HTTP/1.1\r\nX-Big: " + std::string(70000, 'b') + "\r\n\r\n"}},
+      {"too-many-headers", {431, [] {
+         std::string r = "GET /livez HTTP/1.1\r\n";
+         for (int i = 0; i < 200; ++i) r += "X-H" + std::to_string(i) + ": v\r\n";
+         return r + "\r\n";
+       }()}},
+      {"body-not-allowed", {400, "GET /livez HTTP/1.1\r\nX-Request-ID: with-body\r\nContent-Length: 3\r\n\r\nabc"}},
+      {"invalid-content-length", {400, "POST /v1/verbs HTTP/1.1\r\nContent-Length: -3\r\n\r\nabc"}},
+      {"conflicting-framing",
+       {400, "POST /v1/verbs HTTP/1.1\r\nContent-Length: 3\r\nTransfer-Encoding: chunked\r\n\r\n0\r\n\r\n"}},
+      {"body-too-large", {413, "POST /v1/verbs HTTP/1.1\r\nContent-Length: 5000\r\n\r\n{}"}},
+  };
+  for (const auto& [reason, p] : provoke) {
+    RawConnection conn(d.port());
+    conn.send_all(p.second);
+    const auto answer = conn.read_response(5000);
+    EXPECT_EQ(status_of(answer), p.first) << reason << ": " << answer.substr(0, 300);
+    EXPECT_EQ(body_of(answer).value("type", ""), "urn:verbd:problem:" + reason) << answer.substr(0, 300);
+  }
+  auto c = d.client();
+  auto m = c->Get("/metrics");
+  ASSERT_TRUE(m);
+  std::map<std::string, int> want = {{"too-many-connections", 1}, {"request-timeout", 5}};
+  for (const auto& [reason, p] : provoke) want[reason] = 1;
+  for (const auto& [reason, n] : want) {
+    EXPECT_EQ(counter(m->body, "verbd_http_refusals_total{reason=\"" + reason + "\"}"), n) << reason << "\n" << m->body;
+  }
+  EXPECT_EQ(counter(m->body, "verbd_http_refusals_total{reason=\"other\"}"), 0);
+  // One log record per refusal, with status, reason and the client's address.
+  d.terminate();
+  std::map<std::string, int> logged;
+  for (const auto& r : log_records(log, "request refused")) {
+    ++logged[r.value("reason", "")];
+    EXPECT_EQ(r.value("remote", ""), "127.0.0.1") << r.dump();
+    EXPECT_EQ(r.value("level", ""), "warning") << r.dump();
+    const std::string reason = r.value("reason", "");
+    const int status = reason == "too-many-connections" ? 503 : reason == "request-timeout" ? 408
+                                                                  : provoke.at(reason).first;
+    EXPECT_EQ(r.value("status", 0), status) << r.dump();
+    if (reason == "body-not-allowed") {
+      EXPECT_EQ(r.value("request_id", ""), "with-body") << r.dump();
+      EXPECT_EQ(r.value("path", ""), "/livez") << r.dump();
+    }
+  }
+  EXPECT_EQ(logged, want);
+}
+
+// A demonstration upload of about `bytes` bytes of JSON.
+std::string large_demonstration(std::size_t bytes) {
+  int n = 1;
+  std::string body;
+  do {
+    n *= 2;
+    body = json{{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
+                {"trace", {{"states", go_states("r2", "home", n)}}}}.dump();
+  } while (body.size() < bytes);
+  return body;
+}
+
+TEST(Edge, UploadsPastTheMemoryBudgetGet503WhileTheBudgetIsHeldAndTheRestSucceed) {
+  // The finding: the budget was reserved after the body was read, so the
+  // bodies of slow uploads were held unreserved. Each upload here reserves
+  // 40 x ~100 KB = ~4.4 MB of a 10 MB budget from its Content-Length, before
+  // its first body byte: two slow uploads hold it while four more arrive.
+  auto d = start("edge-budget", {"--memory-budget", "10000000"});
+  ASSERT_TRUE(d);
+  auto c = d->client();
+  ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
+  const std::string body = large_demonstration(100'000);
+  ASSERT_LT(body.size() * 40 * 2, 10'000'000u);
+  ASSERT_GT(body.size() * 40 * 3, 10'000'000u);
+  const std::string head = "POST /v1/verbs/go/demonstrations HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                           "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n";
+  std::vector<std::unique_ptr<RawConnection>> slow;
+  for (int i = 0; i < 2; ++i) {
+    slow.push_back(std::make_unique<RawConnection>(d->port()));
+    ASSERT_TRUE(slow.back()->send_all(head + body.substr(0, body.size() / 2)));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  std::vector<std::thread> uploads;
+  std::vector<int> statuses(4, 0);
+  std::vector<std::string> retry_after(4);
+  for (int i = 0; i < 4; ++i) {
+    uploads.emplace_back([&, i] {
+      auto own = d->client();
+      auto r = own->Post("/v1/verbs/go/demonstrations", body, "application/json");
+      if (!r) return;
+      statuses[i] = r->status;
+      retry_after[i] = r->get_header_value("Retry-After");
+      if (r->status == 503) {
+        EXPECT_EQ(json::parse(r->body, nullptr, false).value("type", ""), "urn:verbd:problem:memory-budget") << r->body;
+      }
+    });
+  }
+  for (auto& t : uploads) t.join();
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(statuses[i], 503) << i;
+    EXPECT_FALSE(retry_after[i].empty()) << i;
+  }
+  int created = 0;
+  for (auto& s : slow) {
+    ASSERT_TRUE(s->send_all(body.substr(body.size() / 2)));
+    const auto answer = s->read_response(10000);
+    EXPECT_EQ(status_of(answer), 201) << answer.substr(0, 300);
+    created += status_of(answer) == 201;
+  }
+  // Given back: the next upload fits again.
+  auto after = post_raw(*c, "/v1/verbs/go/demonstrations", body, "application/json");
+  EXPECT_EQ(after.status, 201) << after.body.dump();
+  created += after.status == 201;
+  // Nothing lost or half-applied: exactly the acknowledged uploads are stored.
+  auto list = get(*c, "/v1/verbs/go/demonstrations?page_size=100");
+  ASSERT_EQ(list.status, 200);
+  EXPECT_EQ(list.body["demonstrations"].size(), static_cast<std::size_t>(created)) << list.body.dump().substr(0, 300);
+}
+
+TEST(Edge, AChunkedUploadGrowsItsReservationAsItIsRead) {
+  // No Content-Length to reserve by: 300 KB chunked would hold 12 MB, more
+  // than the whole 10 MB budget, and is refused on its way in.
+  auto d = start("edge-budget-chunked", {"--memory-budget", "10000000"});
+  ASSERT_TRUE(d);
+  std::string chunked;
+  const std::string chunk(0x4000, ' ');
+  for (int i = 0; i < 20; ++i) chunked += "4000\r\n" + chunk + "\r\n";
+  const auto f = flood(d->port(), "POST /v1/verbs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                                  "Transfer-Encoding: chunked\r\n\r\n",
+                       chunked, chunked.size());
+  EXPECT_EQ(status_of(f.answer), 413) << f.answer.substr(0, 300);
+  EXPECT_EQ(body_of(f.answer).value("type", ""), "urn:verbd:problem:memory-budget") << f.answer.substr(0, 300);
+  auto c = d->client();
+  EXPECT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent"}}}).status, 201);
 }
 
 TEST(Edge, TheDaemonsSocketsAreCloseOnExec) {

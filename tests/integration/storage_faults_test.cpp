@@ -5,6 +5,8 @@
 // meanwhile and /readyz says "degraded"; writes succeed again when space
 // returns, without a restart; after reopening, every 2xx-acknowledged
 // demonstration is there and the file passes PRAGMA integrity_check.
+// The Api is served by the daemon's own transport (server::GuardedServer),
+// so every request passes the edge checks a client of `verbd serve` meets.
 #include <gtest/gtest.h>
 #include <httplib.h>
 
@@ -15,6 +17,7 @@
 #include "api/api.h"
 #include "daemon.h"
 #include "http_util.h"
+#include "server/http_server.h"
 #include "storage/sqlite_store.h"
 #include "support/fault_vfs.h"
 #include "support/integrity.h"
@@ -32,10 +35,8 @@ class StorageFaultsTest : public ::testing::Test {
     ASSERT_TRUE(s.ok()) << s.error().message;
     store_ = std::move(s).value();
     api_ = std::make_unique<api::Api>(*store_, api::ApiOptions{});
-    server_.new_task_queue = [] { return new httplib::ThreadPool(4); };
-    server_.set_keep_alive_timeout(1);
     api_->install(server_);
-    port_ = server_.bind_to_any_port("127.0.0.1");
+    port_ = server_.bind("127.0.0.1", 0);
     ASSERT_GT(port_, 0);
     listener_ = std::thread([this] { server_.listen_after_bind(); });
     for (int i = 0; i < 500 && !server_.is_running(); ++i)
@@ -102,7 +103,14 @@ class StorageFaultsTest : public ::testing::Test {
   std::string dir_, path_;
   std::unique_ptr<storage::SqliteStore> store_;
   std::unique_ptr<api::Api> api_;
-  httplib::Server server_;
+  // Four connections at once, idle keep-alives closed after a second.
+  static server::EdgeLimits limits() {
+    server::EdgeLimits l;
+    l.max_connections = 4;
+    l.idle_timeout = std::chrono::milliseconds(1000);
+    return l;
+  }
+  server::GuardedServer server_{limits()};
   int port_ = 0;
   std::thread listener_;
   std::unique_ptr<httplib::Client> client_;
