@@ -30,7 +30,7 @@ struct EdgeLimits {
   std::size_t max_body_bytes = std::size_t{16} << 20;
   // Connections served at once; each holds one thread for its life. Past
   // it a new connection is answered 503 at once and closed.
-  int max_connections = 68;
+  int max_connections = 516;  // the defaults of --http-threads plus --max-event-connections
   // Requests one connection may send before it is closed.
   std::size_t keep_alive_max_count = 1000;
 };

@@ -71,9 +71,9 @@ int livez(const Daemon& d, int seconds) {
 
 TEST(Edge, SixteenSlowSendersLeaveRoomForLivezWithDefaultThreads) {
   // The finding: 16 sockets sending a byte every few seconds took every
-  // thread of the default pool of 16; the default is 64 now (checked in
+  // thread of the default pool of 16; the default is 512 now (checked in
   // --help) and is given explicitly, as tests run with 8 otherwise.
-  auto d = start("edge-slow-default", {"--http-threads", "64"});
+  auto d = start("edge-slow-default", {"--http-threads", "512"});
   ASSERT_TRUE(d);
   {
     // The default, read back from --help, is what this test relies on.
@@ -82,7 +82,7 @@ TEST(Edge, SixteenSlowSendersLeaveRoomForLivezWithDefaultThreads) {
     char buf[4096];
     while (p && std::fgets(buf, sizeof buf, p)) help += buf;
     if (p) pclose(p);
-    EXPECT_NE(help.find("--http-threads INT:INT in [1 - 1024]=64"), std::string::npos) << help;
+    EXPECT_NE(help.find("--http-threads INT:INT in [1 - 1024]=512"), std::string::npos) << help;
   }
   std::vector<std::unique_ptr<SlowSender>> slow;
   for (int i = 0; i < 20; ++i) slow.push_back(std::make_unique<SlowSender>(d->port()));
