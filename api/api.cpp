@@ -187,8 +187,8 @@ void Api::record_refusal(const Refusal& r) {
 
 void Api::install(httplib::Server& server) {
   const std::size_t max_body = options_.max_body_bytes;
-  // Content-Length is checked here as well; httplib itself would first read
-  // and discard an oversized body.
+  // cpp-httplib's own bound, in step with the transport's (which refuses a
+  // Content-Length past it before reading) and with the content reader below.
   server.set_payload_max_length(max_body);
 
   // The framing of a body (Content-Length well-formed and within

@@ -1,8 +1,10 @@
 // Api: the REST surface of verbd, version /v1, on a cpp-httplib server.
 //
 // install() registers every route, and the handlers every request passes
-// through: a pre-routing handler (request id, authentication, body-size
-// checks that run before any body byte is read), an error handler that turns
+// through: a pre-routing handler (request id, authentication, the memory
+// budget reserved by Content-Length before any body byte is read; a body's
+// framing was checked by the transport, server/request_stream.h, before
+// this runs), an error handler that turns
 // any bare error status into application/problem+json, an exception handler
 // that never leaks exception text, and a logger that records metrics and one
 // log line per request. POST and PUT bodies are read through a counting

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <nlohmann/json.hpp>
 
+#include "api/input.h"
 #include "api/problem.h"
 
 namespace verbd::server {
@@ -43,17 +44,14 @@ void ip_and_port(const sockaddr_storage& addr, std::string& ip, int& port) {
   ip = text;
 }
 
-}  // namespace
-
-// A request id worth repeating in a log record: what the API accepts as one
-// (api/input.h valid_token), so a refused request logs the id its client sent.
-static std::string request_id_of(const httplib::Request& req) {
-  const auto& id = req.get_header_value("X-Request-ID");
-  const bool ok = !id.empty() && id.size() <= 128 && std::all_of(id.begin(), id.end(), [](unsigned char c) {
-    return std::isalnum(c) || c == '-' || c == '_' || c == '.';
-  });
-  return ok ? id : std::string();
+// The request id a refusal repeats: the client's X-Request-ID when the API
+// would take it as one.
+std::string request_id_of(const httplib::Request& req) {
+  const auto id = req.get_header_value("X-Request-ID");
+  return api::input::valid_token(id, 128) ? id : std::string();
 }
+
+}  // namespace
 
 RequestStream::RequestStream(int sock, const EdgeLimits& limits, const RefusalSink& on_refusal)
     : sock_(sock), limits_(limits), on_refusal_(on_refusal) {}
@@ -275,7 +273,11 @@ void RequestStream::write_refusal(int status, const std::string& type, const std
     api::Refusal r{status, type, detail, "", request_id_, method_, path_};
     int port = 0;
     get_remote_ip_and_port(r.remote, port);
-    on_refusal_(r);
+    try {
+      on_refusal_(r);
+    } catch (...) {
+      // A report that failed (the log) must not keep the answer from the client.
+    }
   }
   const auto body = api::problem_json(api::Problem{status, type, detail, ""}, "", request_id_).dump();
   std::string out = "HTTP/1.1 " + std::to_string(status) + " " + api::status_title(status) +
