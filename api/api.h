@@ -1,8 +1,10 @@
 // Api: the REST surface of verbd, version /v1, on a cpp-httplib server.
 //
 // install() registers every route, and the handlers every request passes
-// through: a pre-routing handler (request id, authentication, body-size
-// checks that run before any body byte is read), an error handler that turns
+// through: a pre-routing handler (request id, authentication, the memory
+// budget reserved by Content-Length before any body byte is read; a body's
+// framing was checked by the transport, server/request_stream.h, before
+// this runs), an error handler that turns
 // any bare error status into application/problem+json, an exception handler
 // that never leaks exception text, and a logger that records metrics and one
 // log line per request. POST and PUT bodies are read through a counting
@@ -35,6 +37,7 @@
 #include "api/memory_budget.h"
 #include "api/metrics.h"
 #include "api/recognition_models.h"
+#include "api/refusal.h"
 #include "api/streams.h"
 #include "api/trace_codec.h"
 #include "server/jobs/executions.h"
@@ -114,6 +117,9 @@ class Api {
   // The execution jobs: the server starts them after it listens and shuts
   // them down first on SIGTERM.
   jobs::Executions& executions() { return executions_; }
+  // A request the transport answered itself, before routing: one log record
+  // (warn) and verbd_http_refusals_total{reason}. Thread-safe.
+  void record_refusal(const Refusal& r);
 
  private:
   void add(std::string method, std::string path, std::function<Reply(const Call&)> handler, bool needs_auth = true);
