@@ -19,7 +19,7 @@
 namespace verbd::api {
 
 // Peak RSS over body size of the costliest body formats (JSON traces, NDJSON,
-// Kerr Lisp), measured on the daemon: 30-40x. The NOTES table has the figures.
+// Kerr Lisp), measured on the daemon: 30-40x (docs/results.md#hardening has the figures).
 inline constexpr std::size_t kBodyMemoryFactor = 40;
 
 class MemoryBudget {

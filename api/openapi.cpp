@@ -28,6 +28,7 @@ const char* const kDocument = R"json(
       "Problem": {"description": "An error", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
       "RequestTimeout": {"description": "request-timeout: the request line, headers and body did not arrive within --request-timeout-seconds; the connection is closed", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
       "RequestLineTooLong": {"description": "request-line-too-long: the request line is longer than 8192 bytes; the connection is closed", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
+      "BadFraming": {"description": "Refused by the transport before routing, the connection closed: body-not-allowed (a body or Transfer-Encoding on a method that takes none), invalid-content-length (not a number, or sent twice), conflicting-framing (Content-Length with Transfer-Encoding)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
       "HeadersTooLarge": {"description": "headers-too-large or too-many-headers: past --max-header-bytes or --max-header-count; the connection is closed", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
       "BodyTooLarge": {"description": "The body is larger than --max-body-bytes, or (memory-budget) it alone would need more than --memory-budget", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
       "Unavailable": {"description": "too-many-connections (past --http-threads + --max-event-connections), memory-budget (the requests in flight hold --memory-budget), storage-full, or another temporary refusal; Retry-After says when to try again", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}
@@ -416,7 +417,7 @@ const char* const kDocument = R"json(
 )json";
 
 // The refusals any request may get before (or instead of) its route: the
-// transport's deadline and header caps, and the overload answers. Added to
+// transport's framing checks, deadline and header caps, and the overload answers. Added to
 // every operation here rather than written into each one.
 void add_common_refusals(nlohmann::json& doc) {
   auto ref = [](const char* name) { return nlohmann::json{{"$ref", std::string("#/components/responses/") + name}}; };
@@ -424,6 +425,7 @@ void add_common_refusals(nlohmann::json& doc) {
     for (auto& [method, op] : item.items()) {
       if (method == "parameters") continue;
       auto& responses = op["responses"];
+      if (!responses.contains("400")) responses["400"] = ref("BadFraming");
       if (!responses.contains("408")) responses["408"] = ref("RequestTimeout");
       if (!responses.contains("414")) responses["414"] = ref("RequestLineTooLong");
       if (!responses.contains("431")) responses["431"] = ref("HeadersTooLarge");

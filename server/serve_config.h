@@ -17,9 +17,10 @@ namespace verbd::server {
 struct ServeConfig {
   std::string listen = "127.0.0.1:8080";  // host:port; port 0 picks a free one
   std::string db = "./verbd.db";
-  // Connections served at once besides event streams, one thread each; past them 503. The default is
-  // the rule of NOTES item 4: all threads held by slow clients (the worst, ~123 KiB each with a full
-  // header block, tests/bench/connection_cost.py) take at most 1/16 of the default --memory-budget.
+  // Connections served at once besides event streams, one thread each; past them 503. The default
+  // follows a rule (docs/results.md#hardening): all threads held by slow clients (the worst, ~123 KiB
+  // each with a full header block, tests/bench/connection_cost.py) take at most 1/16 of the default
+  // --memory-budget, rounded down to a power of two.
   int http_threads = 512;
   int workers = 1;         // simulator threads of execution jobs (CPU-bound: one per core to spare)
   int execution_queue = 16;  // queued execution jobs at most; past it POST .../executions answers 429
@@ -32,8 +33,9 @@ struct ServeConfig {
   int busy_timeout_ms = 5000;
   double stream_idle_seconds = 600;  // live-recognition streams expire after this long idle
   int max_event_connections = 4;     // open SSE connections; each holds a thread of its own, on top of http_threads
-  // Request line, headers and body must arrive within this. The default is the rule of NOTES item 4:
-  // a default-size body (16 MiB) on a 5 Mbit/s uplink takes 26.8 s, rounded up to a multiple of 10 s.
+  // Request line, headers and body must arrive within this. The default follows a rule
+  // (docs/results.md#hardening): a default-size body (16 MiB) on a 5 Mbit/s uplink takes 26.8 s,
+  // rounded up to a multiple of 10 s.
   double request_timeout_seconds = 30;
   std::size_t max_header_bytes = std::size_t{64} << 10;  // request line + headers; past it 431
   int max_header_count = 100;                           // header lines; past it 431

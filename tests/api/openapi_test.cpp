@@ -68,7 +68,7 @@ TEST(OpenApi, EveryOperationListsTheRefusalsAnyRequestMayGet) {
   for (const auto& [p, item] : doc["paths"].items()) {
     for (const auto& [method, op] : item.items()) {
       if (method == "parameters") continue;
-      for (const char* status : {"408", "414", "431", "503"}) {
+      for (const char* status : {"400", "408", "414", "431", "503"}) {
         EXPECT_TRUE(op["responses"].contains(status)) << method << " " << p << " lacks " << status;
       }
       if (method == "post" || method == "put") {
@@ -77,6 +77,7 @@ TEST(OpenApi, EveryOperationListsTheRefusalsAnyRequestMayGet) {
     }
   }
   EXPECT_EQ(doc["paths"]["/livez"]["get"]["responses"]["503"]["$ref"], "#/components/responses/Unavailable");
+  EXPECT_EQ(doc["paths"]["/livez"]["get"]["responses"]["400"]["$ref"], "#/components/responses/BadFraming");
 }
 
 }  // namespace
