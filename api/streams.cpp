@@ -226,7 +226,14 @@ Result<json> Streams::create(std::shared_ptr<const RecognitionSnapshot> snap, Re
 void Streams::expire_locked(Clock::time_point now) {
   for (auto it = streams_.begin(); it != streams_.end();) {
     auto& s = *it->second;
-    std::unique_lock lock(s.mu);
+    // A stream whose lock is held is in use (a batch, a read), so not idle:
+    // waiting for it here would hold the registry, and with it every other
+    // stream's requests, for as long as that batch runs.
+    std::unique_lock lock(s.mu, std::try_to_lock);
+    if (!lock.owns_lock()) {
+      ++it;
+      continue;
+    }
     if (s.closed || (s.watchers == 0 && now - s.last_active > options_.idle_timeout)) {
       s.close_locked();
       lock.unlock();

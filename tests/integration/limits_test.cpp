@@ -5,6 +5,7 @@
 // the memory budget turns away a request that would hold more than it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -337,6 +338,71 @@ TEST_F(ConcurrentRecognizersTest, ABatchAndConcurrentStreamsCannotPassTheTotalAn
     for (const auto& id : opened) EXPECT_EQ(del(*c, "/v1/streams/" + id).status, 204);
   }
   std::cout << "[ concurrent recognizers ] the batch was refused in " << batches_refused << " of 12 rounds\n";
+}
+
+// A long batch on one stream must not hold up the requests of the others:
+// the registry's idle sweep used to wait for every stream's lock while it
+// held the registry, so every stream request waited for that batch.
+class StreamIsolationTest : public SharedDaemonTest<StreamIsolationTest> {
+ protected:
+  static void SetUpTestSuite() {
+    ASSERT_TRUE(start_daemon("stream-isolation", {}));
+    auto c = daemon_->client();
+    ASSERT_TRUE(teach_go(*c));
+  }
+};
+
+TEST_F(StreamIsolationTest, ALongBatchOnOneStreamDoesNotHoldUpAnotherStream) {
+  auto c = daemon_->client();
+  constexpr int kPlaces = 250;
+  json all = json::array();
+  for (int p = 0; p < kPlaces; ++p) all.push_back("InFrontOf(r0,p" + std::to_string(p) + ")");
+  auto busy = post(*c, "/v1/streams", {{"binding", {{"agent", "r0"}}}});
+  ASSERT_EQ(busy.status, 201) << busy.body.dump();
+  const std::string busy_id = busy.body["id"];
+  auto first = post(*c, "/v1/streams/" + busy_id + "/states", {{"states", json::array({all})}});
+  ASSERT_EQ(first.status, 200) << first.body.dump();
+  ASSERT_EQ(first.body["recognizers"], kPlaces);
+  auto other = post(*c, "/v1/streams", {{"binding", {{"agent", "r1"}, {"place", "home"}}}});
+  ASSERT_EQ(other.status, 201) << other.body.dump();
+  const std::string other_id = other.body["id"];
+
+  // Every recognizer sees every state change: all places, then none.
+  json batch = json::array();
+  for (int k = 0; k < 600; ++k) batch.push_back(k % 2 ? all : json::array());
+  Answer fed;
+  std::atomic<bool> done{false};
+  auto fc = daemon_->client();
+  fc->set_read_timeout(120, 0);
+  const auto started = Clock::now();
+  std::thread feeder([&] {
+    fed = post(*fc, "/v1/streams/" + busy_id + "/states", {{"states", batch}});
+    done = true;
+  });
+  // While the batch is read and applied, the other stream is read again and
+  // again; no read may wait for the batch.
+  auto oc = daemon_->client();
+  double slowest = 0;
+  int reads = 0;
+  while (!done) {
+    const auto t = Clock::now();
+    auto a = get(*oc, "/v1/streams/" + other_id);
+    ASSERT_EQ(a.status, 200) << a.body.dump();
+    slowest = std::max(slowest, std::chrono::duration<double>(Clock::now() - t).count());
+    ++reads;
+  }
+  feeder.join();
+  const double took = std::chrono::duration<double>(Clock::now() - started).count();
+  ASSERT_EQ(fed.status, 200) << fed.body.dump();
+  EXPECT_EQ(get(*c, "/v1/streams/" + busy_id).body["steps"], 601);
+  // Only a batch of some length tells anything.
+  ASSERT_GT(took, 0.5) << "the batch took " << took << " s; make it longer";
+  EXPECT_LT(slowest, took / 4) << "of " << reads << " reads of the other stream the slowest took " << slowest
+                               << " s, the batch " << took << " s";
+  std::cout << "[ stream isolation ] batch " << took << " s, " << reads << " reads of the other stream, slowest "
+            << slowest << " s\n";
+  EXPECT_EQ(del(*c, "/v1/streams/" + busy_id).status, 204);
+  EXPECT_EQ(del(*c, "/v1/streams/" + other_id).status, 204);
 }
 
 }  // namespace
