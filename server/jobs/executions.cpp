@@ -8,6 +8,7 @@
 #include "core/sim/tracks.h"
 #include "core/sim/world.h"
 #include "server/jobs/binding_json.h"
+#include "server/jobs/heap_trim.h"
 #include "core/learn/training.h"
 #include "core/qual/relational_trace.h"
 #include "storage/codecs.h"
@@ -363,6 +364,10 @@ void Executions::worker_loop() {
       thrown = "unknown exception";
     }
     if (!thrown.empty()) fail_thrown(job, thrown);
+    // The job's planner memory is freed by now; without this its pages stay
+    // resident in this thread's malloc arena (heap_trim.h).
+    job.reset();
+    release_free_heap();
   }
 }
 
