@@ -7,9 +7,10 @@
 // nodes keeps even that. Calling this after each job keeps the daemon's
 // resident size near the heap it uses.
 //
-// Thread-safe (malloc_trim locks each arena in turn); costs about a
-// millisecond per call, so call it after work that freed much, not per
-// request. No errors.
+// Thread-safe (malloc_trim locks each arena in turn, so threads allocating
+// in it wait meanwhile). Its cost follows what it gives back: ~5 ms after
+// 64 MiB were freed, microseconds when little was; so call it after work
+// that freed much, not per request. No errors.
 #pragma once
 
 namespace verbd::jobs {
