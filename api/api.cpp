@@ -42,13 +42,14 @@ struct RequestContext {
 thread_local RequestContext tl_request;
 
 // The answer when a body's memory estimate does not fit the budget: 413 when
-// it would not fit even alone, else 503 (the caller adds Retry-After).
-Problem memory_refusal(const MemoryBudget& budget, std::size_t need) {
+// it would not fit even alone, else 503 with Retry-After (set on `res`).
+Problem memory_refusal(const MemoryBudget& budget, std::size_t need, httplib::Response& res) {
   if (need > budget.capacity()) {
     return Problem{413, "memory-budget", "this request would hold about " + std::to_string(need) + " bytes (" +
                    std::to_string(kBodyMemoryFactor) + " x its body), more than the server's whole memory budget of " +
                    std::to_string(budget.capacity()) + " bytes (--memory-budget)", "body"};
   }
+  res.set_header("Retry-After", "1");
   return Problem{503, "memory-budget", "the requests in flight hold the server's memory budget (--memory-budget, " +
                  std::to_string(budget.capacity()) + " bytes); this one needs about " + std::to_string(need) +
                  ": retry shortly", ""};
@@ -249,8 +250,7 @@ void Api::install(httplib::Server& server) {
     if (auto held = memory_.reserve(need)) {
       ctx.held.emplace(std::move(*held));
     } else {
-      if (need <= memory_.capacity()) res.set_header("Retry-After", "1");
-      return reject(memory_refusal(memory_, need));
+      return reject(memory_refusal(memory_, need, res));
     }
     return httplib::Server::HandlerResponse::Unhandled;
   });
@@ -371,7 +371,7 @@ void Api::install(httplib::Server& server) {
         if (held && need > held->bytes()) {
           const std::size_t ahead = std::min(limit, body.size() + n + kChunkedReserveStep) * kBodyMemoryFactor;
           if (!held->grow_to(ahead) && !held->grow_to(need)) {
-            over_budget = memory_refusal(memory_, need);
+            over_budget = memory_refusal(memory_, need, res);
             return false;
           }
         }
@@ -381,7 +381,6 @@ void Api::install(httplib::Server& server) {
       if (!ok) {
         res.set_header("Connection", "close");
         if (over_budget) {
-          if (over_budget->status == 503) res.set_header("Retry-After", "1");
           send_problem(res, *over_budget, req.path, tl_request.id);
         } else if (too_large) {
           send_problem(res, Problem::too_large("the request body is larger than " + std::to_string(limit) +
