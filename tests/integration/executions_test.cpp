@@ -396,8 +396,10 @@ TEST_F(KeptLogsTest, TheOldestFinishedLogPastTheCountIsEvictedWithAProblem) {
   const std::string first = run_short_job(*c);
   const std::string second = run_short_job(*c);
   const std::string third = run_short_job(*c);
-  // The first log is evicted; its record still has the outcome.
-  auto evicted = get(*c, first + "/events");
+  // The first log is evicted; its record still has the outcome. The job's
+  // outcome is stored before its log is retired, so the eviction may follow
+  // the third job's "succeeded" by a moment.
+  auto evicted = wait_for_status(*c, first + "/events", 410);
   expect_problem(evicted, 410);
   EXPECT_EQ(evicted.body.value("type", std::string()), "urn:verbd:problem:execution-log-evicted") << evicted.body.dump();
   EXPECT_NE(evicted.body.value("detail", std::string()).find("--kept-execution-logs"), std::string::npos)
@@ -431,7 +433,8 @@ TEST(KeptLogBytes, ALogOverTheByteBoundIsEvicted) {
     ASSERT_EQ(job.status, 202) << job.body.dump();
     const std::string path = "/v1/executions/" + std::to_string(job.body.value("id", std::int64_t{0}));
     wait_for(*c, path, [](const json& j) { return status_of(j) != "queued" && status_of(j) != "running"; });
-    auto evicted = get(*c, path + "/events");
+    // Retired just after the outcome is stored, so polled.
+    auto evicted = wait_for_status(*c, path + "/events", 410);
     expect_problem(evicted, 410);
     EXPECT_NE(evicted.body.value("detail", std::string()).find("--kept-execution-log-bytes"), std::string::npos)
         << evicted.body.dump();

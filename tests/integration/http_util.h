@@ -73,6 +73,21 @@ inline json wait_for(httplib::Client& c, const std::string& path, const std::fun
   return last;
 }
 
+// Polls GET `path` every 20 ms until it answers `status`; fails the test
+// after `seconds` and returns the last answer. For effects that follow a
+// job's stored outcome rather than precede it (a finished log's eviction).
+inline Answer wait_for_status(httplib::Client& c, const std::string& path, int status, int seconds = 30) {
+  Answer a;
+  for (int i = 0; i < seconds * 50; ++i) {
+    a = get(c, path);
+    if (a.status == status) return a;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ADD_FAILURE() << "timed out waiting for " << status << " from " << path << "; last: " << a.status << " "
+                << a.body.dump();
+  return a;
+}
+
 // Expects an RFC 9457 problem with this status (and field, when given).
 inline void expect_problem(const Answer& a, int status, const std::string& field = "") {
   EXPECT_EQ(a.status, status) << a.body.dump();
