@@ -201,6 +201,7 @@ class Workload:
             self.uploads = [{"label": "success", "binding": self.binding,
                              "trace": {"fluents": [{"p": p, "start": s, "end": e} for p, s, e in f],
                                        "length": max(e for _, _, e in f)}} for f in self.fluents]
+        self.uploads = [json.dumps(u).encode() for u in self.uploads]  # encoded once: the clients stay cheap
         self.qbinding = ",".join(f"{r}:{o}" for r, o in self.binding.items())
         self.next = 0
         self.lock = threading.Lock()
@@ -367,7 +368,7 @@ def main():
         r = measure(w, n)
         p50, p99, mx, k = r["lat"]
         print(f"| {n} | {r['load_s']:.1f} | {r['db_mib']:.1f} | {p50 * 1e3:.1f} | {p99 * 1e3:.1f} | {mx * 1e3:.1f} ({k}) "
-              f"| {r['tput']:.0f} ({r['burst_n']}) | {r['lag_s'] * 1e3:.0f} ({r['lag_n']}) | {fmt_builds(r['add'])} "
+              f"| {r['tput']:.3g} ({r['burst_n']}) | {r['lag_s'] * 1e3:.0f} ({r['lag_n']}) | {fmt_builds(r['add'])} "
               f"| {r['relabel_s'] * 1e3:.0f} | {fmt_builds(r['relabel'])} | {r['catchup_s']:.2f} "
               f"| {r['rss'][0] / 1024:.0f} / {r['rss'][1] / 1024:.0f} |", flush=True)
 
