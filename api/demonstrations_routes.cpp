@@ -177,9 +177,9 @@ Reply Api::import_lisp(const Call& c) {
   std::optional<storage::IdempotencyKey> idem;
   if (auto e = idempotency_of(c, &idem)) return Reply::fail(*e);
   if (auto r = replay(idem)) return *r;
-  auto ids = store_.add_demonstrations(verb, demos, idem);
-  if (!ids) return refused_create(ids.error(), idem);
-  return Reply::json(201, {{"verb", verb}, {"imported", ids->size()}, {"demonstrations", *ids}});
+  auto added = store_.add_demonstrations(verb, demos, idem);
+  if (!added) return refused_create(added.error(), idem);
+  return Reply::json(201, {{"verb", verb}, {"imported", added->ids.size()}, {"demonstrations", added->ids}});
 }
 
 Reply Api::list_demonstrations(const Call& c) {

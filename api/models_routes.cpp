@@ -68,7 +68,8 @@ Reply Api::list_model_versions(const Call& c) {
   if (!versions) return Reply::fail(problem_from(versions.error()));
   json list = json::array();
   for (const auto& v : versions->items) {
-    list.push_back({{"version", v.version}, {"trained_on", v.trained_on}, {"created_at", v.created_at}});
+    list.push_back({{"version", v.version}, {"added", v.added}, {"removed", v.removed}, {"count", v.count},
+                    {"trained_through", v.trained_through}, {"created_at", v.created_at}});
   }
   return Reply::json(200, {{"verb", std::string(c.req.matches[1])}, {"kind", kind}, {"versions", std::move(list)},
                            {"next_page_token", page_token(versions->next_after_id)}});

@@ -1,6 +1,8 @@
 // SqliteStore: demonstrations (the `demonstrations` table). Every write
-// that changes which demonstrations are labelled success or violation
-// retrains the verb's models in its transaction (models.cpp).
+// that changes which demonstrations are labelled success or violation bumps
+// the verb's change counter and stamps the demonstration with it
+// (labelled_change); a deleted labelled one leaves a training_removals row.
+// Nothing here trains (server/jobs/trainer.h does).
 #include <algorithm>
 
 #include "storage/sqlite_store_internal.h"
@@ -11,7 +13,7 @@ namespace {
 
 constexpr const char* kDemoColumns =
     "d.id, v.name, d.source, d.label, d.binding, d.trace_format, d.steps, d.fluents, d.scenario, "
-    "d.created_at, d.updated_at";
+    "d.created_at, d.updated_at, d.labelled_change";
 
 Demonstration demo_from_row(const Query& q) {
   Demonstration d;
@@ -26,6 +28,7 @@ Demonstration demo_from_row(const Query& q) {
   if (!q.is_null(8)) d.scenario = q.text(8);
   d.created_at = q.text(9);
   d.updated_at = q.text(10);
+  d.change = q.int64(11);
   return d;
 }
 
@@ -34,6 +37,7 @@ std::optional<Label> label_of(const Query& q, int col) {
   if (q.is_null(col)) return std::nullopt;
   return parse_label(q.text(col));
 }
+
 
 }  // namespace
 
@@ -44,7 +48,22 @@ std::optional<Source> parse_source(std::string_view s) {
   return std::nullopt;
 }
 
-Result<std::int64_t> SqliteStore::insert_demo(SqliteDb& db, const Verb& verb, const NewDemonstration& demo) {
+Result<std::int64_t> SqliteStore::bump_changes(SqliteDb& db, std::int64_t verb_id) {
+  auto q = db.query("UPDATE verbs SET changes = changes + 1 WHERE id = ?1 RETURNING changes");
+  q.bind(1, verb_id);
+  if (!q.step()) {
+    if (q.error()) return from_query(q, "counting the verb's change");
+    return Error{ErrorCode::kNotFound, "no verb " + std::to_string(verb_id), "verb"};
+  }
+  const auto change = q.int64(0);
+  q.run();  // finish the statement
+  if (q.error()) return from_query(q, "counting the verb's change");
+  bumped_.emplace_back(verb_id, change);
+  return change;
+}
+
+Result<std::int64_t> SqliteStore::insert_demo(SqliteDb& db, const Verb& verb, const NewDemonstration& demo,
+                                              std::int64_t change) {
   if (auto s = check_roles_of(verb.name, verb.roles, demo.binding); !s) return s.error();
   // Store the binding in the verb's role order.
   RoleBinding ordered;
@@ -54,56 +73,52 @@ Result<std::int64_t> SqliteStore::insert_demo(SqliteDb& db, const Verb& verb, co
   const auto now = now_rfc3339();
   auto q = db.query(
       "INSERT INTO demonstrations(verb_id, source, label, binding, trace_format, trace, relational, steps, "
-      "fluents, scenario, created_at, updated_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?11)");
+      "fluents, scenario, created_at, updated_at, labelled_change) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?11, ?12)");
   q.bind(1, verb.id).bind(2, source_name(demo.source));
   if (demo.label) q.bind(3, label_name(*demo.label)); else q.bind_null(3);
   q.bind(4, binding_json(ordered)).bind(5, demo.trace_format).bind(6, demo.trace_json)
       .bind(7, relational_to_json(demo.relational)).bind(8, std::int64_t{demo.relational.length})
-      .bind(9, static_cast<std::int64_t>(demo.relational.fluents.size())).bind_opt(10, demo.scenario).bind(11, now);
+      .bind(9, static_cast<std::int64_t>(demo.relational.fluents.size())).bind_opt(10, demo.scenario).bind(11, now)
+      .bind(12, in_training_set(demo.label) ? change : std::int64_t{0});
   if (!q.run()) return from_query(q, "storing demonstration");
   return db.last_insert_rowid();
 }
 
 Result<Demonstration> SqliteStore::add_demonstration(const std::string& verb, const NewDemonstration& demo,
                                                      const std::optional<IdempotencyKey>& idem) {
-  auto ids = add_demonstrations(verb, {demo}, idem);
-  if (!ids) return ids.error();
-  return get_demonstration(ids->front(), false);
+  auto added = add_demonstrations(verb, {demo}, idem);
+  if (!added) return added.error();
+  return get_demonstration(added->ids.front(), false);
 }
 
-Result<std::vector<std::int64_t>> SqliteStore::add_demonstrations(const std::string& verb,
-                                                                  const std::vector<NewDemonstration>& demos,
-                                                                  const std::optional<IdempotencyKey>& idem) {
-  using Ids = std::vector<std::int64_t>;
-  return write<Result<Ids>>([&](SqliteDb& db) -> Result<Ids> {
-    auto v = verb_row(db, verb);
+Result<Added> SqliteStore::add_demonstrations(const std::string& verb, const std::vector<NewDemonstration>& demos,
+                                              const std::optional<IdempotencyKey>& idem) {
+  return write<Result<Added>>([&](SqliteDb& db) -> Result<Added> {
+    auto v = verb_row(db, verb, false);
     if (!v) return v.error();
-    Ids ids;
-    std::vector<std::pair<std::int64_t, RelationalTrace>> successes;
-    bool labelled = false;
+    Added out;
+    out.change = v->changes;
+    if (std::any_of(demos.begin(), demos.end(), [](const NewDemonstration& d) { return in_training_set(d.label); })) {
+      auto change = bump_changes(db, v->id);  // once for the whole import
+      if (!change) return change.error();
+      out.change = *change;
+    }
     for (const auto& d : demos) {
-      labelled = labelled || d.label == Label::kSuccess || d.label == Label::kViolation;
-      auto id = insert_demo(db, *v, d);
+      auto id = insert_demo(db, *v, d, out.change);
       if (!id) return id.error();
-      ids.push_back(*id);
-      if (d.label == Label::kSuccess) successes.emplace_back(*id, lift(d.relational, d.binding));
+      out.ids.push_back(*id);
     }
     if (idem) {
-      auto c = claim_idempotency(db, *idem, demos.size() == 1 ? "demonstration" : "import", ids);
+      auto c = claim_idempotency(db, *idem, demos.size() == 1 ? "demonstration" : "import", out.ids);
       if (!c) return c.error();
     }
-    auto t = train_incremental(db, *v, successes);
-    if (!t) return t.error();
-    if (labelled) {
-      auto m = rebuild_vfsms(db, v->id);
-      if (!m) return m.error();
-    }
-    return ids;
+    return out;
   });
 }
 
-Status SqliteStore::delete_demonstration(std::int64_t id) {
-  return write<Status>([&](SqliteDb& db) -> Status {
+Result<std::int64_t> SqliteStore::delete_demonstration(std::int64_t id) {
+  return write<Result<std::int64_t>>([&](SqliteDb& db) -> Result<std::int64_t> {
     auto q = db.query("DELETE FROM demonstrations WHERE id = ?1 RETURNING verb_id, label");
     q.bind(1, id);
     if (!q.step()) {
@@ -115,12 +130,13 @@ Status SqliteStore::delete_demonstration(std::int64_t id) {
     q.run();
     if (q.error()) return from_query(q, "deleting demonstration");
     forget_excluded(id);
-    if (was == Label::kSuccess) {
-      auto r = retrain(db, verb_id);
-      if (!r) return r;
-    }
-    if (was == Label::kSuccess || was == Label::kViolation) return rebuild_vfsms(db, verb_id);
-    return Status::Ok();
+    if (!in_training_set(was)) return std::int64_t{0};
+    auto change = bump_changes(db, verb_id);
+    if (!change) return change.error();
+    auto r = db.query("INSERT INTO training_removals(verb_id, change, demonstration_id) VALUES (?1, ?2, ?3)");
+    r.bind(1, verb_id).bind(2, *change).bind(3, id);
+    if (!r.run()) return from_query(r, "recording the removal for training");
+    return *change;
   });
 }
 
@@ -134,19 +150,23 @@ Result<Demonstration> SqliteStore::set_label(std::int64_t id, std::optional<Labe
     }
     const auto verb_id = q.int64(0);
     const auto was = label_of(q, 1);
-    const bool was_success = was == Label::kSuccess, was_violation = was == Label::kViolation;
-    const bool is_success = label == Label::kSuccess, is_violation = label == Label::kViolation;
-    auto u = db.query("UPDATE demonstrations SET label = ?2, updated_at = ?3 WHERE id = ?1");
+    // The training class: success, violation, or none (null and neither).
+    const auto class_of = [](const std::optional<Label>& l) { return in_training_set(l) ? l : std::nullopt; };
+    std::optional<std::int64_t> change;
+    if (class_of(was) != class_of(label)) {
+      auto c = bump_changes(db, verb_id);
+      if (!c) return c.error();
+      change = *c;
+    }
+    auto u = db.query(
+        "UPDATE demonstrations SET label = ?2, updated_at = ?3, labelled_change = coalesce(?4, labelled_change) "
+        "WHERE id = ?1");
     u.bind(1, id);
     if (label) u.bind(2, label_name(*label)); else u.bind_null(2);
     u.bind(3, now_rfc3339());
+    if (change) u.bind(4, *change); else u.bind_null(4);
     if (!u.run()) return from_query(u, "relabelling demonstration");
-    if (!is_success && !is_violation) forget_excluded(id);  // it trains nothing now
-    if (was_success != is_success) {
-      auto r = retrain(db, verb_id);
-      if (!r) return r;
-    }
-    if (was_success != is_success || was_violation != is_violation) return rebuild_vfsms(db, verb_id);
+    if (!in_training_set(label)) forget_excluded(id);  // it trains nothing now
     return Status::Ok();
   });
   if (!w) return w.error();
@@ -178,8 +198,8 @@ Result<Demonstration> SqliteStore::get_demonstration(std::int64_t id, bool with_
   }
   Demonstration d = demo_from_row(q);
   if (with_trace) {
-    d.trace_json = q.text(11);
-    auto rel = relational_from_json(q.text(12));
+    d.trace_json = q.text(12);
+    auto rel = relational_from_json(q.text(13));
     if (!rel) return internal("stored demonstration " + std::to_string(id), rel.error().describe());
     d.relational = std::move(rel).value();
   }

@@ -145,9 +145,11 @@ Result<ExecutionRecord> SqliteStore::write_execution(std::int64_t id, const Exec
             return Error{ErrorCode::kInvalid, "execution " + std::to_string(id) + " is not a teaching episode", "id"};
           }
           if (!e->demonstration_id) {  // a re-run after a crash keeps the first one
-            auto v = verb_row(db, e->verb);
+            auto v = verb_row(db, e->verb, false);
             if (!v) return v.error();
-            auto demo_id = insert_demo(db, *v, *robot_trace);
+            // Unlabelled (refused above otherwise): it changes no training
+            // set, so the verb's change counter stays.
+            auto demo_id = insert_demo(db, *v, *robot_trace, 0);
             if (!demo_id) return demo_id.error();
             auto link = db.query("UPDATE executions SET demonstration_id = ?2 WHERE id = ?1");
             link.bind(1, id).bind(2, *demo_id);

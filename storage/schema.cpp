@@ -136,6 +136,72 @@ CREATE INDEX executions_episodes ON executions(verb_id, episode, id);
     R"sql(
 CREATE INDEX IF NOT EXISTS idempotency_keys_by_age ON idempotency_keys(created_at);
 )sql",
+    // 6: training off the write path (issue #16). A write bumps its verb's
+    // change counter instead of training; the trainer stores the models and
+    // the counter they include (trained_through). model_training no longer
+    // follows a deleted demonstration (its row stays until the next build,
+    // which removes it: what the stored body was trained on). Each model
+    // version stores its diff to the previous one instead of its whole
+    // training set. Every verb with a labelled demonstration comes out
+    // pending, so the first start rebuilds its models once.
+    R"sql(
+ALTER TABLE verbs ADD COLUMN changes INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE verbs ADD COLUMN trained_through INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE demonstrations ADD COLUMN labelled_change INTEGER NOT NULL DEFAULT 0;
+CREATE INDEX demonstrations_by_change ON demonstrations(verb_id, labelled_change);
+
+-- A deleted demonstration that was labelled success or violation, so that
+-- an incremental training read sees it go; consumed by the build that
+-- includes its change.
+CREATE TABLE training_removals (
+  verb_id           INTEGER NOT NULL REFERENCES verbs(id) ON DELETE CASCADE,
+  change            INTEGER NOT NULL,
+  demonstration_id  INTEGER NOT NULL,
+  PRIMARY KEY (verb_id, change, demonstration_id)
+) STRICT, WITHOUT ROWID;
+
+CREATE TABLE model_training_v6 (
+  verb_id           INTEGER NOT NULL,
+  kind              TEXT NOT NULL,
+  demonstration_id  INTEGER NOT NULL,
+  PRIMARY KEY (verb_id, kind, demonstration_id),
+  FOREIGN KEY (verb_id, kind) REFERENCES models(verb_id, kind) ON DELETE CASCADE
+) STRICT, WITHOUT ROWID;
+INSERT INTO model_training_v6 SELECT verb_id, kind, demonstration_id FROM model_training;
+DROP TABLE model_training;
+ALTER TABLE model_training_v6 RENAME TO model_training;
+
+CREATE TABLE model_versions_v6 (
+  verb_id          INTEGER NOT NULL REFERENCES verbs(id) ON DELETE CASCADE,
+  kind             TEXT NOT NULL,
+  version          INTEGER NOT NULL,
+  added            TEXT NOT NULL,       -- JSON array of demonstration ids, ascending: new since the previous version
+  removed          TEXT NOT NULL,       -- JSON array of demonstration ids, ascending: gone since the previous version
+  count            INTEGER NOT NULL,    -- demonstrations this version was trained on
+  trained_through  INTEGER NOT NULL,    -- the verb's changes the build read (0: before this schema)
+  created_at       TEXT NOT NULL,
+  PRIMARY KEY (verb_id, kind, version)
+) STRICT, WITHOUT ROWID;
+INSERT INTO model_versions_v6(verb_id, kind, version, added, removed, count, trained_through, created_at)
+  SELECT cur.verb_id, cur.kind, cur.version,
+         (SELECT json_group_array(value) FROM
+            (SELECT value FROM json_each(cur.trained_on) EXCEPT SELECT value FROM json_each(prev.trained_on)
+             ORDER BY 1)),
+         (SELECT json_group_array(value) FROM
+            (SELECT value FROM json_each(prev.trained_on) EXCEPT SELECT value FROM json_each(cur.trained_on)
+             ORDER BY 1)),
+         json_array_length(cur.trained_on), 0, cur.created_at
+  FROM model_versions cur
+  LEFT JOIN model_versions prev ON prev.verb_id = cur.verb_id AND prev.kind = cur.kind
+    AND prev.version = (SELECT MAX(p.version) FROM model_versions p
+                        WHERE p.verb_id = cur.verb_id AND p.kind = cur.kind AND p.version < cur.version);
+DROP TABLE model_versions;
+ALTER TABLE model_versions_v6 RENAME TO model_versions;
+
+UPDATE verbs SET changes = 1, trained_through = 0
+  WHERE EXISTS (SELECT 1 FROM demonstrations d WHERE d.verb_id = verbs.id AND d.label IN ('success', 'violation'));
+UPDATE demonstrations SET labelled_change = 1 WHERE label IN ('success', 'violation');
+)sql",
 };
 constexpr int kMigrationCount = static_cast<int>(sizeof(kMigrations) / sizeof(kMigrations[0]));
 static_assert(kMigrationCount == kSchemaVersion);

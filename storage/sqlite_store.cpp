@@ -39,12 +39,6 @@ Result<std::unique_ptr<SqliteStore>> SqliteStore::open(const SqliteOptions& opti
   }
   if (auto m = migrate(*db, options.path); !m) return m.error();
   auto store = std::unique_ptr<SqliteStore>(new SqliteStore(options, std::move(db)));
-  // Files written before Verb FSMs were stored: train them once, now.
-  auto backfill = store->write<Status>([&](SqliteDb& w) { return store->backfill_vfsms(w); });
-  if (!backfill) return backfill.error();
-  // Stored demonstrations over today's work limits train nothing from now on.
-  auto rechecked = store->write<Status>([&](SqliteDb& w) { return store->recheck_training(w); });
-  if (!rechecked) return rechecked.error();
   // Keys that expired while the server was down go now, in bounded
   // transactions so that a large backlog never holds the file lock long.
   constexpr std::int64_t kPurgeBatch = 1000;

@@ -4,16 +4,14 @@
 // connection. Writes run on one writer thread (storage/writer.h) that owns
 // the writer connection (callers wait for their write's result); each
 // starts with BEGIN IMMEDIATE, so it waits for the file lock (up to the busy
-// timeout) instead of failing on upgrade. Training runs there too, so its
-// large scratch buffers exist once, not once per server thread. Reads use a
+// timeout) instead of failing on upgrade; none of them trains (the trainer,
+// server/jobs/trainer.h, does, and stores its models with write_models), so
+// a write's cost does not grow with the demonstrations stored. Reads use a
 // pool of connections, one per thread at a time, each read its own short
 // transaction.
 //
 // The schema is versioned and migrated at open (storage/schema.h); a file
-// whose version is newer than this code knows is refused. The writer keeps
-// the current signature of each verb in memory (loaded from the file on
-// first use) so that an upload aligns one new sequence instead of
-// re-reading the model.
+// whose version is newer than this code knows is refused.
 //
 // The methods live in one file per stored entity: verbs.cpp,
 // demonstrations.cpp, models.cpp, scenario_sets.cpp, executions.cpp,
@@ -31,10 +29,8 @@
 #include <mutex>
 #include <optional>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
-#include "core/learn/signature.h"
 #include "storage/schema.h"
 #include "storage/sqlite_db.h"
 #include "storage/store.h"
@@ -58,9 +54,9 @@ struct SqliteOptions {
   // server passes the upload route's own check (api/limits.h), so that a
   // demonstration stored before a limit existed, or written around the API,
   // cannot make every later training of its verb pay its work. It is
-  // applied wherever stored traces are read for training (the signature,
-  // the Verb FSMs, training_traces) and once at open. Called on the writer
-  // and on reader threads. Empty: every stored demonstration trains.
+  // applied wherever stored traces are read for training (training_delta,
+  // training_traces). Called on reader threads. Empty: every stored
+  // demonstration trains.
   std::function<std::optional<std::string>(const RelationalTrace&)> training_check{};
   // Told once per process of each demonstration training_check leaves out
   // (the server logs a warning).
@@ -72,9 +68,10 @@ class SqliteStore final : public Store {
   // The schema version this code writes; files with a larger one are refused.
   static constexpr int kSchemaVersion = storage::kSchemaVersion;
 
-  // Opens or creates the file and migrates it, then trains the Verb FSMs a
-  // file from before they were stored lacks. Errors: kUnavailable when the
-  // file cannot be opened, kInvalid when it is not a verbd database or is newer.
+  // Opens or creates the file and migrates it (a file from before schema 6
+  // comes out with its labelled verbs pending training). Errors:
+  // kUnavailable when the file cannot be opened, kInvalid when it is not a
+  // verbd database or is newer.
   static Result<std::unique_ptr<SqliteStore>> open(const SqliteOptions& options);
 
   SqliteStore(const SqliteStore&) = delete;
@@ -91,12 +88,11 @@ class SqliteStore final : public Store {
 
   Result<Demonstration> add_demonstration(const std::string& verb, const NewDemonstration& demo,
                                           const std::optional<IdempotencyKey>& idem) override;
-  Result<std::vector<std::int64_t>> add_demonstrations(const std::string& verb,
-                                                       const std::vector<NewDemonstration>& demos,
-                                                       const std::optional<IdempotencyKey>& idem) override;
+  Result<Added> add_demonstrations(const std::string& verb, const std::vector<NewDemonstration>& demos,
+                                   const std::optional<IdempotencyKey>& idem) override;
   Result<Paged<Demonstration>> list_demonstrations(const std::string& verb, const Page& page) override;
   Result<Demonstration> get_demonstration(std::int64_t id, bool with_trace) override;
-  Status delete_demonstration(std::int64_t id) override;
+  Result<std::int64_t> delete_demonstration(std::int64_t id) override;
   Result<Demonstration> set_label(std::int64_t id, std::optional<Label> label) override;
 
   Result<Model> get_model(const std::string& verb, ModelKind kind) override;
@@ -105,6 +101,16 @@ class SqliteStore final : public Store {
   Result<std::vector<Model>> list_models(ModelKind kind) override;
   Result<std::vector<std::pair<std::int64_t, RelationalTrace>>> training_traces(const std::string& verb) override;
   Result<std::vector<Excluded>> excluded_from_training(const std::string& verb) override;
+
+  Result<TrainingDelta> training_delta(std::int64_t verb_id, std::int64_t after) override;
+  Result<std::vector<TrainingBacklog>> training_backlog(bool every_labelled) override;
+  Result<std::vector<Model>> verb_models(std::int64_t verb_id) override;
+  Result<std::vector<Model>> write_models(std::int64_t verb_id, std::int64_t through,
+                                          const std::vector<ModelUpdate>& updates) override;
+  std::uint64_t models_generation() const override {
+    return models_generation_.load(std::memory_order_acquire);
+  }
+  void set_training_listener(TrainingListener listener) override { listener_ = std::move(listener); }
 
   Result<ScenarioSet> create_scenario_set(const std::string& name, const std::string& scenarios_json,
                                           std::int64_t count, const std::optional<IdempotencyKey>& idem) override;
@@ -150,8 +156,13 @@ class SqliteStore final : public Store {
   void note_write(int rc, const Error* error);
 
   // Helpers that run inside a transaction (writer) or a read.
-  Result<Verb> verb_row(SqliteDb& db, const std::string& name);
-  Result<std::int64_t> insert_demo(SqliteDb& db, const Verb& verb, const NewDemonstration& demo);
+  // The verb named `name`; `counted` false leaves Verb::demonstrations 0
+  // (counting costs O(demonstrations): writes skip it).
+  Result<Verb> verb_row(SqliteDb& db, const std::string& name, bool counted = true);
+  // Stores `demo`; `change` is its labelled_change (0 unless it is labelled
+  // success or violation).
+  Result<std::int64_t> insert_demo(SqliteDb& db, const Verb& verb, const NewDemonstration& demo,
+                                   std::int64_t change);
   // Records `idem` (kReplay when a live record holds the key; an expired
   // one is replaced) and purges a batch of expired records.
   Status claim_idempotency(SqliteDb& db, const IdempotencyKey& idem, const std::string& kind,
@@ -164,41 +175,28 @@ class SqliteStore final : public Store {
   Result<ExecutionRecord> write_execution(std::int64_t id, const ExecutionUpdate& update,
                                           const NewDemonstration* robot_trace);
 
-  // Models (models.cpp), on the writer. train_incremental aligns new
-  // successes into the cached signature; retrain rebuilds it from every
-  // stored success.
-  Status train_incremental(SqliteDb& db, const Verb& verb,
-                           const std::vector<std::pair<std::int64_t, RelationalTrace>>& lifted);
-  Status retrain(SqliteDb& db, std::int64_t verb_id);
-  Status write_signature(SqliteDb& db, std::int64_t verb_id, const Signature& sig,
-                         const std::vector<std::int64_t>& added_ids, bool replace_all);
-  Result<Signature*> cached_signature(SqliteDb& db, std::int64_t verb_id);
-  // Retrains the verb's Verb FSMs (vfsm-positive from its success
-  // demonstrations, vfsm-negative from its violations) from the stored
-  // traces; a kind gets a new version only when its training set changed.
-  // Both are deleted when the verb has neither.
-  Status rebuild_vfsms(SqliteDb& db, std::int64_t verb_id);
-  // At open: trains the Verb FSMs of verbs of an older file that have
-  // labelled demonstrations but no machines yet.
-  Status backfill_vfsms(SqliteDb& db);
-  Status write_model(SqliteDb& db, std::int64_t verb_id, ModelKind kind, const std::string& body,
-                     const std::vector<std::int64_t>& ids);
-  // Whether stored demonstration `id` of the verb may train
-  // (options_.training_check); one that may not is remembered in
-  // excluded_ and reported once to options_.on_excluded.
-  bool may_train(SqliteDb& db, std::int64_t verb_id, std::int64_t id, const RelationalTrace& trace);
+  // Models (models.cpp), on the writer: one kind's update of write_models.
+  Status write_model(SqliteDb& db, std::int64_t verb_id, std::int64_t through, const ModelUpdate& update,
+                     const std::string& now);
+  // Bumps the verb's change counter in this transaction and returns its new
+  // value; the listener hears of it after COMMIT.
+  Result<std::int64_t> bump_changes(SqliteDb& db, std::int64_t verb_id);
+  // Why stored demonstration `id` of the verb may not train
+  // (options_.training_check), or nullopt when it may; one that may not is
+  // remembered in excluded_ and reported once to options_.on_excluded.
+  std::optional<std::string> exclusion(const std::string& verb, std::int64_t verb_id, std::int64_t id,
+                                       const RelationalTrace& trace);
   // A deleted or unlabelled demonstration is no longer excluded.
   void forget_excluded(std::int64_t id);
-  // At open: checks every labelled demonstration, and retrains the verbs
-  // whose stored models were trained on one that is now left out.
-  Status recheck_training(SqliteDb& db);
 
   SqliteOptions options_;
   std::unique_ptr<SqliteDb> writer_db_;
-  // Writer-side model state, used only on the writer thread.
-  SymbolTable writer_symbols_;
-  std::unordered_map<std::int64_t, Signature> signatures_;
-  std::vector<std::int64_t> touched_;  // verbs whose cached signature changed in this transaction
+  // What the transaction in progress did, for after its COMMIT (writer
+  // thread only): the change counters it bumped, and whether it changed
+  // models or the set of verbs.
+  std::vector<std::pair<std::int64_t, std::int64_t>> bumped_;
+  bool models_changed_ = false;
+  TrainingListener listener_;  // set before serving; called on the writer thread
 
   std::mutex pool_mu_;
   std::vector<std::unique_ptr<SqliteDb>> idle_readers_;
@@ -208,6 +206,7 @@ class SqliteStore final : public Store {
   std::map<std::int64_t, std::map<std::int64_t, std::string>> excluded_;
 
   std::atomic<std::uint64_t> generation_{1};
+  std::atomic<std::uint64_t> models_generation_{1};
 
   mutable std::mutex fault_mu_;
   std::optional<Error> write_fault_;  // see write_fault()

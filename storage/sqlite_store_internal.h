@@ -48,6 +48,12 @@ inline Error from_query(const Query& q, const std::string& what) {
   return from_sqlite(q.result_code(), what, q.error().value_or("unknown error"));
 }
 
+// Whether a demonstration with this label is in one of its verb's training
+// sets (success: the signature and vfsm-positive; violation: vfsm-negative).
+inline bool in_training_set(const std::optional<Label>& label) {
+  return label == Label::kSuccess || label == Label::kViolation;
+}
+
 inline std::optional<std::string> opt_text(const Query& q, int col) {
   if (q.is_null(col)) return std::nullopt;
   return q.text(col);
@@ -114,7 +120,8 @@ R SqliteStore::write_here(F& body, bool job_only) {
     note_write(writer_db_->error_code(), &failed.error());
     return failed;
   }
-  touched_.clear();
+  bumped_.clear();
+  models_changed_ = false;
   // An exception inside a write (a bug, or memory running out) must not
   // leave the transaction open nor the thread dead: it rolls back like any
   // failed write and comes back as a kInternal error.
@@ -128,8 +135,17 @@ R SqliteStore::write_here(F& body, bool job_only) {
   }
   if (result.ok() && writer_db_->exec("COMMIT", &error)) {
     if (!job_only) generation_.fetch_add(1, std::memory_order_acq_rel);
-    touched_.clear();
+    if (models_changed_) models_generation_.fetch_add(1, std::memory_order_acq_rel);
     note_write(SQLITE_OK, nullptr);
+    if (listener_) {
+      for (const auto& [verb_id, change] : bumped_) {
+        try {
+          listener_(verb_id, change);
+        } catch (...) {  // the write committed: its caller gets its result
+        }
+      }
+    }
+    bumped_.clear();
     return result;
   }
   // Read before ROLLBACK replaces it: what the body's last query or the
@@ -139,9 +155,7 @@ R SqliteStore::write_here(F& body, bool job_only) {
   // SQLite rolls a transaction back by itself after some I/O errors; then
   // this ROLLBACK fails harmlessly.
   writer_db_->exec("ROLLBACK", nullptr);
-  // The cached signatures changed in this transaction no longer match the file.
-  for (auto id : touched_) signatures_.erase(id);
-  touched_.clear();
+  bumped_.clear();  // nothing was bumped after all
   note_write(rc, &result.error());
   return result;
 }

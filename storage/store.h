@@ -4,11 +4,14 @@
 // learned models with versions and the demonstrations each was trained on,
 // hashed API keys and idempotency records.
 //
-// Learning is part of the store's transactions: adding a labelled success
-// demonstration updates the verb's signature in the same transaction that
-// stores it; relabelling or deleting a demonstration retrains the signature
-// from the stored traces before the transaction commits. A write that
-// returned ok is durable.
+// The store trains nothing. A write that changes which of a verb's
+// demonstrations are labelled success or violation bumps the verb's change
+// counter (Verb::changes) in its transaction and returns; the trainer
+// (server/jobs/trainer.h) reads what changed (training_delta), builds the
+// models off the write path and stores them with one short write
+// (write_models), which advances the verb's trained_through. Training is
+// pending while changes > trained_through; both counters are stored, so a
+// pending build survives a crash. A write that returned ok is durable.
 //
 // Threading: every method is safe to call from any number of threads at
 // once. Errors are values (Result<T>, Status; core/qual/result.h) whose
@@ -21,6 +24,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <utility>
@@ -50,6 +54,13 @@ struct Verb {
   std::vector<std::string> roles;  // ordered
   std::string created_at;          // RFC 3339, UTC
   std::int64_t demonstrations = 0; // how many are stored for it
+  // The verb's change counter: +1 on every committed write that changed
+  // which of its demonstrations are labelled success or violation (or their
+  // class). Never decreases while the verb exists.
+  std::int64_t changes = 0;
+  // The `changes` value the last stored build of its models read; training
+  // is pending while changes > trained_through.
+  std::int64_t trained_through = 0;
 };
 
 // What a client uploads; the store assigns id and timestamps.
@@ -75,18 +86,27 @@ struct Demonstration {
   std::optional<std::string> scenario;
   std::string created_at;
   std::string updated_at;
+  // The verb's change counter of the write that last changed this
+  // demonstration's training class (0: never labelled success or
+  // violation). A model includes the demonstration as it is now once the
+  // verb's trained_through >= change.
+  std::int64_t change = 0;
   // Filled only by get_demonstration(…, with_trace = true).
   std::optional<std::string> trace_json;
   std::optional<RelationalTrace> relational;
 };
 
-// One version of a model in its history: what it was trained on. Bodies of
-// past versions are not kept (a signature is rewritten on every labelled
-// upload); training is deterministic, so retraining on `trained_on`, in id
-// order, rebuilds that version.
+// One version of a model in its history, stored as the change of its
+// training set against the previous version of the same kind (O(N) in all
+// instead of a whole list per version): replaying added/removed from the
+// first version gives each version's training set. Bodies of past versions
+// are not kept; training is deterministic, so retraining on a version's set,
+// in id order, rebuilds it.
 struct ModelVersion {
   std::int64_t version = 0;
-  std::vector<std::int64_t> trained_on;  // demonstration ids, ascending
+  std::vector<std::int64_t> added, removed;  // vs the previous version of this kind, ascending
+  std::int64_t count = 0;                    // demonstrations it was trained on
+  std::int64_t trained_through = 0;          // the verb's change counter the build read (0: before schema 6)
   std::string created_at;
 };
 
@@ -99,6 +119,7 @@ struct Model {
   std::string body;
   std::vector<std::int64_t> trained_on;  // demonstration ids, ascending
   std::string updated_at;
+  std::int64_t trained_through = 0;  // the verb's trained_through (see Verb)
 };
 
 // An idempotency key of a create request: `fingerprint` identifies the
@@ -212,8 +233,54 @@ struct StoreStats {
   int schema_version = 0;
 };
 
+// The ids an import (add_demonstrations) created, in order, and the verb's
+// change counter after it.
+struct Added {
+  std::vector<std::int64_t> ids;
+  std::int64_t change = 0;
+};
+
+// One demonstration of a training read, as it is now.
+struct TrainingDemo {
+  std::int64_t id = 0;
+  std::optional<Label> label;           // now; none/neither: it trains nothing any more
+  RelationalTrace lifted;               // lifted under its binding (empty when it trains nothing)
+  std::optional<std::string> excluded;  // over today's work limits (training_check): why; trains nothing
+};
+
+// A training read (Store::training_delta).
+struct TrainingDelta {
+  std::int64_t verb_id = 0;
+  std::string verb;
+  std::int64_t through = 0;           // the verb's changes as read (same read transaction)
+  bool full = false;                  // `changed` holds every success/violation demonstration
+  std::vector<TrainingDemo> changed;  // labelled_change > after (full: every labelled one), id order
+  std::vector<std::int64_t> removed;  // deleted since `after`, ascending (empty when full)
+};
+
+// A verb whose models may need a build (Store::training_backlog).
+struct TrainingBacklog {
+  std::int64_t verb_id = 0;
+  std::int64_t changes = 0;
+  std::int64_t trained_through = 0;
+};
+
+// What a build writes for one kind (Store::write_models). `body` nullopt:
+// the kind has nothing to train on; its model is deleted (its history stays).
+struct ModelUpdate {
+  ModelKind kind = ModelKind::kSignature;
+  std::optional<std::string> body;
+  std::vector<std::int64_t> trained_on;  // demonstration ids (sorted by the store)
+};
+
 class Store {
  public:
+  using Added = storage::Added;
+  using TrainingDemo = storage::TrainingDemo;
+  using TrainingDelta = storage::TrainingDelta;
+  using TrainingBacklog = storage::TrainingBacklog;
+  using ModelUpdate = storage::ModelUpdate;
+
   virtual ~Store() = default;
 
   // Verbs. create_verb fails with kConflict when the name exists (and
@@ -230,26 +297,31 @@ class Store {
   virtual Status delete_verb(const std::string& name) = 0;
 
   // Demonstrations. The binding's roles must be roles of the verb (kInvalid
-  // naming "binding.<role>" otherwise). A success label trains the signature
-  // and a success or violation label the Verb FSMs in the same transaction.
+  // naming "binding.<role>" otherwise). A demonstration labelled success or
+  // violation bumps the verb's change counter; its `change` says which
+  // build will include it.
   virtual Result<Demonstration> add_demonstration(const std::string& verb, const NewDemonstration& demo,
                                                   const std::optional<IdempotencyKey>& idem) = 0;
-  // Adds many in one transaction (the Lisp import): all or none. Returns
-  // their ids in order.
-  virtual Result<std::vector<std::int64_t>> add_demonstrations(const std::string& verb,
-                                                               const std::vector<NewDemonstration>& demos,
-                                                               const std::optional<IdempotencyKey>& idem) = 0;
+  // Adds many in one transaction (the Lisp import): all or none; the
+  // counter is bumped once for the whole import when it holds a labelled
+  // one. Returns their ids in order and the verb's change counter after
+  // the import.
+  virtual Result<Added> add_demonstrations(const std::string& verb, const std::vector<NewDemonstration>& demos,
+                                           const std::optional<IdempotencyKey>& idem) = 0;
   // kNotFound for an unknown verb.
   virtual Result<Paged<Demonstration>> list_demonstrations(const std::string& verb, const Page& page) = 0;
-  // kNotFound naming "id" when there is none; delete_demonstration and
-  // set_label retrain the verb's models when the label that trained them
-  // changes.
+  // kNotFound naming "id" when there is none. delete_demonstration returns
+  // the change it made (0 when the deleted one trained nothing); set_label
+  // bumps the counter when the label moves the demonstration into, out of
+  // or between {success, violation} (null <-> neither does not).
   virtual Result<Demonstration> get_demonstration(std::int64_t id, bool with_trace) = 0;
-  virtual Status delete_demonstration(std::int64_t id) = 0;
+  virtual Result<std::int64_t> delete_demonstration(std::int64_t id) = 0;
   virtual Result<Demonstration> set_label(std::int64_t id, std::optional<Label> label) = 0;
 
   // Models. get_model fails with kNotFound when the verb (naming "verb") or
-  // its model of `kind` (naming "kind") does not exist.
+  // its model of `kind` (naming "kind") does not exist; its trained_on is
+  // the set the stored body was built from (a demonstration deleted since
+  // stays there until the next build).
   virtual Result<Model> get_model(const std::string& verb, ModelKind kind) = 0;
   // Every verb's model of `kind` (bodies, without training sets), by verb name.
   virtual Result<std::vector<Model>> list_models(ModelKind kind) = 0;
@@ -258,8 +330,9 @@ class Store {
   // one. kNotFound for an unknown verb.
   virtual Result<Paged<ModelVersion>> list_model_versions(const std::string& verb, ModelKind kind,
                                                           const Page& page) = 0;
-  // The lifted relational traces of a verb's success demonstrations, in id
-  // order: what its models are trained on.
+  // The lifted relational traces of a verb's success demonstrations that
+  // may train, in id order (the classifier's k-NN, recognition, the ML
+  // planner): what its signature is trained on once the training caught up.
   virtual Result<std::vector<std::pair<std::int64_t, RelationalTrace>>> training_traces(const std::string& verb) = 0;
   // The verb's labelled demonstrations that train none of its models because
   // they are over today's work limits (stored before the limits existed, or
@@ -274,6 +347,55 @@ class Store {
     (void)verb;
     return std::vector<Excluded>{};
   }
+
+  // ---- Training: what the trainer (server/jobs/trainer.h) calls.
+
+  // What changed in the verb's training sets since its counter was `after`,
+  // in one read transaction. after == 0 reads the whole set (full). `after`
+  // should be the through of the caller's last stored build: when it is
+  // below the stored trained_through, removals older than that were
+  // consumed and the read is full instead. kNotFound naming "verb" when the
+  // verb is gone.
+  virtual Result<TrainingDelta> training_delta(std::int64_t verb_id, std::int64_t after) = 0;
+
+  // Verbs with pending training (changes > trained_through), and, with
+  // `every_labelled`, also every verb that has a success/violation
+  // demonstration (the trainer's warm-up at start), by id.
+  virtual Result<std::vector<TrainingBacklog>> training_backlog(bool every_labelled) = 0;
+
+  // The verb's stored models with bodies and current training sets, by kind
+  // (trainer cold start), each with the verb's trained_through. Empty vector:
+  // none. kNotFound naming "verb" when the verb is gone.
+  virtual Result<std::vector<Model>> verb_models(std::int64_t verb_id) = 0;
+
+  // One write transaction: for each update whose trained_on differs from the
+  // stored training set (or whose kind has no model yet), a new version —
+  // the models row, model_training changed by the diff, a model_versions row
+  // with added/removed/count/trained_through; an update with an equal
+  // training set keeps its version and body. Version numbers continue the
+  // kind's history, also after its model was deleted. Then the verb's
+  // trained_through = through, and the removals it consumed are dropped.
+  // Refused with kConflict when through <= the stored trained_through (a
+  // stale build) or through > the verb's changes (not a read of this verb),
+  // kNotFound naming "verb" when the verb is gone. Advances generation() and
+  // models_generation(). Returns the verb's models after the write (bodies,
+  // without training sets), by kind.
+  virtual Result<std::vector<Model>> write_models(std::int64_t verb_id, std::int64_t through,
+                                                  const std::vector<ModelUpdate>& updates) = 0;
+
+  // Increases on every committed change to models or to the set of verbs
+  // (create/delete verb, write_models), not on demonstration writes: what the
+  // classifier and recognition snapshots are keyed on, so that uploads do not
+  // make every classify/recognize re-read every model. Never blocks.
+  virtual std::uint64_t models_generation() const = 0;
+
+  // Called after every commit that bumped a verb's change counter, with the
+  // verb and the counter's new value, on the writing thread after COMMIT
+  // (never for a write that rolled back). It must be cheap and must not call
+  // the store's write methods (they would wait for themselves); an exception
+  // it throws is swallowed. Set once, before serving.
+  using TrainingListener = std::function<void(std::int64_t verb_id, std::int64_t change)>;
+  virtual void set_training_listener(TrainingListener listener) = 0;
 
   // Scenario sets. `scenarios_json` must already be validated (a JSON array
   // of `count` scenarios); the store keeps it as given. get_scenario_set:
@@ -318,8 +440,8 @@ class Store {
   // Checkpoints the WAL into the main file (used at shutdown); kUnavailable
   // when a reader blocks it.
   virtual Status checkpoint() = 0;
-  // Increases on every committed change to demonstrations or models, so that
-  // readers can tell when cached models are stale. Never blocks.
+  // Increases on every committed change to demonstrations or models (a
+  // superset of models_generation()). Never blocks.
   virtual std::uint64_t generation() const = 0;
   // Why the last write failed (the disk full, an I/O error), or nullopt
   // when it succeeded: for /readyz, which reports the store degraded while

@@ -7,15 +7,20 @@ namespace {
 
 // Columns of a Verb, with its demonstration count, from `verbs v`.
 constexpr const char* kVerbSelect =
-    "SELECT id, name, roles, created_at, (SELECT count(*) FROM demonstrations d WHERE d.verb_id = v.id) "
-    "FROM verbs v";
+    "SELECT id, name, roles, created_at, (SELECT count(*) FROM demonstrations d WHERE d.verb_id = v.id), "
+    "changes, trained_through FROM verbs v";
+// The same without the count, which costs O(demonstrations): for writes.
+constexpr const char* kVerbSelectUncounted =
+    "SELECT id, name, roles, created_at, 0, changes, trained_through FROM verbs v";
 
-Verb verb_from_row(const Query& q) { return Verb{q.int64(0), q.text(1), parse_roles(q.text(2)), q.text(3), q.int64(4)}; }
+Verb verb_from_row(const Query& q) {
+  return Verb{q.int64(0), q.text(1), parse_roles(q.text(2)), q.text(3), q.int64(4), q.int64(5), q.int64(6)};
+}
 
 }  // namespace
 
-Result<Verb> SqliteStore::verb_row(SqliteDb& db, const std::string& name) {
-  auto q = db.query(std::string(kVerbSelect) + " WHERE name = ?1");
+Result<Verb> SqliteStore::verb_row(SqliteDb& db, const std::string& name, bool counted) {
+  auto q = db.query(std::string(counted ? kVerbSelect : kVerbSelectUncounted) + " WHERE name = ?1");
   q.bind(1, name);
   if (!q.step()) {
     if (q.error()) return from_query(q, "reading verb");
@@ -34,6 +39,7 @@ Result<Verb> SqliteStore::create_verb(const std::string& name, const std::vector
       return Error{ErrorCode::kConflict, "a verb named '" + name + "' already exists", "name"};
     }
     const auto id = db.last_insert_rowid();
+    models_changed_ = true;  // the set of verbs the model snapshots cover
     if (idem) {
       auto c = claim_idempotency(db, *idem, "verb", {id});
       if (!c) return c.error();
@@ -49,8 +55,7 @@ Status SqliteStore::delete_verb(const std::string& name) {
     auto q = db.query("DELETE FROM verbs WHERE id = ?1");
     q.bind(1, v->id);
     if (!q.run()) return from_query(q, "deleting verb");
-    signatures_.erase(v->id);
-    touched_.push_back(v->id);
+    models_changed_ = true;
     return Status::Ok();
   });
 }
@@ -81,13 +86,13 @@ Result<Verb> SqliteStore::get_verb(const std::string& name) {
 
 Result<Verb> SqliteStore::get_verb_by_id(std::int64_t id) {
   VERBD_READER(r);
-  auto q = r->query("SELECT name FROM verbs WHERE id = ?1");
+  auto q = r->query(std::string(kVerbSelect) + " WHERE id = ?1");
   q.bind(1, id);
   if (!q.step()) {
     if (q.error()) return from_query(q, "reading verb");
     return Error{ErrorCode::kNotFound, "no verb " + std::to_string(id), "verb"};
   }
-  return verb_row(*r.get(), q.text(0));
+  return verb_from_row(q);
 }
 
 }  // namespace verbd::storage

@@ -9,6 +9,7 @@
 #include <filesystem>
 
 #include "storage/sqlite_store.h"
+#include "store_fixture.h"
 
 namespace verbd::storage {
 namespace {
@@ -48,14 +49,9 @@ class JobStoreTest : public ::testing::Test {
 TEST_F(JobStoreTest, MigratesAVersion2FileKeepingItsData) {
   ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
   store_.reset();
-  {  // what a version-2 file looks like: no scenarios, no executions
-    sqlite3* db = nullptr;
-    ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
-    ASSERT_EQ(sqlite3_exec(db, "DROP TABLE executions; DROP TABLE scenarios; PRAGMA user_version=2", nullptr,
-                           nullptr, nullptr),
-              SQLITE_OK);
-    sqlite3_close(db);
-  }
+  // What a version-2 file looks like: no scenarios, no executions.
+  ASSERT_EQ(testing::exec_sql(path_, testing::kDowngradeToV5), "");
+  ASSERT_EQ(testing::exec_sql(path_, "DROP TABLE executions; DROP TABLE scenarios; PRAGMA user_version=2"), "");
   reopen();
   auto st = store_->stats();
   ASSERT_TRUE(st.ok());
@@ -194,16 +190,12 @@ TEST_F(JobStoreTest, MigratesAVersion3FileKeepingItsJobs) {
   const auto set = scenarios(1);
   const auto job = store_->create_execution({"go", set, 0, R"({"planner":"uct"})"})->id;
   store_.reset();
-  {  // what a version-3 file looks like: jobs without the episode columns
-    sqlite3* db = nullptr;
-    ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
-    ASSERT_EQ(sqlite3_exec(db,
-                           "DROP INDEX executions_episodes; ALTER TABLE executions DROP COLUMN episode; "
-                           "ALTER TABLE executions DROP COLUMN demonstration_id; PRAGMA user_version=3",
-                           nullptr, nullptr, nullptr),
-              SQLITE_OK);
-    sqlite3_close(db);
-  }
+  // What a version-3 file looks like: jobs without the episode columns.
+  ASSERT_EQ(testing::exec_sql(path_, testing::kDowngradeToV5), "");
+  ASSERT_EQ(testing::exec_sql(path_,
+                              "DROP INDEX executions_episodes; ALTER TABLE executions DROP COLUMN episode; "
+                              "ALTER TABLE executions DROP COLUMN demonstration_id; PRAGMA user_version=3"),
+            "");
   reopen();
   EXPECT_EQ(store_->stats()->schema_version, SqliteStore::kSchemaVersion);
   auto kept = store_->get_execution(job);

@@ -4,7 +4,8 @@
 // kStorageFull for a full disk, kInternal for an I/O error), reads go on,
 // the writer goes on with the next write, and after reopening every
 // acknowledged write is there, the file passes PRAGMA integrity_check and
-// the stored signature is the one its acknowledged successes train.
+// the training read (what the trainer builds the next models from) holds
+// exactly the acknowledged successes, each counted once.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -12,7 +13,6 @@
 #include <iostream>
 
 #include <filesystem>
-#include <nlohmann/json.hpp>
 
 #include "storage/sqlite_store.h"
 #include "support/fault_vfs.h"
@@ -76,8 +76,24 @@ class FaultTest : public ::testing::Test {
     EXPECT_TRUE(store_->ping().ok());
   }
 
+  // The verb's full training read in `store` is exactly `there` (ids and
+  // lifted traces, in id order), and its change counter counted each once.
+  static void expect_training_read(Store& store, const std::vector<std::pair<std::int64_t, NewDemonstration>>& there,
+                                   const std::string& context) {
+    auto verb = store.get_verb("go");
+    ASSERT_TRUE(verb.ok());
+    auto d = store.training_delta(verb->id, 0);
+    ASSERT_TRUE(d.ok()) << d.error().message;
+    EXPECT_EQ(d->through, static_cast<std::int64_t>(there.size())) << context;
+    ASSERT_EQ(d->changed.size(), there.size()) << context;
+    for (std::size_t i = 0; i < there.size(); ++i) {
+      EXPECT_EQ(d->changed[i].id, there[i].first) << context;
+      EXPECT_TRUE(d->changed[i].lifted == lift(there[i].second.relational, there[i].second.binding)) << context;
+    }
+  }
+
   // Closes the store and checks the file on the default VFS: integrity,
-  // every acknowledged demonstration, nothing else, and the signature.
+  // every acknowledged demonstration, nothing else, and the training read.
   void expect_durable() {
     store_.reset();
     EXPECT_EQ(integrity_check(path_), "ok");
@@ -87,19 +103,12 @@ class FaultTest : public ::testing::Test {
     auto list = (*s)->list_demonstrations("go", Page{500, 0});
     ASSERT_TRUE(list.ok());
     ASSERT_EQ(list->items.size(), acked_.size());
-    std::vector<RelationalTrace> lifted;
     for (std::size_t i = 0; i < acked_.size(); ++i) {
       EXPECT_EQ(list->items[i].id, acked_[i].first);
       EXPECT_EQ(list->items[i].fluents,
                 static_cast<std::int64_t>(acked_[i].second.relational.fluents.size()));
-      lifted.push_back(lift(acked_[i].second.relational, acked_[i].second.binding));
     }
-    if (lifted.empty()) return;
-    SymbolTable symbols;
-    auto m = (*s)->get_model("go", ModelKind::kSignature);
-    ASSERT_TRUE(m.ok()) << m.error().message;
-    EXPECT_EQ(nlohmann::json::parse(m->body).dump(),
-              train_signature(lifted, symbols).to_json(symbols).dump());
+    expect_training_read(**s, acked_, "after reopening");
   }
 
   std::filesystem::path dir_;
@@ -196,7 +205,7 @@ TEST_F(FaultTest, AFullDiskRefusesWritesServesReadsAndRecoversWhenSpaceReturns) 
 // reports an error), and the child _exit()s with the store open: no
 // checkpoint, no clean close, the WAL left as the crash left it. Reopened,
 // the file is sound, every acknowledged upload is there, and the failed one
-// is either absent or there whole, with the signature trained on exactly
+// is either absent or there whole, with the training read holding exactly
 // the demonstrations that are there (SQLite may have written its WAL frames
 // before the failed fsync; a later write would overwrite them, a crash
 // keeps them). The reopened store takes writes.
@@ -260,28 +269,21 @@ TEST_F(FaultTest, ACrashRightAfterAFailedFsyncLosesNoAcknowledgedWrite) {
     auto list = (*s)->list_demonstrations("go", Page{500, 0});
     ASSERT_TRUE(list.ok());
     std::size_t next = 0;
-    std::vector<RelationalTrace> there;
     for (const auto& d : list->items) {
       if (next < acked_.size() && d.id == acked_[next].first) {
         EXPECT_EQ(d.fluents, static_cast<std::int64_t>(acked_[next].second.relational.fluents.size()));
-        there.push_back(lift(acked_[next].second.relational, acked_[next].second.binding));
         ++next;
       } else {
         // Only the failed upload may be there besides them, whole.
         EXPECT_GT(d.id, got[0]) << "sync " << n << ": unexpected demonstration " << d.id;
         EXPECT_EQ(d.fluents, static_cast<std::int64_t>(doomed.relational.fluents.size()));
-        there.push_back(lift(doomed.relational, doomed.binding));
         acked_.emplace_back(d.id, doomed);  // from now on it is part of the store
         ++next;
         ++kept_failed;
       }
     }
     EXPECT_EQ(next, acked_.size()) << "sync " << n << ": an acknowledged demonstration is missing";
-    SymbolTable symbols;
-    auto m = (*s)->get_model("go", ModelKind::kSignature);
-    ASSERT_TRUE(m.ok()) << m.error().message;
-    EXPECT_EQ(nlohmann::json::parse(m->body).dump(), train_signature(there, symbols).to_json(symbols).dump())
-        << "sync " << n << ": the signature is not the one the stored demonstrations train";
+    expect_training_read(**s, acked_, "sync " + std::to_string(n) + ": the training read is not what is stored");
     auto more = (*s)->add_demonstration("go", demo(3, 100 + n), std::nullopt);
     ASSERT_TRUE(more.ok()) << more.error().message;
     acked_.emplace_back(more->id, demo(3, 100 + n));

@@ -1,69 +1,26 @@
-// SqliteStore: schema migration and refusal, verbs, demonstrations with
-// transactional training, retraining on relabel and delete, pagination,
-// idempotency records, concurrent readers and writers.
+// SqliteStore: schema migration and refusal, verbs, demonstrations,
+// pagination, idempotency records, concurrent readers and writers. The
+// training contract (change counters, training reads, write_models) is in
+// training_store_test.cpp.
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
-#include <nlohmann/json.hpp>
-
-#include <filesystem>
 #include <thread>
 
-#include "storage/sqlite_store.h"
+#include "store_fixture.h"
 
 namespace verbd::storage {
 namespace {
 
-class StoreTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("verbd-store-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-    path_ = (dir_ / "s.db").string();
-    auto s = SqliteStore::open({path_, 2000});
-    ASSERT_TRUE(s.ok()) << s.error().message;
-    store_ = std::move(s).value();
-  }
-  void TearDown() override {
-    store_.reset();
-    std::filesystem::remove_all(dir_);
-  }
-  static NewDemonstration demo(std::optional<Label> label, int n, const std::string& obj = "r2") {
-    NewDemonstration d;
-    d.label = label;
-    d.binding = {{"agent", obj}};
-    d.trace_format = "fluents";
-    d.trace_json = "{}";
-    for (int k = 0; k < n; ++k) d.relational.fluents.push_back({"P" + std::to_string(k % 4) + "(" + obj + ")", k, k + 2});
-    d.relational.length = n + 2;
-    return d;
-  }
-  // The signature a retrain from these demonstrations gives.
-  static std::string trained(const std::vector<NewDemonstration>& ds) {
-    std::vector<RelationalTrace> lifted;
-    for (const auto& d : ds) lifted.push_back(lift(d.relational, d.binding));
-    SymbolTable symbols;
-    return train_signature(lifted, symbols).to_json(symbols).dump();
-  }
-  static std::string body_of(const Model& m) { return nlohmann::json::parse(m.body).dump(); }
-
-  std::filesystem::path dir_;
-  std::string path_;
-  std::unique_ptr<SqliteStore> store_;
-};
+using testing::StoreTest;
 
 TEST_F(StoreTest, MigratesToTheCurrentVersionAndReopens) {
   auto st = store_->stats();
   ASSERT_TRUE(st.ok());
   EXPECT_EQ(st->schema_version, SqliteStore::kSchemaVersion);
   ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
-  store_.reset();
-  auto again = SqliteStore::open({path_, 2000});
-  ASSERT_TRUE(again.ok());
-  EXPECT_TRUE((*again)->get_verb("go").ok());
+  reopen({path_, 2000});
+  EXPECT_TRUE(store_->get_verb("go").ok());
 }
 
 TEST_F(StoreTest, RefusesNewerAndForeignFiles) {
@@ -116,78 +73,17 @@ TEST_F(StoreTest, BindingRolesMustBeRolesOfTheVerb) {
   EXPECT_EQ(store_->stats()->demonstrations, 0);  // rolled back
 }
 
-TEST_F(StoreTest, SuccessTrainsInTheSameTransactionAndRelabelOrDeleteRetrains) {
-  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
-  std::vector<NewDemonstration> ds = {demo(Label::kSuccess, 3, "a"), demo(Label::kViolation, 4, "b"),
-                                      demo(Label::kSuccess, 5, "c"), demo(std::nullopt, 2, "d"),
-                                      demo(Label::kSuccess, 6, "e")};
-  std::vector<std::int64_t> ids;
-  for (const auto& d : ds) ids.push_back(store_->add_demonstration("go", d, std::nullopt)->id);
-  auto m = store_->get_model("go", ModelKind::kSignature);
-  ASSERT_TRUE(m.ok());
-  EXPECT_EQ(m->version, 3);
-  EXPECT_EQ(m->trained_on, (std::vector<std::int64_t>{ids[0], ids[2], ids[4]}));
-  EXPECT_EQ(body_of(*m), trained({ds[0], ds[2], ds[4]}));
-
-  ASSERT_TRUE(store_->set_label(ids[2], Label::kNeither).ok());
-  m = store_->get_model("go", ModelKind::kSignature);
-  EXPECT_EQ(m->version, 4);
-  EXPECT_EQ(body_of(*m), trained({ds[0], ds[4]}));
-  ASSERT_TRUE(store_->set_label(ids[3], Label::kSuccess).ok());
-  EXPECT_EQ(body_of(*store_->get_model("go", ModelKind::kSignature)), trained({ds[0], ds[3], ds[4]}));
-  ASSERT_TRUE(store_->delete_demonstration(ids[0]).ok());
-  EXPECT_EQ(body_of(*store_->get_model("go", ModelKind::kSignature)), trained({ds[3], ds[4]}));
-  // An incremental update after a retrain continues from the retrained model.
-  auto extra = demo(Label::kSuccess, 7, "f");
-  ASSERT_TRUE(store_->add_demonstration("go", extra, std::nullopt).ok());
-  EXPECT_EQ(body_of(*store_->get_model("go", ModelKind::kSignature)), trained({ds[3], ds[4], extra}));
-  // Losing every success removes the model.
-  for (auto id : {ids[3], ids[4]}) ASSERT_TRUE(store_->delete_demonstration(id).ok());
-  auto last = store_->list_demonstrations("go", {})->items.back().id;
-  ASSERT_TRUE(store_->set_label(last, std::nullopt).ok());
-  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature).error().code, ErrorCode::kNotFound);
-}
-
-TEST_F(StoreTest, EveryModelVersionRecordsWhatItWasTrainedOn) {
-  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
-  EXPECT_TRUE(store_->list_model_versions("go", ModelKind::kSignature, {})->items.empty());
-  EXPECT_EQ(store_->list_model_versions("fly", ModelKind::kSignature, {}).error().code, ErrorCode::kNotFound);
-  const auto a = store_->add_demonstration("go", demo(Label::kSuccess, 3, "a"), std::nullopt)->id;
-  const auto b = store_->add_demonstration("go", demo(Label::kSuccess, 4, "b"), std::nullopt)->id;
-  ASSERT_TRUE(store_->add_demonstration("go", demo(Label::kViolation, 4, "c"), std::nullopt).ok());
-  ASSERT_TRUE(store_->set_label(a, Label::kNeither).ok());  // retrain on {b}
-  auto paged = store_->list_model_versions("go", ModelKind::kSignature, {});
-  ASSERT_TRUE(paged.ok());
-  auto* v = &paged->items;
-  ASSERT_EQ(v->size(), 3u);  // a; a+b; b (the violation trains nothing)
-  EXPECT_EQ((*v)[0].version, 1);
-  EXPECT_EQ((*v)[0].trained_on, (std::vector<std::int64_t>{a}));
-  EXPECT_EQ((*v)[1].trained_on, (std::vector<std::int64_t>{a, b}));
-  EXPECT_EQ((*v)[2].version, 3);
-  EXPECT_EQ((*v)[2].trained_on, (std::vector<std::int64_t>{b}));
-  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature)->version, 3);
-  // The model disappears with its last success; a new one continues the
-  // history rather than starting again at 1.
-  ASSERT_TRUE(store_->delete_demonstration(b).ok());
-  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature).error().code, ErrorCode::kNotFound);
-  const auto d = store_->add_demonstration("go", demo(Label::kSuccess, 5, "d"), std::nullopt)->id;
-  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature)->version, 4);
-  paged = store_->list_model_versions("go", ModelKind::kSignature, {});
-  v = &paged->items;
-  ASSERT_EQ(v->size(), 4u);
-  EXPECT_EQ(v->back().trained_on, (std::vector<std::int64_t>{d}));
-}
-
 TEST_F(StoreTest, ImportIsAllOrNothing) {
   ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
   std::vector<NewDemonstration> ds = {demo(Label::kSuccess, 3), demo(Label::kSuccess, 4)};
   ds[1].binding = {{"nobody", "x"}};
   EXPECT_FALSE(store_->add_demonstrations("go", ds, std::nullopt).ok());
   EXPECT_EQ(store_->stats()->demonstrations, 0);
-  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature).error().code, ErrorCode::kNotFound);
-  // The cached signature was rolled back too: the next upload trains from scratch.
-  ASSERT_TRUE(store_->add_demonstration("go", ds[0], std::nullopt).ok());
-  EXPECT_EQ(body_of(*store_->get_model("go", ModelKind::kSignature)), trained({ds[0]}));
+  EXPECT_EQ(store_->get_verb("go")->changes, 0);  // the counter was rolled back too
+  auto added = store_->add_demonstrations("go", {ds[0], demo(std::nullopt, 2)}, std::nullopt);
+  ASSERT_TRUE(added.ok());
+  EXPECT_EQ(added->ids.size(), 2u);
+  EXPECT_EQ(added->change, 1);
 }
 
 TEST_F(StoreTest, PaginationWalksEveryDemonstrationOnce) {
@@ -215,7 +111,7 @@ TEST_F(StoreTest, IdempotencyKeyIsClaimedOnce) {
   ASSERT_FALSE(second.ok());
   EXPECT_EQ(second.error().code, ErrorCode::kReplay);
   EXPECT_EQ(store_->stats()->demonstrations, 1);
-  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature)->version, 1);
+  EXPECT_EQ(store_->get_verb("go")->changes, 1);  // the replay bumped nothing
   auto rec = store_->find_idempotency("k1");
   ASSERT_TRUE(rec.ok() && rec->has_value());
   EXPECT_EQ((*rec)->fingerprint, "POST /x abc");
@@ -237,7 +133,12 @@ TEST_F(StoreTest, VerbsAndModelVersionsArePaged) {
   }
   EXPECT_EQ(names, (std::vector<std::string>{"v0", "v1", "v2", "v3", "v4", "v5", "v6"}));
 
-  for (int i = 0; i < 5; ++i) ASSERT_TRUE(store_->add_demonstration("v0", demo(Label::kSuccess, 3 + i), std::nullopt).ok());
+  const auto v0 = store_->get_verb("v0")->id;
+  for (int i = 0; i < 5; ++i) {
+    const auto d = store_->add_demonstration("v0", demo(Label::kSuccess, 3 + i), std::nullopt);
+    ASSERT_TRUE(d.ok());
+    ASSERT_TRUE(store_->write_models(v0, d->change, {{ModelKind::kSignature, "{}", {d->id}}}).ok());
+  }
   auto first = store_->list_model_versions("v0", ModelKind::kSignature, {2, 0});
   ASSERT_TRUE(first.ok());
   ASSERT_EQ(first->items.size(), 2u);
@@ -255,12 +156,9 @@ TEST_F(StoreTest, VerbsAndModelVersionsArePaged) {
 // Issue #17 finding 6: an idempotency key expires; reused after its TTL it
 // is a new request, and expired records are purged (at open and by claims).
 TEST_F(StoreTest, IdempotencyKeysExpireAndArePurged) {
-  store_.reset();
   SqliteOptions short_ttl{path_, 2000};
   short_ttl.idempotency_ttl = std::chrono::milliseconds(300);
-  auto s = SqliteStore::open(short_ttl);
-  ASSERT_TRUE(s.ok()) << s.error().message;
-  store_ = std::move(s).value();
+  reopen(short_ttl);
   ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
   const IdempotencyKey key{"k1", "POST /x abc"};
   ASSERT_TRUE(store_->add_demonstration("go", demo(std::nullopt, 3), key).ok());
@@ -280,25 +178,12 @@ TEST_F(StoreTest, IdempotencyKeysExpireAndArePurged) {
   EXPECT_EQ((*rec)->fingerprint, "POST /x other");
   EXPECT_EQ((*rec)->ids, std::vector<std::int64_t>{again->id});
 
-  auto rows = [&] {
-    sqlite3* db = nullptr;
-    EXPECT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
-    sqlite3_stmt* st = nullptr;
-    sqlite3_prepare_v2(db, "SELECT count(*) FROM idempotency_keys", -1, &st, nullptr);
-    sqlite3_step(st);
-    const auto n = sqlite3_column_int64(st, 0);
-    sqlite3_finalize(st);
-    sqlite3_close(db);
-    return n;
-  };
+  auto rows = [&] { return count_on_file("SELECT count(*) FROM idempotency_keys"); };
   // The claim purged the expired "old" records; only the live k1 is left.
   EXPECT_EQ(rows(), 1);
   // At open, whatever expired meanwhile is purged too.
   std::this_thread::sleep_for(std::chrono::milliseconds(600));
-  store_.reset();
-  s = SqliteStore::open(short_ttl);
-  ASSERT_TRUE(s.ok()) << s.error().message;
-  store_ = std::move(s).value();
+  reopen(short_ttl);
   EXPECT_EQ(rows(), 0);
 }
 
@@ -306,16 +191,9 @@ TEST_F(StoreTest, IdempotencyKeysExpireAndArePurged) {
 TEST_F(StoreTest, AVersion4FileOpensWithItsIdempotencyKeys) {
   ASSERT_TRUE(store_->create_verb("go", {"agent"}, IdempotencyKey{"k1", "f"}).ok());
   store_.reset();
-  {
-    sqlite3* db = nullptr;
-    ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
-    ASSERT_EQ(sqlite3_exec(db, "DROP INDEX idempotency_keys_by_age; PRAGMA user_version=4", nullptr, nullptr, nullptr),
-              SQLITE_OK);
-    sqlite3_close(db);
-  }
-  auto s = SqliteStore::open({path_, 2000});
-  ASSERT_TRUE(s.ok()) << s.error().message;
-  store_ = std::move(s).value();
+  downgrade_to_v5();
+  exec_on_file("DROP INDEX idempotency_keys_by_age; PRAGMA user_version=4");
+  reopen({path_, 2000});
   EXPECT_EQ(store_->stats()->schema_version, SqliteStore::kSchemaVersion);
   auto rec = store_->find_idempotency("k1");
   ASSERT_TRUE(rec.ok() && rec->has_value());
@@ -343,75 +221,15 @@ TEST_F(StoreTest, ConcurrentReadersAndWriters) {
   }
   for (auto& th : threads) th.join();
   EXPECT_EQ(failures.load(), 0);
-  auto m = store_->get_model("go", ModelKind::kSignature);
-  EXPECT_EQ(m->trained_on.size(), 45u);
-  EXPECT_EQ(m->version, 45);
+  // Every labelled upload counted once, and every one is in the training read.
+  const auto v = store_->get_verb("go");
+  EXPECT_EQ(v->changes, 45);
+  EXPECT_EQ(v->demonstrations, 45);
+  auto delta = store_->training_delta(v->id, 0);
+  ASSERT_TRUE(delta.ok());
+  EXPECT_EQ(delta->changed.size(), 45u);
+  EXPECT_EQ(delta->through, 45);
   EXPECT_TRUE(store_->checkpoint().ok());
-}
-
-TEST_F(StoreTest, VfsmsAreRetrainedWithTheDemonstrationsAndVersioned) {
-  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
-  auto s1 = store_->add_demonstration("go", demo(Label::kSuccess, 3, "a"), std::nullopt);
-  ASSERT_TRUE(s1.ok());
-  auto pos = store_->get_model("go", ModelKind::kVfsmPositive);
-  auto neg = store_->get_model("go", ModelKind::kVfsmNegative);
-  ASSERT_TRUE(pos.ok());
-  ASSERT_TRUE(neg.ok());
-  EXPECT_EQ(pos->version, 1);
-  EXPECT_EQ(pos->trained_on, (std::vector<std::int64_t>{s1->id}));
-  EXPECT_TRUE(neg->trained_on.empty());
-  // The body: the same learner over the same lifted traces, byte for byte.
-  SymbolTable symbols;
-  auto d = demo(Label::kSuccess, 3, "a");
-  EXPECT_EQ(body_of(*pos), train_vfsm_body({lift(d.relational, d.binding)}, symbols).dump());
-  const auto body = nlohmann::json::parse(pos->body);
-  EXPECT_EQ(body["learner"], "sig");
-  EXPECT_GT(body["machine"]["nodes"].get<int>(), 1);
-  EXPECT_EQ(nlohmann::json::parse(neg->body)["machine"]["nodes"], 1);  // the empty machine
-
-  // An unlabelled upload trains nothing; a violation only the negative machine.
-  ASSERT_TRUE(store_->add_demonstration("go", demo(std::nullopt, 2, "b"), std::nullopt).ok());
-  EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmPositive)->version, 1);
-  auto v = store_->add_demonstration("go", demo(Label::kViolation, 4, "c"), std::nullopt);
-  ASSERT_TRUE(v.ok());
-  EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmPositive)->version, 1);
-  EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmNegative)->version, 2);
-  EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmNegative)->trained_on, (std::vector<std::int64_t>{v->id}));
-  // Relabel and delete retrain in their transactions.
-  ASSERT_TRUE(store_->set_label(v->id, Label::kSuccess).ok());
-  EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmPositive)->trained_on, (std::vector<std::int64_t>{s1->id, v->id}));
-  EXPECT_TRUE(store_->get_model("go", ModelKind::kVfsmNegative)->trained_on.empty());
-  auto hist = store_->list_model_versions("go", ModelKind::kVfsmPositive, {});
-  ASSERT_TRUE(hist.ok());
-  ASSERT_EQ(hist->items.size(), 2u);
-  EXPECT_EQ(hist->items.back().trained_on, (std::vector<std::int64_t>{s1->id, v->id}));
-  ASSERT_TRUE(store_->delete_demonstration(s1->id).ok());
-  ASSERT_TRUE(store_->delete_demonstration(v->id).ok());
-  // No labelled demonstration left: no machines.
-  EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmPositive).error().code, ErrorCode::kNotFound);
-  EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmNegative).error().code, ErrorCode::kNotFound);
-}
-
-TEST_F(StoreTest, OpenTrainsMissingVfsmsOfAnOlderFile) {
-  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
-  ASSERT_TRUE(store_->add_demonstration("go", demo(Label::kSuccess, 3, "a"), std::nullopt).ok());
-  const std::string before = store_->get_model("go", ModelKind::kVfsmPositive)->body;
-  store_.reset();
-  {  // what a file from before Verb FSMs looks like
-    sqlite3* db = nullptr;
-    ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
-    ASSERT_EQ(sqlite3_exec(db, "PRAGMA foreign_keys=ON; DELETE FROM models WHERE kind LIKE 'vfsm-%'; "
-                               "DELETE FROM model_versions WHERE kind LIKE 'vfsm-%'", nullptr, nullptr, nullptr),
-              SQLITE_OK);
-    sqlite3_close(db);
-  }
-  auto s = SqliteStore::open({path_, 2000});
-  ASSERT_TRUE(s.ok()) << s.error().message;
-  store_ = std::move(s).value();
-  auto m = store_->get_model("go", ModelKind::kVfsmPositive);
-  ASSERT_TRUE(m.ok());
-  EXPECT_EQ(m->body, before);
-  EXPECT_TRUE(store_->get_model("go", ModelKind::kVfsmNegative).ok());
 }
 
 }  // namespace
