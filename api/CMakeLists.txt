@@ -14,3 +14,5 @@ target_link_libraries(verbd_api
   PRIVATE OpenSSL::Crypto)
 # Work limits and the memory budget (finding 2 of issue #17).
 target_sources(verbd_api PRIVATE limits.cpp memory_budget.cpp)
+# Read-your-writes of training: ?wait=, the "training" member of writes (issue #16).
+target_sources(verbd_api PRIVATE training.cpp)

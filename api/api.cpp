@@ -126,7 +126,8 @@ Api::Api(storage::Store& store, ApiOptions options)
       classifier_(store),
       recognizers_(store),
       streams_(options_.streams),
-      executions_(store, options_.executions),
+      trainer_(store, options_.training),
+      executions_(store, options_.executions, &trainer_),
       openapi_(openapi_document()) {
   codecs_.set_limits(options_.trace_limits);
   codecs_.set_work_limits(options_.work_limits);
@@ -137,6 +138,7 @@ Api::Api(storage::Store& store, ApiOptions options)
   add("DELETE", "/v1/verbs/{verb}", [this](C c) { return delete_verb(c); });
   add("GET", "/v1/verbs/{verb}/model", [this](C c) { return get_model(c); });
   add("GET", "/v1/verbs/{verb}/model/versions", [this](C c) { return list_model_versions(c); });
+  add("GET", "/v1/verbs/{verb}/model/events", [this](C c) { return model_events(c); });
   add("POST", "/v1/verbs/{verb}/demonstrations", [this](C c) { return create_demonstration(c); });
   add("GET", "/v1/verbs/{verb}/demonstrations", [this](C c) { return list_demonstrations(c); });
   add("POST", "/v1/verbs/{verb}:import", [this](C c) { return import_lisp(c); });

@@ -25,6 +25,7 @@
 #include <chrono>
 #include <cstddef>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -41,6 +42,7 @@
 #include "api/streams.h"
 #include "api/trace_codec.h"
 #include "server/jobs/executions.h"
+#include "server/jobs/trainer.h"
 #include "storage/store.h"
 
 namespace httplib {
@@ -67,6 +69,11 @@ struct ApiOptions {
   WorkLimits work_limits;                             // work one request may cause (api/limits.h)
   // In-flight request memory, all requests together (api/memory_budget.h); 0: unbounded.
   std::size_t memory_budget_bytes = std::size_t{1} << 30;
+  jobs::TrainerOptions training;                      // the trainer (server/jobs/trainer.h)
+  // ?wait= on writes: the longest wait a request may ask for, and how many
+  // requests may wait at once (past it they answer at once, pending).
+  std::chrono::milliseconds max_training_wait{30000};
+  std::size_t max_training_waiters = 64;
 };
 
 // A reply of a route handler: a JSON (or text) body, or a problem.
@@ -117,6 +124,9 @@ class Api {
   // The execution jobs: the server starts them after it listens and shuts
   // them down first on SIGTERM.
   jobs::Executions& executions() { return executions_; }
+  // The trainer: the server starts it after the store opens, before it
+  // serves, and shuts it down before the store closes.
+  jobs::Trainer& trainer() { return trainer_; }
   // A request the transport answered itself, before routing: one log record
   // (warn) and verbd_http_refusals_total{reason}. Thread-safe.
   void record_refusal(const Refusal& r);
@@ -135,6 +145,7 @@ class Api {
   Reply delete_verb(const Call& c);
   Reply get_model(const Call& c);
   Reply list_model_versions(const Call& c);
+  Reply model_events(const Call& c);  // GET /v1/verbs/{verb}/model/events (SSE)
   Reply vfsm_model(const Call& c, const std::string& verb);
   Reply create_demonstration(const Call& c);
   Reply import_lisp(const Call& c);
@@ -142,7 +153,7 @@ class Api {
   Reply get_demonstration(const Call& c);
   Reply delete_demonstration(const Call& c);
   Reply set_label(const Call& c);
-  Reply auto_label(const Call& c, std::int64_t id);
+  Reply auto_label(const Call& c, std::int64_t id, std::optional<std::chrono::milliseconds> wait);
   Reply classify(const Call& c);
   // Recognition (recognize_routes.cpp) and live streams (streams_routes.cpp).
   Reply recognize(const Call& c);
@@ -176,11 +187,34 @@ class Api {
 
   // Idempotency (idempotency.cpp): the replay of an earlier create, if the
   // key was used; none without a key or for a new one.
-  std::optional<Reply> replay(const std::string& key, const std::string& fingerprint);
-  std::optional<Reply> replay(const std::optional<storage::IdempotencyKey>& key);
+  // `wait`: a demonstration's replay waits for its training as the first
+  // request would have (training.cpp).
+  std::optional<Reply> replay(const std::string& key, const std::string& fingerprint,
+                              std::optional<std::chrono::milliseconds> wait = std::nullopt);
+  std::optional<Reply> replay(const std::optional<storage::IdempotencyKey>& key,
+                              std::optional<std::chrono::milliseconds> wait = std::nullopt);
   // The answer to a create the store refused: the replay of what a
   // concurrent request with the same key created (kReplay), else the problem.
   Reply refused_create(const Error& e, const std::optional<storage::IdempotencyKey>& key);
+
+  // Read-your-writes (training.cpp). parse_wait reads ?wait= (a duration:
+  // 10s, 500ms, or seconds) bounded by max_training_wait; none without it.
+  std::optional<Problem> parse_wait(const httplib::Request& req, std::optional<std::chrono::milliseconds>* wait) const;
+  // The verb's training as the API shows it now: counters, whether a build
+  // is pending, the versions of its models. kNotFound when the verb is gone.
+  struct TrainingNow {
+    std::int64_t verb_id = 0;
+    std::int64_t changes = 0;
+    std::int64_t trained_through = 0;
+    bool building = false;
+    std::map<ModelKind, std::int64_t> versions;
+  };
+  Result<TrainingNow> training_now(const std::string& verb);
+  // Adds "training" {change, trained_through, pending[, wait]} to a write's
+  // answer `out` (and "models" once the change is included), after waiting
+  // up to `wait` for the trainer when asked. Nothing when the verb is gone.
+  void add_training(nlohmann::json& out, const std::string& verb, std::int64_t change,
+                    std::optional<std::chrono::milliseconds> wait);
 
   storage::Store& store_;
   ApiOptions options_;
@@ -188,7 +222,9 @@ class Api {
   Classifier classifier_;
   RecognitionModels recognizers_;
   Streams streams_;
+  jobs::Trainer trainer_;  // before executions_, whose jobs wait on it
   jobs::Executions executions_;
+  std::atomic<std::size_t> training_waiters_{0};  // requests in Trainer::wait now
   Metrics metrics_;
   std::vector<Route> routes_;
   nlohmann::json openapi_;

@@ -36,7 +36,7 @@ struct Classifier::Snapshot {
 
 Result<std::shared_ptr<const Classifier::Snapshot>> Classifier::snapshot() {
   Error failed;
-  auto snap = cache_.get([&] { return store_.generation(); }, [&]() -> std::shared_ptr<const Snapshot> {
+  auto snap = cache_.get([&] { return store_.models_generation(); }, [&]() -> std::shared_ptr<const Snapshot> {
     auto built = build_snapshot();
     if (!built) {
       failed = built.error();
@@ -50,7 +50,7 @@ Result<std::shared_ptr<const Classifier::Snapshot>> Classifier::snapshot() {
 
 Result<std::shared_ptr<const Classifier::Snapshot>> Classifier::build_snapshot() {
   auto snap = std::make_shared<Snapshot>();
-  snap->generation = store_.generation();  // read before the models: a later write makes it stale
+  snap->generation = store_.models_generation();  // read before the models: a later write makes it stale
   auto verbs = store_.list_verbs();
   auto models = store_.list_models(ModelKind::kSignature);
   if (!verbs || !models) return !verbs ? verbs.error() : models.error();

@@ -1,6 +1,8 @@
 // Classifier: ranks verbs for a query trace, from an immutable snapshot of
-// the stored models that is rebuilt only when the store's generation
-// changes (a demonstration or model was written).
+// the stored models that is rebuilt only when the store's models_generation
+// changes (the trainer wrote models, or a verb was created or deleted; an
+// upload alone changes nothing here until its model is built). The k-NN
+// set is read with the snapshot, so it follows the models too.
 //
 // Methods: "signature" ranks verbs by Signature::view().distance over the
 // query's qualitative sequence; "knn" votes over every stored success

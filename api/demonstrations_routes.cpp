@@ -72,6 +72,8 @@ Parsed ndjson_to_body(const std::string& text) {
 }  // namespace
 
 Reply Api::create_demonstration(const Call& c) {
+  std::optional<std::chrono::milliseconds> wait;
+  if (auto e = parse_wait(c.req, &wait)) return Reply::fail(*e);
   const auto type = media_type(c.req);
   Parsed p;
   if (type == "application/x-ndjson") {
@@ -113,10 +115,12 @@ Reply Api::create_demonstration(const Call& c) {
 
   std::optional<storage::IdempotencyKey> idem;
   if (auto e = idempotency_of(c, &idem)) return Reply::fail(*e);
-  if (auto r = replay(idem)) return *r;
+  if (auto r = replay(idem, wait)) return *r;
   auto d = store_.add_demonstration(c.req.matches[1], demo, idem);
   if (!d) return refused_create(d.error(), idem);
-  Reply r = Reply::json(201, demo_json(*d));
+  json out = demo_json(*d);
+  add_training(out, d->verb, d->change, wait);
+  Reply r = Reply::json(201, out);
   r.headers.emplace_back("Location", "/v1/demonstrations/" + std::to_string(d->id));
   return r;
 }
@@ -127,6 +131,8 @@ Reply Api::import_lisp(const Call& c) {
     return Reply::fail({415, "unsupported-media-type", "send the Lisp fluent file as text/plain", "Content-Type"});
   }
   const std::string verb = c.req.matches[1];
+  std::optional<std::chrono::milliseconds> wait;
+  if (auto e = parse_wait(c.req, &wait)) return Reply::fail(*e);
   const std::string label_text = c.req.has_param("label") ? c.req.get_param_value("label") : "success";
   const auto label = parse_label(label_text);
   if (!label) return Reply::fail(Problem::invalid("label must be success, violation or neither", "label"));
@@ -176,10 +182,12 @@ Reply Api::import_lisp(const Call& c) {
   }
   std::optional<storage::IdempotencyKey> idem;
   if (auto e = idempotency_of(c, &idem)) return Reply::fail(*e);
-  if (auto r = replay(idem)) return *r;
+  if (auto r = replay(idem, wait)) return *r;
   auto added = store_.add_demonstrations(verb, demos, idem);
   if (!added) return refused_create(added.error(), idem);
-  return Reply::json(201, {{"verb", verb}, {"imported", added->ids.size()}, {"demonstrations", added->ids}});
+  json out{{"verb", verb}, {"imported", added->ids.size()}, {"demonstrations", added->ids}};
+  add_training(out, verb, added->change, wait);
+  return Reply::json(201, out);
 }
 
 Reply Api::list_demonstrations(const Call& c) {
@@ -205,20 +213,36 @@ Reply Api::get_demonstration(const Call& c) {
 Reply Api::delete_demonstration(const Call& c) {
   auto id = parse_id(c.req.matches[1]);
   if (!id) return Reply::fail(Problem::not_found("demonstration ids are positive integers", "id"));
-  auto d = store_.delete_demonstration(*id);
-  if (!d) return Reply::fail(problem_from(d.error()));
+  std::optional<std::chrono::milliseconds> wait;
+  if (auto e = parse_wait(c.req, &wait)) return Reply::fail(*e);
+  auto before = store_.get_demonstration(*id, false);  // its verb, for the training headers
+  if (!before) return Reply::fail(problem_from(before.error()));
+  auto change = store_.delete_demonstration(*id);
+  if (!change) return Reply::fail(problem_from(change.error()));
   Reply r;
   r.status = 204;
+  // No body on a 204: the "training" member's fields as headers.
+  json out;
+  add_training(out, before->verb, *change, wait);
+  if (out.contains("training")) {
+    const json& t = out["training"];
+    r.headers.emplace_back("Training-Change", std::to_string(t["change"].get<std::int64_t>()));
+    r.headers.emplace_back("Training-Trained-Through", std::to_string(t["trained_through"].get<std::int64_t>()));
+    r.headers.emplace_back("Training-Pending", t["pending"].get<bool>() ? "true" : "false");
+    if (t.contains("wait")) r.headers.emplace_back("Training-Wait", t["wait"].get<std::string>());
+  }
   return r;
 }
 
 Reply Api::set_label(const Call& c) {
   auto id = parse_id(c.req.matches[1]);
   if (!id) return Reply::fail(Problem::not_found("demonstration ids are positive integers", "id"));
+  std::optional<std::chrono::milliseconds> wait;
+  if (auto e = parse_wait(c.req, &wait)) return Reply::fail(*e);
   if (c.req.has_param("auto")) {
     const std::string a = c.req.get_param_value("auto");
     if (a != "true" && a != "false") return Reply::fail(Problem::invalid("auto must be true or false", "auto"));
-    if (a == "true") return auto_label(c, *id);
+    if (a == "true") return auto_label(c, *id, wait);
   }
   auto p = parse_json(c.body);
   if (p.problem) return Reply::fail(*p.problem);
@@ -234,7 +258,9 @@ Reply Api::set_label(const Call& c) {
   }
   auto d = store_.set_label(*id, label);
   if (!d) return Reply::fail(problem_from(d.error()));
-  return Reply::json(200, demo_json(*d));
+  json out = demo_json(*d);
+  add_training(out, d->verb, d->change, wait);
+  return Reply::json(200, out);
 }
 
 // PUT /v1/demonstrations/{id}/label?auto=true: the server's validator of
@@ -242,7 +268,7 @@ Reply Api::set_label(const Call& c) {
 // binding. The validators read only the order of Collision events, which
 // the stored (collapsed) relational form keeps, so the label is the one
 // the validator gives the trace as uploaded or executed.
-Reply Api::auto_label(const Call& c, std::int64_t id) {
+Reply Api::auto_label(const Call& c, std::int64_t id, std::optional<std::chrono::milliseconds> wait) {
   if (!c.body.empty()) {
     auto p = parse_json(c.body);
     if (p.problem) return Reply::fail(*p.problem);
@@ -273,6 +299,7 @@ Reply Api::auto_label(const Call& c, std::int64_t id) {
   if (!labelled) return Reply::fail(problem_from(labelled.error()));
   json out = demo_json(*labelled);
   out["labelled_by"] = "validator";
+  add_training(out, labelled->verb, labelled->change, wait);
   return Reply::json(200, out);
 }
 

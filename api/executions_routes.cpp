@@ -165,9 +165,13 @@ Reply Api::submit_job(const Call& c, bool episode) {
                                         "the roles (" + roles_list(verb->roles) + ") to it", "binding"));
   }
 
-  // The model. A teaching episode may start from none (an empty model).
+  // The model. A teaching episode may start from none (an empty model); a
+  // job whose verb has training pending waits for it (it may bring the
+  // first Verb FSM).
+  req.model_change = verb->changes;
+  const bool pending = verb->changes > verb->trained_through;
   auto pos = store_.get_model(verb->name, ModelKind::kVfsmPositive);
-  if (!pos && !(episode && pos.error().code == ErrorCode::kNotFound)) {
+  if (!pos && !((episode || pending) && pos.error().code == ErrorCode::kNotFound)) {
     if (pos.error().code == ErrorCode::kNotFound) {
       return Reply::fail(Problem::conflict("verb '" + verb->name + "' has no Verb FSM yet: executing it needs at least one "
                                            "demonstration labelled success (POST /v1/verbs/" + verb->name + "/demonstrations)"));

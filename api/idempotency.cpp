@@ -12,7 +12,8 @@ namespace verbd::api {
 using namespace input;
 using nlohmann::json;
 
-std::optional<Reply> Api::replay(const std::string& key, const std::string& fingerprint) {
+std::optional<Reply> Api::replay(const std::string& key, const std::string& fingerprint,
+                                 std::optional<std::chrono::milliseconds> wait) {
   auto rec = store_.find_idempotency(key);
   if (!rec) return Reply::fail(problem_from(rec.error()));
   if (!rec->has_value()) return std::nullopt;
@@ -29,7 +30,9 @@ std::optional<Reply> Api::replay(const std::string& key, const std::string& fing
   } else if (r.kind == "demonstration" && !r.ids.empty()) {
     auto d = store_.get_demonstration(r.ids.front(), false);
     if (!d) return Reply::fail(problem_from(d.error()));
-    out = Reply::json(201, demo_json(*d));
+    json j = demo_json(*d);
+    add_training(j, d->verb, d->change, wait);  // from the training state now
+    out = Reply::json(201, j);
   } else if ((r.kind == "execution" || r.kind == "episode") && !r.ids.empty()) {
     auto e = store_.get_execution(r.ids.front());
     if (!e) return Reply::fail(problem_from(e.error()));
@@ -41,16 +44,25 @@ std::optional<Reply> Api::replay(const std::string& key, const std::string& fing
     out = Reply::json(201, created_scenario_set_json(*s));
     out.headers.emplace_back("Location", "/v1/scenarios/" + std::to_string(s->id));
   } else {
-    out = Reply::json(201, {{"imported", r.ids.size()}, {"demonstrations", r.ids}});
+    json j{{"imported", r.ids.size()}, {"demonstrations", r.ids}};
+    // Every demonstration of one import shares its change; its last one says which.
+    if (!r.ids.empty()) {
+      if (auto d = store_.get_demonstration(r.ids.back(), false)) {
+        j["verb"] = d->verb;
+        add_training(j, d->verb, d->change, wait);
+      }
+    }
+    out = Reply::json(201, j);
   }
   out.headers.emplace_back("Idempotency-Replayed", "true");
   return out;
 }
 
 
-std::optional<Reply> Api::replay(const std::optional<storage::IdempotencyKey>& key) {
+std::optional<Reply> Api::replay(const std::optional<storage::IdempotencyKey>& key,
+                                 std::optional<std::chrono::milliseconds> wait) {
   if (!key) return std::nullopt;
-  return replay(key->key, key->fingerprint);
+  return replay(key->key, key->fingerprint, wait);
 }
 
 Reply Api::refused_create(const Error& e, const std::optional<storage::IdempotencyKey>& key) {

@@ -70,19 +70,26 @@ void Metrics::render(std::string& out) const {
   }
   out += "# HELP verbd_http_request_duration_seconds Time from routing to the response, by route template.\n";
   out += "# TYPE verbd_http_request_duration_seconds histogram\n";
-  char buf[64];
   for (const auto& [route, h] : latency_) {
-    for (std::size_t i = 0; i < kBuckets.size(); ++i) {
-      std::snprintf(buf, sizeof buf, "%g", kBuckets[i]);
-      out += "verbd_http_request_duration_seconds_bucket{route=\"" + escaped(route) + "\",le=\"" + buf + "\"} " +
-             std::to_string(h.buckets[i]) + "\n";
-    }
-    out += "verbd_http_request_duration_seconds_bucket{route=\"" + escaped(route) + "\",le=\"+Inf\"} " +
-           std::to_string(h.count) + "\n";
-    std::snprintf(buf, sizeof buf, "%.9g", h.sum);
-    out += "verbd_http_request_duration_seconds_sum{route=\"" + escaped(route) + "\"} " + buf + "\n";
-    out += "verbd_http_request_duration_seconds_count{route=\"" + escaped(route) + "\"} " + std::to_string(h.count) + "\n";
+    append_histogram(out, "verbd_http_request_duration_seconds", "route=\"" + escaped(route) + "\"", kBuckets, h.buckets,
+                     h.count, h.sum);
   }
+}
+
+void append_histogram(std::string& out, const std::string& name, const std::string& labels,
+                      std::span<const double> bounds, std::span<const std::uint64_t> cumulative,
+                      std::uint64_t count, double sum) {
+  const std::string first = labels.empty() ? "" : labels + ",";
+  const std::string only = labels.empty() ? "" : "{" + labels + "}";
+  char buf[64];
+  for (std::size_t i = 0; i < bounds.size() && i < cumulative.size(); ++i) {
+    std::snprintf(buf, sizeof buf, "%g", bounds[i]);
+    out += name + "_bucket{" + first + "le=\"" + buf + "\"} " + std::to_string(cumulative[i]) + "\n";
+  }
+  out += name + "_bucket{" + first + "le=\"+Inf\"} " + std::to_string(count) + "\n";
+  std::snprintf(buf, sizeof buf, "%.9g", sum);
+  out += name + "_sum" + only + " " + buf + "\n";
+  out += name + "_count" + only + " " + std::to_string(count) + "\n";
 }
 
 std::uint64_t resident_bytes() {

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <map>
 #include <mutex>
+#include <span>
 #include <string>
 #include <string_view>
 #include <tuple>
@@ -45,6 +46,14 @@ class Metrics {
   std::array<std::atomic<std::uint64_t>, kRefusalReasons.size()> refusals_{};
   std::atomic<std::uint64_t> total_{0};
 };
+
+// Appends one histogram series in the text format: `name`_bucket for each
+// upper bound (cumulative counts, as `cumulative` holds them) and +Inf,
+// then _sum and _count. `labels` are the series' other labels, already
+// escaped (`route="…"`), or empty.
+void append_histogram(std::string& out, const std::string& name, const std::string& labels,
+                      std::span<const double> bounds, std::span<const std::uint64_t> cumulative,
+                      std::uint64_t count, double sum);
 
 // Resident set size of this process in bytes (from /proc/self/statm), 0 if unknown.
 std::uint64_t resident_bytes();

@@ -1,6 +1,9 @@
 // The model routes: GET /v1/verbs/{verb}/model (the signature as JSON, or
-// the Verb FSM pair as JSON, DOT or SVG with kind=vfsm) and
-// GET /v1/verbs/{verb}/model/versions (paged, oldest first). The model's
+// the Verb FSM pair as JSON, DOT or SVG with kind=vfsm; the JSON forms with
+// the verb's training counters and a strong ETag, If-None-Match → 304),
+// GET /v1/verbs/{verb}/model/versions (paged, oldest first, each version's
+// diff to the one before) and GET /v1/verbs/{verb}/model/events (SSE: one
+// model-ready event each time the verb's trained_through advances). The model's
 // `excluded` lists the stored demonstrations over today's work limits,
 // which train none of the verb's models (storage::Store::excluded_from_training).
 #include <httplib.h>
@@ -8,6 +11,8 @@
 #include "api/api.h"
 #include "api/graphviz.h"
 #include "api/input.h"
+#include "api/sse.h"
+#include "api/auth.h"
 
 namespace verbd::api {
 
@@ -35,6 +40,45 @@ json excluded_json(storage::Store& store, const std::string& verb) {
   return out;
 }
 
+// The training members of a model answer: the change counter its models
+// include, the verb's counter, and whether a build is pending.
+void add_counters(json& out, std::int64_t trained_through, std::int64_t changes, bool building) {
+  out["trained_through"] = trained_through;
+  out["changes"] = changes;
+  out["pending"] = changes > trained_through || building;
+}
+
+// Whether If-None-Match names `etag` (a list, weak tags compared weakly, or *).
+bool matches_etag(const httplib::Request& req, const std::string& etag) {
+  if (!req.has_header("If-None-Match")) return false;
+  const std::string list = req.get_header_value("If-None-Match");
+  std::size_t start = 0;
+  while (start <= list.size()) {
+    auto comma = list.find(',', start);
+    if (comma == std::string::npos) comma = list.size();
+    std::string tag = list.substr(start, comma - start);
+    tag.erase(0, tag.find_first_not_of(" \t"));
+    tag.erase(tag.find_last_not_of(" \t") + 1);
+    if (tag.starts_with("W/")) tag.erase(0, 2);
+    if (tag == "*" || tag == etag) return true;
+    start = comma + 1;
+  }
+  return false;
+}
+
+// A JSON model answer with a strong ETag from its body; 304 without a body
+// when the client has it already.
+Reply tagged(const httplib::Request& req, const json& body) {
+  Reply r = Reply::json(200, body);
+  const std::string etag = "\"" + sha256_hex(r.body).substr(0, 32) + "\"";
+  r.headers.emplace_back("ETag", etag);
+  if (matches_etag(req, etag)) {
+    r.status = 304;
+    r.body.clear();
+  }
+  return r;
+}
+
 }  // namespace
 
 Reply Api::get_model(const Call& c) {
@@ -48,10 +92,14 @@ Reply Api::get_model(const Call& c) {
   }
   auto m = store_.get_model(c.req.matches[1], ModelKind::kSignature);
   if (!m) return Reply::fail(problem_from(m.error()));
-  return Reply::json(200, {{"verb", m->verb}, {"kind", model_kind_name(m->kind)}, {"version", m->version},
-                           {"trained_on", m->trained_on}, {"excluded", excluded_json(store_, m->verb)},
-                           {"updated_at", m->updated_at},
-                           {"model", json::parse(m->body, nullptr, false)}});
+  auto v = store_.get_verb(m->verb);
+  if (!v) return Reply::fail(problem_from(v.error()));
+  json out{{"verb", m->verb}, {"kind", model_kind_name(m->kind)}, {"version", m->version},
+           {"trained_on", m->trained_on}, {"excluded", excluded_json(store_, m->verb)},
+           {"updated_at", m->updated_at}};
+  add_counters(out, m->trained_through, v->changes, trainer_.building(v->id));
+  out["model"] = json::parse(m->body, nullptr, false);
+  return tagged(c.req, out);
 }
 
 Reply Api::list_model_versions(const Call& c) {
@@ -103,8 +151,12 @@ Reply Api::vfsm_model(const Call& c, const std::string& verb) {
   const std::int64_t version = pos->version + (neg ? neg->version : 0);
   if (format == "json") {
     json negative = neg ? part(*neg) : json{{"version", 0}, {"trained_on", json::array()}, {"machine", Vfsm().to_json(SymbolTable())}};
-    return Reply::json(200, {{"verb", verb}, {"kind", "vfsm"}, {"version", version}, {"positive", part(*pos)},
-                             {"negative", std::move(negative)}, {"excluded", excluded_json(store_, verb)}});
+    auto v = store_.get_verb(verb);
+    if (!v) return Reply::fail(problem_from(v.error()));
+    json out{{"verb", verb}, {"kind", "vfsm"}, {"version", version}, {"positive", part(*pos)},
+             {"negative", std::move(negative)}, {"excluded", excluded_json(store_, verb)}};
+    add_counters(out, pos->trained_through, v->changes, trainer_.building(v->id));
+    return tagged(c.req, out);
   }
   SymbolTable symbols;
   auto machine = [&](const storage::Model& m) -> std::optional<Vfsm> {
@@ -133,6 +185,51 @@ Reply Api::vfsm_model(const Call& c, const std::string& verb) {
   }
   r.body = std::move(svg).value();
   r.content_type = "image/svg+xml";
+  return r;
+}
+
+// GET /v1/verbs/{verb}/model/events: a model-ready event at once with the
+// current state, then one each time the verb's trained_through advances
+// (its id is that trained_through, so Last-Event-ID resumes after it). Ends
+// when the verb is deleted or the server drains.
+Reply Api::model_events(const Call& c) {
+  const std::string verb = c.req.matches[1];
+  std::int64_t after = 0;
+  if (auto e = last_event_id(c.req, &after)) return Reply::fail(*e);
+  if (!c.req.has_header("Last-Event-ID")) after = -1;  // the current state first, even at trained_through 0
+  auto v = store_.get_verb(verb);
+  if (!v) return Reply::fail(problem_from(v.error()));
+  if (auto refused = event_connection_refused(streams_.acquire_connection(c.client),
+                                              "poll GET /v1/verbs/" + verb + "/model")) {
+    return *refused;
+  }
+  Reply r;
+  r.raw = [this, verb, verb_id = v->id, after, client = c.client](httplib::Response& res) {
+    auto source = [this, verb, verb_id](std::int64_t* cursor, bool* finished) -> std::string {
+      const bool advanced =
+          trainer_.wait(verb_id, *cursor + 1, std::chrono::steady_clock::now() + std::chrono::milliseconds(500));
+      if (!advanced && *cursor >= 0) {
+        auto alive = store_.get_verb_by_id(verb_id);
+        if (!alive && alive.error().code == ErrorCode::kNotFound) *finished = true;  // the verb is gone
+        return "";
+      }
+      auto now = training_now(verb);
+      if (!now || now->verb_id != verb_id) {
+        if (!now && now.error().code != ErrorCode::kNotFound) return "";  // the store is busy: next time
+        *finished = true;
+        return "";
+      }
+      if (now->trained_through <= *cursor) return "";
+      *cursor = now->trained_through;
+      json versions = json::object();
+      for (const auto& [kind, version] : now->versions) versions[model_kind_name(kind)] = version;
+      return jobs::sse_text(now->trained_through, "model-ready",
+                            {{"verb", verb}, {"trained_through", now->trained_through}, {"changes", now->changes},
+                             {"pending", now->changes > now->trained_through}, {"versions", std::move(versions)}});
+    };
+    write_sse(res, after, source, [this] { return draining(); },
+              [this, client] { streams_.release_connection(client); });
+  };
   return r;
 }
 

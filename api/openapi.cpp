@@ -22,6 +22,7 @@ const char* const kDocument = R"json(
     "parameters": {
       "verb": {"name": "verb", "in": "path", "required": true, "schema": {"type": "string", "pattern": "^[A-Za-z][A-Za-z0-9._-]{0,63}$"}},
       "id": {"name": "id", "in": "path", "required": true, "schema": {"type": "integer", "minimum": 1}},
+      "wait": {"name": "wait", "in": "query", "required": false, "description": "Block until the verb's models include this write (read-your-writes), at most this long: a duration `10s`, `500ms` or a number of seconds, bounded by --max-training-wait-seconds (default 30; past it 400). A wait that ends first still answers success with training.pending true (the write is committed); when --max-training-waiters requests wait already, the answer comes at once with training.wait refused-busy.", "schema": {"type": "string", "example": "10s"}},
       "idempotency": {"name": "Idempotency-Key", "in": "header", "required": false, "description": "Replays the first response of a create with the same key and body; 422 when reused with another body. A key is remembered for --idempotency-ttl-seconds (default 24 h); reused after that it is a new request.", "schema": {"type": "string", "maxLength": 200}}
     },
     "responses": {
@@ -44,6 +45,13 @@ const char* const kDocument = R"json(
       "Verb": {"type": "object", "properties": {
         "name": {"type": "string"}, "roles": {"type": "array", "items": {"type": "string"}},
         "created_at": {"type": "string", "format": "date-time"}, "demonstrations": {"type": "integer"}}},
+      "Training": {"type": "object", "description": "Writes answer before their models are built (the trainer builds off the request path). A model includes this write once the verb's trained_through >= change.", "required": ["change", "trained_through", "pending"], "properties": {
+        "change": {"type": "integer", "description": "the verb's change counter of this write (0: it changes no model: unlabelled, neither)"},
+        "trained_through": {"type": "integer", "description": "the change counter the verb's stored models include"},
+        "pending": {"type": "boolean", "description": "trained_through < change: the models do not include this write yet"},
+        "wait": {"type": "string", "enum": ["included", "timeout", "refused-busy"], "description": "with ?wait= only: how the wait ended"}}},
+      "TrainedVersions": {"type": "object", "description": "when not pending: the versions of the verb's models that include this write (only the kinds that exist)", "properties": {
+        "signature": {"type": "integer"}, "vfsm-positive": {"type": "integer"}, "vfsm-negative": {"type": "integer"}}},
       "Binding": {"type": "object", "description": "role → object name; objects distinct", "additionalProperties": {"type": "string"}},
       "Trace": {"type": "object", "description": "Exactly one of `states`, `fluents` or `tracks` (raw object states per frame, turned into the WW2D relational states). Consecutive identical states are collapsed.", "properties": {
         "states": {"type": "array", "minItems": 1, "items": {"type": "array", "items": {"type": "string", "maxLength": 1024}}},
@@ -72,7 +80,8 @@ const char* const kDocument = R"json(
         "steps": {"type": "integer"}, "fluents": {"type": "integer"},
         "scenario": {"type": "string", "nullable": true},
         "created_at": {"type": "string", "format": "date-time"}, "updated_at": {"type": "string", "format": "date-time"},
-        "trace": {"$ref": "#/components/schemas/Trace"}}},
+        "trace": {"$ref": "#/components/schemas/Trace"},
+        "training": {"$ref": "#/components/schemas/Training"}, "models": {"$ref": "#/components/schemas/TrainedVersions"}}},
       "VfsmPart": {"type": "object", "properties": {
         "version": {"type": "integer"}, "trained_on": {"type": "array", "items": {"type": "integer"}},
         "updated_at": {"type": "string"}, "learner": {"type": "string", "enum": ["sig"]}, "fraction": {"type": "number"},
@@ -193,12 +202,13 @@ const char* const kDocument = R"json(
     "/v1/verbs/{verb}/model/versions": {
       "parameters": [{"$ref": "#/components/parameters/verb"},
         {"name": "kind", "in": "query", "schema": {"type": "string", "enum": ["signature", "vfsm-positive", "vfsm-negative"], "default": "signature"}}],
-      "get": {"operationId": "listModelVersions", "summary": "The model's history, a page at a time: every version and the demonstrations it was trained on (oldest first)",
+      "get": {"operationId": "listModelVersions", "summary": "The model's history, a page at a time, oldest first: every version with the demonstrations added and removed since the version before, how many it was trained on, and the verb's change counter its build read (0 for versions made before schema 6)",
         "parameters": [{"name": "page_size", "in": "query", "schema": {"type": "integer", "minimum": 1, "maximum": 500, "default": 50}},
           {"name": "page_token", "in": "query", "schema": {"type": "string"}, "description": "next_page_token of the previous page"}],
         "responses": {"200": {"description": "A page of versions", "content": {"application/json": {"schema": {"type": "object", "properties": {
           "verb": {"type": "string"}, "kind": {"type": "string"}, "versions": {"type": "array", "items": {"type": "object", "properties": {
-            "version": {"type": "integer"}, "trained_on": {"type": "array", "items": {"type": "integer"}}, "created_at": {"type": "string"}}}},
+            "version": {"type": "integer"}, "added": {"type": "array", "items": {"type": "integer"}}, "removed": {"type": "array", "items": {"type": "integer"}},
+            "count": {"type": "integer"}, "trained_through": {"type": "integer"}, "created_at": {"type": "string"}}}},
           "next_page_token": {"type": "string", "nullable": true}}}}}},
           "404": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}}},
     "/v1/verbs/{verb}/model": {
@@ -206,11 +216,14 @@ const char* const kDocument = R"json(
         {"name": "kind", "in": "query", "schema": {"type": "string", "enum": ["signature", "vfsm"], "default": "signature"}},
         {"name": "format", "in": "query", "description": "vfsm only: json, dot (Graphviz text) or svg (rendered by Graphviz `dot`, 5 s timeout)", "schema": {"type": "string", "enum": ["json", "dot", "svg"], "default": "json"}}],
       "get": {"operationId": "getModel", "summary": "The verb's learned model with its version and training set",
-        "description": "kind=signature: `model` is the signature JSON (verbd.signature/1). kind=vfsm: the Verb FSMs, `positive` (from success demonstrations, signature-pruned learner, fraction 0.8) and `negative` (from violations; empty when none), each with its own version and training set; the top-level `version` increases whenever either changes.",
-        "responses": {"200": {"description": "The model", "content": {
+        "description": "kind=signature: `model` is the signature JSON (verbd.signature/1). kind=vfsm: the Verb FSMs, `positive` (from success demonstrations, signature-pruned learner, fraction 0.8) and `negative` (from violations; empty when none), each with its own version and training set; the top-level `version` increases whenever either changes. The JSON answers carry `trained_through` (the verb's change counter the models include), `changes` (the verb's counter now) and `pending` (changes > trained_through, or a build running), and a strong ETag: If-None-Match with it answers 304 without a body.",
+        "parameters": [{"name": "If-None-Match", "in": "header", "required": false, "schema": {"type": "string"}, "description": "the ETag of an earlier answer: 304 while the answer is the same"}],
+        "responses": {"304": {"description": "Not modified (JSON formats): the answer's ETag is the one given"},
+          "200": {"description": "The model (JSON formats: with an ETag header)", "content": {
           "application/json": {"schema": {"type": "object", "properties": {
             "verb": {"type": "string"}, "kind": {"type": "string"}, "version": {"type": "integer"},
             "trained_on": {"type": "array", "items": {"type": "integer"}}, "updated_at": {"type": "string"}, "model": {"type": "object"},
+            "trained_through": {"type": "integer"}, "changes": {"type": "integer"}, "pending": {"type": "boolean"},
             "positive": {"$ref": "#/components/schemas/VfsmPart"}, "negative": {"$ref": "#/components/schemas/VfsmPart"},
             "excluded": {"type": "array", "description": "Labelled demonstrations stored before today's work limits and over them (--max-trace-cells, --max-allen-pairs): they train none of the verb's models", "items": {"type": "object", "properties": {"demonstration": {"type": "integer"}, "why": {"type": "string"}}}}}}},
           "text/vnd.graphviz": {"schema": {"type": "string"}},
@@ -218,10 +231,19 @@ const char* const kDocument = R"json(
           "404": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"},
           "503": {"description": "format=svg: Graphviz is not installed or timed out (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}}}
     },
+    "/v1/verbs/{verb}/model/events": {
+      "parameters": [{"$ref": "#/components/parameters/verb"},
+        {"name": "Last-Event-ID", "in": "header", "required": false, "description": "Resume: events only once trained_through is above this", "schema": {"type": "integer"}}],
+      "get": {"operationId": "modelEvents", "summary": "Server-Sent Events `model-ready` {verb, trained_through, changes, pending, versions {kind: version}}: one at once with the current state, then one each time the verb's stored models advance (event id: trained_through); a keep-alive comment every ~10 s; the stream ends when the verb is deleted or the server stops",
+        "responses": {"200": {"description": "An event stream", "content": {"text/event-stream": {"schema": {"type": "string"}}}},
+          "400": {"$ref": "#/components/responses/Problem"}, "404": {"$ref": "#/components/responses/Problem"},
+          "429": {"description": "This client holds its share of the event connections, --max-event-connections-per-client (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
+          "503": {"description": "Too many open event connections, --max-event-connections (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}}}
+    },
     "/v1/verbs/{verb}/demonstrations": {
       "parameters": [{"$ref": "#/components/parameters/verb"}],
-      "post": {"operationId": "createDemonstration", "summary": "Upload a demonstration; a success label trains the signature in the same transaction",
-        "parameters": [{"$ref": "#/components/parameters/idempotency"}],
+      "post": {"operationId": "createDemonstration", "summary": "Upload a demonstration; it is committed and answered at once, and a success or violation label trains the verb's models off the request path (see `training`; ?wait= to block until they include it)",
+        "parameters": [{"$ref": "#/components/parameters/idempotency"}, {"$ref": "#/components/parameters/wait"}],
         "requestBody": {"required": true, "content": {
           "application/json": {"schema": {"$ref": "#/components/schemas/NewDemonstration"}},
           "application/x-ndjson": {"schema": {"type": "string"}, "description": "Line 1: {source, label, binding, scenario, format: states|fluents|tracks, length?, objects? (tracks)}; each further line one state (array of propositions), one fluent {p, start, end} or one frame (array of object states {x, y, …})."}}},
@@ -240,24 +262,27 @@ const char* const kDocument = R"json(
       "parameters": [{"$ref": "#/components/parameters/verb"}, {"$ref": "#/components/parameters/idempotency"},
         {"name": "label", "in": "query", "schema": {"type": "string", "enum": ["success", "violation", "neither"], "default": "success"}},
         {"name": "source", "in": "query", "schema": {"type": "string", "enum": ["teacher", "robot"], "default": "teacher"}},
-        {"name": "binding", "in": "query", "schema": {"type": "string", "example": "agent:wubble"}, "description": "role:object pairs separated by commas"}],
-      "post": {"operationId": "importLisp", "summary": "Import a Kerr Lisp fluent file: every episode becomes a labelled teacher demonstration, in one transaction",
+        {"name": "binding", "in": "query", "schema": {"type": "string", "example": "agent:wubble"}, "description": "role:object pairs separated by commas"},
+        {"$ref": "#/components/parameters/wait"}],
+      "post": {"operationId": "importLisp", "summary": "Import a Kerr Lisp fluent file: every episode becomes a labelled teacher demonstration, in one transaction (one training change for all of them)",
         "requestBody": {"required": true, "content": {"text/plain": {"schema": {"type": "string"}}}},
         "responses": {"201": {"description": "Imported", "content": {"application/json": {"schema": {"type": "object", "properties": {
-          "verb": {"type": "string"}, "imported": {"type": "integer"}, "demonstrations": {"type": "array", "items": {"type": "integer"}}}}}}},
+          "verb": {"type": "string"}, "imported": {"type": "integer"}, "demonstrations": {"type": "array", "items": {"type": "integer"}},
+          "training": {"$ref": "#/components/schemas/Training"}, "models": {"$ref": "#/components/schemas/TrainedVersions"}}}}}},
           "404": {"$ref": "#/components/responses/Problem"}, "413": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}}
     },
     "/v1/demonstrations/{id}": {
       "parameters": [{"$ref": "#/components/parameters/id"}],
       "get": {"operationId": "getDemonstration", "summary": "One demonstration with its trace as uploaded",
         "responses": {"200": {"description": "The demonstration", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Demonstration"}}}}, "404": {"$ref": "#/components/responses/Problem"}}},
-      "delete": {"operationId": "deleteDemonstration", "summary": "Delete a demonstration; the signature is retrained from the remaining ones",
-        "responses": {"204": {"description": "Deleted"}, "404": {"$ref": "#/components/responses/Problem"}}}
+      "delete": {"operationId": "deleteDemonstration", "summary": "Delete a demonstration; the models are retrained without it off the request path",
+        "parameters": [{"$ref": "#/components/parameters/wait"}],
+        "responses": {"204": {"description": "Deleted. The training state as headers (a 204 has no body): Training-Change, Training-Trained-Through, Training-Pending (true|false) and, with ?wait=, Training-Wait (included|timeout|refused-busy)"}, "404": {"$ref": "#/components/responses/Problem"}}}
     },
     "/v1/demonstrations/{id}/label": {
       "parameters": [{"$ref": "#/components/parameters/id"}],
-      "put": {"operationId": "setLabel", "summary": "Relabel a demonstration, or let the verb's validator label it (auto=true); the signature and the Verb FSMs are retrained",
-        "parameters": [{"name": "auto", "in": "query", "schema": {"type": "boolean", "default": false}, "description": "true: the server's WW2D validator of the verb labels the stored trace under its binding (send no body); 422 no-validator for other verbs"}],
+      "put": {"operationId": "setLabel", "summary": "Relabel a demonstration, or let the verb's validator label it (auto=true); the models are retrained off the request path (see `training`; ?wait= to block until they include it)",
+        "parameters": [{"$ref": "#/components/parameters/wait"}, {"name": "auto", "in": "query", "schema": {"type": "boolean", "default": false}, "description": "true: the server's WW2D validator of the verb labels the stored trace under its binding (send no body); 422 no-validator for other verbs"}],
         "requestBody": {"required": false, "content": {"application/json": {"schema": {"type": "object", "required": ["label"], "properties": {
           "label": {"type": "string", "enum": ["success", "violation", "neither"], "nullable": true}}}}}},
         "responses": {"200": {"description": "The relabelled demonstration (labelled_by: validator with auto=true)", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Demonstration"}}}},
@@ -339,11 +364,11 @@ const char* const kDocument = R"json(
       "parameters": [{"$ref": "#/components/parameters/verb"}],
       "post": {"operationId": "createExecution", "summary": "Queue an execution job: the robot plans the verb on a stored scenario",
         "parameters": [{"$ref": "#/components/parameters/idempotency"}],
-        "description": "uct: UCT over the verb's stored Verb FSMs. ml: the maximum-likelihood baseline, fitted at job start on the verb's success demonstrations. Jobs run on the server's worker threads (--workers) behind a bounded queue (--execution-queue); they are stored, and a job a stop or crash interrupted runs again at the next start.",
+        "description": "uct: UCT over the verb's stored Verb FSMs. ml: the maximum-likelihood baseline, fitted at job start on the verb's success demonstrations. A job plans with models that include every demonstration labelled before it was submitted: when training is pending it first waits for the trainer (a progress event with waiting: waiting-for-model). Jobs run on the server's worker threads (--workers) behind a bounded queue (--execution-queue); they are stored, and a job a stop or crash interrupted runs again at the next start.",
         "requestBody": {"required": true, "content": {"application/json": {"schema": {"$ref": "#/components/schemas/NewExecution"}}}},
         "responses": {"202": {"description": "Queued (Location: /v1/executions/{id})", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Execution"}}}},
           "404": {"description": "Unknown verb or scenario set", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
-          "409": {"description": "The verb has no Verb FSM yet (no success demonstration)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
+          "409": {"description": "The verb has no Verb FSM yet (no success demonstration) and no training pending", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
           "422": {"$ref": "#/components/responses/Problem"},
           "429": {"description": "The execution queue is full (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},
           "503": {"description": "The server is shutting down (Retry-After)", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}}}}
@@ -409,7 +434,7 @@ const char* const kDocument = R"json(
         "responses": {"200": {"description": "Ready: status ready, or degraded (with writes: why) while writes fail and reads are served", "content": {"application/json": {}}}, "503": {"$ref": "#/components/responses/Problem"}}}
     },
     "/metrics": {
-      "get": {"operationId": "metrics", "summary": "Prometheus metrics: requests by route and status, latency histograms, stored counts", "security": [],
+      "get": {"operationId": "metrics", "summary": "Prometheus metrics: requests by route and status, latency histograms, stored counts, the trainer (verbd_training_queue_length, verbd_training_builds_total{result}, verbd_training_build_seconds{kind}, verbd_training_waiting_requests)", "security": [],
         "responses": {"200": {"description": "Prometheus text format 0.0.4", "content": {"text/plain": {}}}}}
     }
   }

@@ -55,6 +55,23 @@ Reply Api::metrics_text(const Call&) {
         static_cast<double>(executions_.kept_logs()));
   gauge("verbd_kept_execution_log_bytes", "Bytes of the kept event logs (--kept-execution-log-bytes).",
         static_cast<double>(executions_.kept_log_bytes()));
+  gauge("verbd_training_queue_length", "Verbs with changes the trainer has not built yet.",
+        static_cast<double>(trainer_.queue_length()));
+  gauge("verbd_training_waiting_requests", "Requests waiting (?wait=) for the trainer now.",
+        static_cast<double>(training_waiters_.load()));
+  const jobs::TrainerStats training = trainer_.stats();
+  out += "# HELP verbd_training_builds_total Model builds of the trainer, by result.\n"
+         "# TYPE verbd_training_builds_total counter\n";
+  out += "verbd_training_builds_total{result=\"ok\"} " + std::to_string(training.builds_ok) + "\n";
+  out += "verbd_training_builds_total{result=\"failed\"} " + std::to_string(training.builds_failed) + "\n";
+  out += "# HELP verbd_training_build_seconds Time the trainer spent training one model, by kind.\n"
+         "# TYPE verbd_training_build_seconds histogram\n";
+  for (ModelKind kind : kModelKinds) {  // every kind, trained or not: the series exist from the start
+    auto it = training.seconds.find(kind);
+    const jobs::TrainerStats::Histogram h = it == training.seconds.end() ? jobs::TrainerStats::Histogram{} : it->second;
+    append_histogram(out, "verbd_training_build_seconds", std::string("kind=\"") + model_kind_name(kind) + "\"",
+                     jobs::TrainerStats::kBuckets, h.buckets, h.count, h.sum);
+  }
   gauge("verbd_ready", "1 when the server accepts traffic, 0 while draining.", draining() ? 0 : 1);
   gauge("verbd_store_generation", "Committed changes to demonstrations or models since start.",
         static_cast<double>(store_.generation()));

@@ -31,14 +31,14 @@ Status allow_training_contacts(storage::Store& store, const std::string& verb, C
 
 Result<std::shared_ptr<const RecognitionSnapshot>> RecognitionModels::snapshot() {
   Error error;
-  auto snap = cache_.get([&] { return store_.generation(); }, [&] { return build_snapshot(&error); });
+  auto snap = cache_.get([&] { return store_.models_generation(); }, [&] { return build_snapshot(&error); });
   if (!snap) return error;
   return snap;
 }
 
 std::shared_ptr<const RecognitionSnapshot> RecognitionModels::build_snapshot(Error* error) {
   auto snap = std::make_shared<RecognitionSnapshot>();
-  snap->generation = store_.generation();  // read before the models: a later write makes it stale
+  snap->generation = store_.models_generation();  // read before the models: a later write makes it stale
   auto verbs = store_.list_verbs();
   if (!verbs) {
     *error = verbs.error();

@@ -1,7 +1,7 @@
 // RecognitionModels: the in-memory snapshot of every verb's stored Verb FSMs
 // ("vfsm-positive", "vfsm-negative") that POST /v1/recognize and live
-// streams answer from, rebuilt only when the store's generation changes
-// (like the Classifier's).
+// streams answer from, rebuilt only when the store's models_generation
+// changes (like the Classifier's: models written, verbs created or deleted).
 //
 // Per verb the snapshot also holds what recognition needs besides the
 // machines: the RoleFit that ranks rival assignments ("who did it",

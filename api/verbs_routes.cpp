@@ -68,8 +68,12 @@ Reply Api::get_verb(const Call& c) {
 }
 
 Reply Api::delete_verb(const Call& c) {
+  auto v = store_.get_verb(c.req.matches[1]);
+  if (!v) return Reply::fail(problem_from(v.error()));
   auto d = store_.delete_verb(c.req.matches[1]);
   if (!d) return Reply::fail(problem_from(d.error()));
+  // Releases whoever waits on it; its id may be reused by the next verb.
+  trainer_.verb_deleted(v->id);
   Reply r;
   r.status = 204;
   return r;

@@ -1,8 +1,9 @@
-// `verbd serve`: the daemon. Opens (and migrates) the SQLite store, installs
-// the REST API on a cpp-httplib server, starts the execution workers (jobs a
-// stopped or crashed server left behind are queued again), and runs until
-// SIGTERM or SIGINT: then running execution jobs stop and are marked
-// interrupted, /readyz fails, in-flight requests finish, the WAL is
+// `verbd serve`: the daemon. Opens (and migrates) the SQLite store, starts
+// the trainer (builds left pending are queued again), installs the REST API
+// on a cpp-httplib server, starts the execution workers (jobs a stopped or
+// crashed server left behind are queued again), and runs until SIGTERM or
+// SIGINT: then running execution jobs stop and are marked interrupted,
+// /readyz fails, the trainer stops, in-flight requests finish, the WAL is
 // checkpointed and the process exits 0.
 #include <httplib.h>
 #include <malloc.h>
@@ -89,6 +90,13 @@ int run_serve(const server::ServeConfig& cfg) {
   options.executions.queue_capacity = static_cast<std::size_t>(cfg.execution_queue);
   options.executions.kept_logs = cfg.kept_execution_logs;
   options.executions.kept_log_bytes = cfg.kept_execution_log_bytes;
+  options.max_training_wait = std::chrono::milliseconds(static_cast<std::int64_t>(cfg.max_training_wait_seconds * 1000));
+  options.max_training_waiters = static_cast<std::size_t>(cfg.max_training_waiters);
+  options.training.retry_backoff =
+      std::chrono::milliseconds(static_cast<std::int64_t>(cfg.training_retry_seconds * 1000));
+  options.training.on_error = [log](std::int64_t verb_id, const std::string& why) {
+    log(api::LogLevel::kWarn, {{"msg", "model build failed; retrying"}, {"verb_id", verb_id}, {"error", why}});
+  };
   options.log = log;
   options.log_level = cfg.log_level == "debug"  ? api::LogLevel::kDebug
                       : cfg.log_level == "info" ? api::LogLevel::kInfo
@@ -102,6 +110,9 @@ int run_serve(const server::ServeConfig& cfg) {
     options.keys = std::move(keys).value();
   }
   api::Api api(*store, std::move(options));
+  // The trainer before serving: the first writes already reach it, and the
+  // builds a stopped or crashed server left pending are queued again.
+  if (auto started = api.trainer().start(); !started) return fail(started.error().message);
 
   server::GuardedServer svr(server::edge_limits(cfg));
   svr.set_tcp_nodelay(true);
@@ -126,7 +137,8 @@ int run_serve(const server::ServeConfig& cfg) {
 
   log(api::LogLevel::kInfo, {{"msg", "listening"}, {"url", url}, {"db", cfg.db}, {"http_threads", cfg.http_threads},
                              {"workers", cfg.workers}, {"execution_queue", cfg.execution_queue},
-                             {"requeued_executions", api.executions().queued()}, {"auth", !cfg.api_keys.empty()},
+                             {"requeued_executions", api.executions().queued()}, {"training_queue", api.trainer().queue_length()},
+                             {"auth", !cfg.api_keys.empty()},
                              {"max_body_bytes", cfg.max_body_bytes}, {"pid", static_cast<int>(getpid())}});
   std::printf("verbd listening on %s (database %s)\n", url.c_str(), cfg.db.c_str());
   std::fflush(stdout);
@@ -156,6 +168,10 @@ int run_serve(const server::ServeConfig& cfg) {
   api.executions().shutdown();
   api.set_draining(true);
   if (cfg.drain_seconds > 0) std::this_thread::sleep_for(std::chrono::duration<double>(cfg.drain_seconds));
+  // The build in progress is finished or abandoned (pending training is
+  // durable: the next start builds it); requests waiting for it answer now,
+  // pending, so that stopping the server below does not wait them out.
+  api.trainer().shutdown();
   svr.stop();  // stops accepting; waits for in-flight requests and idle keep-alives
   listener.join();
   if (auto c = store->checkpoint(); !c) {

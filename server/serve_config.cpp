@@ -82,6 +82,18 @@ void add_serve_options(CLI::App& cmd, ServeConfig& c) {
                  "Streams one API key (without keys: one remote address) may hold open; 0: half of --max-streams, "
                  "at least 1; past it POST /v1/streams answers 429 with Retry-After")
       ->envname("VERBD_MAX_STREAMS_PER_CLIENT")->check(CLI::Range(0, 1000000))->capture_default_str();
+  // The trainer (server/jobs/trainer.h): writes answer before their models are built.
+  cmd.add_option("--max-training-wait-seconds", c.max_training_wait_seconds,
+                 "Longest ?wait= an upload, import, label or delete may ask for (the request blocks until the "
+                 "models include it); past it 400")
+      ->envname("VERBD_MAX_TRAINING_WAIT_SECONDS")->check(CLI::Range(0.0, 3600.0))->capture_default_str();
+  cmd.add_option("--max-training-waiters", c.max_training_waiters,
+                 "Requests that may wait for the trainer at once (each holds an HTTP thread); past it a ?wait= "
+                 "request answers at once with training.pending true and training.wait \"refused-busy\"")
+      ->envname("VERBD_MAX_TRAINING_WAITERS")->check(CLI::Range(0, 100000))->capture_default_str();
+  cmd.add_option("--training-retry-seconds", c.training_retry_seconds,
+                 "After a failed model build (database busy, disk full), wait this long before retrying it")
+      ->envname("VERBD_TRAINING_RETRY_SECONDS")->check(CLI::Range(0.01, 3600.0))->capture_default_str();
   add_work_limit_options(cmd, c);
 }
 

@@ -50,6 +50,9 @@ struct ServeConfig {
   std::size_t max_total_recognizers = api::StreamOptions{}.max_total_recognizers;
   std::size_t kept_execution_logs = jobs::ExecutionOptions{}.kept_logs;
   std::size_t kept_execution_log_bytes = jobs::ExecutionOptions{}.kept_log_bytes;
+  double max_training_wait_seconds = 30;  // longest ?wait= a write may ask for
+  int max_training_waiters = 64;          // requests waiting for the trainer at once; past it they answer pending
+  double training_retry_seconds = 1;      // after a failed build, before the trainer retries it
 };
 
 void add_serve_options(CLI::App& cmd, ServeConfig& config);

@@ -22,6 +22,7 @@ verbd_test(recognize verbd_recognize)
 verbd_test(plan verbd_teach)
 verbd_test(storage verbd_storage)
 verbd_test(api verbd_api)
+verbd_test(jobs verbd_jobs)
 verbd_test(cli nlohmann_json::nlohmann_json)
 if(TARGET cli_test)
   # Runs the verbd binary as a user would.

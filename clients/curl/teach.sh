@@ -8,8 +8,11 @@
 # trace (PUT …/label?auto=true: success → positive example, violation →
 # negative, neither → not used), and the teacher posts its own
 # demonstration of the scenario (the scripted teacher, from
-# `verbd simulate --teacher --demonstration`). At the end it prints the
-# episodes as the server lists them (GET /v1/verbs/VERB/episodes).
+# `verbd simulate --teacher --demonstration`). The label and the upload ask
+# the server to answer once the verb's models include them (?wait=), so the
+# next episode plans with them (an episode also waits for them itself). At
+# the end it prints the episodes as the server lists them (GET
+# /v1/verbs/VERB/episodes).
 #
 # VERB is a WW2D verb (go, go_via, follow, intercept, avoid, meet); the verb
 # is created when the server has none of that name. URL defaults to
@@ -92,12 +95,12 @@ for index in $order; do
   fi
   # (2) The validator labels the robot's trace, now a robot demonstration.
   demo="$(jq -r .demonstration <<<"$ep")"
-  label="$(call PUT "/v1/demonstrations/$demo/label?auto=true" | jq -r .label)"
+  label="$(call PUT "/v1/demonstrations/$demo/label?auto=true&wait=30s" | jq -r .label)"
   # (3) The teacher's own demonstration of the same scenario.
   teacher="$("$bin" simulate --scenarios "$file" --index "$index" --teacher --verb "$verb" --demonstration \
     --scenario-ref "scenarios/$set_id#$index")"
   if [ "$(jq -r .label <<<"$teacher")" = success ]; then
-    teacher_id="$(call POST "/v1/verbs/$verb/demonstrations" --json @- <<<"$teacher" | jq -r .id)"
+    teacher_id="$(call POST "/v1/verbs/$verb/demonstrations?wait=30s" --json @- <<<"$teacher" | jq -r .id)"
     taught="teacher demonstration $teacher_id"
   else
     taught="the teacher's demonstration is not a success here: not posted"

@@ -84,7 +84,7 @@ std::string episode_scenario_ref(std::int64_t scenario_set, std::int32_t index) 
 
 json ExecutionRequest::to_json() const {
   return {{"binding", binding_json(binding)}, {"planner", planner_name(planner)}, {"iterations", iterations},
-          {"seed", seed},     {"max_actions", max_actions}, {"threads", threads}};
+          {"seed", seed},     {"max_actions", max_actions}, {"threads", threads}, {"model_change", model_change}};
 }
 
 std::optional<ExecutionRequest> ExecutionRequest::from_json(const std::string& text) {
@@ -100,6 +100,7 @@ std::optional<ExecutionRequest> ExecutionRequest::from_json(const std::string& t
     r.seed = j.at("seed").get<std::uint64_t>();
     r.max_actions = j.at("max_actions").get<std::int32_t>();
     r.threads = j.at("threads").get<std::int32_t>();
+    r.model_change = j.value("model_change", std::int64_t{0});  // absent in jobs stored before #16
   } catch (const json::exception&) {
     return std::nullopt;
   }
@@ -118,7 +119,8 @@ struct Executions::Job {
   std::atomic<std::int32_t> actions{0};
 };
 
-Executions::Executions(storage::Store& store, ExecutionOptions options) : store_(store), options_(options) {}
+Executions::Executions(storage::Store& store, ExecutionOptions options, Trainer* trainer)
+    : store_(store), options_(options), trainer_(trainer) {}
 
 Executions::~Executions() { shutdown(); }
 
@@ -404,6 +406,45 @@ void Executions::finish(const std::shared_ptr<Job>& job, const storage::Executio
   retire(job);
 }
 
+storage::JobStatus Executions::stopped_status(const std::shared_ptr<Job>& job) {
+  std::lock_guard lock(mu_);
+  return job->interrupt ? storage::JobStatus::kInterrupted : storage::JobStatus::kCancelled;
+}
+
+bool Executions::wait_for_model(const std::shared_ptr<Job>& job, const storage::ExecutionRecord& rec,
+                                std::int64_t change, std::string* why) {
+  if (!trainer_ || change <= 0) return true;
+  auto verb = store_.get_verb(rec.verb);
+  if (!verb) {
+    *why = "verb '" + rec.verb + "': " + verb.error().message;
+    return false;
+  }
+  if (verb->trained_through >= change) return true;
+  job->log->append("progress", {{"execution", job->id},
+                                {"actions", 0},
+                                {"waiting", "waiting-for-model"},
+                                {"model_change", change},
+                                {"trained_through", verb->trained_through}});
+  // In slices, so that a stop of the trainer (which ends every wait) is
+  // noticed and a job is not left spinning.
+  while (!trainer_->wait(verb->id, change, Clock::now() + std::chrono::seconds(1), &job->cancel)) {
+    if (job->cancel.load()) {
+      finish(job, {stopped_status(job), std::nullopt, std::nullopt, std::nullopt});
+      return false;
+    }
+    if (trainer_->stopped()) {
+      finish(job, {storage::JobStatus::kInterrupted, std::nullopt, std::nullopt, std::nullopt});
+      return false;
+    }
+    auto still = store_.get_verb(rec.verb);
+    if (!still || still->id != verb->id) {
+      *why = "verb '" + rec.verb + "' was deleted while the job waited for its model";
+      return false;
+    }
+  }
+  return true;
+}
+
 void Executions::run(const std::shared_ptr<Job>& job) {
   using storage::JobStatus;
   const std::int64_t id = job->id;
@@ -425,6 +466,10 @@ void Executions::run(const std::shared_ptr<Job>& job) {
   job->log->append("started", {{"execution", id}, {"attempt", rec->attempts}, {"started_at", rec->started_at.value_or("")}});
   const auto request = ExecutionRequest::from_json(rec->request_json);
   if (!request) return fail("the stored request of this job cannot be read");
+  if (std::string why; !wait_for_model(job, *rec, request->model_change, &why)) {
+    if (!why.empty()) fail(why);
+    return;
+  }
 
   // The scenario.
   auto set = store_.get_scenario_set(rec->scenario_id, true);
@@ -496,12 +541,7 @@ void Executions::run(const std::shared_ptr<Job>& job) {
   auto ex = execute_verb(*scenario, rec->verb, request->binding, models, symbols, options, &job->cancel, progress);
   if (!ex) return fail(ex.error().describe(), version);
 
-  bool interrupted = false;
-  {
-    std::lock_guard lock(mu_);
-    interrupted = job->interrupt;
-  }
-  if (ex->cancelled && interrupted) {
+  if (ex->cancelled && stopped_status(job) == JobStatus::kInterrupted) {
     // Runs again at the next start: keep no partial outcome.
     finish(job, {JobStatus::kInterrupted, std::nullopt, std::nullopt, version});
     return;

@@ -24,6 +24,11 @@
 // robot demonstration in the transaction that stores its outcome
 // (Store::finish_episode).
 //
+// A job submitted with a model_change (the verb's change counter at
+// submit) first waits, cancellably, until the trainer (trainer.h) has
+// stored models that include it: an episode plans with a model that
+// includes every demonstration labelled before it was submitted.
+//
 // Errors are Result/Status values (core/qual/result.h); the API turns them
 // into problem+json. Speaks no HTTP.
 //
@@ -51,6 +56,7 @@
 #include "core/qual/result.h"
 #include "core/sim/scenario.h"
 #include "server/jobs/event_log.h"
+#include "server/jobs/trainer.h"
 #include "storage/store.h"
 
 namespace verbd::jobs {
@@ -70,6 +76,9 @@ struct ExecutionRequest {
   std::uint64_t seed = 1;
   std::int32_t max_actions = 30;
   std::int32_t threads = 1;       // root-parallel UCT threads / ML look-ahead threads
+  // The verb's change counter when the job was submitted: the job plans
+  // with models that include it (it waits for the trainer first). 0: none.
+  std::int64_t model_change = 0;
 
   nlohmann::json to_json() const;
   static std::optional<ExecutionRequest> from_json(const std::string& text);
@@ -89,7 +98,9 @@ inline constexpr const char* kLogEvicted = "execution-log-evicted";
 
 class Executions {
  public:
-  Executions(storage::Store& store, ExecutionOptions options);
+  // `trainer` (borrowed, may be null: jobs do not wait for models) is what
+  // a job waits on until the verb's models include its model_change.
+  Executions(storage::Store& store, ExecutionOptions options, Trainer* trainer = nullptr);
   Executions(const Executions&) = delete;
   Executions& operator=(const Executions&) = delete;
   ~Executions();  // shutdown()
@@ -132,6 +143,13 @@ class Executions {
   // A job whose run() threw `what`: failed, unless it already finished.
   void fail_thrown(const std::shared_ptr<Job>& job, const std::string& what) noexcept;
   void run(const std::shared_ptr<Job>& job);
+  // Blocks until the verb's models include `change` (publishing a progress
+  // event "waiting-for-model" first). False when the job was cancelled or
+  // interrupted meanwhile (finished here) or the wait cannot end (`why`).
+  bool wait_for_model(const std::shared_ptr<Job>& job, const storage::ExecutionRecord& rec, std::int64_t change,
+                      std::string* why);
+  // The final update of a job whose planning was stopped by a cancel: interrupted (shutdown) or cancelled.
+  storage::JobStatus stopped_status(const std::shared_ptr<Job>& job);
   // Stores the final status, closes the log and calls the callback.
   // A teaching episode's robot trace is stored with the final status.
   void finish(const std::shared_ptr<Job>& job, const storage::ExecutionUpdate& update,
@@ -144,6 +162,7 @@ class Executions {
 
   storage::Store& store_;
   const ExecutionOptions options_;
+  Trainer* const trainer_;
 
   mutable std::mutex mu_;
   std::condition_variable cv_;

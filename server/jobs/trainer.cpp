@@ -1,0 +1,433 @@
+#include "server/jobs/trainer.h"
+
+#include <algorithm>
+
+#include <nlohmann/json.hpp>
+
+#include "core/learn/signature.h"
+#include "core/qual/relational_trace.h"
+#include "core/qual/symbol_table.h"
+
+namespace verbd::jobs {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using Traces = std::map<std::int64_t, RelationalTrace>;
+
+std::vector<std::int64_t> ids_of(const Traces& traces) {
+  std::vector<std::int64_t> ids;
+  ids.reserve(traces.size());
+  for (const auto& [id, trace] : traces) ids.push_back(id);
+  return ids;
+}
+
+std::vector<RelationalTrace> traces_of(const Traces& traces) {
+  std::vector<RelationalTrace> out;
+  out.reserve(traces.size());
+  for (const auto& [id, trace] : traces) out.push_back(trace);
+  return out;
+}
+
+// How long a waiter with a cancel flag sleeps between looks at it.
+constexpr std::chrono::milliseconds kCancelPoll{100};
+
+}  // namespace
+
+// What the trainer knows of one verb between builds.
+struct Trainer::VerbState {
+  std::string name;          // the verb's, to tell a verb recreated under a reused id
+  std::int64_t through = 0;  // the verb's change counter the last applied delta read
+  Traces success, violation;  // the demonstrations that train, lifted, by id
+  // The signature and the successes it holds (ascending). Its symbol table
+  // was interned by those successes in id order, as a retrain would.
+  SymbolTable symbols;
+  std::optional<Signature> signature;
+  std::vector<std::int64_t> signature_ids;
+  // The stored models: each kind that exists, with its training set and version.
+  std::map<ModelKind, std::vector<std::int64_t>> stored;
+  std::map<ModelKind, std::int64_t> versions;
+};
+
+Trainer::Trainer(storage::Store& store, TrainerOptions options) : store_(store), options_(std::move(options)) {}
+
+Trainer::~Trainer() { shutdown(); }
+
+Status Trainer::start() {
+  {
+    std::lock_guard lock(mu_);
+    if (started_ || stopping_) return Status::Ok();
+    started_ = true;
+  }
+  store_.set_training_listener([this](std::int64_t verb_id, std::int64_t change) { notify(verb_id, change); });
+  auto backlog = store_.training_backlog(true);
+  if (!backlog) return Error{backlog.error().code, "cannot read the training backlog: " + backlog.error().message};
+  {
+    std::lock_guard lock(mu_);
+    const auto now = Clock::now();
+    for (const auto& b : *backlog) {
+      auto& through = stored_through_[b.verb_id];
+      through = std::max(through, b.trained_through);
+      dirty_.emplace(b.verb_id, now);
+    }
+  }
+  thread_ = std::thread([this] { loop(); });
+  return Status::Ok();
+}
+
+void Trainer::shutdown() {
+  {
+    std::lock_guard lock(mu_);
+    stopping_ = true;
+  }
+  stop_.store(true);
+  work_cv_.notify_all();
+  done_cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+void Trainer::notify(std::int64_t verb_id, std::int64_t change) {
+  {
+    std::lock_guard lock(mu_);
+    dirty_.emplace(verb_id, Clock::now());  // a verb backing off after a failure keeps its retry time
+    // A change is committed for this id: it names a verb (a new one, when
+    // SQLite reused a deleted verb's id). 0 comes from a deletion.
+    if (change > 0) gone_.erase(verb_id);
+  }
+  work_cv_.notify_one();
+}
+
+bool Trainer::wait(std::int64_t verb_id, std::int64_t change, Clock::time_point deadline,
+                   const std::atomic<bool>* cancel) {
+  if (change <= 0) return true;
+  std::unique_lock lock(mu_);
+  if (!stored_through_.count(verb_id) && !gone_.count(verb_id)) {
+    // A verb this process has not built yet: its stored counter.
+    lock.unlock();
+    auto v = store_.get_verb_by_id(verb_id);
+    lock.lock();
+    if (!v && v.error().code == ErrorCode::kNotFound) return false;
+    if (v) {
+      auto& through = stored_through_[verb_id];
+      through = std::max(through, v->trained_through);
+    }
+  }
+  for (;;) {
+    auto it = stored_through_.find(verb_id);
+    if (it != stored_through_.end() && it->second >= change) return true;
+    if (stopping_ || gone_.count(verb_id) || (cancel && cancel->load())) return false;
+    const auto now = Clock::now();
+    if (now >= deadline) return false;
+    done_cv_.wait_until(lock, cancel ? std::min(deadline, now + kCancelPoll) : deadline);
+  }
+}
+
+std::optional<TrainedState> Trainer::trained(std::int64_t verb_id) const {
+  std::lock_guard lock(mu_);
+  auto it = trained_.find(verb_id);
+  if (it == trained_.end()) return std::nullopt;
+  return it->second;
+}
+
+bool Trainer::stopped() const { return stop_.load(); }
+
+std::size_t Trainer::queue_length() const {
+  std::lock_guard lock(mu_);
+  return dirty_.size();
+}
+
+bool Trainer::building(std::int64_t verb_id) const {
+  std::lock_guard lock(mu_);
+  return building_ == verb_id;
+}
+
+TrainerStats Trainer::stats() const {
+  std::lock_guard lock(mu_);
+  return stats_;
+}
+
+void Trainer::loop() {
+  std::unique_lock lock(mu_);
+  std::int64_t last = 0;
+  while (!stopping_) {
+    // Round robin over the dirty verbs whose time has come, so a verb that
+    // is written without pause does not starve the others.
+    const auto now = Clock::now();
+    std::int64_t verb = 0;
+    auto next = Clock::time_point::max();
+    auto pick = [&](auto from, auto to) {
+      for (auto it = from; it != to && verb == 0; ++it) {
+        if (it->second <= now) verb = it->first;
+        else next = std::min(next, it->second);
+      }
+    };
+    pick(dirty_.upper_bound(last), dirty_.end());
+    pick(dirty_.begin(), dirty_.upper_bound(last));
+    if (verb == 0) {
+      if (next == Clock::time_point::max()) work_cv_.wait(lock);
+      else work_cv_.wait_until(lock, next);
+      continue;
+    }
+    dirty_.erase(verb);
+    building_ = verb;
+    last = verb;
+    lock.unlock();
+    const Status built = build(verb);
+    lock.lock();
+    building_ = 0;
+    if (!built && !stopping_) {
+      const auto retry = Clock::now() + options_.retry_backoff;
+      auto [it, fresh] = dirty_.emplace(verb, retry);
+      if (!fresh) it->second = std::max(it->second, retry);
+    }
+    done_cv_.notify_all();
+  }
+}
+
+Status Trainer::build(std::int64_t verb_id) {
+  Status s = Status::Ok();
+  try {
+    s = build_unguarded(verb_id);
+  } catch (const std::exception& e) {
+    s = Error{ErrorCode::kInternal, std::string("training threw: ") + e.what(), ""};
+  } catch (...) {
+    s = Error{ErrorCode::kInternal, "training threw an unknown exception", ""};
+  }
+  if (!s) {
+    // The next build of the verb starts from a full read: nothing half
+    // applied survives a failure.
+    try {
+      states_.erase(verb_id);
+    } catch (...) {
+    }
+  }
+  const bool abandoned = !s && stop_.load();
+  if (!abandoned) record(s ? std::nullopt : std::optional<std::string>(s.error().message));
+  if (!s && !abandoned && options_.on_error) {
+    try {
+      options_.on_error(verb_id, s.error().message);
+    } catch (...) {
+    }
+  }
+  return s;
+}
+
+void Trainer::record(const std::optional<std::string>& error) {
+  std::lock_guard lock(mu_);
+  if (error) {
+    ++stats_.builds_failed;
+    stats_.last_error = *error;
+  } else {
+    ++stats_.builds_ok;
+  }
+}
+
+void Trainer::observe(ModelKind kind, double seconds) {
+  std::lock_guard lock(mu_);
+  auto& h = stats_.seconds[kind];
+  ++h.count;
+  h.sum += seconds;
+  for (std::size_t i = 0; i < TrainerStats::kBuckets.size(); ++i) {
+    if (seconds <= TrainerStats::kBuckets[i]) ++h.buckets[i];
+  }
+}
+
+void Trainer::forget(std::int64_t verb_id) {
+  states_.erase(verb_id);
+  std::lock_guard lock(mu_);
+  forget_locked(verb_id);
+}
+
+void Trainer::forget_locked(std::int64_t verb_id) {
+  gone_.insert(verb_id);
+  stored_through_.erase(verb_id);
+  trained_.erase(verb_id);
+  done_cv_.notify_all();
+}
+
+void Trainer::verb_deleted(std::int64_t verb_id) {
+  {
+    std::lock_guard lock(mu_);
+    forget_locked(verb_id);
+    deleted_.insert(verb_id);               // the trainer thread drops its state at its next look
+    dirty_.emplace(verb_id, Clock::now());
+  }
+  work_cv_.notify_one();
+}
+
+Status Trainer::build_unguarded(std::int64_t verb_id) {
+  {
+    std::lock_guard lock(mu_);
+    if (deleted_.erase(verb_id)) states_.erase(verb_id);
+  }
+  auto& slot = states_[verb_id];
+  const bool cold = !slot;
+  auto delta = store_.training_delta(verb_id, cold ? 0 : slot->through);
+  if (!delta) {
+    if (delta.error().code == ErrorCode::kNotFound) {
+      forget(verb_id);  // deleted with its verb: nothing to train
+      return Status::Ok();
+    }
+    return delta.error();
+  }
+  if (!cold && (delta->verb != slot->name || delta->through < slot->through)) {
+    // Deleted and created again under the same id (SQLite reuses the
+    // largest id) before this trainer looked: start over from a full read.
+    states_.erase(verb_id);
+    {
+      std::lock_guard lock(mu_);
+      stored_through_.erase(verb_id);
+      trained_.erase(verb_id);
+    }
+    return build_unguarded(verb_id);
+  }
+  if (cold) slot = std::make_unique<VerbState>();
+  VerbState& s = *slot;
+  s.name = delta->verb;
+
+  // Cold: what is stored, so that models whose training set is still right
+  // are kept (and the signature seeded from its body instead of retrained).
+  std::optional<std::string> stored_signature;
+  if (cold) {
+    auto models = store_.verb_models(verb_id);
+    if (!models) return models.error();
+    for (auto& m : *models) {
+      s.stored[m.kind] = m.trained_on;
+      s.versions[m.kind] = m.version;
+      if (m.kind == ModelKind::kSignature) stored_signature = std::move(m.body);
+    }
+  }
+
+  // The delta, applied.
+  if (delta->full) {
+    s.success.clear();
+    s.violation.clear();
+  }
+  for (auto id : delta->removed) {
+    s.success.erase(id);
+    s.violation.erase(id);
+  }
+  for (auto& d : delta->changed) {
+    s.success.erase(d.id);
+    s.violation.erase(d.id);
+    if (d.excluded || !d.label) continue;
+    if (*d.label == Label::kSuccess) s.success.emplace(d.id, std::move(d.lifted));
+    else if (*d.label == Label::kViolation) s.violation.emplace(d.id, std::move(d.lifted));
+  }
+  s.through = delta->through;
+
+  std::vector<storage::ModelUpdate> updates;
+  // Adds the update of `kind` when what is stored is not what should be:
+  // `want` says whether the kind should exist, `ids` its training set.
+  auto sync = [&](ModelKind kind, bool want, const std::vector<std::int64_t>& ids, const auto& body) {
+    auto have = s.stored.find(kind);
+    if (!want) {
+      if (have != s.stored.end()) updates.push_back({kind, std::nullopt, {}});
+    } else if (have == s.stored.end() || have->second != ids) {
+      const auto t0 = Clock::now();
+      std::string b = body();
+      observe(kind, std::chrono::duration<double>(Clock::now() - t0).count());
+      updates.push_back({kind, std::move(b), ids});
+    }
+  };
+  auto abandoned = [this] { return stop_.load(); };
+  const Error stopping{ErrorCode::kUnavailable, "the trainer is shutting down", ""};
+
+  // The signature.
+  const auto success_ids = ids_of(s.success);
+  if (success_ids.empty()) {
+    s.signature.reset();
+    s.signature_ids.clear();
+    s.symbols = SymbolTable();
+  } else if (cold && stored_signature && s.stored[ModelKind::kSignature] == success_ids) {
+    // Seeded from the stored body; the symbols interned by the successes in
+    // id order first, as the retrain that made the body interned them.
+    s.symbols = SymbolTable();
+    for (const auto& [id, trace] : s.success) (void)sequence_of(trace, s.symbols);
+    auto parsed = Signature::from_json(nlohmann::json::parse(*stored_signature, nullptr, false), s.symbols);
+    if (parsed) {
+      s.signature = std::move(parsed).value();
+      s.signature_ids = success_ids;
+    } else {
+      s.stored.erase(ModelKind::kSignature);  // unreadable: retrained below
+    }
+  }
+  if (!success_ids.empty() && s.signature_ids != success_ids) {
+    const bool extends = s.signature && !s.signature_ids.empty() && s.signature_ids.size() < success_ids.size() &&
+                         std::equal(s.signature_ids.begin(), s.signature_ids.end(), success_ids.begin());
+    if (extends) {
+      // Only new successes, each above every id the signature holds: one
+      // alignment each, as the retrain in id order would add them.
+      for (std::size_t i = s.signature_ids.size(); i < success_ids.size(); ++i) {
+        s.signature->update(sequence_of(s.success.at(success_ids[i]), s.symbols));
+      }
+    } else {
+      s.symbols = SymbolTable();
+      s.signature = train_signature(traces_of(s.success), s.symbols);
+    }
+    s.signature_ids = success_ids;
+  }
+  sync(ModelKind::kSignature, !success_ids.empty(), success_ids,
+       [&] { return s.signature->to_json(s.symbols).dump(); });
+  if (abandoned()) return stopping;
+
+  // The Verb FSMs: both exist while the verb has any labelled demonstration
+  // (the negative one empty without violations); each is retrained only
+  // when its class's set changed.
+  const bool any = !s.success.empty() || !s.violation.empty();
+  sync(ModelKind::kVfsmPositive, any, success_ids, [&] {
+    SymbolTable symbols;
+    return train_vfsm_body(traces_of(s.success), symbols).dump();
+  });
+  if (abandoned()) return stopping;
+  sync(ModelKind::kVfsmNegative, any, ids_of(s.violation), [&] {
+    SymbolTable symbols;
+    return train_vfsm_body(traces_of(s.violation), symbols, true).dump();
+  });
+  if (abandoned()) return stopping;
+
+  std::int64_t stored_through = 0;
+  {
+    std::lock_guard lock(mu_);
+    stored_through = stored_through_.count(verb_id) ? stored_through_[verb_id] : 0;
+  }
+  auto publish = [&] {
+    std::lock_guard lock(mu_);
+    auto& through = stored_through_[verb_id];
+    through = std::max(through, s.through);
+    trained_[verb_id] = TrainedState{through, s.versions};
+    gone_.erase(verb_id);
+    done_cv_.notify_all();
+  };
+  if (updates.empty() && s.through <= stored_through) {
+    publish();  // nothing new (the warm-up of a caught-up verb)
+    return Status::Ok();
+  }
+  auto written = store_.write_models(verb_id, s.through, updates);
+  if (!written) {
+    if (written.error().code == ErrorCode::kNotFound) {
+      forget(verb_id);
+      return Status::Ok();
+    }
+    if (written.error().code != ErrorCode::kConflict) return written.error();
+    // The store has trained_through >= this build's counter already: the
+    // stored models include every change this build read. What differs
+    // (only a change of the work limits can cause it) is written by the
+    // verb's next build.
+    if (!updates.empty() && options_.on_error) {
+      options_.on_error(verb_id, "models out of date with the work limits are kept until the verb's next change");
+    }
+    publish();
+    return Status::Ok();
+  }
+  for (const auto& u : updates) {
+    if (u.body) s.stored[u.kind] = u.trained_on;
+    else s.stored.erase(u.kind);
+  }
+  s.versions.clear();
+  for (const auto& m : *written) s.versions[m.kind] = m.version;
+  publish();
+  return Status::Ok();
+}
+
+}  // namespace verbd::jobs

@@ -1,0 +1,153 @@
+// Trainer: builds every verb's models off the write path (issue #16). A
+// write that changes which demonstrations of a verb are labelled success or
+// violation bumps the verb's change counter in the store and tells the
+// trainer (notify, the store's training listener); one trainer thread then
+// reads what changed since its last build of that verb
+// (Store::training_delta), updates the verb's signature (one alignment per
+// added success when every new success has an id above the ones it holds,
+// else a retrain over every success in id order, so a caught-up model
+// always equals a retrain), retrains a Verb FSM only when its class's set
+// changed, and stores the result with one short write (Store::write_models),
+// which advances the verb's trained_through. Changes that arrive during a
+// build make the verb dirty again: the next build takes them all at once.
+//
+// Pending training is durable (verbs.changes > verbs.trained_through in the
+// store): start() queues every verb with pending training, and every verb
+// with a labelled demonstration (to load its state), so a build killed by a
+// crash is redone at the next start.
+//
+// wait() lets a request, an SSE stream or a job block until a change is
+// included in the stored models. A failed build (the store busy, the disk
+// full, an exception) is logged through the error callback, counted, and
+// retried after TrainerOptions::retry_backoff; no exception leaves the
+// trainer thread.
+//
+// Ownership and threading: borrows the Store, which must outlive it. Every
+// public method is thread-safe; notify() is cheap (it takes one mutex and
+// never touches the store), as the store's listener contract asks. The
+// per-verb training state is touched only by the trainer thread. Speaks no
+// HTTP.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/learn/training.h"
+#include "core/qual/result.h"
+#include "storage/store.h"
+
+namespace verbd::jobs {
+
+struct TrainerOptions {
+  std::chrono::milliseconds retry_backoff{1000};  // after a failed build, before its retry
+  // Told why a build failed (verb id, message); may be empty. Called on the trainer thread.
+  std::function<void(std::int64_t verb_id, const std::string& why)> on_error;
+};
+
+// What the trainer last stored for a verb: the change counter its models
+// include, and the version of each kind that exists.
+struct TrainedState {
+  std::int64_t trained_through = 0;
+  std::map<ModelKind, std::int64_t> versions;
+};
+
+// Build statistics for /metrics.
+struct TrainerStats {
+  // Upper bounds (seconds) of the build-duration histogram's buckets.
+  static constexpr std::array<double, 12> kBuckets = {0.001, 0.005, 0.01, 0.05, 0.1, 0.25,
+                                                      0.5,   1.0,   2.5,  5.0,  10.0, 60.0};
+  struct Histogram {
+    std::array<std::uint64_t, kBuckets.size()> buckets{};  // cumulative: builds <= kBuckets[i]
+    std::uint64_t count = 0;
+    double sum = 0;
+  };
+  std::uint64_t builds_ok = 0;
+  std::uint64_t builds_failed = 0;
+  std::map<ModelKind, Histogram> seconds;  // time spent training each kind (only kinds that trained)
+  std::optional<std::string> last_error;
+};
+
+class Trainer {
+ public:
+  Trainer(storage::Store& store, TrainerOptions options);
+  Trainer(const Trainer&) = delete;
+  Trainer& operator=(const Trainer&) = delete;
+  ~Trainer();  // shutdown()
+
+  // Sets the store's training listener, queues the backlog and starts the
+  // thread. An error when the store cannot be read. Call once.
+  Status start();
+  // Finishes (or abandons) the build in progress, wakes every waiter and
+  // joins the thread. Idempotent; later waits return false at once.
+  void shutdown();
+
+  // The verb's change counter reached `change`: mark it dirty.
+  void notify(std::int64_t verb_id, std::int64_t change);
+  // The verb was deleted (its id may be reused by the next verb created):
+  // what is known of it is dropped and whoever waits on it is released.
+  void verb_deleted(std::int64_t verb_id);
+
+  // Blocks until the verb's stored trained_through >= change, the deadline,
+  // shutdown, *cancel, or the verb is gone; true when it was reached.
+  bool wait(std::int64_t verb_id, std::int64_t change, std::chrono::steady_clock::time_point deadline,
+            const std::atomic<bool>* cancel = nullptr);
+
+  // What the trainer stored last for the verb in this process (nullopt
+  // before its first build here: read the store instead).
+  std::optional<TrainedState> trained(std::int64_t verb_id) const;
+
+  bool stopped() const;              // shutdown() was called
+  std::size_t queue_length() const;  // dirty verbs not yet built
+  bool building(std::int64_t verb_id) const;
+  TrainerStats stats() const;
+
+ private:
+  struct VerbState;
+  void loop();
+  // One build of the verb; an error leaves it for a retry.
+  Status build(std::int64_t verb_id);
+  Status build_unguarded(std::int64_t verb_id);
+  void record(const std::optional<std::string>& error);
+  void observe(ModelKind kind, double seconds);
+  // The verb was deleted: its state dropped, its waiters released.
+  void forget(std::int64_t verb_id);
+  void forget_locked(std::int64_t verb_id);  // the part under mu_
+
+  storage::Store& store_;
+  const TrainerOptions options_;
+
+  mutable std::mutex mu_;
+  std::condition_variable work_cv_;   // the trainer thread: a verb became dirty, or shutdown
+  std::condition_variable done_cv_;   // waiters: a build stored, a verb gone, or shutdown
+  // Dirty verbs → when their next build may start (now, or after a failure's backoff).
+  std::map<std::int64_t, std::chrono::steady_clock::time_point> dirty_;
+  // The verbs' stored trained_through as last seen (a build's write, the
+  // backlog, or a waiter's read of the store).
+  std::map<std::int64_t, std::int64_t> stored_through_;
+  std::map<std::int64_t, TrainedState> trained_;  // what this process's builds stored
+  std::set<std::int64_t> gone_;                   // verbs deleted (waits on them end)
+  std::set<std::int64_t> deleted_;                // deleted verbs whose state the trainer thread still holds
+  std::int64_t building_ = 0;                     // the verb being built, 0: none
+  bool started_ = false;
+  bool stopping_ = false;
+  std::atomic<bool> stop_{false};  // stopping_, read by a build between its kinds
+  TrainerStats stats_;
+
+  // Trainer thread only.
+  std::map<std::int64_t, std::unique_ptr<VerbState>> states_;
+  std::thread thread_;
+};
+
+}  // namespace verbd::jobs

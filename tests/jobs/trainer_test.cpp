@@ -1,0 +1,349 @@
+// Trainer (server/jobs/trainer.h): models built off the write path equal a
+// retrain from the stored demonstrations (the signature incrementally and
+// by retrain, the Verb FSMs per class), whatever the order and grouping of
+// the writes; versions record their diffs; a new trainer resumes pending
+// training and seeds from the stored models; waits end on the change, the
+// deadline, a cancel or the verb's deletion.
+#include "server/jobs/trainer.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "core/learn/training.h"
+#include "storage/sqlite_store.h"
+
+namespace verbd::jobs {
+namespace {
+
+using storage::NewDemonstration;
+using Clock = std::chrono::steady_clock;
+
+class TrainerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("verbd-trainer-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    path_ = (dir_ / "t.db").string();
+    open();
+  }
+  void TearDown() override {
+    trainer_.reset();
+    store_.reset();
+    std::filesystem::remove_all(dir_);
+  }
+  void open() {
+    auto s = storage::SqliteStore::open({path_, 2000});
+    ASSERT_TRUE(s.ok()) << s.error().message;
+    store_ = std::move(s).value();
+  }
+  void start_trainer() {
+    trainer_ = std::make_unique<Trainer>(*store_, TrainerOptions{std::chrono::milliseconds(20), {}});
+    ASSERT_TRUE(trainer_->start().ok());
+  }
+  // Waits until the verb's models include every change made so far.
+  void settle(const std::string& verb = "go") {
+    auto v = store_->get_verb(verb);
+    ASSERT_TRUE(v.ok());
+    ASSERT_TRUE(trainer_->wait(v->id, v->changes, Clock::now() + std::chrono::seconds(60)))
+        << "changes " << v->changes << ", trained through " << store_->get_verb(verb)->trained_through;
+    EXPECT_EQ(store_->get_verb(verb)->trained_through, v->changes);
+  }
+  std::int64_t add(const NewDemonstration& d) {
+    auto r = store_->add_demonstration("go", d, std::nullopt);
+    EXPECT_TRUE(r.ok()) << r.error().message;
+    if (r.ok()) demos_[r->id] = d;
+    return r.ok() ? r->id : 0;
+  }
+  void relabel(std::int64_t id, std::optional<Label> label) {
+    ASSERT_TRUE(store_->set_label(id, label).ok());
+    demos_[id].label = label;
+  }
+  void remove(std::int64_t id) {
+    ASSERT_TRUE(store_->delete_demonstration(id).ok());
+    demos_.erase(id);
+  }
+
+  static NewDemonstration demo(std::optional<Label> label, int n, const std::string& obj = "r2") {
+    NewDemonstration d;
+    d.label = label;
+    d.binding = {{"agent", obj}};
+    d.trace_format = "fluents";
+    d.trace_json = "{}";
+    for (int k = 0; k < n; ++k) d.relational.fluents.push_back({"P" + std::to_string(k % 4) + "(" + obj + ")", k, k + 2});
+    d.relational.length = n + 2;
+    return d;
+  }
+  // The ids of the demonstrations (as this test wrote them) labelled `label`, and their lifted traces.
+  std::vector<std::int64_t> ids_labelled(Label label) const {
+    std::vector<std::int64_t> ids;
+    for (const auto& [id, d] : demos_)
+      if (d.label == label) ids.push_back(id);
+    return ids;
+  }
+  std::vector<RelationalTrace> lifted(Label label) const {
+    std::vector<RelationalTrace> out;
+    for (const auto& [id, d] : demos_)
+      if (d.label == label) out.push_back(lift(d.relational, d.binding));
+    return out;
+  }
+  // The bodies a retrain from scratch, in id order, gives.
+  std::string retrained_signature() const {
+    SymbolTable symbols;
+    return train_signature(lifted(Label::kSuccess), symbols).to_json(symbols).dump();
+  }
+  std::string retrained_vfsm(bool negative) const {
+    SymbolTable symbols;
+    return train_vfsm_body(lifted(negative ? Label::kViolation : Label::kSuccess), symbols, negative).dump();
+  }
+  std::string stored_body(ModelKind kind) const {
+    auto m = store_->get_model("go", kind);
+    EXPECT_TRUE(m.ok()) << model_kind_name(kind) << ": " << m.error().message;
+    return m.ok() ? nlohmann::json::parse(m->body).dump() : "";
+  }
+  // Every model equals a retrain from the demonstrations and holds exactly them.
+  void expect_equal_to_a_retrain() {
+    const auto successes = ids_labelled(Label::kSuccess), violations = ids_labelled(Label::kViolation);
+    if (successes.empty()) {
+      EXPECT_EQ(store_->get_model("go", ModelKind::kSignature).error().code, ErrorCode::kNotFound);
+    } else {
+      EXPECT_EQ(stored_body(ModelKind::kSignature), retrained_signature());
+      EXPECT_EQ(store_->get_model("go", ModelKind::kSignature)->trained_on, successes);
+    }
+    if (successes.empty() && violations.empty()) {
+      EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmPositive).error().code, ErrorCode::kNotFound);
+      EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmNegative).error().code, ErrorCode::kNotFound);
+      return;
+    }
+    EXPECT_EQ(stored_body(ModelKind::kVfsmPositive), retrained_vfsm(false));
+    EXPECT_EQ(stored_body(ModelKind::kVfsmNegative), retrained_vfsm(true));
+    EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmPositive)->trained_on, successes);
+    EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmNegative)->trained_on, violations);
+  }
+  std::int64_t version(ModelKind kind) const { return store_->get_model("go", kind)->version; }
+
+  std::filesystem::path dir_;
+  std::string path_;
+  std::unique_ptr<storage::SqliteStore> store_;
+  std::unique_ptr<Trainer> trainer_;
+  std::map<std::int64_t, NewDemonstration> demos_;  // what is stored, by id
+};
+
+// Re-homed from the store's tests (before #16 the store trained in its
+// write transactions): the same writes, now trained by the trainer.
+TEST_F(TrainerTest, SuccessesTrainTheSignatureAndRelabelOrDeleteRetrainIt) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  start_trainer();
+  std::vector<std::int64_t> ids;
+  for (const auto& d : {demo(Label::kSuccess, 3, "a"), demo(Label::kViolation, 4, "b"), demo(Label::kSuccess, 5, "c"),
+                        demo(std::nullopt, 2, "d"), demo(Label::kSuccess, 6, "e")}) {
+    ids.push_back(add(d));
+    settle();
+  }
+  EXPECT_EQ(version(ModelKind::kSignature), 3);  // one per success
+  expect_equal_to_a_retrain();
+
+  relabel(ids[2], Label::kNeither);
+  settle();
+  EXPECT_EQ(version(ModelKind::kSignature), 4);
+  expect_equal_to_a_retrain();
+  relabel(ids[3], Label::kSuccess);  // below the highest success: a retrain, not an alignment
+  settle();
+  expect_equal_to_a_retrain();
+  remove(ids[0]);
+  settle();
+  expect_equal_to_a_retrain();
+  // An incremental update after a retrain continues from the retrained model.
+  add(demo(Label::kSuccess, 7, "f"));
+  settle();
+  expect_equal_to_a_retrain();
+  // Losing every success removes the signature; the Verb FSMs stay while a violation is left.
+  for (auto id : {ids[3], ids[4]}) remove(id);
+  relabel(demos_.rbegin()->first, std::nullopt);
+  settle();
+  expect_equal_to_a_retrain();
+  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature).error().code, ErrorCode::kNotFound);
+  remove(ids[1]);
+  settle();
+  expect_equal_to_a_retrain();
+}
+
+TEST_F(TrainerTest, EachVerbFsmIsRetrainedOnlyWhenItsClassChanged) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  start_trainer();
+  const auto s1 = add(demo(Label::kSuccess, 3, "a"));
+  settle();
+  EXPECT_EQ(version(ModelKind::kVfsmPositive), 1);
+  EXPECT_EQ(version(ModelKind::kVfsmNegative), 1);  // the empty machine
+  EXPECT_EQ(nlohmann::json::parse(store_->get_model("go", ModelKind::kVfsmNegative)->body)["machine"]["nodes"], 1);
+  expect_equal_to_a_retrain();
+  add(demo(std::nullopt, 2, "b"));  // trains nothing: no change, no build
+  EXPECT_EQ(store_->get_verb("go")->changes, 1);
+  const auto v = add(demo(Label::kViolation, 4, "c"));
+  settle();
+  EXPECT_EQ(version(ModelKind::kVfsmPositive), 1);
+  EXPECT_EQ(version(ModelKind::kSignature), 1);
+  EXPECT_EQ(version(ModelKind::kVfsmNegative), 2);
+  expect_equal_to_a_retrain();
+  relabel(v, Label::kSuccess);
+  settle();
+  EXPECT_EQ(version(ModelKind::kVfsmPositive), 2);
+  EXPECT_EQ(version(ModelKind::kVfsmNegative), 3);
+  expect_equal_to_a_retrain();
+  auto hist = store_->list_model_versions("go", ModelKind::kVfsmPositive, {});
+  ASSERT_TRUE(hist.ok());
+  ASSERT_EQ(hist->items.size(), 2u);
+  EXPECT_EQ(hist->items.back().added, (std::vector<std::int64_t>{v}));
+  EXPECT_TRUE(hist->items.back().removed.empty());
+  EXPECT_EQ(hist->items.back().count, 2);
+  remove(s1);
+  remove(v);
+  settle();
+  expect_equal_to_a_retrain();  // nothing labelled: no machines
+}
+
+TEST_F(TrainerTest, EveryVersionRecordsItsDiffAndTheChangeItIncludes) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  start_trainer();
+  const auto a = add(demo(Label::kSuccess, 3, "a"));
+  settle();
+  const auto b = add(demo(Label::kSuccess, 4, "b"));
+  settle();
+  add(demo(Label::kViolation, 4, "c"));
+  settle();
+  relabel(a, Label::kNeither);
+  settle();
+  auto paged = store_->list_model_versions("go", ModelKind::kSignature, {});
+  ASSERT_TRUE(paged.ok());
+  const auto& v = paged->items;
+  ASSERT_EQ(v.size(), 3u);  // a; a+b; b (the violation trains no signature)
+  EXPECT_EQ(v[0].added, (std::vector<std::int64_t>{a}));
+  EXPECT_EQ(v[0].count, 1);
+  EXPECT_EQ(v[0].trained_through, 1);
+  EXPECT_EQ(v[1].added, (std::vector<std::int64_t>{b}));
+  EXPECT_EQ(v[1].count, 2);
+  EXPECT_EQ(v[1].trained_through, 2);
+  EXPECT_TRUE(v[2].added.empty());
+  EXPECT_EQ(v[2].removed, (std::vector<std::int64_t>{a}));
+  EXPECT_EQ(v[2].count, 1);
+  EXPECT_EQ(v[2].trained_through, 4);
+  // The model disappears with its last success; a new one continues the history.
+  remove(b);
+  settle();
+  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature).error().code, ErrorCode::kNotFound);
+  add(demo(Label::kSuccess, 5, "d"));
+  settle();
+  EXPECT_EQ(version(ModelKind::kSignature), 4);
+  expect_equal_to_a_retrain();
+}
+
+TEST_F(TrainerTest, ABurstIsCoalescedAndStillEqualsARetrain) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  start_trainer();
+  std::vector<std::int64_t> ids;
+  const char* objects[] = {"a", "b", "c", "d", "e", "f"};
+  for (int i = 0; i < 40; ++i) {
+    const std::optional<Label> label = i % 5 == 3 ? std::optional<Label>(Label::kViolation)
+                                       : i % 7 == 4 ? std::nullopt
+                                                    : std::optional<Label>(Label::kSuccess);
+    ids.push_back(add(demo(label, 2 + i % 6, objects[i % 6])));
+    if (i % 9 == 8) relabel(ids[static_cast<std::size_t>(i / 2)], Label::kSuccess);
+    if (i % 11 == 10) remove(ids[static_cast<std::size_t>(i - 3)]);
+  }
+  settle();
+  expect_equal_to_a_retrain();
+  // Fewer builds than writes: changes that arrived during a build went into the next one.
+  const auto versions = store_->list_model_versions("go", ModelKind::kSignature, {500, 0});
+  ASSERT_TRUE(versions.ok());
+  EXPECT_LE(static_cast<std::int64_t>(versions->items.size()), store_->get_verb("go")->changes);
+}
+
+TEST_F(TrainerTest, ANewTrainerBuildsWhatWasPendingAndSeedsFromTheStoredModels) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  start_trainer();
+  for (int n = 2; n < 6; ++n) add(demo(Label::kSuccess, n, n % 2 ? "a" : "b"));
+  settle();
+  const auto before = version(ModelKind::kSignature);
+  trainer_.reset();
+  // Written while no trainer runs: pending, durably.
+  const auto v = add(demo(Label::kViolation, 3, "c"));
+  const auto verb = store_->get_verb("go");
+  EXPECT_GT(verb->changes, verb->trained_through);
+  store_.reset();
+  open();
+  start_trainer();
+  settle();
+  expect_equal_to_a_retrain();
+  EXPECT_EQ(version(ModelKind::kSignature), before) << "the warm-up keeps a signature whose set did not change";
+  // Seeded from the stored body, it goes on incrementally as a retrain would.
+  add(demo(Label::kSuccess, 7, "d"));
+  add(demo(Label::kSuccess, 4, "e"));
+  settle();
+  expect_equal_to_a_retrain();
+  relabel(v, Label::kSuccess);
+  settle();
+  expect_equal_to_a_retrain();
+}
+
+TEST_F(TrainerTest, WaitsEndOnTheirChangeTheirDeadlineACancelOrTheVerbsDeletion) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  trainer_ = std::make_unique<Trainer>(*store_, TrainerOptions{});  // not started: nothing trains
+  const auto verb_id = store_->get_verb("go")->id;
+  add(demo(Label::kSuccess, 3, "a"));
+  EXPECT_TRUE(trainer_->wait(verb_id, 0, Clock::now()));  // nothing to wait for
+  EXPECT_FALSE(trainer_->wait(verb_id, 1, Clock::now() + std::chrono::milliseconds(50)));
+  std::atomic<bool> cancel{false};
+  std::thread canceller([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    cancel.store(true);
+  });
+  const auto t0 = Clock::now();
+  EXPECT_FALSE(trainer_->wait(verb_id, 1, Clock::now() + std::chrono::seconds(60), &cancel));
+  EXPECT_LT(Clock::now() - t0, std::chrono::seconds(30));
+  canceller.join();
+
+  ASSERT_TRUE(trainer_->start().ok());
+  EXPECT_TRUE(trainer_->wait(verb_id, 1, Clock::now() + std::chrono::seconds(60)));
+  EXPECT_EQ(trainer_->queue_length(), 0u);
+  const auto stats = trainer_->stats();
+  EXPECT_GE(stats.builds_ok, 1u);
+  EXPECT_EQ(stats.builds_failed, 0u);
+  EXPECT_EQ(stats.seconds.at(ModelKind::kSignature).count, 1u);
+  auto state = trainer_->trained(verb_id);
+  ASSERT_TRUE(state.has_value());
+  EXPECT_EQ(state->trained_through, 1);
+  EXPECT_EQ(state->versions.at(ModelKind::kSignature), 1);
+
+  // A verb deleted while someone waits on it releases the waiter (the API
+  // tells the trainer of a deleted verb as here).
+  add(demo(Label::kSuccess, 4, "b"));
+  std::thread deleter([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    EXPECT_TRUE(store_->delete_verb("go").ok());
+    trainer_->verb_deleted(verb_id);
+  });
+  const auto t1 = Clock::now();
+  EXPECT_FALSE(trainer_->wait(verb_id, 1000, Clock::now() + std::chrono::seconds(60)));
+  EXPECT_LT(Clock::now() - t1, std::chrono::seconds(30));
+  deleter.join();
+  // A verb created again under the same id trains from nothing.
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  ASSERT_EQ(store_->get_verb("go")->id, verb_id) << "SQLite reused the id";
+  demos_.clear();
+  add(demo(Label::kViolation, 3, "z"));
+  settle();
+  expect_equal_to_a_retrain();
+  EXPECT_FALSE(trainer_->trained(verb_id)->versions.count(ModelKind::kSignature));
+  trainer_->shutdown();
+  EXPECT_FALSE(trainer_->wait(verb_id, 1000, Clock::now() + std::chrono::seconds(60)));
+}
+
+}  // namespace
+}  // namespace verbd::jobs
