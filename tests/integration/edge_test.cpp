@@ -277,7 +277,7 @@ TEST(Edge, EventStreamsAtTheirLimitLeaveRoomForRequests) {
   ASSERT_TRUE(d);
   auto c = d->client();
   ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
-  ASSERT_EQ(post(*c, "/v1/verbs/go/demonstrations",
+  ASSERT_EQ(post(*c, waiting("/v1/verbs/go/demonstrations"),
                  {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
                   {"trace", {{"states", go_states("r2", "home", 2)}}}})
                 .status,
@@ -459,7 +459,7 @@ TEST(Edge, UploadsPastTheMemoryBudgetGet503WhileTheBudgetIsHeldAndTheRestSucceed
     created += status_of(answer) == 201;
   }
   // Given back: the next upload fits again.
-  auto after = post_raw(*c, "/v1/verbs/go/demonstrations", body, "application/json");
+  auto after = post_raw(*c, waiting("/v1/verbs/go/demonstrations"), body, "application/json");
   EXPECT_EQ(after.status, 201) << after.body.dump();
   created += after.status == 201;
   // Nothing lost or half-applied: exactly the acknowledged uploads are stored.

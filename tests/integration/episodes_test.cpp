@@ -58,7 +58,7 @@ class EpisodesTest : public SharedDaemonTest<EpisodesTest> {
     EXPECT_EQ(labelled.body["label"], done["label"]) << "the validator labels the stored trace as it labelled the run";
     EXPECT_EQ(labelled.body["labelled_by"], "validator");
     const std::vector<std::pair<double, double>> layouts = {{2, 0}, {3, 0.5}, {-2, 2}};
-    auto teacher = post(c, "/v1/verbs/" + verb + "/demonstrations",
+    auto teacher = post(c, waiting("/v1/verbs/" + verb + "/demonstrations"),
                         {{"label", "success"},
                          {"binding", {{"agent", "person"}, {"place", "place"}}},
                          {"scenario", "scenarios/" + std::to_string(set_) + "#" + std::to_string(index)},
@@ -89,12 +89,12 @@ TEST_F(EpisodesTest, AVerbTaughtFromNothingOneEpisodeAtATime) {
   ASSERT_TRUE(demo.body["trace"].contains("tracks")) << demo.body.dump();
   EXPECT_EQ(demo.body["trace"]["tracks"]["frames"].size(), first["trajectory"]["steps"].size());
   // Uploading that trace gives the same relational form: the stored one is what the planner saw.
-  auto again = post(*c, "/v1/verbs/go/demonstrations", {{"source", "robot"}, {"binding", demo.body["binding"]},
+  auto again = post(*c, waiting("/v1/verbs/go/demonstrations"), {{"source", "robot"}, {"binding", demo.body["binding"]},
                                                          {"trace", demo.body["trace"]}});
   ASSERT_EQ(again.status, 201) << again.body.dump();
   EXPECT_EQ(again.body["steps"], demo.body["steps"]);
   EXPECT_EQ(again.body["fluents"], demo.body["fluents"]);
-  ASSERT_EQ(del(*c, "/v1/demonstrations/" + std::to_string(again.body["id"].get<std::int64_t>())).status, 204);
+  ASSERT_EQ(del(*c, waiting("/v1/demonstrations/" + std::to_string(again.body["id"].get<std::int64_t>()))).status, 204);
 
   // Episodes 2 and 3 run on the model learned so far and reach the place: the
   // second layout is like the first, the third needs the two demonstrations.
@@ -131,7 +131,7 @@ TEST_F(EpisodesTest, AVerbTaughtFromNothingOneEpisodeAtATime) {
   wait_until_finished(*c, plain.headers.find("Location")->second);
   EXPECT_EQ(get(*c, "/v1/verbs/go/episodes").body["episodes"].size(), 3u);
   // A deleted robot demonstration stays listed as deleted, not stored again.
-  ASSERT_EQ(del(*c, "/v1/demonstrations/" + std::to_string(demo_id)).status, 204);
+  ASSERT_EQ(del(*c, waiting("/v1/demonstrations/" + std::to_string(demo_id))).status, 204);
   const json listed = get(*c, "/v1/verbs/go/episodes").body["episodes"][0]["demonstration"];
   EXPECT_EQ(listed["deleted"], true) << listed.dump();
   EXPECT_EQ(listed["id"], demo_id);
@@ -147,7 +147,7 @@ TEST_F(EpisodesTest, BadTeachingRequestsNameTheField) {
   expect_problem(post(*c, "/v1/verbs/go_via/episodes", {{"scenario", set_}, {"planner", "x"}}), 422, "planner");
   expect_problem(get(*c, "/v1/verbs/go_via/episodes?page_size=0"), 422, "page_size");
 
-  auto wave = post(*c, "/v1/verbs/wave/demonstrations",
+  auto wave = post(*c, waiting("/v1/verbs/wave/demonstrations"),
                    {{"binding", {{"agent", "person"}}}, {"trace", {{"states", json::array({json::array({"Near(person,x)"})})}}}});
   ASSERT_EQ(wave.status, 201);
   const std::string wave_label = "/v1/demonstrations/" + std::to_string(wave.body["id"].get<std::int64_t>()) + "/label";
@@ -168,7 +168,7 @@ TEST_F(EpisodesTest, BadTeachingRequestsNameTheField) {
   expect_problem(to_answer(c->Put("/v1/demonstrations/999999/label?auto=true", "", "application/json")), 404);
 
   // A go_via trace whose binding lacks the waypoint cannot be judged.
-  auto partial = post(*c, "/v1/verbs/go_via/demonstrations",
+  auto partial = post(*c, waiting("/v1/verbs/go_via/demonstrations"),
                       {{"binding", {{"agent", "person"}, {"place", "place"}}},
                        {"trace", {{"states", json::array({json::array({"Collision(person,place)"})})}}}});
   ASSERT_EQ(partial.status, 201);

@@ -29,7 +29,7 @@ std::int64_t set_up_go(httplib::Client& c) {
   EXPECT_EQ(post(c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
   const std::vector<std::pair<double, double>> layouts = {{2, 0}, {3, 1}, {2.5, -1.5}, {1, 2}, {-2, 1}, {0, -3}};
   for (const auto& [dx, dy] : layouts) {
-    auto d = post(c, "/v1/verbs/go/demonstrations",
+    auto d = post(c, waiting("/v1/verbs/go/demonstrations"),
                   {{"label", "success"}, {"binding", {{"agent", "person"}, {"place", "place"}}},
                    {"trace", {{"states", teacher_states(open_field(dx, dy))}}}});
     EXPECT_EQ(d.status, 201) << d.body.dump();

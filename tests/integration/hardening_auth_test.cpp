@@ -22,7 +22,7 @@ namespace {
 // FSMs, so it can be rendered and recognized in streams.
 void add_go_with_a_machine(httplib::Client& c, const httplib::Headers& h = {}) {
   ASSERT_EQ(post(c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}, h).status, 201);
-  ASSERT_EQ(post(c, "/v1/verbs/go/demonstrations", {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
+  ASSERT_EQ(post(c, waiting("/v1/verbs/go/demonstrations"), {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
                                                      {"trace", {{"states", go_states("r2", "home", 1)}}}}, h).status, 201);
 }
 
@@ -259,7 +259,7 @@ TEST(Paging, VerbsAndModelVersionsComeAPageAtATime) {
   expect_problem(get(*c, "/v1/verbs?page_token=zz"), 422, "page_token");
 
   for (int n = 1; n <= 3; ++n) {
-    ASSERT_EQ(post(*c, "/v1/verbs/v0/demonstrations", {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
+    ASSERT_EQ(post(*c, waiting("/v1/verbs/v0/demonstrations"), {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
                                                         {"trace", {{"states", go_states("r2", "home", n)}}}}).status, 201);
   }
   auto first = get(*c, "/v1/verbs/v0/model/versions?page_size=2");

@@ -204,15 +204,23 @@ inline json go_states(const std::string& agent, const std::string& place, int n)
 
 // Creates the verb go(agent, place) and teaches it three go demonstrations
 // by r2 to home (lengths 1-3); false (with a test failure) when one fails.
+// `path` with ?wait=30s: a write that answers once the verb's models
+// include it (training runs off the request path), for tests that upload or
+// label and then need the model.
+inline std::string waiting(const std::string& path) {
+  return path + (path.find('?') == std::string::npos ? "?" : "&") + "wait=30s";
+}
+
 inline bool teach_go(httplib::Client& c) {
   const auto v = post(c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}});
   EXPECT_EQ(v.status, 201) << v.body.dump();
   if (v.status != 201) return false;
   for (int n = 1; n <= 3; ++n) {
-    auto d = post(c, "/v1/verbs/go/demonstrations",
+    auto d = post(c, waiting("/v1/verbs/go/demonstrations"),
                   {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
                    {"trace", {{"states", go_states("r2", "home", n)}}}});
     EXPECT_EQ(d.status, 201) << d.body.dump();
+    EXPECT_FALSE(d.body["training"].value("pending", true)) << d.body.dump();
     if (d.status != 201) return false;
   }
   return true;

@@ -88,7 +88,7 @@ TEST_F(LimitsTest, LongFluentsAreRefusedInDemonstrationsClassifyAndRecognize) {
   within_memory([&] {
     auto c = daemon_->client();
     auto sent = Clock::now();
-    expect_too_much_work(post(*c, "/v1/verbs/go/demonstrations",
+    expect_too_much_work(post(*c, waiting("/v1/verbs/go/demonstrations"),
                               {{"label", "success"}, {"binding", {{"agent", "a"}, {"place", "b"}}}, {"trace", long_fluents()}}),
                          "max-trace-cells", sent);
     sent = Clock::now();
@@ -100,7 +100,7 @@ TEST_F(LimitsTest, LongFluentsAreRefusedInDemonstrationsClassifyAndRecognize) {
     for (int i = 0; i < 1000; ++i) lisp += "  (\"P" + std::to_string(i) + "(a,b)\" 0 1000000)\n";
     lisp += " ))\n";
     sent = Clock::now();
-    auto a = post_raw(*c, "/v1/verbs/go:import?binding=agent:a,place:b", lisp, "text/plain");
+    auto a = post_raw(*c, waiting("/v1/verbs/go:import?binding=agent:a,place:b"), lisp, "text/plain");
     expect_too_much_work(a, "max-trace-cells", sent);
   });
   // Nothing was stored: the verb's demonstrations are the three of the setup.

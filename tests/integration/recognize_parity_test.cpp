@@ -85,7 +85,7 @@ TEST_F(RecognizeParityTest, DaemonAndRecognizeEvalAgreeOnHeldOutTraces) {
       }
       const auto binding = sim::bind_roles(list[i].scenario, verb);
       ASSERT_TRUE(binding.has_value());
-      auto d = post(*c, "/v1/verbs/" + verb + "/demonstrations",
+      auto d = post(*c, waiting("/v1/verbs/" + verb + "/demonstrations"),
                     {{"label", "success"}, {"binding", binding_json(*binding)},
                      {"trace", {{"states", states_json(list[i].trace, symbols)}}}});
       ASSERT_EQ(d.status, 201) << d.body.dump();

@@ -49,10 +49,10 @@ TEST_F(RecognizeTest, VfsmModelsAreStoredVersionedAndRendered) {
   const auto neg_version = m.body["negative"]["version"].get<int>();
 
   // An unlabelled upload changes no machine; a violation changes only the negative.
-  ASSERT_EQ(post(*c, "/v1/verbs/go/demonstrations", {{"binding", {{"agent", "r2"}}}, {"trace", {{"states", leave_states("r2", "home")}}}}).status, 201);
+  ASSERT_EQ(post(*c, waiting("/v1/verbs/go/demonstrations"), {{"binding", {{"agent", "r2"}}}, {"trace", {{"states", leave_states("r2", "home")}}}}).status, 201);
   auto same = get(*c, "/v1/verbs/go/model?kind=vfsm");
   EXPECT_EQ(same.body["version"], m.body["version"]);
-  auto v = post(*c, "/v1/verbs/go/demonstrations",
+  auto v = post(*c, waiting("/v1/verbs/go/demonstrations"),
                 {{"label", "violation"}, {"binding", {{"agent", "r2"}, {"place", "home"}}}, {"trace", {{"states", leave_states("r2", "home")}}}});
   ASSERT_EQ(v.status, 201);
   auto after = get(*c, "/v1/verbs/go/model?kind=vfsm");
@@ -65,7 +65,7 @@ TEST_F(RecognizeTest, VfsmModelsAreStoredVersionedAndRendered) {
   EXPECT_EQ(versions.body["versions"].size(), 2u);
 
   // Relabelling the violation as neither retrains the negative machine (empty again).
-  ASSERT_EQ(put(*c, "/v1/demonstrations/" + std::to_string(v.body["id"].get<int>()) + "/label", {{"label", "neither"}}).status, 200);
+  ASSERT_EQ(put(*c, waiting("/v1/demonstrations/" + std::to_string(v.body["id"].get<int>()) + "/label"), {{"label", "neither"}}).status, 200);
   auto relabelled = get(*c, "/v1/verbs/go/model?kind=vfsm");
   EXPECT_TRUE(relabelled.body["negative"]["trained_on"].empty());
   EXPECT_EQ(relabelled.body["negative"]["version"].get<int>(), neg_version + 2);
@@ -345,7 +345,7 @@ TEST(RecognizeShutdown, OpenEventConnectionsDoNotHoldUpSigterm) {
     ASSERT_TRUE(d.start());
     auto c = d.client();
     ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
-    ASSERT_EQ(post(*c, "/v1/verbs/go/demonstrations", {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
+    ASSERT_EQ(post(*c, waiting("/v1/verbs/go/demonstrations"), {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
                                                         {"trace", {{"states", go_states("r2", "home", 1)}}}}).status, 201);
     auto s = post(*c, "/v1/streams", {{"verbs", {"go"}}});
     ASSERT_EQ(s.status, 201);
@@ -368,7 +368,7 @@ TEST(RecognizeGraphviz, SvgWithoutGraphvizIs503) {
     ASSERT_TRUE(start_with_path(d, "/nonexistent"));
     auto c = d.client();
     ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
-    ASSERT_EQ(post(*c, "/v1/verbs/go/demonstrations", {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
+    ASSERT_EQ(post(*c, waiting("/v1/verbs/go/demonstrations"), {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
                                                         {"trace", {{"states", go_states("r2", "home", 1)}}}}).status, 201);
     auto svg = get(*c, "/v1/verbs/go/model?kind=vfsm&format=svg");
     expect_problem(svg, 503, "format");

@@ -89,7 +89,7 @@ TEST_F(ServerTest, UploadsInEveryFormatTrainTheSignature) {
   auto c = daemon_->client();
   ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
   const json binding{{"agent", "r2"}, {"place", "home"}};
-  auto s = post(*c, "/v1/verbs/go/demonstrations",
+  auto s = post(*c, waiting("/v1/verbs/go/demonstrations"),
                 {{"source", "teacher"}, {"label", "success"}, {"binding", binding}, {"trace", go_trace("r2", "home", 3)}});
   ASSERT_EQ(s.status, 201) << s.body.dump();
   EXPECT_EQ(s.body["trace_format"], "states");
@@ -104,7 +104,7 @@ TEST_F(ServerTest, UploadsInEveryFormatTrainTheSignature) {
                             {{"p", "DistanceDecreased(bb8,dock)"}, {"start", 1}, {"end", 2}},
                             {{"p", "Collision(bb8,dock)"}, {"start", 2}, {"end", 3}}}},
                {"length", 3}};
-  auto f = post(*c, "/v1/verbs/go/demonstrations",
+  auto f = post(*c, waiting("/v1/verbs/go/demonstrations"),
                 {{"label", "success"}, {"binding", {{"agent", "bb8"}, {"place", "dock"}}}, {"trace", fluents}});
   ASSERT_EQ(f.status, 201) << f.body.dump();
   EXPECT_EQ(f.body["trace_format"], "fluents");
@@ -113,7 +113,7 @@ TEST_F(ServerTest, UploadsInEveryFormatTrainTheSignature) {
   std::string nd = json{{"source", "robot"}, {"binding", binding}, {"format", "states"}}.dump() + "\n";
   const json five = go_trace("r2", "home", 5);
   for (const auto& st : five["states"]) nd += st.dump() + "\n";
-  auto n = post_raw(*c, "/v1/verbs/go/demonstrations", nd, "application/x-ndjson");
+  auto n = post_raw(*c, waiting("/v1/verbs/go/demonstrations"), nd, "application/x-ndjson");
   ASSERT_EQ(n.status, 201) << n.body.dump();
   EXPECT_EQ(n.body["source"], "robot");
   EXPECT_TRUE(n.body["label"].is_null());
@@ -127,8 +127,10 @@ TEST_F(ServerTest, UploadsInEveryFormatTrainTheSignature) {
   EXPECT_EQ(hist.status, 200);
   ASSERT_EQ(hist.body["versions"].size(), 2u);
   EXPECT_EQ(hist.body["versions"][0]["version"], 1);
-  EXPECT_EQ(hist.body["versions"][0]["trained_on"], json::array({s.body["id"]}));
-  EXPECT_EQ(hist.body["versions"][1]["trained_on"], json({s.body["id"], f.body["id"]}));
+  EXPECT_EQ(hist.body["versions"][0]["added"], json::array({s.body["id"]}));
+  EXPECT_EQ(hist.body["versions"][1]["added"], json::array({f.body["id"]}));
+  EXPECT_EQ(hist.body["versions"][1]["removed"], json::array());
+  EXPECT_EQ(hist.body["versions"][1]["count"], 2);
   EXPECT_EQ(get(*c, "/v1/verbs/nope/model/versions").status, 404);
   EXPECT_EQ(get(*c, "/v1/verbs/go/model/versions?kind=vfsm").status, 422);
   // The lifted model names roles, not objects.
@@ -145,7 +147,7 @@ TEST_F(ServerTest, ImportRelabelDeleteRetrain) {
   if (!std::filesystem::exists(ww3d("approach"))) GTEST_SKIP() << "no ww3d data at " << VERBD_SHARED_DATA;
   auto c = daemon_->client();
   ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "approach"}, {"roles", {"agent"}}}).status, 201);
-  auto imp = post_raw(*c, "/v1/verbs/approach:import?binding=agent:wubble", read_text(ww3d("approach")), "text/plain");
+  auto imp = post_raw(*c, waiting("/v1/verbs/approach:import?binding=agent:wubble"), read_text(ww3d("approach")), "text/plain");
   ASSERT_EQ(imp.status, 201) << imp.body.dump();
   auto ids = imp.body["demonstrations"].get<std::vector<std::int64_t>>();
   ASSERT_GE(ids.size(), 5u);
@@ -155,7 +157,7 @@ TEST_F(ServerTest, ImportRelabelDeleteRetrain) {
   EXPECT_EQ(m.body["model"], expected_signature(*c, ids));
 
   // Relabel the first as a violation: retrained without it.
-  auto r = put(*c, "/v1/demonstrations/" + std::to_string(ids[0]) + "/label", {{"label", "violation"}});
+  auto r = put(*c, waiting("/v1/demonstrations/" + std::to_string(ids[0]) + "/label"), {{"label", "violation"}});
   ASSERT_EQ(r.status, 200) << r.body.dump();
   EXPECT_EQ(r.body["label"], "violation");
   std::vector<std::int64_t> rest(ids.begin() + 1, ids.end());
@@ -165,7 +167,7 @@ TEST_F(ServerTest, ImportRelabelDeleteRetrain) {
   EXPECT_EQ(m2.body["model"], expected_signature(*c, rest));
 
   // Delete the second: retrained again.
-  EXPECT_EQ(del(*c, "/v1/demonstrations/" + std::to_string(ids[1])).status, 204);
+  EXPECT_EQ(del(*c, waiting("/v1/demonstrations/" + std::to_string(ids[1]))).status, 204);
   expect_problem(get(*c, "/v1/demonstrations/" + std::to_string(ids[1])), 404);
   std::vector<std::int64_t> rest2(ids.begin() + 2, ids.end());
   auto m3 = get(*c, "/v1/verbs/approach/model");
@@ -173,7 +175,7 @@ TEST_F(ServerTest, ImportRelabelDeleteRetrain) {
   EXPECT_EQ(m3.body["model"], expected_signature(*c, rest2));
 
   // Relabel back to success: included again.
-  ASSERT_EQ(put(*c, "/v1/demonstrations/" + std::to_string(ids[0]) + "/label", {{"label", "success"}}).status, 200);
+  ASSERT_EQ(put(*c, waiting("/v1/demonstrations/" + std::to_string(ids[0]) + "/label"), {{"label", "success"}}).status, 200);
   auto m4 = get(*c, "/v1/verbs/approach/model");
   std::vector<std::int64_t> back = rest2;
   back.insert(back.begin(), ids[0]);
@@ -212,8 +214,8 @@ TEST_F(ServerTest, ClassifyLiftsOnlyWithABinding) {
   ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "l-avoid"}, {"roles", {"agent", "place"}}}).status, 201);
   const json b{{"agent", "r2"}, {"place", "home"}};
   for (int n : {2, 3, 4}) {
-    ASSERT_EQ(post(*c, "/v1/verbs/l-go/demonstrations", {{"label", "success"}, {"binding", b}, {"trace", go_trace("r2", "home", n)}}).status, 201);
-    ASSERT_EQ(post(*c, "/v1/verbs/l-avoid/demonstrations", {{"label", "success"}, {"binding", b}, {"trace", avoid_states("r2", "home", n)}}).status, 201);
+    ASSERT_EQ(post(*c, waiting("/v1/verbs/l-go/demonstrations"), {{"label", "success"}, {"binding", b}, {"trace", go_trace("r2", "home", n)}}).status, 201);
+    ASSERT_EQ(post(*c, waiting("/v1/verbs/l-avoid/demonstrations"), {{"label", "success"}, {"binding", b}, {"trace", avoid_states("r2", "home", n)}}).status, 201);
   }
   const json q = go_trace("wall-e", "box", 3);
   auto lifted = post(*c, "/v1/classify", {{"trace", q}, {"binding", {{"agent", "wall-e"}, {"place", "box"}}},
@@ -232,7 +234,7 @@ TEST_F(ServerTest, Pagination) {
   ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "pages"}, {"roles", {"agent", "place"}}}).status, 201);
   std::vector<std::int64_t> ids;
   for (int i = 0; i < 7; ++i) {
-    auto d = post(*c, "/v1/verbs/pages/demonstrations", {{"trace", go_trace("a", "b", i + 1)}});
+    auto d = post(*c, waiting("/v1/verbs/pages/demonstrations"), {{"trace", go_trace("a", "b", i + 1)}});
     ASSERT_EQ(d.status, 201);
     ids.push_back(d.body["id"]);
   }
@@ -261,15 +263,15 @@ TEST_F(ServerTest, IdempotencyKeyReplaysTheFirstResponse) {
   ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "idem"}, {"roles", {"agent", "place"}}}).status, 201);
   const json body{{"label", "success"}, {"trace", go_trace("a", "b", 2)}};
   const httplib::Headers h{{"Idempotency-Key", "upload-42"}};
-  auto first = post(*c, "/v1/verbs/idem/demonstrations", body, h);
-  auto again = post(*c, "/v1/verbs/idem/demonstrations", body, h);
+  auto first = post(*c, waiting("/v1/verbs/idem/demonstrations"), body, h);
+  auto again = post(*c, waiting("/v1/verbs/idem/demonstrations"), body, h);
   ASSERT_EQ(first.status, 201);
   ASSERT_EQ(again.status, 201);
   EXPECT_EQ(first.body["id"], again.body["id"]);
   EXPECT_EQ(again.headers.find("Idempotency-Replayed")->second, "true");
   EXPECT_EQ(get(*c, "/v1/verbs/idem").body["demonstrations"], 1);
   EXPECT_EQ(get(*c, "/v1/verbs/idem/model").body["version"], 1);  // trained once
-  expect_problem(post(*c, "/v1/verbs/idem/demonstrations", {{"trace", go_trace("a", "b", 3)}}, h), 422, "Idempotency-Key");
+  expect_problem(post(*c, waiting("/v1/verbs/idem/demonstrations"), {{"trace", go_trace("a", "b", 3)}}, h), 422, "Idempotency-Key");
   auto v1 = post(*c, "/v1/verbs", {{"name", "idem2"}}, {{"Idempotency-Key", "verb-1"}});
   auto v2 = post(*c, "/v1/verbs", {{"name", "idem2"}}, {{"Idempotency-Key", "verb-1"}});
   EXPECT_EQ(v1.status, 201);
@@ -322,7 +324,7 @@ TEST(ServerRestart, EverythingIsThereAfterARestart) {
     auto c = d.client();
     ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
     for (int i = 0; i < 4; ++i) {
-      ASSERT_EQ(post(*c, "/v1/verbs/go/demonstrations",
+      ASSERT_EQ(post(*c, waiting("/v1/verbs/go/demonstrations"),
                      {{"label", i % 2 ? "success" : "violation"}, {"binding", {{"agent", "a"}}}, {"trace", go_trace("a", "b", i + 1)}})
                     .status, 201);
     }
@@ -338,7 +340,7 @@ TEST(ServerRestart, EverythingIsThereAfterARestart) {
   EXPECT_EQ(get(*c, "/v1/verbs/go/demonstrations").body, demos);
   EXPECT_EQ(get(*c, "/v1/verbs/go/model").body, model);
   // And it keeps learning where it stopped.
-  ASSERT_EQ(post(*c, "/v1/verbs/go/demonstrations", {{"label", "success"}, {"trace", go_trace("a", "b", 9)}}).status, 201);
+  ASSERT_EQ(post(*c, waiting("/v1/verbs/go/demonstrations"), {{"label", "success"}, {"trace", go_trace("a", "b", 9)}}).status, 201);
   EXPECT_EQ(get(*c, "/v1/verbs/go/model").body["version"], model["version"].get<int>() + 1);
   EXPECT_EQ(d.terminate(), 0);
   std::filesystem::remove_all(dir);

@@ -35,6 +35,7 @@ class StorageFaultsTest : public ::testing::Test {
     ASSERT_TRUE(s.ok()) << s.error().message;
     store_ = std::move(s).value();
     api_ = std::make_unique<api::Api>(*store_, api::ApiOptions{});
+    ASSERT_TRUE(api_->trainer().start().ok());
     api_->install(server_);
     port_ = server_.bind("127.0.0.1", 0);
     ASSERT_GT(port_, 0);
@@ -66,7 +67,7 @@ class StorageFaultsTest : public ::testing::Test {
   // Uploads a success demonstration of n approach steps; remembers it when
   // acknowledged.
   Answer upload(int n) {
-    auto a = post(*client_, "/v1/verbs/go/demonstrations",
+    auto a = post(*client_, waiting("/v1/verbs/go/demonstrations"),
                   {{"label", "success"},
                    {"binding", {{"agent", "r2"}, {"place", "home"}}},
                    {"trace", {{"states", go_states("r2", "home", n)}}}});

@@ -92,11 +92,11 @@ TEST(StoredDemonstrations, OneOverTodaysLimitsIsLeftOutOfTrainingAndReported) {
 
   // Every later training of the verb, from the rest only, in bounded time.
   const auto sent = Clock::now();
-  auto up = post(*c, "/v1/verbs/go/demonstrations",
+  auto up = post(*c, waiting("/v1/verbs/go/demonstrations"),
                  {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
                   {"trace", {{"states", go_states("r2", "home", 4)}}}});
   ASSERT_EQ(up.status, 201) << up.body.dump();
-  auto relabel = put(*c, "/v1/demonstrations/" + std::to_string(up.body["id"].get<std::int64_t>()) + "/label",
+  auto relabel = put(*c, waiting("/v1/demonstrations/" + std::to_string(up.body["id"].get<std::int64_t>()) + "/label"),
                      {{"label", "violation"}});
   EXPECT_EQ(relabel.status, 200) << relabel.body.dump();
   auto vfsm = get(*c, "/v1/verbs/go/model?kind=vfsm");
@@ -115,7 +115,7 @@ TEST(StoredDemonstrations, OneOverTodaysLimitsIsLeftOutOfTrainingAndReported) {
   EXPECT_EQ(model.body["excluded"].size(), 1u);
 
   // Deleted, it is no longer reported.
-  EXPECT_EQ(del(*c, "/v1/demonstrations/" + std::to_string(huge)).status, 204);
+  EXPECT_EQ(del(*c, waiting("/v1/demonstrations/" + std::to_string(huge))).status, 204);
   model = get(*c, "/v1/verbs/go/model");
   ASSERT_EQ(model.status, 200);
   EXPECT_TRUE(model.body["excluded"].empty()) << model.body.dump();

@@ -56,7 +56,7 @@ class TracksTest : public SharedDaemonTest<TracksTest> {
 TEST_F(TracksTest, ATracksDemonstrationIsStoredAsUploaded) {
   auto c = daemon_->client();
   const json trace = tracks("r2", "dock", 0.5);
-  auto d = post(*c, "/v1/verbs/go/demonstrations",
+  auto d = post(*c, waiting("/v1/verbs/go/demonstrations"),
                 {{"binding", {{"agent", "r2"}, {"place", "dock"}}}, {"trace", trace}});
   ASSERT_EQ(d.status, 201) << d.body.dump();
   EXPECT_EQ(d.body["trace_format"], "tracks");
@@ -74,7 +74,7 @@ TEST_F(TracksTest, NdjsonTracksCarryTheObjectsInTheHeader) {
   std::string body = json{{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "dock"}}},
                           {"format", "tracks"}, {"objects", objects("r2", "dock")}}.dump() + "\n";
   for (const auto& f : frames(1.5)) body += f.dump() + "\n";
-  auto d = post_raw(*c, "/v1/verbs/go/demonstrations", body, "application/x-ndjson");
+  auto d = post_raw(*c, waiting("/v1/verbs/go/demonstrations"), body, "application/x-ndjson");
   ASSERT_EQ(d.status, 201) << d.body.dump();
   EXPECT_EQ(d.body["trace_format"], "tracks");
   auto back = get(*c, "/v1/demonstrations/" + std::to_string(d.body["id"].get<int>()));
@@ -83,11 +83,11 @@ TEST_F(TracksTest, NdjsonTracksCarryTheObjectsInTheHeader) {
 
   // Without the objects the frames mean nothing: 422 naming the header member.
   const std::string bare = json{{"format", "tracks"}}.dump() + "\n" + frames(1.5)[0].dump() + "\n";
-  expect_problem(post_raw(*c, "/v1/verbs/go/demonstrations", bare, "application/x-ndjson"), 422, "objects");
+  expect_problem(post_raw(*c, waiting("/v1/verbs/go/demonstrations"), bare, "application/x-ndjson"), 422, "objects");
   // A bad frame names its element of the trace.
   std::string bad = json{{"format", "tracks"}, {"objects", objects("r2", "dock")}}.dump() + "\n";
   bad += json::array({{{"x", 0}, {"y", 0}}, {{"y", 0}}}).dump() + "\n";
-  expect_problem(post_raw(*c, "/v1/verbs/go/demonstrations", bad, "application/x-ndjson"), 422,
+  expect_problem(post_raw(*c, waiting("/v1/verbs/go/demonstrations"), bad, "application/x-ndjson"), 422,
                  "trace.tracks.frames[0][1].x");
 }
 
@@ -125,7 +125,7 @@ TEST_F(TracksTest, ClassifyAndRecognizeTakeTracks) {
 
 TEST_F(TracksTest, BadTracksAreProblemsNamingTheField) {
   auto c = daemon_->client();
-  auto demo = [&](const json& trace) { return post(*c, "/v1/verbs/go/demonstrations", {{"trace", trace}}); };
+  auto demo = [&](const json& trace) { return post(*c, waiting("/v1/verbs/go/demonstrations"), {{"trace", trace}}); };
   json missing = tracks("r2", "dock", 0.0);
   missing["tracks"]["frames"][3][1].erase("x");
   expect_problem(demo(missing), 422, "trace.tracks.frames[3][1].x");
