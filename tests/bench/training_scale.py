@@ -128,12 +128,28 @@ class Daemon:
             return m["trained_through"] >= change
         return not m.get("pending", False)
 
-    def wait_caught_up(self, verb, change=None, limit=3600.0, poll=0.002):
+    def events(self, verb):
+        """The verb's model-ready events (SSE), or None on a daemon without them."""
+        e = Events(self.port, verb)
+        return e if e.ok else None
+
+    def wait_caught_up(self, verb, change=None, limit=3600.0, events=None):
+        """Until the models include `change` (None: every change so far); the seconds it took. Follows the
+        model-ready events where the daemon has them (polling GET …/model at N = 10^5 would load the
+        daemon: the answer lists every trained id), else polls."""
         t0 = time.perf_counter()
+        ev = events or self.events(verb)
+        if ev is not None:
+            try:
+                ev.until(lambda e: e["trained_through"] >= (e["changes"] if change is None else change), limit)
+            finally:
+                if events is None:
+                    ev.close()
+            return time.perf_counter() - t0
         while not self.caught_up(verb, change):
             if time.perf_counter() - t0 > limit:
                 raise Fail(f"training of {verb} not caught up after {limit} s")
-            time.sleep(poll)
+            time.sleep(0.002)
         return time.perf_counter() - t0
 
     def size(self):
@@ -146,6 +162,42 @@ class Daemon:
     def stop(self):
         self.proc.terminate()
         self.proc.wait()
+
+
+class Events:
+    """GET /v1/verbs/{verb}/model/events: the latest model-ready event's data in `state`."""
+    def __init__(self, port, verb):
+        self.c = http.client.HTTPConnection("127.0.0.1", port, timeout=3600)
+        self.c.request("GET", f"/v1/verbs/{verb}/model/events")
+        self.r = self.c.getresponse()
+        self.ok = self.r.status == 200
+        self.state = None
+        if not self.ok:
+            self.r.read()
+            self.close()
+        else:
+            self.next()  # the current state comes at once
+
+    def next(self):
+        data = None
+        while True:
+            line = self.r.readline()
+            if not line:
+                raise Fail("the model events ended")
+            line = line.decode().rstrip("\r\n")
+            if line.startswith("data:"):
+                data = json.loads(line[5:])
+            elif not line and data is not None:
+                self.state = data
+                return data
+
+    def until(self, done, limit):
+        self.c.sock.settimeout(limit)
+        while not done(self.state):
+            self.next()
+
+    def close(self):
+        self.c.close()
 
 
 # ---- traces
@@ -239,10 +291,15 @@ def timed_training(d, verb, act):
     """act() sends one write; the time until the model includes it, and the builds per kind it took."""
     d.wait_caught_up(verb)
     before = d.metrics()
-    t0 = time.perf_counter()
-    resp = act()
-    d.wait_caught_up(verb, change_of(resp))
-    lag = time.perf_counter() - t0
+    ev = d.events(verb)
+    try:
+        t0 = time.perf_counter()
+        resp = act()
+        d.wait_caught_up(verb, change_of(resp), events=ev)
+        lag = time.perf_counter() - t0
+    finally:
+        if ev is not None:
+            ev.close()
     after = d.metrics()
     builds = {}
     for kind in sorted({k for k, _ in after}):
