@@ -10,9 +10,10 @@
 #include <mutex>
 #include <thread>
 
-#include "open_field.h"
+#include "core/sim/scenario.h"
+#include "support/open_field.h"
 #include "shared_daemon.h"
-#include "teacher_states.h"
+#include "support/teacher_states.h"
 
 namespace verbd::testing {
 namespace {
@@ -262,8 +263,10 @@ TEST_F(TrainingTest, AJobSubmittedRightAfterALabelledUploadPlansWithAModelThatIn
   EXPECT_EQ(done["model_version"], m.body["version"]) << "the job planned with the model that includes the upload";
   EXPECT_EQ(done["model_version"], 2);  // vfsm-positive 1 + vfsm-negative 1
   // A verb with no labelled demonstration and nothing pending is still refused.
-  make_verb(*c, "go_via");
-  expect_problem(post(*c, "/v1/verbs/go_via/executions", {{"scenario", set.body["id"]}}), 409);
+  make_verb(*c, "idle");
+  expect_problem(post(*c, "/v1/verbs/idle/executions",
+                      {{"scenario", set.body["id"]}, {"binding", {{"agent", "person"}, {"place", "place"}}}}),
+                 409);
 }
 
 TEST_F(TrainingTest, MetricsCountTheTrainersBuildsAndQueue) {
