@@ -6,34 +6,20 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
-#include <atomic>
 #include <filesystem>
 #include <fstream>
-#include <mutex>
 #include <random>
 #include <set>
 #include <sstream>
-#include <thread>
 
 #include "daemon.h"
 #include "http_util.h"
+#include "labelled_burst.h"
 
 namespace verbd::testing {
 namespace {
 
 constexpr int kCatchUpSeconds = 240;  // generous: two daemons rebuild on a shared 2-core machine
-
-json trace_for(int i) {
-  // Varied fluent traces so that the signature alignment has work to do.
-  json fl = json::array();
-  const int n = 3 + i % 5;
-  for (int k = 0; k < n; ++k) {
-    fl.push_back({{"p", "P" + std::to_string((i + k) % 7) + "(r" + std::to_string(i % 3) + ",home)"},
-                  {"start", k},
-                  {"end", k + 1 + (i + k) % 3}});
-  }
-  return {{"fluents", fl}};
-}
 
 // Waits until GET …/model says nothing is pending; the answer.
 json caught_up(httplib::Client& c, const std::string& verb) {
@@ -120,43 +106,11 @@ TEST(TrainingDurability, SigkillDuringABurstOfLabelledUploads) {
   std::mt19937 rng(16);
   const std::size_t kill_after = std::uniform_int_distribution<std::size_t>(40, 200)(rng);
   std::map<std::int64_t, std::string> acknowledged;  // id -> label
-  std::mutex mu;
   {
     Daemon d(db);
     ASSERT_TRUE(d.start());
     ASSERT_EQ(post(*d.client(), "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
-    std::atomic<bool> stop{false};
-    std::atomic<int> counter{0};
-    std::vector<std::thread> writers;
-    for (int t = 0; t < 4; ++t) {
-      writers.emplace_back([&] {
-        auto c = d.client();
-        c->set_read_timeout(5, 0);
-        while (!stop.load()) {
-          const int i = counter.fetch_add(1);
-          const std::string label = i % 4 == 3 ? "violation" : "success";
-          const json body{{"label", label}, {"binding", {{"agent", "r" + std::to_string(i % 3)}}}, {"trace", trace_for(i)}};
-          auto a = post(*c, "/v1/verbs/go/demonstrations", body);
-          if (a.status == 201) {
-            std::lock_guard lock(mu);
-            acknowledged[a.body["id"].get<std::int64_t>()] = label;
-          } else if (a.status == 0) {
-            break;  // the server is gone
-          }
-        }
-      });
-    }
-    for (int i = 0; i < 3000; ++i) {  // bounded: 30 s
-      {
-        std::lock_guard lock(mu);
-        if (acknowledged.size() >= kill_after) break;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    ::kill(d.pid(), SIGKILL);
-    stop = true;
-    for (auto& w : writers) w.join();
-    d.kill_hard();
+    acknowledged = upload_until_sigkill(d, kill_after, std::chrono::seconds(30));
   }
   ASSERT_GE(acknowledged.size(), kill_after);
 
