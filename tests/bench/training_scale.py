@@ -17,7 +17,8 @@ Rules fixed before any figure was measured:
   2. model lag: one labelled upload without `wait`, then GET …/model?kind=signature every 2 ms until its
      trained_through >= the upload's training.change: the time from sending the upload until then, the
      median of --lag-samples; then the build that took, per model kind, from /metrics
-     verbd_training_build_seconds (sum/count deltas around it: "add");
+     verbd_training_build_seconds (sum/count deltas around it: "add"), and the rest of the lag (the lag
+     minus those: reading, writing, waking up, and whatever a kind's timer leaves out);
   3. one stored success relabelled violation (the signature cannot be updated incrementally: full build),
      timed the same way ("relabel");
   4. ack latency: --latency-samples sequential labelled uploads without `wait` (p50, p99, max);
@@ -309,8 +310,12 @@ def timed_training(d, verb, act):
     return lag, builds
 
 
-def fmt_builds(b):
-    return ", ".join(f"{k} {v * 1e3:.1f}" for k, v in b.items()) if b else "n/a"
+def fmt_builds(b, lag):
+    """The per-kind build times, and the rest of the lag: what the kinds' timers do not hold (reading the
+    delta, writing the models, waking up; on a trainer that times only a kind's serialization, its training)."""
+    if not b:
+        return "n/a"
+    return ", ".join(f"{k} {v * 1e3:.1f}" for k, v in b.items()) + f", rest {(lag - sum(b.values())) * 1e3:.0f}"
 
 
 def measure(w, n):
@@ -425,8 +430,8 @@ def main():
         r = measure(w, n)
         p50, p99, mx, k = r["lat"]
         print(f"| {n} | {r['load_s']:.1f} | {r['db_mib']:.1f} | {p50 * 1e3:.1f} | {p99 * 1e3:.1f} | {mx * 1e3:.1f} ({k}) "
-              f"| {r['tput']:.3g} ({r['burst_n']}) | {r['lag_s'] * 1e3:.0f} ({r['lag_n']}) | {fmt_builds(r['add'])} "
-              f"| {r['relabel_s'] * 1e3:.0f} | {fmt_builds(r['relabel'])} | {r['catchup_s']:.2f} "
+              f"| {r['tput']:.3g} ({r['burst_n']}) | {r['lag_s'] * 1e3:.0f} ({r['lag_n']}) | {fmt_builds(r['add'], r['lag_s'])} "
+              f"| {r['relabel_s'] * 1e3:.0f} | {fmt_builds(r['relabel'], r['relabel_s'])} | {r['catchup_s']:.2f} "
               f"| {r['rss'][0] / 1024:.0f} / {r['rss'][1] / 1024:.0f} |", flush=True)
 
 
