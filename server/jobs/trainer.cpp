@@ -397,6 +397,7 @@ Status Trainer::build_unguarded(std::int64_t verb_id) {
     through = std::max(through, s.through);
     trained_[verb_id] = TrainedState{through, s.versions};
     gone_.erase(verb_id);
+    if (building_ == verb_id) building_ = 0;  // stored: what is left of the build is bookkeeping
     done_cv_.notify_all();
   };
   if (updates.empty() && s.through <= stored_through) {

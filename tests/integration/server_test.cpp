@@ -189,7 +189,7 @@ TEST_F(ServerTest, ClassifyWw3dEpisodes) {
   auto c = daemon_->client();
   for (const std::string cls : {"jump-over", "left", "right"}) {
     ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "c-" + cls}, {"roles", {"agent"}}}).status, 201);
-    ASSERT_EQ(post_raw(*c, "/v1/verbs/c-" + cls + ":import", read_text(ww3d(cls)), "text/plain").status, 201);
+    ASSERT_EQ(post_raw(*c, waiting("/v1/verbs/c-" + cls + ":import"), read_text(ww3d(cls)), "text/plain").status, 201);
   }
   // Classify the first episode of each class (a training episode: it must rank its own class first).
   for (const std::string cls : {"jump-over", "left", "right"}) {

@@ -44,7 +44,7 @@ class TracksTest : public SharedDaemonTest<TracksTest> {
     }
     for (double start : {0.0, 1.0, 2.0}) {
       for (bool away : {false, true}) {
-        auto d = post(*c, std::string("/v1/verbs/") + (away ? "leave" : "go") + "/demonstrations",
+        auto d = post(*c, waiting(std::string("/v1/verbs/") + (away ? "leave" : "go") + "/demonstrations"),
                       {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "dock"}}},
                        {"trace", tracks("r2", "dock", start, away)}});
         ASSERT_EQ(d.status, 201) << d.body.dump();
