@@ -200,8 +200,8 @@ class Api {
   // Read-your-writes (training.cpp). parse_wait reads ?wait= (a duration:
   // 10s, 500ms, or seconds) bounded by max_training_wait; none without it.
   std::optional<Problem> parse_wait(const httplib::Request& req, std::optional<std::chrono::milliseconds>* wait) const;
-  // The verb's training as the API shows it now: counters, whether a build
-  // is pending, the versions of its models. kNotFound when the verb is gone.
+  // The training of verb `v` (as just read) as the API shows it: counters,
+  // whether a build is running, the versions of its models.
   struct TrainingNow {
     std::int64_t verb_id = 0;
     std::int64_t changes = 0;
@@ -209,7 +209,7 @@ class Api {
     bool building = false;
     std::map<ModelKind, std::int64_t> versions;
   };
-  Result<TrainingNow> training_now(const std::string& verb);
+  Result<TrainingNow> training_now(const storage::Verb& v);
   // Adds "training" {change, trained_through, pending[, wait]} to a write's
   // answer `out` (and "models" once the change is included), after waiting
   // up to `wait` for the trainer when asked. Nothing when the verb is gone.

@@ -213,19 +213,22 @@ Reply Api::model_events(const Call& c) {
         if (!alive && alive.error().code == ErrorCode::kNotFound) *finished = true;  // the verb is gone
         return "";
       }
-      auto now = training_now(verb);
-      if (!now || now->verb_id != verb_id) {
-        if (!now && now.error().code != ErrorCode::kNotFound) return "";  // the store is busy: next time
-        *finished = true;
+      auto v = store_.get_verb_by_id(verb_id);
+      if (!v && v.error().code != ErrorCode::kNotFound) return "";  // the store is busy: next time
+      if (!v || v->name != verb) {
+        *finished = true;  // the verb is gone
         return "";
       }
+      auto now = training_now(*v);
+      if (!now) return "";
       if (now->trained_through <= *cursor) return "";
       *cursor = now->trained_through;
       json versions = json::object();
       for (const auto& [kind, version] : now->versions) versions[model_kind_name(kind)] = version;
       return jobs::sse_text(now->trained_through, "model-ready",
                             {{"verb", verb}, {"trained_through", now->trained_through}, {"changes", now->changes},
-                             {"pending", now->changes > now->trained_through}, {"versions", std::move(versions)}});
+                             {"pending", now->changes > now->trained_through || now->building},
+                             {"versions", std::move(versions)}});
     };
     write_sse(res, after, source, [this] { return draining(); },
               [this, client] { streams_.release_connection(client); });

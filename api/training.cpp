@@ -51,22 +51,22 @@ std::optional<Problem> Api::parse_wait(const httplib::Request& req, std::optiona
   return std::nullopt;
 }
 
-Result<Api::TrainingNow> Api::training_now(const std::string& verb) {
-  auto v = store_.get_verb(verb);
-  if (!v) return v.error();
+Result<Api::TrainingNow> Api::training_now(const storage::Verb& v) {
   TrainingNow now;
-  now.verb_id = v->id;
-  now.changes = v->changes;
-  now.building = trainer_.building(v->id);
-  if (auto trained = trainer_.trained(v->id); trained && trained->trained_through >= v->trained_through) {
+  now.verb_id = v.id;
+  now.changes = v.changes;
+  now.building = trainer_.building(v.id);
+  // The trainer is the only writer of trained_through: what it stored last
+  // is at least as new as the verb read before.
+  if (auto trained = trainer_.trained(v.id); trained && trained->trained_through >= v.trained_through) {
     now.trained_through = trained->trained_through;
     now.versions = trained->versions;
     return now;
   }
-  // Not built by this process yet (or a build is being published): the store's.
-  now.trained_through = v->trained_through;
+  // Not built by this process yet: the store's.
+  now.trained_through = v.trained_through;
   for (ModelKind kind : kModelKinds) {
-    auto m = store_.get_model(verb, kind);
+    auto m = store_.get_model(v.name, kind);
     if (m) {
       now.versions[kind] = m->version;
     } else if (m.error().code != ErrorCode::kNotFound) {
@@ -78,10 +78,11 @@ Result<Api::TrainingNow> Api::training_now(const std::string& verb) {
 
 void Api::add_training(json& out, const std::string& verb, std::int64_t change,
                        std::optional<std::chrono::milliseconds> wait) {
+  // One read of the verb (its counters) per write's answer.
+  auto v = store_.get_verb(verb);
+  if (!v) return;
   std::optional<std::string> waited;
   if (wait) {
-    auto v = store_.get_verb(verb);
-    if (!v) return;
     if (v->trained_through >= change) {
       waited = "included";
     } else if (training_waiters_.fetch_add(1) >= options_.max_training_waiters) {
@@ -93,7 +94,7 @@ void Api::add_training(json& out, const std::string& verb, std::int64_t change,
       waited = reached ? "included" : "timeout";
     }
   }
-  auto now = training_now(verb);
+  auto now = training_now(*v);
   if (!now) return;
   const bool pending = now->trained_through < change;
   json training{{"change", change}, {"trained_through", now->trained_through}, {"pending", pending}};
