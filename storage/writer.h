@@ -1,8 +1,9 @@
 // Writer: the single thread on which every write of a SqliteStore runs.
 // Callers hand it a job and wait for it to finish; jobs run one at a time,
 // in the order they were handed in, so writes never contend for the file
-// lock among themselves and the writer-side caches (the in-memory
-// signatures, their symbol table) need no lock. Internal to SqliteStore.
+// lock among themselves and the writer-side state of the transaction in
+// progress (the change counters it bumped) needs no lock. Internal to
+// SqliteStore.
 //
 // Threading: run() may be called from any number of threads at once, but
 // not from a job (it would wait for itself). The destructor finishes every

@@ -4,9 +4,6 @@
 // writes leave the model generation alone, and teaching episodes whose robot
 // trace is stored with the job's outcome.
 #include <gtest/gtest.h>
-#include <sqlite3.h>
-
-#include <filesystem>
 
 #include "storage/sqlite_store.h"
 #include "store_fixture.h"
@@ -14,36 +11,14 @@
 namespace verbd::storage {
 namespace {
 
-class JobStoreTest : public ::testing::Test {
+class JobStoreTest : public testing::StoreTest {
  protected:
-  void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("verbd-jobs-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-    path_ = (dir_ / "s.db").string();
-    reopen();
-  }
-  void TearDown() override {
-    store_.reset();
-    std::filesystem::remove_all(dir_);
-  }
-  void reopen() {
-    store_.reset();
-    auto s = SqliteStore::open({path_, 2000});
-    ASSERT_TRUE(s.ok()) << s.error().message;
-    store_ = std::move(s).value();
-  }
+  void reopen() { StoreTest::reopen({path_, 2000}); }
   std::int64_t scenarios(int n) {
     auto s = store_->create_scenario_set("set", "[" + std::string(n > 0 ? "{}" : "") + std::string(n > 1 ? ",{}" : "") + "]", n, std::nullopt);
     EXPECT_TRUE(s.ok());
     return s->id;
   }
-
-  std::filesystem::path dir_;
-  std::string path_;
-  std::unique_ptr<SqliteStore> store_;
 };
 
 TEST_F(JobStoreTest, MigratesAVersion2FileKeepingItsData) {
@@ -225,11 +200,15 @@ TEST_F(JobStoreTest, AnEpisodeStoresItsRobotTraceOnceWithItsOutcome) {
   const auto plain = store_->create_execution({"go", set, 0, "{}"})->id;
   EXPECT_TRUE(store_->get_execution(id)->episode);
   const auto gen = store_->generation();
+  const auto models_gen = store_->models_generation();
   auto done = store_->finish_episode(id, {JobStatus::kSucceeded, R"({"label":"success"})", std::nullopt, 1}, robot_trace());
   ASSERT_TRUE(done.ok()) << done.error().message;
   EXPECT_EQ(done->status, JobStatus::kSucceeded);
   ASSERT_TRUE(done->demonstration_id);
   EXPECT_GT(store_->generation(), gen);  // a new demonstration: cached readers must look again
+  // Unlabelled: no training set changed, so nothing is pending and no model cache is stale.
+  EXPECT_EQ(store_->get_verb("go")->changes, 0);
+  EXPECT_EQ(store_->models_generation(), models_gen);
   auto demo = store_->get_demonstration(*done->demonstration_id, true);
   ASSERT_TRUE(demo.ok());
   EXPECT_EQ(demo->source, Source::kRobot);
