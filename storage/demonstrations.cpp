@@ -38,7 +38,6 @@ std::optional<Label> label_of(const Query& q, int col) {
   return parse_label(q.text(col));
 }
 
-
 }  // namespace
 
 std::string_view source_name(Source s) { return s == Source::kTeacher ? "teacher" : "robot"; }

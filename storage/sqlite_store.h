@@ -145,7 +145,9 @@ class SqliteStore final : public Store {
   // IMMEDIATE … COMMIT on the writer thread, rolling back when it returns an
   // error, and returns its result. A commit advances generation() unless
   // `job_only` (a write of execution jobs or scenarios, which no cached
-  // model depends on). Defined in sqlite_store_internal.h.
+  // model depends on), models_generation() when the body set
+  // models_changed_, and then tells the listener of the counters the body
+  // bumped (bump_changes). Defined in sqlite_store_internal.h.
   template <typename R, typename F>
   R write(F&& body, bool job_only = false);
   template <typename R, typename F>
