@@ -81,6 +81,95 @@ std::vector<std::int64_t> minus(const std::vector<std::int64_t>& a, const std::v
   return out;
 }
 
+// Where the model of one kind stands: whether it exists, and the last
+// version number of its history (which every new version raises). A build
+// plans against it off the writer and writes only if it is still so.
+struct ModelState {
+  bool exists = false;
+  std::int64_t last_version = 0;
+  friend bool operator==(const ModelState&, const ModelState&) = default;
+};
+Result<ModelState> model_state(SqliteDb& db, std::int64_t verb_id, const std::string& kind) {
+  auto q = db.query(
+      "SELECT EXISTS (SELECT 1 FROM models WHERE verb_id = ?1 AND kind = ?2), "
+      "(SELECT COALESCE(MAX(version), 0) FROM model_versions WHERE verb_id = ?1 AND kind = ?2)");
+  q.bind(1, verb_id).bind(2, kind);
+  if (!q.step()) return from_query(q, "reading model");
+  return ModelState{q.int64(0) != 0, q.int64(1)};
+}
+
+// What write_models does for one kind, worked out from a read of the stored
+// training set so that the write transaction only applies the difference.
+struct ModelPlan {
+  std::string kind;
+  std::optional<std::string> body;
+  ModelState state;                        // as read
+  bool unchanged = false;                  // the model exists with this training set: keep it
+  std::vector<std::int64_t> want;          // the new training set, ascending
+  std::vector<std::int64_t> added, removed;  // vs the previous version
+};
+
+Result<ModelPlan> plan_model(SqliteDb& db, std::int64_t verb_id, const ModelUpdate& update) {
+  ModelPlan plan;
+  plan.kind = model_kind_name(update.kind);
+  plan.body = update.body;
+  auto state = model_state(db, verb_id, plan.kind);
+  if (!state) return state.error();
+  plan.state = *state;
+  if (!plan.body) return plan;
+  plan.want = update.trained_on;
+  std::sort(plan.want.begin(), plan.want.end());
+  plan.want.erase(std::unique(plan.want.begin(), plan.want.end()), plan.want.end());
+  auto have = plan.state.exists ? training_set(db, verb_id, plan.kind) : last_version_set(db, verb_id, plan.kind);
+  if (!have) return have.error();
+  // Unchanged training set: keep the version (training is deterministic).
+  plan.unchanged = plan.state.exists && *have == plan.want;
+  plan.added = minus(plan.want, *have);
+  plan.removed = minus(*have, plan.want);
+  return plan;
+}
+
+// Applies `plan` in the write transaction: O(its changes), not O(the set).
+Status write_model(SqliteDb& db, std::int64_t verb_id, std::int64_t through, const ModelPlan& plan,
+                   const std::string& now) {
+  const std::string& kind = plan.kind;
+  if (!plan.body) {
+    if (!plan.state.exists) return Status::Ok();
+    auto d = db.query("DELETE FROM models WHERE verb_id = ?1 AND kind = ?2");  // and, cascading, its training set
+    d.bind(1, verb_id).bind(2, kind);
+    if (!d.run()) return from_query(d, "deleting " + kind);
+    return Status::Ok();
+  }
+  if (plan.unchanged) return Status::Ok();
+  // The next version continues the history, also after the model was
+  // deleted (every demonstration gone) and trained anew.
+  auto q = db.query(
+      "INSERT INTO models(verb_id, kind, version, body, updated_at) VALUES (?1, ?2, ?3, ?4, ?5) "
+      "ON CONFLICT(verb_id, kind) DO UPDATE SET version = excluded.version, body = excluded.body, "
+      "updated_at = excluded.updated_at");
+  const std::int64_t version = plan.state.last_version + 1;
+  q.bind(1, verb_id).bind(2, kind).bind(3, version).bind(4, *plan.body).bind(5, now);
+  if (!q.run()) return from_query(q, "writing " + kind);
+  // A re-created model starts with an empty training set.
+  for (auto id : plan.state.exists ? plan.removed : std::vector<std::int64_t>{}) {
+    auto del = db.query("DELETE FROM model_training WHERE verb_id = ?1 AND kind = ?2 AND demonstration_id = ?3");
+    del.bind(1, verb_id).bind(2, kind).bind(3, id);
+    if (!del.run()) return from_query(del, "updating training set");
+  }
+  for (auto id : plan.state.exists ? plan.added : plan.want) {
+    auto ins = db.query("INSERT INTO model_training(verb_id, kind, demonstration_id) VALUES (?1, ?2, ?3)");
+    ins.bind(1, verb_id).bind(2, kind).bind(3, id);
+    if (!ins.run()) return from_query(ins, "updating training set");
+  }
+  auto hist = db.query(
+      "INSERT INTO model_versions(verb_id, kind, version, added, removed, count, trained_through, created_at) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
+  hist.bind(1, verb_id).bind(2, kind).bind(3, version).bind(4, ids_json(plan.added)).bind(5, ids_json(plan.removed))
+      .bind(6, static_cast<std::int64_t>(plan.want.size())).bind(7, through).bind(8, now);
+  if (!hist.run()) return from_query(hist, "recording the model's version");
+  return Status::Ok();
+}
+
 }  // namespace
 
 std::optional<std::string> SqliteStore::exclusion(const std::string& verb, std::int64_t verb_id, std::int64_t id,
@@ -204,59 +293,22 @@ Result<std::vector<Model>> SqliteStore::verb_models(std::int64_t verb_id) {
   return out;
 }
 
-Status SqliteStore::write_model(SqliteDb& db, std::int64_t verb_id, std::int64_t through, const ModelUpdate& update,
-                                const std::string& now) {
-  const std::string kind = model_kind_name(update.kind);
-  std::vector<std::int64_t> want = update.trained_on;
-  std::sort(want.begin(), want.end());
-  want.erase(std::unique(want.begin(), want.end()), want.end());
-  auto cur = db.query("SELECT 1 FROM models WHERE verb_id = ?1 AND kind = ?2");
-  cur.bind(1, verb_id).bind(2, kind);
-  const bool exists = cur.step();
-  if (cur.error()) return from_query(cur, "reading model");
-  if (!update.body) {
-    if (!exists) return Status::Ok();
-    auto d = db.query("DELETE FROM models WHERE verb_id = ?1 AND kind = ?2");  // and, cascading, its training set
-    d.bind(1, verb_id).bind(2, kind);
-    if (!d.run()) return from_query(d, "deleting " + kind);
-    return Status::Ok();
-  }
-  auto have = exists ? training_set(db, verb_id, kind) : last_version_set(db, verb_id, kind);
-  if (!have) return have.error();
-  // Unchanged training set: keep the version (training is deterministic).
-  if (exists && *have == want) return Status::Ok();
-  const auto added = minus(want, *have), removed = minus(*have, want);
-  // The next version continues the history, also after the model was
-  // deleted (every demonstration gone) and trained anew.
-  auto q = db.query(
-      "INSERT INTO models(verb_id, kind, version, body, updated_at) VALUES (?1, ?2, "
-      "1 + (SELECT COALESCE(MAX(version), 0) FROM model_versions WHERE verb_id = ?1 AND kind = ?2), ?3, ?4) "
-      "ON CONFLICT(verb_id, kind) DO UPDATE SET version = excluded.version, body = excluded.body, "
-      "updated_at = excluded.updated_at");
-  q.bind(1, verb_id).bind(2, kind).bind(3, *update.body).bind(4, now);
-  if (!q.run()) return from_query(q, "writing " + kind);
-  // A re-created model starts with an empty training set.
-  for (auto id : exists ? removed : std::vector<std::int64_t>{}) {
-    auto del = db.query("DELETE FROM model_training WHERE verb_id = ?1 AND kind = ?2 AND demonstration_id = ?3");
-    del.bind(1, verb_id).bind(2, kind).bind(3, id);
-    if (!del.run()) return from_query(del, "updating training set");
-  }
-  for (auto id : exists ? added : want) {
-    auto ins = db.query("INSERT INTO model_training(verb_id, kind, demonstration_id) VALUES (?1, ?2, ?3)");
-    ins.bind(1, verb_id).bind(2, kind).bind(3, id);
-    if (!ins.run()) return from_query(ins, "updating training set");
-  }
-  auto hist = db.query(
-      "INSERT INTO model_versions(verb_id, kind, version, added, removed, count, trained_through, created_at) "
-      "SELECT ?1, ?2, version, ?3, ?4, ?5, ?6, ?7 FROM models WHERE verb_id = ?1 AND kind = ?2");
-  hist.bind(1, verb_id).bind(2, kind).bind(3, ids_json(added)).bind(4, ids_json(removed))
-      .bind(5, static_cast<std::int64_t>(want.size())).bind(6, through).bind(7, now);
-  if (!hist.run()) return from_query(hist, "recording the model's version");
-  return Status::Ok();
-}
-
 Result<std::vector<Model>> SqliteStore::write_models(std::int64_t verb_id, std::int64_t through,
                                                      const std::vector<ModelUpdate>& updates) {
+  // The stored training sets are read and diffed here, on the caller's
+  // thread; the writer only checks that no model changed since and applies
+  // the differences, so that a large verb's build does not hold up uploads.
+  std::vector<ModelPlan> plans;
+  {
+    VERBD_READER(r);
+    SqliteDb& db = *r.get();
+    VERBD_READ_TRANSACTION(tx, db);
+    for (const auto& u : updates) {
+      auto plan = plan_model(db, verb_id, u);
+      if (!plan) return plan.error();
+      plans.push_back(std::move(plan).value());
+    }
+  }
   return write<Result<std::vector<Model>>>([&](SqliteDb& db) -> Result<std::vector<Model>> {
     auto v = verb_counters(db, verb_id);
     if (!v) return v.error();
@@ -268,8 +320,15 @@ Result<std::vector<Model>> SqliteStore::write_models(std::int64_t verb_id, std::
                    "through"};
     }
     const std::string now = now_rfc3339();
-    for (const auto& u : updates) {
-      if (auto w = write_model(db, verb_id, through, u, now); !w) return w.error();
+    for (const auto& plan : plans) {
+      auto state = model_state(db, verb_id, plan.kind);
+      if (!state) return state.error();
+      if (!(*state == plan.state)) {
+        return Error{ErrorCode::kConflict,
+                     "the " + plan.kind + " of verb '" + v->name + "' changed while this build was written",
+                     "through"};
+      }
+      if (auto w = write_model(db, verb_id, through, plan, now); !w) return w.error();
     }
     auto t = db.query("UPDATE verbs SET trained_through = ?2 WHERE id = ?1");
     t.bind(1, verb_id).bind(2, through);

@@ -177,9 +177,6 @@ class SqliteStore final : public Store {
   Result<ExecutionRecord> write_execution(std::int64_t id, const ExecutionUpdate& update,
                                           const NewDemonstration* robot_trace);
 
-  // Models (models.cpp), on the writer: one kind's update of write_models.
-  Status write_model(SqliteDb& db, std::int64_t verb_id, std::int64_t through, const ModelUpdate& update,
-                     const std::string& now);
   // Bumps the verb's change counter in this transaction and returns its new
   // value; the listener hears of it after COMMIT.
   Result<std::int64_t> bump_changes(SqliteDb& db, std::int64_t verb_id);

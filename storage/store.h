@@ -375,8 +375,11 @@ class Store {
   // training set keeps its version and body. Version numbers continue the
   // kind's history, also after its model was deleted. Then the verb's
   // trained_through = through, and the removals it consumed are dropped.
-  // Refused with kConflict when through <= the stored trained_through (a
-  // stale build) or through > the verb's changes (not a read of this verb),
+  // The stored sets are read and diffed before the write transaction, which
+  // applies only the differences. Each kind at most once. Refused with
+  // kConflict when through <= the stored trained_through (a stale build),
+  // through > the verb's changes (not a read of this verb) or a model
+  // changed between that read and the write (another build of the verb);
   // kNotFound naming "verb" when the verb is gone. Advances generation() and
   // models_generation(). Returns the verb's models after the write (bodies,
   // without training sets), by kind.

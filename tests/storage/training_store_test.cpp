@@ -278,6 +278,15 @@ TEST_F(TrainingStoreTest, AStaleBuildIsRefused) {
   }
   EXPECT_EQ(store_->get_model("go", ModelKind::kSignature)->trained_on, (Ids{a}));  // untouched
   EXPECT_EQ(store_->write_models(verb_ + 100, 1, {}).error().where, "verb");
+  // A model that changed between the read of its training set and the write
+  // (here: the same kind twice in one build) refuses the build as a whole.
+  const auto c = add(Label::kSuccess, 5);
+  auto twice =
+      store_->write_models(verb_, 3, {{ModelKind::kSignature, "{}", {a, c}}, {ModelKind::kSignature, "{}", {}}});
+  ASSERT_FALSE(twice.ok());
+  EXPECT_EQ(twice.error().code, ErrorCode::kConflict);
+  EXPECT_EQ(store_->get_verb("go")->trained_through, 2);
+  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature)->version, 1);
 }
 
 TEST_F(TrainingStoreTest, ADeletedDemonstrationStaysInTheModelUntilTheNextBuild) {
