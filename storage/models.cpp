@@ -312,7 +312,11 @@ Result<std::vector<Model>> SqliteStore::write_models(std::int64_t verb_id, std::
   return write<Result<std::vector<Model>>>([&](SqliteDb& db) -> Result<std::vector<Model>> {
     auto v = verb_counters(db, verb_id);
     if (!v) return v.error();
-    if (through <= v->trained_through || through > v->changes) {
+    // Equal to the stored trained_through: the same change built again (a
+    // warm-up that finds the stored models out of date, e.g. the work limits
+    // changed since): allowed, it changes what the models are, not what they
+    // include.
+    if (through < v->trained_through || through > v->changes) {
       return Error{ErrorCode::kConflict,
                    "a stale build of verb '" + v->name + "': it read change " + std::to_string(through) +
                        ", the stored models include change " + std::to_string(v->trained_through) + " of " +
@@ -336,7 +340,10 @@ Result<std::vector<Model>> SqliteStore::write_models(std::int64_t verb_id, std::
     auto rm = db.query("DELETE FROM training_removals WHERE verb_id = ?1 AND change <= ?2");
     rm.bind(1, verb_id).bind(2, through);
     if (!rm.run()) return from_query(rm, "consuming training removals");
-    models_changed_ = true;
+    const bool wrote = std::any_of(plans.begin(), plans.end(), [](const ModelPlan& p) {
+      return p.body ? !p.unchanged : p.state.exists;
+    });
+    if (wrote || through > v->trained_through) models_changed_ = true;
     auto q = db.query("SELECT kind, version, body, updated_at FROM models WHERE verb_id = ?1 ORDER BY kind");
     q.bind(1, verb_id);
     std::vector<Model> out;

@@ -376,12 +376,14 @@ class Store {
   // kind's history, also after its model was deleted. Then the verb's
   // trained_through = through, and the removals it consumed are dropped.
   // The stored sets are read and diffed before the write transaction, which
-  // applies only the differences. Each kind at most once. Refused with
-  // kConflict when through <= the stored trained_through (a stale build),
+  // applies only the differences. Each kind at most once. through equal to
+  // the stored trained_through rebuilds the same change (a warm-up finding
+  // the stored models out of date). Refused with kConflict when through <
+  // the stored trained_through (a stale build),
   // through > the verb's changes (not a read of this verb) or a model
   // changed between that read and the write (another build of the verb);
-  // kNotFound naming "verb" when the verb is gone. Advances generation() and
-  // models_generation(). Returns the verb's models after the write (bodies,
+  // kNotFound naming "verb" when the verb is gone. Advances generation(), and
+  // models_generation() unless it changed nothing. Returns the verb's models after the write (bodies,
   // without training sets), by kind.
   virtual Result<std::vector<Model>> write_models(std::int64_t verb_id, std::int64_t through,
                                                   const std::vector<ModelUpdate>& updates) = 0;

@@ -269,14 +269,22 @@ TEST_F(TrainingStoreTest, AStaleBuildIsRefused) {
   const auto a = add(Label::kSuccess, 3);
   add(Label::kSuccess, 4);
   ASSERT_TRUE(store_->write_models(verb_, 2, {{ModelKind::kSignature, "{}", {a}}}).ok());
-  // A build that read an older counter, the same one again, or one this
-  // verb never reached.
-  for (std::int64_t through : {1, 2, 3}) {
+  // A build that read an older counter, or one this verb never reached.
+  for (std::int64_t through : {1, 3}) {
     auto w = store_->write_models(verb_, through, {{ModelKind::kSignature, "{}", {}}});
     ASSERT_FALSE(w.ok()) << through;
     EXPECT_EQ(w.error().code, ErrorCode::kConflict);
   }
   EXPECT_EQ(store_->get_model("go", ModelKind::kSignature)->trained_on, (Ids{a}));  // untouched
+  // The same change built again (a warm-up finding the models out of date):
+  // written; with nothing to change, models_generation stays.
+  const auto models = store_->models_generation();
+  ASSERT_TRUE(store_->write_models(verb_, 2, {{ModelKind::kSignature, "{}", {a}}}).ok());
+  EXPECT_EQ(store_->models_generation(), models);
+  ASSERT_TRUE(store_->write_models(verb_, 2, {{ModelKind::kSignature, "{}", {}}}).ok());
+  EXPECT_GT(store_->models_generation(), models);
+  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature)->version, 2);
+  ASSERT_TRUE(store_->write_models(verb_, 2, {{ModelKind::kSignature, "{}", {a}}}).ok());
   EXPECT_EQ(store_->write_models(verb_ + 100, 1, {}).error().where, "verb");
   // A model that changed between the read of its training set and the write
   // (here: the same kind twice in one build) refuses the build as a whole.
@@ -286,7 +294,7 @@ TEST_F(TrainingStoreTest, AStaleBuildIsRefused) {
   ASSERT_FALSE(twice.ok());
   EXPECT_EQ(twice.error().code, ErrorCode::kConflict);
   EXPECT_EQ(store_->get_verb("go")->trained_through, 2);
-  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature)->version, 1);
+  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature)->version, 3);
 }
 
 TEST_F(TrainingStoreTest, ADeletedDemonstrationStaysInTheModelUntilTheNextBuild) {
@@ -319,7 +327,7 @@ TEST_F(TrainingStoreTest, ModelsGenerationIgnoresUploads) {
   EXPECT_GT(store_->models_generation(), after_build);
   // A refused build changes nothing.
   after_build = store_->models_generation();
-  EXPECT_FALSE(store_->write_models(verb_, 2, {}).ok());
+  EXPECT_FALSE(store_->write_models(verb_, 1, {}).ok());
   EXPECT_EQ(store_->models_generation(), after_build);
 }
 
