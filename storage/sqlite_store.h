@@ -145,7 +145,9 @@ class SqliteStore final : public Store {
   // IMMEDIATE … COMMIT on the writer thread, rolling back when it returns an
   // error, and returns its result. A commit advances generation() unless
   // `job_only` (a write of execution jobs or scenarios, which no cached
-  // model depends on). Defined in sqlite_store_internal.h.
+  // model depends on), models_generation() when the body set
+  // models_changed_, and then tells the listener of the counters the body
+  // bumped (bump_changes). Defined in sqlite_store_internal.h.
   template <typename R, typename F>
   R write(F&& body, bool job_only = false);
   template <typename R, typename F>
@@ -175,9 +177,6 @@ class SqliteStore final : public Store {
   Result<ExecutionRecord> write_execution(std::int64_t id, const ExecutionUpdate& update,
                                           const NewDemonstration* robot_trace);
 
-  // Models (models.cpp), on the writer: one kind's update of write_models.
-  Status write_model(SqliteDb& db, std::int64_t verb_id, std::int64_t through, const ModelUpdate& update,
-                     const std::string& now);
   // Bumps the verb's change counter in this transaction and returns its new
   // value; the listener hears of it after COMMIT.
   Result<std::int64_t> bump_changes(SqliteDb& db, std::int64_t verb_id);
