@@ -4,7 +4,7 @@
 #   make bench  build and run the benchmarks (tests/bench/)
 #   make bench-http  load the daemon with wrk (tests/bench/bench_http.sh)
 #   make asan   the whole test suite under ASan+UBSan (clang, build-asan/)
-#   make tsan   the threaded tests (integration, storage, api, sim) under TSan (clang, build-tsan/)
+#   make tsan   the threaded tests (integration, storage, api, sim, jobs) under TSan (clang, build-tsan/)
 #   make fuzz   every libFuzzer harness for FUZZ_SECONDS each (clang, build-fuzz/)
 BUILD ?= build
 JOBS ?= 2
@@ -52,8 +52,8 @@ SAN_CMAKE = -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	$(if $(shell command -v ccache),-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 ASAN_FLAGS = -fsanitize=address,undefined -fno-sanitize-recover=all
 TSAN_FLAGS = -fsanitize=thread
-TSAN_TARGETS = verbd integration_test storage_test api_test sim_test
-TSAN_LABELS = integration|storage|api|sim
+TSAN_TARGETS = verbd integration_test storage_test api_test sim_test jobs_test
+TSAN_LABELS = integration|storage|api|sim|jobs
 
 asan:
 	bash deploy/install-deps.sh clang
