@@ -209,8 +209,7 @@ Reply Api::model_events(const Call& c) {
       const bool advanced =
           trainer_.wait(verb_id, *cursor + 1, std::chrono::steady_clock::now() + std::chrono::milliseconds(500));
       if (!advanced && *cursor >= 0) {
-        auto alive = store_.get_verb_by_id(verb_id);
-        if (!alive && alive.error().code == ErrorCode::kNotFound) *finished = true;  // the verb is gone
+        if (trainer_.gone(verb_id)) *finished = true;  // deleted (DELETE /v1/verbs/{verb} tells the trainer)
         return "";
       }
       auto v = store_.get_verb_by_id(verb_id);

@@ -436,8 +436,7 @@ bool Executions::wait_for_model(const std::shared_ptr<Job>& job, const storage::
       finish(job, {storage::JobStatus::kInterrupted, std::nullopt, std::nullopt, std::nullopt});
       return false;
     }
-    auto still = store_.get_verb(rec.verb);
-    if (!still || still->id != verb->id) {
+    if (trainer_->gone(verb->id)) {
       *why = "verb '" + rec.verb + "' was deleted while the job waited for its model";
       return false;
     }

@@ -131,6 +131,11 @@ std::optional<TrainedState> Trainer::trained(std::int64_t verb_id) const {
 
 bool Trainer::stopped() const { return stop_.load(); }
 
+bool Trainer::gone(std::int64_t verb_id) const {
+  std::lock_guard lock(mu_);
+  return gone_.count(verb_id) > 0;
+}
+
 std::size_t Trainer::queue_length() const {
   std::lock_guard lock(mu_);
   return dirty_.size();
@@ -410,16 +415,10 @@ Status Trainer::build_unguarded(std::int64_t verb_id) {
       forget(verb_id);
       return Status::Ok();
     }
-    if (written.error().code != ErrorCode::kConflict) return written.error();
-    // The store has trained_through >= this build's counter already: the
-    // stored models include every change this build read. What differs
-    // (only a change of the work limits can cause it) is written by the
-    // verb's next build.
-    if (!updates.empty() && options_.on_error) {
-      options_.on_error(verb_id, "models out of date with the work limits are kept until the verb's next change");
-    }
-    publish();
-    return Status::Ok();
+    // kConflict: the stored models moved under this build (only another
+    // trainer on the same file could do that) or its read is stale: the
+    // retry starts from a full read.
+    return written.error();
   }
   for (const auto& u : updates) {
     if (u.body) s.stored[u.kind] = u.trained_on;

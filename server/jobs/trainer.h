@@ -109,6 +109,7 @@ class Trainer {
   std::optional<TrainedState> trained(std::int64_t verb_id) const;
 
   bool stopped() const;              // shutdown() was called
+  bool gone(std::int64_t verb_id) const;  // deleted, as far as the trainer knows (waits on it end)
   std::size_t queue_length() const;  // dirty verbs not yet built
   bool building(std::int64_t verb_id) const;
   TrainerStats stats() const;
