@@ -7,15 +7,13 @@
 #include "server/jobs/trainer.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
-#include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <thread>
 
 #include "core/learn/training.h"
-#include "storage/sqlite_store.h"
+#include "storage/store_fixture.h"
 
 namespace verbd::jobs {
 namespace {
@@ -23,26 +21,11 @@ namespace {
 using storage::NewDemonstration;
 using Clock = std::chrono::steady_clock;
 
-class TrainerTest : public ::testing::Test {
+class TrainerTest : public storage::testing::StoreTest {
  protected:
-  void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("verbd-trainer-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-    path_ = (dir_ / "t.db").string();
-    open();
-  }
   void TearDown() override {
-    trainer_.reset();
-    store_.reset();
-    std::filesystem::remove_all(dir_);
-  }
-  void open() {
-    auto s = storage::SqliteStore::open({path_, 2000});
-    ASSERT_TRUE(s.ok()) << s.error().message;
-    store_ = std::move(s).value();
+    trainer_.reset();  // before the store it borrows
+    StoreTest::TearDown();
   }
   void start_trainer() {
     trainer_ = std::make_unique<Trainer>(*store_, TrainerOptions{std::chrono::milliseconds(20), {}});
@@ -71,16 +54,6 @@ class TrainerTest : public ::testing::Test {
     demos_.erase(id);
   }
 
-  static NewDemonstration demo(std::optional<Label> label, int n, const std::string& obj = "r2") {
-    NewDemonstration d;
-    d.label = label;
-    d.binding = {{"agent", obj}};
-    d.trace_format = "fluents";
-    d.trace_json = "{}";
-    for (int k = 0; k < n; ++k) d.relational.fluents.push_back({"P" + std::to_string(k % 4) + "(" + obj + ")", k, k + 2});
-    d.relational.length = n + 2;
-    return d;
-  }
   // The ids of the demonstrations (as this test wrote them) labelled `label`, and their lifted traces.
   std::vector<std::int64_t> ids_labelled(Label label) const {
     std::vector<std::int64_t> ids;
@@ -129,9 +102,6 @@ class TrainerTest : public ::testing::Test {
   }
   std::int64_t version(ModelKind kind) const { return store_->get_model("go", kind)->version; }
 
-  std::filesystem::path dir_;
-  std::string path_;
-  std::unique_ptr<storage::SqliteStore> store_;
   std::unique_ptr<Trainer> trainer_;
   std::map<std::int64_t, NewDemonstration> demos_;  // what is stored, by id
 };
@@ -276,8 +246,7 @@ TEST_F(TrainerTest, ANewTrainerBuildsWhatWasPendingAndSeedsFromTheStoredModels) 
   const auto v = add(demo(Label::kViolation, 3, "c"));
   const auto verb = store_->get_verb("go");
   EXPECT_GT(verb->changes, verb->trained_through);
-  store_.reset();
-  open();
+  reopen({path_, 2000});
   start_trainer();
   settle();
   expect_equal_to_a_retrain();
