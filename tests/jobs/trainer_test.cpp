@@ -9,16 +9,19 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
 
 #include "core/learn/training.h"
 #include "storage/store_fixture.h"
+#include "support/fault_vfs.h"
 
 namespace verbd::jobs {
 namespace {
 
 using storage::NewDemonstration;
+using verbd::testing::FaultVfs;
 using Clock = std::chrono::steady_clock;
 
 class TrainerTest : public storage::testing::StoreTest {
@@ -259,6 +262,65 @@ TEST_F(TrainerTest, ANewTrainerBuildsWhatWasPendingAndSeedsFromTheStoredModels) 
   relabel(v, Label::kSuccess);
   settle();
   expect_equal_to_a_retrain();
+}
+
+// Re-homed from the store's tests (OpenTrainsMissingVfsmsOfAnOlderFile): a
+// file of schema 5 opens with its labelled verbs pending, and the trainer
+// builds them once at start.
+TEST_F(TrainerTest, AnOlderFilesVerbsAreBuiltAtStart) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  add(demo(Label::kSuccess, 3, "a"));
+  add(demo(Label::kViolation, 4, "b"));
+  add(demo(Label::kSuccess, 5, "c"));
+  store_.reset();
+  downgrade_to_v5();  // a file holding no models, as schema 5 wrote it
+  reopen({path_, 2000});
+  const auto verb = store_->get_verb("go");
+  EXPECT_EQ(verb->changes, 1);
+  EXPECT_EQ(verb->trained_through, 0);
+  start_trainer();
+  settle();
+  expect_equal_to_a_retrain();
+  EXPECT_EQ(version(ModelKind::kSignature), 1);
+  EXPECT_EQ(version(ModelKind::kVfsmPositive), 1);
+  EXPECT_EQ(version(ModelKind::kVfsmNegative), 1);
+}
+
+// A build whose write fails (here: every fsync fails) is counted, and
+// retried after the backoff until the store takes it.
+TEST_F(TrainerTest, AFailedBuildIsRetriedAfterTheBackoff) {
+  FaultVfs::instance().reset();
+  reopen({path_, 2000, FaultVfs::kName});
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  add(demo(Label::kSuccess, 3, "a"));
+  add(demo(Label::kViolation, 4, "b"));
+  FaultVfs::instance().fail_all_syncs(true);
+  std::vector<std::pair<std::int64_t, std::string>> errors;
+  std::mutex mu;
+  trainer_ = std::make_unique<Trainer>(*store_, TrainerOptions{std::chrono::milliseconds(20),
+                                                               [&](std::int64_t verb, const std::string& why) {
+                                                                 std::lock_guard lock(mu);
+                                                                 errors.emplace_back(verb, why);
+                                                               }});
+  ASSERT_TRUE(trainer_->start().ok());
+  const auto verb_id = store_->get_verb("go")->id;
+  for (int i = 0; i < 500 && trainer_->stats().builds_failed < 2; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_GE(trainer_->stats().builds_failed, 2u) << "failed, then failed again after the backoff";
+  EXPECT_FALSE(trainer_->wait(verb_id, 2, Clock::now() + std::chrono::milliseconds(50)));
+  EXPECT_TRUE(trainer_->queue_length() == 1u || trainer_->building(verb_id)) << "still dirty";
+  {
+    std::lock_guard lock(mu);
+    ASSERT_FALSE(errors.empty());
+    EXPECT_EQ(errors.front().first, verb_id);
+  }
+  FaultVfs::instance().fail_all_syncs(false);
+  settle();
+  expect_equal_to_a_retrain();
+  EXPECT_TRUE(trainer_->stats().last_error.has_value());
+  trainer_.reset();
+  FaultVfs::instance().reset();
 }
 
 TEST_F(TrainerTest, WaitsEndOnTheirChangeTheirDeadlineACancelOrTheVerbsDeletion) {
