@@ -343,6 +343,8 @@ TEST_F(TrainerTest, WaitsEndOnTheirChangeTheirDeadlineACancelOrTheVerbsDeletion)
   ASSERT_TRUE(trainer_->start().ok());
   EXPECT_TRUE(trainer_->wait(verb_id, 1, Clock::now() + std::chrono::seconds(60)));
   EXPECT_EQ(trainer_->queue_length(), 0u);
+  // A build is counted just after its models are stored (and the waiters woken).
+  for (int i = 0; i < 500 && trainer_->stats().builds_ok == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   const auto stats = trainer_->stats();
   EXPECT_GE(stats.builds_ok, 1u);
   EXPECT_EQ(stats.builds_failed, 0u);
