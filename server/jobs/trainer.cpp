@@ -207,7 +207,7 @@ Status Trainer::build(std::int64_t verb_id) {
     }
   }
   const bool abandoned = !s && stop_.load();
-  if (!abandoned) record(s ? std::nullopt : std::optional<std::string>(s.error().message));
+  if (!s && !abandoned) record_failure(s.error().message);
   if (!s && !abandoned && options_.on_error) {
     try {
       options_.on_error(verb_id, s.error().message);
@@ -217,14 +217,10 @@ Status Trainer::build(std::int64_t verb_id) {
   return s;
 }
 
-void Trainer::record(const std::optional<std::string>& error) {
+void Trainer::record_failure(const std::string& error) {
   std::lock_guard lock(mu_);
-  if (error) {
-    ++stats_.builds_failed;
-    stats_.last_error = *error;
-  } else {
-    ++stats_.builds_ok;
-  }
+  ++stats_.builds_failed;
+  stats_.last_error = error;
 }
 
 void Trainer::observe(ModelKind kind, double seconds) {
@@ -403,6 +399,7 @@ Status Trainer::build_unguarded(std::int64_t verb_id) {
     trained_[verb_id] = TrainedState{through, s.versions};
     gone_.erase(verb_id);
     if (building_ == verb_id) building_ = 0;  // stored: what is left of the build is bookkeeping
+    ++stats_.builds_ok;                       // counted before a waiter can look
     done_cv_.notify_all();
   };
   if (updates.empty() && s.through <= stored_through) {

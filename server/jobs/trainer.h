@@ -120,7 +120,7 @@ class Trainer {
   // One build of the verb; an error leaves it for a retry.
   Status build(std::int64_t verb_id);
   Status build_unguarded(std::int64_t verb_id);
-  void record(const std::optional<std::string>& error);
+  void record_failure(const std::string& error);
   void observe(ModelKind kind, double seconds);
   // The verb was deleted: its state dropped, its waiters released.
   void forget(std::int64_t verb_id);
