@@ -71,7 +71,22 @@ Status Trainer::start() {
       dirty_.emplace(b.verb_id, now);
     }
   }
-  thread_ = std::thread([this] { loop(); });
+  thread_ = std::thread([this] {
+    // build() catches what training throws; this catches the rest (memory
+    // running out in the bookkeeping), so no exception ends the thread.
+    for (;;) {
+      try {
+        loop();
+        return;
+      } catch (...) {
+        std::unique_lock lock(mu_);
+        building_ = 0;
+        done_cv_.notify_all();
+        if (stopping_) return;
+        work_cv_.wait_for(lock, options_.retry_backoff);
+      }
+    }
+  });
   return Status::Ok();
 }
 

@@ -139,9 +139,11 @@ TEST_F(TrainingTest, WithoutAWaitTheAnswerComesAtOnceAndALaterReadShowsTheModel)
   EXPECT_FALSE(no_wait.body["training"].contains("wait")) << no_wait.body.dump();
   EXPECT_EQ(no_wait.body["training"]["change"], 2);
   // The trainer catches up on its own.
-  const json m = wait_for(*c, "/v1/verbs/later/model", [](const json& j) { return j.value("trained_through", 0) >= 2; });
+  // (pending stays true until the build that stored the models has finished.)
+  const json m = wait_for(*c, "/v1/verbs/later/model",
+                          [](const json& j) { return j.value("trained_through", 0) >= 2 && !j.value("pending", true); });
   EXPECT_EQ(m["trained_on"], json({up.body["id"], no_wait.body["id"]}));
-  EXPECT_EQ(m["pending"], false);
+  EXPECT_EQ(m["changes"], 2);
 }
 
 TEST_F(TrainingTest, AWaitIsBoundedAndMalformedWaitsAreRefused) {
