@@ -45,7 +45,7 @@ Reply Api::submit_job(const Call& c, bool episode) {
   if (auto e = only_members(j, {"scenario", "index", "binding", "planner", "iterations", "seed", "max_actions", "threads"}, "")) {
     return Reply::fail(*e);
   }
-  auto verb = store_.get_verb(verb_name);
+  auto verb = store_.find_verb(verb_name);
   if (!verb) return Reply::fail(problem_from(verb.error()));
 
   jobs::ExecutionRequest req;

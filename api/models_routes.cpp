@@ -92,7 +92,7 @@ Reply Api::get_model(const Call& c) {
   }
   auto m = store_.get_model(c.req.matches[1], ModelKind::kSignature);
   if (!m) return Reply::fail(problem_from(m.error()));
-  auto v = store_.get_verb(m->verb);
+  auto v = store_.find_verb(m->verb);
   if (!v) return Reply::fail(problem_from(v.error()));
   json out{{"verb", m->verb}, {"kind", model_kind_name(m->kind)}, {"version", m->version},
            {"trained_on", m->trained_on}, {"excluded", excluded_json(store_, m->verb)},
@@ -151,7 +151,7 @@ Reply Api::vfsm_model(const Call& c, const std::string& verb) {
   const std::int64_t version = pos->version + (neg ? neg->version : 0);
   if (format == "json") {
     json negative = neg ? part(*neg) : json{{"version", 0}, {"trained_on", json::array()}, {"machine", Vfsm().to_json(SymbolTable())}};
-    auto v = store_.get_verb(verb);
+    auto v = store_.find_verb(verb);
     if (!v) return Reply::fail(problem_from(v.error()));
     json out{{"verb", verb}, {"kind", "vfsm"}, {"version", version}, {"positive", part(*pos)},
              {"negative", std::move(negative)}, {"excluded", excluded_json(store_, verb)}};
@@ -197,7 +197,7 @@ Reply Api::model_events(const Call& c) {
   std::int64_t after = 0;
   if (auto e = last_event_id(c.req, &after)) return Reply::fail(*e);
   if (!c.req.has_header("Last-Event-ID")) after = -1;  // the current state first, even at trained_through 0
-  auto v = store_.get_verb(verb);
+  auto v = store_.find_verb(verb);
   if (!v) return Reply::fail(problem_from(v.error()));
   if (auto refused = event_connection_refused(streams_.acquire_connection(c.client),
                                               "poll GET /v1/verbs/" + verb + "/model")) {

@@ -110,7 +110,7 @@ Result<RecognitionTarget> RecognitionModels::target(const RecognitionSnapshot& s
       const std::string field = "verbs[" + std::to_string(i) + "]";
       auto it = snap.verbs.find(verbs[i]);
       if (it == snap.verbs.end()) {
-        auto v = store_.get_verb(verbs[i]);
+        auto v = store_.find_verb(verbs[i]);
         if (!v) {
           if (v.error().code == ErrorCode::kNotFound) {
             return Error{ErrorCode::kNotFound, "no verb named '" + verbs[i] + "'", field};

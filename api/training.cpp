@@ -79,7 +79,7 @@ Result<Api::TrainingNow> Api::training_now(const storage::Verb& v) {
 void Api::add_training(json& out, const std::string& verb, std::int64_t change,
                        std::optional<std::chrono::milliseconds> wait) {
   // One read of the verb (its counters) per write's answer.
-  auto v = store_.get_verb(verb);
+  auto v = store_.find_verb(verb);
   if (!v) return;
   std::optional<std::string> waited;
   if (wait) {

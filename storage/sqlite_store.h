@@ -84,6 +84,7 @@ class SqliteStore final : public Store {
   Result<Paged<Verb>> list_verbs(const Page& page) override;
   Result<Verb> get_verb(const std::string& name) override;
   Result<Verb> get_verb_by_id(std::int64_t id) override;
+  Result<Verb> find_verb(const std::string& name) override;
   Status delete_verb(const std::string& name) override;
 
   Result<Demonstration> add_demonstration(const std::string& verb, const NewDemonstration& demo,

@@ -293,6 +293,11 @@ class Store {
   virtual Result<Paged<Verb>> list_verbs(const Page& page) = 0;
   virtual Result<Verb> get_verb(const std::string& name) = 0;
   virtual Result<Verb> get_verb_by_id(std::int64_t id) = 0;
+  // get_verb without the count of its demonstrations (Verb::demonstrations
+  // is 0), which costs O(demonstrations): for the answers of writes and the
+  // model routes, which need the verb's id, roles and training counters
+  // only, so that they stay flat in N.
+  virtual Result<Verb> find_verb(const std::string& name) = 0;
   // Deletes the verb with its demonstrations and models.
   virtual Status delete_verb(const std::string& name) = 0;
 

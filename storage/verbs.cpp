@@ -84,6 +84,11 @@ Result<Verb> SqliteStore::get_verb(const std::string& name) {
   return verb_row(*r.get(), name);
 }
 
+Result<Verb> SqliteStore::find_verb(const std::string& name) {
+  VERBD_READER(r);
+  return verb_row(*r.get(), name, false);
+}
+
 Result<Verb> SqliteStore::get_verb_by_id(std::int64_t id) {
   VERBD_READER(r);
   auto q = r->query(std::string(kVerbSelect) + " WHERE id = ?1");

@@ -334,15 +334,18 @@ Status Trainer::build_unguarded(std::int64_t verb_id) {
 
   std::vector<storage::ModelUpdate> updates;
   // Adds the update of `kind` when what is stored is not what should be:
-  // `want` says whether the kind should exist, `ids` its training set.
-  auto sync = [&](ModelKind kind, bool want, const std::vector<std::int64_t>& ids, const auto& body) {
+  // `want` says whether the kind should exist, `ids` its training set;
+  // `trained` is the time already spent training it before body() (the
+  // signature's alignments), counted with body()'s in its histogram.
+  auto sync = [&](ModelKind kind, bool want, const std::vector<std::int64_t>& ids, const auto& body,
+                  double trained = 0) {
     auto have = s.stored.find(kind);
     if (!want) {
       if (have != s.stored.end()) updates.push_back({kind, std::nullopt, {}});
     } else if (have == s.stored.end() || have->second != ids) {
       const auto t0 = Clock::now();
       std::string b = body();
-      observe(kind, std::chrono::duration<double>(Clock::now() - t0).count());
+      observe(kind, trained + std::chrono::duration<double>(Clock::now() - t0).count());
       updates.push_back({kind, std::move(b), ids});
     }
   };
@@ -351,6 +354,7 @@ Status Trainer::build_unguarded(std::int64_t verb_id) {
 
   // The signature.
   const auto success_ids = ids_of(s.success);
+  const auto signature_t0 = Clock::now();
   if (success_ids.empty()) {
     s.signature.reset();
     s.signature_ids.clear();
@@ -383,8 +387,9 @@ Status Trainer::build_unguarded(std::int64_t verb_id) {
     }
     s.signature_ids = success_ids;
   }
+  const double signature_seconds = std::chrono::duration<double>(Clock::now() - signature_t0).count();
   sync(ModelKind::kSignature, !success_ids.empty(), success_ids,
-       [&] { return s.signature->to_json(s.symbols).dump(); });
+       [&] { return s.signature->to_json(s.symbols).dump(); }, signature_seconds);
   if (abandoned()) return stopping;
 
   // The Verb FSMs: both exist while the verb has any labelled demonstration
