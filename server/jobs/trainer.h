@@ -109,6 +109,7 @@ class Trainer {
   std::optional<TrainedState> trained(std::int64_t verb_id) const;
 
   bool stopped() const;              // shutdown() was called
+  bool gone(std::int64_t verb_id) const;  // deleted, as far as the trainer knows (waits on it end)
   std::size_t queue_length() const;  // dirty verbs not yet built
   bool building(std::int64_t verb_id) const;
   TrainerStats stats() const;
@@ -119,7 +120,7 @@ class Trainer {
   // One build of the verb; an error leaves it for a retry.
   Status build(std::int64_t verb_id);
   Status build_unguarded(std::int64_t verb_id);
-  void record(const std::optional<std::string>& error);
+  void record_failure(const std::string& error);
   void observe(ModelKind kind, double seconds);
   // The verb was deleted: its state dropped, its waiters released.
   void forget(std::int64_t verb_id);

@@ -7,42 +7,28 @@
 #include "server/jobs/trainer.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
-#include <filesystem>
 #include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
 
 #include "core/learn/training.h"
-#include "storage/sqlite_store.h"
+#include "storage/store_fixture.h"
+#include "support/fault_vfs.h"
 
 namespace verbd::jobs {
 namespace {
 
 using storage::NewDemonstration;
+using verbd::testing::FaultVfs;
 using Clock = std::chrono::steady_clock;
 
-class TrainerTest : public ::testing::Test {
+class TrainerTest : public storage::testing::StoreTest {
  protected:
-  void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("verbd-trainer-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-    path_ = (dir_ / "t.db").string();
-    open();
-  }
   void TearDown() override {
-    trainer_.reset();
-    store_.reset();
-    std::filesystem::remove_all(dir_);
-  }
-  void open() {
-    auto s = storage::SqliteStore::open({path_, 2000});
-    ASSERT_TRUE(s.ok()) << s.error().message;
-    store_ = std::move(s).value();
+    trainer_.reset();  // before the store it borrows
+    StoreTest::TearDown();
   }
   void start_trainer() {
     trainer_ = std::make_unique<Trainer>(*store_, TrainerOptions{std::chrono::milliseconds(20), {}});
@@ -71,16 +57,6 @@ class TrainerTest : public ::testing::Test {
     demos_.erase(id);
   }
 
-  static NewDemonstration demo(std::optional<Label> label, int n, const std::string& obj = "r2") {
-    NewDemonstration d;
-    d.label = label;
-    d.binding = {{"agent", obj}};
-    d.trace_format = "fluents";
-    d.trace_json = "{}";
-    for (int k = 0; k < n; ++k) d.relational.fluents.push_back({"P" + std::to_string(k % 4) + "(" + obj + ")", k, k + 2});
-    d.relational.length = n + 2;
-    return d;
-  }
   // The ids of the demonstrations (as this test wrote them) labelled `label`, and their lifted traces.
   std::vector<std::int64_t> ids_labelled(Label label) const {
     std::vector<std::int64_t> ids;
@@ -129,9 +105,6 @@ class TrainerTest : public ::testing::Test {
   }
   std::int64_t version(ModelKind kind) const { return store_->get_model("go", kind)->version; }
 
-  std::filesystem::path dir_;
-  std::string path_;
-  std::unique_ptr<storage::SqliteStore> store_;
   std::unique_ptr<Trainer> trainer_;
   std::map<std::int64_t, NewDemonstration> demos_;  // what is stored, by id
 };
@@ -276,8 +249,7 @@ TEST_F(TrainerTest, ANewTrainerBuildsWhatWasPendingAndSeedsFromTheStoredModels) 
   const auto v = add(demo(Label::kViolation, 3, "c"));
   const auto verb = store_->get_verb("go");
   EXPECT_GT(verb->changes, verb->trained_through);
-  store_.reset();
-  open();
+  reopen({path_, 2000});
   start_trainer();
   settle();
   expect_equal_to_a_retrain();
@@ -290,6 +262,65 @@ TEST_F(TrainerTest, ANewTrainerBuildsWhatWasPendingAndSeedsFromTheStoredModels) 
   relabel(v, Label::kSuccess);
   settle();
   expect_equal_to_a_retrain();
+}
+
+// Re-homed from the store's tests (OpenTrainsMissingVfsmsOfAnOlderFile): a
+// file of schema 5 opens with its labelled verbs pending, and the trainer
+// builds them once at start.
+TEST_F(TrainerTest, AnOlderFilesVerbsAreBuiltAtStart) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  add(demo(Label::kSuccess, 3, "a"));
+  add(demo(Label::kViolation, 4, "b"));
+  add(demo(Label::kSuccess, 5, "c"));
+  store_.reset();
+  downgrade_to_v5();  // a file holding no models, as schema 5 wrote it
+  reopen({path_, 2000});
+  const auto verb = store_->get_verb("go");
+  EXPECT_EQ(verb->changes, 1);
+  EXPECT_EQ(verb->trained_through, 0);
+  start_trainer();
+  settle();
+  expect_equal_to_a_retrain();
+  EXPECT_EQ(version(ModelKind::kSignature), 1);
+  EXPECT_EQ(version(ModelKind::kVfsmPositive), 1);
+  EXPECT_EQ(version(ModelKind::kVfsmNegative), 1);
+}
+
+// A build whose write fails (here: every fsync fails) is counted, and
+// retried after the backoff until the store takes it.
+TEST_F(TrainerTest, AFailedBuildIsRetriedAfterTheBackoff) {
+  FaultVfs::instance().reset();
+  reopen({path_, 2000, FaultVfs::kName});
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  add(demo(Label::kSuccess, 3, "a"));
+  add(demo(Label::kViolation, 4, "b"));
+  FaultVfs::instance().fail_all_syncs(true);
+  std::vector<std::pair<std::int64_t, std::string>> errors;
+  std::mutex mu;
+  trainer_ = std::make_unique<Trainer>(*store_, TrainerOptions{std::chrono::milliseconds(20),
+                                                               [&](std::int64_t verb, const std::string& why) {
+                                                                 std::lock_guard lock(mu);
+                                                                 errors.emplace_back(verb, why);
+                                                               }});
+  ASSERT_TRUE(trainer_->start().ok());
+  const auto verb_id = store_->get_verb("go")->id;
+  for (int i = 0; i < 500 && trainer_->stats().builds_failed < 2; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_GE(trainer_->stats().builds_failed, 2u) << "failed, then failed again after the backoff";
+  EXPECT_FALSE(trainer_->wait(verb_id, 2, Clock::now() + std::chrono::milliseconds(50)));
+  EXPECT_TRUE(trainer_->queue_length() == 1u || trainer_->building(verb_id)) << "still dirty";
+  {
+    std::lock_guard lock(mu);
+    ASSERT_FALSE(errors.empty());
+    EXPECT_EQ(errors.front().first, verb_id);
+  }
+  FaultVfs::instance().fail_all_syncs(false);
+  settle();
+  expect_equal_to_a_retrain();
+  EXPECT_TRUE(trainer_->stats().last_error.has_value());
+  trainer_.reset();
+  FaultVfs::instance().reset();
 }
 
 TEST_F(TrainerTest, WaitsEndOnTheirChangeTheirDeadlineACancelOrTheVerbsDeletion) {
@@ -312,6 +343,8 @@ TEST_F(TrainerTest, WaitsEndOnTheirChangeTheirDeadlineACancelOrTheVerbsDeletion)
   ASSERT_TRUE(trainer_->start().ok());
   EXPECT_TRUE(trainer_->wait(verb_id, 1, Clock::now() + std::chrono::seconds(60)));
   EXPECT_EQ(trainer_->queue_length(), 0u);
+  // A build is counted just after its models are stored (and the waiters woken).
+  for (int i = 0; i < 500 && trainer_->stats().builds_ok == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   const auto stats = trainer_->stats();
   EXPECT_GE(stats.builds_ok, 1u);
   EXPECT_EQ(stats.builds_failed, 0u);
