@@ -285,18 +285,37 @@ TEST(Edge, EventStreamsAtTheirLimitLeaveRoomForRequests) {
   auto s = post(*c, "/v1/streams", {{"verbs", {"go"}}});
   ASSERT_EQ(s.status, 201) << s.body.dump();
   const std::string events = "/v1/streams/" + s.body["id"].get<std::string>() + "/events";
+  // The set-up's kept-alive connection is closed: only the streams and the
+  // requests below count against the 2 + 2 connections.
+  c.reset();
   std::vector<std::unique_ptr<RawConnection>> streams;
   for (int i = 0; i < 2; ++i) {
     streams.push_back(std::make_unique<RawConnection>(d->port()));
     ASSERT_TRUE(streams.back()->send_all("GET " + events + " HTTP/1.1\r\nHost: x\r\nAccept: text/event-stream\r\n\r\n"));
     ASSERT_TRUE(streams.back()->readable(5000));
   }
-  // Both streams hold their threads; requests still have theirs.
-  EXPECT_EQ(livez(*d, 5), 200);
-  auto other = d->client();
-  other->set_read_timeout(5, 0);
-  EXPECT_EQ(get(*other, "/v1/verbs").status, 200);
-  EXPECT_EQ(get(*other, "/v1/verbs/go").status, 200);
+  // Both streams hold their threads; requests still have theirs. A closed
+  // connection leaves the count a moment after the client closed it, so a
+  // 503 too-many-connections is retried for a while: were the streams holding
+  // request threads, every try would be refused.
+  auto served = [&](const std::string& path) {
+    int status = 0;
+    for (int i = 0; i < 50 && status != 200; ++i) {
+      if (i > 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      if (path == "/livez") {
+        status = livez(*d, 5);
+      } else {
+        auto other = d->client();
+        other->set_read_timeout(5, 0);
+        status = get(*other, path).status;
+      }
+      if (status != 503) break;
+    }
+    return status;
+  };
+  EXPECT_EQ(served("/livez"), 200);
+  EXPECT_EQ(served("/v1/verbs"), 200);
+  EXPECT_EQ(served("/v1/verbs/go"), 200);
 }
 
 // Starts `d` with its stderr (the JSON log) going to `log_path`; the test's
