@@ -71,7 +71,22 @@ Status Trainer::start() {
       dirty_.emplace(b.verb_id, now);
     }
   }
-  thread_ = std::thread([this] { loop(); });
+  thread_ = std::thread([this] {
+    // build() catches what training throws; this catches the rest (memory
+    // running out in the bookkeeping), so no exception ends the thread.
+    for (;;) {
+      try {
+        loop();
+        return;
+      } catch (...) {
+        std::unique_lock lock(mu_);
+        building_ = 0;
+        done_cv_.notify_all();
+        if (stopping_) return;
+        work_cv_.wait_for(lock, options_.retry_backoff);
+      }
+    }
+  });
   return Status::Ok();
 }
 
@@ -130,6 +145,11 @@ std::optional<TrainedState> Trainer::trained(std::int64_t verb_id) const {
 }
 
 bool Trainer::stopped() const { return stop_.load(); }
+
+bool Trainer::gone(std::int64_t verb_id) const {
+  std::lock_guard lock(mu_);
+  return gone_.count(verb_id) > 0;
+}
 
 std::size_t Trainer::queue_length() const {
   std::lock_guard lock(mu_);
@@ -202,7 +222,7 @@ Status Trainer::build(std::int64_t verb_id) {
     }
   }
   const bool abandoned = !s && stop_.load();
-  if (!abandoned) record(s ? std::nullopt : std::optional<std::string>(s.error().message));
+  if (!s && !abandoned) record_failure(s.error().message);
   if (!s && !abandoned && options_.on_error) {
     try {
       options_.on_error(verb_id, s.error().message);
@@ -212,14 +232,10 @@ Status Trainer::build(std::int64_t verb_id) {
   return s;
 }
 
-void Trainer::record(const std::optional<std::string>& error) {
+void Trainer::record_failure(const std::string& error) {
   std::lock_guard lock(mu_);
-  if (error) {
-    ++stats_.builds_failed;
-    stats_.last_error = *error;
-  } else {
-    ++stats_.builds_ok;
-  }
+  ++stats_.builds_failed;
+  stats_.last_error = error;
 }
 
 void Trainer::observe(ModelKind kind, double seconds) {
@@ -398,6 +414,7 @@ Status Trainer::build_unguarded(std::int64_t verb_id) {
     trained_[verb_id] = TrainedState{through, s.versions};
     gone_.erase(verb_id);
     if (building_ == verb_id) building_ = 0;  // stored: what is left of the build is bookkeeping
+    ++stats_.builds_ok;                       // counted before a waiter can look
     done_cv_.notify_all();
   };
   if (updates.empty() && s.through <= stored_through) {
@@ -410,16 +427,10 @@ Status Trainer::build_unguarded(std::int64_t verb_id) {
       forget(verb_id);
       return Status::Ok();
     }
-    if (written.error().code != ErrorCode::kConflict) return written.error();
-    // The store has trained_through >= this build's counter already: the
-    // stored models include every change this build read. What differs
-    // (only a change of the work limits can cause it) is written by the
-    // verb's next build.
-    if (!updates.empty() && options_.on_error) {
-      options_.on_error(verb_id, "models out of date with the work limits are kept until the verb's next change");
-    }
-    publish();
-    return Status::Ok();
+    // kConflict: the stored models moved under this build (only another
+    // trainer on the same file could do that) or its read is stale: the
+    // retry starts from a full read.
+    return written.error();
   }
   for (const auto& u : updates) {
     if (u.body) s.stored[u.kind] = u.trained_on;
