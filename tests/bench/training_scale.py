@@ -5,8 +5,9 @@ Rules fixed before any figure was measured:
 - One verb per daemon; a fresh `verbd serve` on a temporary file for every N, default flags.
 - The N stored demonstrations are loaded fast, through `POST /v1/verbs/{verb}:import` of generated Kerr
   Lisp files (chunks of --chunk episodes), 90 % labelled success and 10 % violation; the figures are
-  taken once the daemon reports no pending training (GET …/model `pending`; a daemon that trains inside
-  the write has no such field and is caught up at every answer).
+  taken once the daemon's models include every change (its model-ready events, GET …/model/events:
+  trained_through >= changes; a daemon that trains inside the write has no such route and is caught up at
+  every answer).
 - `states` mode (default): verb go (agent, place); the traces are the WW2D scripted teacher's runs of
   --pool generated go scenarios (`verbd scenarios generate` + `verbd simulate --teacher --json`, 23–73
   steps, the relational state of every step), cycled to reach N, stored as fluents. `ww3d` mode: verb push
@@ -14,12 +15,12 @@ Rules fixed before any figure was measured:
   ~1 500 Allen tokens), repeated. Every timed upload is one trace of the same pool, as JSON, label success.
 - Per N, in this order:
   1. database size (file + WAL) after the load;
-  2. model lag: one labelled upload without `wait`, then GET …/model?kind=signature every 2 ms until its
-     trained_through >= the upload's training.change: the time from sending the upload until then, the
+  2. model lag: one labelled upload without `wait` (the events connection opened before it), then its
+     model-ready events until trained_through >= the upload's training.change: the time from sending the upload until then, the
      median of --lag-samples; then the build that took, per model kind, from /metrics
      verbd_training_build_seconds (sum/count deltas around it: "add"), and the rest of the lag (the lag
      minus those: reading, writing, waking up, and whatever a kind's timer leaves out);
-  3. one stored success relabelled violation (the signature cannot be updated incrementally: full build),
+  3. one stored success relabelled violation (the signature cannot be updated incrementally: a full retrain),
      timed the same way ("relabel");
   4. ack latency: --latency-samples sequential labelled uploads without `wait` (p50, p99, max);
   5. throughput: 4 client threads uploading labelled demonstrations for --burst-seconds (answers/s), then
