@@ -3,7 +3,7 @@
 #   1. classify: a ww3d episode against 6 verbs (the six ww3d classes
 #      imported), keep-alive, 2 wrk threads × 16 and × 4 connections;
 #   2. upload throughput: unlabelled and success-labelled ww3d episodes
-#      (success uploads retrain the signature in their transaction);
+#      (a success upload is acknowledged before the trainer builds its model);
 #   3. idle RSS after start-up with the models loaded, and after the load.
 # Usage: tests/bench/bench_http.sh [BUILD_DIR] [DATA_DIR] [SECONDS]
 set -euo pipefail
@@ -75,7 +75,7 @@ PY
 up="$(stat -c %s "$work/upload.json")"
 echo; echo "== upload, unlabelled ($up bytes each), $secs s, 2 threads, 4 connections"
 BODY="$work/upload.json" wrk -t2 -c4 -d"${secs}s" --latency -s "$work/post.lua" "$url/v1/verbs/approach/demonstrations"
-echo; echo "== upload, labelled success (retrains the signature), $secs s, 1 thread, 2 connections"
+echo; echo "== upload, labelled success (the trainer builds the models meanwhile), $secs s, 1 thread, 2 connections"
 BODY="$work/success.json" wrk -t1 -c2 -d"${secs}s" --latency -s "$work/post.lua" "$url/v1/verbs/push/demonstrations"
 sleep 2
 echo; echo "RSS after the load: $(rss)"

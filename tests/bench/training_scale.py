@@ -11,7 +11,7 @@ Rules fixed before any figure was measured:
 - `states` mode (default): verb go (agent, place); the traces are the WW2D scripted teacher's runs of
   --pool generated go scenarios (`verbd scenarios generate` + `verbd simulate --teacher --json`, 23–73
   steps, the relational state of every step), cycled to reach N, stored as fluents. `ww3d` mode: verb push
-  (agent), the Kerr ww3d push episodes (/work/shared/data/kerr/ww3d/push.lisp, ~600 steps, ~84 fluents,
+  (agent), the Kerr ww3d push episodes (<data>/kerr/ww3d/push.lisp, ~600 steps, ~84 fluents,
   ~1 500 Allen tokens), repeated. Every timed upload is one trace of the same pool, as JSON, label success.
 - Per N, in this order:
   1. database size (file + WAL) after the load;
@@ -40,7 +40,9 @@ Usage: python3 tests/bench/training_scale.py build/server/verbd [--mode states|w
 """
 import argparse, http.client, json, os, re, statistics, subprocess, sys, tempfile, threading, time
 
-KERR_PUSH = "/work/shared/data/kerr/ww3d/push.lisp"
+# The authors' data: --data, else $VERBD_DATA, else ../shared/data beside the checkout.
+DEFAULT_DATA = os.environ.get("VERBD_DATA") or os.path.join(
+    os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "shared", "data")
 
 p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
 p.add_argument("verbd")
@@ -53,11 +55,15 @@ p.add_argument("--lag-samples", type=int, default=3)
 p.add_argument("--burst-seconds", type=float, default=5.0)
 p.add_argument("--phase-limit", type=float, default=180.0, help="seconds after which a phase stops sampling")
 p.add_argument("--table-uploads", type=int, default=3)
-p.add_argument("--kerr-push", default=KERR_PUSH)
+p.add_argument("--data", default=DEFAULT_DATA, help="the authors' data folder (ww3d and table modes)")
+p.add_argument("--kerr-push", default=None, help="default: <data>/kerr/ww3d/push.lisp")
 p.add_argument("--log", default=None, help="keep the daemons' logs in this folder")
 args = p.parse_args()
 default_ns = {"states": "10,100,1000,10000,100000", "ww3d": "10,100,1000", "table": "53,281,1034"}
 ns = [int(x) for x in (args.ns or default_ns[args.mode]).split(",")]
+args.kerr_push = args.kerr_push or os.path.join(args.data, "kerr", "ww3d", "push.lisp")
+if args.mode != "states" and not os.path.exists(args.kerr_push):
+    sys.exit(f"training_scale: {args.kerr_push} not found (the authors' data; give --data): skipped")
 
 
 class Fail(Exception):
