@@ -20,7 +20,24 @@ SqliteStore::Reader SqliteStore::reader() {
 }
 
 SqliteStore::SqliteStore(SqliteOptions options, std::unique_ptr<SqliteDb> writer)
-    : options_(std::move(options)), writer_db_(std::move(writer)) {}
+    : options_(std::move(options)),
+      writer_db_(std::move(writer)),
+      writer_([this] { return end_batch(); }, options_.max_batch) {}
+
+Status SqliteStore::end_batch() {
+  if (!txn_open_) return Status::Ok();  // no write began one, or SQLite rolled it back
+  txn_open_ = false;
+  std::string error;
+  if (writer_db_->exec("COMMIT", &error)) return Status::Ok();
+  // Read before ROLLBACK replaces it.
+  const int rc = writer_db_->error_code();
+  Error failed = from_sqlite(rc, "committing a write", error);
+  // SQLite rolls a transaction back by itself after some I/O errors; then
+  // this ROLLBACK fails harmlessly.
+  writer_db_->exec("ROLLBACK", nullptr);
+  txns_.back() = {failed, rc};
+  return failed;
+}
 
 SqliteStore::~SqliteStore() = default;  // writer_ goes first: the queued writes finish
 

@@ -2,9 +2,14 @@
 //
 // WAL journal, synchronous=FULL, foreign_keys=ON and busy_timeout on every
 // connection. Writes run on one writer thread (storage/writer.h) that owns
-// the writer connection (callers wait for their write's result); each
-// starts with BEGIN IMMEDIATE, so it waits for the file lock (up to the busy
-// timeout) instead of failing on upgrade; none of them trains (the trainer,
+// the writer connection (callers wait for their write's result). Writes
+// handed in while the writer is busy form a batch (group commit, up to
+// SqliteOptions::max_batch): one BEGIN IMMEDIATE … COMMIT, so one fsync,
+// for all of them, each write in a savepoint of its own so that a failing
+// write fails alone; a caller hears of its write only after the COMMIT, so
+// an acknowledged write is on disk as before, while concurrent uploads no
+// longer pay an fsync each. BEGIN IMMEDIATE waits for the file lock (up to
+// the busy timeout) instead of failing on upgrade; no write trains (the trainer,
 // server/jobs/trainer.h, does, and stores its models with write_models), so
 // a write's cost does not grow with the demonstrations stored. Reads use a
 // pool of connections, one per thread at a time, each read its own short
@@ -61,6 +66,10 @@ struct SqliteOptions {
   // Told once per process of each demonstration training_check leaves out
   // (the server logs a warning).
   std::function<void(const std::string& verb, std::int64_t demonstration, const std::string& why)> on_excluded{};
+  // The most writes one transaction (one fsync) commits together: writes
+  // queued while the writer is busy go in one batch (group commit; see
+  // storage/writer.h), up to this many.
+  std::size_t max_batch = 256;
 };
 
 class SqliteStore final : public Store {
@@ -135,6 +144,11 @@ class SqliteStore final : public Store {
   Status checkpoint() override;
   std::uint64_t generation() const override { return generation_.load(std::memory_order_acquire); }
   std::optional<Error> write_fault() const override;
+  // Write batches committed or failed so far (a test hook: concurrent
+  // writes group into fewer batches than writes).
+  std::uint64_t write_batches() const { return writer_.batches(); }
+  // Writes handed in and waiting for the writer (a test hook).
+  std::size_t queued_writes() { return writer_.queued(); }
 
  private:
   explicit SqliteStore(SqliteOptions options, std::unique_ptr<SqliteDb> writer);
@@ -142,17 +156,37 @@ class SqliteStore final : public Store {
   class Reader;  // a pooled read connection, returned when destroyed
   Reader reader();
 
-  // Runs `body` (SqliteDb& → R, R a Result<T> or Status) inside BEGIN
-  // IMMEDIATE … COMMIT on the writer thread, rolling back when it returns an
-  // error, and returns its result. A commit advances generation() unless
-  // `job_only` (a write of execution jobs or scenarios, which no cached
-  // model depends on), models_generation() when the body set
-  // models_changed_, and then tells the listener of the counters the body
-  // bumped (bump_changes). Defined in sqlite_store_internal.h.
+  // Runs `body` (SqliteDb& → R, R a Result<T> or Status) on the writer
+  // thread inside SAVEPOINT … RELEASE in its batch's transaction (BEGIN
+  // IMMEDIATE … COMMIT, one for every write the writer batched; see
+  // storage/writer.h), rolling back to the savepoint when it returns an
+  // error or throws, and returns its result once the batch ended: a write
+  // whose transaction did not commit fails with the transaction's error.
+  // A commit advances generation() unless `job_only` (a write of execution
+  // jobs or scenarios, which no cached model depends on),
+  // models_generation() when the body set models_changed_, and then tells
+  // the listener of the counters the body bumped (bump_changes) — per write
+  // that committed, in order. Defined in sqlite_store_internal.h.
   template <typename R, typename F>
   R write(F&& body, bool job_only = false);
+  // What one write of a batch did, for after the batch ended.
+  struct WriteEffects {
+    std::optional<std::size_t> txn;  // index in txns_ of the transaction it ran in
+    bool lost_txn = false;           // its failure made SQLite roll back that whole transaction
+    int rc = 0;                      // the SQLite code it failed with (0: SQLITE_OK)
+    std::vector<std::pair<std::int64_t, std::int64_t>> bumped;
+    bool models_changed = false;
+  };
   template <typename R, typename F>
-  R write_here(F& body, bool job_only);
+  R write_here(F& body, WriteEffects& fx);
+  // After the batch ended: `result` becomes the error of fx's transaction
+  // when it did not commit; the counters, write_fault() and the listener
+  // hear of the write.
+  template <typename R>
+  void finish_write(R& result, const WriteEffects& fx, bool job_only);
+  // Ends the batch in progress: COMMIT of its open transaction (writer
+  // thread, called by writer_).
+  Status end_batch();
   // Records how a write ended for write_fault(): `rc` is the SQLite code it
   // failed with (SQLITE_OK and no error: it committed). Only a full disk or
   // an I/O error sets the fault; only a commit clears it.
@@ -196,6 +230,17 @@ class SqliteStore final : public Store {
   // models or the set of verbs.
   std::vector<std::pair<std::int64_t, std::int64_t>> bumped_;
   bool models_changed_ = false;
+  // The transactions of the batch in progress (more than one when SQLite
+  // rolled one back by itself after an error): how each ended (an error:
+  // it did not commit, `rc` the SQLite code). Writer thread only; reset at
+  // the first write of each batch (txns_batch_: the batch they belong to).
+  struct TxnEnd {
+    std::optional<Error> error;
+    int rc = 0;
+  };
+  std::vector<TxnEnd> txns_;
+  std::uint64_t txns_batch_ = 0;
+  bool txn_open_ = false;  // txns_.back() is open (BEGIN done, COMMIT not yet)
   TrainingListener listener_;  // set before serving; called on the writer thread
 
   std::mutex pool_mu_;

@@ -104,60 +104,105 @@ class SqliteStore::Reader {
 template <typename R, typename F>
 R SqliteStore::write(F&& body, bool job_only) {
   std::optional<R> out;
-  auto ran = writer_.run([&] { out.emplace(write_here<R>(body, job_only)); });
+  WriteEffects fx;
+  const Writer::Job job{[&] { out.emplace(write_here<R>(body, fx)); },
+                        [&](const Status&) {
+                          if (out) finish_write(*out, fx, job_only);
+                        }};
+  auto ran = writer_.run(job);
   if (!out) return ran.ok() ? R(Error{ErrorCode::kInternal, "the write produced no result", ""}) : R(ran.error());
   return std::move(*out);
 }
 
 template <typename R, typename F>
-R SqliteStore::write_here(F& body, bool job_only) {
+R SqliteStore::write_here(F& body, WriteEffects& fx) {
   std::string error;
-  // A transaction a failed write left open (its ROLLBACK failed too) would
-  // make every later BEGIN fail and wedge the writer: end it first.
-  if (writer_db_->in_transaction()) writer_db_->exec("ROLLBACK", nullptr);
-  if (!writer_db_->exec("BEGIN IMMEDIATE", &error)) {
-    R failed = from_sqlite(writer_db_->error_code(), "beginning a write", error);
-    note_write(writer_db_->error_code(), &failed.error());
-    return failed;
+  if (txns_batch_ != writer_.batches()) {  // the first write of a new batch
+    txns_.clear();
+    txns_batch_ = writer_.batches();
+    txn_open_ = false;
   }
+  if (!txn_open_) {
+    // A transaction a failed batch left open (its ROLLBACK failed too)
+    // would make every later BEGIN fail and wedge the writer: end it first.
+    if (writer_db_->in_transaction()) writer_db_->exec("ROLLBACK", nullptr);
+    if (!writer_db_->exec("BEGIN IMMEDIATE", &error)) {
+      fx.rc = writer_db_->error_code();
+      return from_sqlite(fx.rc, "beginning a write", error);
+    }
+    txns_.push_back({});
+    txn_open_ = true;
+  }
+  fx.txn = txns_.size() - 1;
   bumped_.clear();
   models_changed_ = false;
   // An exception inside a write (a bug, or memory running out) must not
-  // leave the transaction open nor the thread dead: it rolls back like any
-  // failed write and comes back as a kInternal error.
+  // leave its changes in the batch nor the thread dead: it rolls back like
+  // any failed write and comes back as a kInternal error.
   R result = Error{ErrorCode::kInternal, "", ""};
-  try {
-    result = body(*writer_db_);
-  } catch (const std::exception& e) {
-    result = Error{ErrorCode::kInternal, std::string("a write threw: ") + e.what(), ""};
-  } catch (...) {
-    result = Error{ErrorCode::kInternal, "a write threw an unknown exception", ""};
-  }
-  if (result.ok() && writer_db_->exec("COMMIT", &error)) {
-    if (!job_only) generation_.fetch_add(1, std::memory_order_acq_rel);
-    if (models_changed_) models_generation_.fetch_add(1, std::memory_order_acq_rel);
-    note_write(SQLITE_OK, nullptr);
-    if (listener_) {
-      for (const auto& [verb_id, change] : bumped_) {
-        try {
-          listener_(verb_id, change);
-        } catch (...) {  // the write committed: its caller gets its result
-        }
-      }
+  if (!writer_db_->exec("SAVEPOINT w", &error)) {
+    result = from_sqlite(writer_db_->error_code(), "beginning a write", error);
+  } else {
+    try {
+      result = body(*writer_db_);
+    } catch (const std::exception& e) {
+      result = Error{ErrorCode::kInternal, std::string("a write threw: ") + e.what(), ""};
+    } catch (...) {
+      result = Error{ErrorCode::kInternal, "a write threw an unknown exception", ""};
     }
-    bumped_.clear();
-    return result;
+    if (result.ok() && writer_db_->exec("RELEASE w", &error)) {
+      fx.bumped = std::move(bumped_);
+      fx.models_changed = models_changed_;
+      bumped_.clear();
+      return result;
+    }
   }
   // Read before ROLLBACK replaces it: what the body's last query or the
-  // COMMIT failed with.
-  const int rc = writer_db_->error_code();
-  if (result.ok()) result = from_sqlite(rc, "committing a write", error);
-  // SQLite rolls a transaction back by itself after some I/O errors; then
-  // this ROLLBACK fails harmlessly.
-  writer_db_->exec("ROLLBACK", nullptr);
+  // RELEASE failed with.
+  fx.rc = writer_db_->error_code();
+  if (result.ok()) result = from_sqlite(fx.rc, "committing a write", error);
   bumped_.clear();  // nothing was bumped after all
-  note_write(rc, &result.error());
+  if (writer_db_->in_transaction() && writer_db_->exec("ROLLBACK TO w", nullptr) &&
+      writer_db_->exec("RELEASE w", nullptr)) {
+    return result;  // only this write failed; the batch goes on
+  }
+  // SQLite rolled the whole transaction back by itself (after SQLITE_FULL,
+  // an I/O error, …) or it cannot be rolled back to the savepoint: every
+  // earlier write of the batch in it failed too, and the next write begins
+  // a new transaction.
+  if (writer_db_->in_transaction()) writer_db_->exec("ROLLBACK", nullptr);
+  txns_.back() = {result.error(), fx.rc};
+  fx.lost_txn = true;
+  txn_open_ = false;
   return result;
+}
+
+template <typename R>
+void SqliteStore::finish_write(R& result, const WriteEffects& fx, bool job_only) {
+  if (fx.txn && txns_[*fx.txn].error && !fx.lost_txn) {
+    // Its transaction did not commit: a write that succeeded is lost, and
+    // one that failed alone (a duplicate name, an idempotency replay) may
+    // have failed because of an earlier write that is now lost too.
+    const TxnEnd& end = txns_[*fx.txn];
+    result = *end.error;
+    note_write(end.rc, &*end.error);
+    return;
+  }
+  if (!result.ok()) {
+    note_write(fx.rc, &result.error());
+    return;
+  }
+  if (!job_only) generation_.fetch_add(1, std::memory_order_acq_rel);
+  if (fx.models_changed) models_generation_.fetch_add(1, std::memory_order_acq_rel);
+  note_write(SQLITE_OK, nullptr);
+  if (listener_) {
+    for (const auto& [verb_id, change] : fx.bumped) {
+      try {
+        listener_(verb_id, change);
+      } catch (...) {  // the write committed: its caller gets its result
+      }
+    }
+  }
 }
 
 }  // namespace verbd::storage

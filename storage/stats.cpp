@@ -58,7 +58,7 @@ std::optional<Error> SqliteStore::write_fault() const {
 
 Status SqliteStore::checkpoint() {
   std::optional<Status> out;
-  auto ran = writer_.run([&] {
+  auto ran = writer_.run_alone([&] {
     auto q = writer_db_->query("PRAGMA wal_checkpoint(TRUNCATE)");
     if (!q.step()) out.emplace(from_query(q, "checkpoint"));
     else if (q.int64(0) != 0) out.emplace(Error{ErrorCode::kUnavailable, "checkpoint blocked by a reader", ""});

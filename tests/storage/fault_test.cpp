@@ -12,7 +12,12 @@
 
 #include <iostream>
 
+#include <algorithm>
+#include <condition_variable>
 #include <filesystem>
+#include <functional>
+#include <mutex>
+#include <thread>
 
 #include "storage/sqlite_store.h"
 #include "support/fault_vfs.h"
@@ -111,6 +116,53 @@ class FaultTest : public ::testing::Test {
     expect_training_read(**s, acked_, "after reopening");
   }
 
+  // Group commit: runs `first` (a labelled upload), holds the writer thread
+  // in its training listener (after its commit) until each of `writes` has
+  // been handed to the writer from a thread of its own, then lets it go, so
+  // that they all run in one batch. `while_held` runs while the writer is
+  // held, before the writes start. Returns how many batches they took.
+  std::uint64_t in_one_batch(const std::vector<std::function<void()>>& writes,
+                             const std::function<void()>& while_held = nullptr) {
+    std::mutex mu;
+    std::condition_variable cv;
+    bool holding = false, open = false, held_once = false;
+    store_->set_training_listener([&](std::int64_t, std::int64_t) {
+      std::unique_lock lock(mu);
+      if (held_once) return;
+      held_once = holding = true;
+      cv.notify_all();
+      cv.wait(lock, [&] { return open; });
+    });
+    std::thread first([&] { EXPECT_TRUE(add_locked(demo(4, 99)).ok()); });
+    {
+      std::unique_lock lock(mu);
+      cv.wait(lock, [&] { return holding; });
+    }
+    const std::uint64_t before = store_->write_batches();
+    if (while_held) while_held();
+    std::vector<std::thread> threads;
+    for (const auto& w : writes) threads.emplace_back(w);
+    while (store_->queued_writes() < writes.size()) std::this_thread::yield();
+    {
+      std::lock_guard lock(mu);
+      open = true;
+    }
+    cv.notify_all();
+    first.join();
+    for (auto& t : threads) t.join();
+    store_->set_training_listener(nullptr);
+    std::sort(acked_.begin(), acked_.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    return store_->write_batches() - before;
+  }
+  // add() from any thread.
+  Result<Demonstration> add_locked(const NewDemonstration& d) {
+    auto r = store_->add_demonstration("go", d, std::nullopt);
+    std::lock_guard lock(acked_mu_);
+    if (r.ok()) acked_.emplace_back(r->id, d);
+    return r;
+  }
+
+  std::mutex acked_mu_;
   std::filesystem::path dir_;
   std::string path_;
   std::unique_ptr<SqliteStore> store_;
@@ -290,6 +342,96 @@ TEST_F(FaultTest, ACrashRightAfterAFailedFsyncLosesNoAcknowledgedWrite) {
   }
   std::cout << "[ crash after failed fsync ] " << syncs << " sync(s) per commit; the failed upload was kept "
             << kept_failed << " time(s)\n";
+}
+
+// Group commit: writes handed in while the writer is busy commit together,
+// in one transaction (fewer fsyncs than writes), and each is durable.
+TEST_F(FaultTest, ConcurrentWritesCommitInOneBatchAndAreAllDurable) {
+  ASSERT_TRUE(add(demo(6, 0)).ok());
+  const int syncs_before = vfs().syncs();
+  ASSERT_TRUE(add(demo(6, 1)).ok());
+  const int syncs_per_write = vfs().syncs() - syncs_before;
+  ASSERT_GT(syncs_per_write, 0);
+  constexpr int kWrites = 16;
+  std::vector<Status> got(kWrites, Status::Ok());
+  std::vector<std::function<void()>> writes;
+  for (int i = 0; i < kWrites; ++i) {
+    writes.emplace_back([&, i] {
+      auto r = add_locked(demo(5, i));
+      if (!r.ok()) got[i] = r.error();
+    });
+  }
+  const int syncs_start = vfs().syncs();
+  EXPECT_EQ(in_one_batch(writes), 1u);
+  // The held upload's batch synced before syncs_start; the 16 share one commit.
+  EXPECT_LT(vfs().syncs() - syncs_start, kWrites * syncs_per_write);
+  for (const auto& s : got) EXPECT_TRUE(s.ok()) << s.error().message;
+  EXPECT_EQ(acked_.size(), 2u + 1u + kWrites);
+  EXPECT_FALSE(store_->write_fault().has_value());
+  expect_reads_served();
+  expect_durable();
+}
+
+// A write that fails in a batch (a duplicate verb name) fails alone: the
+// rest of its batch commits.
+TEST_F(FaultTest, AFailingWriteInABatchFailsAloneAndTheOthersCommit) {
+  ASSERT_TRUE(add(demo(6, 0)).ok());
+  std::vector<Status> verbs(2, Status::Ok());
+  std::vector<Status> uploads(6, Status::Ok());
+  std::vector<std::function<void()>> writes;
+  for (std::size_t i = 0; i < verbs.size(); ++i) {
+    writes.emplace_back([&, i] {
+      auto r = store_->create_verb("twice", {"agent"}, std::nullopt);
+      if (!r.ok()) verbs[i] = r.error();
+    });
+  }
+  for (std::size_t i = 0; i < uploads.size(); ++i) {
+    writes.emplace_back([&, i] {
+      auto r = add_locked(demo(4, static_cast<int>(i)));
+      if (!r.ok()) uploads[i] = r.error();
+    });
+  }
+  EXPECT_EQ(in_one_batch(writes), 1u);
+  EXPECT_NE(verbs[0].ok(), verbs[1].ok()) << "exactly one of the two creates must fail";
+  for (const auto& s : verbs) {
+    if (!s.ok()) {
+      EXPECT_EQ(s.error().code, ErrorCode::kConflict) << s.error().message;
+    }
+  }
+  for (const auto& s : uploads) EXPECT_TRUE(s.ok()) << s.error().message;
+  EXPECT_FALSE(store_->write_fault().has_value());
+  expect_reads_served();
+  expect_durable();
+  auto s = SqliteStore::open({path_, 2000});
+  ASSERT_TRUE(s.ok());
+  EXPECT_TRUE((*s)->get_verb("twice").ok());
+}
+
+// A batch whose COMMIT fails (its fsync) fails every write in it, none of
+// them is visible, and the next batch commits.
+TEST_F(FaultTest, AFailedCommitFailsEveryWriteOfItsBatchAndTheNextBatchSucceeds) {
+  ASSERT_TRUE(add(demo(6, 0)).ok());
+  std::vector<Status> uploads(6, Status::Ok());
+  std::vector<std::function<void()>> writes;
+  for (std::size_t i = 0; i < uploads.size(); ++i) {
+    writes.emplace_back([&, i] {
+      auto r = add_locked(demo(4, static_cast<int>(i)));
+      uploads[i] = r.ok() ? Status::Ok() : Status(r.error());
+    });
+  }
+  // Armed while the writer is held after the first upload's commit: the
+  // next sync is the batch's COMMIT.
+  EXPECT_EQ(in_one_batch(writes, [] { vfs().fail_nth_sync(1); }), 1u);
+  EXPECT_EQ(vfs().faults(), 1);
+  for (const auto& s : uploads) {
+    ASSERT_FALSE(s.ok());
+    EXPECT_EQ(s.error().code, ErrorCode::kInternal) << s.error().message;
+  }
+  ASSERT_TRUE(store_->write_fault().has_value());
+  expect_reads_served();  // none of the batch is visible
+  ASSERT_TRUE(add(demo(6, 2)).ok());
+  EXPECT_FALSE(store_->write_fault().has_value());
+  expect_durable();
 }
 
 }  // namespace
