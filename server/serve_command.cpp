@@ -59,6 +59,7 @@ int run_serve(const server::ServeConfig& cfg) {
 
   storage::SqliteOptions store_options{cfg.db, cfg.busy_timeout_ms};
   store_options.idempotency_ttl = std::chrono::seconds(static_cast<std::int64_t>(cfg.idempotency_ttl_seconds));
+  store_options.max_batch = cfg.max_write_batch;
   // Stored demonstrations get the upload route's work-limit check before they train.
   store_options.training_check = [limits = cfg.work_limits](const RelationalTrace& trace) -> std::optional<std::string> {
     auto refused = api::check_trace_work(trace, limits, "trace");

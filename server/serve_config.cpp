@@ -94,6 +94,11 @@ void add_serve_options(CLI::App& cmd, ServeConfig& c) {
   cmd.add_option("--training-retry-seconds", c.training_retry_seconds,
                  "After a failed model build (database busy, disk full), wait this long before retrying it")
       ->envname("VERBD_TRAINING_RETRY_SECONDS")->check(CLI::Range(0.01, 3600.0))->capture_default_str();
+  cmd.add_option("--max-write-batch", c.max_write_batch,
+                 "Most writes committed together in one transaction (one fsync): writes arriving while the "
+                 "database is busy wait and commit as one batch; 1: every write commits alone")
+      ->envname("VERBD_MAX_WRITE_BATCH")->check(CLI::Range(std::size_t{1}, std::size_t{65536}))
+      ->capture_default_str();
   add_work_limit_options(cmd, c);
 }
 

@@ -11,6 +11,7 @@
 #include "api/limits.h"
 #include "api/streams.h"
 #include "server/jobs/executions.h"
+#include "storage/sqlite_store.h"
 
 namespace verbd::server {
 
@@ -53,6 +54,7 @@ struct ServeConfig {
   double max_training_wait_seconds = 30;  // longest ?wait= a write may ask for
   int max_training_waiters = 64;          // requests waiting for the trainer at once; past it they answer pending
   double training_retry_seconds = 1;      // after a failed build, before the trainer retries it
+  std::size_t max_write_batch = storage::SqliteOptions{}.max_batch;  // writes one transaction commits at most
 };
 
 void add_serve_options(CLI::App& cmd, ServeConfig& config);
