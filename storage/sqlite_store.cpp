@@ -41,6 +41,13 @@ Status SqliteStore::end_batch() {
 
 SqliteStore::~SqliteStore() = default;  // writer_ goes first: the queued writes finish
 
+void SqliteStore::set_training_listener(TrainingListener listener) {
+  // On the writer thread, between batches: the listener is only ever called
+  // there, so once this returns the previous one runs no more and its owner
+  // may go.
+  (void)writer_.run_alone([&] { listener_ = std::move(listener); });
+}
+
 Result<std::unique_ptr<SqliteStore>> SqliteStore::open(const SqliteOptions& options) {
   std::string error;
   auto db = SqliteDb::open(options.path, true, options.busy_timeout_ms, options.vfs, &error);

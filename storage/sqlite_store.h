@@ -120,7 +120,7 @@ class SqliteStore final : public Store {
   std::uint64_t models_generation() const override {
     return models_generation_.load(std::memory_order_acquire);
   }
-  void set_training_listener(TrainingListener listener) override { listener_ = std::move(listener); }
+  void set_training_listener(TrainingListener listener) override;
 
   Result<ScenarioSet> create_scenario_set(const std::string& name, const std::string& scenarios_json,
                                           std::int64_t count, const std::optional<IdempotencyKey>& idem) override;
@@ -241,7 +241,7 @@ class SqliteStore final : public Store {
   std::vector<TxnEnd> txns_;
   std::uint64_t txns_batch_ = 0;
   bool txn_open_ = false;  // txns_.back() is open (BEGIN done, COMMIT not yet)
-  TrainingListener listener_;  // set before serving; called on the writer thread
+  TrainingListener listener_;  // set and called on the writer thread only
 
   std::mutex pool_mu_;
   std::vector<std::unique_ptr<SqliteDb>> idle_readers_;

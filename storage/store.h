@@ -403,7 +403,9 @@ class Store {
   // verb and the counter's new value, on the writing thread after COMMIT
   // (never for a write that rolled back). It must be cheap and must not call
   // the store's write methods (they would wait for themselves); an exception
-  // it throws is swallowed. Set once, before serving.
+  // it throws is swallowed. Set before serving; setting another (or an empty
+  // one) returns once no call of the previous one runs, so that its owner
+  // may then be destroyed.
   using TrainingListener = std::function<void(std::int64_t verb_id, std::int64_t change)>;
   virtual void set_training_listener(TrainingListener listener) = 0;
 

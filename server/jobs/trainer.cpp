@@ -1,6 +1,7 @@
 #include "server/jobs/trainer.h"
 
 #include <algorithm>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -58,6 +59,7 @@ Status Trainer::start() {
     std::lock_guard lock(mu_);
     if (started_ || stopping_) return Status::Ok();
     started_ = true;
+    listening_ = true;
   }
   store_.set_training_listener([this](std::int64_t verb_id, std::int64_t change) { notify(verb_id, change); });
   auto backlog = store_.training_backlog(true);
@@ -91,10 +93,16 @@ Status Trainer::start() {
 }
 
 void Trainer::shutdown() {
+  bool detach = false;
   {
     std::lock_guard lock(mu_);
     stopping_ = true;
+    detach = std::exchange(listening_, false);
   }
+  // The store calls no more notify() once this returns: the trainer may be
+  // destroyed while the store lives on. Only the first shutdown touches the
+  // store (the destructor's may come after the store is gone).
+  if (detach) store_.set_training_listener({});
   stop_.store(true);
   work_cv_.notify_all();
   done_cv_.notify_all();

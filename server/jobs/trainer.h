@@ -142,6 +142,7 @@ class Trainer {
   std::set<std::int64_t> deleted_;                // deleted verbs whose state the trainer thread still holds
   std::int64_t building_ = 0;                     // the verb being built, 0: none
   bool started_ = false;
+  bool listening_ = false;  // the store's training listener is this trainer's (start() to the first shutdown())
   bool stopping_ = false;
   std::atomic<bool> stop_{false};  // stopping_, read by a build between its kinds
   TrainerStats stats_;
