@@ -83,7 +83,10 @@ TEST_F(BadInputTest, UnknownVerbAndDemonstration) {
   expect_problem(put(*c, "/v1/demonstrations/999999/label", {{"label", "success"}}), 404);
   expect_problem(post_raw(*c, "/v1/verbs/nope:import", "(0 ((\"A(x)\" 0 1)))", "text/plain"), 404);
   expect_problem(get(*c, "/v1/verbs/go/model?kind=fsm"), 422, "kind");
-  expect_problem(get(*c, "/v1/verbs/go/model?kind=vfsm"), 404, "kind");  // no labelled demonstration yet
+  // A verb of its own: other tests of this shared daemon label demonstrations of go.
+  const int created = post(*c, "/v1/verbs", {{"name", "unlabelled"}, {"roles", {"agent"}}}).status;
+  ASSERT_TRUE(created == 201 || created == 409) << created;  // 409: a repeated run
+  expect_problem(get(*c, "/v1/verbs/unlabelled/model?kind=vfsm"), 404, "kind");  // no labelled demonstration
 }
 
 TEST_F(BadInputTest, BindingNamesAnUnknownRole) {
