@@ -80,9 +80,11 @@ TEST(StoredDemonstrations, OneOverTodaysLimitsIsLeftOutOfTrainingAndReported) {
   c->set_read_timeout(30, 0);
   const double rss_before = rss_mib(d.pid());
 
-  // Reported from the start, naming the limit's flag; not trained on.
+  // Reported once the trainer's build at start has read the verb (off the
+  // start-up path), naming the limit's flag; not trained on.
+  const json seen = wait_for(*c, "/v1/verbs/go/model", [](const json& j) { return !j["excluded"].empty(); }, 30);
   auto model = get(*c, "/v1/verbs/go/model");
-  ASSERT_EQ(model.status, 200) << model.body.dump();
+  ASSERT_EQ(model.status, 200) << model.body.dump() << seen.dump();
   ASSERT_EQ(model.body["excluded"].size(), 1u) << model.body.dump();
   EXPECT_EQ(model.body["excluded"][0]["demonstration"], huge);
   EXPECT_NE(model.body["excluded"][0].value("why", std::string()).find("--max-trace-cells"), std::string::npos)
