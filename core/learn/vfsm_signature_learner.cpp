@@ -282,6 +282,11 @@ SignatureVfsm learn_signature_vfsm(const std::vector<FluentTrace>& given,
     result.note = "no positive trace: the machine is empty";
     return result;
   }
+  // The signature's alignment (one per trace, quadratic in its length) is
+  // needed only when its weights decide which tokens survive; with
+  // TokenSupport::kTraces the support is counted from the sequences alone,
+  // so the daemon's learner does not align at all.
+  const bool weighted = options.support == TokenSupport::kSignatureWeight;
   SignatureOptions so;
   so.prune_every = 0;  // the fraction below is the only pruning
   so.keep_rows = true;
@@ -289,7 +294,7 @@ SignatureVfsm learn_signature_vfsm(const std::vector<FluentTrace>& given,
   std::vector<QualitativeSequence> seqs;
   for (const FluentTrace& t : traces) {
     seqs.push_back(make_sequence(t.fluents, symbols, options.sequence));
-    sig.update(seqs.back().tokens);
+    if (weighted) sig.update(seqs.back().tokens);
   }
   // Support of a token: the number of traces that hold it (twin tokens
   // excluded), for TokenSupport::kTraces.
@@ -313,7 +318,7 @@ SignatureVfsm learn_signature_vfsm(const std::vector<FluentTrace>& given,
     for (const Fluent& f : t.fluents) in.insert(f.prop);
     for (PropId p : in) ++prop_support[p];
   }
-  const double count = static_cast<double>(sig.count());
+  const double count = static_cast<double>(traces.size());
   for (double fraction = options.fraction;; fraction /= 2) {
     // Below one trace's worth the fraction keeps every token: the last try.
     const bool last = fraction * count <= 1.0;
