@@ -65,14 +65,9 @@ Result<Api::TrainingNow> Api::training_now(const storage::Verb& v) {
   }
   // Not built by this process yet: the store's.
   now.trained_through = v.trained_through;
-  for (ModelKind kind : kModelKinds) {
-    auto m = store_.get_model(v.name, kind);
-    if (m) {
-      now.versions[kind] = m->version;
-    } else if (m.error().code != ErrorCode::kNotFound) {
-      return m.error();
-    }
-  }
+  auto versions = store_.model_versions(v.id);
+  if (!versions) return versions.error();
+  now.versions = std::move(versions).value();
   return now;
 }
 

@@ -1,7 +1,8 @@
 // SqliteStore: learned models (tables `models`, `model_training`,
 // `model_versions`) and the training reads and writes the trainer
 // (server/jobs/trainer.h) makes: training_delta, training_backlog,
-// verb_models, write_models. The store builds no model itself.
+// verb_models, model_versions, write_models. The store builds no model
+// itself.
 #include <algorithm>
 #include <iterator>
 #include <set>
@@ -290,6 +291,19 @@ Result<std::vector<Model>> SqliteStore::verb_models(std::int64_t verb_id) {
     out.push_back({v->name, *kind, q.int64(1), q.text(2), std::move(ids).value(), q.text(3), v->trained_through});
   }
   if (q.error()) return from_query(q, "reading models");
+  return out;
+}
+
+Result<std::map<ModelKind, std::int64_t>> SqliteStore::model_versions(std::int64_t verb_id) {
+  VERBD_READER(r);
+  SqliteDb& db = *r.get();
+  auto q = db.query("SELECT kind, version FROM models WHERE verb_id = ?1");
+  q.bind(1, verb_id);
+  std::map<ModelKind, std::int64_t> out;
+  while (q.step()) {
+    if (auto kind = parse_model_kind(q.text(0))) out[*kind] = q.int64(1);  // a kind this code does not know: skipped
+  }
+  if (q.error()) return from_query(q, "reading model versions");
   return out;
 }
 

@@ -115,6 +115,7 @@ class SqliteStore final : public Store {
   Result<TrainingDelta> training_delta(std::int64_t verb_id, std::int64_t after) override;
   Result<std::vector<TrainingBacklog>> training_backlog(bool every_labelled) override;
   Result<std::vector<Model>> verb_models(std::int64_t verb_id) override;
+  Result<std::map<ModelKind, std::int64_t>> model_versions(std::int64_t verb_id) override;
   Result<std::vector<Model>> write_models(std::int64_t verb_id, std::int64_t through,
                                           const std::vector<ModelUpdate>& updates) override;
   std::uint64_t models_generation() const override {

@@ -373,6 +373,12 @@ class Store {
   // none. kNotFound naming "verb" when the verb is gone.
   virtual Result<std::vector<Model>> verb_models(std::int64_t verb_id) = 0;
 
+  // The version of each kind of model the verb has now, without bodies or
+  // training sets (O(kinds)): what the answers of writes report before this
+  // process's trainer has built the verb. Empty map: none (also for an
+  // unknown verb).
+  virtual Result<std::map<ModelKind, std::int64_t>> model_versions(std::int64_t verb_id) = 0;
+
   // One write transaction: for each update whose trained_on differs from the
   // stored training set (or whose kind has no model yet), a new version —
   // the models row, model_training changed by the diff, a model_versions row

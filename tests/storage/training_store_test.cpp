@@ -6,6 +6,7 @@
 // and the migration of a version-5 file.
 #include <gtest/gtest.h>
 
+#include <map>
 #include <mutex>
 #include <vector>
 
@@ -219,6 +220,11 @@ TEST_F(TrainingStoreTest, WriteModelsStoresVersionsAsDiffs) {
   EXPECT_EQ(m->version, 2);
   EXPECT_EQ(m->body, R"({"v":2})");
   EXPECT_EQ(m->trained_on, (Ids{b, c}));
+
+  // The versions alone, as the answers of writes read them.
+  const std::map<ModelKind, std::int64_t> versions{{ModelKind::kSignature, 2}, {ModelKind::kVfsmNegative, 1}};
+  EXPECT_EQ(store_->model_versions(verb_).value(), versions);
+  EXPECT_TRUE(store_->model_versions(verb_ + 1000).value().empty());  // no such verb: none
 
   auto hist = store_->list_model_versions("go", ModelKind::kSignature, {});
   ASSERT_TRUE(hist.ok());
