@@ -7,6 +7,7 @@
 #include <map>
 #include <set>
 #include <tuple>
+#include <unordered_map>
 
 #include "core/learn/vfsm.h"
 #include "core/learn/vfsm_paths.h"
@@ -181,11 +182,16 @@ std::vector<FluentTrace> until_outcome(const std::vector<FluentTrace>& traces, c
   }
   if (outcome.empty()) return traces;
   std::vector<FluentTrace> out;
+  std::vector<Fluent> of_outcome;  // a trace's fluents of the outcome's propositions
   for (std::size_t i = 0; i < traces.size(); ++i) {
     std::int32_t done = lengths[i] - 1;
+    of_outcome.clear();
+    for (const Fluent& f : traces[i].fluents) {
+      if (outcome.count(f.prop)) of_outcome.push_back(f);
+    }
     for (std::int32_t t = 0; t < lengths[i]; ++t) {
       std::size_t holding = 0;
-      for (const Fluent& f : traces[i].fluents) holding += outcome.count(f.prop) && f.start <= t && t < f.end;
+      for (const Fluent& f : of_outcome) holding += f.start <= t && t < f.end;
       if (holding == outcome.size()) {
         done = t;
         break;
@@ -298,15 +304,25 @@ SignatureVfsm learn_signature_vfsm(const std::vector<FluentTrace>& given,
   }
   // Support of a token: the number of traces that hold it (twin tokens
   // excluded), for TokenSupport::kTraces.
-  std::map<TokenKey, std::int32_t> support;
+  // Hashed: a trace holds thousands of tokens, each looked up below.
+  std::unordered_map<TokenKey, std::int32_t> support;
   if (options.support == TokenSupport::kTraces) {
     TwinTokens twin(symbols);
+    std::vector<TokenKey> held;  // a trace's distinct tokens
     for (const QualitativeSequence& q : seqs) {
-      for (TokenKey k : std::set<TokenKey>(q.tokens.begin(), q.tokens.end())) {
+      held.assign(q.tokens.begin(), q.tokens.end());
+      std::sort(held.begin(), held.end());
+      held.erase(std::unique(held.begin(), held.end()), held.end());
+      for (TokenKey k : held) {
         if (!twin(k)) ++support[k];
       }
     }
   }
+  auto support_of = [&](TokenKey k) -> std::int32_t {
+    const auto it = support.find(k);
+    return it != support.end() ? it->second : 0;
+  };
+
   // Support of a proposition: the traces that hold it. With kTraces, a
   // proposition seen in the fraction is kept even when no token of it is:
   // an Allen token pins a relation between two fluents, and verbs with
@@ -329,8 +345,8 @@ SignatureVfsm learn_signature_vfsm(const std::vector<FluentTrace>& given,
     }
     auto survives = [&](std::size_t i, std::size_t t) {
       if (options.support == TokenSupport::kSignatureWeight) return surviving.count(sig.rows()[i][t]) > 0;
-      const auto it = support.find(seqs[i].tokens[t]);
-      return it != support.end() && it->second >= need - 1e-9;
+      const std::int32_t n = support_of(seqs[i].tokens[t]);
+      return n > 0 && n >= need - 1e-9;
     };
     std::vector<std::vector<Fluent>> kept(traces.size());
     std::vector<std::int32_t> lengths(traces.size());
