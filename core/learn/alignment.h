@@ -30,6 +30,7 @@ struct AlignmentCosts {
   std::int32_t match_bonus = 1;                // the sequence token's own weight
   std::int32_t skip_signature_per_weight = 1;  // cost of skipping a signature token, per weight
   std::int32_t skip_sequence = 0;              // cost of inserting a new sequence token
+  friend bool operator==(const AlignmentCosts&, const AlignmentCosts&) = default;
 };
 
 enum class AlignOp : std::uint8_t {

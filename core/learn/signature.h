@@ -56,6 +56,7 @@ struct SignatureOptions {
   // Keep each training sequence's aligned row.
   bool keep_rows = true;
   SignatureDistance distance = SignatureDistance::kCosine;
+  friend bool operator==(const SignatureOptions&, const SignatureOptions&) = default;
 };
 
 // The immutable test-time form of a signature.

@@ -6,7 +6,15 @@
 
 namespace verbd {
 
-SignatureOptions default_signature_options() { return SignatureOptions{}; }
+SignatureOptions default_signature_options() {
+  SignatureOptions o;
+  // The rows (each training sequence's aligned uids) are read by no one who
+  // reads a stored signature (classification and the k-NN use its tokens),
+  // and they grow with every success: kept, a verb's body and its every
+  // stored version would grow with N (7.5 MB at 10^4 WW2D successes).
+  o.keep_rows = false;
+  return o;
+}
 
 Signature train_signature(const std::vector<RelationalTrace>& lifted, SymbolTable& symbols) {
   Signature sig(default_signature_options());

@@ -31,7 +31,8 @@ namespace verbd {
 
 // ---------------------------------------------------------------- signature
 
-// The options every signature is trained with.
+// The options every signature is trained with (SignatureOptions' defaults,
+// without rows).
 SignatureOptions default_signature_options();
 
 // A signature trained on the (already lifted) traces in order.

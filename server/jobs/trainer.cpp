@@ -373,7 +373,9 @@ Status Trainer::build_unguarded(std::int64_t verb_id) {
     s.symbols = SymbolTable();
     for (const auto& [id, trace] : s.success) (void)sequence_of(trace, s.symbols);
     auto parsed = Signature::from_json(nlohmann::json::parse(*stored_signature, nullptr, false), s.symbols);
-    if (parsed) {
+    // A body trained with other options (one stored before they changed)
+    // is retrained: updated, it would not equal a retrain.
+    if (parsed && parsed->options() == default_signature_options()) {
       s.signature = std::move(parsed).value();
       s.signature_ids = success_ids;
     } else {

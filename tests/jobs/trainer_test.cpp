@@ -264,6 +264,32 @@ TEST_F(TrainerTest, ANewTrainerBuildsWhatWasPendingAndSeedsFromTheStoredModels) 
   expect_equal_to_a_retrain();
 }
 
+// A signature stored with other options than today's (one kept every
+// training row before the rows were dropped) is not seeded from: updated,
+// it would keep its old options and never equal a retrain again.
+TEST_F(TrainerTest, ASignatureStoredWithOtherOptionsIsRetrainedNotSeeded) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  add(demo(Label::kSuccess, 3, "a"));
+  add(demo(Label::kSuccess, 4, "b"));
+  // Written as an older build wrote it: the same set, trained with rows.
+  SignatureOptions with_rows = default_signature_options();
+  with_rows.keep_rows = true;
+  SymbolTable symbols;
+  Signature old(with_rows);
+  for (const auto& t : lifted(Label::kSuccess)) old.update(sequence_of(t, symbols));
+  const auto verb = store_->get_verb("go");
+  ASSERT_TRUE(store_->write_models(verb->id, verb->changes,
+                                   {{ModelKind::kSignature, old.to_json(symbols).dump(), ids_labelled(Label::kSuccess)}})
+                  .ok());
+  ASSERT_NE(stored_body(ModelKind::kSignature), retrained_signature());
+  start_trainer();
+  settle();  // the warm-up: the stored set is right, its body is kept
+  add(demo(Label::kSuccess, 5, "c"));
+  settle();
+  expect_equal_to_a_retrain();
+  EXPECT_FALSE(nlohmann::json::parse(stored_body(ModelKind::kSignature)).at("options").at("keep_rows").get<bool>());
+}
+
 // Re-homed from the store's tests (OpenTrainsMissingVfsmsOfAnOlderFile): a
 // file of schema 5 opens with its labelled verbs pending, and the trainer
 // builds them once at start.
