@@ -1,5 +1,7 @@
-// The text forms of what the store keeps in TEXT columns: relational traces
-// (compact JSON), role lists, role bindings, id lists, and timestamps.
+// The text forms of what the store keeps in TEXT columns: role lists, role
+// bindings, id lists and timestamps; and relational traces as compact JSON,
+// the form files before schema 7 kept (migration 7 reads it; the store now
+// keeps the binary form, storage/relational_codec.h).
 // Decoders of rows the store wrote itself are lenient (a malformed element
 // is skipped) except relational_from_json, which says what is wrong: a trace
 // is the one column whose damage would silently change a model.

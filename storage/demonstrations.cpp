@@ -77,7 +77,7 @@ Result<std::int64_t> SqliteStore::insert_demo(SqliteDb& db, const Verb& verb, co
   q.bind(1, verb.id).bind(2, source_name(demo.source));
   if (demo.label) q.bind(3, label_name(*demo.label)); else q.bind_null(3);
   q.bind(4, binding_json(ordered)).bind(5, demo.trace_format).bind(6, demo.trace_json)
-      .bind(7, relational_to_json(demo.relational)).bind(8, std::int64_t{demo.relational.length})
+      .bind_blob(7, relational_to_blob(demo.relational)).bind(8, std::int64_t{demo.relational.length})
       .bind(9, static_cast<std::int64_t>(demo.relational.fluents.size())).bind_opt(10, demo.scenario).bind(11, now)
       .bind(12, in_training_set(demo.label) ? change : std::int64_t{0});
   if (!q.run()) return from_query(q, "storing demonstration");
@@ -198,7 +198,7 @@ Result<Demonstration> SqliteStore::get_demonstration(std::int64_t id, bool with_
   Demonstration d = demo_from_row(q);
   if (with_trace) {
     d.trace_json = q.text(12);
-    auto rel = relational_from_json(q.text(13));
+    auto rel = relational_from_blob(q.blob(13));
     if (!rel) return internal("stored demonstration " + std::to_string(id), rel.error().describe());
     d.relational = std::move(rel).value();
   }

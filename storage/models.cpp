@@ -243,7 +243,7 @@ Result<TrainingDelta> SqliteStore::training_delta(std::int64_t verb_id, std::int
       out.changed.push_back(std::move(d));
       continue;
     }
-    auto rel = relational_from_json(q.text(3));
+    auto rel = relational_from_blob(q.blob(3));
     if (!rel) return internal("stored demonstration " + std::to_string(d.id), rel.error().describe());
     d.excluded = exclusion(v->name, verb_id, d.id, *rel);
     if (!d.excluded) d.lifted = lift(*rel, parse_binding(q.text(2)));
@@ -418,7 +418,7 @@ Result<std::vector<std::pair<std::int64_t, RelationalTrace>>> SqliteStore::train
   q.bind(1, v->id);
   std::vector<std::pair<std::int64_t, RelationalTrace>> out;
   while (q.step()) {
-    auto rel = relational_from_json(q.text(2));
+    auto rel = relational_from_blob(q.blob(2));
     if (!rel) return internal("stored demonstration " + std::to_string(q.int64(0)), rel.error().describe());
     if (exclusion(verb, v->id, q.int64(0), *rel)) continue;
     out.emplace_back(q.int64(0), lift(*rel, parse_binding(q.text(1))));

@@ -1,5 +1,10 @@
 #include "storage/schema.h"
 
+#include <sqlite3.h>
+
+#include "storage/codecs.h"
+#include "storage/relational_codec.h"
+
 namespace verbd::storage {
 
 namespace {
@@ -30,7 +35,7 @@ CREATE TABLE demonstrations (
   binding       TEXT NOT NULL,          -- JSON [[role, object], ...] in role order
   trace_format  TEXT NOT NULL,          -- states | fluents (| tracks)
   trace         TEXT NOT NULL,          -- the trace as uploaded (JSON)
-  relational    TEXT NOT NULL,          -- its relational form (JSON, not lifted)
+  relational    TEXT NOT NULL,          -- its relational form (JSON, not lifted; a BLOB since 7)
   steps         INTEGER NOT NULL,
   fluents       INTEGER NOT NULL,
   scenario      TEXT,
@@ -202,9 +207,40 @@ UPDATE verbs SET changes = 1, trained_through = 0
   WHERE EXISTS (SELECT 1 FROM demonstrations d WHERE d.verb_id = verbs.id AND d.label IN ('success', 'violation'));
 UPDATE demonstrations SET labelled_change = 1 WHERE label IN ('success', 'violation');
 )sql",
+    // 7: the relational form stored compactly (issue #16): a BLOB in the
+    // binary form of storage/relational_codec.h instead of JSON text, so a
+    // training read decodes it without a parser. SQLite cannot change a
+    // column's type: a new column takes the converted rows
+    // (verbd_relational_blob, registered by migrate()), the old one goes,
+    // the new one takes its name. Nothing references the column, and the
+    // table, its indexes and its AUTOINCREMENT counter stay as they are.
+    R"sql(
+ALTER TABLE demonstrations ADD COLUMN relational_v7 BLOB NOT NULL DEFAULT x'';
+UPDATE demonstrations SET relational_v7 = verbd_relational_blob(id, relational);
+ALTER TABLE demonstrations DROP COLUMN relational;
+ALTER TABLE demonstrations RENAME COLUMN relational_v7 TO relational;
+)sql",
 };
 constexpr int kMigrationCount = static_cast<int>(sizeof(kMigrations) / sizeof(kMigrations[0]));
 static_assert(kMigrationCount == kSchemaVersion);
+
+// verbd_relational_blob(id, json): demonstration `id`'s relational form, in
+// JSON text, as a blob in the binary form. A row that does not decode fails
+// the migration (the file stays at its version) with a message naming it:
+// converting it to anything else would silently change its verb's models.
+void relational_blob_function(sqlite3_context* ctx, int, sqlite3_value** argv) {
+  const auto* text = reinterpret_cast<const char*>(sqlite3_value_text(argv[1]));
+  const auto n = static_cast<std::size_t>(sqlite3_value_bytes(argv[1]));
+  auto trace = relational_from_json(text == nullptr ? std::string{} : std::string(text, n));
+  if (!trace) {
+    const auto message = "demonstration " + std::to_string(sqlite3_value_int64(argv[0])) + ": " +
+                         trace.error().message;
+    sqlite3_result_error(ctx, message.c_str(), static_cast<int>(message.size()));
+    return;
+  }
+  const auto blob = relational_to_blob(*trace);
+  sqlite3_result_blob64(ctx, blob.data(), blob.size(), SQLITE_TRANSIENT);
+}
 
 }  // namespace
 
@@ -236,6 +272,13 @@ Status migrate(SqliteDb& db, const std::string& path) {
       db.exec("ROLLBACK", nullptr);
       return Error{ErrorCode::kInvalid, path + " holds tables but is not a verbd database", "db"};
     }
+  }
+  // DIRECTONLY: only the migration's own SQL may call it, never a view or a trigger.
+  if (sqlite3_create_function_v2(db.handle(), "verbd_relational_blob", 2,
+                                 SQLITE_UTF8 | SQLITE_DETERMINISTIC | SQLITE_DIRECTONLY, nullptr,
+                                 relational_blob_function, nullptr, nullptr, nullptr) != SQLITE_OK) {
+    db.exec("ROLLBACK", nullptr);
+    return Error{ErrorCode::kInternal, "cannot register the migration's functions: " + db.errmsg(), "db"};
   }
   for (int v = version; v < kSchemaVersion; ++v) {
     if (!db.exec(kMigrations[v], &error)) {

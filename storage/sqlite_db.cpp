@@ -22,6 +22,11 @@ Query& Query::bind(int i, std::string_view v) {
   return *this;
 }
 
+Query& Query::bind_blob(int i, std::string_view bytes) {
+  if (stmt_ != nullptr) sqlite3_bind_blob64(stmt_, i, bytes.data(), bytes.size(), SQLITE_TRANSIENT);
+  return *this;
+}
+
 Query& Query::bind_opt(int i, const std::optional<std::string>& v) {
   return v ? bind(i, std::string_view(*v)) : bind_null(i);
 }
@@ -55,6 +60,13 @@ std::string Query::text(int col) const {
   const auto* p = reinterpret_cast<const char*>(sqlite3_column_text(stmt_, col));
   if (p == nullptr) return {};
   return std::string(p, static_cast<std::size_t>(sqlite3_column_bytes(stmt_, col)));
+}
+
+std::string_view Query::blob(int col) const {
+  // The pointer first, then the size (sqlite3_column_blob's documented order).
+  const auto* p = static_cast<const char*>(sqlite3_column_blob(stmt_, col));
+  const auto n = static_cast<std::size_t>(sqlite3_column_bytes(stmt_, col));
+  return p == nullptr ? std::string_view{} : std::string_view(p, n);
 }
 
 bool Query::is_null(int col) const { return sqlite3_column_type(stmt_, col) == SQLITE_NULL; }

@@ -31,6 +31,7 @@ class Query {
 
   Query& bind(int i, std::int64_t v);
   Query& bind(int i, std::string_view v);
+  Query& bind_blob(int i, std::string_view bytes);
   Query& bind_opt(int i, const std::optional<std::string>& v);
   Query& bind_null(int i);
 
@@ -44,6 +45,8 @@ class Query {
 
   std::int64_t int64(int col) const;
   std::string text(int col) const;
+  // The column's bytes, valid until the next step() or the Query's end.
+  std::string_view blob(int col) const;
   bool is_null(int col) const;
 
  private:

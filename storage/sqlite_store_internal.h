@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "storage/codecs.h"
+#include "storage/relational_codec.h"
 #include "storage/sqlite_store.h"
 
 namespace verbd::storage {

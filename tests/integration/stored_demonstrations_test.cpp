@@ -14,7 +14,7 @@
 
 #include "integration/daemon.h"
 #include "integration/http_util.h"
-#include "storage/codecs.h"
+#include "storage/relational_codec.h"
 
 namespace verbd::testing {
 namespace {
@@ -27,11 +27,11 @@ std::string huge_relational() {
   RelationalTrace t;
   t.length = 1'000'000;
   for (int i = 0; i < 1000; ++i) t.fluents.push_back({"P" + std::to_string(i) + "(r2,home)", 0, 1'000'000});
-  return storage::relational_to_json(t);
+  return storage::relational_to_blob(t);
 }
 
-// Inserts a success demonstration of verb go with `relational` straight into
-// the file (no server running); its id.
+// Inserts a success demonstration of verb go with `relational` (the stored
+// binary form) straight into the file (no server running); its id.
 std::int64_t insert_raw(const std::string& db, const std::string& relational) {
   sqlite3* raw = nullptr;
   EXPECT_EQ(sqlite3_open(db.c_str(), &raw), SQLITE_OK);
@@ -44,7 +44,7 @@ std::int64_t insert_raw(const std::string& db, const std::string& relational) {
                                -1, &q, nullptr),
             SQLITE_OK)
       << sqlite3_errmsg(raw);
-  sqlite3_bind_text(q, 1, relational.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_blob(q, 1, relational.data(), static_cast<int>(relational.size()), SQLITE_TRANSIENT);
   EXPECT_EQ(sqlite3_step(q), SQLITE_DONE) << sqlite3_errmsg(raw);
   sqlite3_finalize(q);
   const std::int64_t id = sqlite3_last_insert_rowid(raw);

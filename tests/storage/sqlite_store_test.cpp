@@ -27,7 +27,7 @@ TEST_F(StoreTest, RefusesNewerAndForeignFiles) {
   store_.reset();
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
-  sqlite3_exec(db, "PRAGMA user_version=7", nullptr, nullptr, nullptr);
+  sqlite3_exec(db, ("PRAGMA user_version=" + std::to_string(SqliteStore::kSchemaVersion + 1)).c_str(), nullptr, nullptr, nullptr);
   sqlite3_close(db);
   auto newer = SqliteStore::open({path_, 2000});
   ASSERT_FALSE(newer.ok());

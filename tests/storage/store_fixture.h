@@ -12,15 +12,51 @@
 #include <memory>
 #include <string>
 
+#include "storage/codecs.h"
+#include "storage/relational_codec.h"
 #include "storage/sqlite_store.h"
 
 namespace verbd::storage::testing {
 
+// SQL that turns a current file into what schema version 6 wrote: the
+// demonstrations table as its frozen DDL had it, relational forms as JSON
+// text (through relational_json(blob), which exec_sql provides). The
+// AUTOINCREMENT counter and the indexes are kept.
+inline constexpr const char* kDowngradeToV6 = R"sql(
+CREATE TABLE demonstrations_v6 (
+  id            INTEGER PRIMARY KEY AUTOINCREMENT,
+  verb_id       INTEGER NOT NULL REFERENCES verbs(id) ON DELETE CASCADE,
+  source        TEXT NOT NULL CHECK (source IN ('teacher', 'robot')),
+  label         TEXT CHECK (label IN ('success', 'violation', 'neither')),
+  binding       TEXT NOT NULL,
+  trace_format  TEXT NOT NULL,
+  trace         TEXT NOT NULL,
+  relational    TEXT NOT NULL,
+  steps         INTEGER NOT NULL,
+  fluents       INTEGER NOT NULL,
+  scenario      TEXT,
+  created_at    TEXT NOT NULL,
+  updated_at    TEXT NOT NULL,
+  labelled_change INTEGER NOT NULL DEFAULT 0
+) STRICT;
+INSERT INTO demonstrations_v6(id, verb_id, source, label, binding, trace_format, trace, relational, steps,
+                              fluents, scenario, created_at, updated_at, labelled_change)
+  SELECT id, verb_id, source, label, binding, trace_format, trace, relational_json(relational), steps,
+         fluents, scenario, created_at, updated_at, labelled_change FROM demonstrations;
+UPDATE sqlite_sequence SET seq = (SELECT seq FROM sqlite_sequence WHERE name = 'demonstrations')
+  WHERE name = 'demonstrations_v6';
+DROP TABLE demonstrations;
+ALTER TABLE demonstrations_v6 RENAME TO demonstrations;
+CREATE INDEX demonstrations_by_verb ON demonstrations(verb_id, id);
+CREATE INDEX demonstrations_by_change ON demonstrations(verb_id, labelled_change);
+PRAGMA user_version=6;
+)sql";
+
 // SQL that turns a current file holding no models into what schema version 5
-// wrote: no change counters, no training_removals, model versions with whole
-// training sets, model_training following deleted demonstrations. Tests of
-// older versions start from it.
-inline constexpr const char* kDowngradeToV5 = R"sql(
+// wrote: schema 6's demonstrations (kDowngradeToV6), no change counters, no
+// training_removals, model versions with whole training sets, model_training
+// following deleted demonstrations. Tests of older versions start from it.
+inline const std::string kDowngradeToV5 = std::string(kDowngradeToV6) + R"sql(
 DROP INDEX demonstrations_by_change;
 ALTER TABLE demonstrations DROP COLUMN labelled_change;
 ALTER TABLE verbs DROP COLUMN changes;
@@ -54,6 +90,19 @@ inline std::string exec_sql(const std::string& path, const std::string& sql) {
     sqlite3_close(db);
     return "cannot open " + path;
   }
+  // relational_json(blob): the JSON text form of a stored relational form,
+  // for the downgrades above (NULL when the blob does not decode).
+  sqlite3_create_function_v2(
+      db, "relational_json", 1, SQLITE_UTF8 | SQLITE_DETERMINISTIC, nullptr,
+      [](sqlite3_context* ctx, int, sqlite3_value** argv) {
+        const auto* p = static_cast<const char*>(sqlite3_value_blob(argv[0]));
+        const auto n = static_cast<std::size_t>(sqlite3_value_bytes(argv[0]));
+        auto trace = relational_from_blob(p == nullptr ? std::string_view{} : std::string_view(p, n));
+        if (!trace) return sqlite3_result_null(ctx);
+        const auto text = relational_to_json(*trace);
+        sqlite3_result_text64(ctx, text.data(), text.size(), SQLITE_TRANSIENT, SQLITE_UTF8);
+      },
+      nullptr, nullptr, nullptr);
   char* err = nullptr;
   const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err);
   std::string message = rc == SQLITE_OK ? "" : (err ? err : "failed");
@@ -100,6 +149,8 @@ class StoreTest : public ::testing::Test {
   // Turns the closed store's file (holding no models) into what schema
   // version 5 wrote (kDowngradeToV5).
   void downgrade_to_v5() { exec_on_file(kDowngradeToV5); }
+  // … into what schema version 6 wrote (kDowngradeToV6).
+  void downgrade_to_v6() { exec_on_file(kDowngradeToV6); }
   // The single integer `sql` reads from the file (through another connection).
   std::int64_t count_on_file(const std::string& sql) {
     sqlite3* db = nullptr;

@@ -417,7 +417,7 @@ TEST_F(TrainingStoreTest, AVersion5FileIsConvertedAndItsLabelledVerbsArePending)
       "INSERT INTO model_versions VALUES (" + v + ", 'vfsm-negative', 1, '[" + id(c) +
       "]', '2026-01-01T00:00:03.000Z');");
   reopen({path_, 2000});
-  EXPECT_EQ(store_->stats()->schema_version, 6);
+  EXPECT_EQ(store_->stats()->schema_version, SqliteStore::kSchemaVersion);
 
   auto hist = store_->list_model_versions("go", ModelKind::kSignature, {});
   ASSERT_TRUE(hist.ok()) << hist.error().message;
