@@ -78,9 +78,12 @@ class SqliteStore final : public Store {
   static constexpr int kSchemaVersion = storage::kSchemaVersion;
 
   // Opens or creates the file and migrates it (a file from before schema 6
-  // comes out with its labelled verbs pending training). Errors:
-  // kUnavailable when the file cannot be opened, kInvalid when it is not a
-  // verbd database or is newer.
+  // comes out with its labelled verbs pending training; one from before 7
+  // has every relational form converted, which reads and rewrites the whole
+  // demonstrations table once). Errors: kUnavailable when the file cannot be
+  // opened, kInvalid when it is not a verbd database or is newer, kInternal
+  // when a migration fails (a stored relational form that does not decode
+  // names its demonstration; the file is left as it was).
   static Result<std::unique_ptr<SqliteStore>> open(const SqliteOptions& options);
 
   SqliteStore(const SqliteStore&) = delete;

@@ -107,6 +107,7 @@ TEST_F(RelationalMigrationTest, ARowThatDoesNotDecodeRefusesTheFileAndLeavesItAt
   exec_on_file("UPDATE demonstrations SET relational = '{\"length\":3}' WHERE id = " + std::to_string(id));
   auto s = SqliteStore::open({path_, 2000});
   ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.error().code, ErrorCode::kInternal);
   EXPECT_NE(s.error().message.find("demonstration " + std::to_string(id)), std::string::npos) << s.error().message;
   EXPECT_EQ(count_on_file("PRAGMA user_version"), 6);
   EXPECT_EQ(count_on_file("SELECT count(*) FROM demonstrations WHERE typeof(relational) = 'text'"), 1);
