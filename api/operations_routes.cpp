@@ -72,6 +72,11 @@ Reply Api::metrics_text(const Call&) {
     append_histogram(out, "verbd_training_build_seconds", std::string("kind=\"") + model_kind_name(kind) + "\"",
                      jobs::TrainerStats::kBuckets, h.buckets, h.count, h.sum);
   }
+  gauge("verbd_trainer_memory_bytes", "Estimated bytes the trainer keeps between builds (--max-trainer-memory-mb).",
+        static_cast<double>(training.memory_bytes));
+  out += "# HELP verbd_trainer_evictions_total Verb states the trainer dropped to stay within its memory budget.\n"
+         "# TYPE verbd_trainer_evictions_total counter\n"
+         "verbd_trainer_evictions_total " + std::to_string(training.evictions) + "\n";
   gauge("verbd_ready", "1 when the server accepts traffic, 0 while draining.", draining() ? 0 : 1);
   gauge("verbd_store_generation", "Committed changes to demonstrations or models since start.",
         static_cast<double>(store_.generation()));

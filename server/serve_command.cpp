@@ -95,6 +95,7 @@ int run_serve(const server::ServeConfig& cfg) {
   options.max_training_waiters = static_cast<std::size_t>(cfg.max_training_waiters);
   options.training.retry_backoff =
       std::chrono::milliseconds(static_cast<std::int64_t>(cfg.training_retry_seconds * 1000));
+  options.training.max_memory_bytes = cfg.max_trainer_memory_mb << 20;
   options.training.on_error = [log](std::int64_t verb_id, const std::string& why) {
     log(api::LogLevel::kWarn, {{"msg", "model build failed; retrying"}, {"verb_id", verb_id}, {"error", why}});
   };

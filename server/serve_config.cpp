@@ -99,6 +99,12 @@ void add_serve_options(CLI::App& cmd, ServeConfig& c) {
                  "database is busy wait and commit as one batch; 1: every write commits alone")
       ->envname("VERBD_MAX_WRITE_BATCH")->check(CLI::Range(std::size_t{1}, std::size_t{65536}))
       ->capture_default_str();
+  cmd.add_option("--max-trainer-memory-mb", c.max_trainer_memory_mb,
+                 "MiB (estimated) the trainer may keep between builds so that a build reads only what changed "
+                 "(each verb's labelled demonstrations, lifted, and its signature); past it the least recently "
+                 "built verbs are dropped and their next build reads the verb whole; 0: keep none")
+      ->envname("VERBD_MAX_TRAINER_MEMORY_MB")->check(CLI::Range(std::size_t{0}, std::size_t{1} << 20))
+      ->capture_default_str();
   add_work_limit_options(cmd, c);
 }
 

@@ -55,6 +55,10 @@ struct ServeConfig {
   int max_training_waiters = 64;          // requests waiting for the trainer at once; past it they answer pending
   double training_retry_seconds = 1;      // after a failed build, before the trainer retries it
   std::size_t max_write_batch = storage::SqliteOptions{}.max_batch;  // writes one transaction commits at most
+  // MiB the trainer's per-verb states may hold between builds (server/jobs/trainer.h). The default
+  // follows a rule: a quarter of the default --memory-budget (1 GiB), so the trainer's warm state and
+  // the in-flight requests together stay within 1.25 GiB.
+  std::size_t max_trainer_memory_mb = 256;
 };
 
 void add_serve_options(CLI::App& cmd, ServeConfig& config);

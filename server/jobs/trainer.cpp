@@ -33,7 +33,54 @@ std::vector<RelationalTrace> traces_of(const Traces& traces) {
 // How long a waiter with a cancel flag sleeps between looks at it.
 constexpr std::chrono::milliseconds kCancelPoll{100};
 
+// The memory estimate's fixed costs: what malloc keeps beside each block,
+// and a std::map node's links (three pointers and the colour).
+constexpr std::size_t kBlockOverhead = 16;
+constexpr std::size_t kMapNode = 4 * sizeof(void*) + kBlockOverhead;
+
+template <typename T>
+std::size_t heap_bytes(const std::vector<T>& v) {
+  return v.capacity() == 0 ? 0 : v.capacity() * sizeof(T) + kBlockOverhead;
+}
+
+// 0 for a string held in the object itself (the short-string buffer).
+std::size_t heap_bytes(const std::string& s) {
+  const char* object = reinterpret_cast<const char*>(&s);
+  const bool inline_buffer = s.data() >= object && s.data() < object + sizeof s;
+  return inline_buffer ? 0 : s.capacity() + 1 + kBlockOverhead;
+}
+
+// One entry of a Traces map.
+std::size_t entry_bytes(const RelationalTrace& trace) {
+  return kMapNode + sizeof(std::int64_t) + estimated_bytes(trace);
+}
+
 }  // namespace
+
+std::size_t estimated_bytes(const RelationalTrace& trace) {
+  std::size_t n = sizeof trace + heap_bytes(trace.fluents);
+  for (const auto& f : trace.fluents) n += heap_bytes(f.prop);
+  return n;
+}
+
+std::size_t estimated_bytes(const Signature& signature) {
+  std::size_t n = sizeof signature + heap_bytes(signature.tokens()) + heap_bytes(signature.rows());
+  for (const auto& row : signature.rows()) n += heap_bytes(row);
+  return n;
+}
+
+std::size_t estimated_bytes(const SymbolTable& symbols) {
+  // Each name is held twice (the id's name and the hash map's key); a hash
+  // node holds its link, key, id and cached hash; a bucket is one pointer.
+  constexpr std::size_t kHashNode =
+      sizeof(void*) + sizeof(std::string) + sizeof(PropId) + sizeof(std::size_t) + kBlockOverhead;
+  std::size_t n = sizeof symbols;
+  for (std::size_t id = 0; id < symbols.size(); ++id) {
+    const std::size_t name = heap_bytes(symbols.name(static_cast<PropId>(id)));
+    n += sizeof(std::string) + 2 * name + kHashNode + sizeof(void*);
+  }
+  return n;
+}
 
 // What the trainer knows of one verb between builds.
 struct Trainer::VerbState {
@@ -48,6 +95,35 @@ struct Trainer::VerbState {
   // The stored models: each kind that exists, with its training set and version.
   std::map<ModelKind, std::vector<std::int64_t>> stored;
   std::map<ModelKind, std::int64_t> versions;
+  std::uint64_t built = 0;       // when its last build began (Trainer::builds_): eviction order
+  std::size_t trace_bytes = 0;   // estimated bytes of success and violation, kept as they change
+  std::size_t bytes = 0;         // estimated bytes of the whole state after its last build
+
+  void put(Traces& into, std::int64_t id, RelationalTrace trace) {
+    trace_bytes += entry_bytes(trace);
+    into.emplace(id, std::move(trace));
+  }
+  void drop(std::int64_t id) {
+    for (Traces* traces : {&success, &violation}) {
+      auto it = traces->find(id);
+      if (it == traces->end()) continue;
+      trace_bytes -= entry_bytes(it->second);
+      traces->erase(it);
+    }
+  }
+  void clear_traces() {
+    success.clear();
+    violation.clear();
+    trace_bytes = 0;
+  }
+  std::size_t estimate() const {
+    std::size_t n = sizeof *this + heap_bytes(name) + trace_bytes + estimated_bytes(symbols) +
+                    heap_bytes(signature_ids);
+    if (signature) n += estimated_bytes(*signature) - sizeof *signature;  // the object is inside the optional
+    for (const auto& [kind, ids] : stored) n += kMapNode + sizeof(kind) + sizeof(ids) + heap_bytes(ids);
+    n += versions.size() * (kMapNode + sizeof(ModelKind) + sizeof(std::int64_t));
+    return n;
+  }
 };
 
 Trainer::Trainer(storage::Store& store, TrainerOptions options) : store_(store), options_(std::move(options)) {}
@@ -229,6 +305,10 @@ Status Trainer::build(std::int64_t verb_id) {
     } catch (...) {
     }
   }
+  try {
+    bound_memory();  // states dropped by a failure or a deletion leave the estimate
+  } catch (...) {    // no memory for the eviction order: the next build's bound retries
+  }
   const bool abandoned = !s && stop_.load();
   if (!s && !abandoned) record_failure(s.error().message);
   if (!s && !abandoned && options_.on_error) {
@@ -254,6 +334,35 @@ void Trainer::observe(ModelKind kind, double seconds) {
   for (std::size_t i = 0; i < TrainerStats::kBuckets.size(); ++i) {
     if (seconds <= TrainerStats::kBuckets[i]) ++h.buckets[i];
   }
+}
+
+void Trainer::bound_memory() {
+  std::size_t total = 0;
+  for (auto it = states_.begin(); it != states_.end();) {
+    if (!it->second) {  // a slot its build left empty
+      it = states_.erase(it);
+      continue;
+    }
+    total += it->second->bytes;
+    ++it;
+  }
+  std::uint64_t evicted = 0;
+  if (total > options_.max_memory_bytes) {
+    std::vector<std::pair<std::uint64_t, std::int64_t>> by_age;  // (built, verb)
+    by_age.reserve(states_.size());
+    for (const auto& [verb, state] : states_) by_age.emplace_back(state->built, verb);
+    std::sort(by_age.begin(), by_age.end());  // least recently built first
+    for (const auto& [built, verb] : by_age) {
+      if (total <= options_.max_memory_bytes) break;
+      auto it = states_.find(verb);
+      total -= it->second->bytes;
+      states_.erase(it);
+      ++evicted;
+    }
+  }
+  std::lock_guard lock(mu_);
+  stats_.memory_bytes = total;
+  stats_.evictions += evicted;
 }
 
 void Trainer::forget(std::int64_t verb_id) {
@@ -308,6 +417,7 @@ Status Trainer::build_unguarded(std::int64_t verb_id) {
   if (cold) slot = std::make_unique<VerbState>();
   VerbState& s = *slot;
   s.name = delta->verb;
+  s.built = ++builds_;
 
   // Cold: what is stored, so that models whose training set is still right
   // are kept (and the signature seeded from its body instead of retrained).
@@ -323,20 +433,13 @@ Status Trainer::build_unguarded(std::int64_t verb_id) {
   }
 
   // The delta, applied.
-  if (delta->full) {
-    s.success.clear();
-    s.violation.clear();
-  }
-  for (auto id : delta->removed) {
-    s.success.erase(id);
-    s.violation.erase(id);
-  }
+  if (delta->full) s.clear_traces();
+  for (auto id : delta->removed) s.drop(id);
   for (auto& d : delta->changed) {
-    s.success.erase(d.id);
-    s.violation.erase(d.id);
+    s.drop(d.id);
     if (d.excluded || !d.label) continue;
-    if (*d.label == Label::kSuccess) s.success.emplace(d.id, std::move(d.lifted));
-    else if (*d.label == Label::kViolation) s.violation.emplace(d.id, std::move(d.lifted));
+    if (*d.label == Label::kSuccess) s.put(s.success, d.id, std::move(d.lifted));
+    else if (*d.label == Label::kViolation) s.put(s.violation, d.id, std::move(d.lifted));
   }
   s.through = delta->through;
 
@@ -421,10 +524,15 @@ Status Trainer::build_unguarded(std::int64_t verb_id) {
     stored_through = stored_through_.count(verb_id) ? stored_through_[verb_id] : 0;
   }
   auto publish = [&] {
+    // The memory bound before the waiters wake (it may evict s itself).
+    s.bytes = s.estimate();
+    const std::int64_t built_through = s.through;
+    auto versions = s.versions;
+    bound_memory();
     std::lock_guard lock(mu_);
     auto& through = stored_through_[verb_id];
-    through = std::max(through, s.through);
-    trained_[verb_id] = TrainedState{through, s.versions};
+    through = std::max(through, built_through);
+    trained_[verb_id] = TrainedState{through, std::move(versions)};
     gone_.erase(verb_id);
     if (building_ == verb_id) building_ = 0;  // stored: what is left of the build is bookkeeping
     ++stats_.builds_ok;                       // counted before a waiter can look

@@ -22,6 +22,22 @@
 // retried after TrainerOptions::retry_backoff; no exception leaves the
 // trainer thread.
 //
+// Memory: between builds the trainer keeps, per verb, what lets its next
+// build read only what changed (the labelled demonstrations lifted, the
+// signature and its symbols). That grows with the data, so it is bounded by
+// TrainerOptions::max_memory_bytes (verbd serve --max-trainer-memory-mb):
+// after each build, while the estimate of all verbs' states together
+// (estimated_bytes below: object sizes and heap buffers by size, a fixed
+// overhead per heap block; an estimate, not the allocator's count) exceeds
+// the budget, whole verb states are evicted, least recently built first,
+// the one just built too when it alone is over. An evicted verb's next build
+// is a cold one: a full read, seeded from its stored models (a model whose
+// training set did not change is kept; the signature is parsed from its
+// stored body), so the models are the same; only that build costs more. The
+// bound holds between builds: during a build the verb being built is held
+// whole (a Verb FSM retrains from its class's whole set), so the peak is the
+// budget plus the largest verb's state.
+//
 // Ownership and threading: borrows the Store, which must outlive it. Every
 // public method is thread-safe; notify() is cheap (it takes one mutex and
 // never touches the store), as the store's listener contract asks. The
@@ -54,7 +70,16 @@ struct TrainerOptions {
   std::chrono::milliseconds retry_backoff{1000};  // after a failed build, before its retry
   // Told why a build failed (verb id, message); may be empty. Called on the trainer thread.
   std::function<void(std::int64_t verb_id, const std::string& why)> on_error;
+  // Bytes (estimated) all verbs' training states may hold between builds;
+  // past it the least recently built are evicted. 0: none is kept.
+  std::size_t max_memory_bytes = std::size_t{256} << 20;
 };
+
+// Estimates of the bytes a value holds, its object and its heap buffers
+// (for the trainer's memory budget; loose, not the allocator's count).
+std::size_t estimated_bytes(const RelationalTrace& trace);
+std::size_t estimated_bytes(const Signature& signature);
+std::size_t estimated_bytes(const SymbolTable& symbols);
 
 // What the trainer last stored for a verb: the change counter its models
 // include, and the version of each kind that exists.
@@ -77,6 +102,8 @@ struct TrainerStats {
   std::uint64_t builds_failed = 0;
   std::map<ModelKind, Histogram> seconds;  // time spent training each kind (only kinds that trained)
   std::optional<std::string> last_error;
+  std::size_t memory_bytes = 0;  // estimate of the verbs' states held between builds
+  std::uint64_t evictions = 0;   // verb states evicted to keep memory_bytes within the budget
 };
 
 class Trainer {
@@ -125,6 +152,9 @@ class Trainer {
   // The verb was deleted: its state dropped, its waiters released.
   void forget(std::int64_t verb_id);
   void forget_locked(std::int64_t verb_id);  // the part under mu_
+  // After a build: evicts the least recently built states while they hold
+  // more than the budget, and publishes the estimate.
+  void bound_memory();
 
   storage::Store& store_;
   const TrainerOptions options_;
@@ -149,6 +179,7 @@ class Trainer {
 
   // Trainer thread only.
   std::map<std::int64_t, std::unique_ptr<VerbState>> states_;
+  std::uint64_t builds_ = 0;  // builds begun, the age of a state (VerbState::built)
   std::thread thread_;
 };
 
