@@ -3,7 +3,9 @@
 // by retrain, the Verb FSMs per class), whatever the order and grouping of
 // the writes; versions record their diffs; a new trainer resumes pending
 // training and seeds from the stored models; waits end on the change, the
-// deadline, a cancel or the verb's deletion.
+// deadline, a cancel or the verb's deletion; under a memory budget the
+// least recently built verbs' states are evicted and the models stay equal
+// to a retrain.
 #include "server/jobs/trainer.h"
 
 #include <gtest/gtest.h>
@@ -26,12 +28,13 @@ using Clock = std::chrono::steady_clock;
 
 class TrainerTest : public storage::testing::StoreTest {
  protected:
+  using Demos = std::map<std::int64_t, NewDemonstration>;  // what is stored of a verb, by id
   void TearDown() override {
     trainer_.reset();  // before the store it borrows
     StoreTest::TearDown();
   }
-  void start_trainer() {
-    trainer_ = std::make_unique<Trainer>(*store_, TrainerOptions{std::chrono::milliseconds(20), {}});
+  void start_trainer(std::size_t max_memory_bytes = TrainerOptions{}.max_memory_bytes) {
+    trainer_ = std::make_unique<Trainer>(*store_, TrainerOptions{std::chrono::milliseconds(20), {}, max_memory_bytes});
     ASSERT_TRUE(trainer_->start().ok());
   }
   // Waits until the verb's models include every change made so far.
@@ -42,71 +45,109 @@ class TrainerTest : public storage::testing::StoreTest {
         << "changes " << v->changes << ", trained through " << store_->get_verb(verb)->trained_through;
     EXPECT_EQ(store_->get_verb(verb)->trained_through, v->changes);
   }
-  std::int64_t add(const NewDemonstration& d) {
-    auto r = store_->add_demonstration("go", d, std::nullopt);
+  std::int64_t add(const NewDemonstration& d, const std::string& verb = "go") {
+    auto r = store_->add_demonstration(verb, d, std::nullopt);
     EXPECT_TRUE(r.ok()) << r.error().message;
-    if (r.ok()) demos_[r->id] = d;
+    if (r.ok()) demos_of_[verb][r->id] = d;
     return r.ok() ? r->id : 0;
+  }
+  // The demonstrations of the verb that holds `id`.
+  Demos& holding(std::int64_t id) {
+    for (auto& [verb, demos] : demos_of_)
+      if (demos.count(id)) return demos;
+    ADD_FAILURE() << "no demonstration " << id;
+    return demos_;
   }
   void relabel(std::int64_t id, std::optional<Label> label) {
     ASSERT_TRUE(store_->set_label(id, label).ok());
-    demos_[id].label = label;
+    holding(id)[id].label = label;
   }
   void remove(std::int64_t id) {
     ASSERT_TRUE(store_->delete_demonstration(id).ok());
-    demos_.erase(id);
+    holding(id).erase(id);
   }
 
   // The ids of the demonstrations (as this test wrote them) labelled `label`, and their lifted traces.
-  std::vector<std::int64_t> ids_labelled(Label label) const {
+  std::vector<std::int64_t> ids_labelled(Label label, const std::string& verb = "go") {
     std::vector<std::int64_t> ids;
-    for (const auto& [id, d] : demos_)
+    for (const auto& [id, d] : demos_of_[verb])
       if (d.label == label) ids.push_back(id);
     return ids;
   }
-  std::vector<RelationalTrace> lifted(Label label) const {
+  std::vector<RelationalTrace> lifted(Label label, const std::string& verb = "go") {
     std::vector<RelationalTrace> out;
-    for (const auto& [id, d] : demos_)
+    for (const auto& [id, d] : demos_of_[verb])
       if (d.label == label) out.push_back(lift(d.relational, d.binding));
     return out;
   }
   // The bodies a retrain from scratch, in id order, gives.
-  std::string retrained_signature() const {
+  std::string retrained_signature(const std::string& verb = "go") {
     SymbolTable symbols;
-    return train_signature(lifted(Label::kSuccess), symbols).to_json(symbols).dump();
+    return train_signature(lifted(Label::kSuccess, verb), symbols).to_json(symbols).dump();
   }
-  std::string retrained_vfsm(bool negative) const {
+  std::string retrained_vfsm(bool negative, const std::string& verb = "go") {
     SymbolTable symbols;
-    return train_vfsm_body(lifted(negative ? Label::kViolation : Label::kSuccess), symbols, negative).dump();
+    return train_vfsm_body(lifted(negative ? Label::kViolation : Label::kSuccess, verb), symbols, negative).dump();
   }
-  std::string stored_body(ModelKind kind) const {
-    auto m = store_->get_model("go", kind);
-    EXPECT_TRUE(m.ok()) << model_kind_name(kind) << ": " << m.error().message;
+  std::string stored_body(ModelKind kind, const std::string& verb = "go") const {
+    auto m = store_->get_model(verb, kind);
+    EXPECT_TRUE(m.ok()) << verb << " " << model_kind_name(kind) << ": " << m.error().message;
     return m.ok() ? nlohmann::json::parse(m->body).dump() : "";
   }
   // Every model equals a retrain from the demonstrations and holds exactly them.
-  void expect_equal_to_a_retrain() {
-    const auto successes = ids_labelled(Label::kSuccess), violations = ids_labelled(Label::kViolation);
+  void expect_equal_to_a_retrain(const std::string& verb = "go") {
+    SCOPED_TRACE(verb);
+    const auto successes = ids_labelled(Label::kSuccess, verb), violations = ids_labelled(Label::kViolation, verb);
     if (successes.empty()) {
-      EXPECT_EQ(store_->get_model("go", ModelKind::kSignature).error().code, ErrorCode::kNotFound);
+      EXPECT_EQ(store_->get_model(verb, ModelKind::kSignature).error().code, ErrorCode::kNotFound);
     } else {
-      EXPECT_EQ(stored_body(ModelKind::kSignature), retrained_signature());
-      EXPECT_EQ(store_->get_model("go", ModelKind::kSignature)->trained_on, successes);
+      EXPECT_EQ(stored_body(ModelKind::kSignature, verb), retrained_signature(verb));
+      EXPECT_EQ(store_->get_model(verb, ModelKind::kSignature)->trained_on, successes);
     }
     if (successes.empty() && violations.empty()) {
-      EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmPositive).error().code, ErrorCode::kNotFound);
-      EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmNegative).error().code, ErrorCode::kNotFound);
+      EXPECT_EQ(store_->get_model(verb, ModelKind::kVfsmPositive).error().code, ErrorCode::kNotFound);
+      EXPECT_EQ(store_->get_model(verb, ModelKind::kVfsmNegative).error().code, ErrorCode::kNotFound);
       return;
     }
-    EXPECT_EQ(stored_body(ModelKind::kVfsmPositive), retrained_vfsm(false));
-    EXPECT_EQ(stored_body(ModelKind::kVfsmNegative), retrained_vfsm(true));
-    EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmPositive)->trained_on, successes);
-    EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmNegative)->trained_on, violations);
+    EXPECT_EQ(stored_body(ModelKind::kVfsmPositive, verb), retrained_vfsm(false, verb));
+    EXPECT_EQ(stored_body(ModelKind::kVfsmNegative, verb), retrained_vfsm(true, verb));
+    EXPECT_EQ(store_->get_model(verb, ModelKind::kVfsmPositive)->trained_on, successes);
+    EXPECT_EQ(store_->get_model(verb, ModelKind::kVfsmNegative)->trained_on, violations);
   }
   std::int64_t version(ModelKind kind) const { return store_->get_model("go", kind)->version; }
 
+  // Uploads, relabels and deletes across three verbs, each verb's models
+  // checked against a retrain after every round; the trainer's memory
+  // estimate never exceeds `budget` when looked at between builds.
+  void train_several_verbs_within(std::size_t budget) {
+    const std::vector<std::string> verbs = {"go", "take", "put"};
+    for (const auto& verb : verbs) ASSERT_TRUE(store_->create_verb(verb, {"agent"}, std::nullopt).ok());
+    start_trainer(budget);
+    const char* objects[] = {"a", "b", "c", "d"};
+    std::vector<std::int64_t> ids;
+    for (int round = 0; round < 6; ++round) {
+      for (std::size_t v = 0; v < verbs.size(); ++v) {
+        const int i = round * 3 + static_cast<int>(v);
+        const std::optional<Label> label = i % 4 == 3 ? std::optional<Label>(Label::kViolation)
+                                           : i % 5 == 4 ? std::nullopt
+                                                        : std::optional<Label>(Label::kSuccess);
+        ids.push_back(add(demo(label, 2 + i % 5, objects[i % 4]), verbs[v]));
+        ids.push_back(add(demo(Label::kSuccess, 3 + i % 3, objects[(i + 1) % 4]), verbs[v]));
+      }
+      if (round % 2 == 1) relabel(ids[ids.size() / 2], Label::kViolation);  // below the highest: a retrain
+      if (round % 3 == 2) remove(ids[ids.size() / 3]);
+      if (round == 4) relabel(ids.front(), std::nullopt);
+      for (const auto& verb : verbs) {
+        settle(verb);
+        expect_equal_to_a_retrain(verb);
+        EXPECT_LE(trainer_->stats().memory_bytes, budget);
+      }
+    }
+  }
+
   std::unique_ptr<Trainer> trainer_;
-  std::map<std::int64_t, NewDemonstration> demos_;  // what is stored, by id
+  std::map<std::string, Demos> demos_of_;  // what is stored, by verb and id
+  Demos& demos_ = demos_of_["go"];          // the verb most tests use
 };
 
 // Re-homed from the store's tests (before #16 the store trained in its
@@ -376,6 +417,69 @@ TEST_F(TrainerTest, WaitsEndOnTheirChangeTheirDeadlineACancelOrTheVerbsDeletion)
   EXPECT_FALSE(trainer_->trained(verb_id)->versions.count(ModelKind::kSignature));
   trainer_->shutdown();
   EXPECT_FALSE(trainer_->wait(verb_id, 1000, Clock::now() + std::chrono::seconds(60)));
+}
+
+// The estimate grows with what a value holds.
+TEST(TrainerMemoryEstimate, GrowsWithContent) {
+  RelationalTrace small{{{"P(a)", 0, 2}}, 3};
+  RelationalTrace more = small;
+  more.fluents.push_back({"Q(b)", 1, 3});
+  RelationalTrace longer = small;
+  longer.fluents[0].prop = "a-proposition-name-past-any-short-string-buffer(a, b)";
+  EXPECT_GT(estimated_bytes(small), sizeof(RelationalTrace));
+  EXPECT_GT(estimated_bytes(more), estimated_bytes(small));
+  EXPECT_GT(estimated_bytes(longer), estimated_bytes(small));
+
+  SymbolTable symbols;
+  const std::size_t empty = estimated_bytes(symbols);
+  Signature signature;
+  const std::size_t untrained = estimated_bytes(signature);
+  signature.update(sequence_of(more, symbols));
+  const std::size_t one = estimated_bytes(signature);
+  EXPECT_GT(one, untrained);
+  EXPECT_GT(estimated_bytes(symbols), empty);
+  const std::size_t two_symbols = estimated_bytes(symbols);
+  signature.update(sequence_of(longer, symbols));
+  EXPECT_GT(estimated_bytes(signature), one);
+  EXPECT_GT(estimated_bytes(symbols), two_symbols);
+}
+
+// With the default budget nothing is evicted, and the estimate grows with
+// the demonstrations held.
+TEST_F(TrainerTest, TheMemoryEstimateGrowsWithTheDemonstrationsHeld) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  start_trainer();
+  add(demo(Label::kSuccess, 3, "a"));
+  settle();
+  const auto one = trainer_->stats().memory_bytes;
+  EXPECT_GT(one, 0u);
+  for (int n = 2; n < 8; ++n) add(demo(n % 3 ? Label::kSuccess : Label::kViolation, n, "b"));
+  settle();
+  EXPECT_GT(trainer_->stats().memory_bytes, one);
+  EXPECT_EQ(trainer_->stats().evictions, 0u);
+}
+
+// A budget of nothing: every state is evicted after its build (each counted),
+// every build is a cold one, and the models still equal a retrain.
+TEST_F(TrainerTest, WithNoMemoryEveryBuildIsColdAndStillEqualsARetrain) {
+  train_several_verbs_within(0);
+  const auto stats = trainer_->stats();
+  EXPECT_EQ(stats.memory_bytes, 0u);
+  EXPECT_EQ(stats.evictions, stats.builds_ok) << "every build left a state, and each was evicted";
+  EXPECT_EQ(stats.builds_failed, 0u);
+}
+
+// A budget that holds about one verb of three: the least recently built are
+// evicted, the estimate stays within the budget, and the models still equal
+// a retrain.
+TEST_F(TrainerTest, UnderATinyBudgetBuildsStillEqualARetrainAcrossVerbs) {
+  constexpr std::size_t kBudget = 12 << 10;
+  train_several_verbs_within(kBudget);
+  const auto stats = trainer_->stats();
+  EXPECT_GT(stats.evictions, 0u);
+  EXPECT_LT(stats.evictions, stats.builds_ok) << "some states were kept";
+  EXPECT_GT(stats.memory_bytes, 0u);
+  EXPECT_LE(stats.memory_bytes, kBudget);
 }
 
 }  // namespace
