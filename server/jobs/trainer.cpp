@@ -470,17 +470,24 @@ Status Trainer::build_unguarded(std::int64_t verb_id) {
     s.signature.reset();
     s.signature_ids.clear();
     s.symbols = SymbolTable();
-  } else if (cold && stored_signature && s.stored[ModelKind::kSignature] == success_ids) {
-    // Seeded from the stored body; the symbols interned by the successes in
-    // id order first, as the retrain that made the body interned them.
-    s.symbols = SymbolTable();
-    for (const auto& [id, trace] : s.success) (void)sequence_of(trace, s.symbols);
-    auto parsed = Signature::from_json(nlohmann::json::parse(*stored_signature, nullptr, false), s.symbols);
-    if (parsed) {
-      s.signature = std::move(parsed).value();
-      s.signature_ids = success_ids;
-    } else {
-      s.stored.erase(ModelKind::kSignature);  // unreadable: retrained below
+  } else if (cold && stored_signature) {
+    // Seeded from the stored body when its successes are still the first
+    // ones (then only the successes added above them are aligned below, as
+    // after a warm build: a verb evicted from memory does not retrain); the
+    // symbols interned by those successes in id order first, as the retrain
+    // that made the body interned them.
+    const auto& stored_ids = s.stored[ModelKind::kSignature];
+    if (!stored_ids.empty() && stored_ids.size() <= success_ids.size() &&
+        std::equal(stored_ids.begin(), stored_ids.end(), success_ids.begin())) {
+      s.symbols = SymbolTable();
+      for (auto id : stored_ids) (void)sequence_of(s.success.at(id), s.symbols);
+      auto parsed = Signature::from_json(nlohmann::json::parse(*stored_signature, nullptr, false), s.symbols);
+      if (parsed) {
+        s.signature = std::move(parsed).value();
+        s.signature_ids = stored_ids;
+      } else {
+        s.stored.erase(ModelKind::kSignature);  // unreadable: retrained below
+      }
     }
   }
   if (!success_ids.empty() && s.signature_ids != success_ids) {

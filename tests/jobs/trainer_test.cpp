@@ -469,7 +469,7 @@ TEST_F(TrainerTest, WithNoMemoryEveryBuildIsColdAndStillEqualsARetrain) {
   EXPECT_EQ(stats.builds_failed, 0u);
 }
 
-// A budget that holds about one verb of three: the least recently built are
+// A budget smaller than the three verbs' states: the least recently built are
 // evicted, the estimate stays within the budget, and the models still equal
 // a retrain.
 TEST_F(TrainerTest, UnderATinyBudgetBuildsStillEqualARetrainAcrossVerbs) {
