@@ -282,7 +282,8 @@ TEST_F(TrainingTest, MetricsCountTheTrainersBuildsAndQueue) {
                              "\nverbd_training_builds_total{result=\"failed\"} 0\n",
                              "\nverbd_training_build_seconds_bucket{kind=\"signature\",le=\"+Inf\"} ",
                              "\nverbd_training_build_seconds_count{kind=\"vfsm-positive\"} ",
-                             "\nverbd_training_build_seconds_sum{kind=\"vfsm-negative\"} "}) {
+                             "\nverbd_training_build_seconds_sum{kind=\"vfsm-negative\"} ",
+                             "\nverbd_trainer_memory_bytes ", "\nverbd_trainer_evictions_total "}) {
     EXPECT_NE(m->body.find(series), std::string::npos) << series;
   }
   EXPECT_EQ(m->body.find("\nverbd_training_builds_total{result=\"ok\"} 0\n"), std::string::npos);
@@ -304,6 +305,31 @@ TEST(TrainingWaiters, PastTheBoundARequestAnswersAtOnceAndSaysSo) {
     if (how == "refused-busy") ++refused;
   }
   EXPECT_GT(refused, 0) << "the trainer built every upload before its answer was written";
+  EXPECT_EQ(d.terminate(), 0);
+  std::filesystem::remove_all(dir);
+}
+
+// --max-trainer-memory-mb 0: the trainer keeps no verb state between builds
+// (each is evicted and counted), and uploads still train their models.
+TEST(TrainerMemory, WithNoBudgetEveryStateIsEvictedAndTheModelsStillTrain) {
+  const std::string dir = temp_dir("trainer-memory");
+  Daemon d(dir + "/verbd.db", {"--max-trainer-memory-mb", "0"});
+  ASSERT_TRUE(d.start());
+  auto c = d.client();
+  ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "forgetful"}, {"roles", {"agent", "place"}}}).status, 201);
+  for (int n = 1; n <= 3; ++n) {
+    auto up = post(*c, "/v1/verbs/forgetful/demonstrations?wait=10s", labelled("success", n));
+    ASSERT_EQ(up.status, 201) << up.body.dump();
+    EXPECT_EQ(up.body["training"]["pending"], false) << up.body.dump();
+  }
+  auto model = get(*c, "/v1/verbs/forgetful/model");
+  ASSERT_EQ(model.status, 200) << model.body.dump();
+  EXPECT_EQ(model.body["trained_on"].size(), 3u);
+  EXPECT_EQ(model.body["pending"], false);
+  auto m = c->Get("/metrics");
+  ASSERT_TRUE(m);
+  EXPECT_NE(m->body.find("\nverbd_trainer_memory_bytes 0\n"), std::string::npos);
+  EXPECT_EQ(m->body.find("\nverbd_trainer_evictions_total 0\n"), std::string::npos) << "evictions are counted";
   EXPECT_EQ(d.terminate(), 0);
   std::filesystem::remove_all(dir);
 }
