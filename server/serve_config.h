@@ -11,6 +11,7 @@
 #include "api/limits.h"
 #include "api/streams.h"
 #include "server/jobs/executions.h"
+#include "server/jobs/trainer.h"
 #include "storage/sqlite_store.h"
 
 namespace verbd::server {
@@ -58,7 +59,7 @@ struct ServeConfig {
   // MiB the trainer's per-verb states may hold between builds (server/jobs/trainer.h). The default
   // follows a rule: a quarter of the default --memory-budget (1 GiB), so the trainer's warm state and
   // the in-flight requests together stay within 1.25 GiB.
-  std::size_t max_trainer_memory_mb = 256;
+  std::size_t max_trainer_memory_mb = jobs::TrainerOptions{}.max_memory_bytes >> 20;
 };
 
 void add_serve_options(CLI::App& cmd, ServeConfig& config);

@@ -1,6 +1,7 @@
 #include "server/jobs/trainer.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <utility>
 
 #include <nlohmann/json.hpp>
@@ -45,8 +46,9 @@ std::size_t heap_bytes(const std::vector<T>& v) {
 
 // 0 for a string held in the object itself (the short-string buffer).
 std::size_t heap_bytes(const std::string& s) {
-  const char* object = reinterpret_cast<const char*>(&s);
-  const bool inline_buffer = s.data() >= object && s.data() < object + sizeof s;
+  const auto object = reinterpret_cast<std::uintptr_t>(&s);
+  const auto data = reinterpret_cast<std::uintptr_t>(s.data());
+  const bool inline_buffer = data >= object && data < object + sizeof s;
   return inline_buffer ? 0 : s.capacity() + 1 + kBlockOverhead;
 }
 

@@ -33,10 +33,11 @@
 // the one just built too when it alone is over. An evicted verb's next build
 // is a cold one: a full read, seeded from its stored models (a model whose
 // training set did not change is kept; the signature is parsed from its
-// stored body), so the models are the same; only that build costs more. The
-// bound holds between builds: during a build the verb being built is held
-// whole (a Verb FSM retrains from its class's whole set), so the peak is the
-// budget plus the largest verb's state.
+// stored body and, when its successes are still the first ones, only the
+// successes added since are aligned), so the models are the same; only that
+// build's read costs more. The bound holds between builds: during a build
+// the verb being built is held whole (a Verb FSM retrains from its class's
+// whole set), so the peak is the budget plus the largest verb's state.
 //
 // Ownership and threading: borrows the Store, which must outlive it. Every
 // public method is thread-safe; notify() is cheap (it takes one mutex and
@@ -71,7 +72,8 @@ struct TrainerOptions {
   // Told why a build failed (verb id, message); may be empty. Called on the trainer thread.
   std::function<void(std::int64_t verb_id, const std::string& why)> on_error;
   // Bytes (estimated) all verbs' training states may hold between builds;
-  // past it the least recently built are evicted. 0: none is kept.
+  // past it the least recently built are evicted. 0: none is kept. (The
+  // default's rule: server/serve_config.h, max_trainer_memory_mb.)
   std::size_t max_memory_bytes = std::size_t{256} << 20;
 };
 
