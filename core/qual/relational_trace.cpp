@@ -1,5 +1,8 @@
 #include "core/qual/relational_trace.h"
 
+#include <string_view>
+#include <unordered_map>
+
 #include "core/qual/fluent.h"
 
 namespace verbd {
@@ -9,7 +12,14 @@ RelationalTrace lift(const RelationalTrace& trace, const RoleBinding& binding) {
   RelationalTrace out;
   out.length = trace.length;
   out.fluents.reserve(trace.fluents.size());
-  for (const auto& f : trace.fluents) out.fluents.push_back({lift_proposition(f.prop, binding), f.start, f.end});
+  // A trace repeats each proposition over many fluents: each distinct one is
+  // parsed and lifted once.
+  std::unordered_map<std::string_view, std::string> lifted;
+  for (const auto& f : trace.fluents) {
+    auto it = lifted.find(f.prop);
+    if (it == lifted.end()) it = lifted.emplace(f.prop, lift_proposition(f.prop, binding)).first;
+    out.fluents.push_back({it->second, f.start, f.end});
+  }
   return out;
 }
 
