@@ -434,7 +434,7 @@ const char* const kDocument = R"json(
         "responses": {"200": {"description": "Ready: status ready, or degraded (with writes: why) while writes fail and reads are served", "content": {"application/json": {}}}, "503": {"$ref": "#/components/responses/Problem"}}}
     },
     "/metrics": {
-      "get": {"operationId": "metrics", "summary": "Prometheus metrics: requests by route and status, latency histograms, stored counts, the trainer (verbd_training_queue_length, verbd_training_builds_total{result}, verbd_training_build_seconds{kind}, verbd_training_waiting_requests)", "security": [],
+      "get": {"operationId": "metrics", "summary": "Prometheus metrics: requests by route and status, latency histograms, stored counts, the trainer (verbd_training_queue_length, verbd_training_builds_total{result}, verbd_training_build_seconds{kind}, verbd_training_waiting_requests, verbd_trainer_memory_bytes, verbd_trainer_evictions_total)", "security": [],
         "responses": {"200": {"description": "Prometheus text format 0.0.4", "content": {"text/plain": {}}}}}
     }
   }
