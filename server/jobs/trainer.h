@@ -33,8 +33,9 @@
 // the one just built too when it alone is over. An evicted verb's next build
 // is a cold one: a full read, seeded from its stored models (a model whose
 // training set did not change is kept; the signature is parsed from its
-// stored body and, when its successes are still the first ones, only the
-// successes added since are aligned), so the models are the same; only that
+// stored body when it was trained with today's options and its successes
+// are still the first ones, and only the successes added since are
+// aligned), so the models are the same; only that
 // build's read costs more. The bound holds between builds: during a build
 // the verb being built is held whole (a Verb FSM retrains from its class's
 // whole set), so the peak is the budget plus the largest verb's state.
