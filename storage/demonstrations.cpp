@@ -198,8 +198,8 @@ Result<Demonstration> SqliteStore::get_demonstration(std::int64_t id, bool with_
   Demonstration d = demo_from_row(q);
   if (with_trace) {
     d.trace_json = q.text(12);
-    auto rel = relational_from_blob(q.blob(13));
-    if (!rel) return internal("stored demonstration " + std::to_string(id), rel.error().describe());
+    auto rel = stored_relational(id, q.blob(13));
+    if (!rel) return rel.error();
     d.relational = std::move(rel).value();
   }
   return d;

@@ -191,6 +191,16 @@ std::optional<std::string> SqliteStore::exclusion(const std::string& verb, std::
   return why;
 }
 
+Result<SqliteStore::Trainable> SqliteStore::trainable(const std::string& verb, std::int64_t verb_id, std::int64_t id,
+                                                      std::string_view blob, const std::string& binding_json) {
+  auto rel = stored_relational(id, blob);
+  if (!rel) return rel.error();
+  Trainable t;
+  t.excluded = exclusion(verb, verb_id, id, *rel);
+  if (!t.excluded) t.lifted = lift(*rel, parse_binding(binding_json));
+  return t;
+}
+
 void SqliteStore::forget_excluded(std::int64_t id) {
   std::lock_guard lock(excluded_mu_);
   for (auto& [verb, ids] : excluded_) ids.erase(id);
@@ -244,10 +254,10 @@ Result<TrainingDelta> SqliteStore::training_delta(std::int64_t verb_id, std::int
       out.changed.push_back(std::move(d));
       continue;
     }
-    auto rel = relational_from_blob(q.blob(3));
-    if (!rel) return internal("stored demonstration " + std::to_string(d.id), rel.error().describe());
-    d.excluded = exclusion(v->name, verb_id, d.id, *rel);
-    if (!d.excluded) d.lifted = lift(*rel, parse_binding(q.text(2)));
+    auto t = trainable(v->name, verb_id, d.id, q.blob(3), q.text(2));
+    if (!t) return t.error();
+    d.excluded = std::move(t->excluded);
+    d.lifted = std::move(t->lifted);
     out.changed.push_back(std::move(d));
   }
   if (q.error()) return from_query(q, "reading training demonstrations");
@@ -432,10 +442,9 @@ Result<std::vector<std::pair<std::int64_t, RelationalTrace>>> SqliteStore::train
   q.bind(1, v->id);
   std::vector<std::pair<std::int64_t, RelationalTrace>> out;
   while (q.step()) {
-    auto rel = relational_from_blob(q.blob(2));
-    if (!rel) return internal("stored demonstration " + std::to_string(q.int64(0)), rel.error().describe());
-    if (exclusion(verb, v->id, q.int64(0), *rel)) continue;
-    out.emplace_back(q.int64(0), lift(*rel, parse_binding(q.text(1))));
+    auto t = trainable(verb, v->id, q.int64(0), q.blob(2), q.text(1));
+    if (!t) return t.error();
+    if (!t->excluded) out.emplace_back(q.int64(0), std::move(t->lifted));
   }
   if (q.error()) return from_query(q, "reading training traces");
   return out;

@@ -34,6 +34,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "storage/schema.h"
@@ -226,6 +227,15 @@ class SqliteStore final : public Store {
                                        const RelationalTrace& trace);
   // A deleted or unlabelled demonstration is no longer excluded.
   void forget_excluded(std::int64_t id);
+  // What stored labelled demonstration `id` trains on: its relational form
+  // (the column's blob) lifted by its binding (the column's JSON), unless it
+  // is excluded (exclusion above: then only why). kInternal for a damaged row.
+  struct Trainable {
+    std::optional<std::string> excluded;
+    RelationalTrace lifted;  // empty when excluded
+  };
+  Result<Trainable> trainable(const std::string& verb, std::int64_t verb_id, std::int64_t id, std::string_view blob,
+                              const std::string& binding_json);
 
   SqliteOptions options_;
   std::unique_ptr<SqliteDb> writer_db_;

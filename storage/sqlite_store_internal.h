@@ -11,6 +11,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -24,6 +25,14 @@ namespace verbd::storage {
 // unexpected SQLite error); for the log, not the client.
 inline Error internal(const std::string& what, const std::string& detail) {
   return {ErrorCode::kInternal, what + ": " + detail, ""};
+}
+
+// Stored demonstration `id`'s relational form, decoded from its column;
+// a blob that does not decode is a damaged row (kInternal naming it).
+inline Result<RelationalTrace> stored_relational(std::int64_t id, std::string_view blob) {
+  auto rel = relational_from_blob(blob);
+  if (!rel) return internal("stored demonstration " + std::to_string(id), rel.error().describe());
+  return rel;
 }
 
 // The error of a failed SQLite call with result code `rc` (extended or
