@@ -1,5 +1,5 @@
 add_library(verbd_cli STATIC classify_cv_command.cpp recognize_eval_command.cpp execute_eval_command.cpp teach_experiment_command.cpp execute_command.cpp simulate_command.cpp
-  atomic_file.cpp progress_bar.cpp)
+  atomic_file.cpp progress_bar.cpp child_run.cpp)
 target_link_libraries(verbd_cli PUBLIC verbd_teach verbd_sim CLI11::CLI11)
 
 # `verbd serve`: the daemon (config, JSON logging, signals) on the REST API.

@@ -30,7 +30,7 @@ if(TARGET cli_test)
   target_compile_definitions(cli_test PRIVATE VERBD_BINARY="$<TARGET_FILE:verbd>")
   # process_tuning_test opts in as verbd does and checks the clocks.
   find_package(spdlog REQUIRED)
-  target_link_libraries(cli_test PRIVATE verbd_process sqlite3 spdlog::spdlog)
+  target_link_libraries(cli_test PRIVATE verbd_process verbd_cli sqlite3 spdlog::spdlog)
 endif()
 verbd_test(integration verbd_api verbd_teach verbd_serve)
 if(TARGET integration_test)

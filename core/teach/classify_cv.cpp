@@ -63,54 +63,161 @@ struct Prepared {
   std::vector<std::int32_t> fold;
 };
 
-// Predicted class per test episode of one fold, in `test` order.
-std::vector<std::int32_t> run_signature_fold(const Prepared& p, std::size_t classes,
-                                             std::int32_t f, const std::vector<std::size_t>& test,
-                                             const SignatureOptions& options) {
-  std::vector<Signature> sigs(classes, Signature(options));
-  for (std::size_t e : p.order) {
-    if (p.fold[e] != f) sigs[static_cast<std::size_t>(p.label[e])].update(p.sequences[e]);
-  }
-  std::vector<SignatureView> views;
-  for (const auto& s : sigs) views.push_back(s.view());
-  std::vector<std::int32_t> predicted;
-  for (std::size_t e : test) {
-    std::int32_t best = 0;
-    double best_d = 2.0;
-    for (std::size_t c = 0; c < classes; ++c) {
-      if (sigs[c].count() == 0) continue;
-      const double d = views[c].distance(p.sequences[e]);
-      if (d < best_d) {
-        best_d = d;
-        best = static_cast<std::int32_t>(c);
-      }
+// Predicted class per setting and test episode of one fold (`test` order).
+using FoldPredictions = std::vector<std::vector<std::int32_t>>;
+
+// `train` in training order.
+FoldPredictions predict_signature(const Prepared& p, std::size_t classes,
+                                  const std::vector<std::size_t>& train,
+                                  const std::vector<std::size_t>& test,
+                                  const std::vector<SignatureOptions>& settings) {
+  std::vector<Signature> sigs(classes, Signature(settings.front()));
+  for (std::size_t e : train) sigs[static_cast<std::size_t>(p.label[e])].update(p.sequences[e]);
+  FoldPredictions predicted;
+  for (const auto& setting : settings) {
+    std::vector<SignatureView> views;
+    for (const auto& s : sigs) {
+      const SignatureView v = s.view(setting.test_fraction);
+      views.emplace_back(v.keys(), v.weights(), setting.distance);
     }
-    predicted.push_back(best);
+    auto& out = predicted.emplace_back();
+    for (std::size_t e : test) {
+      std::int32_t best = 0;
+      double best_d = 2.0;
+      for (std::size_t c = 0; c < classes; ++c) {
+        if (sigs[c].count() == 0) continue;
+        const double d = views[c].distance(p.sequences[e]);
+        if (d < best_d) {
+          best_d = d;
+          best = static_cast<std::int32_t>(c);
+        }
+      }
+      out.push_back(best);
+    }
   }
   return predicted;
 }
 
-std::vector<std::int32_t> run_knn_fold(const Prepared& p, const std::vector<std::string>& classes,
-                                       std::int32_t f, const std::vector<std::size_t>& test,
-                                       const KnnOptions& options) {
-  std::vector<std::int32_t> predicted;
-  for (std::size_t e : test) {
+// The k-NN distance of every pair of episodes, row-major: each LCS once
+// (it is symmetric), shared by every fold and setting.
+std::vector<double> pairwise_distances(const Prepared& p, std::int32_t threads) {
+  const std::size_t n = p.sequences.size();
+  std::vector<double> d(n * n, 0.0);
+  parallel_for(n, threads, [&](std::size_t e) {
     const LcsIndex index(p.sequences[e]);
-    std::vector<Neighbour> neighbours;
-    for (std::size_t t : p.order) {
-      if (p.fold[t] == f) continue;
-      const std::size_t l = index.lcs(p.sequences[t]);
-      neighbours.push_back({classes[static_cast<std::size_t>(p.label[t])],
-                            lcs_distance(l, p.sequences[e].size(), p.sequences[t].size())});
+    for (std::size_t t = e + 1; t < n; ++t) {
+      const double x =
+          lcs_distance(index.lcs(p.sequences[t]), p.sequences[e].size(), p.sequences[t].size());
+      d[e * n + t] = x;
+      d[t * n + e] = x;
     }
-    const auto ranking = knn_vote(std::move(neighbours), classes, options);
-    const auto it = std::find(classes.begin(), classes.end(), ranking.front().label);
-    predicted.push_back(static_cast<std::int32_t>(it - classes.begin()));
+  });
+  return d;
+}
+
+FoldPredictions predict_knn(const Prepared& p, const std::vector<double>& distance,
+                            const std::vector<std::string>& classes,
+                            const std::vector<std::size_t>& train,
+                            const std::vector<std::size_t>& test,
+                            const std::vector<KnnOptions>& settings) {
+  const std::size_t n = p.sequences.size();
+  FoldPredictions predicted(settings.size());
+  for (std::size_t e : test) {
+    // Training episodes in training order, as KnnModel sees them.
+    std::vector<Neighbour> neighbours;
+    for (std::size_t t : train) {
+      neighbours.push_back({classes[static_cast<std::size_t>(p.label[t])], distance[e * n + t]});
+    }
+    for (std::size_t s = 0; s < settings.size(); ++s) {
+      const auto ranking = knn_vote(neighbours, classes, settings[s]);
+      const auto it = std::find(classes.begin(), classes.end(), ranking.front().label);
+      predicted[s].push_back(static_cast<std::int32_t>(it - classes.begin()));
+    }
   }
   return predicted;
+}
+
+// Mean and sample standard deviation of the fold accuracies.
+void summarise(const std::vector<double>& folds, double& mean, double& sd) {
+  double sum = 0;
+  for (double a : folds) sum += a;
+  const auto nf = static_cast<double>(folds.size());
+  mean = nf > 0 ? sum / nf : 0.0;
+  double var = 0;
+  for (double a : folds) var += (a - mean) * (a - mean);
+  sd = nf > 1 ? std::sqrt(var / (nf - 1)) : 0.0;
+}
+
+// Correct predictions of each setting.
+std::vector<std::int32_t> correct(const Prepared& p, const FoldPredictions& predicted,
+                                  const std::vector<std::size_t>& test) {
+  std::vector<std::int32_t> right(predicted.size(), 0);
+  for (std::size_t s = 0; s < predicted.size(); ++s) {
+    for (std::size_t k = 0; k < test.size(); ++k) right[s] += predicted[s][k] == p.label[test[k]];
+  }
+  return right;
+}
+
+// The setting an inner cross-validation over `train` alone picks: the most
+// accurate over kInnerFolds stratified inner folds; a tie goes to setting 0
+// (the one asked for), else to the earliest in grid order. `predict(train,
+// test)` gives every setting's predictions.
+template <typename Predict>
+std::size_t tune(const Prepared& p, const std::vector<std::size_t>& train, std::uint64_t seed,
+                 std::size_t settings, Predict predict) {
+  constexpr std::int32_t kInnerFolds = 5;
+  std::vector<std::string> labels;
+  for (std::size_t e : train) labels.push_back(std::to_string(p.label[e]));
+  const auto inner = stratified_folds(labels, kInnerFolds, seed);
+  std::vector<std::int64_t> right(settings, 0);
+  for (std::int32_t g = 0; g < kInnerFolds; ++g) {
+    std::vector<std::size_t> inner_train, inner_test;
+    for (std::size_t i = 0; i < train.size(); ++i) {
+      (inner[i] == g ? inner_test : inner_train).push_back(train[i]);
+    }
+    if (inner_test.empty() || inner_train.empty()) continue;
+    const auto r = correct(p, predict(inner_train, inner_test), inner_test);
+    for (std::size_t s = 0; s < settings; ++s) right[s] += r[s];
+  }
+  std::size_t best = 0;
+  for (std::size_t s = 1; s < settings; ++s) {
+    if (right[s] > right[best]) best = s;
+  }
+  return best;
 }
 
 }  // namespace
+
+std::vector<KnnOptions> knn_sweep_grid() {
+  std::vector<KnnOptions> grid;
+  for (std::int32_t k : {1, 3, 5, 10, 20}) {
+    for (KnnVote v : {KnnVote::kDudani, KnnVote::kInverse}) grid.push_back({k, v});
+  }
+  return grid;
+}
+
+std::vector<SignatureOptions> signature_sweep_grid(const SignatureOptions& trained) {
+  std::vector<SignatureOptions> grid;
+  for (SignatureDistance d : {SignatureDistance::kCosine, SignatureDistance::kOriginal}) {
+    for (double fraction : {0.0, 0.25, 0.5, 0.75}) {
+      SignatureOptions o = trained;
+      o.distance = d;
+      o.test_fraction = fraction;
+      grid.push_back(o);
+    }
+  }
+  return grid;
+}
+
+std::string setting_name(const KnnOptions& o) {
+  return "k=" + std::to_string(o.k) + " vote=" + std::string(knn_vote_name(o.vote));
+}
+
+std::string setting_name(const SignatureOptions& o) {
+  std::ostringstream out;
+  out << "distance=" << signature_distance_name(o.distance) << " test_fraction=" << o.test_fraction;
+  return out.str();
+}
 
 Result<CvReport> classify_cv(const Dataset& data, const SymbolTable& symbols,
                              const CvOptions& options) {
@@ -170,44 +277,79 @@ Result<CvReport> classify_cv(const Dataset& data, const SymbolTable& symbols,
   std::vector<std::vector<std::size_t>> test(static_cast<std::size_t>(options.folds));
   for (std::size_t e : p.order) test[static_cast<std::size_t>(p.fold[e])].push_back(e);
 
+  // Setting 0 is the one asked for; a sweep adds the grid after it.
+  std::vector<KnnOptions> knn_settings = {options.knn};
+  std::vector<SignatureOptions> signature_settings = {options.signature};
+  if (options.sweep || options.tune) {
+    for (const auto& o : knn_sweep_grid()) knn_settings.push_back(o);
+    for (const auto& o : signature_sweep_grid(options.signature)) signature_settings.push_back(o);
+  }
+
   for (const auto& method : options.methods) {
     const auto t0 = std::chrono::steady_clock::now();
-    std::vector<std::vector<std::int32_t>> predicted(test.size());
+    const bool signature = method == "signature";
+    std::vector<double> distance;
+    if (!signature) distance = pairwise_distances(p, threads);
+    auto predict = [&](const std::vector<std::size_t>& train, const std::vector<std::size_t>& tst) {
+      return signature ? predict_signature(p, nclasses, train, tst, signature_settings)
+                       : predict_knn(p, distance, report.classes, train, tst, knn_settings);
+    };
+    std::vector<FoldPredictions> predicted(test.size());
+    std::vector<std::size_t> chosen(test.size(), 0);  // the setting each fold's figures are of
     parallel_for(test.size(), threads, [&](std::size_t f) {
-      const auto fi = static_cast<std::int32_t>(f);
-      predicted[f] = method == "signature"
-                         ? run_signature_fold(p, nclasses, fi, test[f], options.signature)
-                         : run_knn_fold(p, report.classes, fi, test[f], options.knn);
+      std::vector<std::size_t> train;
+      for (std::size_t e : p.order) {
+        if (p.fold[e] != static_cast<std::int32_t>(f)) train.push_back(e);
+      }
+      predicted[f] = predict(train, test[f]);
+      if (options.tune) {
+        chosen[f] = tune(p, train, options.seed, predicted[f].size(), predict);
+      }
     });
     MethodReport m;
     m.method = method;
     m.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const std::size_t settings = signature ? signature_settings.size() : knn_settings.size();
+    for (std::size_t s = 0; s < settings; ++s) {
+      std::vector<double> fold_accuracy;
+      for (std::size_t f = 0; f < test.size(); ++f) {
+        if (test[f].empty()) continue;
+        const std::size_t used = s == 0 ? chosen[f] : s;
+        std::int32_t right = 0;
+        for (std::size_t k = 0; k < test[f].size(); ++k) {
+          right += predicted[f][used][k] == p.label[test[f][k]] ? 1 : 0;
+        }
+        fold_accuracy.push_back(static_cast<double>(right) / static_cast<double>(test[f].size()));
+      }
+      if (s == 0) {
+        m.fold_accuracy = fold_accuracy;
+        summarise(fold_accuracy, m.accuracy, m.std);
+      } else if (options.sweep) {
+        SettingReport r;
+        r.setting = signature ? setting_name(signature_settings[s]) : setting_name(knn_settings[s]);
+        summarise(fold_accuracy, r.accuracy, r.std);
+        m.sweep.push_back(std::move(r));
+      }
+    }
     m.confusion.assign(nclasses, std::vector<std::int32_t>(nclasses, 0));
     for (std::size_t f = 0; f < test.size(); ++f) {
-      std::int32_t right = 0;
       for (std::size_t k = 0; k < test[f].size(); ++k) {
         const std::size_t e = test[f][k];
         const auto truth = static_cast<std::size_t>(p.label[e]);
-        const auto pred = static_cast<std::size_t>(predicted[f][k]);
+        const auto pred = static_cast<std::size_t>(predicted[f][chosen[f]][k]);
         ++m.confusion[truth][pred];
-        if (truth == pred) {
-          ++right;
-        } else {
+        if (truth != pred) {
           m.misclassified.push_back(
               {data.episodes[e].id, report.classes[truth], report.classes[pred]});
         }
       }
-      if (!test[f].empty()) {
-        m.fold_accuracy.push_back(static_cast<double>(right) / static_cast<double>(test[f].size()));
+    }
+    if (options.tune) {
+      for (std::size_t f = 0; f < test.size(); ++f) {
+        m.tuned.push_back(signature ? setting_name(signature_settings[chosen[f]])
+                                    : setting_name(knn_settings[chosen[f]]));
       }
     }
-    double sum = 0;
-    for (double a : m.fold_accuracy) sum += a;
-    const auto nf = static_cast<double>(m.fold_accuracy.size());
-    m.accuracy = sum / nf;
-    double var = 0;
-    for (double a : m.fold_accuracy) var += (a - m.accuracy) * (a - m.accuracy);
-    m.std = nf > 1 ? std::sqrt(var / (nf - 1)) : 0.0;
     report.methods.push_back(std::move(m));
   }
   return report;
@@ -223,6 +365,14 @@ nlohmann::json to_json(const CvReport& r) {
     methods[m.method] = {{"accuracy", m.accuracy},         {"std", m.std},
                          {"seconds", m.seconds},           {"fold_accuracy", m.fold_accuracy},
                          {"confusion", m.confusion},       {"misclassified", std::move(mis)}};
+    if (!m.tuned.empty()) methods[m.method]["tuned"] = m.tuned;
+    if (!m.sweep.empty()) {
+      nlohmann::json sweep = nlohmann::json::array();
+      for (const auto& r : m.sweep) {
+        sweep.push_back({{"setting", r.setting}, {"accuracy", r.accuracy}, {"std", r.std}});
+      }
+      methods[m.method]["sweep"] = std::move(sweep);
+    }
   }
   return {{"dataset", r.dataset},     {"classes", r.classes},
           {"instances", r.instances}, {"folds", r.folds},
@@ -249,6 +399,18 @@ std::string to_text(const CvReport& r) {
         out << std::setw(static_cast<int>(width)) << m.confusion[t][q];
       }
       out << "\n";
+    }
+    if (!m.tuned.empty()) {
+      std::map<std::string, int> count;
+      for (const auto& t : m.tuned) ++count[t];
+      out << "tuned per fold by inner cross-validation:";
+      for (const auto& [setting, n] : count) out << "  " << setting << " (" << n << ")";
+      out << "\n";
+    }
+    if (!m.sweep.empty()) out << "sweep (same folds):\n";
+    for (const auto& x : m.sweep) {
+      out << "  " << std::left << std::setw(36) << x.setting << std::right << std::setprecision(2)
+          << std::setw(7) << 100 * x.accuracy << " % (sd " << 100 * x.std << ")\n";
     }
   }
   return out.str();

@@ -18,6 +18,7 @@
 
 #include "core/learn/knn.h"
 #include "core/learn/signature.h"
+#include "core/learn/training.h"
 #include "core/qual/allen.h"
 #include "core/qual/episode.h"
 #include "core/qual/result.h"
@@ -29,9 +30,32 @@ struct CvOptions {
   std::uint64_t seed = 1;
   SequenceOptions sequence;  // the Allen window
   std::vector<std::string> methods = {"signature", "knn"};
-  SignatureOptions signature;
+  SignatureOptions signature = default_signature_options();  // what the daemon trains
   KnnOptions knn;
   std::int32_t threads = 0;  // 0 = all cores
+  // Also score every setting of the fixed grids below on the same folds
+  // (MethodReport::sweep): the evidence the defaults are chosen on.
+  bool sweep = false;
+  // Let each outer fold's setting be chosen from the grids by a 5-fold inner
+  // cross-validation over that fold's training episodes alone (the test fold
+  // is never seen); ties go to the setting asked for.
+  bool tune = false;
+};
+
+// The grids a sweep scores. Each is fixed here, in advance of any result:
+// k-NN: k in {1, 3, 5, 10, 20} x vote in {dudani, inverse}; signature:
+// distance in {cosine, original} x test-time fraction in {0, 0.25, 0.5, 0.75}
+// (the signatures are trained once per fold with the given options; only the
+// test-time view changes).
+std::vector<KnnOptions> knn_sweep_grid();
+std::vector<SignatureOptions> signature_sweep_grid(const SignatureOptions& trained);
+std::string setting_name(const KnnOptions& o);
+std::string setting_name(const SignatureOptions& o);
+
+struct SettingReport {
+  std::string setting;  // e.g. "k=10 vote=dudani"
+  double accuracy = 0;
+  double std = 0;
 };
 
 struct Misclassified {
@@ -48,6 +72,8 @@ struct MethodReport {
   std::vector<std::vector<std::int32_t>> confusion;
   std::vector<Misclassified> misclassified;
   double seconds = 0;  // wall time of this method's folds
+  std::vector<SettingReport> sweep;  // with CvOptions::sweep: every grid setting
+  std::vector<std::string> tuned;    // with CvOptions::tune: the setting of each fold
 };
 
 struct CvReport {
