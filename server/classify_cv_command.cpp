@@ -51,6 +51,7 @@ Result<Dataset> load_data(const std::string& data, SymbolTable& symbols) {
     o.per_class = 20;
     return make_long_dataset(symbols, o);
   }
+  if (data == "generated-pursuit") return make_pursuit_dataset(symbols, PursuitDatasetOptions{});
   return read_kerr_dir(data, symbols);
 }
 
@@ -173,7 +174,7 @@ int run_pool(const ClassifyCvArgs& args) {
 }
 
 int run_classify_cv(const ClassifyCvArgs& args) {
-  const bool pool = args.data != "generated" && args.data != "generated-long" &&
+  const bool pool = args.data.rfind("generated", 0) != 0 &&
                     std::filesystem::is_directory(args.data) && !holds_data_set(args.data);
   return pool ? run_pool(args) : run_single(args);
 }
@@ -189,7 +190,8 @@ void add_classify_cv(CLI::App& app, Runner& run) {
   cmd->add_option("--data", args->data,
                   "Folder of .lisp files, one per class; a folder of such folders (a pool: every "
                   "set, one table); or 'generated' (classes that differ only in temporal order) or "
-                  "'generated-long' (~20 000-token episodes)")
+                  "'generated-long' (~20 000-token episodes) or 'generated-pursuit' (chase and flee, mirror "
+                  "images of each other)")
       ->required();
   cmd->add_option("--folds", args->cv.folds, "Number of folds")->capture_default_str();
   cmd->add_option("--seed", args->cv.seed, "Seed of the fold shuffle")->capture_default_str();
@@ -206,6 +208,9 @@ void add_classify_cv(CLI::App& app, Runner& run) {
                   "training episodes")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
+  cmd->add_flag("--contrast", args->cv.signature.contrast,
+               "Signature test-time: weigh each class's tokens by how much more often its "
+               "episodes hold them than the other classes'");
   cmd->add_option("--prune-every", args->cv.signature.prune_every,
                   "Signature training: prune after every N episodes (0 = never)")
       ->capture_default_str();

@@ -141,7 +141,8 @@ nlohmann::json Signature::to_json(const SymbolTable& symbols) const {
             {"prune_weight", options_.prune_weight},
             {"test_fraction", options_.test_fraction},
             {"keep_rows", options_.keep_rows},
-            {"distance", signature_distance_name(options_.distance)}}},
+            {"distance", signature_distance_name(options_.distance)},
+            {"contrast", options_.contrast}}},
           {"tokens", std::move(tokens)},
           {"rows", rows_}};
 }
@@ -163,6 +164,11 @@ Result<Signature> Signature::from_json(const nlohmann::json& j, SymbolTable& sym
     const auto measure = parse_signature_distance(jo.value("distance", "original"));
     if (!measure) return Error{"must be \"cosine\" or \"original\"", "options.distance"};
     o.distance = *measure;
+    const auto contrast = jo.find("contrast");
+    if (contrast != jo.end()) {
+      if (!contrast->is_boolean()) return Error{"must be true or false", "options.contrast"};
+      o.contrast = contrast->get<bool>();
+    }
     if (!(o.test_fraction >= 0.0 && o.test_fraction <= 1.0)) {
       return Error{"must be a fraction in [0, 1]", "options.test_fraction"};
     }

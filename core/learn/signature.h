@@ -56,6 +56,9 @@ struct SignatureOptions {
   // Keep each training sequence's aligned row.
   bool keep_rows = true;
   SignatureDistance distance = SignatureDistance::kCosine;
+  // Test-time: weigh each class's tokens against the competing classes'
+  // (contrast.h) before measuring.
+  bool contrast = false;
   friend bool operator==(const SignatureOptions&, const SignatureOptions&) = default;
 };
 
@@ -73,6 +76,7 @@ class SignatureView {
   std::int64_t total_weight() const { return total_; }
   const std::vector<TokenKey>& keys() const { return keys_; }
   const std::vector<std::int32_t>& weights() const { return weights_; }
+  SignatureDistance measure() const { return measure_; }
 
  private:
   std::vector<TokenKey> keys_;

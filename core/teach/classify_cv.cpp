@@ -10,6 +10,7 @@
 #include <sstream>
 #include <thread>
 
+#include "core/learn/contrast.h"
 #include "core/learn/lcs.h"
 #include "core/qual/random.h"
 
@@ -71,15 +72,31 @@ FoldPredictions predict_signature(const Prepared& p, std::size_t classes,
                                   const std::vector<std::size_t>& train,
                                   const std::vector<std::size_t>& test,
                                   const std::vector<SignatureOptions>& settings) {
-  std::vector<Signature> sigs(classes, Signature(settings.front()));
-  for (std::size_t e : train) sigs[static_cast<std::size_t>(p.label[e])].update(p.sequences[e]);
+  // One training per distinct training option set; the views of every
+  // setting trained that way share it.
+  std::vector<std::pair<SignatureOptions, std::vector<Signature>>> trained;
+  auto signatures_for = [&](const SignatureOptions& o) -> const std::vector<Signature>& {
+    for (const auto& [options, sigs] : trained) {
+      if (options.costs == o.costs && options.prune_every == o.prune_every &&
+          options.prune_weight == o.prune_weight && options.keep_rows == o.keep_rows) {
+        return sigs;
+      }
+    }
+    std::vector<Signature> sigs(classes, Signature(o));
+    for (std::size_t e : train) sigs[static_cast<std::size_t>(p.label[e])].update(p.sequences[e]);
+    return trained.emplace_back(o, std::move(sigs)).second;
+  };
   FoldPredictions predicted;
   for (const auto& setting : settings) {
+    const auto& sigs = signatures_for(setting);
     std::vector<SignatureView> views;
+    std::vector<std::int32_t> counts;
     for (const auto& s : sigs) {
       const SignatureView v = s.view(setting.test_fraction);
       views.emplace_back(v.keys(), v.weights(), setting.distance);
+      counts.push_back(s.count());
     }
+    if (setting.contrast) views = contrast_views(views, counts);
     auto& out = predicted.emplace_back();
     for (std::size_t e : test) {
       std::int32_t best = 0;
@@ -198,12 +215,18 @@ std::vector<KnnOptions> knn_sweep_grid() {
 
 std::vector<SignatureOptions> signature_sweep_grid(const SignatureOptions& trained) {
   std::vector<SignatureOptions> grid;
-  for (SignatureDistance d : {SignatureDistance::kCosine, SignatureDistance::kOriginal}) {
-    for (double fraction : {0.0, 0.25, 0.5, 0.75}) {
-      SignatureOptions o = trained;
-      o.distance = d;
-      o.test_fraction = fraction;
-      grid.push_back(o);
+  for (std::int32_t prune_every : {10, 0}) {
+    for (bool contrast : {false, true}) {
+      for (SignatureDistance d : {SignatureDistance::kCosine, SignatureDistance::kOriginal}) {
+        for (double fraction : {0.0, 0.25, 0.5, 0.75}) {
+          SignatureOptions o = trained;
+          o.prune_every = prune_every;
+          o.distance = d;
+          o.test_fraction = fraction;
+          o.contrast = contrast;
+          grid.push_back(o);
+        }
+      }
     }
   }
   return grid;
@@ -215,7 +238,9 @@ std::string setting_name(const KnnOptions& o) {
 
 std::string setting_name(const SignatureOptions& o) {
   std::ostringstream out;
-  out << "distance=" << signature_distance_name(o.distance) << " test_fraction=" << o.test_fraction;
+  out << "prune_every=" << o.prune_every << " distance=" << signature_distance_name(o.distance)
+      << " test_fraction=" << o.test_fraction;
+  if (o.contrast) out << " contrast";
   return out.str();
 }
 

@@ -44,9 +44,10 @@ struct CvOptions {
 
 // The grids a sweep scores. Each is fixed here, in advance of any result:
 // k-NN: k in {1, 3, 5, 10, 20} x vote in {dudani, inverse}; signature:
-// distance in {cosine, original} x test-time fraction in {0, 0.25, 0.5, 0.75}
-// (the signatures are trained once per fold with the given options; only the
-// test-time view changes).
+// periodic pruning every 10 or never x contrast off/on x distance in
+// {cosine, original} x test-time fraction in {0, 0.25, 0.5, 0.75} (the
+// signatures are trained once per fold and pruning setting; the rest only
+// changes the test-time view).
 std::vector<KnnOptions> knn_sweep_grid();
 std::vector<SignatureOptions> signature_sweep_grid(const SignatureOptions& trained);
 std::string setting_name(const KnnOptions& o);

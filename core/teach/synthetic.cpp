@@ -1,5 +1,6 @@
 #include "core/teach/synthetic.h"
 
+#include <cmath>
 #include <algorithm>
 #include <string>
 
@@ -114,6 +115,72 @@ Dataset make_long_dataset(SymbolTable& symbols, const LongDatasetOptions& o) {
       e.label = label;
       e.fluents = lay_out(tracks, vocab);
       e.length = trace_length(e.fluents);
+      data.episodes.push_back(std::move(e));
+    }
+  }
+  return data;
+}
+
+namespace {
+
+struct Point {
+  double x = 0, y = 0;
+};
+
+// One coordinate's level per step as back-to-back fluents.
+void level_fluents(const std::vector<std::int32_t>& level, const std::string& name,
+                   SymbolTable& symbols, std::vector<Fluent>& out) {
+  std::size_t start = 0;
+  for (std::size_t t = 1; t <= level.size(); ++t) {
+    if (t == level.size() || level[t] != level[start]) {
+      out.push_back({symbols.intern(name + "=" + std::to_string(level[start])),
+                     static_cast<std::int32_t>(start), static_cast<std::int32_t>(t)});
+      start = t;
+    }
+  }
+}
+
+}  // namespace
+
+Dataset make_pursuit_dataset(SymbolTable& symbols, const PursuitDatasetOptions& o) {
+  Rng rng(o.seed);
+  Dataset data;
+  data.name = "generated-pursuit";
+  data.classes = {"chase", "flee"};
+  const double margin = 0.5;
+  auto clamp = [&](double v) { return std::clamp(v, margin, o.room - margin); };
+  auto level = [&](double v) {
+    return std::clamp(static_cast<std::int32_t>(v / o.room * o.levels), 0, o.levels - 1);
+  };
+  for (const std::string& label : data.classes) {
+    for (std::int32_t k = 0; k < o.per_class; ++k) {
+      Point pursuer{rng.uniform(margin, o.room - margin), rng.uniform(margin, o.room - margin)};
+      Point evader{rng.uniform(margin, o.room - margin), rng.uniform(margin, o.room - margin)};
+      std::vector<std::int32_t> px, py, ex, ey;
+      for (std::int32_t t = 0; t < o.steps; ++t) {
+        px.push_back(level(pursuer.x));
+        py.push_back(level(pursuer.y));
+        ex.push_back(level(evader.x));
+        ey.push_back(level(evader.y));
+        const double towards = std::atan2(evader.y - pursuer.y, evader.x - pursuer.x);
+        const double hp = towards + rng.uniform(-o.heading_noise, o.heading_noise);
+        const double he = towards + rng.uniform(-o.heading_noise, o.heading_noise);
+        pursuer = {clamp(pursuer.x + o.pursuer_speed * std::cos(hp)),
+                   clamp(pursuer.y + o.pursuer_speed * std::sin(hp))};
+        // Away from the pursuer; a wall stops it on that axis (it slides along).
+        evader = {clamp(evader.x + o.evader_speed * std::cos(he)),
+                  clamp(evader.y + o.evader_speed * std::sin(he))};
+      }
+      const bool chase = label == "chase";
+      const std::string first = chase ? "agent1" : "agent2", second = chase ? "agent2" : "agent1";
+      Episode e;
+      e.id = label + "-" + std::to_string(k);
+      e.label = label;
+      level_fluents(px, "x(" + first + ")", symbols, e.fluents);
+      level_fluents(py, "y(" + first + ")", symbols, e.fluents);
+      level_fluents(ex, "x(" + second + ")", symbols, e.fluents);
+      level_fluents(ey, "y(" + second + ")", symbols, e.fluents);
+      e.length = o.steps;
       data.episodes.push_back(std::move(e));
     }
   }

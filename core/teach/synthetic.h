@@ -41,4 +41,23 @@ struct LongDatasetOptions {
 };
 Dataset make_long_dataset(SymbolTable& symbols, const LongDatasetOptions& options);
 
+// Two agents in a square room, one pursuing the other, who runs away; each
+// agent's x and y as discretised level fluents ("x(agent1)=3"), as in long
+// 2-D multi-agent simulations. Class `chase`: agent1 pursues agent2; class
+// `flee`: agent2 pursues agent1. The classes are mirror images under the
+// swap of the two agents: every token one class has, the other has with the
+// agents exchanged, so only who moves towards whom tells them apart — the
+// confusion of chase and flee, built on purpose.
+struct PursuitDatasetOptions {
+  std::int32_t per_class = 20;
+  std::int32_t steps = 400;
+  std::int32_t levels = 10;      // per axis
+  double room = 20.0;            // side, metres
+  double pursuer_speed = 0.22;   // metres per step
+  double evader_speed = 0.20;
+  double heading_noise = 0.35;   // radians, uniform in ±this
+  std::uint64_t seed = 1;
+};
+Dataset make_pursuit_dataset(SymbolTable& symbols, const PursuitDatasetOptions& options);
+
 }  // namespace verbd
