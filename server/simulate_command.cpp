@@ -238,10 +238,11 @@ struct GenerateArgs {
   std::uint64_t seed = 1;
   std::string out;
   std::string actions = "teacher";
+  std::string family = "teacher";
 };
 
 int run_generate(const GenerateArgs& args) {
-  auto scenarios = generate_scenarios(args.verb, args.count, args.seed);
+  auto scenarios = generate_scenarios(args.verb, args.count, args.seed, *parse_family(args.family));
   if (!scenarios) {
     std::cerr << "verbd scenarios generate: " << scenarios.error().describe() << "\n";
     return 2;
@@ -327,6 +328,11 @@ void add_scenarios(CLI::App& app, Runner& run) {
                   "writes none")
       ->capture_default_str()
       ->check(CLI::IsMember({"teacher", "none"}));
+  gen->add_option("--family", args->family,
+                  "'teacher': the teacher files' shape; 'hard': the whole room, ways up to 9 m, headings away "
+                  "from the target, waypoints behind or beyond, enemies in the path")
+      ->capture_default_str()
+      ->check(CLI::IsMember(kFamilyNames));
   gen->callback([args, &run] { run = [args] { return run_generate(*args); }; });
 }
 

@@ -100,6 +100,29 @@ TEST(TeacherPolicy, SucceedsOnGeneratedScenarios) {
   }
 }
 
+// The hard family is solvable: the generator redraws a layout the teacher
+// does not solve, and here every scenario it gave is checked again the way
+// a user would (demonstrate, then validate), over three seeds.
+TEST(TeacherPolicy, SucceedsOnEveryHardScenario) {
+  init_physics();
+  for (const VerbInfo& v : verbs()) {
+    for (std::uint64_t seed : {1ull, 2ull, 3ull}) {
+      auto scenarios = generate_scenarios(v.name, 8, seed, ScenarioFamily::kHard);
+      ASSERT_TRUE(scenarios.ok());
+      for (const Scenario& s : *scenarios) {
+        auto scene = make_scene(s);
+        ASSERT_TRUE(scene.ok());
+        SymbolTable symbols;
+        const RelationExtractor ex(scene->objects, symbols);
+        const auto binding = *bind_roles(s, v.name);
+        auto t = demonstrate(*scene, v.name, binding, ex);
+        ASSERT_TRUE(t.ok());
+        EXPECT_EQ(validate(v.name, t->states(), symbols, binding)->label, Label::kSuccess) << s.source;
+      }
+    }
+  }
+}
+
 TEST(TeacherPolicy, SucceedsOnEveryOriginalLayout) {
   if (!std::filesystem::exists(teacher_dir())) GTEST_SKIP() << "teacher data not found at " << teacher_dir();
   for (const VerbInfo& v : verbs()) {
