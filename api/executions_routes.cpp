@@ -59,7 +59,7 @@ Reply Api::submit_job(const Call& c, bool episode) {
   }
   if (scenario_id <= 0) return Reply::fail(Problem::invalid("expected the id of a scenario set (a positive integer)", "scenario"));
   std::int64_t index = 0, iterations = req.iterations, seed = static_cast<std::int64_t>(req.seed);
-  std::int64_t max_actions = req.max_actions, threads = req.threads;
+  std::int64_t max_actions = 0, threads = req.threads;
   if (auto e = opt_int(j, "index", 0, 1'000'000, &index)) return Reply::fail(*e);
   if (auto e = opt_int(j, "iterations", 1, 10'000'000, &iterations)) return Reply::fail(*e);
   if (auto e = opt_int(j, "seed", 0, std::numeric_limits<std::int64_t>::max(), &seed)) return Reply::fail(*e);
@@ -85,7 +85,8 @@ Reply Api::submit_job(const Call& c, bool episode) {
   req.planner = *planner_kind;
   req.iterations = static_cast<std::int32_t>(iterations);
   req.seed = static_cast<std::uint64_t>(seed);
-  req.max_actions = static_cast<std::int32_t>(max_actions);
+  // Without max_actions the job runs for the scene's horizon (sim::scene_horizon).
+  if (j.contains("max_actions")) req.max_actions = static_cast<std::int32_t>(max_actions);
   req.threads = static_cast<std::int32_t>(threads);
   const sim::VerbInfo* info = sim::find_verb(verb->name);
   if (req.planner == PlannerKind::kMl && !info) {

@@ -144,7 +144,7 @@ const char* const kDocument = R"json(
         "planner": {"type": "string", "enum": ["uct", "ml"], "default": "uct"},
         "iterations": {"type": "integer", "minimum": 1, "maximum": 10000000, "default": 500, "description": "uct: simulations per decision"},
         "seed": {"type": "integer", "minimum": 0, "default": 1},
-        "max_actions": {"type": "integer", "minimum": 1, "maximum": 1000, "default": 30},
+        "max_actions": {"type": "integer", "minimum": 1, "maximum": 1000, "description": "The horizon in actions; without it, the scene's: twice the scripted teacher's actions on this scene when the verb has a teacher that succeeds there, else twice (the way / 0.375 m + the actions of a half turn); at least 30, at most 1000 (README, Execution horizon)"},
         "threads": {"type": "integer", "minimum": 1, "maximum": 64, "default": 1, "description": "uct: root-parallel threads; ml: look-ahead threads"}}},
       "Execution": {"type": "object", "properties": {
         "id": {"type": "integer"}, "verb": {"type": "string"}, "scenario": {"type": "integer"}, "index": {"type": "integer"},
@@ -152,7 +152,8 @@ const char* const kDocument = R"json(
         "iterations": {"type": "integer"}, "seed": {"type": "integer"}, "threads": {"type": "integer"},
         "status": {"type": "string", "enum": ["queued", "running", "succeeded", "failed", "cancelled", "interrupted"]},
         "attempts": {"type": "integer", "description": "1 + the times the job was re-queued after a stop or crash"},
-        "progress": {"type": "object", "properties": {"actions": {"type": "integer"}, "max_actions": {"type": "integer"}}},
+        "max_actions": {"type": "integer", "nullable": true, "description": "the horizon the job runs with: the request's, else the scene's once the job has started (null while a job without max_actions is queued)"},
+        "progress": {"type": "object", "properties": {"actions": {"type": "integer"}, "max_actions": {"type": "integer", "nullable": true}}},
         "label": {"type": "string", "enum": ["success", "violation", "neither"], "nullable": true, "description": "the validator's; null until done and for verbs WW2D has no validator for"},
         "decided_step": {"type": "integer", "nullable": true}, "accepted": {"type": "boolean", "nullable": true}, "violated": {"type": "boolean", "nullable": true},
         "planning_seconds": {"type": "number", "nullable": true}, "simulations": {"type": "integer", "nullable": true},

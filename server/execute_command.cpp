@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "core/learn/training.h"  // learn_vfsm, VfsmKind: the one training recipe
@@ -97,6 +98,7 @@ struct ExecuteArgs {
   std::string planner;  // a planner_name; empty: by the model's kind
   ExecuteOptions execute;
   MlPlanOptions ml;
+  std::optional<std::int32_t> max_actions;  // nullopt: the scene's horizon
   bool json = false;
   bool uct_flags = false;  // --iterations or --seed given
   bool depth_flag = false;
@@ -178,6 +180,7 @@ int run_execute(const ExecuteArgs& a) {
   options.planner = planner;
   options.uct = a.execute;
   options.ml = a.ml;
+  options.max_actions = a.max_actions;
   auto ex = execute_verb(sc, a.verb, *binding, {&*positive, &*negative, &*ml}, symbols, options);
   if (!ex) {
     std::cerr << "verbd execute: " << ex.error().describe() << "\n";
@@ -193,6 +196,7 @@ int run_execute(const ExecuteArgs& a) {
                         {"accepted", ex->accepted},
                         {"violated", ex->violated},
                         {"actions", actions},
+                        {"max_actions", ex->max_actions},
                         {"planning_seconds", ex->planning_seconds},
                         {"simulations", ex->simulations},
                         {"transitions", ex->transitions}};
@@ -201,7 +205,7 @@ int run_execute(const ExecuteArgs& a) {
     std::cout << out.dump() << "\n";
   } else {
     std::cout << a.verb << " on " << sc.source << ": " << out["label"].get<std::string>() << " after "
-              << actions.size() << " actions, " << ex->planning_seconds << " s of planning\n";
+              << actions.size() << " of at most " << ex->max_actions << " actions, " << ex->planning_seconds << " s of planning\n";
   }
   return 0;
 }
@@ -239,13 +243,13 @@ void add_learn_execute(CLI::App& app, Runner& run) {
   auto* seed = exec->add_option("--seed", ea->execute.uct.seed, "UCT seed")->capture_default_str();
   auto* depth = exec->add_option("--depth", ea->ml.depth, "ml: look-ahead depth (9^depth leaves per decision)")
       ->capture_default_str()->check(CLI::Range(1, 6));
-  exec->add_option("--max-actions", ea->execute.max_actions, "Actions at most")->capture_default_str()->check(CLI::PositiveNumber);
+  exec->add_option("--max-actions", ea->max_actions, "Actions at most (default: the scene's horizon, see README)")
+      ->check(CLI::PositiveNumber);
   exec->add_flag("--json", ea->json, "Print one JSON object with the trajectory");
   exec->callback([ea, &run, iterations, seed, depth] {
     ea->uct_flags = iterations->count() > 0 || seed->count() > 0;
     ea->depth_flag = depth->count() > 0;
     ea->ml.threads = ea->execute.uct.threads;
-    ea->ml.max_actions = ea->execute.max_actions;
     run = [ea] { return run_execute(*ea); };
   });
 }

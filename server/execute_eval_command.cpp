@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
+#include "core/sim/generator.h"
 #include "core/teach/execute_eval.h"
 #include "server/commands.h"
 
@@ -15,6 +16,7 @@ struct ExecuteEvalArgs {
   std::string model = "sig";
   std::string scenarios;
   std::size_t generated = 20;
+  std::string family = "teacher";
   std::uint64_t seed = 1;
   bool json = false;
 };
@@ -23,9 +25,9 @@ int run_execute_eval(ExecuteEvalArgs args) {
   args.eval.model = *parse_teach_model(args.model);  // checked by the flag
   args.eval.execute.uct.seed = args.seed;
   args.eval.ml_plan.threads = args.eval.execute.uct.threads;
-  args.eval.ml_plan.max_actions = args.eval.execute.max_actions;
   SymbolTable symbols;
-  auto demos = teacher_demonstrations(args.scenarios, {args.eval.verb}, symbols, args.generated, args.seed);
+  auto demos = teacher_demonstrations(args.scenarios, {args.eval.verb}, symbols, args.generated, args.seed,
+                                      *sim::parse_family(args.family));
   if (!demos) {
     std::cerr << "verbd execute-eval: " << demos.error().describe() << "\n";
     return 1;
@@ -50,7 +52,8 @@ int run_execute_eval(ExecuteEvalArgs args) {
     std::cout << report->verb << " (" << report->model << "), leave-one-out over "
               << report->scenarios << " scenarios: " << report->success << " success, "
               << report->violation << " violation, " << report->neither << " neither; "
-              << report->mean_planning_seconds << " s of planning per episode\n";
+              << report->mean_planning_seconds << " s of planning per episode, horizon "
+              << report->mean_max_actions << " actions on average\n";
   }
   return 0;
 }
@@ -72,6 +75,9 @@ void add_execute_eval(CLI::App& app, Runner& run) {
                   "'generated'")
       ->required();
   cmd->add_option("--generated", args->generated, "Scenarios with --scenarios generated")->capture_default_str();
+  cmd->add_option("--family", args->family, "With --scenarios generated: teacher (the teacher files' shape) or hard")
+      ->capture_default_str()
+      ->check(CLI::IsMember(sim::kFamilyNames));
   cmd->add_option("--iterations", args->eval.execute.uct.iterations, "UCT simulations per decision")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
@@ -82,8 +88,7 @@ void add_execute_eval(CLI::App& app, Runner& run) {
                   "Planner threads (root-parallel UCT; ml: the 9 first actions' subtrees)")
       ->capture_default_str()
       ->check(CLI::Range(1, 64));
-  cmd->add_option("--max-actions", args->eval.execute.max_actions, "Actions per episode")
-      ->capture_default_str()
+  cmd->add_option("--max-actions", args->eval.max_actions, "Actions per episode (default: each scene's horizon, see README)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--seed", args->seed, "Planner seed")->capture_default_str();
   cmd->add_flag("--json", args->json, "Print one JSON object");

@@ -25,6 +25,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -52,7 +53,8 @@ struct TeachExperimentArgs {
   std::uint64_t seed = 1;
   std::int32_t threads = static_cast<std::int32_t>(std::max(1u, std::thread::hardware_concurrency()));
   std::int32_t iterations = execution_uct_defaults().iterations;
-  std::int32_t max_actions = 30;
+  std::optional<std::int32_t> max_actions;  // nullopt: each scene's horizon
+  std::string family = "teacher";           // of the generated scenarios (training and generalization)
   std::int32_t generalization = 50;
   std::int32_t ml_depth = 4;
   double fraction = 0.8;
@@ -72,7 +74,8 @@ nlohmann::json config_json(const TeachExperimentArgs& a, const std::string& scen
           {"generated", scenarios == "generated" ? nlohmann::json(a.generated) : nlohmann::json(nullptr)},
           {"seed", a.seed},
           {"iterations", a.iterations},
-          {"max_actions", a.max_actions},
+          {"max_actions", a.max_actions ? nlohmann::json(*a.max_actions) : nlohmann::json("scene")},
+          {"family", a.family},
           {"generalization", a.generalization},
           {"ml_depth", a.ml_depth},
           {"fraction", a.fraction}};
@@ -189,7 +192,8 @@ int run_teach_experiment(TeachExperimentArgs a) {
     if (scenarios == "generated" || fs::exists(fs::path(scenarios) / (v + ".yaml"), ec)) load.push_back(v);
   }
   SymbolTable symbols;
-  auto demos = teacher_demonstrations(scenarios, load, symbols, a.generated, a.seed);
+  const sim::ScenarioFamily family = *sim::parse_family(a.family);  // checked by the flag
+  auto demos = teacher_demonstrations(scenarios, load, symbols, a.generated, a.seed, family);
   if (!demos) {
     std::cerr << kName << ": " << demos.error().describe() << "\n";
     return 1;
@@ -210,6 +214,7 @@ int run_teach_experiment(TeachExperimentArgs a) {
   settings.seed = a.seed;
   settings.iterations = a.iterations;
   settings.max_actions = a.max_actions;
+  settings.generalization_family = family;
   settings.generalization = a.generalization;
   settings.ml_depth = a.ml_depth;
   settings.fraction = a.fraction;
@@ -334,9 +339,13 @@ void add_teach_experiment(CLI::App& app, Runner& run) {
   cmd->add_option("--iterations", args->iterations, "UCT simulations per decision (sig, core)")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000000));
-  cmd->add_option("--max-actions", args->max_actions, "Actions per execution")
-      ->capture_default_str()
+  cmd->add_option("--max-actions", args->max_actions, "Actions per execution (default: each scene's horizon, see README)")
       ->check(CLI::Range(1, 1000));
+  cmd->add_option("--family", args->family,
+                  "Family of the generated scenarios (--scenarios generated, and the generalization check): "
+                  "teacher or hard")
+      ->capture_default_str()
+      ->check(CLI::IsMember(sim::kFamilyNames));
   cmd->add_option("--generalization", args->generalization,
                   "Generated scenarios, never trained on, the final model of each trajectory is executed on "
                   "(0: none)")

@@ -47,15 +47,20 @@ struct VerbModels {
 
 struct PlannerOptions {
   PlannerKind planner = PlannerKind::kUct;
-  ExecuteOptions uct;  // kUct's settings (UCT, horizon, shaping, on_step)
-  MlPlanOptions ml;    // kMl's settings (depth, threads, horizon, on_step)
+  ExecuteOptions uct;  // kUct's settings (UCT, shaping, on_step; its max_actions is replaced, see below)
+  MlPlanOptions ml;    // kMl's settings (depth, threads, on_step; its max_actions is replaced, see below)
+  // The horizon, for either planner; nullopt: the scene's
+  // (sim::scene_horizon, core/sim/horizon.h).
+  std::optional<std::int32_t> max_actions;
 };
 
 // Executes `verb` on `scenario` with the chosen planner and labels the
-// trajectory with the verb's validator (see execute() and execute_ml()).
-// `binding` maps the verb's roles to the scenario's objects. Errors: a model
-// the chosen planner needs is missing (kInternal: a caller's bug), plus the
-// planner's own (invalid scenario, binding, options).
+// trajectory with the verb's validator (see execute() and execute_ml()),
+// for options.max_actions actions at most or, without it, the scene's
+// horizon (the Execution's max_actions says which). `binding` maps the
+// verb's roles to the scenario's objects. Errors: a model the chosen planner
+// needs is missing (kInternal: a caller's bug), plus the planner's own
+// (invalid scenario, binding, options).
 Result<Execution> execute_verb(const sim::Scenario& scenario, const std::string& verb, const RoleBinding& binding,
                                const VerbModels& models, SymbolTable& symbols, const PlannerOptions& options,
                                const std::atomic<bool>* cancel = nullptr, const ExecutionProgress& progress = {});

@@ -190,6 +190,7 @@ Result<Execution> execute_ml(const sim::Scenario& scenario, const std::string& v
   // The executed trace so far: its last world and the true-step counts of
   // its lifted states from step 0.
   Execution ex;
+  ex.max_actions = options.max_actions;
   ex.trajectory.objects = scene->objects;
   sim::WorldSnapshot world = sim::initial_snapshot(*scene);
   std::vector<sim::ObjectState> objects = sim::object_states(world);

@@ -199,6 +199,7 @@ Result<Execution> execute(const sim::Scenario& scenario, const std::string& verb
   Uct<VerbMdp> uct(mdp, options.uct);
 
   Execution ex;
+  ex.max_actions = options.max_actions;
   VerbMdp::State state = mdp.initial();
   ex.trajectory.objects = scene->objects;
   ex.trajectory.steps.push_back({sim::Action{}, state.objects, state.grounded, state.world});

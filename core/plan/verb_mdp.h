@@ -148,6 +148,7 @@ struct Execution {
   bool accepted = false;       // the positive machine accepted
   bool violated = false;       // the negative machine reached its terminal, or a forbidden contact
   bool cancelled = false;
+  std::int32_t max_actions = 0;  // the horizon it ran with
   double planning_seconds = 0;
   std::int64_t simulations = 0;
   std::int64_t transitions = 0;

@@ -13,7 +13,7 @@ namespace verbd {
 Result<DemonstrationSet> teacher_demonstrations(const std::string& source,
                                                 const std::vector<std::string>& verbs,
                                                 SymbolTable& symbols, std::size_t per_verb,
-                                                std::uint64_t seed) {
+                                                std::uint64_t seed, sim::ScenarioFamily family) {
   sim::init_physics();
   DemonstrationSet out;
   for (const auto& verb : verbs) {
@@ -24,7 +24,7 @@ Result<DemonstrationSet> teacher_demonstrations(const std::string& source,
       if (!loaded) return loaded.error();
       scenarios = std::move(loaded).value();
     } else if (source == "generated") {
-      auto g = sim::generate_scenarios(verb, per_verb, seed);
+      auto g = sim::generate_scenarios(verb, per_verb, seed, family);
       if (!g) return g.error();
       scenarios = std::move(g).value();
     } else {

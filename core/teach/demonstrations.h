@@ -14,6 +14,7 @@
 
 #include "core/qual/result.h"
 #include "core/qual/state.h"
+#include "core/sim/generator.h"
 #include "core/sim/scenario.h"
 
 namespace verbd {
@@ -31,7 +32,7 @@ inline const std::vector<std::string> kExperimentVerbs = {"go", "go_via", "follo
 // Demonstrations of every verb of `verbs`: from `<dir>/<verb>.yaml` when
 // `source` is a folder, from the file's scenarios when it is a teacher file
 // (usually with one verb), or `per_verb` generated scenarios per verb
-// (seeded) when `source` is "generated". Scenarios where the teacher's trajectory is
+// (seeded, of `family`) when `source` is "generated". Scenarios where the teacher's trajectory is
 // not a success by the verb's validator are skipped and listed in `skipped`
 // ("go.yaml#3: …").
 struct DemonstrationSet {
@@ -41,6 +42,7 @@ struct DemonstrationSet {
 Result<DemonstrationSet> teacher_demonstrations(const std::string& source,
                                                 const std::vector<std::string>& verbs,
                                                 SymbolTable& symbols, std::size_t per_verb = 30,
-                                                std::uint64_t seed = 1);
+                                                std::uint64_t seed = 1,
+                                                sim::ScenarioFamily family = sim::ScenarioFamily::kTeacher);
 
 }  // namespace verbd

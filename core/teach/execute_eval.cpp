@@ -29,6 +29,8 @@ Result<ExecuteEvalReport> execute_eval(const DemonstrationSet& demos, const Symb
   planner.planner = planner_of(o.model);
   planner.uct = o.execute;
   planner.ml = o.ml_plan;
+  planner.max_actions = o.max_actions;
+  double horizons = 0;
   for (std::size_t hold = 0; hold < own.size(); ++hold) {
     std::vector<Pmts> training;
     for (std::size_t i = 0; i < own.size(); ++i) {
@@ -45,6 +47,7 @@ Result<ExecuteEvalReport> execute_eval(const DemonstrationSet& demos, const Symb
     auto ex = execute_verb(own[hold].scenario, o.verb, bindings[hold], {&positive, nullptr, &ml}, symbols, planner);
     if (!ex) return ex.error();
     planning += ex->planning_seconds;
+    horizons += ex->max_actions;
     r.labels.emplace_back(label_name(ex->verdict.label));
     switch (ex->verdict.label) {
       case Label::kSuccess: ++r.success; break;
@@ -54,6 +57,7 @@ Result<ExecuteEvalReport> execute_eval(const DemonstrationSet& demos, const Symb
     if (progress) progress(static_cast<int>(hold + 1), static_cast<int>(own.size()));
   }
   r.mean_planning_seconds = planning / static_cast<double>(own.size());
+  r.mean_max_actions = horizons / static_cast<double>(own.size());
   return r;
 }
 
@@ -64,7 +68,8 @@ nlohmann::json to_json(const ExecuteEvalReport& r) {
           {"success_rate", r.scenarios ? static_cast<double>(r.success) / r.scenarios : 0.0},
           {"labels", {{"success", r.success}, {"violation", r.violation}, {"neither", r.neither}}},
           {"per_scenario", r.labels},
-          {"mean_planning_seconds", r.mean_planning_seconds}};
+          {"mean_planning_seconds", r.mean_planning_seconds},
+          {"mean_max_actions", r.mean_max_actions}};
 }
 
 }  // namespace verbd

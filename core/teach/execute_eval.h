@@ -1,6 +1,7 @@
 // The execution experiment: leave-one-out over a verb's scenarios — learn
 // the verb's Verb FSM from the teacher demonstrations of all other
-// scenarios, execute it with UCT on the held-out scenario (30 actions), and
+// scenarios, execute it with UCT on the held-out scenario (for the scene's
+// horizon, sim::scene_horizon, unless max_actions is given), and
 // label the robot's trajectory with the verb's validator. With `ml`, the
 // Kollar baseline instead: an MlModel fitted on the other scenarios'
 // (uncollapsed, lifted) teacher traces, executed with its look-ahead planner.
@@ -13,6 +14,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json_fwd.hpp>
@@ -29,7 +31,8 @@ struct ExecuteEvalOptions {
   TeachModel model = TeachModel::kSignature;  // ml: the ML baseline instead of a Verb FSM
   ExecuteOptions execute;  // the UCT planner's settings (Verb FSM models)
   double fraction = 0.8;
-  MlPlanOptions ml_plan;  // the ML planner's settings, max_actions included
+  MlPlanOptions ml_plan;  // the ML planner's settings
+  std::optional<std::int32_t> max_actions;  // the horizon; nullopt: each scene's (sim::scene_horizon)
 };
 
 struct ExecuteEvalReport {
@@ -37,6 +40,7 @@ struct ExecuteEvalReport {
   std::int32_t scenarios = 0;
   std::int32_t success = 0, violation = 0, neither = 0;
   double mean_planning_seconds = 0;
+  double mean_max_actions = 0;      // the horizons the episodes ran with
   std::vector<std::string> labels;  // per held-out scenario, in order
 };
 

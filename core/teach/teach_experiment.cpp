@@ -13,13 +13,14 @@ TeachingOptions teach_experiment_options(const TeachExperimentSettings& s) {
   TeachingOptions options;
   options.execute.uct.iterations = s.iterations;
   options.execute.uct.threads = 1;
-  options.execute.max_actions = s.max_actions;
+  options.max_actions = s.max_actions;
   options.ml.depth = s.ml_depth;
   options.ml.threads = 1;
   options.fraction = s.fraction;
   options.generalization = s.generalization;
   options.generalization_seed = s.seed;
   options.generalization_offset = s.generalization_offset;
+  options.generalization_family = s.generalization_family;
   return options;
 }
 

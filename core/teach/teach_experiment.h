@@ -16,6 +16,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,8 +35,9 @@ struct TeachExperimentSettings {
   std::int32_t trajectories = 15;
   std::uint64_t seed = 1;  // of the scenario orders, the planners, the generated scenarios
   std::int32_t iterations = execution_uct_defaults().iterations;
-  std::int32_t max_actions = 30;
+  std::optional<std::int32_t> max_actions;  // nullopt: each scene's horizon (sim::scene_horizon)
   std::int32_t generalization = 50;
+  sim::ScenarioFamily generalization_family = sim::ScenarioFamily::kTeacher;
   std::int32_t ml_depth = 4;
   double fraction = 0.8;
   // The first generated generalization scenario's index: past the training

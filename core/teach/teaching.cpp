@@ -47,7 +47,7 @@ Result<Execution> VerbLearner::perform(const sim::Scenario& scenario, const Role
   planner.planner = planner_of(model_);
   planner.uct = options.execute;
   planner.ml = options.ml;
-  planner.ml.max_actions = options.execute.max_actions;
+  planner.max_actions = options.max_actions;
   const VerbModels models{&positive_, negative_.empty() ? nullptr : &negative_, &ml_};
   return execute_verb(scenario, verb_, binding, models, symbols, planner, cancel);
 }
@@ -174,7 +174,7 @@ Result<TrajectoryResult> run_trajectory(const DemonstrationSet& demos, const Sym
   // §2b: the final model on generated scenarios it never saw.
   for (std::int32_t i = 0; i < options.generalization; ++i) {
     const std::uint64_t index = options.generalization_offset + static_cast<std::uint64_t>(i);
-    auto sc = sim::generate_scenario(verb, options.generalization_seed, index);
+    auto sc = sim::generate_scenario(verb, options.generalization_seed, index, options.generalization_family);
     if (!sc) return sc.error();
     const auto binding = sim::bind_roles(*sc, verb);
     if (!binding) return Error{"the generated scenario cannot bind the roles of '" + verb + "'", sc->source};

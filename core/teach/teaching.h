@@ -67,8 +67,10 @@ TraceUse trace_use(Label label);  // success → positive, violation → negativ
 struct TeachingOptions {
   // UCT for sig/core. run_trajectory derives each episode's planner seed
   // from its own seed, so uct.seed is only used by teach_step callers.
-  ExecuteOptions execute;
-  MlPlanOptions ml;              // the ML planner (max_actions set from execute.max_actions)
+  ExecuteOptions execute;        // (its max_actions is not read: see max_actions)
+  MlPlanOptions ml;              // the ML planner (its max_actions is not read either)
+  // The horizon of every execution; nullopt: each scene's (sim::scene_horizon).
+  std::optional<std::int32_t> max_actions;
   double fraction = 0.8;         // the signature learner's token fraction
   std::int32_t negatives = 19;   // other verbs' demonstrations per recognition test
   std::vector<std::string> forbid_relations = {"Collision"};  // see RecognizeEvalOptions
@@ -80,6 +82,7 @@ struct TeachingOptions {
   // same seed, so the two sets are disjoint by construction.
   std::uint64_t generalization_seed = 1;
   std::uint64_t generalization_offset = 0;
+  sim::ScenarioFamily generalization_family = sim::ScenarioFamily::kTeacher;
 };
 
 // The robot's model of one verb, between teaching steps: the lifted

@@ -5,6 +5,7 @@
 
 #include "core/learn/ml_model.h"
 #include "core/plan/execute.h"
+#include "core/sim/horizon.h"
 #include "core/sim/tracks.h"
 #include "core/sim/world.h"
 #include "server/jobs/binding_json.h"
@@ -38,6 +39,7 @@ json result_json(const Execution& ex, bool labelled, const SymbolTable& symbols)
           {"simulations", ex.simulations},
           {"transitions", ex.transitions},
           {"actions", ex.trajectory.steps.empty() ? 0 : ex.trajectory.steps.size() - 1},
+          {"max_actions", ex.max_actions},
           {"trajectory", sim::trajectory_to_json(ex.trajectory, symbols)}};
 }
 
@@ -84,7 +86,8 @@ std::string episode_scenario_ref(std::int64_t scenario_set, std::int32_t index) 
 
 json ExecutionRequest::to_json() const {
   return {{"binding", binding_json(binding)}, {"planner", planner_name(planner)}, {"iterations", iterations},
-          {"seed", seed},     {"max_actions", max_actions}, {"threads", threads}, {"model_change", model_change}};
+          {"seed", seed},     {"max_actions", max_actions ? json(*max_actions) : json(nullptr)},
+          {"threads", threads}, {"model_change", model_change}};
 }
 
 std::optional<ExecutionRequest> ExecutionRequest::from_json(const std::string& text) {
@@ -98,7 +101,9 @@ std::optional<ExecutionRequest> ExecutionRequest::from_json(const std::string& t
     r.planner = *planner;
     r.iterations = j.at("iterations").get<std::int32_t>();
     r.seed = j.at("seed").get<std::uint64_t>();
-    r.max_actions = j.at("max_actions").get<std::int32_t>();
+    // null or absent: the scene's horizon (every job stored before the
+    // scene-derived horizon has a number).
+    if (j.contains("max_actions") && !j.at("max_actions").is_null()) r.max_actions = j.at("max_actions").get<std::int32_t>();
     r.threads = j.at("threads").get<std::int32_t>();
     r.model_change = j.value("model_change", std::int64_t{0});  // absent in jobs stored before #16
   } catch (const json::exception&) {
@@ -117,6 +122,7 @@ struct Executions::Job {
   bool interrupt = false;        // under mu_: the cancel comes from shutdown()
   std::atomic<bool> cancel{false};
   std::atomic<std::int32_t> actions{0};
+  std::atomic<std::int32_t> max_actions{0};  // the horizon, once the job runs (0: not known yet)
 };
 
 Executions::Executions(storage::Store& store, ExecutionOptions options, Trainer* trainer)
@@ -275,12 +281,19 @@ json Executions::describe(const storage::ExecutionRecord& rec) const {
   const auto req = ExecutionRequest::from_json(rec.request_json);
   const json result = parse_or_null(rec.result_json);
   std::int32_t actions = 0;
+  // The horizon: the request's, else the one the job ran with (a job that
+  // has not started yet has none: null).
+  json max_actions = req && req->max_actions ? json(*req->max_actions) : json(nullptr);
   if (result.is_object()) {
     actions = result.value("actions", 0);
+    if (max_actions.is_null() && result.contains("max_actions")) max_actions = result["max_actions"];
   } else {
     std::lock_guard lock(mu_);
     auto it = jobs_.find(rec.id);
-    if (it != jobs_.end() && rec.status == storage::JobStatus::kRunning) actions = it->second->actions.load();
+    if (it != jobs_.end() && rec.status == storage::JobStatus::kRunning) {
+      actions = it->second->actions.load();
+      if (max_actions.is_null() && it->second->max_actions.load() > 0) max_actions = it->second->max_actions.load();
+    }
   }
   auto from_result = [&](const char* k) { return result.is_object() && result.contains(k) ? result[k] : json(nullptr); };
   json j{{"id", rec.id},
@@ -294,7 +307,8 @@ json Executions::describe(const storage::ExecutionRecord& rec) const {
          {"threads", req ? json(req->threads) : json(nullptr)},
          {"status", storage::job_status_name(rec.status)},
          {"attempts", rec.attempts},
-         {"progress", {{"actions", actions}, {"max_actions", req ? req->max_actions : 0}}},
+         {"max_actions", max_actions},
+         {"progress", {{"actions", actions}, {"max_actions", max_actions}}},
          {"label", from_result("label")},
          {"decided_step", from_result("decided_step")},
          {"accepted", from_result("accepted")},
@@ -528,13 +542,21 @@ void Executions::run(const std::shared_ptr<Job>& job) {
   };
   PlannerOptions options;
   options.planner = ml ? PlannerKind::kMl : PlannerKind::kUct;
-  options.ml.max_actions = request->max_actions;
+  // The request's horizon, else the scene's (resolved here, so that the job
+  // reports it from its first progress event on).
+  if (request->max_actions) {
+    options.max_actions = request->max_actions;
+  } else {
+    auto h = sim::scene_horizon(*scenario, rec->verb, request->binding);
+    if (!h) return fail(h.error().describe(), version);
+    options.max_actions = h->max_actions;
+  }
+  job->max_actions.store(*options.max_actions);
   options.ml.threads = request->threads;
   options.ml.on_step = [&](const sim::TrajectoryStep& step) { last_action = step.action.str(); };
   options.uct.uct.iterations = request->iterations;
   options.uct.uct.seed = request->seed;
   options.uct.uct.threads = request->threads;
-  options.uct.max_actions = request->max_actions;
   options.uct.on_step = options.ml.on_step;
   const VerbModels models{positive ? &*positive : nullptr, negative ? &*negative : nullptr, ml ? &*ml : nullptr};
   auto ex = execute_verb(*scenario, rec->verb, request->binding, models, symbols, options, &job->cancel, progress);

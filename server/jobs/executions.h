@@ -74,7 +74,9 @@ struct ExecutionRequest {
   PlannerKind planner = PlannerKind::kUct;
   std::int32_t iterations = 500;  // UCT simulations per decision
   std::uint64_t seed = 1;
-  std::int32_t max_actions = 30;
+  // The horizon; nullopt (stored as null): the scene's, sim::scene_horizon,
+  // resolved when the job runs.
+  std::optional<std::int32_t> max_actions;
   std::int32_t threads = 1;       // root-parallel UCT threads / ML look-ahead threads
   // The verb's change counter when the job was submitted: the job plans
   // with models that include it (it waits for the trainer first). 0: none.

@@ -120,7 +120,34 @@ TEST_F(LearnExecute, ExecuteEvalRunsTheMlBaselineLeaveOneOut) {
                 out["labels"]["neither"].get<int>(),
             6);
   EXPECT_GE(out["mean_planning_seconds"].get<double>(), 0.0);
+  EXPECT_EQ(out["mean_max_actions"], 10.0);  // the flag's, not the scenes'
   EXPECT_NE(run("execute-eval --verb go --model knn --scenarios " + scenarios_).status, 0);
+}
+
+// Without --max-actions, execute runs for the scene's horizon (twice the
+// teacher's actions, at least 30; a hard-family go is 3 to 9 m away with the
+// agent turned from the place); --max-actions overrides it.
+TEST_F(LearnExecute, ExecuteDefaultsToTheScenesHorizonAndTheFlagOverridesIt) {
+  const std::string hard = (dir_ / "hard.yaml").string();
+  ASSERT_EQ(run("scenarios generate --verb go --family hard --count 2 --seed 4 --out " + hard).status, 0);
+  ASSERT_EQ(run("learn --verb go --scenarios " + scenarios_ + " --out " + model_).status, 0);
+  const std::string exec = "execute --verb go --model " + model_ + " --scenarios " + hard + " --index 1 --iterations 20 --json";
+  const CommandResult scene = run(exec);
+  ASSERT_EQ(scene.status, 0) << scene.out;
+  const auto a = nlohmann::json::parse(scene.out, nullptr, false);
+  ASSERT_TRUE(a.is_object()) << scene.out;
+  EXPECT_GE(a["max_actions"].get<int>(), 30);
+  EXPECT_EQ(a["max_actions"].get<int>() % 2, 0);  // twice the teacher's actions
+  EXPECT_LE(a["actions"].size(), a["max_actions"].get<std::size_t>());
+  const CommandResult flag = run(exec + " --max-actions 3");
+  ASSERT_EQ(flag.status, 0) << flag.out;
+  const auto b = nlohmann::json::parse(flag.out, nullptr, false);
+  EXPECT_EQ(b["max_actions"], 3);
+  EXPECT_LE(b["actions"].size(), 3u);
+  // The family is checked; the hard file differs from the teacher one.
+  EXPECT_NE(run("scenarios generate --verb go --family easy --count 1").status, 0);
+  EXPECT_NE(run("scenarios generate --verb go --family hard --count 2 --seed 4").out,
+            run("scenarios generate --verb go --count 2 --seed 4").out);
 }
 
 TEST_F(LearnExecute, AnMlModelWithTheWrongPlannerOrFlagsIsAClearError) {

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <thread>
 
+#include "core/sim/horizon.h"
 #include "core/sim/scenario.h"
 #include "shared_daemon.h"
 #include "support/open_field.h"
@@ -115,12 +116,14 @@ TEST_F(ExecutionsTest, AnExecutionFollowedOverSseReachesItsLabel) {
   EXPECT_EQ(events.front().name, "queued");
   EXPECT_EQ(events[1].name, "started");
   for (std::size_t i = 0; i < events.size(); ++i) EXPECT_EQ(events[i].id, static_cast<std::int64_t>(i + 1));
+  const std::int32_t easy_horizon =
+      sim::scene_horizon(open_field(2, 0), "go", {{"agent", "person"}, {"place", "place"}})->max_actions;
   std::size_t progress = 0;
   for (const auto& e : events) {
     if (e.name != "progress") continue;
     ++progress;
     EXPECT_EQ(e.data["actions"], progress);
-    EXPECT_EQ(e.data["max_actions"], 30);
+    EXPECT_EQ(e.data["max_actions"], easy_horizon);  // no max_actions: the scene's
     EXPECT_TRUE(e.data["action"].is_string()) << e.data.dump();
     EXPECT_GE(e.data["planning_seconds"].get<double>(), 0.0);
   }
@@ -372,6 +375,47 @@ namespace verbd::testing {
 namespace {
 
 // A daemon that keeps the logs of the last two finished executions.
+// A job without max_actions runs for the scene's horizon and says so (the
+// place 8 m behind the agent: twice the teacher's actions, above 30); with
+// max_actions, the request's wins.
+TEST_F(ExecutionsTest, AJobWithoutMaxActionsRunsForTheScenesHorizon) {
+  auto c = daemon_->client();
+  auto s = post(*c, "/v1/scenarios", {{"name", "far"}, {"scenarios", {sim::scenario_to_json(open_field(-8, 0))}}});
+  ASSERT_EQ(s.status, 201) << s.body.dump();
+  const auto horizon = sim::scene_horizon(open_field(-8, 0), "go", {{"agent", "person"}, {"place", "place"}});
+  ASSERT_TRUE(horizon.ok());
+  ASSERT_EQ(horizon->rule, sim::HorizonRule::kTeacher);
+  ASSERT_GT(horizon->max_actions, 30);
+
+  auto job = post(*c, "/v1/verbs/go/executions", {{"scenario", s.body["id"]}, {"iterations", 10}});
+  ASSERT_EQ(job.status, 202) << job.body.dump();
+  const std::string path = "/v1/executions/" + std::to_string(job.body["id"].get<std::int64_t>());
+  const auto events = read_events(*daemon_, path + "/events");
+  ASSERT_FALSE(events.empty());
+  std::size_t progress = 0;
+  for (const auto& e : events) {
+    if (e.name != "progress") continue;
+    ++progress;
+    EXPECT_EQ(e.data["max_actions"], horizon->max_actions) << e.data.dump();
+  }
+  EXPECT_GE(progress, 1u);
+  auto got = get(*c, path);
+  ASSERT_EQ(got.status, 200);
+  EXPECT_EQ(got.body["status"], "succeeded") << got.body.dump();
+  EXPECT_EQ(got.body["max_actions"], horizon->max_actions);
+  EXPECT_EQ(got.body["progress"]["max_actions"], horizon->max_actions);
+  EXPECT_LE(got.body["progress"]["actions"].get<int>(), horizon->max_actions);
+
+  auto capped = post(*c, "/v1/verbs/go/executions", {{"scenario", s.body["id"]}, {"iterations", 10}, {"max_actions", 3}});
+  ASSERT_EQ(capped.status, 202) << capped.body.dump();
+  EXPECT_EQ(capped.body["max_actions"], 3);
+  const std::string capped_path = "/v1/executions/" + std::to_string(capped.body["id"].get<std::int64_t>());
+  wait_for(*c, capped_path, [](const json& j) { return status_of(j) != "queued" && status_of(j) != "running"; });
+  auto done = get(*c, capped_path);
+  EXPECT_EQ(done.body["max_actions"], 3);
+  EXPECT_LE(done.body["progress"]["actions"].get<int>(), 3);
+}
+
 class KeptLogsTest : public SharedDaemonTest<KeptLogsTest> {
  protected:
   static void SetUpTestSuite() {

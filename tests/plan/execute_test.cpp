@@ -44,7 +44,8 @@ TEST(ExecuteVerb, UctIsExecuteWithTheSameSeed) {
   PlannerOptions o;
   o.uct.uct.iterations = 60;
   o.uct.uct.seed = 11;
-  o.uct.max_actions = 8;
+  o.uct.max_actions = 8;  // for execute(); execute_verb reads o.max_actions
+  o.max_actions = 8;
   auto via = execute_verb(testing::open_field(3, 1), "go", kGo, {&positive, nullptr, nullptr}, a, o);
   auto direct = execute(testing::open_field(3, 1), "go", kGo, positive, nullptr, b, o.uct);
   ASSERT_TRUE(via.ok()) << via.error().describe();
@@ -67,6 +68,7 @@ TEST(ExecuteVerb, MlIsExecuteMl) {
   o.planner = PlannerKind::kMl;
   o.ml.depth = 2;
   o.ml.max_actions = 4;
+  o.max_actions = 4;
   auto via = execute_verb(testing::open_field(), "go", kGo, {nullptr, nullptr, &model}, a, o);
   auto direct = execute_ml(testing::open_field(), "go", kGo, model, b, o.ml);
   ASSERT_TRUE(via.ok()) << via.error().describe();

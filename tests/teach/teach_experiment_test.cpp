@@ -48,7 +48,7 @@ TEST(TeachExperimentOptions, SingleThreadedPlannersWithTheSettings) {
   EXPECT_EQ(o.execute.uct.threads, 1);
   EXPECT_EQ(o.ml.threads, 1);
   EXPECT_EQ(o.execute.uct.iterations, 20);
-  EXPECT_EQ(o.execute.max_actions, 4);
+  EXPECT_EQ(o.max_actions, 4);
   EXPECT_EQ(o.ml.depth, 1);
   EXPECT_EQ(o.generalization, 1);
   EXPECT_EQ(o.generalization_seed, s.seed);
