@@ -1,12 +1,17 @@
 // WW2D benchmarks (issue 4): Box2D steps per second for a 3-object scene on
 // one core, world rebuild from a snapshot, one action through advance(),
-// relation extraction per step, and the scripted teacher's decision.
+// relation extraction per step, the scripted teacher's decision, and the
+// scene-derived execution horizon.
 // Run: build-sim/tests/bench/bench_sim
 #include <benchmark/benchmark.h>
+
+#include <utility>
+#include <vector>
 
 #include "bench/tuned_main.h"
 
 #include "core/sim/generator.h"
+#include "core/sim/horizon.h"
 #include "core/sim/teacher.h"
 #include "core/sim/trajectory.h"
 #include "core/sim/world.h"
@@ -91,6 +96,27 @@ void BM_TeacherEpisode(benchmark::State& state) {
   state.SetItemsProcessed(static_cast<std::int64_t>(actions));
 }
 BENCHMARK(BM_TeacherEpisode);
+
+// The scene-derived horizon (core/sim/horizon.h) of the hard family's
+// scenarios 0…7 of each verb: one teacher episode and its validation each.
+// Its time is added to every execution that takes the default horizon.
+void BM_SceneHorizonHard(benchmark::State& state) {
+  init_physics();
+  std::vector<std::pair<Scenario, RoleBinding>> scenes;
+  for (const VerbInfo& v : verbs()) {
+    for (std::uint64_t i = 0; i < 8; ++i) {
+      Scenario s = *generate_scenario(v.name, 1, i, ScenarioFamily::kHard);
+      RoleBinding b = *bind_roles(s, v.name);
+      scenes.emplace_back(std::move(s), std::move(b));
+    }
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto& [s, b] = scenes[k++ % scenes.size()];
+    benchmark::DoNotOptimize(scene_horizon(s, s.verb, b));
+  }
+}
+BENCHMARK(BM_SceneHorizonHard);
 
 }  // namespace
 }  // namespace verbd::sim
