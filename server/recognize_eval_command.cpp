@@ -3,6 +3,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "core/sim/generator.h"
 #include "core/teach/recognize_eval.h"
 #include "server/commands.h"
 
@@ -15,6 +16,7 @@ struct RecognizeEvalArgs {
   std::string model = "sig";
   std::string scenarios = "../shared/data/teacher/ww2d";
   std::size_t generated = 30;
+  std::string family = "teacher";
   bool json = false;
 };
 
@@ -23,7 +25,7 @@ int run_recognize_eval(RecognizeEvalArgs args) {
   std::erase(args.eval.forbid_relations, std::string("none"));
   SymbolTable symbols;
   auto demos = teacher_demonstrations(args.scenarios, kExperimentVerbs, symbols, args.generated,
-                                      args.eval.seed);
+                                      args.eval.seed, *sim::parse_family(args.family));
   if (!demos) {
     std::cerr << "verbd recognize-eval: " << demos.error().describe() << "\n";
     return 1;
@@ -74,6 +76,9 @@ void add_recognize_eval(CLI::App& app, Runner& run) {
       ->capture_default_str();
   cmd->add_option("--generated", args->generated, "Scenarios per verb with --scenarios generated")
       ->capture_default_str();
+  cmd->add_option("--family", args->family, "With --scenarios generated: teacher (the teacher files' shape) or hard")
+      ->capture_default_str()
+      ->check(CLI::IsMember(sim::kFamilyNames));
   cmd->add_option("--fraction", args->eval.fraction,
                   "sig: keep Allen tokens seen in at least this fraction of the demonstrations")
       ->capture_default_str()

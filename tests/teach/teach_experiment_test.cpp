@@ -53,6 +53,17 @@ TEST(TeachExperimentOptions, SingleThreadedPlannersWithTheSettings) {
   EXPECT_EQ(o.generalization, 1);
   EXPECT_EQ(o.generalization_seed, s.seed);
   EXPECT_EQ(o.generalization_offset, 100u);
+  EXPECT_EQ(o.generalization_family, sim::ScenarioFamily::kTeacher);
+}
+
+// Without max_actions every execution takes its scene's horizon; the
+// generalization check runs on the chosen family.
+TEST(TeachExperimentOptions, TheScenesHorizonAndTheFamilyByDefaultAndOnRequest) {
+  TeachExperimentSettings s;
+  EXPECT_FALSE(teach_experiment_options(s).max_actions.has_value());
+  EXPECT_EQ(teach_experiment_options(s).generalization_family, sim::ScenarioFamily::kTeacher);
+  s.generalization_family = sim::ScenarioFamily::kHard;
+  EXPECT_EQ(teach_experiment_options(s).generalization_family, sim::ScenarioFamily::kHard);
 }
 
 TEST(TeachExperimentThreads, AtLeastOneAtMostOnePerJob) {
