@@ -45,6 +45,7 @@ Reply Api::list_episodes(const Call& c) {
                      {"status", d["status"]},
                      {"label", d["label"]},
                      {"actions", d["progress"]["actions"]},
+                     {"max_actions", d["max_actions"]},
                      {"planning_seconds", d["planning_seconds"]},
                      {"model_version", d["model_version"]},
                      {"planner", d["planner"]},

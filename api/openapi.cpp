@@ -169,7 +169,8 @@ const char* const kDocument = R"json(
         "scenario_ref": {"type": "string", "description": "scenarios/{set}#{index}: the robot demonstration's scenario; give the teacher's demonstration the same"},
         "status": {"type": "string", "enum": ["queued", "running", "succeeded", "failed", "cancelled", "interrupted"]},
         "label": {"type": "string", "enum": ["success", "violation", "neither"], "nullable": true, "description": "the validator's label of the robot's run"},
-        "actions": {"type": "integer"}, "planning_seconds": {"type": "number", "nullable": true},
+        "actions": {"type": "integer"}, "max_actions": {"type": "integer", "nullable": true, "description": "the horizon, as the Execution's"},
+        "planning_seconds": {"type": "number", "nullable": true},
         "model_version": {"type": "integer", "nullable": true, "description": "0: the episode ran on an empty model"},
         "planner": {"type": "string"},
         "demonstration": {"type": "object", "nullable": true, "properties": {

@@ -115,6 +115,10 @@ TEST_F(EpisodesTest, AVerbTaughtFromNothingOneEpisodeAtATime) {
     EXPECT_EQ(eps[k]["scenario_ref"], "scenarios/" + std::to_string(set_) + "#" + std::to_string(k));
     EXPECT_TRUE(eps[k]["label"].is_string());
     EXPECT_EQ(eps[k]["demonstration"]["label"], eps[k]["label"]);
+    // No max_actions given: the scene's horizon, as the execution reports it.
+    ASSERT_TRUE(eps[k]["max_actions"].is_number_integer()) << eps[k].dump();
+    EXPECT_GE(eps[k]["max_actions"].get<int>(), 30);
+    EXPECT_EQ(eps[k]["max_actions"], get(*c, eps[k]["execution_url"].get<std::string>()).body["max_actions"]);
   }
   EXPECT_EQ(eps[1]["label"], "success");
   // Paged.
