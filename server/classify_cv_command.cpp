@@ -118,44 +118,55 @@ int run_pool(const ClassifyCvArgs& args) {
     for (const auto& method : base.methods) {
       CvOptions cv = base;
       cv.methods = {method};
-      const auto outcome = run_in_child(
-          [&] {
-            auto report = run_one(dir, cv);
-            if (!report) return nlohmann::json{{"error", report.error().describe()}}.dump();
-            return to_json(*report).dump();
-          },
-          args.time_limit);
       PoolCell cell;
       cell.set = set;
       cell.method = method;
       cell.setting = cv.tune ? "tuned" : method == "knn" ? setting_name(cv.knn) : setting_name(cv.signature);
-      cell.seconds = outcome.seconds;
-      cell.peak_rss_bytes = outcome.peak_rss_bytes;
-      if (outcome.status != ChildOutcome::Status::kOk) {
-        cell.why = outcome.why;
-      } else {
-        const auto j = nlohmann::json::parse(outcome.output);
-        if (j.contains("error")) {
-          cell.why = j["error"].get<std::string>();
-        } else {
-          const auto& m = j["methods"][method];
-          cell.finished = true;
-          cell.accuracy = m["accuracy"].get<double>();
-          cell.std = m["std"].get<double>();
-          cell.instances = j["instances"].get<std::int32_t>();
-          cell.classes = static_cast<std::int32_t>(j["classes"].size());
-          cell.mean_tokens = j["mean_tokens"].get<double>();
-          for (const auto& r : m.value("sweep", nlohmann::json::array())) {
-            cell.sweep.push_back({r["setting"].get<std::string>(), r["accuracy"].get<double>(),
-                                  r["std"].get<double>()});
+      // A signature sweep trains once per pruning setting: each in a child of
+      // its own, so that one past the limit keeps the others' results.
+      std::vector<std::optional<std::int32_t>> parts = {std::nullopt};
+      if (cv.sweep && method == "signature") parts.assign(std::begin(kSweepPruneEvery), std::end(kSweepPruneEvery));
+      for (const auto& part : parts) {
+        cv.sweep_prune_every = part;
+        const auto outcome = run_in_child(
+            [&] {
+              auto report = run_one(dir, cv);
+              if (!report) return nlohmann::json{{"error", report.error().describe()}}.dump();
+              return to_json(*report).dump();
+            },
+            args.time_limit);
+        cell.seconds += outcome.seconds;
+        cell.peak_rss_bytes = std::max(cell.peak_rss_bytes, outcome.peak_rss_bytes);
+        std::string why = outcome.why;
+        if (outcome.status == ChildOutcome::Status::kOk) {
+          const auto j = nlohmann::json::parse(outcome.output);
+          if (j.contains("error")) {
+            why = j["error"].get<std::string>();
+          } else {
+            const auto& m = j["methods"][method];
+            cell.finished = true;
+            cell.accuracy = m["accuracy"].get<double>();
+            cell.std = m["std"].get<double>();
+            cell.instances = j["instances"].get<std::int32_t>();
+            cell.classes = static_cast<std::int32_t>(j["classes"].size());
+            cell.mean_tokens = j["mean_tokens"].get<double>();
+            for (const auto& r : m.value("sweep", nlohmann::json::array())) {
+              cell.sweep.push_back({r["setting"].get<std::string>(), r["accuracy"].get<double>(),
+                                    r["std"].get<double>()});
+            }
           }
+        }
+        if (!why.empty()) {
+          if (!cell.why.empty()) cell.why += "; ";
+          cell.why += part ? "the sweep's prune_every=" + std::to_string(*part) + " part: " + why : why;
         }
       }
       std::cerr << set << " " << method << ": ";
       if (cell.finished) {
         std::cerr << std::fixed << std::setprecision(2) << 100 * cell.accuracy << " % in "
                   << std::setprecision(1) << cell.seconds << " s, "
-                  << cell.peak_rss_bytes / (1 << 20) << " MB\n";
+                  << cell.peak_rss_bytes / (1 << 20) << " MB" << (cell.why.empty() ? "" : " (" + cell.why + ")")
+                  << "\n";
       } else {
         std::cerr << cell.why << "\n";
       }
@@ -169,7 +180,7 @@ int run_pool(const ClassifyCvArgs& args) {
     std::cout << pool_text(cells, reference);
   }
   bool all = true;
-  for (const auto& c : cells) all = all && c.finished;
+  for (const auto& c : cells) all = all && c.finished && c.why.empty();
   return all ? 0 : 1;
 }
 

@@ -213,9 +213,11 @@ std::vector<KnnOptions> knn_sweep_grid() {
   return grid;
 }
 
-std::vector<SignatureOptions> signature_sweep_grid(const SignatureOptions& trained) {
+std::vector<SignatureOptions> signature_sweep_grid(const SignatureOptions& trained,
+                                                   std::optional<std::int32_t> only_prune_every) {
   std::vector<SignatureOptions> grid;
-  for (std::int32_t prune_every : {10, 0}) {
+  for (std::int32_t prune_every : kSweepPruneEvery) {
+    if (only_prune_every && *only_prune_every != prune_every) continue;
     for (bool contrast : {false, true}) {
       for (SignatureDistance d : {SignatureDistance::kCosine, SignatureDistance::kOriginal}) {
         for (double fraction : {0.0, 0.25, 0.5, 0.75}) {
@@ -307,7 +309,9 @@ Result<CvReport> classify_cv(const Dataset& data, const SymbolTable& symbols,
   std::vector<SignatureOptions> signature_settings = {options.signature};
   if (options.sweep || options.tune) {
     for (const auto& o : knn_sweep_grid()) knn_settings.push_back(o);
-    for (const auto& o : signature_sweep_grid(options.signature)) signature_settings.push_back(o);
+    for (const auto& o : signature_sweep_grid(options.signature, options.sweep_prune_every)) {
+      signature_settings.push_back(o);
+    }
   }
 
   for (const auto& method : options.methods) {

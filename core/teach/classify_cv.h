@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,10 @@ struct CvOptions {
   // Also score every setting of the fixed grids below on the same folds
   // (MethodReport::sweep): the evidence the defaults are chosen on.
   bool sweep = false;
+  // Restricts the signature grid to this periodic pruning (the pool runner
+  // runs each pruning's training in a child process of its own, so a slow one
+  // cannot take the others' results with it).
+  std::optional<std::int32_t> sweep_prune_every;
   // Let each outer fold's setting be chosen from the grids by a 5-fold inner
   // cross-validation over that fold's training episodes alone (the test fold
   // is never seen); ties go to the setting asked for.
@@ -49,7 +54,9 @@ struct CvOptions {
 // signatures are trained once per fold and pruning setting; the rest only
 // changes the test-time view).
 std::vector<KnnOptions> knn_sweep_grid();
-std::vector<SignatureOptions> signature_sweep_grid(const SignatureOptions& trained);
+inline constexpr std::int32_t kSweepPruneEvery[] = {10, 0};
+std::vector<SignatureOptions> signature_sweep_grid(
+    const SignatureOptions& trained, std::optional<std::int32_t> only_prune_every = std::nullopt);
 std::string setting_name(const KnnOptions& o);
 std::string setting_name(const SignatureOptions& o);
 

@@ -37,30 +37,50 @@ Result<std::vector<std::string>> list_pool(const std::string& dir) {
 }
 
 std::vector<SettingRank> mean_ranks(const std::vector<PoolCell>& cells, const std::string& method) {
-  std::vector<SettingRank> ranks;
-  for (const auto& c : cells) {
-    if (c.method != method || !c.finished || c.sweep.empty()) continue;
-    if (ranks.empty()) {
-      for (const auto& s : c.sweep) ranks.push_back({s.setting, 0, 0, 0});
+  std::vector<SettingRank> ranks;  // every setting any set has, in first-seen order
+  auto index_of = [&](const std::string& setting) {
+    for (std::size_t i = 0; i < ranks.size(); ++i) {
+      if (ranks[i].setting == setting) return i;
     }
-    for (std::size_t i = 0; i < c.sweep.size() && i < ranks.size(); ++i) {
+    ranks.push_back({setting, 0, 0, 0, 0});
+    return ranks.size() - 1;
+  };
+  std::vector<const PoolCell*> voting;
+  for (const auto& c : cells) {
+    if (c.method != method || c.sweep.empty()) continue;
+    voting.push_back(&c);
+    for (const auto& s : c.sweep) index_of(s.setting);
+  }
+  std::vector<double> accuracy_sum(ranks.size(), 0);
+  for (const PoolCell* c : voting) {
+    std::vector<bool> present(ranks.size(), false);
+    const auto n_present = static_cast<double>(c->sweep.size());
+    for (const auto& s : c->sweep) {
       // Rank = 1 + number strictly better + half the others tied with it.
       double better = 0, tied = 0;
-      for (std::size_t j = 0; j < c.sweep.size(); ++j) {
-        if (j == i) continue;
-        if (c.sweep[j].accuracy > c.sweep[i].accuracy) ++better;
-        if (c.sweep[j].accuracy == c.sweep[i].accuracy) ++tied;
+      for (const auto& o : c->sweep) {
+        if (&o == &s) continue;
+        if (o.accuracy > s.accuracy) ++better;
+        if (o.accuracy == s.accuracy) ++tied;
       }
+      const std::size_t i = index_of(s.setting);
+      present[i] = true;
       ranks[i].mean_rank += 1 + better + tied / 2;
-      ranks[i].mean_accuracy += c.sweep[i].accuracy;
+      accuracy_sum[i] += s.accuracy;
       ++ranks[i].sets;
     }
-  }
-  for (auto& r : ranks) {
-    if (r.sets > 0) {
-      r.mean_rank /= r.sets;
-      r.mean_accuracy /= r.sets;
+    // Settings that did not finish on this set share its last ranks.
+    const auto n_all = static_cast<double>(ranks.size());
+    for (std::size_t i = 0; i < ranks.size(); ++i) {
+      if (present[i]) continue;
+      ranks[i].mean_rank += (n_present + 1 + n_all) / 2;
+      ++ranks[i].unfinished;
     }
+  }
+  for (std::size_t i = 0; i < ranks.size(); ++i) {
+    const auto voted = static_cast<double>(voting.size());
+    if (voted > 0) ranks[i].mean_rank /= voted;
+    if (ranks[i].sets > 0) ranks[i].mean_accuracy = accuracy_sum[i] / ranks[i].sets;
   }
   std::stable_sort(ranks.begin(), ranks.end(), [](const SettingRank& a, const SettingRank& b) {
     return a.mean_rank < b.mean_rank;
@@ -116,6 +136,7 @@ std::string pool_text(const std::vector<PoolCell>& cells,
         out << "  " << r->note;
       }
     }
+    if (c.finished && !c.why.empty()) out << "  (" << c.why << ")";
     out << "\n";
   }
   for (const auto& method : methods_of(cells)) {
@@ -125,12 +146,15 @@ std::string pool_text(const std::vector<PoolCell>& cells,
     for (const auto& c : cells) {
       if (c.method == method) run = c.setting;
     }
-    out << "\n" << method << " settings by mean rank over the " << ranks.front().sets
-        << " sets it finished (1 = most accurate on a set):\n";
+    out << "\n" << method << " settings by mean rank over the "
+        << ranks.front().sets + ranks.front().unfinished
+        << " sets with a sweep (1 = most accurate on a set; a setting that did not finish on a "
+           "set ranks last there):\n";
     for (const auto& r : ranks) {
-      out << "  " << std::left << std::setw(36) << r.setting << std::right << std::setprecision(2)
-          << std::setw(6) << r.mean_rank << "   mean accuracy " << 100 * r.mean_accuracy << " %"
-          << (r.setting == run ? "   (the setting run)" : "") << "\n";
+      out << "  " << std::left << std::setw(56) << r.setting << std::right << std::setprecision(2)
+          << std::setw(6) << r.mean_rank << "   mean accuracy " << 100 * r.mean_accuracy << " %";
+      if (r.unfinished > 0) out << " where it finished (not on " << r.unfinished << ")";
+      out << (r.setting == run ? "   (the setting run)" : "") << "\n";
     }
   }
   return out.str();
@@ -149,9 +173,8 @@ nlohmann::json pool_json(const std::vector<PoolCell>& cells,
       row["instances"] = c.instances;
       row["classes"] = c.classes;
       row["mean_tokens"] = c.mean_tokens;
-    } else {
-      row["why"] = c.why;
     }
+    if (!c.why.empty()) row["why"] = c.why;
     if (const auto* r = reference_for(reference, c.set)) {
       const auto& v = c.method == "knn" ? r->knn : r->signature;
       if (v) row["authors"] = *v / 100;
@@ -169,7 +192,8 @@ nlohmann::json pool_json(const std::vector<PoolCell>& cells,
     nlohmann::json list = nlohmann::json::array();
     for (const auto& r : mean_ranks(cells, method)) {
       list.push_back({{"setting", r.setting}, {"mean_rank", r.mean_rank},
-                      {"mean_accuracy", r.mean_accuracy}, {"sets", r.sets}});
+                      {"mean_accuracy", r.mean_accuracy}, {"sets", r.sets},
+                      {"unfinished", r.unfinished}});
     }
     if (!list.empty()) ranks[method] = std::move(list);
   }

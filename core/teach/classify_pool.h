@@ -41,18 +41,20 @@ struct PoolCell {
   std::vector<SettingReport> sweep;
 };
 
-// One grid setting's standing across the sets where its method finished: its
-// rank on each set (1 = most accurate; tied settings share the mean of their
-// ranks), averaged.
+// One grid setting's standing across the sets with a sweep: its rank on each
+// set (1 = most accurate; tied settings share the mean of their ranks; the
+// settings that did not finish on a set share its last ranks), averaged.
 struct SettingRank {
   std::string setting;
   double mean_rank = 0;
-  double mean_accuracy = 0;
-  std::int32_t sets = 0;
+  double mean_accuracy = 0;     // over the sets where it finished
+  std::int32_t sets = 0;        // where it finished
+  std::int32_t unfinished = 0;  // sets with a sweep where it did not
 };
 
 // The settings of `method`'s sweeps ranked, best mean rank first (ties in
-// setting order). Sets where the method did not finish are left out.
+// first-seen order). A set where none of the method's settings finished
+// does not vote.
 std::vector<SettingRank> mean_ranks(const std::vector<PoolCell>& cells, const std::string& method);
 
 std::string pool_text(const std::vector<PoolCell>& cells,

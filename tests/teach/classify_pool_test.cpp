@@ -88,6 +88,7 @@ TEST(MeanRanks, TiesShareTheirRanksAndUnfinishedSetsAreLeftOut) {
   std::vector<PoolCell> cells = {cell("x", "knn", {0.9, 0.8, 0.8}), cell("y", "knn", {0.5, 0.7, 0.6}),
                                  cell("z", "knn", {0.0, 1.0, 1.0}), cell("x", "signature", {0.1})};
   cells[2].finished = false;
+  cells[2].sweep.clear();
   const auto r = mean_ranks(cells, "knn");
   ASSERT_EQ(r.size(), 3u);
   EXPECT_EQ(r[0].setting, "s1");
@@ -98,6 +99,24 @@ TEST(MeanRanks, TiesShareTheirRanksAndUnfinishedSetsAreLeftOut) {
   EXPECT_DOUBLE_EQ(r[2].mean_rank, 2.25);
   EXPECT_EQ(r[0].sets, 2);
   EXPECT_DOUBLE_EQ(r[1].mean_accuracy, 0.7);
+}
+
+TEST(MeanRanks, ASettingThatDidNotFinishOnASetRanksLastThere) {
+  // Set x: s0 0.9, s1 0.8 -> 1, 2. Set y: s0 missing, s1 0.5, s2 0.4 -> s1 1, s2 2, s0 3.
+  // Set x lacks s2 -> s2 3 there. Means: s0 2, s1 1.5, s2 2.5.
+  std::vector<PoolCell> cells = {cell("x", "knn", {0.9, 0.8}), cell("y", "knn", {0.0, 0.5, 0.4})};
+  cells[1].sweep.erase(cells[1].sweep.begin());
+  const auto r = mean_ranks(cells, "knn");
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_EQ(r[0].setting, "s1");
+  EXPECT_DOUBLE_EQ(r[0].mean_rank, 1.5);
+  EXPECT_EQ(r[1].setting, "s0");
+  EXPECT_DOUBLE_EQ(r[1].mean_rank, 2.0);
+  EXPECT_EQ(r[1].unfinished, 1);
+  EXPECT_EQ(r[1].sets, 1);
+  EXPECT_DOUBLE_EQ(r[1].mean_accuracy, 0.9);
+  EXPECT_EQ(r[2].setting, "s2");
+  EXPECT_DOUBLE_EQ(r[2].mean_rank, 2.5);
 }
 
 TEST(ClassifyCvSweep, EverySettingScoresAsARunWithThatSetting) {
