@@ -143,7 +143,6 @@ void level_fluents(const std::vector<std::int32_t>& level, const std::string& na
 }  // namespace
 
 Dataset make_pursuit_dataset(SymbolTable& symbols, const PursuitDatasetOptions& o) {
-  Rng rng(o.seed);
   Dataset data;
   data.name = "generated-pursuit";
   data.classes = {"chase", "flee"};
@@ -154,6 +153,9 @@ Dataset make_pursuit_dataset(SymbolTable& symbols, const PursuitDatasetOptions& 
   };
   for (const std::string& label : data.classes) {
     for (std::int32_t k = 0; k < o.per_class; ++k) {
+      // Episode k of either class draws the same chase: flee's episode k is
+      // chase's with the agents' names exchanged.
+      Rng rng(o.seed * 1000003u + static_cast<std::uint64_t>(k));
       Point pursuer{rng.uniform(margin, o.room - margin), rng.uniform(margin, o.room - margin)};
       Point evader{rng.uniform(margin, o.room - margin), rng.uniform(margin, o.room - margin)};
       std::vector<std::int32_t> px, py, ex, ey;

@@ -44,10 +44,10 @@ Dataset make_long_dataset(SymbolTable& symbols, const LongDatasetOptions& option
 // Two agents in a square room, one pursuing the other, who runs away; each
 // agent's x and y as discretised level fluents ("x(agent1)=3"), as in long
 // 2-D multi-agent simulations. Class `chase`: agent1 pursues agent2; class
-// `flee`: agent2 pursues agent1. The classes are mirror images under the
-// swap of the two agents: every token one class has, the other has with the
-// agents exchanged, so only who moves towards whom tells them apart — the
-// confusion of chase and flee, built on purpose.
+// `flee`: agent2 pursues agent1. Episode k of flee is episode k of chase with
+// the two agents' names exchanged: every token one class has, the other has
+// with the agents exchanged, so only who moves towards whom tells them apart
+// — the confusion of chase and flee, built on purpose.
 struct PursuitDatasetOptions {
   std::int32_t per_class = 20;
   std::int32_t steps = 400;

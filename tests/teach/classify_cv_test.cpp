@@ -12,6 +12,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <tuple>
 
 #include "core/qual/lisp_reader.h"
 #include "core/qual/random.h"
@@ -456,6 +457,74 @@ TEST(Ww3d, ClassifyCvOnTheAuthorsData) {
     EXPECT_GT(m.accuracy, 0.9) << m.method << "\n" << to_text(*r);
     EXPECT_LE(m.accuracy, 1.0);
     EXPECT_EQ(m.fold_accuracy.size(), 10u);
+  }
+}
+
+}  // namespace
+}  // namespace verbd
+
+// ---- The pursuit data set ------------------------------------------------
+
+namespace verbd {
+namespace {
+
+TEST(PursuitDataset, FourTilingLevelTracksPerEpisodeAndFleeIsChaseWithTheAgentsExchanged) {
+  SymbolTable t;
+  PursuitDatasetOptions o;
+  o.per_class = 6;
+  o.steps = 120;
+  const Dataset d = make_pursuit_dataset(t, o);
+  EXPECT_EQ(d.classes, (std::vector<std::string>{"chase", "flee"}));
+  ASSERT_EQ(d.episodes.size(), 12u);
+  for (const auto& e : d.episodes) {
+    EXPECT_EQ(e.length, o.steps);
+    EXPECT_TRUE(validate_fluents(e.fluents).ok()) << e.id;
+    // Each of x(agent1), y(agent1), x(agent2), y(agent2) tiles [0, steps)
+    // with back-to-back levels in [0, levels).
+    std::map<std::string, std::int32_t> covered;
+    for (const auto& f : e.fluents) {
+      const std::string name = t.name(f.prop);
+      const auto eq = name.find('=');
+      ASSERT_NE(eq, std::string::npos) << name;
+      const int level = std::stoi(name.substr(eq + 1));
+      EXPECT_GE(level, 0);
+      EXPECT_LT(level, o.levels);
+      EXPECT_EQ(f.start, covered[name.substr(0, eq)]) << e.id << " " << name;
+      covered[name.substr(0, eq)] = f.end;
+    }
+    ASSERT_EQ(covered.size(), 4u) << e.id;
+    for (const auto& [axis, end] : covered) EXPECT_EQ(end, o.steps) << axis;
+  }
+  // Flee's episode k is chase's with agent1 and agent2 exchanged.
+  auto swapped = [&](const Episode& e) {
+    std::vector<std::tuple<std::string, std::int32_t, std::int32_t>> out;
+    for (const auto& f : e.fluents) {
+      std::string name = t.name(f.prop);
+      const auto at = name.find("agent");
+      name[at + 5] = name[at + 5] == '1' ? '2' : '1';
+      out.emplace_back(name, f.start, f.end);
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+  };
+  auto named = [&](const Episode& e) {
+    std::vector<std::tuple<std::string, std::int32_t, std::int32_t>> out;
+    for (const auto& f : e.fluents) out.emplace_back(t.name(f.prop), f.start, f.end);
+    std::sort(out.begin(), out.end());
+    return out;
+  };
+  for (std::int32_t k = 0; k < o.per_class; ++k) {
+    const Episode& chase = d.episodes[static_cast<std::size_t>(k)];
+    const Episode& flee = d.episodes[static_cast<std::size_t>(o.per_class + k)];
+    ASSERT_EQ(chase.label, "chase");
+    ASSERT_EQ(flee.label, "flee");
+    EXPECT_EQ(swapped(chase), named(flee)) << k;
+    EXPECT_NE(named(chase), named(flee)) << k;
+  }
+  const Dataset again = make_pursuit_dataset(t, o);
+  ASSERT_EQ(again.episodes.size(), d.episodes.size());
+  for (std::size_t i = 0; i < d.episodes.size(); ++i) {
+    EXPECT_EQ(again.episodes[i].fluents, d.episodes[i].fluents) << "deterministic for a seed";
   }
 }
 
