@@ -58,7 +58,11 @@ Result<std::shared_ptr<const Classifier::Snapshot>> Classifier::build_snapshot()
   for (const auto& m : *models) {
     auto sig = Signature::from_json(nlohmann::json::parse(m.body, nullptr, false), snap->symbols);
     if (!sig) return Error{ErrorCode::kInternal, "the stored signature of verb '" + m.verb + "' cannot be read"};
-    snap->signatures.push_back({m.verb, m.version, sig->view()});
+    // Measured with today's test-time options, whatever a stored body was
+    // trained with: what classify-cv measures is what is served.
+    const SignatureOptions today = default_signature_options();
+    const SignatureView view = sig->view(today.test_fraction);
+    snap->signatures.push_back({m.verb, m.version, SignatureView(view.keys(), view.weights(), today.distance)});
   }
   return std::shared_ptr<const Snapshot>(std::move(snap));
 }

@@ -13,6 +13,10 @@ SignatureOptions default_signature_options() {
   // and they grow with every success: kept, a verb's body and its every
   // stored version would grow with N (7.5 MB at 10^4 WW2D successes).
   o.keep_rows = false;
+  // Test-time pruning at a quarter of the training sequences: the lowest mean
+  // rank over every kerr data set of the fixed grid (docs/learners.md,
+  // "Classification"; the rule was written before the sweep was run).
+  o.test_fraction = 0.25;
   return o;
 }
 

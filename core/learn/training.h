@@ -31,8 +31,9 @@ namespace verbd {
 
 // ---------------------------------------------------------------- signature
 
-// The options every signature is trained with (SignatureOptions' defaults,
-// without rows).
+// The options every signature is trained with and measured by: SignatureOptions'
+// defaults without rows, and test-time pruning at 0.25 (the pool rule's
+// choice; SignatureOptions{} keeps Kerr's 0.5).
 SignatureOptions default_signature_options();
 
 // A signature trained on the (already lifted) traces in order.

@@ -370,17 +370,27 @@ TEST_F(StreamIsolationTest, ALongBatchOnOneStreamDoesNotHoldUpAnotherStream) {
   // Every recognizer sees every state change: all places, then none.
   json batch = json::array();
   for (int k = 0; k < 600; ++k) batch.push_back(k % 2 ? all : json::array());
+  // Batches follow one another until a second has passed, so that a read
+  // held up by one would show however fast the machine is.
   Answer fed;
   std::atomic<bool> done{false};
+  int batches = 0;
+  double shortest = 1e9;
   auto fc = daemon_->client();
   fc->set_read_timeout(120, 0);
   const auto started = Clock::now();
   std::thread feeder([&] {
-    fed = post(*fc, "/v1/streams/" + busy_id + "/states", {{"states", batch}});
+    while (std::chrono::duration<double>(Clock::now() - started).count() < 1.0) {
+      const auto t = Clock::now();
+      fed = post(*fc, "/v1/streams/" + busy_id + "/states", {{"states", batch}});
+      shortest = std::min(shortest, std::chrono::duration<double>(Clock::now() - t).count());
+      ++batches;
+      if (fed.status != 200) break;
+    }
     done = true;
   });
-  // While the batch is read and applied, the other stream is read again and
-  // again; no read may wait for the batch.
+  // While the batches are read and applied, the other stream is read again
+  // and again; no read may wait for a batch.
   auto oc = daemon_->client();
   double slowest = 0;
   int reads = 0;
@@ -394,13 +404,11 @@ TEST_F(StreamIsolationTest, ALongBatchOnOneStreamDoesNotHoldUpAnotherStream) {
   feeder.join();
   const double took = std::chrono::duration<double>(Clock::now() - started).count();
   ASSERT_EQ(fed.status, 200) << fed.body.dump();
-  EXPECT_EQ(get(*c, "/v1/streams/" + busy_id).body["steps"], 601);
-  // Only a batch of some length tells anything.
-  ASSERT_GT(took, 0.5) << "the batch took " << took << " s; make it longer";
-  EXPECT_LT(slowest, took / 4) << "of " << reads << " reads of the other stream the slowest took " << slowest
-                               << " s, the batch " << took << " s";
-  std::cout << "[ stream isolation ] batch " << took << " s, " << reads << " reads of the other stream, slowest "
-            << slowest << " s\n";
+  EXPECT_EQ(get(*c, "/v1/streams/" + busy_id).body["steps"], 1 + 600 * batches);
+  EXPECT_LT(slowest, shortest / 2) << "of " << reads << " reads of the other stream the slowest took " << slowest
+                                   << " s, the shortest of " << batches << " batches " << shortest << " s";
+  std::cout << "[ stream isolation ] " << batches << " batches in " << took << " s (shortest " << shortest
+            << " s), " << reads << " reads of the other stream, slowest " << slowest << " s\n";
   EXPECT_EQ(del(*c, "/v1/streams/" + busy_id).status, 204);
   EXPECT_EQ(del(*c, "/v1/streams/" + other_id).status, 204);
 }
