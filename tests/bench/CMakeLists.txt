@@ -8,6 +8,7 @@ function(verbd_bench name)
 endfunction()
 
 verbd_bench(bench_learn verbd_teach)
+verbd_bench(bench_long_episodes verbd_teach)
 verbd_bench(bench_sim verbd_sim verbd_process)
 verbd_bench(bench_recognize verbd_recognize)
 verbd_bench(bench_plan verbd_teach verbd_process)
