@@ -1,7 +1,9 @@
 #include "core/learn/alignment.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
+#include <optional>
 #include <unordered_map>
 
 namespace verbd {
@@ -176,12 +178,16 @@ void hirschberg(const Problem<S>& p, std::size_t i0, std::size_t i1, std::size_t
 }
 
 // ---- Sparse kernels, for skip_sequence == 0 (the default) ----------------
-// With no insertion cost every row of H' is non-decreasing in j, and row i
-// differs from row i-1 only after the columns where b_j == a_i. So a row is
-// updated by visiting its matches, right to left, and raising the run of
-// cells after each match that lies below the match's value. The work is the
-// number of matches plus the number of cells that change — on Kerr's data
-// about 5 % of the matrix.
+// With no insertion cost H'(i,j) is the best total gain of a chain of
+// matches (a_i' = b_j') increasing in both row and column inside [1,i] x
+// [1,j]. So only the matches are visited: the value of the match (i,j),
+// V(i,j) = s_i + H'(i-1,j-1), is s_i plus the largest V of an earlier row and
+// an earlier column, read from prefix maxima over the columns (a Fenwick
+// tree) that hold every earlier row's matches. Rows in order, each row's
+// matches right to left (so a row does not read its own). Time
+// O(matches · log m) plus the pass over the rows, memory linear in m,
+// whatever the number of cells — long episodes share few tokens, so their
+// matches are a tiny part of the matrix.
 
 // For each sequence symbol, its positions in b, ascending (CSR form).
 struct Columns {
@@ -200,158 +206,227 @@ Columns index_columns(const std::vector<std::uint32_t>& b, std::uint32_t alphabe
   return c;
 }
 
-// The positions of symbol x inside [j0, j1).
-std::span<const std::uint32_t> positions_in(const Columns& c, std::uint32_t x, std::size_t j0,
-                                            std::size_t j1) {
-  const std::uint32_t* first = c.pos.data() + c.start[x];
-  const std::uint32_t* last = c.pos.data() + c.start[x + 1];
-  const std::uint32_t* lo = std::lower_bound(first, last, static_cast<std::uint32_t>(j0));
-  const std::uint32_t* hi = std::lower_bound(lo, last, static_cast<std::uint32_t>(j1));
-  return {lo, static_cast<std::size_t>(hi - lo)};
+// The positions of symbol x in b, ascending.
+std::span<const std::uint32_t> positions(const Columns& c, std::uint32_t x) {
+  return {c.pos.data() + c.start[x], static_cast<std::size_t>(c.start[x + 1] - c.start[x])};
 }
 
-// Raises row[k..] to v where it is lower (row non-decreasing); calls
-// on_change(j, old) for each raised cell.
-template <typename S, typename OnChange>
-inline void raise_run(S* row, std::size_t m, std::size_t k, S v, OnChange&& on_change) {
-  for (std::size_t j = k; j <= m && row[j] < v; ++j) {
-    on_change(j, row[j]);
-    row[j] = v;
-  }
-}
-
-// The last row of H' over rows [i0,i1) and columns [j0,j1), in linear
-// memory. reverse: the problem read backwards (rows i1-1 … i0, columns
-// j1-1 … j0), for Hirschberg's backward half.
+// Prefix maxima of the match values by column (Fenwick tree, 1-based).
 template <typename S>
-void last_row_sparse(const Problem<S>& p, const Columns& cols, std::size_t i0, std::size_t i1,
-                     std::size_t j0, std::size_t j1, bool reverse, S* row) {
-  const std::size_t m = j1 - j0;
-  std::fill(row, row + m + 1, S{0});
-  auto nothing = [](std::size_t, S) {};
-  for (std::size_t r = 0; r < i1 - i0; ++r) {
-    const std::size_t i = reverse ? i1 - 1 - r : i0 + r;
-    if (p.a[i] == kAbsent) continue;
-    const S si = p.s[i];
-    const auto hits = positions_in(cols, p.a[i], j0, j1);
-    if (!reverse) {
-      for (std::size_t h = hits.size(); h-- > 0;) {  // right to left: reads stay unraised
-        const std::size_t k = hits[h] - j0 + 1;
-        raise_run(row, m, k, row[k - 1] + si, nothing);
-      }
-    } else {
-      for (std::uint32_t q : hits) {  // reversed column k = j1 - q, right to left
-        const std::size_t k = j1 - q;
-        raise_run(row, m, k, row[k - 1] + si, nothing);
-      }
-    }
+class PrefixMax {
+ public:
+  explicit PrefixMax(std::size_t m) : t_(m + 1, S{0}) {}
+  // The largest value at columns [0, c), or 0.
+  S below(std::size_t c) const {
+    S best{0};
+    for (; c > 0; c &= c - 1) best = std::max(best, t_[c]);
+    return best;
   }
-}
+  // Records value v at column c.
+  void raise(std::size_t c, S v) {
+    for (std::size_t x = c + 1; x < t_.size(); x += x & (~x + 1)) t_[x] = std::max(t_[x], v);
+  }
+  std::vector<S>& data() { return t_; }
 
-// Fills the block [i0,i1) x [j0,j1) keeping an undo log of every raised
-// cell, then traces back by undoing rows (preference: match, insert,
-// delete). Returns false, appending nothing, when the log would exceed
-// max_log entries.
-template <typename S>
-bool trace_sparse(const Problem<S>& p, const Columns& cols, std::size_t i0, std::size_t i1,
-                  std::size_t j0, std::size_t j1, std::size_t max_log,
-                  std::vector<AlignStep>& out) {
-  const std::size_t n = i1 - i0, m = j1 - j0;
-  struct Undo {
-    std::uint32_t j;
-    S old;
-  };
-  // Reused across calls: a fresh multi-megabyte log per alignment would cost
-  // more in page faults than the alignment itself.
-  thread_local std::vector<Undo> log;
-  log.clear();
-  log.reserve(max_log + m + 1);  // at most one run past the limit; never a doubling
-  std::vector<std::size_t> seg(n + 1, 0);  // row r's entries: [seg[r], seg[r+1])
-  std::vector<S> cur(m + 1, S{0});
-  bool overflow = false;
-  for (std::size_t r = 0; r < n && !overflow; ++r) {
-    seg[r] = log.size();
-    const std::size_t i = i0 + r;
+ private:
+  std::vector<S> t_;
+};
+
+// The forward pass over rows [i0, i1): calls on_match(i, h, v) with the value
+// v of row i's match at its h-th position (right to left).
+template <typename S, typename OnMatch>
+void forward_rows(const Problem<S>& p, const Columns& cols, std::size_t i0, std::size_t i1,
+                  PrefixMax<S>& pm, OnMatch&& on_match) {
+  for (std::size_t i = i0; i < i1; ++i) {
     if (p.a[i] == kAbsent) continue;
-    const S si = p.s[i];
-    const auto hits = positions_in(cols, p.a[i], j0, j1);
+    const auto hits = positions(cols, p.a[i]);
+    const S s = p.s[i];
     for (std::size_t h = hits.size(); h-- > 0;) {
-      const std::size_t k = hits[h] - j0 + 1;
-      raise_run(cur.data(), m, k, cur[k - 1] + si, [&](std::size_t j, S old) {
-        log.push_back({static_cast<std::uint32_t>(j), old});
-      });
-      if (log.size() > max_log) {
-        overflow = true;
-        break;
-      }
+      const S v = pm.below(hits[h]) + s;
+      on_match(i, h, v);
+      pm.raise(hits[h], v);
     }
   }
-  if (overflow) return false;
-  seg[n] = log.size();
-  // cur = H'(i,·), prev = H'(i-1,·); undoing row r restores row r-1.
-  auto undo = [&](std::vector<S>& v, std::size_t r) {
-    for (std::size_t e = seg[r + 1]; e-- > seg[r];) v[log[e].j] = log[e].old;
-  };
-  std::vector<S> prev = cur;
-  if (n > 0) undo(prev, n - 1);
-  auto move_up = [&](std::size_t i) {  // from row i to row i-1
-    for (std::size_t e = seg[i - 1]; e < seg[i]; ++e) cur[log[e].j] = prev[log[e].j];
-    if (i >= 2) undo(prev, i - 2);
-  };
-  std::vector<AlignStep> rev;
-  rev.reserve(n + m);
-  std::size_t i = n, j = m;
-  while (i > 0 || j > 0) {
-    if (i == 0) {
-      rev.push_back({AlignOp::kInsert, 0, static_cast<std::uint32_t>(j0 + j - 1)});
-      --j;
-      continue;
-    }
-    const std::uint32_t ai = p.a[i0 + i - 1];
-    if (j > 0 && ai != kAbsent && p.b[j0 + j - 1] == ai && cur[j] == prev[j - 1] + p.s[i0 + i - 1]) {
-      rev.push_back({AlignOp::kMatch, static_cast<std::uint32_t>(i0 + i - 1),
-                     static_cast<std::uint32_t>(j0 + j - 1)});
-      move_up(i);
-      --i;
-      --j;
-    } else if (j > 0 && cur[j] == cur[j - 1]) {
-      rev.push_back({AlignOp::kInsert, 0, static_cast<std::uint32_t>(j0 + j - 1)});
-      --j;
-    } else {
-      rev.push_back({AlignOp::kDelete, static_cast<std::uint32_t>(i0 + i - 1), 0});
-      move_up(i);
-      --i;
-    }
-  }
-  out.insert(out.end(), rev.rbegin(), rev.rend());
-  return true;
 }
 
-// The undo log of one block holds at most this many cells (8 MiB at 32-bit
-// scores); larger blocks are split Hirschberg-style first.
-constexpr std::size_t kMaxUndoLog = std::size_t{1} << 20;
+// H'(n, m) in linear memory.
+template <typename S>
+S last_value_sparse(const Problem<S>& p, const Columns& cols) {
+  PrefixMax<S> pm(p.b.size());
+  forward_rows(p, cols, 0, p.a.size(), pm, [](std::size_t, std::size_t, S) {});
+  return pm.below(p.b.size());
+}
+
+// ---- The traceback over match chains, for skip_sequence == 0 and every
+// gain s_i > 0 (the signature's own costs) -----------------------------------
+// Let V(i,j) = H'(i-1,j-1) + s_i be the value of the match (a_i = b_j): the
+// best chain of matches ending in it. From (i,j) with v = H'(i,j), the
+// documented traceback (match, else insert, else delete) does this:
+//   - v = 0: no match is optimal; it inserts columns j…1, then deletes rows.
+//   - row i has a match at a column j' <= j with V = v: it inserts j…j'+1
+//     and takes the largest such j' (every cell between holds v).
+//   - otherwise it inserts down to L, the first column where row i reaches v,
+//     deletes rows upward, and takes the match at column L in the nearest row
+//     i' < i with V(i',L) = v. Because every gain is positive, two matches of
+//     equal value are never strictly ordered in both row and column, so that
+//     match is the leftmost one of value v in the nearest row above i that
+//     has any match of value v.
+// So only the values V of the matches are needed, each row is read once, and
+// the work after the forward pass is linear in the number of matches.
+//
+// Memory: V of the matches in one block of rows at a time. When all matches
+// do not fit kChainBudget values, the forward pass keeps its prefix maxima
+// at the start of each block (blocks of about sqrt(matches · columns)
+// matches), and the traceback recomputes the V of one block from there:
+// twice the forward work, memory about 2·sqrt(matches · columns) values. The
+// result is the same in both cases.
+
+// V values held at once before the traceback works block by block (64 MiB of
+// 32-bit scores).
+constexpr std::size_t kChainBudget = std::size_t{1} << 24;
 
 template <typename S>
-void hirschberg_sparse(const Problem<S>& p, const Columns& cols, std::size_t i0, std::size_t i1,
-                       std::size_t j0, std::size_t j1, std::vector<AlignStep>& out) {
-  const std::size_t n = i1 - i0, m = j1 - j0;
-  // A single row changes at most m cells: its log always fits in linear memory.
-  if (trace_sparse(p, cols, i0, i1, j0, j1, n <= 1 ? m + 1 : kMaxUndoLog, out)) return;
-  const std::size_t mid = i0 + n / 2;
-  std::vector<S> fwd(m + 1), bwd(m + 1);
-  last_row_sparse(p, cols, i0, mid, j0, j1, false, fwd.data());
-  last_row_sparse(p, cols, mid, i1, j0, j1, true, bwd.data());
-  std::size_t best_k = 0;
-  S best = std::numeric_limits<S>::min();
-  for (std::size_t k = 0; k <= m; ++k) {
-    if (fwd[k] + bwd[m - k] > best) {
-      best = fwd[k] + bwd[m - k];
-      best_k = k;
+class ChainTrace {
+ public:
+  ChainTrace(const Problem<S>& p, const Columns& cols, std::size_t budget)
+      : p_(p), cols_(cols), m_(p.b.size()), pm_(m_) {
+    const std::size_t n = p.a.size();
+    offset_.assign(n + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      offset_[i + 1] = offset_[i] + (p.a[i] == kAbsent ? 0 : positions(cols, p.a[i]).size());
     }
+    const std::size_t total = offset_[n];
+    // Rows [block_[b], block_[b+1]) form block b; each block holds about
+    // `per` matches (a single row may hold more).
+    std::size_t per = total;
+    if (total > budget) {
+      per = std::max<std::size_t>(
+          m_ + 1, static_cast<std::size_t>(std::sqrt(static_cast<double>(total) *
+                                                     static_cast<double>(m_ + 1))));
+    }
+    block_.push_back(0);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (offset_[i + 1] - offset_[block_.back()] > per && i > block_.back()) block_.push_back(i);
+    }
+    block_.push_back(n);
+    const std::size_t blocks = block_.size() - 1;
+    if (blocks == 1) {
+      values_.resize(total);
+      forward(0, n, true);
+      score_ = pm_.below(m_);
+      return;
+    }
+    start_rows_.resize((blocks - 1) * (m_ + 1));
+    for (std::size_t b = 0; b < blocks; ++b) {
+      if (b > 0) {
+        std::copy(pm_.data().begin(), pm_.data().end(),
+                  start_rows_.begin() + static_cast<std::ptrdiff_t>((b - 1) * (m_ + 1)));
+      }
+      forward(block_[b], block_[b + 1], false);
+    }
+    score_ = pm_.below(m_);
+    load(blocks - 1);
   }
-  hirschberg_sparse(p, cols, i0, mid, j0, j0 + best_k, out);
-  hirschberg_sparse(p, cols, mid, i1, j0 + best_k, j1, out);
-}
+
+  // Appends the steps, first token first.
+  void trace(std::vector<AlignStep>& out) {
+    std::vector<AlignStep> rev;
+    rev.reserve(p_.a.size() + m_);
+    std::size_t i = p_.a.size(), j = m_;  // rows and columns left, 1-based
+    S v = score_;
+    auto insert_down_to = [&](std::size_t to) {
+      for (; j > to; --j) rev.push_back({AlignOp::kInsert, 0, static_cast<std::uint32_t>(j - 1)});
+    };
+    auto delete_down_to = [&](std::size_t to) {
+      for (; i > to; --i) rev.push_back({AlignOp::kDelete, static_cast<std::uint32_t>(i - 1), 0});
+    };
+    auto match = [&](std::size_t r, std::uint32_t q) {  // row r, column q, 0-based
+      rev.push_back({AlignOp::kMatch, static_cast<std::uint32_t>(r), q});
+      v -= p_.s[r];
+      i = r;
+      j = q;
+    };
+    while (i > 0 && v > 0) {
+      const std::size_t r = i - 1;
+      std::optional<std::uint32_t> here;
+      if (p_.a[r] != kAbsent) {
+        const auto hits = positions(cols_, p_.a[r]);
+        const S* val = values(r);
+        for (std::size_t h = static_cast<std::size_t>(
+                 std::lower_bound(hits.begin(), hits.end(), static_cast<std::uint32_t>(j)) -
+                 hits.begin());
+             h-- > 0;) {
+          if (val[h] == v) {
+            here = hits[h];
+            break;
+          }
+        }
+      }
+      if (here) {
+        insert_down_to(*here + std::size_t{1});
+        match(r, *here);
+        continue;
+      }
+      bool found = false;
+      for (std::size_t above = r; above-- > 0 && !found;) {
+        if (p_.a[above] == kAbsent) continue;
+        const auto hits = positions(cols_, p_.a[above]);
+        const S* val = values(above);
+        for (std::size_t h = 0; h < hits.size() && hits[h] < j; ++h) {
+          if (val[h] == v) {
+            insert_down_to(hits[h] + std::size_t{1});
+            delete_down_to(above + 1);
+            match(above, hits[h]);
+            found = true;
+            break;
+          }
+        }
+      }
+      if (!found) break;  // unreachable: H'(i,j) = v > 0 is some match's value
+    }
+    insert_down_to(0);
+    delete_down_to(0);
+    out.insert(out.end(), rev.rbegin(), rev.rend());
+  }
+
+ private:
+  // The forward pass over rows [i0, i1) from pm_; keeps V when `keep`.
+  void forward(std::size_t i0, std::size_t i1, bool keep) {
+    forward_rows(p_, cols_, i0, i1, pm_, [&](std::size_t i, std::size_t h, S v) {
+      if (keep) values_[offset_[i] - offset_[i0] + h] = v;
+    });
+  }
+
+  // Recomputes block b's V from the row H' at its start.
+  void load(std::size_t b) {
+    if (b == 0) {
+      std::fill(pm_.data().begin(), pm_.data().end(), S{0});
+    } else {
+      const auto from = start_rows_.begin() + static_cast<std::ptrdiff_t>((b - 1) * (m_ + 1));
+      std::copy(from, from + static_cast<std::ptrdiff_t>(m_ + 1), pm_.data().begin());
+    }
+    values_.resize(offset_[block_[b + 1]] - offset_[block_[b]]);
+    forward(block_[b], block_[b + 1], true);
+    loaded_ = b;
+  }
+
+  // V of row r's matches, in column order; rows are asked for bottom-up.
+  const S* values(std::size_t r) {
+    while (r < block_[loaded_]) load(loaded_ - 1);
+    return values_.data() + (offset_[r] - offset_[block_[loaded_]]);
+  }
+
+  const Problem<S>& p_;
+  const Columns& cols_;
+  std::size_t m_;
+  PrefixMax<S> pm_;                  // the forward pass's state
+  std::vector<std::size_t> offset_;  // row i's matches: [offset_[i], offset_[i+1])
+  std::vector<std::size_t> block_;
+  std::vector<S> start_rows_;        // pm_ before each block but the first
+  std::vector<S> values_;            // V of the loaded block
+  std::size_t loaded_ = 0;           // the block whose V values_ holds
+  S score_ = 0;
+};
 
 // Builds the transformed problem. gain(i) = s_i; skip(i) = g_i.
 template <typename S>
@@ -389,21 +464,18 @@ std::int64_t skip_total(std::span<const std::int32_t> weights, const AlignmentCo
 
 template <typename S>
 std::int64_t score_only(const Problem<S>& p) {
+  if (p.c == 0) return static_cast<std::int64_t>(last_value_sparse(p, index_columns(p.b, p.alphabet)));
   const std::size_t m = p.b.size();
-  std::vector<S> row(m + 1);
-  if (p.c == 0) {
-    last_row_sparse(p, index_columns(p.b, p.alphabet), 0, p.a.size(), 0, m, false, row.data());
-  } else {
-    std::vector<S> tmp(m + 1);
-    last_row<S>(p.a.data(), p.s.data(), p.a.size(), p.b.data(), m, p.c, row.data(), tmp.data());
-  }
+  std::vector<S> row(m + 1), tmp(m + 1);
+  last_row<S>(p.a.data(), p.s.data(), p.a.size(), p.b.data(), m, p.c, row.data(), tmp.data());
   return static_cast<std::int64_t>(row[m]);
 }
 
 template <typename S>
-void trace(const Problem<S>& p, std::vector<AlignStep>& out) {
-  if (p.c == 0) {
-    hirschberg_sparse(p, index_columns(p.b, p.alphabet), 0, p.a.size(), 0, p.b.size(), out);
+void trace(const Problem<S>& p, std::size_t chain_budget, std::vector<AlignStep>& out) {
+  if (p.c == 0 && std::all_of(p.s.begin(), p.s.end(), [](S s) { return s > 0; })) {
+    const Columns cols = index_columns(p.b, p.alphabet);
+    ChainTrace<S>(p, cols, chain_budget).trace(out);
   } else {
     hirschberg(p, 0, p.a.size(), 0, p.b.size(), out);
   }
@@ -411,15 +483,17 @@ void trace(const Problem<S>& p, std::vector<AlignStep>& out) {
 
 }  // namespace
 
-Alignment align(std::span<const TokenKey> signature, std::span<const std::int32_t> weights,
-                std::span<const TokenKey> sequence, const AlignmentCosts& costs) {
+Alignment detail::align_with_chain_budget(std::span<const TokenKey> signature,
+                                          std::span<const std::int32_t> weights,
+                                          std::span<const TokenKey> sequence,
+                                          const AlignmentCosts& costs, std::size_t chain_budget) {
   const Encoded e = encode(signature, sequence);
   Alignment result;
   result.steps.reserve(signature.size() + sequence.size());
   if (fits_int32(weights, costs, sequence.size())) {
-    trace(make_problem<std::int32_t>(e, weights, costs), result.steps);
+    trace(make_problem<std::int32_t>(e, weights, costs), chain_budget, result.steps);
   } else {
-    trace(make_problem<std::int64_t>(e, weights, costs), result.steps);
+    trace(make_problem<std::int64_t>(e, weights, costs), chain_budget, result.steps);
   }
   for (const AlignStep& st : result.steps) {
     switch (st.op) {
@@ -431,6 +505,11 @@ Alignment align(std::span<const TokenKey> signature, std::span<const std::int32_
     }
   }
   return result;
+}
+
+Alignment align(std::span<const TokenKey> signature, std::span<const std::int32_t> weights,
+                std::span<const TokenKey> sequence, const AlignmentCosts& costs) {
+  return detail::align_with_chain_budget(signature, weights, sequence, costs, kChainBudget);
 }
 
 std::int64_t alignment_score(std::span<const TokenKey> signature,

@@ -9,12 +9,20 @@
 //
 // Tie-breaking is deterministic: tracing back from the end, a match is taken
 // when it is optimal, else an insertion (sequence token unaligned), else a
-// deletion (signature token skipped). Alignments of up to kFullMatrixCells
-// cells are traced on the full matrix; larger ones use Hirschberg's
-// divide-and-conquer in linear memory, which yields an alignment of the same
-// optimal score (ties within each block broken as above).
+// deletion (signature token skipped). With skip_sequence 0 and every match
+// gain positive (weight + match_bonus + weight × skip_signature_per_weight >
+// 0, as with the default costs) the alignment follows that rule
+// exactly at every size, from the values of the matching pairs alone (time
+// O(matches · log(sequence length)) plus one pass over both sides, memory
+// linear in the matches or, past a budget, about 2·sqrt(matches × sequence
+// length)). Otherwise alignments of
+// up to kFullMatrixCells cells are traced on the full matrix and larger ones
+// use Hirschberg's divide-and-conquer in linear memory, which yields an
+// alignment of the same optimal score (ties within each block broken as
+// above).
 //
-// Score-only functions keep two rows: memory linear in the sequence length.
+// Score-only functions need memory linear in the sequence length (with
+// skip_sequence 0, time O(matches · log(sequence length)) as above).
 // All functions are pure and thread-safe.
 #pragma once
 
@@ -56,6 +64,16 @@ inline constexpr std::size_t kFullMatrixCells = std::size_t{1} << 24;
 // token, each >= 0.
 Alignment align(std::span<const TokenKey> signature, std::span<const std::int32_t> weights,
                 std::span<const TokenKey> sequence, const AlignmentCosts& costs = {});
+
+namespace detail {
+// align() with `chain_budget` match values held at once by the exact
+// traceback (align() uses 2^24); tests force its block-by-block form with a
+// small budget.
+Alignment align_with_chain_budget(std::span<const TokenKey> signature,
+                                  std::span<const std::int32_t> weights,
+                                  std::span<const TokenKey> sequence, const AlignmentCosts& costs,
+                                  std::size_t chain_budget);
+}  // namespace detail
 
 // The optimal score only, in linear memory.
 std::int64_t alignment_score(std::span<const TokenKey> signature,

@@ -1,6 +1,7 @@
 // Weighted Needleman–Wunsch: small cases worked by hand (ties and gaps),
-// then randomized checks against a naive O(nm) DP, including sizes that
-// force the Hirschberg split in both kernels.
+// then randomized checks against a naive O(nm) DP: step for step for the
+// sparse traceback at every size (also block by block) and for the dense
+// one on the full matrix; the score past its Hirschberg split.
 #include "core/learn/alignment.h"
 
 #include <gtest/gtest.h>
@@ -360,50 +361,64 @@ TEST(Alignment, RandomMediumCasesEqualTheNaiveScore) {
   }
 }
 
-// Cells of the transformed DP (H'(i,j) = H(i,j) + the skip costs of rows
-// 1..i; alignment.cpp) that differ from the row above: a lower bound on the
-// undo log of the sparse traceback.
-std::size_t changed_cells(const Case& c) {
-  const std::size_t m = c.seq.size();
-  std::vector<std::int64_t> prev(m + 1, 0), cur(m + 1, 0);
-  std::size_t changed = 0;
-  for (std::size_t i = 1; i <= c.sig.size(); ++i) {
-    const std::int64_t s =
-        std::int64_t{c.w[i - 1]} * (1 + c.costs.skip_signature_per_weight) + c.costs.match_bonus;
-    for (std::size_t j = 1; j <= m; ++j) {
-      cur[j] = std::max(prev[j], cur[j - 1]);
-      if (c.sig[i - 1] == c.seq[j - 1]) cur[j] = std::max(cur[j], prev[j - 1] + s);
-      changed += cur[j] != prev[j];
-    }
-    std::swap(prev, cur);
-  }
-  return changed;
+// True when every match gain is positive: the exact sparse traceback.
+bool positive_gains(const Case& c) {
+  return std::all_of(c.w.begin(), c.w.end(), [&](std::int32_t w) {
+    return std::int64_t{w} * (1 + c.costs.skip_signature_per_weight) + c.costs.match_bonus > 0;
+  });
 }
 
-TEST(Alignment, HirschbergSplitSparseKernel) {
-  // skip_sequence 0: the sparse kernel. Over two symbols, 2500 x 2500 gives
-  // millions of raised cells, more than the 2^20-entry undo log, so the
-  // traceback must split.
+TEST(Alignment, RandomMediumSparseCasesEqualTheNaiveDpStepForStep) {
+  // skip_sequence 0 with positive gains: the traceback over match chains
+  // follows the documented tie-break at any size; few symbols make many ties.
+  std::mt19937_64 rng(17);
+  for (int rep = 0; rep < 80; ++rep) {
+    const AlignmentCosts k{1 + rep % 2, rep % 3, 0};
+    const Case c = random_case(rng, 50 + rng() % 400, 50 + rng() % 400, 1 + rng() % 12,
+                               1 + static_cast<std::int32_t>(rng() % 5), k);
+    ASSERT_TRUE(positive_gains(c));
+    const Alignment want = naive_align(c);
+    ASSERT_EQ(steps(align(c.sig, c.w, c.seq, c.costs)), steps(want)) << "rep " << rep;
+  }
+}
+
+TEST(Alignment, BlockByBlockTracebackEqualsTheNaiveDpStepForStep) {
+  // A budget far below the number of matches forces the traceback to keep
+  // block start rows and recompute each block's match values.
+  std::mt19937_64 rng(19);
+  for (int rep = 0; rep < 120; ++rep) {
+    const Case c = random_case(rng, rng() % 200, rng() % 200, 1 + rng() % 6,
+                               1 + static_cast<std::int32_t>(rng() % 4), {1, 1, 0});
+    const Alignment want = naive_align(c);
+    for (std::size_t budget : {std::size_t{0}, std::size_t{1}, std::size_t{37}, std::size_t{500}}) {
+      const Alignment got = detail::align_with_chain_budget(c.sig, c.w, c.seq, c.costs, budget);
+      ASSERT_EQ(got.score, want.score) << "rep " << rep << " budget " << budget;
+      ASSERT_EQ(steps(got), steps(want)) << "rep " << rep << " budget " << budget;
+    }
+  }
+}
+
+TEST(Alignment, LargeSparseCasesEqualTheNaiveDpStepForStep) {
+  // Two or three symbols: millions of matches and raised cells (the old
+  // traceback split these Hirschberg-style and broke ties per block).
   std::mt19937_64 rng(3);
   const Case c = random_case(rng, 2500, 2500, 2, 3, {1, 1, 0});
-  ASSERT_GT(changed_cells(c), std::size_t{1} << 20);
-  const Alignment got = align(c.sig, c.w, c.seq, c.costs);
-  EXPECT_EQ(got.score, naive_score(c));
-  EXPECT_EQ(alignment_score(c.sig, c.w, c.seq, c.costs), got.score);
-  expect_valid(c, got);
+  EXPECT_EQ(steps(align(c.sig, c.w, c.seq, c.costs)), steps(naive_align(c)));
   EXPECT_EQ(matched_weight(c.sig, c.w, c.seq), naive_weighted_lcs(c.sig, c.w, c.seq));
+  const Case d = random_case(rng, 6000, 900, 3, 4, {2, 1, 0});
+  EXPECT_EQ(steps(align(d.sig, d.w, d.seq, d.costs)), steps(naive_align(d)));
+  const Case e = random_case(rng, 700, 7000, 2, 2, {1, 1, 0});
+  EXPECT_EQ(steps(align(e.sig, e.w, e.seq, e.costs)), steps(naive_align(e)));
 }
 
-TEST(Alignment, HirschbergSplitSparseKernelUnequalSides) {
-  std::mt19937_64 rng(5);
-  const Case c = random_case(rng, 6000, 900, 3, 4, {2, 1, 0});
-  const Alignment got = align(c.sig, c.w, c.seq, c.costs);
-  EXPECT_EQ(got.score, naive_score(c));
-  expect_valid(c, got);
-  const Case d = random_case(rng, 700, 7000, 2, 2, {1, 1, 0});
-  const Alignment got_d = align(d.sig, d.w, d.seq, d.costs);
-  EXPECT_EQ(got_d.score, naive_score(d));
-  expect_valid(d, got_d);
+TEST(Alignment, ZeroGainsUseTheDenseKernelWithTheSameTieBreak) {
+  // match_bonus 0 and zero weights: a zero-gain match may tie; the dense
+  // kernel traces these (full matrix at this size).
+  std::mt19937_64 rng(23);
+  for (int rep = 0; rep < 200; ++rep) {
+    Case c = random_case(rng, rng() % 60, rng() % 60, 1 + rng() % 4, 2, {0, 1, 0});
+    ASSERT_EQ(steps(align(c.sig, c.w, c.seq, c.costs)), steps(naive_align(c))) << "rep " << rep;
+  }
 }
 
 TEST(Alignment, HirschbergSplitDenseKernel) {
