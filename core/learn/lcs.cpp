@@ -23,32 +23,70 @@ LcsIndex::LcsIndex(std::span<const TokenKey> a) : length_(a.size()), words_((a.s
   }
 }
 
+namespace {
+
+// One column of Hyyrö's recurrence, V' = (V + (V & M)) | (V & ~M), with the
+// carry across words, for a dense match vector m.
+void column_dense(std::uint64_t* v, const std::uint64_t* m, std::size_t words) {
+  std::uint64_t carry = 0;
+  for (std::size_t k = 0; k < words; ++k) {
+    const std::uint64_t vk = v[k], u = vk & m[k];
+    const std::uint64_t t = vk + u;
+    const std::uint64_t s = t + carry;
+    carry = static_cast<std::uint64_t>(t < vk) | static_cast<std::uint64_t>(s < t);
+    v[k] = s | (vk & ~m[k]);
+  }
+}
+
+// Carries 1 into v[k…end): a word that is all ones stays so and passes the
+// carry on; the first other word absorbs it, V' = (V + 1) | V.
+std::size_t carry_through(std::uint64_t* v, std::size_t k, std::size_t end) {
+  for (; k < end; ++k) {
+    if (v[k] != ~std::uint64_t{0}) {
+      v[k] = (v[k] + 1) | v[k];
+      return 0;
+    }
+  }
+  return 1;
+}
+
+// The same column for a token at a few ascending positions: M is zero in
+// every other word, where V' = V without a carry in, so only the positions'
+// words and a carry's run after them are visited.
+void column_sparse(std::uint64_t* v, std::span<const std::uint32_t> positions,
+                   std::size_t words) {
+  std::uint64_t carry = 0;
+  std::size_t next = 0;  // the first word not visited yet
+  for (std::size_t p = 0; p < positions.size();) {
+    const std::size_t w = positions[p] / 64;
+    std::uint64_t mk = 0;
+    for (; p < positions.size() && positions[p] / 64 == w; ++p) {
+      mk |= std::uint64_t{1} << (positions[p] % 64);
+    }
+    if (carry != 0) carry = carry_through(v, next, w);
+    const std::uint64_t vk = v[w], u = vk & mk;
+    const std::uint64_t t = vk + u;
+    const std::uint64_t s = t + carry;
+    carry = static_cast<std::uint64_t>(t < vk) | static_cast<std::uint64_t>(s < t);
+    v[w] = s | (vk & ~mk);
+    next = w + 1;
+  }
+  if (carry != 0) carry_through(v, next, words);
+}
+
+}  // namespace
+
 std::size_t LcsIndex::lcs(std::span<const TokenKey> b) const {
   if (length_ == 0 || b.empty()) return 0;
   std::vector<std::uint64_t> v(words_, ~std::uint64_t{0});
-  std::vector<std::uint64_t> scratch(words_, 0);
   for (TokenKey t : b) {
     auto it = entries_.find(t);
     if (it == entries_.end()) continue;  // no match in a: the column leaves V unchanged
     const Entry& e = it->second;
-    const std::uint64_t* m;
     if (e.dense >= 0) {
-      m = dense_.data() + static_cast<std::size_t>(e.dense) * words_;
+      column_dense(v.data(), dense_.data() + static_cast<std::size_t>(e.dense) * words_, words_);
     } else {
-      for (std::uint32_t p : e.positions) scratch[p / 64] |= std::uint64_t{1} << (p % 64);
-      m = scratch.data();
-    }
-    // Hyyrö: V' = (V + (V & M)) | (V & ~M), with the carry across words.
-    std::uint64_t carry = 0;
-    for (std::size_t k = 0; k < words_; ++k) {
-      const std::uint64_t vk = v[k], u = vk & m[k];
-      const std::uint64_t t = vk + u;
-      const std::uint64_t s = t + carry;
-      carry = static_cast<std::uint64_t>(t < vk) | static_cast<std::uint64_t>(s < t);
-      v[k] = s | (vk & ~m[k]);
-    }
-    if (e.dense < 0) {
-      for (std::uint32_t p : e.positions) scratch[p / 64] = 0;
+      column_sparse(v.data(), e.positions, words_);
     }
   }
   std::size_t ones = 0;

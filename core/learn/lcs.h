@@ -1,8 +1,10 @@
 // Longest common subsequence of two token sequences, bit-parallel
 // (Allison–Dix / Hyyrö): 64 DP cells per machine word, over the token
 // alphabet. Memory is linear in the sequence lengths: tokens that occur often
-// in the indexed sequence get a dense match vector, rare ones are set into a
-// scratch vector for the one column that needs them.
+// in the indexed sequence get a dense match vector; a rare one updates only
+// the words holding its positions and the run its carry ripples through
+// (elsewhere its match vector is zero and a word does not change), so its
+// column costs about its occurrences, not the sequence length.
 //
 // LcsIndex is immutable after construction and safe to share between threads;
 // each lcs() call uses its own scratch memory.

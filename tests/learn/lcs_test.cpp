@@ -99,6 +99,21 @@ TEST(Lcs, MixedDenseAndSparseTokens) {
   }
 }
 
+TEST(Lcs, RareTokensFarApartCarryAcrossManyWords) {
+  // Long sequences of mostly rare tokens: sparse columns whose carries
+  // ripple across long runs of untouched words, mixed with a few frequent
+  // tokens (dense vectors).
+  std::mt19937_64 rng(6);
+  for (int rep = 0; rep < 6; ++rep) {
+    const std::size_t n = 3000 + rng() % 3000, m = 2000 + rng() % 4000;
+    std::vector<TokenKey> a, b;
+    for (std::size_t i = 0; i < n; ++i) a.push_back(rng() % 8 ? 100 + rng() % 1500 : rng() % 2);
+    for (std::size_t j = 0; j < m; ++j) b.push_back(rng() % 8 ? 100 + rng() % 1500 : rng() % 2);
+    EXPECT_EQ(LcsIndex(a).lcs(b), naive_lcs(a, b)) << rep;
+    EXPECT_EQ(LcsIndex(b).lcs(a), naive_lcs(a, b)) << rep;
+  }
+}
+
 TEST(Lcs, SimilarSequences) {
   // b is a with 10 % of its tokens replaced: LCS close to the length, where
   // carries run across many words.
