@@ -4,7 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <optional>
-#include <unordered_map>
+
+#include "core/learn/token_ids.h"
 
 namespace verbd {
 
@@ -18,7 +19,7 @@ namespace {
 //                 H'(i,j-1) - c)                    insert sequence token
 // with H'(0,j) = -c*j and H'(i,0) = 0, and the true score is H'(n,m) - P_n.
 
-constexpr std::uint32_t kAbsent = std::numeric_limits<std::uint32_t>::max();
+constexpr std::uint32_t kAbsent = TokenIds::kNone;
 
 struct Encoded {
   std::vector<std::uint32_t> sig, seq;
@@ -28,20 +29,13 @@ struct Encoded {
 // Maps tokens to small dense symbols so the inner loops compare 32-bit
 // integers; signature tokens the sequence lacks get kAbsent (never equal).
 Encoded encode(std::span<const TokenKey> sig, std::span<const TokenKey> seq) {
-  std::unordered_map<TokenKey, std::uint32_t> ids;
-  ids.reserve(seq.size());
+  TokenIds ids(seq.size());
   Encoded e;
   e.seq.reserve(seq.size());
-  for (TokenKey t : seq) {
-    auto [it, _] = ids.try_emplace(t, static_cast<std::uint32_t>(ids.size()));
-    e.seq.push_back(it->second);
-  }
+  for (TokenKey t : seq) e.seq.push_back(ids.intern(t));
   e.alphabet = static_cast<std::uint32_t>(ids.size());
   e.sig.reserve(sig.size());
-  for (TokenKey t : sig) {
-    auto it = ids.find(t);
-    e.sig.push_back(it == ids.end() ? kAbsent : it->second);
-  }
+  for (TokenKey t : sig) e.sig.push_back(ids.find(t));  // TokenIds::kNone == kAbsent
   return e;
 }
 

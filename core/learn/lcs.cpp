@@ -1,25 +1,34 @@
 #include "core/learn/lcs.h"
 
+#include <algorithm>
 #include <bit>
 
 namespace verbd {
 
-LcsIndex::LcsIndex(std::span<const TokenKey> a) : length_(a.size()), words_((a.size() + 63) / 64) {
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    entries_[a[i]].positions.push_back(static_cast<std::uint32_t>(i));
-  }
+LcsIndex::LcsIndex(std::span<const TokenKey> a)
+    : length_(a.size()), words_((a.size() + 63) / 64), ids_(a.size()) {
+  std::vector<std::uint32_t> id(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) id[i] = ids_.intern(a[i]);
+  start_.assign(ids_.size() + 1, 0);
+  for (std::uint32_t x : id) ++start_[x + 1];
+  for (std::size_t x = 1; x < start_.size(); ++x) start_[x] += start_[x - 1];
+  pos_.resize(a.size());
+  std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
+  for (std::size_t i = 0; i < a.size(); ++i) pos_[fill[id[i]]++] = static_cast<std::uint32_t>(i);
   // A token whose occurrences outnumber an eighth of the words is cheaper to
-  // keep as a dense vector than to set bit by bit per column. At most
-  // 8·64 tokens qualify, so dense memory stays within 64 bytes per token of a.
+  // keep as a dense vector than to visit position by position per column. At
+  // most 8·64 tokens qualify, so dense memory stays within 64 bytes per token
+  // of a.
   const std::size_t threshold = std::max<std::size_t>(1, words_ / 8);
-  for (auto& [key, entry] : entries_) {
-    if (words_ > 2 && entry.positions.size() < threshold) continue;
-    entry.dense = static_cast<std::int32_t>(dense_.size() / words_);
+  dense_of_.assign(ids_.size(), -1);
+  for (std::size_t x = 0; x < ids_.size(); ++x) {
+    if (words_ > 2 && start_[x + 1] - start_[x] < threshold) continue;
+    dense_of_[x] = static_cast<std::int32_t>(dense_.size() / words_);
     dense_.resize(dense_.size() + words_, 0);
-    std::uint64_t* v = dense_.data() + static_cast<std::size_t>(entry.dense) * words_;
-    for (std::uint32_t p : entry.positions) v[p / 64] |= std::uint64_t{1} << (p % 64);
-    entry.positions.clear();
-    entry.positions.shrink_to_fit();
+    std::uint64_t* v = dense_.data() + static_cast<std::size_t>(dense_of_[x]) * words_;
+    for (std::uint32_t k = start_[x]; k < start_[x + 1]; ++k) {
+      v[pos_[k] / 64] |= std::uint64_t{1} << (pos_[k] % 64);
+    }
   }
 }
 
@@ -80,13 +89,13 @@ std::size_t LcsIndex::lcs(std::span<const TokenKey> b) const {
   if (length_ == 0 || b.empty()) return 0;
   std::vector<std::uint64_t> v(words_, ~std::uint64_t{0});
   for (TokenKey t : b) {
-    auto it = entries_.find(t);
-    if (it == entries_.end()) continue;  // no match in a: the column leaves V unchanged
-    const Entry& e = it->second;
-    if (e.dense >= 0) {
-      column_dense(v.data(), dense_.data() + static_cast<std::size_t>(e.dense) * words_, words_);
+    const std::uint32_t x = ids_.find(t);
+    if (x == TokenIds::kNone) continue;  // no match in a: the column leaves V unchanged
+    if (dense_of_[x] >= 0) {
+      column_dense(v.data(), dense_.data() + static_cast<std::size_t>(dense_of_[x]) * words_,
+                   words_);
     } else {
-      column_sparse(v.data(), e.positions, words_);
+      column_sparse(v.data(), {pos_.data() + start_[x], start_[x + 1] - start_[x]}, words_);
     }
   }
   std::size_t ones = 0;

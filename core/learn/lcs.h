@@ -12,9 +12,9 @@
 
 #include <cstdint>
 #include <span>
-#include <unordered_map>
 #include <vector>
 
+#include "core/learn/token_ids.h"
 #include "core/qual/allen.h"
 
 namespace verbd {
@@ -28,14 +28,13 @@ class LcsIndex {
   std::size_t lcs(std::span<const TokenKey> b) const;
 
  private:
-  struct Entry {
-    std::int32_t dense = -1;                 // index into dense_, or -1
-    std::vector<std::uint32_t> positions;    // when sparse: the positions of the token
-  };
   std::size_t length_ = 0;
   std::size_t words_ = 0;
-  std::unordered_map<TokenKey, Entry> entries_;
-  std::vector<std::uint64_t> dense_;  // dense match vectors, words_ each
+  TokenIds ids_;                        // the distinct tokens of a
+  std::vector<std::uint32_t> start_;    // token id → its positions pos_[start_[id], start_[id+1])
+  std::vector<std::uint32_t> pos_;      // positions in a, ascending per token
+  std::vector<std::int32_t> dense_of_;  // token id → index of its dense vector, or -1
+  std::vector<std::uint64_t> dense_;    // dense match vectors, words_ each
 };
 
 // One-shot convenience: indexes the longer of the two.

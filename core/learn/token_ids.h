@@ -1,0 +1,77 @@
+// Dense ids for the distinct tokens of one sequence: an open-addressing hash
+// table (linear probing, at most half full), so the alignment and LCS kernels
+// map hundreds of thousands of tokens to small integers at a fraction of
+// std::unordered_map's cost (no node per token).
+//
+// A value: not thread-safe while interned into; find() on a table no longer
+// written may be called from any thread.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "core/qual/allen.h"
+
+namespace verbd {
+
+class TokenIds {
+ public:
+  static constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+
+  // Room for `expected` distinct tokens without growing.
+  explicit TokenIds(std::size_t expected = 0) { rebuild(expected); }
+
+  // The id of t, a new one (the number of ids so far) when t is new.
+  std::uint32_t intern(TokenKey t) {
+    if (2 * (size_ + 1) > ids_.size()) rebuild(2 * size_ + 1);
+    std::size_t h = slot(t);
+    while (ids_[h] != kNone) {
+      if (keys_[h] == t) return ids_[h];
+      h = (h + 1) & mask_;
+    }
+    keys_[h] = t;
+    ids_[h] = static_cast<std::uint32_t>(size_);
+    return static_cast<std::uint32_t>(size_++);
+  }
+
+  // The id of t, or kNone.
+  std::uint32_t find(TokenKey t) const {
+    for (std::size_t h = slot(t);; h = (h + 1) & mask_) {
+      if (ids_[h] == kNone || keys_[h] == t) return ids_[h];
+    }
+  }
+
+  std::size_t size() const { return size_; }
+
+ private:
+  std::size_t slot(TokenKey t) const {
+    return static_cast<std::size_t>((t * 0x9E3779B97F4A7C15ull) >> shift_);  // Fibonacci hashing
+  }
+
+  void rebuild(std::size_t expected) {
+    unsigned bits = 4;
+    while ((std::size_t{1} << bits) < 2 * expected) ++bits;
+    std::vector<TokenKey> keys(std::size_t{1} << bits);
+    std::vector<std::uint32_t> ids(keys.size(), kNone);
+    keys.swap(keys_);
+    ids.swap(ids_);
+    mask_ = keys_.size() - 1;
+    shift_ = 64 - bits;
+    for (std::size_t h = 0; h < ids.size(); ++h) {
+      if (ids[h] == kNone) continue;
+      std::size_t k = slot(keys[h]);
+      while (ids_[k] != kNone) k = (k + 1) & mask_;
+      keys_[k] = keys[h];
+      ids_[k] = ids[h];
+    }
+  }
+
+  std::vector<TokenKey> keys_;
+  std::vector<std::uint32_t> ids_;
+  std::size_t mask_ = 0;
+  unsigned shift_ = 64;
+  std::size_t size_ = 0;
+};
+
+}  // namespace verbd
