@@ -284,14 +284,17 @@ class ChainTrace {
  public:
   ChainTrace(const Problem<S>& p, const Columns& cols, std::size_t budget)
       : p_(p), cols_(cols), m_(p.b.size()), pm_(m_) {
-    const std::size_t n = p.a.size();
-    offset_.assign(n + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-      offset_[i + 1] = offset_[i] + (p.a[i] == kAbsent ? 0 : positions(cols, p.a[i]).size());
+    // Only rows whose token the sequence has can match: the others (most of
+    // a long signature) are only deleted.
+    offset_.push_back(0);
+    for (std::size_t i = 0; i < p.a.size(); ++i) {
+      if (p.a[i] == kAbsent) continue;
+      rows_.push_back(static_cast<std::uint32_t>(i));
+      offset_.push_back(offset_.back() + positions(cols, p.a[i]).size());
     }
-    const std::size_t total = offset_[n];
-    // Rows [block_[b], block_[b+1]) form block b; each block holds about
-    // `per` matches (a single row may hold more).
+    const std::size_t n = rows_.size(), total = offset_[n];
+    // Rows rows_[block_[b] … block_[b+1]) form block b; each block holds
+    // about `per` matches (a single row may hold more).
     std::size_t per = total;
     if (total > budget) {
       per = std::max<std::size_t>(
@@ -299,8 +302,8 @@ class ChainTrace {
                                                      static_cast<double>(m_ + 1))));
     }
     block_.push_back(0);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (offset_[i + 1] - offset_[block_.back()] > per && i > block_.back()) block_.push_back(i);
+    for (std::size_t k = 0; k < n; ++k) {
+      if (offset_[k + 1] - offset_[block_.back()] > per && k > block_.back()) block_.push_back(k);
     }
     block_.push_back(n);
     const std::size_t blocks = block_.size() - 1;
@@ -327,6 +330,7 @@ class ChainTrace {
     std::vector<AlignStep> rev;
     rev.reserve(p_.a.size() + m_);
     std::size_t i = p_.a.size(), j = m_;  // rows and columns left, 1-based
+    std::size_t k = rows_.size();          // rows_[0 … k) lie above row i
     S v = score_;
     auto insert_down_to = [&](std::size_t to) {
       for (; j > to; --j) rev.push_back({AlignOp::kInsert, 0, static_cast<std::uint32_t>(j - 1)});
@@ -334,49 +338,48 @@ class ChainTrace {
     auto delete_down_to = [&](std::size_t to) {
       for (; i > to; --i) rev.push_back({AlignOp::kDelete, static_cast<std::uint32_t>(i - 1), 0});
     };
-    auto match = [&](std::size_t r, std::uint32_t q) {  // row r, column q, 0-based
+    auto match = [&](std::size_t kk, std::uint32_t q) {  // present row kk, column q (0-based)
+      const std::size_t r = rows_[kk];
+      delete_down_to(r + 1);
       rev.push_back({AlignOp::kMatch, static_cast<std::uint32_t>(r), q});
       v -= p_.s[r];
       i = r;
       j = q;
+      k = kk;
     };
-    while (i > 0 && v > 0) {
-      const std::size_t r = i - 1;
-      std::optional<std::uint32_t> here;
-      if (p_.a[r] != kAbsent) {
-        const auto hits = positions(cols_, p_.a[r]);
-        const S* val = values(r);
-        for (std::size_t h = static_cast<std::size_t>(
-                 std::lower_bound(hits.begin(), hits.end(), static_cast<std::uint32_t>(j)) -
-                 hits.begin());
-             h-- > 0;) {
-          if (val[h] == v) {
-            here = hits[h];
-            break;
-          }
+    while (i > 0 && v > 0 && k > 0) {
+      // Row i itself: its largest column <= j of value v.
+      const std::size_t top = k - 1;
+      if (rows_[top] == i - 1) {
+        const auto hits = positions(cols_, p_.a[rows_[top]]);
+        const S* val = values(top);
+        std::size_t h = static_cast<std::size_t>(
+            std::lower_bound(hits.begin(), hits.end(), static_cast<std::uint32_t>(j)) - hits.begin());
+        while (h-- > 0 && val[h] != v) {
         }
+        if (h != static_cast<std::size_t>(-1)) {
+          insert_down_to(hits[h] + std::size_t{1});
+          match(top, hits[h]);
+          continue;
+        }
+        --k;
       }
-      if (here) {
-        insert_down_to(*here + std::size_t{1});
-        match(r, *here);
-        continue;
-      }
+      // The nearest row above with a match of value v: its leftmost one.
       bool found = false;
-      for (std::size_t above = r; above-- > 0 && !found;) {
-        if (p_.a[above] == kAbsent) continue;
-        const auto hits = positions(cols_, p_.a[above]);
-        const S* val = values(above);
+      for (; k > 0 && !found; --k) {
+        const auto hits = positions(cols_, p_.a[rows_[k - 1]]);
+        const S* val = values(k - 1);
         for (std::size_t h = 0; h < hits.size() && hits[h] < j; ++h) {
           if (val[h] == v) {
             insert_down_to(hits[h] + std::size_t{1});
-            delete_down_to(above + 1);
-            match(above, hits[h]);
+            match(k - 1, hits[h]);
             found = true;
             break;
           }
         }
       }
       if (!found) break;  // unreachable: H'(i,j) = v > 0 is some match's value
+      ++k;  // the loop's --k ran after match() set k
     }
     insert_down_to(0);
     delete_down_to(0);
@@ -384,14 +387,22 @@ class ChainTrace {
   }
 
  private:
-  // The forward pass over rows [i0, i1) from pm_; keeps V when `keep`.
-  void forward(std::size_t i0, std::size_t i1, bool keep) {
-    forward_rows(p_, cols_, i0, i1, pm_, [&](std::size_t i, std::size_t h, S v) {
-      if (keep) values_[offset_[i] - offset_[i0] + h] = v;
-    });
+  // The forward pass over present rows [k0, k1) from pm_; keeps V when `keep`.
+  void forward(std::size_t k0, std::size_t k1, bool keep) {
+    for (std::size_t k = k0; k < k1; ++k) {
+      const std::size_t i = rows_[k];
+      const auto hits = positions(cols_, p_.a[i]);
+      const S s = p_.s[i];
+      S* val = keep ? values_.data() + (offset_[k] - offset_[k0]) : nullptr;
+      for (std::size_t h = hits.size(); h-- > 0;) {
+        const S v = pm_.below(hits[h]) + s;
+        if (val != nullptr) val[h] = v;
+        pm_.raise(hits[h], v);
+      }
+    }
   }
 
-  // Recomputes block b's V from the row H' at its start.
+  // Recomputes block b's V from the prefix maxima at its start.
   void load(std::size_t b) {
     if (b == 0) {
       std::fill(pm_.data().begin(), pm_.data().end(), S{0});
@@ -404,21 +415,22 @@ class ChainTrace {
     loaded_ = b;
   }
 
-  // V of row r's matches, in column order; rows are asked for bottom-up.
-  const S* values(std::size_t r) {
-    while (r < block_[loaded_]) load(loaded_ - 1);
-    return values_.data() + (offset_[r] - offset_[block_[loaded_]]);
+  // V of present row k's matches, in column order; rows are asked for bottom-up.
+  const S* values(std::size_t k) {
+    while (k < block_[loaded_]) load(loaded_ - 1);
+    return values_.data() + (offset_[k] - offset_[block_[loaded_]]);
   }
 
   const Problem<S>& p_;
   const Columns& cols_;
   std::size_t m_;
-  PrefixMax<S> pm_;                  // the forward pass's state
-  std::vector<std::size_t> offset_;  // row i's matches: [offset_[i], offset_[i+1])
-  std::vector<std::size_t> block_;
-  std::vector<S> start_rows_;        // pm_ before each block but the first
-  std::vector<S> values_;            // V of the loaded block
-  std::size_t loaded_ = 0;           // the block whose V values_ holds
+  PrefixMax<S> pm_;                    // the forward pass's state
+  std::vector<std::uint32_t> rows_;    // the rows whose token the sequence has
+  std::vector<std::size_t> offset_;    // present row k's matches: [offset_[k], offset_[k+1])
+  std::vector<std::size_t> block_;     // blocks of present rows
+  std::vector<S> start_rows_;          // pm_ before each block but the first
+  std::vector<S> values_;              // V of the loaded block
+  std::size_t loaded_ = 0;             // the block whose V values_ holds
   S score_ = 0;
 };
 
