@@ -34,70 +34,101 @@ LcsIndex::LcsIndex(std::span<const TokenKey> a)
 
 namespace {
 
-// One column of Hyyrö's recurrence, V' = (V + (V & M)) | (V & ~M), with the
-// carry across words, for a dense match vector m.
-void column_dense(std::uint64_t* v, const std::uint64_t* m, std::size_t words) {
-  std::uint64_t carry = 0;
-  for (std::size_t k = 0; k < words; ++k) {
-    const std::uint64_t vk = v[k], u = vk & m[k];
-    const std::uint64_t t = vk + u;
-    const std::uint64_t s = t + carry;
-    carry = static_cast<std::uint64_t>(t < vk) | static_cast<std::uint64_t>(s < t);
-    v[k] = s | (vk & ~m[k]);
-  }
-}
+constexpr std::uint64_t kOnes = ~std::uint64_t{0};
 
-// Carries 1 into v[k…end): a word that is all ones stays so and passes the
-// carry on; the first other word absorbs it, V' = (V + 1) | V.
-std::size_t carry_through(std::uint64_t* v, std::size_t k, std::size_t end) {
-  for (; k < end; ++k) {
-    if (v[k] != ~std::uint64_t{0}) {
-      v[k] = (v[k] + 1) | v[k];
-      return 0;
+// The bit vector V of the recurrence and, one bit per word, which of its
+// words are not all ones: a carry passes through all-ones words unchanged, so
+// it jumps to the next marked one.
+struct Recurrence {
+  std::vector<std::uint64_t> v;
+  std::vector<std::uint64_t> marked;
+
+  explicit Recurrence(std::size_t words) : v(words, kOnes), marked((words + 63) / 64, 0) {}
+
+  void set(std::size_t k, std::uint64_t x) {
+    v[k] = x;
+    const std::uint64_t bit = std::uint64_t{1} << (k % 64);
+    marked[k / 64] = x == kOnes ? marked[k / 64] & ~bit : marked[k / 64] | bit;
+  }
+
+  // The first word in [k, end) that is not all ones, or end.
+  std::size_t next_marked(std::size_t k, std::size_t end) const {
+    if (k >= end) return end;
+    std::size_t g = k / 64;
+    std::uint64_t bits = marked[g] & (kOnes << (k % 64));
+    while (bits == 0) {
+      if (++g * 64 >= end) return end;
+      bits = marked[g];
+    }
+    return std::min(end, g * 64 + static_cast<std::size_t>(std::countr_zero(bits)));
+  }
+
+  // One column of Hyyrö's recurrence, V' = (V + (V & M)) | (V & ~M), with
+  // the carry across words, for a dense match vector m.
+  void dense(const std::uint64_t* m) {
+    std::uint64_t carry = 0;
+    for (std::size_t k = 0; k < v.size(); ++k) {
+      const std::uint64_t vk = v[k], u = vk & m[k];
+      const std::uint64_t t = vk + u;
+      const std::uint64_t s = t + carry;
+      carry = static_cast<std::uint64_t>(t < vk) | static_cast<std::uint64_t>(s < t);
+      v[k] = s | (vk & ~m[k]);
+    }
+    std::fill(marked.begin(), marked.end(), 0);
+    for (std::size_t k = 0; k < v.size(); ++k) {
+      if (v[k] != kOnes) marked[k / 64] |= std::uint64_t{1} << (k % 64);
     }
   }
-  return 1;
-}
 
-// The same column for a token at a few ascending positions: M is zero in
-// every other word, where V' = V without a carry in, so only the positions'
-// words and a carry's run after them are visited.
-void column_sparse(std::uint64_t* v, std::span<const std::uint32_t> positions,
-                   std::size_t words) {
-  std::uint64_t carry = 0;
-  std::size_t next = 0;  // the first word not visited yet
-  for (std::size_t p = 0; p < positions.size();) {
-    const std::size_t w = positions[p] / 64;
-    std::uint64_t mk = 0;
-    for (; p < positions.size() && positions[p] / 64 == w; ++p) {
-      mk |= std::uint64_t{1} << (positions[p] % 64);
-    }
-    if (carry != 0) carry = carry_through(v, next, w);
-    const std::uint64_t vk = v[w], u = vk & mk;
-    const std::uint64_t t = vk + u;
-    const std::uint64_t s = t + carry;
-    carry = static_cast<std::uint64_t>(t < vk) | static_cast<std::uint64_t>(s < t);
-    v[w] = s | (vk & ~mk);
-    next = w + 1;
+  // Carries 1 into words [k, end): an all-ones word stays so and passes it
+  // on; the first other word absorbs it, V' = (V + 1) | V. Returns the carry
+  // out.
+  std::uint64_t carry_through(std::size_t k, std::size_t end) {
+    k = next_marked(k, end);
+    if (k == end) return 1;
+    set(k, (v[k] + 1) | v[k]);
+    return 0;
   }
-  if (carry != 0) carry_through(v, next, words);
-}
+
+  // The same column for a token at a few ascending positions: M is zero in
+  // every other word, where V' = V without a carry in, so only the
+  // positions' words and a carry's landing word are visited.
+  void sparse(std::span<const std::uint32_t> positions) {
+    std::uint64_t carry = 0;
+    std::size_t next = 0;  // the first word not visited yet
+    for (std::size_t p = 0; p < positions.size();) {
+      const std::size_t w = positions[p] / 64;
+      std::uint64_t mk = 0;
+      for (; p < positions.size() && positions[p] / 64 == w; ++p) {
+        mk |= std::uint64_t{1} << (positions[p] % 64);
+      }
+      if (carry != 0) carry = carry_through(next, w);
+      const std::uint64_t vk = v[w], u = vk & mk;
+      const std::uint64_t t = vk + u;
+      const std::uint64_t s = t + carry;
+      carry = static_cast<std::uint64_t>(t < vk) | static_cast<std::uint64_t>(s < t);
+      set(w, s | (vk & ~mk));
+      next = w + 1;
+    }
+    if (carry != 0) carry_through(next, v.size());
+  }
+};
 
 }  // namespace
 
 std::size_t LcsIndex::lcs(std::span<const TokenKey> b) const {
   if (length_ == 0 || b.empty()) return 0;
-  std::vector<std::uint64_t> v(words_, ~std::uint64_t{0});
+  Recurrence c(words_);
   for (TokenKey t : b) {
     const std::uint32_t x = ids_.find(t);
     if (x == TokenIds::kNone) continue;  // no match in a: the column leaves V unchanged
     if (dense_of_[x] >= 0) {
-      column_dense(v.data(), dense_.data() + static_cast<std::size_t>(dense_of_[x]) * words_,
-                   words_);
+      c.dense(dense_.data() + static_cast<std::size_t>(dense_of_[x]) * words_);
     } else {
-      column_sparse(v.data(), {pos_.data() + start_[x], start_[x + 1] - start_[x]}, words_);
+      c.sparse({pos_.data() + start_[x], start_[x + 1] - start_[x]});
     }
   }
+  const std::vector<std::uint64_t>& v = c.v;
   std::size_t ones = 0;
   for (std::size_t k = 0; k < words_; ++k) {
     std::uint64_t word = v[k];

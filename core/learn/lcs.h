@@ -2,8 +2,9 @@
 // (Allison–Dix / Hyyrö): 64 DP cells per machine word, over the token
 // alphabet. Memory is linear in the sequence lengths: tokens that occur often
 // in the indexed sequence get a dense match vector; a rare one updates only
-// the words holding its positions and the run its carry ripples through
-// (elsewhere its match vector is zero and a word does not change), so its
+// the words holding its positions and the word where its carry lands
+// (elsewhere its match vector is zero and a word does not change; a carry
+// passes all-ones words unchanged, found by a bitmap of the others), so its
 // column costs about its occurrences, not the sequence length.
 //
 // LcsIndex is immutable after construction and safe to share between threads;
