@@ -24,21 +24,20 @@ class TokenIds {
 
   // The id of t, a new one (the number of ids so far) when t is new.
   std::uint32_t intern(TokenKey t) {
-    if (2 * (size_ + 1) > ids_.size()) rebuild(2 * size_ + 1);
+    if (2 * (size_ + 1) > slots_.size()) rebuild(2 * size_ + 1);
     std::size_t h = slot(t);
-    while (ids_[h] != kNone) {
-      if (keys_[h] == t) return ids_[h];
+    while (slots_[h].id != kNone) {
+      if (slots_[h].key == t) return slots_[h].id;
       h = (h + 1) & mask_;
     }
-    keys_[h] = t;
-    ids_[h] = static_cast<std::uint32_t>(size_);
+    slots_[h] = {t, static_cast<std::uint32_t>(size_)};
     return static_cast<std::uint32_t>(size_++);
   }
 
   // The id of t, or kNone.
   std::uint32_t find(TokenKey t) const {
     for (std::size_t h = slot(t);; h = (h + 1) & mask_) {
-      if (ids_[h] == kNone || keys_[h] == t) return ids_[h];
+      if (slots_[h].id == kNone || slots_[h].key == t) return slots_[h].id;
     }
   }
 
@@ -52,23 +51,24 @@ class TokenIds {
   void rebuild(std::size_t expected) {
     unsigned bits = 4;
     while ((std::size_t{1} << bits) < 2 * expected) ++bits;
-    std::vector<TokenKey> keys(std::size_t{1} << bits);
-    std::vector<std::uint32_t> ids(keys.size(), kNone);
-    keys.swap(keys_);
-    ids.swap(ids_);
-    mask_ = keys_.size() - 1;
+    std::vector<Slot> old(std::size_t{1} << bits);
+    old.swap(slots_);
+    mask_ = slots_.size() - 1;
     shift_ = 64 - bits;
-    for (std::size_t h = 0; h < ids.size(); ++h) {
-      if (ids[h] == kNone) continue;
-      std::size_t k = slot(keys[h]);
-      while (ids_[k] != kNone) k = (k + 1) & mask_;
-      keys_[k] = keys[h];
-      ids_[k] = ids[h];
+    for (const Slot& e : old) {
+      if (e.id == kNone) continue;
+      std::size_t k = slot(e.key);
+      while (slots_[k].id != kNone) k = (k + 1) & mask_;
+      slots_[k] = e;
     }
   }
 
-  std::vector<TokenKey> keys_;
-  std::vector<std::uint32_t> ids_;
+  // Key and id side by side: a probe touches one cache line.
+  struct Slot {
+    TokenKey key = 0;
+    std::uint32_t id = kNone;
+  };
+  std::vector<Slot> slots_;
   std::size_t mask_ = 0;
   unsigned shift_ = 64;
   std::size_t size_ = 0;
