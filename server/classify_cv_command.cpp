@@ -85,6 +85,11 @@ void add_classify_cv(CLI::App& app, Runner& run) {
                   "Allen window in steps: pairs with b.start - a.end >= window are unrelated (0 = "
                   "unlimited)")
       ->capture_default_str();
+  cmd->add_option("--partners", args->cv.sequence.partners,
+                  "Relate each fluent to at most this many partners, the latest-ending ones "
+                  "before it (0 = unlimited)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--method", args->methods, "Comma-separated methods: signature, knn")
       ->capture_default_str();
   cmd->add_option("--threads", args->cv.threads, "Worker threads (0 = all cores)")

@@ -57,7 +57,7 @@ QualitativeSequence make_sequence(const std::vector<Fluent>& fluents, const Symb
     if (options.window > 0 && std::int64_t{fb.start} - fa.end >= options.window) return;
     pairs.push_back({a, b, allen_relation(fa, fb)});
   };
-  if (options.window <= 0) {
+  if (options.window <= 0 && options.partners <= 0) {
     for (std::size_t i = 0; i < n; ++i) {
       for (std::size_t j = i + 1; j < n; ++j) relate(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j));
     }
@@ -66,17 +66,29 @@ QualitativeSequence make_sequence(const std::vector<Fluent>& fluents, const Symb
     // end, the partners of j that end earlier (or at the same step) are the
     // ones whose end lies after start_j - window, a run just before j. This
     // keeps the work proportional to the related pairs, not to n^2 (the
-    // pair set, and so the sorted sequence, is the same).
+    // pair set, and so the sorted sequence, is the same). A partner cap keeps
+    // the last `partners` of that run.
     std::vector<std::uint32_t> by_end(n);
     for (std::size_t i = 0; i < n; ++i) by_end[i] = static_cast<std::uint32_t>(i);
+    // Ties of end by start, then name: the partners a cap keeps do not
+    // depend on the input order.
     std::sort(by_end.begin(), by_end.end(), [&](std::uint32_t x, std::uint32_t y) {
-      return std::tie(fluents[x].end, x) < std::tie(fluents[y].end, y);
+      const Fluent &fx = fluents[x], &fy = fluents[y];
+      if (fx.end != fy.end) return fx.end < fy.end;
+      if (fx.start != fy.start) return fx.start < fy.start;
+      if (fx.prop != fy.prop) return symbols.name_less(fx.prop, fy.prop);
+      return x < y;
     });
     for (std::size_t j = 0; j < n; ++j) {
-      const std::int64_t bound = std::int64_t{fluents[by_end[j]].start} - options.window;
-      const auto first = std::upper_bound(by_end.begin(), by_end.begin() + static_cast<std::ptrdiff_t>(j), bound,
-                                          [&](std::int64_t v, std::uint32_t x) { return v < fluents[x].end; });
-      for (auto it = first; it != by_end.begin() + static_cast<std::ptrdiff_t>(j); ++it) relate(*it, by_end[j]);
+      const auto last = by_end.begin() + static_cast<std::ptrdiff_t>(j);
+      auto first = by_end.begin();
+      if (options.window > 0) {
+        const std::int64_t bound = std::int64_t{fluents[by_end[j]].start} - options.window;
+        first = std::upper_bound(by_end.begin(), last, bound,
+                                 [&](std::int64_t v, std::uint32_t x) { return v < fluents[x].end; });
+      }
+      if (options.partners > 0 && last - first > options.partners) first = last - options.partners;
+      for (auto it = first; it != last; ++it) relate(*it, by_end[j]);
     }
   }
   std::sort(pairs.begin(), pairs.end(), [&](const Pair& x, const Pair& y) {

@@ -77,6 +77,12 @@ using TokenKey = std::uint64_t;
 struct SequenceOptions {
   // Pairs with b.start - a.end >= window are not related; 0 = unlimited.
   std::int32_t window = 5;
+  // At most this many partners per fluent (0 = unlimited): with the fluents
+  // ordered by end (then by index), each fluent is related only to the
+  // `partners` fluents just before it in that order (those that end latest
+  // no later than it), of those within the window. Bounds the sequence at
+  // partners × fluents tokens for data whose fluents overlap by the hundred.
+  std::int32_t partners = 0;
 };
 
 // A qualitative sequence: the tokens in order, and for each token the indices

@@ -247,6 +247,43 @@ TEST_F(AllenTest, SequenceDoesNotDependOnInputOrder) {
   EXPECT_EQ(seq(fl).tokens, ref);
 }
 
+TEST_F(AllenTest, PartnerCapKeepsTheLatestEndingPartners) {
+  // D=[0,10) ends last; in end order its predecessors are A=[0,2), B=[1,4),
+  // C=[3,8). A cap of 2 keeps D's pairs with B and C, and each earlier
+  // fluent's own (fewer) pairs.
+  const std::vector<Fluent> fl = {f('A', 0, 2), f('B', 1, 4), f('C', 3, 8), f('D', 0, 10)};
+  SequenceOptions capped;
+  capped.partners = 2;
+  const auto all = tokens(seq(fl));
+  const auto two = tokens(make_sequence(fl, symbols, capped));
+  EXPECT_EQ(all.size(), 6u);
+  EXPECT_EQ(two.size(), 5u);  // A–B, A–C, B–C, B–D, C–D: D loses A
+  EXPECT_THAT(two, ::testing::Not(::testing::Contains("(A starts-with D)")));
+  EXPECT_THAT(all, ::testing::Contains("(A starts-with D)"));
+  for (const auto& t : two) EXPECT_THAT(all, ::testing::Contains(t));
+  // The cap applies within the window, and with an unlimited window.
+  capped.partners = 1;
+  EXPECT_EQ(make_sequence(fl, symbols, capped).size(), 3u);
+  capped.window = 0;
+  EXPECT_EQ(make_sequence(fl, symbols, capped).size(), 3u);
+  EXPECT_EQ(SequenceOptions{}.partners, 0);
+}
+
+TEST_F(AllenTest, PartnerCapDoesNotDependOnInputOrder) {
+  // Equal ends: which partners the cap keeps is decided by start and name.
+  std::vector<Fluent> fl = {f('A', 0, 6), f('B', 2, 6), f('C', 1, 6), f('D', 3, 6),
+                            f('E', 0, 9), f('F', 4, 9), f('A', 5, 9)};
+  SequenceOptions capped;
+  capped.partners = 2;
+  const auto ref = make_sequence(fl, symbols, capped).tokens;
+  EXPECT_EQ(ref.size(), 2u * fl.size() - 3);  // the first three have 0, 1, 2 earlier partners
+  std::sort(fl.begin(), fl.end(), [](const Fluent& x, const Fluent& y) { return x.prop < y.prop; });
+  do {
+    EXPECT_EQ(make_sequence(fl, symbols, capped).tokens, ref);
+  } while (std::next_permutation(fl.begin(), fl.begin() + 5,
+                                 [](const Fluent& x, const Fluent& y) { return x.prop < y.prop; }));
+}
+
 // The work follows the related pairs, not n^2: 100 000 fluents one after
 // another relate only to their neighbour (issue #17: an 8 MB trace of such
 // fluents took 47 s of pair comparisons in /v1/classify).
