@@ -5,7 +5,8 @@
 //   BM_SignatureUpdate    one signature update (alignment with traceback)
 //   BM_ClassifySix        one episode against 6 trained signatures
 //   BM_Ww3dCv             the 10-fold CV of ww3d, both methods
-//   BM_LongCv             10-fold CV of 120 generated ~20 000-token episodes
+//   BM_LongCv             10-fold CV of 120 generated episodes of ~20 000 and
+//                         ~25 000 tokens (issue #18's set)
 // Counters: cells/s is DP cells (n·m) per second.
 #include <benchmark/benchmark.h>
 
@@ -117,7 +118,7 @@ void BM_LongCv(benchmark::State& state) {
   SymbolTable symbols;
   LongDatasetOptions o;
   o.per_class = 20;
-  o.target_tokens = 20000;
+  o.target_tokens = static_cast<std::int32_t>(state.range(0));
   const Dataset d = make_long_dataset(symbols, o);
   for (auto _ : state) {
     auto r = classify_cv(d, symbols, CvOptions{}).value();
@@ -128,7 +129,7 @@ void BM_LongCv(benchmark::State& state) {
     state.counters["mean_tokens"] = r.mean_tokens;
   }
 }
-BENCHMARK(BM_LongCv)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
+BENCHMARK(BM_LongCv)->Arg(20000)->Arg(25000)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
 
 }  // namespace
 }  // namespace verbd
