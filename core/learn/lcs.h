@@ -1,8 +1,11 @@
 // Longest common subsequence of two token sequences, bit-parallel
 // (Allison–Dix / Hyyrö): 64 DP cells per machine word, over the token
 // alphabet. Memory is linear in the sequence lengths: tokens that occur often
-// in the indexed sequence get a dense match vector, rare ones are set into a
-// scratch vector for the one column that needs them.
+// in the indexed sequence get a dense match vector; a rare one updates only
+// the words holding its positions and the word where its carry lands
+// (elsewhere its match vector is zero and a word does not change; a carry
+// passes all-ones words unchanged, found by a bitmap of the others), so its
+// column costs about its occurrences, not the sequence length.
 //
 // LcsIndex is immutable after construction and safe to share between threads;
 // each lcs() call uses its own scratch memory.
@@ -10,9 +13,9 @@
 
 #include <cstdint>
 #include <span>
-#include <unordered_map>
 #include <vector>
 
+#include "core/learn/token_ids.h"
 #include "core/qual/allen.h"
 
 namespace verbd {
@@ -26,14 +29,13 @@ class LcsIndex {
   std::size_t lcs(std::span<const TokenKey> b) const;
 
  private:
-  struct Entry {
-    std::int32_t dense = -1;                 // index into dense_, or -1
-    std::vector<std::uint32_t> positions;    // when sparse: the positions of the token
-  };
   std::size_t length_ = 0;
   std::size_t words_ = 0;
-  std::unordered_map<TokenKey, Entry> entries_;
-  std::vector<std::uint64_t> dense_;  // dense match vectors, words_ each
+  TokenIds ids_;                        // the distinct tokens of a
+  std::vector<std::uint32_t> start_;    // token id → its positions pos_[start_[id], start_[id+1])
+  std::vector<std::uint32_t> pos_;      // positions in a, ascending per token
+  std::vector<std::int32_t> dense_of_;  // token id → index of its dense vector, or -1
+  std::vector<std::uint64_t> dense_;    // dense match vectors, words_ each
 };
 
 // One-shot convenience: indexes the longer of the two.
