@@ -70,9 +70,10 @@ Result<std::shared_ptr<const Classifier::Snapshot>> Classifier::build_snapshot()
 namespace {
 
 // The query's sequence in the ids of `table` (unknown propositions → kUnknownProp).
-std::vector<TokenKey> sequence_in(const RelationalTrace& query, const SymbolTable& table) {
+std::vector<TokenKey> sequence_in(const RelationalTrace& query, const SymbolTable& table,
+                                  const SequenceOptions& options = {}) {
   SymbolTable local;
-  const auto seq = sequence_of(query, local);
+  const auto seq = sequence_of(query, local, options);
   std::vector<PropId> map(local.size());
   for (PropId i = 0; i < local.size(); ++i) map[i] = table.find(local.name(i)).value_or(kUnknownProp);
   std::vector<TokenKey> out;
@@ -121,12 +122,14 @@ Result<Classification> Classifier::classify(const RelationalTrace& query, const 
           snap->knn_error = traces.error();
           return;
         }
-        for (const auto& [id, t] : *traces) snap->knn_data.emplace_back(v, sequence_of(t, snap->knn_symbols));
+        for (const auto& [id, t] : *traces) {
+          snap->knn_data.emplace_back(v, sequence_of(t, snap->knn_symbols, default_knn_sequence_options()));
+        }
       }
       for (const auto& [v, seq] : snap->knn_data) snap->knn_default.add(v, seq);
     });
     if (snap->knn_error) return *snap->knn_error;
-    const auto seq = sequence_in(query, snap->knn_symbols);
+    const auto seq = sequence_in(query, snap->knn_symbols, default_knn_sequence_options());
     c.sequence_length = seq.size();
     std::vector<ClassScore> scores;
     if (verbs.empty() && k == KnnOptions{}.k) {

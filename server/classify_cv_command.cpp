@@ -57,6 +57,7 @@ Result<Dataset> load_data(const std::string& data, SymbolTable& symbols) {
 
 CvOptions cv_options(const ClassifyCvArgs& args) {
   CvOptions cv = args.cv;
+  cv.knn_sequence.window = cv.sequence.window;  // --window is both methods
   cv.methods = split_commas(args.methods);
   cv.signature.distance = *parse_signature_distance(args.signature_distance);
   cv.knn.vote = *parse_knn_vote(args.knn_vote);
@@ -211,8 +212,12 @@ void add_classify_cv(CLI::App& app, Runner& run) {
                   "unlimited)")
       ->capture_default_str();
   cmd->add_option("--partners", args->cv.sequence.partners,
-                  "Relate each fluent to at most this many partners, the latest-ending ones "
-                  "before it (0 = unlimited)")
+                  "Signature: relate each fluent to at most this many partners, the latest-ending "
+                  "ones before it (0 = unlimited)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--knn-partners", args->cv.knn_sequence.partners,
+                  "k-NN: the same cap for the k-NN's sequences (0 = unlimited)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--method", args->methods, "Comma-separated methods: signature, knn")

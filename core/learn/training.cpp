@@ -20,6 +20,12 @@ SignatureOptions default_signature_options() {
   return o;
 }
 
+SequenceOptions default_knn_sequence_options() {
+  SequenceOptions o;
+  o.partners = 32;
+  return o;
+}
+
 Signature train_signature(const std::vector<RelationalTrace>& lifted, SymbolTable& symbols) {
   Signature sig(default_signature_options());
   for (const auto& t : lifted) sig.update(sequence_of(t, symbols));

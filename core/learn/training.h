@@ -36,6 +36,11 @@ namespace verbd {
 // choice; SignatureOptions{} keeps Kerr's 0.5).
 SignatureOptions default_signature_options();
 
+// The representation the k-NN compares (classify-cv and POST /v1/classify):
+// the default window, each fluent related to at most 32 partners (the pool
+// rule's choice, docs/learners.md; the signature keeps them all).
+SequenceOptions default_knn_sequence_options();
+
 // A signature trained on the (already lifted) traces in order.
 Signature train_signature(const std::vector<RelationalTrace>& lifted, SymbolTable& symbols);
 

@@ -58,7 +58,8 @@ void parallel_for(std::size_t n, std::int32_t threads, F task) {
 }
 
 struct Prepared {
-  std::vector<std::vector<TokenKey>> sequences;
+  std::vector<std::vector<TokenKey>> sequences;      // the signature's representation
+  std::vector<std::vector<TokenKey>> knn_sequences;  // the k-NN's
   std::vector<std::int32_t> label;      // class index per episode
   std::vector<std::size_t> order;       // episodes in shuffled-per-class order
   std::vector<std::int32_t> fold;
@@ -118,13 +119,13 @@ FoldPredictions predict_signature(const Prepared& p, std::size_t classes,
 // The k-NN distance of every pair of episodes, row-major: each LCS once
 // (it is symmetric), shared by every fold and setting.
 std::vector<double> pairwise_distances(const Prepared& p, std::int32_t threads) {
-  const std::size_t n = p.sequences.size();
+  const std::size_t n = p.label.size();
   std::vector<double> d(n * n, 0.0);
   parallel_for(n, threads, [&](std::size_t e) {
-    const LcsIndex index(p.sequences[e]);
+    const LcsIndex index(p.knn_sequences[e]);
     for (std::size_t t = e + 1; t < n; ++t) {
-      const double x =
-          lcs_distance(index.lcs(p.sequences[t]), p.sequences[e].size(), p.sequences[t].size());
+      const double x = lcs_distance(index.lcs(p.knn_sequences[t]), p.knn_sequences[e].size(),
+                                    p.knn_sequences[t].size());
       d[e * n + t] = x;
       d[t * n + e] = x;
     }
@@ -137,7 +138,7 @@ FoldPredictions predict_knn(const Prepared& p, const std::vector<double>& distan
                             const std::vector<std::size_t>& train,
                             const std::vector<std::size_t>& test,
                             const std::vector<KnnOptions>& settings) {
-  const std::size_t n = p.sequences.size();
+  const std::size_t n = p.label.size();
   FoldPredictions predicted(settings.size());
   for (std::size_t e : test) {
     // Training episodes in training order, as KnnModel sees them.
@@ -260,7 +261,12 @@ Result<CvReport> classify_cv(const Dataset& data, const SymbolTable& symbols,
       return Error{"unknown method '" + m + "' (known: signature, knn)", "method"};
     }
   }
-  if (options.sequence.window < 0) return Error{"must be >= 0 (0 = unlimited)", "window"};
+  if (options.sequence.window < 0 || options.knn_sequence.window < 0) {
+    return Error{"must be >= 0 (0 = unlimited)", "window"};
+  }
+  if (options.sequence.partners < 0 || options.knn_sequence.partners < 0) {
+    return Error{"must be >= 0 (0 = unlimited)", "partners"};
+  }
   if (options.knn.k < 1) return Error{"must be at least 1", "k"};
   if (!(options.signature.test_fraction >= 0.0 && options.signature.test_fraction <= 1.0)) {
     return Error{"must be a fraction in [0, 1]", "test_fraction"};
@@ -277,11 +283,20 @@ Result<CvReport> classify_cv(const Dataset& data, const SymbolTable& symbols,
       options.threads > 0 ? options.threads
                           : static_cast<std::int32_t>(std::max(1u, std::thread::hardware_concurrency()));
 
+  // Each method's representation, built only when the method runs.
+  auto runs = [&](const char* method) {
+    return std::find(options.methods.begin(), options.methods.end(), method) != options.methods.end();
+  };
   Prepared p;
-  p.sequences.resize(data.episodes.size());
-  parallel_for(data.episodes.size(), threads, [&](std::size_t i) {
-    p.sequences[i] = make_sequence(data.episodes[i].fluents, symbols, options.sequence).tokens;
-  });
+  auto build = [&](std::vector<std::vector<TokenKey>>& out, const SequenceOptions& o) {
+    out.resize(data.episodes.size());
+    parallel_for(data.episodes.size(), threads, [&](std::size_t i) {
+      out[i] = make_sequence(data.episodes[i].fluents, symbols, o).tokens;
+    });
+  };
+  if (runs("signature")) build(p.sequences, options.sequence);
+  if (runs("knn")) build(p.knn_sequences, options.knn_sequence);
+  const auto& counted = runs("signature") ? p.sequences : p.knn_sequences;
   std::vector<std::string> labels;
   double tokens = 0;
   for (std::size_t i = 0; i < data.episodes.size(); ++i) {
@@ -294,7 +309,7 @@ Result<CvReport> classify_cv(const Dataset& data, const SymbolTable& symbols,
     }
     p.label.push_back(static_cast<std::int32_t>(it - report.classes.begin()));
     labels.push_back(l);
-    tokens += static_cast<double>(p.sequences[i].size());
+    tokens += static_cast<double>(counted[i].size());
   }
   report.mean_tokens = data.episodes.empty() ? 0 : tokens / static_cast<double>(data.episodes.size());
   p.fold = stratified_folds(labels, options.folds, options.seed);

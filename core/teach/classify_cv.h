@@ -29,7 +29,8 @@ namespace verbd {
 struct CvOptions {
   std::int32_t folds = 10;
   std::uint64_t seed = 1;
-  SequenceOptions sequence;  // the Allen window
+  SequenceOptions sequence;  // the signature's Allen window and partners
+  SequenceOptions knn_sequence = default_knn_sequence_options();  // the k-NN's
   std::vector<std::string> methods = {"signature", "knn"};
   SignatureOptions signature = default_signature_options();  // what the daemon trains
   KnnOptions knn;
@@ -89,7 +90,7 @@ struct CvReport {
   std::vector<std::string> classes;
   std::int32_t instances = 0;
   std::int32_t folds = 0;
-  double mean_tokens = 0;  // mean qualitative-sequence length
+  double mean_tokens = 0;  // mean qualitative-sequence length (the signature's, else the k-NN's)
   std::vector<MethodReport> methods;
 };
 

@@ -274,10 +274,11 @@ TEST(ClassifyCv, AgreesWithAHandRunCrossValidation) {
   ASSERT_TRUE(r.ok()) << r.error().describe();
 
   std::vector<std::string> labels;
-  std::vector<std::vector<TokenKey>> seqs;
+  std::vector<std::vector<TokenKey>> seqs, knn_seqs;
   for (const auto& e : d.episodes) {
     labels.push_back(e.label);
     seqs.push_back(make_sequence(e.fluents, t, o.sequence).tokens);
+    knn_seqs.push_back(make_sequence(e.fluents, t, o.knn_sequence).tokens);
   }
   const auto fold = stratified_folds(labels, o.folds, o.seed);
   const auto order = shuffled_by_class(labels, o.seed);
@@ -293,7 +294,7 @@ TEST(ClassifyCv, AgreesWithAHandRunCrossValidation) {
     for (std::size_t e : order) {
       if (fold[e] == f) continue;
       sigs[index_of(labels[e])].update(seqs[e]);
-      knn.add(labels[e], seqs[e]);
+      knn.add(labels[e], knn_seqs[e]);
     }
     for (std::size_t e : order) {
       if (fold[e] != f) continue;
@@ -304,7 +305,7 @@ TEST(ClassifyCv, AgreesWithAHandRunCrossValidation) {
         if (dist < best_d) best_d = dist, best = c;
       }
       ++sig_conf[index_of(labels[e])][best];
-      ++knn_conf[index_of(labels[e])][index_of(knn.classify(seqs[e]).front().label)];
+      ++knn_conf[index_of(labels[e])][index_of(knn.classify(knn_seqs[e]).front().label)];
     }
   }
   ASSERT_EQ(r->methods.size(), 2u);
