@@ -71,25 +71,30 @@ Result<CvReport> run_one(const std::string& data, const CvOptions& cv) {
   return classify_cv(*read, symbols, cv);
 }
 
-double peak_rss_mb() {
+std::int64_t peak_rss_bytes() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
-  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // kilobytes on Linux
+  return static_cast<std::int64_t>(usage.ru_maxrss) * 1024;  // kilobytes on Linux
 }
 
 int run_single(const ClassifyCvArgs& args) {
-  auto report = run_one(args.data, cv_options(args));
+  SymbolTable symbols;
+  auto data = load_data(args.data, symbols);
+  if (!data) {  // a data set that does not read is invalid input (exit 1), as before the pool
+    std::cerr << "verbd classify-cv: " << data.error().describe() << "\n";
+    return 1;
+  }
+  auto report = classify_cv(*data, symbols, cv_options(args));
   if (!report) {
     std::cerr << "verbd classify-cv: " << report.error().describe() << "\n";
     return 2;
   }
   if (args.json) {
     auto j = to_json(*report);
-    j["peak_rss_bytes"] = static_cast<std::int64_t>(peak_rss_mb() * (1 << 20));
+    j["peak_rss_bytes"] = peak_rss_bytes();
     std::cout << j.dump() << "\n";
   } else {
-    std::cout << to_text(*report) << "\npeak memory " << static_cast<std::int64_t>(peak_rss_mb())
-              << " MB\n";
+    std::cout << to_text(*report) << "\npeak memory " << peak_rss_bytes() / (1 << 20) << " MB\n";
   }
   return 0;
 }
