@@ -16,3 +16,14 @@ target_link_libraries(verbd_api
 target_sources(verbd_api PRIVATE limits.cpp memory_budget.cpp)
 # Read-your-writes of training: ?wait=, the "training" member of writes (issue #16).
 target_sources(verbd_api PRIVATE training.cpp)
+# Strong ETags and If-None-Match, shared by the model and the UI routes.
+target_sources(verbd_api PRIVATE etag.cpp)
+# The web UI (issue #19): clients/web/ embedded in the binary, served at /ui/.
+file(GLOB_RECURSE VERBD_UI_FILES CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/clients/web/*")
+add_custom_command(
+  OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/ui_assets_data.cpp"
+  COMMAND "${CMAKE_COMMAND}" -DSRC=${CMAKE_SOURCE_DIR}/clients/web
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/ui_assets_data.cpp -P ${CMAKE_SOURCE_DIR}/cmake/embed_ui.cmake
+  DEPENDS ${VERBD_UI_FILES} "${CMAKE_SOURCE_DIR}/cmake/embed_ui.cmake"
+  COMMENT "Embedding the web UI (clients/web/)")
+target_sources(verbd_api PRIVATE ui_assets.cpp ui_routes.cpp "${CMAKE_CURRENT_BINARY_DIR}/ui_assets_data.cpp")

@@ -16,6 +16,7 @@
 #include "api/ids.h"
 #include "api/input.h"
 #include "api/sse.h"
+#include "api/ui_routes.h"
 #include "core/qual/utf8.h"
 
 namespace verbd::api {
@@ -219,8 +220,10 @@ void Api::install(httplib::Server& server) {
     if (media_type(req).starts_with("multipart/")) {
       return reject(Problem{415, "unsupported-media-type", "multipart bodies are not accepted; send JSON", ""});
     }
-    if (options_.keys.enabled() && !(req.path == "/livez" || req.path == "/readyz" || req.path == "/metrics" ||
-                                     req.path == "/v1/openapi.json")) {
+    const bool open = req.path == "/livez" || req.path == "/readyz" || req.path == "/metrics" ||
+                      req.path == "/v1/openapi.json" ||
+                      ((req.method == "GET" || req.method == "HEAD") && is_ui_path(req.path));
+    if (options_.keys.enabled() && !open) {
       const auto auth = req.get_header_value("Authorization");
       Access access = Access::kNone;
       // The scheme is case-insensitive (RFC 9110 §11.1): "bearer" is as good as "Bearer".
@@ -300,6 +303,15 @@ void Api::install(httplib::Server& server) {
     ctx.held.reset();  // the response is written: the body's memory is given back
     ctx.active = false;
   });
+
+  // The web UI (api/ui_routes.h): embedded static files, not API operations.
+  auto ui = [](const httplib::Request& req, httplib::Response& res) {
+    tl_request.route = "/ui/";
+    serve_ui(req, res);
+  };
+  server.Get("/", ui);
+  server.Get("/ui", ui);
+  server.Get(R"(/ui/.*)", ui);
 
   const std::size_t limit = max_body;
   for (const auto& route : routes_) {

@@ -12,7 +12,7 @@
 #include "api/graphviz.h"
 #include "api/input.h"
 #include "api/sse.h"
-#include "api/auth.h"
+#include "api/etag.h"
 
 namespace verbd::api {
 
@@ -48,29 +48,11 @@ void add_counters(json& out, std::int64_t trained_through, std::int64_t changes,
   out["pending"] = changes > trained_through || building;
 }
 
-// Whether If-None-Match names `etag` (a list, weak tags compared weakly, or *).
-bool matches_etag(const httplib::Request& req, const std::string& etag) {
-  if (!req.has_header("If-None-Match")) return false;
-  const std::string list = req.get_header_value("If-None-Match");
-  std::size_t start = 0;
-  while (start <= list.size()) {
-    auto comma = list.find(',', start);
-    if (comma == std::string::npos) comma = list.size();
-    std::string tag = list.substr(start, comma - start);
-    tag.erase(0, tag.find_first_not_of(" \t"));
-    tag.erase(tag.find_last_not_of(" \t") + 1);
-    if (tag.starts_with("W/")) tag.erase(0, 2);
-    if (tag == "*" || tag == etag) return true;
-    start = comma + 1;
-  }
-  return false;
-}
-
 // A JSON model answer with a strong ETag from its body; 304 without a body
 // when the client has it already.
 Reply tagged(const httplib::Request& req, const json& body) {
   Reply r = Reply::json(200, body);
-  const std::string etag = "\"" + sha256_hex(r.body).substr(0, 32) + "\"";
+  const std::string etag = strong_etag(r.body);
   r.headers.emplace_back("ETag", etag);
   if (matches_etag(req, etag)) {
     r.status = 304;

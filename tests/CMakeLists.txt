@@ -68,6 +68,9 @@ add_test(NAME layering_self_test
          COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering.py --self-test)
 set_tests_properties(layering layering_self_test PROPERTIES LABELS layering TIMEOUT 60)
 
+# The web UI in a real browser (tests/ui).
+add_subdirectory(ui)
+
 # Every fuzz harness for a few seconds on its seeds (tests/fuzz; the clang
 # libFuzzer build is `make fuzz`).
 if(NOT VERBD_FUZZ)
