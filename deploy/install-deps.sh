@@ -11,6 +11,7 @@ packages=(
   libcli11-dev libyaml-cpp-dev libspdlog-dev libfmt-dev
   libssl-dev zlib1g-dev libbrotli-dev
   graphviz wrk curl jq python3
+  python3-venv  # the Python client's offline install test (a venv with pip, clients/python)
   nginx
 )
 # `install-deps.sh clang` adds what the sanitizer builds (make asan, make tsan)

@@ -68,6 +68,16 @@ add_test(NAME layering_self_test
          COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering.py --self-test)
 set_tests_properties(layering layering_self_test PROPERTIES LABELS layering TIMEOUT 60)
 
+# The Python client (clients/python): its unittest suite and examples against
+# real daemons started from this build's verbd, and an offline
+# `pip install clients/python` into a temporary venv.
+add_test(NAME python_client
+         COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/clients/python/tests/run_tests.py)
+add_test(NAME python_client_install
+         COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/clients/python/tests/install_test.py)
+set_tests_properties(python_client python_client_install PROPERTIES LABELS python TIMEOUT 180
+  ENVIRONMENT "VERBD_BINARY=$<TARGET_FILE:verbd>;VERBD_SHARED_DATA=${VERBD_SHARED_DATA}")
+
 # Every fuzz harness for a few seconds on its seeds (tests/fuzz; the clang
 # libFuzzer build is `make fuzz`).
 if(NOT VERBD_FUZZ)
