@@ -30,8 +30,10 @@ class OfflineInstallTest(unittest.TestCase):
         self.dir = tempfile.mkdtemp(prefix="verbd-pyclient-venv-")
         self.venv = os.path.join(self.dir, "venv")
         self.python = os.path.join(self.venv, "bin", "python")
-        # No network for pip: no index, no config of the user's, proxies on a closed port.
-        self.env = dict(os.environ, PIP_NO_INDEX="1", PIP_CONFIG_FILE=os.devnull, PIP_DISABLE_PIP_VERSION_CHECK="1",
+        # No network and no other package source for pip: no index, no find-links folder, no
+        # config file of the user's or the machine's, proxies on a closed port.
+        env = {k: v for k, v in os.environ.items() if not k.upper().startswith("PIP_")}
+        self.env = dict(env, PIP_NO_INDEX="1", PIP_CONFIG_FILE=os.devnull, PIP_DISABLE_PIP_VERSION_CHECK="1",
                         http_proxy="http://127.0.0.1:9", https_proxy="http://127.0.0.1:9",
                         HTTP_PROXY="http://127.0.0.1:9", HTTPS_PROXY="http://127.0.0.1:9", PYTHONPATH="")
 
