@@ -10,7 +10,8 @@ Each rule matches a request by the start of its request line (e.g.
 - ``cut``: the answer is passed through for ``after`` bytes, then both
   connections are closed (a connection dropped mid-stream).
 
-``seen`` lists the request lines of every connection, in order.
+``seen`` lists the request lines of every connection, in order, and ``heads``
+the first bytes of each request (line and headers, as far as read at once).
 """
 
 import socket
@@ -33,6 +34,7 @@ class Proxy:
         self.upstream = ("127.0.0.1", upstream_port)
         self.rules = []
         self.seen = []
+        self.heads = []
         self._lock = threading.Lock()
         self._sock = socket.socket()
         self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
@@ -55,9 +57,11 @@ class Proxy:
             pass
         self._sock.close()
 
-    def _take_rule(self, line):
+    def _take_rule(self, head):
+        line = head.split(b"\r\n", 1)[0]
         with self._lock:
             self.seen.append(line.decode("latin-1"))
+            self.heads.append(head.decode("latin-1"))
             for r in self.rules:
                 if r.times > 0 and line.startswith(r.prefix):
                     r.times -= 1
@@ -75,13 +79,13 @@ class Proxy:
     def _serve(self, client):
         head = b""
         try:
-            while b"\r\n" not in head:
+            while b"\r\n\r\n" not in head:
                 data = client.recv(65536)
                 if not data:
                     client.close()
                     return
                 head += data
-            rule = self._take_rule(head.split(b"\r\n", 1)[0])
+            rule = self._take_rule(head)
             if rule is not None and rule.action == "status":
                 self._answer(client, head, rule)
                 return

@@ -22,7 +22,7 @@ sys.path[:0] = [HERE, os.path.dirname(HERE)]
 
 from daemon import Daemon, shared_data  # noqa: E402
 from proxy import Proxy  # noqa: E402
-from verbd_client import (OPERATIONS, Client, Execution, ProblemError, TransportError, traces)  # noqa: E402
+from verbd_client import OPERATIONS, Client, ProblemError, TransportError, traces  # noqa: E402
 
 # Every (method, path) the tests sent, for RoutesTest.
 CALLED = set()
@@ -223,8 +223,10 @@ class StreamsTest(DaemonCase):
             unbroken = [next(events) for _ in posted]
         proxy = Proxy(self.daemon.port)
         try:
-            # The first connections are cut inside the head, then inside events.
+            # The first connections are cut inside the head, then inside events; one
+            # reconnection is refused as verbd refuses one while its slots are taken.
             proxy.add(f"GET /v1/streams/{s.id}/events", "cut", after=120)
+            proxy.add(f"GET /v1/streams/{s.id}/events", "status", status=429, headers={"Retry-After": "0"})
             proxy.add(f"GET /v1/streams/{s.id}/events", "cut", after=400)
             proxy.add(f"GET /v1/streams/{s.id}/events", "cut", after=700)
             c = Client(proxy.url)
@@ -233,7 +235,14 @@ class StreamsTest(DaemonCase):
                 self.assertEqual(events.connections, 4)
             self.assertEqual([(e.id, e.event, e.data) for e in resumed], [(e.id, e.event, e.data) for e in unbroken])
             # The reconnections asked for the events after the last one read.
-            self.assertEqual(len([x for x in proxy.seen if "/events" in x]), 4)
+            heads = [h for h in proxy.heads if "/events" in h.split("\r\n", 1)[0]]
+            self.assertEqual(len(heads), 5)
+            # Each reconnection after an event was read asks for the events after it.
+            resumed_after = [int(m.group(1)) if m else None
+                             for m in (re.search(r"(?i)\r\nLast-Event-ID: (\d+)", h) for h in heads)]
+            self.assertIsNone(resumed_after[0])
+            after = [x for x in resumed_after if x is not None]
+            self.assertTrue(after and after == sorted(after) and after[-1] < posted[-1].id, resumed_after)
         finally:
             proxy.close()
         self.client.close_stream(s.id)

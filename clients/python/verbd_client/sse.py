@@ -8,7 +8,10 @@ silent for ``read_timeout`` seconds: verbd sends a keep-alive comment every
 and verbd resends from the event after it: no event is lost or repeated.
 It stops when verbd ends the stream (the stream closed, the job finished, the
 verb deleted); after ``max_reconnects`` reconnections in a row that brought
-no event, it raises the last error.
+no event, it raises the last error. A reconnection answered 429 or 503 (the
+event connections are taken: verbd frees a cut one only when it next writes
+to it) waits ``Retry-After`` and tries again; any other error answer (404:
+the stream was closed meanwhile) is raised as ProblemError.
 
 An EventStream is an iterator for one thread; ``close()`` (or leaving a
 ``with`` block) ends its connection.
@@ -140,7 +143,9 @@ class EventStream:
         self.connections += 1
         self._conn, self._res = conn, res
         self._buf = b""
+        retry_ms = self._parser.retry_ms
         self._parser = EventParser()  # a half-read event of a dropped connection is discarded
+        self._parser.retry_ms = retry_ms
 
     def _readline(self):
         """The next line with its end, or b"" when the server ended the stream (its last
