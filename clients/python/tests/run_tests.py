@@ -13,10 +13,11 @@ os.environ["VERBD_CLIENT_ALL_TESTS"] = "1"
 
 import test_client  # noqa: E402
 import test_examples  # noqa: E402
+import test_parts  # noqa: E402
 
 loader = unittest.TestLoader()
 suite = unittest.TestSuite()
-for module in (test_client, test_examples):
+for module in (test_parts, test_client, test_examples):
     for name in sorted(dir(module)):
         obj = getattr(module, name)
         if isinstance(obj, type) and issubclass(obj, unittest.TestCase) and obj.__module__ == module.__name__ \
