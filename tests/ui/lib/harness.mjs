@@ -16,7 +16,14 @@ import { createRequire } from "node:module";
 
 export const SKIP = 77;
 const require = createRequire(import.meta.url);
-const { chromium } = require("playwright-core");
+let chromium;
+try {
+  ({ chromium } = require("playwright-core"));
+} catch {
+  // Not a skip: the install script puts it there, so its absence is a broken set-up.
+  console.error("playwright-core is not installed in tests/ui/node_modules: run `bash deploy/install-deps.sh` (or `make test`)");
+  process.exit(1);
+}
 
 export const shots = process.env.VERBD_UI_SCREENSHOTS ?? join(tmpdir(), "verbd-ui-screenshots");
 export const sharedData = process.env.VERBD_SHARED_DATA ?? "";
