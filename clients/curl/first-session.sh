@@ -15,7 +15,7 @@ for verb in approach push; do
   echo "== create $verb"
   curl -sS "${auth[@]}" "$url/v1/verbs" --json "{\"name\": \"$verb\", \"roles\": [\"agent\"]}"; echo
   echo "== import $data/$verb.lisp (every episode a success demonstration, wubble bound to agent)"
-  curl -sS "${auth[@]}" "$url/v1/verbs/$verb:import?binding=agent:wubble" \
+  curl -sS "${auth[@]}" "$url/v1/verbs/$verb:import?binding=agent:wubble&wait=30s" \
     -H 'Content-Type: text/plain' --data-binary "@$data/$verb.lisp"; echo
 done
 echo "== classify an approach episode"
