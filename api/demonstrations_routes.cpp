@@ -6,8 +6,11 @@
 
 #include "api/api.h"
 #include "api/input.h"
+#include "api/limits.h"
+#include "api/trace_codec.h"
 #include "api/views.h"
 #include "core/qual/lisp_reader.h"
+#include "core/sim/tracks.h"
 #include "core/sim/validators.h"
 #include "core/learn/training.h"
 #include "core/qual/relational_trace.h"
@@ -67,6 +70,46 @@ Parsed ndjson_to_body(const std::string& text) {
   header.erase("length");
   header["trace"] = std::move(trace);
   return {std::move(header), std::nullopt};
+}
+
+// ?include=states: the relational form's states, one per step as recognition
+// counts them (consecutive identical states collapsed), and for a tracks
+// trace each step's first frame ("step_frames"), so that a player of the
+// frames can show the state and place recognition's steps. Refused past the
+// largest body the server accepts (the states cost about as much to send).
+Decoded<json> states_json(const storage::Demonstration& d, std::size_t max_bytes) {
+  const RelationalTrace& r = *d.relational;
+  std::size_t bytes = 2 + 3 * static_cast<std::size_t>(std::max(r.length, 0));
+  for (const auto& f : r.fluents) {
+    bytes += static_cast<std::size_t>(std::max(f.end - f.start, 0)) * (f.prop.size() + 3);
+  }
+  if (bytes > max_bytes) {
+    return {std::nullopt, too_much_work("the states of the answer, in bytes (estimated)", bytes, max_bytes,
+                                        "max-body-bytes", "include")};
+  }
+  SymbolTable symbols;
+  const Pmts pmts = pmts_of(r, symbols);
+  json states = json::array();
+  for (const State& s : pmts) {
+    json props = json::array();
+    for (PropId p : s.props()) props.push_back(symbols.name(p));
+    states.push_back(std::move(props));
+  }
+  json out{{"states", std::move(states)}};
+  if (d.trace_format == "tracks" && d.trace_json) {
+    // The frames' states again (the upload's extraction), collapsed the way
+    // the stored form was; left out if they no longer agree (an older
+    // extractor stored it).
+    const json trace = json::parse(*d.trace_json, nullptr, false);
+    if (trace.is_object() && trace.contains("tracks")) {
+      SymbolTable frame_symbols;
+      std::vector<std::size_t> first;
+      auto tracks = sim::tracks_from_json(trace["tracks"]);
+      auto frames = tracks ? sim::states_from_tracks(*tracks, frame_symbols) : Result<Pmts>(tracks.error());
+      if (frames && collapse(*frames, &first).size() == pmts.size()) out["step_frames"] = first;
+    }
+  }
+  return {std::move(out), {}};
 }
 
 }  // namespace
@@ -205,9 +248,22 @@ Reply Api::list_demonstrations(const Call& c) {
 Reply Api::get_demonstration(const Call& c) {
   auto id = parse_id(c.req.matches[1]);
   if (!id) return Reply::fail(Problem::not_found("demonstration ids are positive integers", "id"));
+  bool with_states = false;
+  if (c.req.has_param("include")) {
+    if (c.req.get_param_value("include") != "states") {
+      return Reply::fail(Problem::invalid("include must be states", "include"));
+    }
+    with_states = true;
+  }
   auto d = store_.get_demonstration(*id, true);
   if (!d) return Reply::fail(problem_from(d.error()));
-  return Reply::json(200, demo_json(*d));
+  json out = demo_json(*d);
+  if (with_states) {
+    auto states = states_json(*d, options_.max_body_bytes);
+    if (!states.ok()) return Reply::fail(states.problem);
+    out.update(*states.value);
+  }
+  return Reply::json(200, out);
 }
 
 Reply Api::delete_demonstration(const Call& c) {

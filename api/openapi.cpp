@@ -276,6 +276,8 @@ const char* const kDocument = R"json(
     "/v1/demonstrations/{id}": {
       "parameters": [{"$ref": "#/components/parameters/id"}],
       "get": {"operationId": "getDemonstration", "summary": "One demonstration with its trace as uploaded",
+        "parameters": [{"name": "include", "in": "query", "required": false, "schema": {"type": "string", "enum": ["states"]},
+          "description": "states: also `states`, the relational form's true propositions per step (consecutive identical states collapsed: the steps POST /v1/recognize counts), and for a tracks trace `step_frames`, the first frame of each step. 422 too-much-work when the states would pass --max-body-bytes"}],
         "responses": {"200": {"description": "The demonstration", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Demonstration"}}}}, "404": {"$ref": "#/components/responses/Problem"}}},
       "delete": {"operationId": "deleteDemonstration", "summary": "Delete a demonstration; the models are retrained without it off the request path",
         "parameters": [{"$ref": "#/components/parameters/wait"}],
@@ -411,7 +413,7 @@ const char* const kDocument = R"json(
     "/v1/executions/{id}/events": {
       "parameters": [{"$ref": "#/components/parameters/id"},
         {"name": "Last-Event-ID", "in": "header", "required": false, "description": "Resume after this event id", "schema": {"type": "integer"}}],
-      "get": {"operationId": "executionEvents", "summary": "The job's events as Server-Sent Events: queued, started, progress (after each action: actions, max_actions, action, planning_seconds), then one final succeeded | failed | cancelled | interrupted event whose data is the Execution; the stream ends after it",
+      "get": {"operationId": "executionEvents", "summary": "The job's events as Server-Sent Events: queued, started, progress (after each action: actions, max_actions, action, objects (each object's name, x, y, heading after it), planning_seconds), then one final succeeded | failed | cancelled | interrupted event whose data is the Execution; the stream ends after it",
         "responses": {"200": {"description": "An event stream", "content": {"text/event-stream": {"schema": {"type": "string"}}}},
           "400": {"$ref": "#/components/responses/Problem"}, "404": {"$ref": "#/components/responses/Problem"},
           "410": {"description": "execution-log-evicted: the job finished and its log is no longer kept (--kept-execution-logs, --kept-execution-log-bytes); GET /v1/executions/{id} has its outcome", "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}},

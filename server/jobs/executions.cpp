@@ -532,12 +532,19 @@ void Executions::run(const std::shared_ptr<Job>& job) {
 
   const auto t0 = Clock::now();
   std::optional<std::string> last_action;
+  std::vector<sim::ObjectState> last_objects;  // the poses after the last action, one per scenario object
   auto progress = [&](std::int32_t done, std::int32_t max) {
     job->actions.store(done);
+    json poses = json::array();
+    for (std::size_t i = 0; i < last_objects.size() && i < scenario->objects.size(); ++i) {
+      const sim::ObjectState& o = last_objects[i];
+      poses.push_back({{"name", scenario->objects[i].name}, {"x", o.x}, {"y", o.y}, {"heading", o.heading}});
+    }
     job->log->append("progress", {{"execution", id},
                                   {"actions", done},
                                   {"max_actions", max},
                                   {"action", last_action ? json(*last_action) : json(nullptr)},
+                                  {"objects", std::move(poses)},
                                   {"planning_seconds", std::chrono::duration<double>(Clock::now() - t0).count()}});
   };
   PlannerOptions options;
@@ -553,7 +560,10 @@ void Executions::run(const std::shared_ptr<Job>& job) {
   }
   job->max_actions.store(*options.max_actions);
   options.ml.threads = request->threads;
-  options.ml.on_step = [&](const sim::TrajectoryStep& step) { last_action = step.action.str(); };
+  options.ml.on_step = [&](const sim::TrajectoryStep& step) {
+    last_action = step.action.str();
+    last_objects = step.objects;
+  };
   options.uct.uct.iterations = request->iterations;
   options.uct.uct.seed = request->seed;
   options.uct.uct.threads = request->threads;

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <atomic>
 #include <filesystem>
 #include <thread>
@@ -126,6 +127,11 @@ TEST_F(ExecutionsTest, AnExecutionFollowedOverSseReachesItsLabel) {
     EXPECT_EQ(e.data["max_actions"], easy_horizon);  // no max_actions: the scene's
     EXPECT_TRUE(e.data["action"].is_string()) << e.data.dump();
     EXPECT_GE(e.data["planning_seconds"].get<double>(), 0.0);
+    // The poses after the action, one per object of the layout (a live view draws them).
+    ASSERT_EQ(e.data["objects"].size(), 2u) << e.data.dump();
+    EXPECT_EQ(e.data["objects"][0]["name"], "person");
+    EXPECT_EQ(e.data["objects"][1]["name"], "place");
+    EXPECT_TRUE(e.data["objects"][0]["x"].is_number() && e.data["objects"][0]["heading"].is_number());
   }
   EXPECT_GE(progress, 1u);
   const Event& last = events.back();
@@ -146,6 +152,10 @@ TEST_F(ExecutionsTest, AnExecutionFollowedOverSseReachesItsLabel) {
   EXPECT_EQ(traj["objects"][0]["name"], "person");
   const json& final_step = traj["steps"].back();
   EXPECT_TRUE(final_step["objects"][0].contains("x") && final_step["objects"][0].contains("heading"));
+  const auto last_progress = std::find_if(events.rbegin(), events.rend(), [](const Event& e) { return e.name == "progress"; });
+  ASSERT_NE(last_progress, events.rend());
+  EXPECT_DOUBLE_EQ(last_progress->data["objects"][0]["x"].get<double>(), final_step["objects"][0]["x"].get<double>());
+  EXPECT_DOUBLE_EQ(last_progress->data["objects"][0]["y"].get<double>(), final_step["objects"][0]["y"].get<double>());
   EXPECT_NE(final_step["state"].dump().find("Collision(person,place)"), std::string::npos) << final_step.dump();
 
   // Resumption: after event 2, the rest (the log is kept after the end).

@@ -69,6 +69,56 @@ TEST_F(TracksTest, ATracksDemonstrationIsStoredAsUploaded) {
   EXPECT_EQ(back.body["trace"], trace);
 }
 
+TEST_F(TracksTest, StatesOnRequestGiveEachStepAndItsFirstFrame) {
+  auto c = daemon_->client();
+  auto d = post(*c, "/v1/verbs/go/demonstrations",
+                {{"binding", {{"agent", "r2"}, {"place", "dock"}}}, {"trace", tracks("r2", "dock", 0.5)}});
+  ASSERT_EQ(d.status, 201) << d.body.dump();
+  const std::string path = "/v1/demonstrations/" + std::to_string(d.body["id"].get<int>());
+  EXPECT_FALSE(get(*c, path).body.contains("states"));  // only on request
+  auto back = get(*c, path + "?include=states");
+  ASSERT_EQ(back.status, 200) << back.body.dump();
+  // Frames x = 0.5, 1.5, 2.5, 3.5, 4.6, 4.6: the four collapsed steps of
+  // ATracksDemonstrationIsStoredAsUploaded, the contact from frame 4 on.
+  const json& states = back.body["states"];
+  ASSERT_EQ(states.size(), 4u) << back.body.dump();
+  EXPECT_EQ(states[0], json::array({"InFrontOf(r2,dock)"}));
+  auto holds = [](const json& state, const std::string& p) {
+    return std::find(state.begin(), state.end(), json(p)) != state.end();
+  };
+  EXPECT_FALSE(holds(states[1], "Collision(r2,dock)"));
+  EXPECT_TRUE(holds(states[2], "Collision(r2,dock)") && holds(states[2], "DistanceDecreased(r2,dock)")) << states.dump();
+  EXPECT_TRUE(holds(states[3], "Collision(r2,dock)") && holds(states[3], "DistanceConstant(r2,dock)")) << states.dump();
+  EXPECT_EQ(back.body["step_frames"], json::array({0, 1, 4, 5}));
+  EXPECT_EQ(back.body["trace"], tracks("r2", "dock", 0.5));  // the rest as without the option
+
+  // A states trace has no frames; an unknown include is a 422 naming it.
+  auto st = post(*c, "/v1/verbs/go/demonstrations",
+                 {{"trace", {{"states", {{"A(r2)"}, {"A(r2)"}, {"A(r2)", "B(r2)"}}}}}});
+  ASSERT_EQ(st.status, 201) << st.body.dump();
+  auto sb = get(*c, "/v1/demonstrations/" + std::to_string(st.body["id"].get<int>()) + "?include=states");
+  ASSERT_EQ(sb.status, 200) << sb.body.dump();
+  EXPECT_EQ(sb.body["states"], (json{{"A(r2)"}, {"A(r2)", "B(r2)"}}));
+  EXPECT_FALSE(sb.body.contains("step_frames"));
+  expect_problem(get(*c, path + "?include=frames"), 422, "include");
+}
+
+TEST_F(TracksTest, StatesPastTheLargestBodyAreTooMuchWork) {
+  auto c = daemon_->client();
+  // One fluent over a million steps: a small upload whose states (31 bytes
+  // a step) pass the default 16 MiB --max-body-bytes.
+  auto d = post(*c, "/v1/verbs/go/demonstrations",
+                {{"trace", {{"fluents", {{{"p", "LongPropositionName(r2,dock)"}, {"start", 0}, {"end", 1000000}}}},
+                            {"length", 1000000}}}});
+  ASSERT_EQ(d.status, 201) << d.body.dump();
+  const std::string path = "/v1/demonstrations/" + std::to_string(d.body["id"].get<int>());
+  auto r = get(*c, path + "?include=states");
+  expect_problem(r, 422, "include");
+  EXPECT_EQ(r.body["type"], "urn:verbd:problem:too-much-work") << r.body.dump();
+  EXPECT_NE(r.body["detail"].get<std::string>().find("--max-body-bytes"), std::string::npos) << r.body.dump();
+  EXPECT_EQ(get(*c, path).status, 200);  // without the states it is answered as before
+}
+
 TEST_F(TracksTest, NdjsonTracksCarryTheObjectsInTheHeader) {
   auto c = daemon_->client();
   std::string body = json{{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "dock"}}},
