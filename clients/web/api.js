@@ -19,6 +19,7 @@ export class ApiError extends Error {
     super(problem.detail || problem.title || `HTTP ${status}`);
     this.status = status;
     this.title = problem.title ?? "";
+    this.type = problem.type ?? "";
     this.detail = problem.detail ?? "";
     this.field = problem.field ?? "";
     this.requestId = problem.request_id ?? "";

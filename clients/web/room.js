@@ -6,6 +6,7 @@
 //   const room = new Room(objects, { width: 400 });   // objects: [{name, className, radius?}]
 //   parent.append(room.svg);
 //   room.show(poses, trails);   // poses: [{name, x, y, heading?}]; trails: {name: [{x, y}, …]}
+//   room.zoom(box);             // only the square around {x0, y0, x1, y1}; room.zoom(): the whole room
 import { s } from "./dom.js";
 
 export const ROOM_SIZE = 25;
@@ -45,6 +46,22 @@ export class Room {
     }
   }
 
+  // Shows the square around `box` ({x0, y0, x1, y1} in metres) with a
+  // margin, at least `min` metres wide; without a box the whole room. Labels
+  // keep their size on screen.
+  zoom(box = null, { margin = 1, min = 4 } = {}) {
+    let x = -0.5, y = -0.5, size = ROOM_SIZE + 1;
+    if (box) {
+      size = Math.min(Math.max(box.x1 - box.x0, box.y1 - box.y0, 0) + 2 * margin, ROOM_SIZE + 1);
+      size = Math.max(size, min);
+      x = (box.x0 + box.x1) / 2 - size / 2;
+      y = ROOM_SIZE - (box.y0 + box.y1) / 2 - size / 2;  // the world's y is flipped
+    }
+    this.svg.setAttribute("viewBox", `${x} ${y} ${size} ${size}`);
+    const font = (0.7 * size) / (ROOM_SIZE + 1);
+    for (const { text } of this.shapes.values()) text.style.fontSize = `${font}px`;
+  }
+
   // Places every object at its pose; draws each agent's trail when given.
   show(poses, trails = {}) {
     for (const p of poses) {
@@ -60,9 +77,26 @@ export class Room {
   }
 }
 
-// A scenario's starting layout ({objects: [{name, className, x, y, heading?, radius?}]}) as a small room.
-export function preview(scenario, { width = 160 } = {}) {
+// A scenario's starting layout ({objects: [{name, className, x, y, heading?, radius?}]}) as a small room;
+// with `zoom`, only the square around its objects (at least 6 m wide).
+export function preview(scenario, { width = 160, zoom = false } = {}) {
   const room = new Room(scenario.objects, { width, label: `Layout: ${scenario.objects.map((o) => o.name).join(", ")}` });
   room.show(scenario.objects);
+  if (zoom) room.zoom(boxOf(scenario.objects), { margin: 2, min: 6 });
   return room.svg;
+}
+
+// The box around every pose of `poses` (an iterable of {x, y}), grown by
+// each object's radius (default 0.5 m); null when there is none.
+export function boxOf(poses, radius = 0.5) {
+  let box = null;
+  for (const p of poses) {
+    const r = p.radius ?? radius;
+    if (!box) box = { x0: p.x - r, y0: p.y - r, x1: p.x + r, y1: p.y + r };
+    box.x0 = Math.min(box.x0, p.x - r);
+    box.y0 = Math.min(box.y0, p.y - r);
+    box.x1 = Math.max(box.x1, p.x + r);
+    box.y1 = Math.max(box.y1, p.y + r);
+  }
+  return box;
 }

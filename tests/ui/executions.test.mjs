@@ -1,0 +1,131 @@
+// Executions against a real daemon: start one from the Executions page on a
+// scenario chosen by its layout preview and watch it reach its label on its
+// player (the robot having moved); start a long one (many UCT iterations),
+// watch it live (progress, the robot moving as progress events arrive) and
+// cancel it. 1280×800 and 390×844.
+import { test, after, before } from "node:test";
+import assert from "node:assert/strict";
+import { startDaemon, launchBrowser, openPage, call, overflowsSideways, screenshot } from "./lib/harness.mjs";
+import { scenariosFile, teach, uploadScenarios } from "./lib/ww2d.mjs";
+
+let browser;
+let d;
+let set;
+before(async () => {
+  browser = await launchBrowser();
+  d = await startDaemon();
+  const file = scenariosFile("go", d.dir);
+  await teach(d.url, "go", file, [0, 1, 2, 3]);
+  set = await uploadScenarios(d.url, "go", file);
+});
+after(async () => {
+  await browser?.close();
+  await d?.stop();
+});
+
+// Fills the start form: the set's layout `index` chosen by its preview.
+async function fillForm(page, { index, iterations, kind = "Execution" }) {
+  await page.getByLabel("Kind").selectOption({ label: kind });
+  await page.getByLabel("Verb").selectOption("go");
+  await page.getByLabel("Scenario set").selectOption(String(set));
+  await page.locator(`label[for=layout-${index}] svg.room`).click();
+  assert.equal(await page.getByLabel("Scenario", { exact: true }).inputValue(), String(index));
+  await page.getByLabel("Iterations").fill(String(iterations));
+}
+
+test("start an execution from the page and watch it reach its label", async () => {
+  const page = await openPage(browser, d.url);
+  await page.goto(`${d.url}/ui/#/executions`);
+  await page.getByRole("heading", { name: "Executions" }).waitFor();
+  await page.getByText("No executions yet").waitFor();
+  await page.locator(".layout svg.room").first().waitFor();
+  assert.ok(await page.locator(".layout svg.room").count() >= 2, "a preview per layout");
+  await fillForm(page, { index: 1, iterations: 300 });
+  await page.getByRole("button", { name: "Start" }).click();
+  await page.waitForURL(/#\/play\/execution\/\d+$/);
+  const id = Number(page.url().match(/(\d+)$/)[1]);
+  // Live or already done: the page ends as the player with the label.
+  const outcome = page.locator(".player-outcome");
+  await outcome.waitFor({ timeout: 60000 });
+  assert.equal(await outcome.locator(".exec-status").textContent(), "succeeded");
+  assert.equal(await outcome.locator(".exec-label").textContent(), "success");
+  const job = await call(d.url, "GET", `/v1/executions/${id}`);
+  assert.equal(job.status, "succeeded");
+  // The robot moved: its pose at the end is not its pose at the start.
+  const person = page.locator("svg.room .room-agent[data-name=person]");
+  await page.locator("section.player").focus();
+  const first = await person.getAttribute("transform");
+  await page.keyboard.press("End");
+  assert.match(await page.locator(".player-readout").textContent(), new RegExp(`Step ${job.trajectory.steps.length - 1} of`));
+  assert.notEqual(await person.getAttribute("transform"), first);
+  // Listed with its link.
+  await page.goto(`${d.url}/ui/#/executions`);
+  const row = page.locator(`tr[data-id="${id}"]`);
+  await row.waitFor();
+  assert.equal(await row.locator(".exec-status").textContent(), "succeeded");
+  await row.getByRole("link").click();
+  await page.waitForURL(new RegExp(`#/play/execution/${id}$`));
+  await page.locator(".player-outcome").waitFor();
+  assert.equal(await overflowsSideways(page), false);
+  assert.deepEqual(page.verbd.problems(), []);
+});
+
+test("a teaching episode from the page ends with the robot's demonstration to label", async () => {
+  const page = await openPage(browser, d.url);
+  await page.goto(`${d.url}/ui/#/executions`);
+  await page.locator(".layout svg.room").first().waitFor();
+  await fillForm(page, { index: 2, iterations: 300, kind: "Teaching episode" });
+  await page.getByRole("button", { name: "Start" }).click();
+  await page.waitForURL(/#\/play\/execution\/\d+$/);
+  const id = Number(page.url().match(/(\d+)$/)[1]);
+  const outcome = page.locator(".player-outcome");
+  await outcome.waitFor({ timeout: 60000 });
+  assert.equal(await outcome.locator(".exec-status").textContent(), "succeeded");
+  const job = await call(d.url, "GET", `/v1/executions/${id}`);
+  assert.equal(job.episode, true);
+  assert.ok(job.demonstration > 0, JSON.stringify(job));
+  await page.getByRole("heading", { name: `Episode ${id}` }).waitFor();
+  await outcome.getByRole("link", { name: String(job.demonstration) }).click();
+  await page.getByRole("heading", { name: `Demonstration ${job.demonstration}` }).waitFor();
+  await page.locator("svg.room .room-agent").waitFor();  // the robot's trace is tracks: it plays
+  assert.deepEqual(page.verbd.problems(), []);
+});
+
+test("watch a long execution live and cancel it", async () => {
+  const page = await openPage(browser, d.url);
+  await page.goto(`${d.url}/ui/#/executions`);
+  await page.locator(".layout svg.room").first().waitFor();
+  // Scenario 8 needs many actions; 60 000 iterations a decision make it long.
+  await fillForm(page, { index: 8, iterations: 60000 });
+  await page.getByRole("button", { name: "Start" }).click();
+  await page.waitForURL(/#\/play\/execution\/\d+$/);
+  const id = Number(page.url().match(/(\d+)$/)[1]);
+  const cancel = page.getByRole("button", { name: "Cancel" });
+  await cancel.waitFor();
+  const person = page.locator(".player-live svg.room .room-agent[data-name=person]");
+  const start = await person.getAttribute("transform");
+  // The first action arrives: the progress and the robot move.
+  await page.locator(".exec-progress-text", { hasText: /^[1-9]\d* \/ \d+$/ }).waitFor({ timeout: 60000 });
+  assert.ok(Number(await page.locator("#exec-progress").getAttribute("value")) >= 1);
+  assert.notEqual(await person.getAttribute("transform"), start, "the robot did not move live");
+  assert.ok((await page.locator(".player-live .room-trail").first().getAttribute("points")).trim().split(/\s+/).length >= 2);
+  await screenshot(page, "execution-live");
+  await cancel.click();
+  const outcome = page.locator(".player-outcome");
+  await outcome.waitFor({ timeout: 60000 });
+  assert.equal(await outcome.locator(".exec-status").textContent(), "cancelled");
+  const job = await call(d.url, "GET", `/v1/executions/${id}`);
+  assert.equal(job.status, "cancelled");
+  assert.ok(job.progress.actions < job.progress.max_actions);
+  assert.deepEqual(page.verbd.problems(), []);
+});
+
+test("the Executions page fits 390×844", async () => {
+  const page = await openPage(browser, d.url, { viewport: { width: 390, height: 844 } });
+  await page.goto(`${d.url}/ui/#/executions`);
+  await page.locator(".layout svg.room").first().waitFor();
+  await page.locator("table[aria-label=Executions]").waitFor();
+  assert.equal(await overflowsSideways(page), false, "the Executions page scrolls sideways at 390×844");
+  await screenshot(page, "executions-390x844");
+  assert.deepEqual(page.verbd.problems(), []);
+});

@@ -1,0 +1,49 @@
+// WW2D set-up for the UI tests: the scripted teacher's demonstrations of a
+// verb (verbd simulate --teacher --demonstration) on the authors' teacher
+// scenarios, or, when the data is absent, on scenarios made by `verbd
+// scenarios generate`.
+import { execFileSync } from "node:child_process";
+import { existsSync, readFileSync } from "node:fs";
+import { join } from "node:path";
+import { sharedData, call } from "./harness.mjs";
+
+// The teacher-format YAML of `verb`: the authors' file, else 12 generated
+// scenarios written into `dir`.
+export function scenariosFile(verb, dir) {
+  const shared = sharedData ? join(sharedData, "teacher", "ww2d", `${verb}.yaml`) : "";
+  if (shared && existsSync(shared)) return shared;
+  const out = join(dir, `${verb}.yaml`);
+  execFileSync(process.env.VERBD_BIN, ["scenarios", "generate", "--verb", verb, "--count", "12", "--seed", "1", "--out", out]);
+  return out;
+}
+
+export function scenarioCount(file) {
+  return readFileSync(file, "utf8").split(/^---\s*$/m).filter((doc) => /\S/.test(doc)).length;
+}
+
+// The teacher's demonstration of scenario `index` as a POST body (tracks trace).
+export function teacherDemonstration(file, index) {
+  const out = execFileSync(process.env.VERBD_BIN,
+    ["simulate", "--scenarios", file, "--index", String(index), "--teacher", "--demonstration"], { encoding: "utf8" });
+  return JSON.parse(out);
+}
+
+// Creates `verb` (roles agent, place) and uploads the teacher's
+// demonstrations of `indices`, the last one waiting for the models.
+export async function teach(base, verb, file, indices) {
+  await call(base, "POST", "/v1/verbs", { name: verb, roles: ["agent", "place"] });
+  const ids = [];
+  for (const [k, i] of indices.entries()) {
+    const wait = k === indices.length - 1 ? "?wait=30s" : "";
+    const d = await call(base, "POST", `/v1/verbs/${verb}/demonstrations${wait}`, teacherDemonstration(file, i));
+    ids.push(d.id);
+  }
+  return ids;
+}
+
+// Uploads the YAML as a scenario set; its id.
+export async function uploadScenarios(base, verb, file) {
+  const yaml = readFileSync(file, "utf8");
+  const set = await call(base, "POST", `/v1/scenarios?verb=${verb}&name=${verb}-teacher`, yaml, { type: "application/yaml" });
+  return set.id;
+}
