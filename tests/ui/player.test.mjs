@@ -131,7 +131,7 @@ test("a states-only demonstration: the states and the timeline, no room", async 
 });
 
 test("a trace too long to recognize shows the problem; the player still steps", async () => {
-  const small = await startDaemon({ args: ["--max-recognition-work", "20"] });
+  const small = await startDaemon({ args: ["--max-recognition-work", "20", "--max-body-bytes", "4096"] });
   try {
     await call(small.url, "POST", "/v1/verbs", { name: "go", roles: ["agent", "place"] });
     const states = [];
@@ -149,6 +149,15 @@ test("a trace too long to recognize shows the problem; the player still steps", 
     await page.keyboard.press("End");
     assert.equal(await stepShown(page), 10);  // 12 states, the last two alike: 11 steps
     await page.locator(".state-list li", { hasText: "Collision(r2,home)" }).waitFor();
+    // States past --max-body-bytes (a small fluents upload over 1000 steps): the problem, no player.
+    const big = await call(small.url, "POST", "/v1/verbs/go/demonstrations",
+      { trace: { fluents: [{ p: "LongPropositionName(r2,home)", start: 0, end: 1000 }], length: 1000 } });
+    await page.goto(`${small.url}/ui/#/play/demonstration/${big.id}`);
+    await page.getByRole("heading", { name: `Demonstration ${big.id}` }).waitFor();
+    const refused = page.locator("main > [role=alert]");
+    await refused.waitFor();
+    assert.match(await refused.textContent(), /max-body-bytes/);
+    assert.equal(await page.locator("section.player").count(), 0);
     assert.deepEqual(page.verbd.problems(), []);
   } finally {
     await small.stop();

@@ -31,11 +31,15 @@ export async function render(root, _params, ctx) {
     h("section", { "aria-labelledby": "jobs-head" }, h("h2", { id: "jobs-head" }, "Jobs"), listBox));
 
   let timer = null;
+  let shown = "";
   const refresh = async () => {
     timer = null;
     try {
       const jobs = await all("/v1/executions", "executions", ctx.signal);
-      showList(listBox, jobs.reverse());
+      // Redrawn only when something changed (a focused link stays focused).
+      const now = JSON.stringify(jobs);
+      if (now !== shown) showList(listBox, jobs.reverse());
+      shown = now;
       if (jobs.some((j) => j.status === "queued" || j.status === "running") && !ctx.signal.aborted) {
         timer = setTimeout(refresh, POLL_MS);
       }

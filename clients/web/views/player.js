@@ -20,6 +20,7 @@ import { Timeline, bindingText } from "../timeline.js";
 import { showError } from "../app.js";
 
 const STEP_MS = 150;  // a WW2D step: 10 Box2D steps of 15 ms
+const kTrailPoints = 2000;
 const FINAL = new Set(["succeeded", "failed", "cancelled", "interrupted"]);
 
 export async function render(root, params, ctx) {
@@ -31,7 +32,17 @@ export async function render(root, params, ctx) {
 
 async function renderDemonstration(root, id, ctx) {
   replace(root, h("h1", {}, `Demonstration ${id}`), h("p", { class: "muted" }, "Loading…"));
-  const d = await get(`/v1/demonstrations/${seg(id)}?include=states`, { signal: ctx.signal });
+  // The states are refused (422 too-much-work) past the size of the largest
+  // body: then only the trace as uploaded, the problem said.
+  let d;
+  let refused = null;
+  try {
+    d = await get(`/v1/demonstrations/${seg(id)}?include=states`, { signal: ctx.signal });
+  } catch (e) {
+    if (!(e instanceof ApiError && /too-much-work$/.test(e.type))) throw e;
+    refused = e;
+    d = await get(`/v1/demonstrations/${seg(id)}`, { signal: ctx.signal });
+  }
   const states = d.states ?? [];
   const tracks = d.trace?.tracks;
   const meta = h("p", { class: "player-meta" },
@@ -40,6 +51,19 @@ async function renderDemonstration(root, id, ctx) {
     bindingText(d.binding) ? ` · ${bindingText(d.binding)}` : "",
     ` · ${d.trace_format}, ${d.steps} step${d.steps === 1 ? "" : "s"}`);
   replace(root, h("h1", {}, `Demonstration ${d.id}`), meta);
+  if (refused) {
+    showError(root, refused);
+    root.append(h("p", { class: "muted" }, "This trace is too large to show its states or recognize it here."));
+    if (!tracks) return null;
+    const names = tracks.objects.map((o) => o.name);
+    return mountPlayer(root, ctx, {
+      objects: tracks.objects,
+      frames: tracks.frames.length,
+      poseAt: (f) => tracks.frames[f].map((p, i) => ({ name: names[i], x: p.x, y: p.y, heading: p.heading ?? 0 })),
+      stateAt: null,
+      recognition: null,
+    });
+  }
   if (tracks && d.step_frames) {
     // Frames are the axis; a recognition step is the run of frames it stands for.
     const stepOfFrame = new Array(tracks.frames.length);
@@ -254,7 +278,13 @@ function mountPlayer(root, ctx, model) {
     for (let f = 0; f < n; ++f) {
       for (const p of model.poseAt(f)) if (paths[p.name]) paths[p.name].push({ x: p.x, y: p.y });
     }
-    trailsOf = (f) => Object.fromEntries(agents.map((a) => [a, paths[a].slice(0, f + 1)]));
+    // At most about kTrailPoints points a trail (every k-th frame, and the current one).
+    trailsOf = (f) => Object.fromEntries(agents.map((a) => {
+      const k = Math.ceil((f + 1) / kTrailPoints);
+      const t = k === 1 ? paths[a].slice(0, f + 1) : paths[a].filter((_, i) => i <= f && i % k === 0);
+      if (k > 1 && f % k) t.push(paths[a][f]);
+      return [a, t];
+    }));
     // The view: the square around everything that moves and stands, or the whole room.
     const radius = Object.fromEntries(model.objects.map((o) => [o.name, o.radius ?? (o.className === "agent" ? 0.25 : 0.5)]));
     const box = boxOf((function* () {
@@ -279,6 +309,10 @@ function mountPlayer(root, ctx, model) {
     readout.textContent = text;
     slider.setAttribute("aria-valuetext", text);
     if (room) room.show(model.poseAt(frame), trailsOf(frame));
+    if (!model.stateAt) {
+      timeline?.setFrame(frame);
+      return;
+    }
     const state = [...model.stateAt(frame)].sort();
     const before = new Set(frame > 0 ? model.stateAt(frame - 1) : []);
     stateHead.textContent = `State at step ${frame}`;
@@ -319,7 +353,7 @@ function mountPlayer(root, ctx, model) {
   const player = h("section", { class: "player", tabindex: "0", "aria-label": "Player (← → step, Home End, Space play/pause)" },
     h("div", { class: room ? "player-grid" : "player-grid no-room" },
       room ? h("div", { class: "player-room" }, room.svg) : null,
-      h("aside", { class: "player-state", "aria-labelledby": "state-head" }, stateHead, stateList)),
+      model.stateAt ? h("aside", { class: "player-state", "aria-labelledby": "state-head" }, stateHead, stateList) : null),
     h("div", { class: "player-controls" },
       play,
       h("label", { for: "player-step", class: "sr-only" }, "Step"),
@@ -345,8 +379,10 @@ function mountPlayer(root, ctx, model) {
 
   const tlSection = h("section", { class: "recognition", "aria-labelledby": "recognition-head" },
     h("h2", { id: "recognition-head" }, "Recognition"), h("p", { class: "muted tl-status" }, "Recognizing…"));
-  root.append(player, tlSection);
+  root.append(player);
   show(0);
+  if (!model.recognition) return pause;
+  root.append(tlSection);
 
   (async () => {
     const { states, frameOfStep, steps } = model.recognition;
