@@ -63,6 +63,7 @@ test("start an execution from the page and watch it reach its label", async () =
   const row = page.locator(`tr[data-id="${id}"]`);
   await row.waitFor();
   assert.equal(await row.locator(".exec-status").textContent(), "succeeded");
+  assert.equal(await overflowsSideways(page), false, "the Executions page scrolls sideways at 1280×800");
   await row.getByRole("link").click();
   await page.waitForURL(new RegExp(`#/play/execution/${id}$`));
   await page.locator(".player-outcome").waitFor();
@@ -109,6 +110,7 @@ test("watch a long execution live and cancel it", async () => {
   assert.ok(Number(await page.locator("#exec-progress").getAttribute("value")) >= 1);
   assert.notEqual(await person.getAttribute("transform"), start, "the robot did not move live");
   assert.ok((await page.locator(".player-live .room-trail").first().getAttribute("points")).trim().split(/\s+/).length >= 2);
+  assert.equal(await overflowsSideways(page), false, "the live execution scrolls sideways at 1280×800");
   await screenshot(page, "execution-live");
   await cancel.click();
   const outcome = page.locator(".player-outcome");
