@@ -1,6 +1,6 @@
 // Executions against a real daemon: start one from the Executions page on a
 // scenario chosen by its layout preview and watch it reach its label on its
-// player (the robot having moved); start a long one (many UCT iterations),
+// player (the robot having moved); start a long one (the place across the room),
 // watch it live (progress, the robot moving as progress events arrive) and
 // cancel it. 1280×800 and 390×844.
 import { test, after, before } from "node:test";
@@ -11,12 +11,16 @@ import { scenariosFile, teach, uploadScenarios } from "./lib/ww2d.mjs";
 let browser;
 let d;
 let set;
+let far;  // one layout: the place across the room, behind the robot
 before(async () => {
   browser = await launchBrowser();
   d = await startDaemon();
   const file = scenariosFile("go", d.dir);
   await teach(d.url, "go", file, [0, 1, 2, 3]);
   set = await uploadScenarios(d.url, "go", file);
+  far = (await call(d.url, "POST", "/v1/scenarios", { name: "far", scenarios: [{ verb: "go", objects: [
+    { name: "person", className: "agent", x: 21, y: 21, heading: 0.785 },
+    { name: "place", className: "obstacle", x: 4, y: 4, radius: 0.5 }] }] })).id;
 });
 after(async () => {
   await browser?.close();
@@ -24,10 +28,14 @@ after(async () => {
 });
 
 // Fills the start form: the set's layout `index` chosen by its preview.
-async function fillForm(page, { index, iterations, kind = "Execution" }) {
+async function fillForm(page, { index, iterations, kind = "Execution", scenarios = set }) {
   await page.getByLabel("Kind").selectOption({ label: kind });
+  const sets = page.getByLabel("Scenario set");
+  if ((await sets.inputValue()) !== String(scenarios)) {
+    await sets.selectOption(String(scenarios));
+    await page.locator("legend", { hasText: `Layout (` }).filter({ hasText: scenarios === far ? "in far" : "teacher" }).waitFor();
+  }
   await page.getByLabel("Verb").selectOption("go");
-  await page.getByLabel("Scenario set").selectOption(String(set));
   await page.locator(`label[for=layout-${index}] svg.room`).click();
   assert.equal(await page.getByLabel("Scenario", { exact: true }).inputValue(), String(index));
   await page.getByLabel("Iterations").fill(String(iterations));
@@ -58,6 +66,13 @@ test("start an execution from the page and watch it reach its label", async () =
   await page.keyboard.press("End");
   assert.match(await page.locator(".player-readout").textContent(), new RegExp(`Step ${job.trajectory.steps.length - 1} of`));
   assert.notEqual(await person.getAttribute("transform"), first);
+  // Its recognition timeline: go recognized where the robot touched the place.
+  const bar = page.locator(".tl-bar[data-kind=occurrence][data-verb=go]").first();
+  await bar.waitFor();
+  await bar.click();
+  const at = Number(await bar.getAttribute("data-from"));
+  assert.match(await page.locator(".player-readout").textContent(), new RegExp(`^Step ${at} of`));
+  assert.ok(job.trajectory.steps[at].state.includes("Collision(person,place)"), JSON.stringify(job.trajectory.steps[at]));
   // Listed with its link.
   await page.goto(`${d.url}/ui/#/executions`);
   const row = page.locator(`tr[data-id="${id}"]`);
@@ -96,19 +111,24 @@ test("watch a long execution live and cancel it", async () => {
   const page = await openPage(browser, d.url);
   await page.goto(`${d.url}/ui/#/executions`);
   await page.locator(".layout svg.room").first().waitFor();
-  // Scenario 8 needs many actions; 60 000 iterations a decision make it long.
-  await fillForm(page, { index: 8, iterations: 60000 });
+  // The place 24 m away behind the robot: dozens of actions (the job runs
+  // for tens of seconds at 5000 iterations a decision; a third of a second each here).
+  await fillForm(page, { index: 0, iterations: 5000, scenarios: far });
   await page.getByRole("button", { name: "Start" }).click();
   await page.waitForURL(/#\/play\/execution\/\d+$/);
   const id = Number(page.url().match(/(\d+)$/)[1]);
   const cancel = page.getByRole("button", { name: "Cancel" });
   await cancel.waitFor();
-  const person = page.locator(".player-live svg.room .room-agent[data-name=person]");
-  const start = await person.getAttribute("transform");
-  // The first action arrives: the progress and the robot move.
+  // The robot's pose in the layout, drawn as room.js draws it.
+  const layout = (await call(d.url, "GET", `/v1/scenarios/${far}`)).scenarios[0].objects.find((o) => o.name === "person");
+  const start = `translate(${layout.x} ${layout.y}) rotate(${(layout.heading * 180) / Math.PI})`;
+  // Actions arrive: the progress and the robot move.
   await page.locator(".exec-progress-text", { hasText: /^[1-9]\d* \/ \d+$/ }).waitFor({ timeout: 60000 });
   assert.ok(Number(await page.locator("#exec-progress").getAttribute("value")) >= 1);
-  assert.notEqual(await person.getAttribute("transform"), start, "the robot did not move live");
+  await page.waitForFunction((from) => {
+    const g = document.querySelector(".player-live svg.room .room-agent[data-name=person]");
+    return g && g.getAttribute("transform") !== from;
+  }, start, { timeout: 60000 });
   assert.ok((await page.locator(".player-live .room-trail").first().getAttribute("points")).trim().split(/\s+/).length >= 2);
   assert.equal(await overflowsSideways(page), false, "the live execution scrolls sideways at 1280×800");
   await screenshot(page, "execution-live");

@@ -58,6 +58,17 @@ test("a tracks demonstration: step to the contact, see it and the timeline bar, 
   const trail = await page.locator("svg.room .room-trail").first().getAttribute("points");
   assert.equal(trail.trim().split(/\s+/).length, demo.contact + 1);
 
+  // The view: around what moves, or the whole room.
+  const svg = page.locator("section.player svg.room");
+  const zoomed = await svg.getAttribute("viewBox");
+  assert.notEqual(zoomed, "-0.5 -0.5 26 26");
+  const whole = page.getByRole("button", { name: "Whole room" });
+  await whole.click();
+  assert.equal(await whole.getAttribute("aria-pressed"), "true");
+  assert.equal(await svg.getAttribute("viewBox"), "-0.5 -0.5 26 26");
+  await whole.click();
+  assert.equal(await svg.getAttribute("viewBox"), zoomed);
+
   // The slider by keyboard: End, Home, →.
   const slider = page.getByRole("slider", { name: "Step" });
   await slider.focus();
