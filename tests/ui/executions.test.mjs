@@ -2,26 +2,36 @@
 // scenario chosen by its layout preview and watch it reach its label on its
 // player (the robot having moved); start a long one (the place across the room),
 // watch it live (progress, the robot moving as progress events arrive) and
-// cancel it. 1280×800 and 390×844.
+// cancel it. 1280×800 and 390×844. The daemon needs API keys: every request
+// of the pages, the event stream too, carries the tab's key.
 import { test, after, before } from "node:test";
 import assert from "node:assert/strict";
 import { startDaemon, launchBrowser, openPage, call, overflowsSideways, screenshot } from "./lib/harness.mjs";
 import { scenariosFile, teach, uploadScenarios } from "./lib/ww2d.mjs";
 
+const key = "s3cret-key-of-the-executions-test";
 let browser;
 let d;
 let set;
 let far;  // one layout: the place across the room, behind the robot
 before(async () => {
   browser = await launchBrowser();
-  d = await startDaemon();
+  d = await startDaemon({ keys: [`write ui-test ${key}`] });
   const file = scenariosFile("go", d.dir);
-  await teach(d.url, "go", file, [0, 1, 2, 3]);
-  set = await uploadScenarios(d.url, "go", file);
+  await teach(d.url, "go", file, [0, 1, 2, 3], { key });
+  set = await uploadScenarios(d.url, "go", file, { key });
   far = (await call(d.url, "POST", "/v1/scenarios", { name: "far", scenarios: [{ verb: "go", objects: [
     { name: "person", className: "agent", x: 21, y: 21, heading: 0.785 },
-    { name: "place", className: "obstacle", x: 4, y: 4, radius: 0.5 }] }] })).id;
+    { name: "place", className: "obstacle", x: 4, y: 4, radius: 0.5 }] }] }, { key })).id;
 });
+
+// A page whose tab holds the key (as the header's key field keeps it).
+async function open(viewport) {
+  const page = await openPage(browser, d.url, viewport ? { viewport } : {});
+  await page.addInitScript((k) => sessionStorage.setItem("verbd.api-key", k), key);
+  return page;
+}
+const get = (path) => call(d.url, "GET", path, undefined, { key });
 after(async () => {
   await browser?.close();
   await d?.stop();
@@ -42,7 +52,7 @@ async function fillForm(page, { index, iterations, kind = "Execution", scenarios
 }
 
 test("start an execution from the page and watch it reach its label", async () => {
-  const page = await openPage(browser, d.url);
+  const page = await open();
   await page.goto(`${d.url}/ui/#/executions`);
   await page.getByRole("heading", { name: "Executions" }).waitFor();
   await page.getByText("No executions yet").waitFor();
@@ -57,7 +67,7 @@ test("start an execution from the page and watch it reach its label", async () =
   await outcome.waitFor({ timeout: 60000 });
   assert.equal(await outcome.locator(".exec-status").textContent(), "succeeded");
   assert.equal(await outcome.locator(".exec-label").textContent(), "success");
-  const job = await call(d.url, "GET", `/v1/executions/${id}`);
+  const job = await get(`/v1/executions/${id}`);
   assert.equal(job.status, "succeeded");
   // The robot moved: its pose at the end is not its pose at the start.
   const person = page.locator("svg.room .room-agent[data-name=person]");
@@ -87,7 +97,7 @@ test("start an execution from the page and watch it reach its label", async () =
 });
 
 test("a teaching episode from the page ends with the robot's demonstration to label", async () => {
-  const page = await openPage(browser, d.url);
+  const page = await open();
   await page.goto(`${d.url}/ui/#/executions`);
   await page.locator(".layout svg.room").first().waitFor();
   await fillForm(page, { index: 2, iterations: 300, kind: "Teaching episode" });
@@ -97,7 +107,7 @@ test("a teaching episode from the page ends with the robot's demonstration to la
   const outcome = page.locator(".player-outcome");
   await outcome.waitFor({ timeout: 60000 });
   assert.equal(await outcome.locator(".exec-status").textContent(), "succeeded");
-  const job = await call(d.url, "GET", `/v1/executions/${id}`);
+  const job = await get(`/v1/executions/${id}`);
   assert.equal(job.episode, true);
   assert.ok(job.demonstration > 0, JSON.stringify(job));
   await page.getByRole("heading", { name: `Episode ${id}` }).waitFor();
@@ -108,7 +118,7 @@ test("a teaching episode from the page ends with the robot's demonstration to la
 });
 
 test("watch a long execution live and cancel it", async () => {
-  const page = await openPage(browser, d.url);
+  const page = await open();
   await page.goto(`${d.url}/ui/#/executions`);
   await page.locator(".layout svg.room").first().waitFor();
   // The place 24 m away behind the robot: dozens of actions (the job runs
@@ -120,7 +130,7 @@ test("watch a long execution live and cancel it", async () => {
   const cancel = page.getByRole("button", { name: "Cancel" });
   await cancel.waitFor();
   // The robot's pose in the layout, drawn as room.js draws it.
-  const layout = (await call(d.url, "GET", `/v1/scenarios/${far}`)).scenarios[0].objects.find((o) => o.name === "person");
+  const layout = (await get(`/v1/scenarios/${far}`)).scenarios[0].objects.find((o) => o.name === "person");
   const start = `translate(${layout.x} ${layout.y}) rotate(${(layout.heading * 180) / Math.PI})`;
   // Actions arrive: the progress and the robot move.
   await page.locator(".exec-progress-text", { hasText: /^[1-9]\d* \/ \d+$/ }).waitFor({ timeout: 60000 });
@@ -136,14 +146,14 @@ test("watch a long execution live and cancel it", async () => {
   const outcome = page.locator(".player-outcome");
   await outcome.waitFor({ timeout: 60000 });
   assert.equal(await outcome.locator(".exec-status").textContent(), "cancelled");
-  const job = await call(d.url, "GET", `/v1/executions/${id}`);
+  const job = await get(`/v1/executions/${id}`);
   assert.equal(job.status, "cancelled");
   assert.ok(job.progress.actions < job.progress.max_actions);
   assert.deepEqual(page.verbd.problems(), []);
 });
 
 test("the Executions page fits 390×844", async () => {
-  const page = await openPage(browser, d.url, { viewport: { width: 390, height: 844 } });
+  const page = await open({ width: 390, height: 844 });
   await page.goto(`${d.url}/ui/#/executions`);
   await page.locator(".layout svg.room").first().waitFor();
   await page.locator("table[aria-label=Executions]").waitFor();

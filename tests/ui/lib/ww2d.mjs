@@ -30,20 +30,20 @@ export function teacherDemonstration(file, index) {
 
 // Creates `verb` (roles agent, place) and uploads the teacher's
 // demonstrations of `indices`, the last one waiting for the models.
-export async function teach(base, verb, file, indices) {
-  await call(base, "POST", "/v1/verbs", { name: verb, roles: ["agent", "place"] });
+export async function teach(base, verb, file, indices, { key } = {}) {
+  await call(base, "POST", "/v1/verbs", { name: verb, roles: ["agent", "place"] }, { key });
   const ids = [];
   for (const [k, i] of indices.entries()) {
     const wait = k === indices.length - 1 ? "?wait=30s" : "";
-    const d = await call(base, "POST", `/v1/verbs/${verb}/demonstrations${wait}`, teacherDemonstration(file, i));
+    const d = await call(base, "POST", `/v1/verbs/${verb}/demonstrations${wait}`, teacherDemonstration(file, i), { key });
     ids.push(d.id);
   }
   return ids;
 }
 
 // Uploads the YAML as a scenario set; its id.
-export async function uploadScenarios(base, verb, file) {
+export async function uploadScenarios(base, verb, file, { key } = {}) {
   const yaml = readFileSync(file, "utf8");
-  const set = await call(base, "POST", `/v1/scenarios?verb=${verb}&name=${verb}-teacher`, yaml, { type: "application/yaml" });
+  const set = await call(base, "POST", `/v1/scenarios?verb=${verb}&name=${verb}-teacher`, yaml, { type: "application/yaml", key });
   return set.id;
 }
