@@ -250,8 +250,9 @@ async function watch(root, ex, ctx) {
 
 // ---- the player -----------------------------------------------------------
 
-// model: {objects|null, frames, poseAt(f)?, stateAt(f), actionAt(f)?,
-//         recognition: {states, frameOfStep(step), steps?}}
+// model: {objects (null: no room), frames, poseAt(f)?, stateAt(f) (null: no
+//         state list), actionAt(f)?, recognition (null: no timeline):
+//         {states, frameOfStep(step), steps?}}. Returns the cleanup (pauses).
 function mountPlayer(root, ctx, model) {
   const n = model.frames;
   let frame = 0;
@@ -261,7 +262,7 @@ function mountPlayer(root, ctx, model) {
   const slider = h("input", { type: "range", id: "player-step", min: 0, max: last, step: 1, value: 0,
                               "aria-valuetext": "" });
   const readout = h("output", { for: "player-step", class: "player-readout", "aria-live": "off" });
-  const play = h("button", { type: "button", class: "player-play", "aria-pressed": "false" }, "Play");
+  const play = h("button", { type: "button", class: "player-play" }, "Play");
   const speed = h("select", { id: "player-speed" },
     [1, 2, 4, 8].map((x) => h("option", { value: String(x), selected: x === 2 }, `${x}×`)));
   const stateList = h("ul", { class: "state-list", "aria-label": "Propositions at this step" });
@@ -316,9 +317,9 @@ function mountPlayer(root, ctx, model) {
     const state = [...model.stateAt(frame)].sort();
     const before = new Set(frame > 0 ? model.stateAt(frame - 1) : []);
     stateHead.textContent = `State at step ${frame}`;
+    const fresh = (p) => frame > 0 && !before.has(p);  // became true at this step
     replace(stateList, state.length
-      ? state.map((p) => h("li", { class: before.has(p) || frame === 0 ? "" : "new" }, p,
-          before.has(p) || frame === 0 ? "" : h("span", { class: "sr-only" }, " (new)")))
+      ? state.map((p) => h("li", { class: fresh(p) ? "new" : "" }, p, fresh(p) ? h("span", { class: "sr-only" }, " (new)") : ""))
       : h("li", { class: "muted" }, "nothing holds"));
     timeline?.setFrame(frame);
   };
@@ -326,12 +327,10 @@ function mountPlayer(root, ctx, model) {
     if (timer) clearInterval(timer);
     timer = null;
     play.textContent = "Play";
-    play.setAttribute("aria-pressed", "false");
   };
   const start = () => {
     if (frame >= last) show(0);
     play.textContent = "Pause";
-    play.setAttribute("aria-pressed", "true");
     timer = setInterval(() => {
       if (frame >= last) return pause();
       show(frame + 1);
