@@ -193,7 +193,20 @@ Reply Api::import_lisp(const Call& c) {
 Reply Api::list_demonstrations(const Call& c) {
   storage::Page page;
   if (auto e = parse_page(c.req, &page)) return Reply::fail(*e);
-  auto r = store_.list_demonstrations(c.req.matches[1], page);
+  storage::DemonstrationFilter filter;
+  if (c.req.has_param("label")) {
+    const std::string l = c.req.get_param_value("label");
+    filter.unlabelled = l == "unlabelled";
+    if (!filter.unlabelled && !(filter.label = parse_label(l))) {
+      return Reply::fail(Problem::invalid("label must be success, violation, neither or unlabelled", "label"));
+    }
+  }
+  if (c.req.has_param("source")) {
+    if (!(filter.source = storage::parse_source(c.req.get_param_value("source")))) {
+      return Reply::fail(Problem::invalid("source must be teacher or robot", "source"));
+    }
+  }
+  auto r = store_.list_demonstrations(c.req.matches[1], page, filter);
   if (!r) return Reply::fail(problem_from(r.error()));
   json items = json::array();
   for (const auto& d : r->items) items.push_back(demo_json(d));

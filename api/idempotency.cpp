@@ -26,7 +26,7 @@ std::optional<Reply> Api::replay(const std::string& key, const std::string& fing
   if (r.kind == "verb" && !r.ids.empty()) {
     auto v = store_.get_verb_by_id(r.ids.front());
     if (!v) return Reply::fail(problem_from(v.error()));
-    out = Reply::json(201, verb_json(*v));
+    out = Reply::json(201, verb_view(*v));
   } else if (r.kind == "demonstration" && !r.ids.empty()) {
     auto d = store_.get_demonstration(r.ids.front(), false);
     if (!d) return Reply::fail(problem_from(d.error()));

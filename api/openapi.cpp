@@ -44,7 +44,12 @@ const char* const kDocument = R"json(
         "name": {"type": "string"}, "roles": {"type": "array", "maxItems": 16, "items": {"type": "string"}}}},
       "Verb": {"type": "object", "properties": {
         "name": {"type": "string"}, "roles": {"type": "array", "items": {"type": "string"}},
-        "created_at": {"type": "string", "format": "date-time"}, "demonstrations": {"type": "integer"}}},
+        "created_at": {"type": "string", "format": "date-time"}, "demonstrations": {"type": "integer"},
+        "labels": {"type": "object", "description": "the demonstrations counted by label", "properties": {
+          "success": {"type": "integer"}, "violation": {"type": "integer"}, "neither": {"type": "integer"}, "unlabelled": {"type": "integer"}}},
+        "training": {"type": "object", "description": "the verb's change counter, the change its stored models include, and whether a build is pending", "properties": {
+          "changes": {"type": "integer"}, "trained_through": {"type": "integer"}, "pending": {"type": "boolean"}}},
+        "models": {"type": "object", "description": "the version of each stored model by kind (signature, vfsm-positive, vfsm-negative)", "additionalProperties": {"type": "integer"}}}},
       "Training": {"type": "object", "description": "Writes answer before their models are built (the trainer builds off the request path). A model includes this write once the verb's trained_through >= change.", "required": ["change", "trained_through", "pending"], "properties": {
         "change": {"type": "integer", "description": "the verb's change counter of this write (0: it changes no model: unlabelled, neither)"},
         "trained_through": {"type": "integer", "description": "the change counter the verb's stored models include"},
@@ -254,7 +259,9 @@ const char* const kDocument = R"json(
           "413": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}},
       "get": {"operationId": "listDemonstrations", "summary": "The verb's demonstrations in id order, without traces",
         "parameters": [{"name": "page_size", "in": "query", "schema": {"type": "integer", "minimum": 1, "maximum": 500, "default": 50}},
-          {"name": "page_token", "in": "query", "schema": {"type": "string"}, "description": "next_page_token of the previous page"}],
+          {"name": "page_token", "in": "query", "schema": {"type": "string"}, "description": "next_page_token of the previous page"},
+          {"name": "label", "in": "query", "schema": {"type": "string", "enum": ["success", "violation", "neither", "unlabelled"]}, "description": "only those with this label (unlabelled: none)"},
+          {"name": "source", "in": "query", "schema": {"type": "string", "enum": ["teacher", "robot"]}, "description": "only those from this source"}],
         "responses": {"200": {"description": "A page", "content": {"application/json": {"schema": {"type": "object", "properties": {
           "demonstrations": {"type": "array", "items": {"$ref": "#/components/schemas/Demonstration"}},
           "next_page_token": {"type": "string", "nullable": true}}}}}},

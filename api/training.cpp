@@ -14,6 +14,7 @@
 
 #include "api/api.h"
 #include "api/input.h"
+#include "api/views.h"
 
 namespace verbd::api {
 
@@ -69,6 +70,19 @@ Result<Api::TrainingNow> Api::training_now(const storage::Verb& v) {
   if (!versions) return versions.error();
   now.versions = std::move(versions).value();
   return now;
+}
+
+json Api::verb_view(const storage::Verb& v) {
+  json out = verb_json(v);
+  auto now = training_now(v);
+  if (!now) return out;  // the store is busy: the verb without its training
+  out["training"] = {{"changes", now->changes},
+                     {"trained_through", now->trained_through},
+                     {"pending", now->changes > now->trained_through || now->building}};
+  json models = json::object();
+  for (const auto& [kind, version] : now->versions) models[model_kind_name(kind)] = version;
+  out["models"] = std::move(models);
+  return out;
 }
 
 void Api::add_training(json& out, const std::string& verb, std::int64_t change,

@@ -46,7 +46,7 @@ Reply Api::create_verb(const Call& c) {
   if (auto r = replay(idem)) return *r;
   auto v = store_.create_verb(j["name"].get<std::string>(), roles, idem);
   if (!v) return refused_create(v.error(), idem);
-  Reply r = Reply::json(201, verb_json(*v));
+  Reply r = Reply::json(201, verb_view(*v));
   r.headers.emplace_back("Location", "/v1/verbs/" + v->name);
   return r;
 }
@@ -57,14 +57,14 @@ Reply Api::list_verbs(const Call& c) {
   auto vs = store_.list_verbs(page);
   if (!vs) return Reply::fail(problem_from(vs.error()));
   json items = json::array();
-  for (const auto& v : vs->items) items.push_back(verb_json(v));
+  for (const auto& v : vs->items) items.push_back(verb_view(v));
   return Reply::json(200, {{"verbs", std::move(items)}, {"next_page_token", page_token(vs->next_after_id)}});
 }
 
 Reply Api::get_verb(const Call& c) {
   auto v = store_.get_verb(c.req.matches[1]);
   if (!v) return Reply::fail(problem_from(v.error()));
-  return Reply::json(200, verb_json(*v));
+  return Reply::json(200, verb_view(*v));
 }
 
 Reply Api::delete_verb(const Call& c) {

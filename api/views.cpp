@@ -5,7 +5,15 @@ namespace verbd::api {
 using nlohmann::json;
 
 json verb_json(const storage::Verb& v) {
-  return {{"name", v.name}, {"roles", v.roles}, {"created_at", v.created_at}, {"demonstrations", v.demonstrations}};
+  return {{"name", v.name},
+          {"roles", v.roles},
+          {"created_at", v.created_at},
+          {"demonstrations", v.demonstrations},
+          {"labels",
+           {{"success", v.labels.success},
+            {"violation", v.labels.violation},
+            {"neither", v.labels.neither},
+            {"unlabelled", v.labels.unlabelled}}}};
 }
 
 json demo_json(const storage::Demonstration& d) {

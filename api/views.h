@@ -12,7 +12,8 @@
 
 namespace verbd::api {
 
-// {name, roles, created_at, demonstrations}.
+// {name, roles, created_at, demonstrations, labels: {success, violation,
+// neither, unlabelled}} (the counts of the demonstrations by label).
 nlohmann::json verb_json(const storage::Verb& v);
 // The demonstration with its trace as uploaded when the record holds it.
 nlohmann::json demo_json(const storage::Demonstration& d);

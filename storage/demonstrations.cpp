@@ -172,14 +172,19 @@ Result<Demonstration> SqliteStore::set_label(std::int64_t id, std::optional<Labe
   return get_demonstration(id, false);
 }
 
-Result<Paged<Demonstration>> SqliteStore::list_demonstrations(const std::string& verb, const Page& page) {
+Result<Paged<Demonstration>> SqliteStore::list_demonstrations(const std::string& verb, const Page& page,
+                                                              const DemonstrationFilter& filter) {
   VERBD_READER(r);
-  auto v = verb_row(*r.get(), verb);
+  auto v = verb_row(*r.get(), verb, false);  // its id only: no count
   if (!v) return v.error();
+  // ?4 / ?5 empty: no filter on the label / source ('' is neither a label nor a source).
   auto q = r->query(std::string("SELECT ") + kDemoColumns +
                     " FROM demonstrations d JOIN verbs v ON v.id = d.verb_id WHERE d.verb_id = ?1 AND d.id > ?2 "
-                    "ORDER BY d.id LIMIT ?3");
-  q.bind(1, v->id).bind(2, page.after_id).bind(3, std::int64_t{page.size} + 1);
+                    "AND (?4 = '' OR (?4 = 'unlabelled' AND d.label IS NULL) OR d.label = ?4) "
+                    "AND (?5 = '' OR d.source = ?5) ORDER BY d.id LIMIT ?3");
+  const std::string label = filter.unlabelled ? "unlabelled" : filter.label ? label_name(*filter.label) : "";
+  const std::string source = filter.source ? std::string(source_name(*filter.source)) : "";
+  q.bind(1, v->id).bind(2, page.after_id).bind(3, std::int64_t{page.size} + 1).bind(4, label).bind(5, source);
   std::vector<Demonstration> rows;
   while (q.step()) rows.push_back(demo_from_row(q));
   if (q.error()) return from_query(q, "listing demonstrations");

@@ -220,6 +220,13 @@ UPDATE demonstrations SET relational_v7 = verbd_relational_blob(id, relational);
 ALTER TABLE demonstrations DROP COLUMN relational;
 ALTER TABLE demonstrations RENAME COLUMN relational_v7 TO relational;
 )sql",
+    // 8: a verb's demonstrations counted by label (the verb view's
+    // "labels") and listed by label or source (GET …/demonstrations?label=&
+    // source=) from an index, without reading their rows: GET /v1/verbs/go
+    // of 100 001 demonstrations in 17 ms instead of 53 ms (docs/results.md).
+    R"sql(
+CREATE INDEX demonstrations_by_label ON demonstrations(verb_id, label, source);
+)sql",
 };
 constexpr int kMigrationCount = static_cast<int>(sizeof(kMigrations) / sizeof(kMigrations[0]));
 static_assert(kMigrationCount == kSchemaVersion);

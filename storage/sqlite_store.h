@@ -104,7 +104,8 @@ class SqliteStore final : public Store {
                                           const std::optional<IdempotencyKey>& idem) override;
   Result<Added> add_demonstrations(const std::string& verb, const std::vector<NewDemonstration>& demos,
                                    const std::optional<IdempotencyKey>& idem) override;
-  Result<Paged<Demonstration>> list_demonstrations(const std::string& verb, const Page& page) override;
+  Result<Paged<Demonstration>> list_demonstrations(const std::string& verb, const Page& page,
+                                                   const DemonstrationFilter& filter) override;
   Result<Demonstration> get_demonstration(std::int64_t id, bool with_trace) override;
   Result<std::int64_t> delete_demonstration(std::int64_t id) override;
   Result<Demonstration> set_label(std::int64_t id, std::optional<Label> label) override;

@@ -54,6 +54,14 @@ struct Verb {
   std::vector<std::string> roles;  // ordered
   std::string created_at;          // RFC 3339, UTC
   std::int64_t demonstrations = 0; // how many are stored for it
+  // Of those, how many carry each label (unlabelled: none); counted with
+  // `demonstrations`, all 0 when it is not.
+  struct LabelCounts {
+    std::int64_t success = 0;
+    std::int64_t violation = 0;
+    std::int64_t neither = 0;
+    std::int64_t unlabelled = 0;
+  } labels;
   // The verb's change counter: +1 on every committed write that changed
   // which of its demonstrations are labelled success or violation (or their
   // class). Never decreases while the verb exists.
@@ -139,6 +147,14 @@ struct ApiKey {
   std::string name;
   std::string sha256_hex;  // of the secret; the secret itself is never stored
   bool can_write = false;
+};
+
+// Which of a verb's demonstrations to list: every one, or those with one
+// label (or none: `unlabelled`) and/or one source.
+struct DemonstrationFilter {
+  std::optional<Label> label;
+  bool unlabelled = false;  // only those without a label (then `label` is unset)
+  std::optional<Source> source;
 };
 
 // Which page of a list to read: up to `size` items with ids above
@@ -313,8 +329,9 @@ class Store {
   // the import.
   virtual Result<Added> add_demonstrations(const std::string& verb, const std::vector<NewDemonstration>& demos,
                                            const std::optional<IdempotencyKey>& idem) = 0;
-  // kNotFound for an unknown verb.
-  virtual Result<Paged<Demonstration>> list_demonstrations(const std::string& verb, const Page& page) = 0;
+  // kNotFound for an unknown verb. Those `filter` keeps, in id order.
+  virtual Result<Paged<Demonstration>> list_demonstrations(const std::string& verb, const Page& page,
+                                                           const DemonstrationFilter& filter) = 0;
   // kNotFound naming "id" when there is none. delete_demonstration returns
   // the change it made (0 when the deleted one trained nothing); set_label
   // bumps the counter when the label moves the demonstration into, out of

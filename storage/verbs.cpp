@@ -1,20 +1,29 @@
 // SqliteStore: verbs (the `verbs` table).
+#include <sstream>
+
 #include "storage/sqlite_store_internal.h"
 
 namespace verbd::storage {
 
 namespace {
 
-// Columns of a Verb, with its demonstration count, from `verbs v`.
+// Columns of a Verb, with its demonstration count and the count of each
+// label, from `verbs v`: one pass over the verb's demonstrations (SQLite has
+// no lateral join, so the four counts come back as one text "n s v e").
 constexpr const char* kVerbSelect =
-    "SELECT id, name, roles, created_at, (SELECT count(*) FROM demonstrations d WHERE d.verb_id = v.id), "
-    "changes, trained_through FROM verbs v";
-// The same without the count, which costs O(demonstrations): for writes.
+    "SELECT id, name, roles, created_at, (SELECT printf('%d %d %d %d', count(*), coalesce(sum(d.label = 'success'), 0), "
+    "coalesce(sum(d.label = 'violation'), 0), coalesce(sum(d.label = 'neither'), 0)) "
+    "FROM demonstrations d WHERE d.verb_id = v.id), changes, trained_through FROM verbs v";
+// The same without the counts, which cost O(demonstrations): for writes.
 constexpr const char* kVerbSelectUncounted =
-    "SELECT id, name, roles, created_at, 0, changes, trained_through FROM verbs v";
+    "SELECT id, name, roles, created_at, '0 0 0 0', changes, trained_through FROM verbs v";
 
 Verb verb_from_row(const Query& q) {
-  return Verb{q.int64(0), q.text(1), parse_roles(q.text(2)), q.text(3), q.int64(4), q.int64(5), q.int64(6)};
+  Verb v{q.int64(0), q.text(1), parse_roles(q.text(2)), q.text(3), 0, {}, q.int64(5), q.int64(6)};
+  std::istringstream counts(q.text(4));
+  counts >> v.demonstrations >> v.labels.success >> v.labels.violation >> v.labels.neither;
+  v.labels.unlabelled = v.demonstrations - v.labels.success - v.labels.violation - v.labels.neither;
+  return v;
 }
 
 }  // namespace

@@ -258,6 +258,78 @@ TEST_F(ServerTest, Pagination) {
   expect_problem(get(*c, "/v1/verbs/nope/demonstrations"), 404);
 }
 
+// The verb view counts demonstrations by label and says what is trained;
+// the list of demonstrations filters by label and by source, across pages.
+TEST_F(ServerTest, VerbViewCountsLabelsAndDemonstrationsFilter) {
+  auto c = daemon_->client();
+  ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "counted"}, {"roles", {"agent", "place"}}}).status, 201);
+  auto fresh = get(*c, "/v1/verbs/counted");
+  EXPECT_EQ(fresh.body["labels"], json({{"success", 0}, {"violation", 0}, {"neither", 0}, {"unlabelled", 0}}));
+  EXPECT_EQ(fresh.body["training"], json({{"changes", 0}, {"trained_through", 0}, {"pending", false}}));
+  EXPECT_EQ(fresh.body["models"], json::object());
+  // success ×3 (one from the robot), violation, neither, unlabelled ×2.
+  const std::vector<std::pair<json, std::string>> demos = {
+      {"success", "teacher"}, {"violation", "teacher"}, {"success", "robot"}, {nullptr, "teacher"},
+      {"neither", "robot"},   {"success", "teacher"},   {nullptr, "robot"}};
+  std::vector<std::int64_t> ids;
+  for (std::size_t i = 0; i < demos.size(); ++i) {
+    json body{{"source", demos[i].second}, {"binding", {{"agent", "a"}, {"place", "b"}}},
+              {"trace", go_trace("a", "b", static_cast<int>(i) + 1)}};
+    if (!demos[i].first.is_null()) body["label"] = demos[i].first;
+    auto d = post(*c, waiting("/v1/verbs/counted/demonstrations"), body);
+    ASSERT_EQ(d.status, 201) << d.body.dump();
+    ids.push_back(d.body["id"]);
+  }
+  auto v = get(*c, "/v1/verbs/counted");
+  EXPECT_EQ(v.body["demonstrations"], 7);
+  EXPECT_EQ(v.body["labels"], json({{"success", 3}, {"violation", 1}, {"neither", 1}, {"unlabelled", 2}}));
+  EXPECT_EQ(v.body["training"]["pending"], false);  // every upload waited for its build
+  EXPECT_EQ(v.body["training"]["trained_through"], v.body["training"]["changes"]);
+  EXPECT_GE(v.body["models"].value("signature", 0), 1);
+  EXPECT_GE(v.body["models"].value("vfsm-positive", 0), 1);
+  bool listed = false;
+  std::string after;
+  for (int pages = 0; pages < 100 && !listed; ++pages) {
+    auto list = get(*c, "/v1/verbs?page_size=500" + (after.empty() ? "" : "&page_token=" + after));
+    ASSERT_EQ(list.status, 200);
+    for (const auto& item : list.body["verbs"]) {
+      if (item["name"] == "counted") {
+        listed = true;
+        EXPECT_EQ(item["labels"], v.body["labels"]);
+        EXPECT_EQ(item["models"], v.body["models"]);
+      }
+    }
+    if (list.body["next_page_token"].is_null()) break;
+    after = list.body["next_page_token"].get<std::string>();
+  }
+  EXPECT_TRUE(listed);
+  // Every page of a filtered list, two at a time.
+  auto ids_of = [&](const std::string& query) {
+    std::vector<std::int64_t> seen;
+    std::string token;
+    for (int pages = 0; pages < 10; ++pages) {
+      auto p = get(*c, "/v1/verbs/counted/demonstrations?page_size=2&" + query + (token.empty() ? "" : "&page_token=" + token));
+      EXPECT_EQ(p.status, 200) << p.body.dump();
+      for (const auto& d : p.body["demonstrations"]) seen.push_back(d["id"]);
+      if (p.body["next_page_token"].is_null()) break;
+      token = p.body["next_page_token"].get<std::string>();
+    }
+    return seen;
+  };
+  EXPECT_EQ(ids_of("label=success"), (std::vector<std::int64_t>{ids[0], ids[2], ids[5]}));
+  EXPECT_EQ(ids_of("label=unlabelled"), (std::vector<std::int64_t>{ids[3], ids[6]}));
+  EXPECT_EQ(ids_of("source=robot"), (std::vector<std::int64_t>{ids[2], ids[4], ids[6]}));
+  EXPECT_EQ(ids_of("label=success&source=teacher"), (std::vector<std::int64_t>{ids[0], ids[5]}));
+  EXPECT_EQ(ids_of("label=violation&source=robot"), std::vector<std::int64_t>{});
+  expect_problem(get(*c, "/v1/verbs/counted/demonstrations?label=good"), 422, "label");
+  expect_problem(get(*c, "/v1/verbs/counted/demonstrations?source=alien"), 422, "source");
+  // A relabel and a delete move the counts.
+  ASSERT_EQ(put(*c, waiting("/v1/demonstrations/" + std::to_string(ids[3]) + "/label"), {{"label", "violation"}}).status, 200);
+  ASSERT_EQ(del(*c, waiting("/v1/demonstrations/" + std::to_string(ids[0]))).status, 204);
+  EXPECT_EQ(get(*c, "/v1/verbs/counted").body["labels"],
+            json({{"success", 2}, {"violation", 2}, {"neither", 1}, {"unlabelled", 1}}));
+}
+
 TEST_F(ServerTest, IdempotencyKeyReplaysTheFirstResponse) {
   auto c = daemon_->client();
   ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "idem"}, {"roles", {"agent", "place"}}}).status, 201);

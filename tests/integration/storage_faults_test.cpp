@@ -96,7 +96,7 @@ class StorageFaultsTest : public ::testing::Test {
     ASSERT_TRUE(s.ok()) << s.error().message;
     for (auto id : acked_)
       EXPECT_TRUE((*s)->get_demonstration(id, false).ok()) << "acknowledged demonstration " << id;
-    auto list = (*s)->list_demonstrations("go", storage::Page{500, 0});
+    auto list = (*s)->list_demonstrations("go", storage::Page{500, 0}, {});
     ASSERT_TRUE(list.ok());
     EXPECT_EQ(list->items.size(), acked_.size());
   }

@@ -75,7 +75,7 @@ class FaultTest : public ::testing::Test {
   // The reads a client makes while writes fail.
   void expect_reads_served() {
     EXPECT_TRUE(store_->get_verb("go").ok());
-    auto list = store_->list_demonstrations("go", Page{500, 0});
+    auto list = store_->list_demonstrations("go", Page{500, 0}, {});
     ASSERT_TRUE(list.ok()) << list.error().message;
     EXPECT_EQ(list->items.size(), acked_.size());
     EXPECT_TRUE(store_->ping().ok());
@@ -105,7 +105,7 @@ class FaultTest : public ::testing::Test {
 
     auto s = SqliteStore::open({path_, 2000});
     ASSERT_TRUE(s.ok()) << s.error().message;
-    auto list = (*s)->list_demonstrations("go", Page{500, 0});
+    auto list = (*s)->list_demonstrations("go", Page{500, 0}, {});
     ASSERT_TRUE(list.ok());
     ASSERT_EQ(list->items.size(), acked_.size());
     for (std::size_t i = 0; i < acked_.size(); ++i) {
@@ -277,7 +277,7 @@ TEST_F(FaultTest, ACrashRightAfterAFailedFsyncLosesNoAcknowledgedWrite) {
   {
     auto s = SqliteStore::open({path_, 2000});
     ASSERT_TRUE(s.ok());
-    auto list = (*s)->list_demonstrations("go", Page{10, 0});
+    auto list = (*s)->list_demonstrations("go", Page{10, 0}, {});
     ASSERT_TRUE(list.ok() && list->items.size() == 1);
     acked_[0].first = list->items[0].id;
   }
@@ -318,7 +318,7 @@ TEST_F(FaultTest, ACrashRightAfterAFailedFsyncLosesNoAcknowledgedWrite) {
     EXPECT_EQ(integrity_check(path_), "ok") << "sync " << n;
     auto s = SqliteStore::open({path_, 2000});
     ASSERT_TRUE(s.ok()) << s.error().message;
-    auto list = (*s)->list_demonstrations("go", Page{500, 0});
+    auto list = (*s)->list_demonstrations("go", Page{500, 0}, {});
     ASSERT_TRUE(list.ok());
     std::size_t next = 0;
     for (const auto& d : list->items) {

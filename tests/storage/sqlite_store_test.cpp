@@ -92,7 +92,7 @@ TEST_F(StoreTest, PaginationWalksEveryDemonstrationOnce) {
   Page page{4, 0};
   std::vector<std::int64_t> seen;
   for (int n = 0; n < 5; ++n) {
-    auto p = store_->list_demonstrations("go", page);
+    auto p = store_->list_demonstrations("go", page, {});
     ASSERT_TRUE(p.ok());
     for (const auto& d : p->items) seen.push_back(d.id);
     if (!p->next_after_id) break;
