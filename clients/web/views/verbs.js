@@ -1,9 +1,12 @@
-// The verbs: name, roles, demonstrations, each linking to its page.
+// The verbs: each with its roles, its demonstrations by label, the versions
+// of its models and whether training is pending — all from the verb list
+// itself (GET /v1/verbs: one request per 500 verbs), each linking to its page.
 import { h, replace } from "../dom.js";
-import { get } from "../api.js";
+import { get, seg } from "../api.js";
+import { labelCounts, modelVersions, trainingState } from "../verb_facts.js";
 
 export async function render(root, _params, ctx) {
-  replace(root, h("h1", {}, "Verbs"));
+  replace(root, h("h1", {}, "Verbs"), h("p", { class: "muted", role: "status" }, "Loading the verbs…"));
   const verbs = [];
   let token = null;
   do {
@@ -12,17 +15,21 @@ export async function render(root, _params, ctx) {
     verbs.push(...page.verbs);
     token = page.next_page_token;
   } while (token);
+  replace(root, h("h1", {}, "Verbs"));
   if (!verbs.length) {
     root.append(h("p", { class: "muted" }, "No verbs yet. Create one with POST /v1/verbs (see the README)."));
     return;
   }
   const rows = verbs.map((v) =>
-    h("tr", {},
-      h("td", {}, h("a", { href: `#/verbs/${encodeURIComponent(v.name)}` }, v.name)),
-      h("td", {}, v.roles.join(", ")),
-      h("td", {}, String(v.demonstrations ?? 0))));
+    h("tr", { "data-verb": v.name },
+      h("td", { "data-th": "Verb" }, h("a", { href: `#/verbs/${seg(v.name)}` }, v.name)),
+      h("td", { "data-th": "Roles" }, v.roles.join(", ")),
+      h("td", { "data-th": "Demonstrations" }, labelCounts(v)),
+      h("td", { "data-th": "Models" }, modelVersions(v.models)),
+      h("td", { "data-th": "Training" }, trainingState(v.training))));
   root.append(h("div", { class: "table-wrap" },
-    h("table", { "aria-label": "Verbs" },
-      h("thead", {}, h("tr", {}, h("th", {}, "Verb"), h("th", {}, "Roles"), h("th", {}, "Demonstrations"))),
+    h("table", { "aria-label": "Verbs", class: "stack" },
+      h("thead", {}, h("tr", {}, h("th", {}, "Verb"), h("th", {}, "Roles"), h("th", {}, "Demonstrations"),
+                       h("th", {}, "Models"), h("th", {}, "Training"))),
       h("tbody", {}, rows))));
 }

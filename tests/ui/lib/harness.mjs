@@ -23,8 +23,9 @@ export const sharedData = process.env.VERBD_SHARED_DATA ?? "";
 
 // Starts `verbd serve` on 127.0.0.1:0; resolves {url, dir, stop()} once it
 // prints where it listens. `args`: more serve flags; `keys`: lines of a key
-// file (then the daemon needs keys).
-export async function startDaemon({ args = [], keys = null } = {}) {
+// file (then the daemon needs keys); `env`: variables to set or override
+// for the daemon (e.g. a PATH without Graphviz).
+export async function startDaemon({ args = [], keys = null, env = {} } = {}) {
   const bin = process.env.VERBD_BIN;
   if (!bin) throw new Error("VERBD_BIN is not set (run through ctest)");
   const dir = mkdtempSync(join(tmpdir(), "verbd-ui-"));
@@ -33,7 +34,7 @@ export async function startDaemon({ args = [], keys = null } = {}) {
     writeFileSync(join(dir, "keys"), keys.join("\n") + "\n", { mode: 0o600 });
     all.push("--api-keys", join(dir, "keys"));
   }
-  const child = spawn(bin, all, { stdio: ["ignore", "pipe", "pipe"] });
+  const child = spawn(bin, all, { stdio: ["ignore", "pipe", "pipe"], env: { ...process.env, ...env } });
   let log = "";
   child.stderr.on("data", (d) => (log += d));
   const url = await new Promise((resolve, reject) => {
