@@ -160,6 +160,7 @@ test("a verb's page fits 390×844 and 1280×800", async () => {
       await page.goto(d.url + "/ui/#/verbs");
       await page.locator('tr[data-verb="approach"]').waitFor();
       assert.equal(await overflowsSideways(page), false, `the verbs list scrolls sideways at ${w}×${hgt}`);
+      await screenshot(page, `verbs-${w}x${hgt}`);
       await page.goto(d.url + "/ui/#/verbs/approach");
       await page.locator("img.machine").waitFor();
       await page.locator("table.demos tbody tr").first().waitFor();
@@ -169,6 +170,33 @@ test("a verb's page fits 390×844 and 1280×800", async () => {
       assert.deepEqual(page.verbd.problems(), []);
       await page.context().close();
     }
+  } finally {
+    await d.stop();
+  }
+});
+
+test("keyboard: relabel and delete without a mouse; focus follows the confirmation", async () => {
+  const d = await startDaemon();
+  try {
+    const { ids } = await setUp(d);
+    const page = await openPage(browser, d.url);
+    await page.goto(d.url + "/ui/#/verbs/approach");
+    const select = page.getByLabel(`Label of demonstration ${ids[3]}`, { exact: true });
+    await select.focus();
+    await page.keyboard.press("ArrowDown");  // success → violation
+    await page.locator(`tr[data-demo="${ids[3]}"] .row-state`, { hasText: "saved" }).waitFor();
+    assert.equal((await call(d.url, "GET", `/v1/demonstrations/${ids[3]}`)).label, "violation");
+    await page.getByRole("button", { name: `Delete demonstration ${ids[4]}`, exact: true }).focus();
+    await page.keyboard.press("Enter");
+    assert.equal(await page.evaluate(() => document.activeElement.textContent), "Cancel");
+    await page.keyboard.press("Enter");  // Cancel: the Delete button again, focused
+    assert.equal(await page.evaluate(() => document.activeElement.getAttribute("aria-label")), `Delete demonstration ${ids[4]}`);
+    await page.keyboard.press("Enter");
+    await page.keyboard.press("Shift+Tab");  // from Cancel back to the confirming button
+    await page.keyboard.press("Enter");
+    await page.locator(`tr[data-demo="${ids[4]}"]`).waitFor({ state: "detached" });
+    assert.equal((await fetch(`${d.url}/v1/demonstrations/${ids[4]}`)).status, 404);
+    assert.deepEqual(page.verbd.problems(), []);
   } finally {
     await d.stop();
   }
