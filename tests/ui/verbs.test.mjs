@@ -142,7 +142,11 @@ test("a verb's page: machines, heaviest tokens, filter, relabel, delete", async 
     }
 
     assert.equal(await overflowsSideways(page), false);
-    await page.locator("img.machine").scrollIntoViewIfNeeded();
+    // The README's screenshot: the machines, the tokens and the first demonstrations.
+    await page.getByLabel("Heaviest tokens shown").fill("5");
+    await page.getByLabel("Heaviest tokens shown").press("Enter");
+    await page.locator("#token-note", { hasText: /The 5 heaviest/ }).waitFor();
+    await page.setViewportSize({ width: 1280, height: 1240 });
     await page.evaluate(() => window.scrollTo(0, 0));
     await screenshot(page, "verb");
     assert.deepEqual(page.verbd.problems(), []);
@@ -196,6 +200,34 @@ test("keyboard: relabel and delete without a mouse; focus follows the confirmati
     await page.keyboard.press("Enter");
     await page.locator(`tr[data-demo="${ids[4]}"]`).waitFor({ state: "detached" });
     assert.equal((await fetch(`${d.url}/v1/demonstrations/${ids[4]}`)).status, 404);
+    assert.deepEqual(page.verbd.problems(), []);
+  } finally {
+    await d.stop();
+  }
+});
+
+test("with API keys: the machine image and the model events carry the tab's key", async () => {
+  const key = "s3cret-key-for-the-verb-page";
+  const d = await startDaemon({ keys: [`write ui-test ${key}`] });
+  try {
+    await call(d.url, "POST", "/v1/verbs", { name: "approach", roles: ["agent"] }, { key });
+    await call(d.url, "POST", "/v1/verbs/approach/demonstrations?wait=30s",
+               { label: "success", binding: { agent: "wubble" }, trace: states(3) }, { key });
+    const page = await openPage(browser, d.url);
+    page.verbd.expect(/status of 401/);  // the first load, before the key is entered
+    await page.goto(d.url + "/ui/#/verbs/approach");
+    await page.getByRole("alert").filter({ hasText: "API key" }).waitFor();
+    await page.getByLabel("API key").fill(key);
+    await page.getByRole("button", { name: "Use" }).click();
+    await page.waitForFunction(() => document.querySelector("img.machine")?.naturalWidth > 0);
+    await page.locator("table.tokens tbody tr").first().waitFor();
+    // A violation builds the negative machine: the page hears it over the
+    // model events (with the key) and redraws.
+    await call(d.url, "POST", "/v1/verbs/approach/demonstrations?wait=30s",
+               { label: "violation", binding: { agent: "wubble" }, trace: states(5) }, { key });
+    await page.locator("figcaption", { hasText: /negative machine v\d+ \(1 trace\)/ }).waitFor({ timeout: 10000 }).catch(async (e) => {
+      throw new Error(`${e.message}; the caption: ${await page.locator(".machines figcaption").textContent()}; facts: ${await page.locator("dl.facts").textContent()}`);
+    });
     assert.deepEqual(page.verbd.problems(), []);
   } finally {
     await d.stop();

@@ -121,6 +121,7 @@ async function drawMachines(section, base, verb, ctx, urls) {
   }
   urls.push(url);
   const img = h("img", { src: url, class: "machine", alt: `The Verb FSMs of ${verb}: the positive machine and the negative machine` });
+  caption.append(" · ", h("a", { href: url, target: "_blank", rel: "noopener" }, "the drawing at full size"));
   replace(section, h("h2", { id: "h-machines" }, "Verb FSMs"),
     h("figure", {}, h("div", { class: "machine-wrap" }, img), caption));
 }
