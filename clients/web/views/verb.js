@@ -58,9 +58,13 @@ export async function render(root, params, ctx) {
   };
 
   // Each section loads on its own: one failing leaves the others.
-  const shownTokens = { n: 10 };  // kept when the section reloads after a change
+  // What each section shows, kept across reloads: a section redraws only
+  // when its model's version moved, and keeps the N the user chose.
+  const shownMachines = { version: null };
+  const shownTokens = { n: 10, version: null };
   const models = async () => {
-    await Promise.all([drawMachines(machines, base, verb, ctx, urls), heaviestTokens(tokens, base, ctx, shownTokens)]);
+    await Promise.all([drawMachines(machines, base, verb, ctx, urls, shownMachines),
+                       heaviestTokens(tokens, base, ctx, shownTokens)]);
   };
   const changed = async () => {
     await refreshFacts();
@@ -87,13 +91,16 @@ export async function render(root, params, ctx) {
 }
 
 // The machine pair as an image. 404: no machine yet; 503: no Graphviz.
-async function drawMachines(section, base, verb, ctx, urls) {
-  replace(section, h("h2", { id: "h-machines" }, "Verb FSMs"), h("p", { class: "muted" }, "Drawing the machines…"));
+async function drawMachines(section, base, verb, ctx, urls, shown) {
+  if (!section.firstChild) {
+    replace(section, h("h2", { id: "h-machines" }, "Verb FSMs"), h("p", { class: "muted" }, "Drawing the machines…"));
+  }
   let model;
   try {
     model = await get(`${base}/model?kind=vfsm`, { signal: ctx.signal });
   } catch (e) {
     if (ctx.signal.aborted) return;
+    shown.version = null;
     replace(section, h("h2", { id: "h-machines" }, "Verb FSMs"));
     if (e instanceof ApiError && e.status === 404) {
       section.append(h("p", { class: "notice" }, "No Verb FSM yet: label a demonstration of ", verb, " success or violation and the trainer builds one."));
@@ -105,6 +112,7 @@ async function drawMachines(section, base, verb, ctx, urls) {
     `Positive machine v${model.positive.version} (${traces(model.positive.traces ?? model.positive.trained_on.length)})`,
     ` and negative machine v${model.negative.version} (${traces(model.negative.trained_on.length)})`,
     model.pending ? "; training pending" : "");
+  if (shown.version === model.version) return;  // drawn already
   let url;
   try {
     url = await blobUrl(`${base}/model?kind=vfsm&format=svg`, { signal: ctx.signal });
@@ -120,6 +128,7 @@ async function drawMachines(section, base, verb, ctx, urls) {
     return;
   }
   urls.push(url);
+  shown.version = model.version;
   const img = h("img", { src: url, class: "machine", alt: `The Verb FSMs of ${verb}: the positive machine and the negative machine` });
   caption.append(" · ", h("a", { href: url, target: "_blank", rel: "noopener" }, "the drawing at full size"));
   replace(section, h("h2", { id: "h-machines" }, "Verb FSMs"),
@@ -128,18 +137,23 @@ async function drawMachines(section, base, verb, ctx, urls) {
 
 // The N heaviest tokens of the signature (N chosen by the user: shown.n).
 async function heaviestTokens(section, base, ctx, shown) {
-  replace(section, h("h2", { id: "h-tokens" }, "Signature"), h("p", { class: "muted" }, "Loading the signature…"));
+  if (!section.firstChild) {
+    replace(section, h("h2", { id: "h-tokens" }, "Signature"), h("p", { class: "muted" }, "Loading the signature…"));
+  }
   let model;
   try {
     model = await get(`${base}/model?kind=signature`, { signal: ctx.signal });
   } catch (e) {
     if (ctx.signal.aborted) return;
+    shown.version = null;
     replace(section, h("h2", { id: "h-tokens" }, "Signature"));
     if (e instanceof ApiError && e.status === 404) {
       section.append(h("p", { class: "notice" }, "No signature yet: it is trained on the demonstrations labelled success."));
     } else showError(section, e);
     return;
   }
+  if (shown.version === model.version) return;  // shown already
+  shown.version = model.version;
   const all = [...(model.model?.tokens ?? [])].sort((a, b) => b.weight - a.weight);
   const count = h("input", { id: "token-count", type: "number", min: 1, max: Math.max(1, all.length), value: Math.min(shown.n, all.length) || 1 });
   const body = h("tbody", {});
@@ -159,6 +173,9 @@ async function heaviestTokens(section, base, ctx, shown) {
     }));
   };
   count.addEventListener("change", show);
+  count.addEventListener("input", () => {
+    if (Number(count.value) >= 1) shown.n = Number(count.value);
+  });
   replace(section, h("h2", { id: "h-tokens" }, "Signature"),
     h("p", { class: "controls" }, h("label", { for: "token-count" }, "Heaviest tokens shown "), count),
     note,
