@@ -211,8 +211,9 @@ class Api {
   };
   Result<TrainingNow> training_now(const storage::Verb& v);
   // A verb as the verb routes answer it: verb_json() with "training"
-  // {changes, trained_through, pending} and "models" {kind: version} (from
-  // the trainer's last build, else one read of the store).
+  // {changes, trained_through, pending: changes > trained_through} and
+  // "models" {kind: version} (from the trainer's last build, else one read
+  // of the store).
   nlohmann::json verb_view(const storage::Verb& v);
   // Adds "training" {change, trained_through, pending[, wait]} to a write's
   // answer `out` (and "models" once the change is included), after waiting

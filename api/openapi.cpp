@@ -47,7 +47,7 @@ const char* const kDocument = R"json(
         "created_at": {"type": "string", "format": "date-time"}, "demonstrations": {"type": "integer"},
         "labels": {"type": "object", "description": "the demonstrations counted by label", "properties": {
           "success": {"type": "integer"}, "violation": {"type": "integer"}, "neither": {"type": "integer"}, "unlabelled": {"type": "integer"}}},
-        "training": {"type": "object", "description": "the verb's change counter, the change its stored models include, and whether a build is pending", "properties": {
+        "training": {"type": "object", "description": "the verb's change counter, the change its stored models include, and whether changes wait for a build (changes > trained_through)", "properties": {
           "changes": {"type": "integer"}, "trained_through": {"type": "integer"}, "pending": {"type": "boolean"}}},
         "models": {"type": "object", "description": "the version of each stored model by kind (signature, vfsm-positive, vfsm-negative)", "additionalProperties": {"type": "integer"}}}},
       "Training": {"type": "object", "description": "Writes answer before their models are built (the trainer builds off the request path). A model includes this write once the verb's trained_through >= change.", "required": ["change", "trained_through", "pending"], "properties": {

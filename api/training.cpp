@@ -76,9 +76,11 @@ json Api::verb_view(const storage::Verb& v) {
   json out = verb_json(v);
   auto now = training_now(v);
   if (!now) return out;  // the store is busy: the verb without its training
+  // Pending: changes the stored models do not include yet. A build of a
+  // verb that has none (the trainer's warm-up after a start) is not.
   out["training"] = {{"changes", now->changes},
                      {"trained_through", now->trained_through},
-                     {"pending", now->changes > now->trained_through || now->building}};
+                     {"pending", now->changes > now->trained_through}};
   json models = json::object();
   for (const auto& [kind, version] : now->versions) models[model_kind_name(kind)] = version;
   out["models"] = std::move(models);
