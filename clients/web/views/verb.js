@@ -59,9 +59,9 @@ export async function render(root, params, ctx) {
 
   // Each section loads on its own: one failing leaves the others.
   // What each section shows, kept across reloads: a section redraws only
-  // when its model's version moved, and keeps the N the user chose.
+  // when its model's version moved; the token count input stays.
   const shownMachines = { version: null };
-  const shownTokens = { n: 10, version: null };
+  const shownTokens = { version: null, parts: null };
   const models = async () => {
     await Promise.all([drawMachines(machines, base, verb, ctx, urls, shownMachines),
                        heaviestTokens(tokens, base, ctx, shownTokens)]);
@@ -135,7 +135,9 @@ async function drawMachines(section, base, verb, ctx, urls, shown) {
     h("figure", {}, h("div", { class: "machine-wrap" }, img), caption));
 }
 
-// The N heaviest tokens of the signature (N chosen by the user: shown.n).
+// The N heaviest tokens of the signature (N chosen by the user). The input
+// stays across reloads (a new build redraws the table under it); `shown`
+// keeps the signature version drawn.
 async function heaviestTokens(section, base, ctx, shown) {
   if (!section.firstChild) {
     replace(section, h("h2", { id: "h-tokens" }, "Signature"), h("p", { class: "muted" }, "Loading the signature…"));
@@ -146,21 +148,33 @@ async function heaviestTokens(section, base, ctx, shown) {
   } catch (e) {
     if (ctx.signal.aborted) return;
     shown.version = null;
+    shown.parts = null;
     replace(section, h("h2", { id: "h-tokens" }, "Signature"));
     if (e instanceof ApiError && e.status === 404) {
       section.append(h("p", { class: "notice" }, "No signature yet: it is trained on the demonstrations labelled success."));
     } else showError(section, e);
     return;
   }
-  if (shown.version === model.version) return;  // shown already
+  if (shown.version === model.version && shown.parts) return;  // shown already
   shown.version = model.version;
+  if (!shown.parts) {
+    const count = h("input", { id: "token-count", type: "number", min: 1, value: 10 });
+    const parts = { count, note: h("p", { class: "muted", id: "token-note" }), body: h("tbody", {}), show: () => {} };
+    count.addEventListener("change", () => parts.show());
+    shown.parts = parts;
+    replace(section, h("h2", { id: "h-tokens" }, "Signature"),
+      h("p", { class: "controls" }, h("label", { for: "token-count" }, "Heaviest tokens shown "), count),
+      parts.note,
+      h("div", { class: "table-wrap" },
+        h("table", { class: "stack tokens", "aria-label": "Heaviest tokens" },
+          h("thead", {}, h("tr", {}, h("th", {}, "#"), h("th", {}, "Token (p relation q)"), h("th", {}, "Weight"))),
+          parts.body)));
+  }
+  const { count, note, body } = shown.parts;
   const all = [...(model.model?.tokens ?? [])].sort((a, b) => b.weight - a.weight);
-  const count = h("input", { id: "token-count", type: "number", min: 1, max: Math.max(1, all.length), value: Math.min(shown.n, all.length) || 1 });
-  const body = h("tbody", {});
-  const note = h("p", { class: "muted", id: "token-note" });
-  const show = () => {
+  count.max = String(Math.max(1, all.length));
+  shown.parts.show = () => {
     const n = Math.max(1, Math.min(all.length, Number(count.value) || 10));
-    shown.n = n;
     const heaviest = all[0]?.weight || 1;
     replace(note, `The ${Math.min(n, all.length)} heaviest of ${all.length} tokens (signature v${model.version}, trained on ${model.trained_on.length} demonstrations).`);
     replace(body, all.slice(0, n).map((t, i) => {
@@ -172,18 +186,7 @@ async function heaviestTokens(section, base, ctx, shown) {
         h("td", { "data-th": "Weight", class: "weight" }, h("span", { class: "weight-num" }, String(Math.round(t.weight * 100) / 100)), bar));
     }));
   };
-  count.addEventListener("change", show);
-  count.addEventListener("input", () => {
-    if (Number(count.value) >= 1) shown.n = Number(count.value);
-  });
-  replace(section, h("h2", { id: "h-tokens" }, "Signature"),
-    h("p", { class: "controls" }, h("label", { for: "token-count" }, "Heaviest tokens shown "), count),
-    note,
-    h("div", { class: "table-wrap" },
-      h("table", { class: "stack tokens", "aria-label": "Heaviest tokens" },
-        h("thead", {}, h("tr", {}, h("th", {}, "#"), h("th", {}, "Token (p relation q)"), h("th", {}, "Weight"))),
-        body)));
-  show();
+  shown.parts.show();
 }
 
 // The demonstrations, a page at a time, filtered by label and source.
