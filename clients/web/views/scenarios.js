@@ -5,6 +5,7 @@ import { h, replace } from "../dom.js";
 import { get, post, seg } from "../api.js";
 import { showError } from "../app.js";
 import { preview } from "../room.js";
+import { fetchAll, timestamp } from "../lists.js";
 
 export async function render(root, _params, ctx) {
   const chosen = ctx.query.get("set");
@@ -77,15 +78,9 @@ function uploadForm(ctx) {
 
 async function listSets(section, ctx, chosen) {
   replace(section, h("h2", { id: "h-sets" }, "Sets"), h("p", { class: "muted" }, "Loading…"));
-  const sets = [];
+  let sets;
   try {
-    let token = null;
-    do {
-      const q = token ? `?page_size=500&page_token=${encodeURIComponent(token)}` : "?page_size=500";
-      const page = await get(`/v1/scenarios${q}`, { signal: ctx.signal });
-      sets.push(...page.scenario_sets);
-      token = page.next_page_token;
-    } while (token);
+    sets = await fetchAll("/v1/scenarios", "scenario_sets", { signal: ctx.signal });
   } catch (e) {
     if (ctx.signal.aborted) return;
     replace(section, h("h2", { id: "h-sets" }, "Sets"));
@@ -104,7 +99,7 @@ async function listSets(section, ctx, chosen) {
         h("td", { "data-th": "Id" }, String(s.id)),
         h("td", { "data-th": "Name" }, s.name || "–"),
         h("td", { "data-th": "Scenarios" }, String(s.count)),
-        h("td", { "data-th": "Created" }, s.created_at.replace("T", " ").replace(/\.\d+|Z$/g, "")),
+        h("td", { "data-th": "Created" }, timestamp(s.created_at)),
         h("td", { "data-th": "" }, h("a", { href: `#/scenarios?set=${s.id}`, "aria-label": `Preview set ${s.id}` }, "Preview"))))))));
 }
 

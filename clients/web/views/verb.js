@@ -10,6 +10,7 @@ import { get, put, del, blobUrl, events, seg, ApiError } from "../api.js";
 import { showError } from "../app.js";
 import { labelCounts, modelVersions, trainingState, LABELS } from "../verb_facts.js";
 import { curve, finished } from "../curve.js";
+import { fetchAll, timestamp } from "../lists.js";
 
 const PAGE_SIZE = 20;
 const POLL_BUSY_MS = 2000;  // while an episode is queued or running
@@ -297,7 +298,7 @@ function demonstrations(section, base, verb, ctx, changed) {
       h("td", { "data-th": "Source" }, d.source),
       h("td", { "data-th": "Binding" }, Object.entries(d.binding).map(([r, o]) => `${r}: ${o}`).join(", ") || "–"),
       h("td", { "data-th": "Steps" }, String(d.steps)),
-      h("td", { "data-th": "Created" }, h("time", { datetime: d.created_at }, d.created_at.replace("T", " ").replace(/\.\d+|Z$/g, ""))),
+      h("td", { "data-th": "Created" }, h("time", { datetime: d.created_at }, timestamp(d.created_at))),
       actions);
     return tr;
   };
@@ -326,15 +327,9 @@ function teaching(section, base, verb, ctx, later, onChange) {
   replace(section, h("h2", { id: "h-episodes" }, "Teaching episodes"), summary, figure, legend, table);
   let shown = "";
   const poll = async () => {
-    let all = [];
+    let all;
     try {
-      let token = null;
-      do {
-        const q = token ? `?page_size=500&page_token=${encodeURIComponent(token)}` : "?page_size=500";
-        const page = await get(`${base}/episodes${q}`, { signal: ctx.signal });
-        all.push(...page.episodes);
-        token = page.next_page_token;
-      } while (token);
+      all = await fetchAll(`${base}/episodes`, "episodes", { signal: ctx.signal });
     } catch (e) {
       if (ctx.signal.aborted) return;
       replace(summary);

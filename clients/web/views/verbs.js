@@ -2,19 +2,13 @@
 // of its models and whether training is pending — all from the verb list
 // itself (GET /v1/verbs: one request per 500 verbs), each linking to its page.
 import { h, replace } from "../dom.js";
-import { get, seg } from "../api.js";
+import { seg } from "../api.js";
+import { fetchAll } from "../lists.js";
 import { labelCounts, modelVersions, trainingState } from "../verb_facts.js";
 
 export async function render(root, _params, ctx) {
   replace(root, h("h1", {}, "Verbs"), h("p", { class: "muted", role: "status" }, "Loading the verbs…"));
-  const verbs = [];
-  let token = null;
-  do {
-    const q = token ? `?page_size=500&page_token=${encodeURIComponent(token)}` : "?page_size=500";
-    const page = await get(`/v1/verbs${q}`, { signal: ctx.signal });
-    verbs.push(...page.verbs);
-    token = page.next_page_token;
-  } while (token);
+  const verbs = await fetchAll("/v1/verbs", "verbs", { signal: ctx.signal });
   replace(root, h("h1", {}, "Verbs"));
   if (!verbs.length) {
     root.append(h("p", { class: "muted" }, "No verbs yet. Create one with POST /v1/verbs (see the README)."));
