@@ -59,11 +59,27 @@ VerbMdp::VerbMdp(const sim::Scene& scene, const sim::RelationExtractor& extracto
     }
     return false;
   });
+  // The lifted DistanceDecreased propositions between two scene objects, with
+  // the objects and their starting gap: the hints measured by distance.
+  std::vector<Hint> closing;
+  const std::vector<sim::ObjectState>& at_start = scene_.start;
+  for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
+    for (std::size_t j = 0; j < scene_.objects.size(); ++j) {
+      const auto p = extractor_.prop(sim::Relation::kDistanceDecreased, i, j);
+      if (!p || *p >= lifted_.size()) continue;
+      const double gap = std::hypot(at_start[i].x - at_start[j].x, at_start[i].y - at_start[j].y) -
+                         scene_.objects[i].radius - scene_.objects[j].radius;
+      if (gap < kMinHintGap) continue;
+      closing.push_back({lifted_[*p], static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), gap});
+    }
+  }
   for (NodeId a = 0; a < nodes; ++a) {
     const Vfsm::StageStats& st = positive.stage_stats(a);
     if (st.steps == 0) continue;
     for (const auto& [p, share] : st.share) {
-      if (share >= kStageHintShare - 1e-9) hints_[a].push_back(p);
+      if (share < kStageHintShare - 1e-9) continue;
+      const auto c = std::find_if(closing.begin(), closing.end(), [&](const Hint& h) { return h.prop == p; });
+      hints_[a].push_back(c != closing.end() ? *c : Hint{p});
     }
   }
   // A contact the episode starts with is its scene (a waypoint lying on the
@@ -158,11 +174,22 @@ double VerbMdp::compute_potential(const State& s) const {
   if (h == Vfsm::kUnreachable) return unreachable_h_ + stage_hint_weight_;
   const auto& hints = hints_[stage(s)];
   if (hints.empty() || stage_hint_weight_ == 0) return static_cast<double>(h);
-  std::size_t missing = 0;
-  for (PropId p : hints) missing += s.lifted.contains(p) ? 0 : 1;
-  return static_cast<double>(h) +
-         stage_hint_weight_ * static_cast<double>(missing) / static_cast<double>(hints.size());
+  double missing = 0;
+  for (const Hint& hint : hints) {
+    if (hint.a < 0) {
+      missing += s.lifted.contains(hint.prop) ? 0 : 1;
+      continue;
+    }
+    const sim::ObjectState& x = s.objects[static_cast<std::size_t>(hint.a)];
+    const sim::ObjectState& y = s.objects[static_cast<std::size_t>(hint.b)];
+    const double gap = std::hypot(x.x - y.x, x.y - y.y) - scene_.objects[static_cast<std::size_t>(hint.a)].radius -
+                       scene_.objects[static_cast<std::size_t>(hint.b)].radius;
+    missing += distance_hint_share(gap, hint.start_gap);
+  }
+  return static_cast<double>(h) + stage_hint_weight_ * missing / static_cast<double>(hints.size());
 }
+
+double distance_hint_share(double gap, double start_gap) { return std::clamp(gap / start_gap, 0.0, 1.0); }
 
 bool VerbMdp::forbidden(const State& s) const {
   if (std::any_of(forbidden_.begin(), forbidden_.end(), [&](PropId c) { return s.lifted.contains(c); })) return true;

@@ -17,7 +17,11 @@
 //    kStageHintShare of its steps: the potential adds stage_hint_weight
 //    times the share of them the state lacks. Inside a stage h is flat; the
 //    hints break the tie ("approach the place", where avoid's machine only
-//    says "be at the place").
+//    says "be at the place"). A hint that the distance between two objects
+//    decreases is lacking by the share of the episode's starting gap between
+//    them (centre distance less both radii) still open, in [0, 1], not by
+//    whether the last step shrank it: a fast approach lacks less than a slow
+//    one (see distance_hint_share).
 //  - the forbidden contacts, the Collision propositions between two roles
 //    that no stage's demonstrations held and no edge asks for: touching one
 //    is a violation (cost and terminal) — "never the enemy" — what positive
@@ -55,6 +59,14 @@
 namespace verbd {
 
 inline constexpr double kStageHintShare = 0.5;
+// A distance-decrease hint is measured by its gap only when the starting gap
+// is at least this (metres); a pair that starts touching keeps the 0/1 hint.
+inline constexpr double kMinHintGap = 0.05;
+
+// How much of a distance-decrease hint a state lacks: the share of the
+// starting gap still open, gap / start_gap clamped to [0, 1] (1: no closer
+// than at the start, 0: touching).
+double distance_hint_share(double gap, double start_gap);
 
 class VerbMdp {
  public:
@@ -100,7 +112,14 @@ class VerbMdp {
   // (propositions held in at least kStageHintShare of the stage's steps),
   // and the forbidden contacts (Collision propositions between two roles no
   // stage held and no edge asks for).
-  std::vector<std::vector<PropId>> hints_;
+  // A hint; a distance-decrease hint between objects a and b (scene
+  // indices) also carries the gap between them in the scene's first state.
+  struct Hint {
+    PropId prop = 0;
+    std::int32_t a = -1, b = -1;  // -1: a 0/1 hint
+    double start_gap = 0;
+  };
+  std::vector<std::vector<Hint>> hints_;
   std::vector<PropId> forbidden_;
   // The positive machine's contact orders (a before b) as (bit of a, b); at
   // most 64 distinct a's are kept.

@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <numbers>
+
 #include "core/recognize/recognizer.h"
 #include "core/sim/generator.h"
 #include "core/teach/demonstrations.h"
@@ -190,6 +193,64 @@ TEST(VerbMdp, StageHintsBreakTheTieInsideAStage) {
   const auto ahead = hinted.step(hinted.step(s, forward).next, forward).next;
   EXPECT_LT(hinted.potential(ahead), hinted.potential(back));
   EXPECT_LE(hinted.potential(back) - plain.potential(back), 0.5);
+}
+
+TEST(VerbMdp, ADistanceHintCountsHowMuchOfTheGapIsClosed) {
+  EXPECT_DOUBLE_EQ(distance_hint_share(4, 4), 1.0);
+  EXPECT_DOUBLE_EQ(distance_hint_share(1, 4), 0.25);
+  EXPECT_DOUBLE_EQ(distance_hint_share(-0.1, 4), 0.0);  // touching
+  EXPECT_DOUBLE_EQ(distance_hint_share(6, 4), 1.0);     // farther than at the start: wholly lacking
+  // go's stage hints are "the distance to the place decreases". Two ways
+  // towards the place 6 m ahead, both closing at their last step: the faster
+  // one has closed more of the gap, so it lacks less of the hints.
+  GoField f(open_field(6, 0));
+  GoModel& m = f.m;
+  const VerbMdp mdp(f.scene, f.extractor, f.binding, m.positive, nullptr, m.symbols, 30, 1.0, true);
+  const int forward = action_index("1000"), coast = action_index("0000");
+  const auto s0 = mdp.initial();
+  const auto fast = mdp.step(mdp.step(mdp.step(s0, forward).next, forward).next, forward).next;
+  const auto slow = mdp.step(mdp.step(mdp.step(s0, forward).next, coast).next, coast).next;
+  const PropId closing = *m.symbols.find("DistanceDecreased(agent,place)");
+  ASSERT_TRUE(fast.lifted.contains(closing));
+  ASSERT_TRUE(slow.lifted.contains(closing));
+  EXPECT_LT(mdp.potential(fast), mdp.potential(slow));
+  EXPECT_LT(mdp.potential(slow), mdp.potential(s0));
+}
+
+// An intercept taught by the hard family's teacher (8 scenarios, seed 5)
+// and a robot that starts facing away from the enemy (at 155°), which heads
+// for a place 5 m beyond it. Counted 0/1, "the distance to the enemy
+// decreases" held for any approach however slow: the robot dithered (0.37 m
+// closer after 8 actions) and the enemy reached the place first. Measured by
+// the gap, the robot closes in at once (1.36 m) and touches the enemy.
+TEST(Execute, AnInterceptorStartingFacingAwayClosesInAtOnce) {
+  SymbolTable symbols;
+  auto demos = teacher_demonstrations("generated", {"intercept"}, symbols, 8, 5, sim::ScenarioFamily::kHard);
+  ASSERT_TRUE(demos.ok()) << demos.error().describe();
+  std::vector<Pmts> lifted;
+  for (const auto& d : demos->by_verb.at("intercept")) {
+    lifted.push_back(lift_trace(d.trace, *sim::bind_roles(d.scenario, "intercept"), symbols));
+  }
+  const Vfsm positive = learn_vfsm(VfsmKind::kSignature, lifted, symbols);
+  sim::Scenario sc;
+  sc.verb = "intercept";
+  sim::ObjectSpec person{"person", sim::ObjectClass::kAgent, {}, 0.25};
+  person.start = {10, 10, 3.6, 0, 0, 0};
+  sim::ObjectSpec enemy{"enemy", sim::ObjectClass::kAgent, {}, 0.25};
+  enemy.start = {16, 9, std::numbers::pi / 2, 0, 0, 0};
+  sim::ObjectSpec place{"place", sim::ObjectClass::kObstacle, {}, 0.5};
+  place.start = {17, 14, 0, 0, 0, 0};
+  sc.objects = {person, enemy, place};
+  const RoleBinding binding = {{"agent", "person"}, {"enemy", "enemy"}, {"place", "place"}};
+  auto ex = execute(sc, "intercept", binding, positive, nullptr, symbols, ExecuteOptions{});
+  ASSERT_TRUE(ex.ok()) << ex.error().describe();
+  EXPECT_EQ(ex->verdict.label, Label::kSuccess);
+  ASSERT_GT(ex->trajectory.steps.size(), 9u);
+  auto distance = [&](std::size_t k) {
+    const auto& at = ex->trajectory.steps[k].objects;
+    return std::hypot(at[0].x - at[1].x, at[0].y - at[1].y);
+  };
+  EXPECT_LT(distance(8), distance(0) - 1.0);
 }
 
 TEST(Execute, CancelStopsBeforeTheFirstAction) {
