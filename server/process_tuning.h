@@ -17,6 +17,12 @@
 //    created_at/updated_at — come from std::chrono::system_clock
 //    (clock_gettime) and are not affected; tests/cli/process_tuning_test.cpp
 //    checks all three against the real clock after opting in.
+//  - Box2D's profile timer (b2Timer, defined here: libbox2d calls it through
+//    its PLT) reads no clock at all and every interval it measures is 0 ms.
+//    Box2D starts and reads about a dozen per world step, only to fill
+//    b2World::GetProfile(), which verbd never reads; even on the coarse
+//    clock they were 15–18 % of a planner's CPU time (perf). Nothing else
+//    in Box2D depends on them.
 //  - glibc malloc keeps freed memory (trim threshold 256 MB, mmap threshold
 //    32 MB) instead of handing it back: every planner transition builds and
 //    frees a ~100 KB b2World, and with the default 128 KB threshold each
@@ -24,7 +30,8 @@
 //    again — with several threads also a TLB shootdown each. The cost is a
 //    process that keeps up to a few hundred MB it no longer uses (the
 //    daemon's idle trim, serve_command.cpp, gives it back).
-// Before tune_process() the gettimeofday below behaves exactly as libc's.
+// Before tune_process() the gettimeofday and b2Timer of process_tuning.cpp
+// behave exactly as libc's and Box2D's.
 //
 // Threading: call once, at start-up, before other threads exist; calling it
 // again does nothing. process_tuned() is safe from any thread.

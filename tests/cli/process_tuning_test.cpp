@@ -2,9 +2,11 @@
 // once opted in, every timestamp the process writes is still the real time —
 // gettimeofday's (which the tuning replaces), SQLite's datetime('now') (which
 // reads it), and spdlog's log timestamps with the daemon's pattern — each
-// within a second or two of std::chrono::system_clock / clock_gettime.
+// within a second or two of std::chrono::system_clock / clock_gettime —,
+// and Box2D's profile timer reads no clock.
 #include "server/process_tuning.h"
 
+#include <box2d/b2_timer.h>
 #include <gtest/gtest.h>
 #include <spdlog/sinks/ostream_sink.h>
 #include <spdlog/spdlog.h>
@@ -17,6 +19,7 @@
 #include <ctime>
 #include <sstream>
 #include <string>
+#include <thread>
 
 namespace verbd {
 namespace {
@@ -51,6 +54,16 @@ TEST_F(ProcessTuning, GettimeofdayIsTheRealTime) {
     EXPECT_NEAR(t, real_now(), 0.1);
     EXPECT_NEAR(t, system_clock_now(), 0.1);
   }
+}
+
+// Box2D's profile timer reads no clock once tuned: every interval is 0 ms
+// (the world's profile, which verbd never reads, is all zeros).
+TEST_F(ProcessTuning, BoxTwoDsProfileTimerReadsNoClock) {
+  b2Timer timer;
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_EQ(timer.GetMilliseconds(), 0.0f);
+  timer.Reset();
+  EXPECT_EQ(timer.GetMilliseconds(), 0.0f);
 }
 
 TEST_F(ProcessTuning, DatabaseTimestampsAreTheRealTime) {
