@@ -158,6 +158,20 @@ ObjectState predict_free_motion(const ObjectState& s, double radius, Action a) {
   return k;
 }
 
+double predict_free_heading(const ObjectState& s, double radius, Action a) {
+  // predict_free_motion's heading and spin updates alone, in its order.
+  const double dt = Physics::kTimeStep, c = Physics::kAgentDamping;
+  const double alpha = Physics::kTorquePerMass / (0.5 * radius * radius);
+  const int turn = a.right() ? 1 : a.left() ? -1 : 0;
+  double heading = s.heading, omega = s.omega;
+  for (int step = 0; step < Physics::kStepsPerAction; ++step) {
+    if (turn == 0) omega *= Physics::kAngularDecay;
+    omega = (omega + dt * alpha * turn) / (1.0 + dt * c);
+    heading += dt * omega;
+  }
+  return heading;
+}
+
 Action World::scripted_action(std::size_t i) const {
   const b2Body* body = bodies_[i];
   const b2Vec2 v = body->GetLinearVelocity();
@@ -188,9 +202,9 @@ Action World::scripted_action(std::size_t i) const {
   // build up spin and overshoot).
   const ObjectState me{p.x, p.y, angle, v.x, v.y, body->GetAngularVelocity()};
   const double radius = scene_.objects[i].radius;
-  double best = std::fabs(normalize_angle(bearing - (predict_free_motion(me, radius, Action{}).heading - angle)));
+  double best = std::fabs(normalize_angle(bearing - (predict_free_heading(me, radius, Action{}) - angle)));
   for (const std::uint8_t turn : {Action::kLeft, Action::kRight}) {
-    const double after = predict_free_motion(me, radius, Action{turn}).heading - angle;
+    const double after = predict_free_heading(me, radius, Action{turn}) - angle;
     const double residual = std::fabs(normalize_angle(bearing - after));
     if (residual < best - 0.05) {
       best = residual;

@@ -81,6 +81,10 @@ Result<Scene> make_scene(const Scenario& scenario);
 // integrator, without walls or other bodies. Used by the scripted agents and
 // the teacher to look ahead cheaply. Pure; thread-safe.
 ObjectState predict_free_motion(const ObjectState& s, double radius, Action a);
+// predict_free_motion(s, radius, a).heading, bit for bit, without the
+// translation (the heading never depends on it): what the scripted agents'
+// turning rule needs, at a sixth of the cost (no trigonometry).
+double predict_free_heading(const ObjectState& s, double radius, Action a);
 
 // The plain, copyable state from which a World is rebuilt exactly. Floats
 // are Box2D's own values, so a rebuild restores them bit for bit.

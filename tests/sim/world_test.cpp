@@ -72,6 +72,16 @@ TEST(World, AngularVelocityHalvesEachStepWithoutTurning) {
   EXPECT_NEAR(predicted.omega, turned.next.bodies[0].omega, 1e-3);
 }
 
+TEST(World, TheFreeHeadingIsTheFreeMotionsHeadingBitForBit) {
+  for (const Action a : all_actions()) {
+    for (const double omega : {0.0, 1.7, -2.3}) {
+      const ObjectState s{3, 4, 0.7, 1.2, -0.4, omega};
+      EXPECT_EQ(predict_free_heading(s, kAgentRadius, a), predict_free_motion(s, kAgentRadius, a).heading)
+          << a.str() << " omega " << omega;
+    }
+  }
+}
+
 TEST(World, WallsKeepAgentsInTheRoom) {
   const Scene scene = scene_of({agent("person", 24, 12.5), obstacle("place", 5, 5)}, "go");
   const Trajectory t = [&] {
