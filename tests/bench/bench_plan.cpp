@@ -4,6 +4,14 @@
 //   BM_UctDecision/T     one UCT decision from the start (500 simulations,
 //                        the execution defaults), T root-parallel threads
 //   BM_UctEpisode        one whole UCT execution (up to 30 actions)
+//   BM_UctEpisodeHard/V  one whole UCT execution of verb V (0 go, 1 go_via,
+//                        2 follow, 3 intercept, 4 avoid, 5 meet) on the hard
+//                        family's scenario 0 (seed 5) with the scene's
+//                        horizon, as execute-eval runs it, the model learned
+//                        from the teacher on that family's scenarios 1–8:
+//                        issue #18's planning target is at most 1 s of CPU
+//                        per episode (the CPU column); the label says how
+//                        the episode ended and after how many actions
 //   BM_MlDecision/D/T    one ML look-ahead decision of depth D from the start
 //                        (9^D leaves), T threads
 //   BM_MlEpisode         one whole ML execution at the paper's depth 4
@@ -15,6 +23,11 @@
 
 #include "bench/tuned_main.h"
 
+#include <map>
+#include <memory>
+#include <string>
+
+#include "core/plan/execute.h"
 #include "core/plan/ml_planner.h"
 #include "core/plan/verb_mdp.h"
 #include "core/recognize/recognizer.h"
@@ -93,6 +106,54 @@ void BM_UctEpisode(benchmark::State& state) {
   rates(state, decisions, transitions, "simulations/s", simulations);
 }
 BENCHMARK(BM_UctEpisode)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The hard family's scenarios 0–8 of one verb (seed 5): 1–8 teach, 0 is run.
+struct HardSetup {
+  SymbolTable symbols;
+  Vfsm positive;
+  sim::Scenario scenario;
+  RoleBinding binding;
+  explicit HardSetup(const std::string& verb) {
+    sim::init_physics();
+    auto demos = teacher_demonstrations("generated", {verb}, symbols, 9, 5, sim::ScenarioFamily::kHard).value();
+    const auto& all = demos.by_verb.at(verb);
+    std::vector<Pmts> lifted;
+    for (std::size_t k = 1; k < all.size(); ++k) {
+      lifted.push_back(lift_trace(all[k].trace, *sim::bind_roles(all[k].scenario, verb), symbols));
+    }
+    positive = learn_vfsm(VfsmKind::kSignature, lifted, symbols);
+    scenario = all[0].scenario;
+    binding = *sim::bind_roles(scenario, verb);
+  }
+};
+
+const std::vector<std::string> kHardVerbs = {"go", "go_via", "follow", "intercept", "avoid", "meet"};
+
+void BM_UctEpisodeHard(benchmark::State& state) {
+  const std::string& verb = kHardVerbs[static_cast<std::size_t>(state.range(0))];
+  static std::map<std::string, std::unique_ptr<HardSetup>> setups;
+  auto& setup = setups[verb];
+  if (!setup) setup = std::make_unique<HardSetup>(verb);
+  double decisions = 0, transitions = 0, simulations = 0;
+  std::string label;
+  for (auto _ : state) {
+    SymbolTable symbols = setup->symbols;
+    PlannerOptions o;  // UCT, the execution defaults, the scene's horizon
+    auto ex = execute_verb(setup->scenario, verb, setup->binding, {&setup->positive, nullptr, nullptr}, symbols, o);
+    if (!ex) {
+      state.SkipWithError(ex.error().describe().c_str());
+      return;
+    }
+    decisions += static_cast<double>(ex->trajectory.steps.size() - 1);
+    transitions += static_cast<double>(ex->transitions);
+    simulations += static_cast<double>(ex->simulations);
+    label = verb + ": " + label_name(ex->verdict.label) + " after " + std::to_string(ex->trajectory.steps.size() - 1) +
+            " of " + std::to_string(ex->max_actions) + " actions";
+  }
+  state.SetLabel(label);
+  rates(state, decisions, transitions, "simulations/s", simulations);
+}
+BENCHMARK(BM_UctEpisodeHard)->DenseRange(0, 5)->ArgName("verb")->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // One decision: an execution of one action (the decision, then the executed
 // step and the label, which are negligible beside 9^D simulated leaves).
