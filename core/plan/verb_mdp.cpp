@@ -59,26 +59,18 @@ VerbMdp::VerbMdp(const sim::Scene& scene, const sim::RelationExtractor& extracto
     }
     return false;
   });
-  // The lifted DistanceDecreased propositions between two scene objects
-  // that start apart, with the pair they measure: the hints measured by
-  // their gap.
-  std::vector<std::pair<PropId, std::int32_t>> closing;
+  // The lifted DistanceDecreased propositions between two scene objects, with
+  // the objects and their starting gap: the hints measured by distance.
+  std::vector<Hint> closing;
   const std::vector<sim::ObjectState>& at_start = scene_.start;
   for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
     for (std::size_t j = 0; j < scene_.objects.size(); ++j) {
       const auto p = extractor_.prop(sim::Relation::kDistanceDecreased, i, j);
       if (!p || *p >= lifted_.size()) continue;
-      const std::pair<std::size_t, std::size_t> pair{std::min(i, j), std::max(i, j)};
-      auto at = std::find(gap_pairs_.begin(), gap_pairs_.end(), pair);
-      if (at == gap_pairs_.end()) {
-        gap_pairs_.push_back(pair);
-        if (gap(at_start, gap_pairs_.size() - 1) < kMinHintGap) {
-          gap_pairs_.pop_back();
-          continue;
-        }
-        at = gap_pairs_.end() - 1;
-      }
-      closing.emplace_back(lifted_[*p], static_cast<std::int32_t>(at - gap_pairs_.begin()));
+      const double gap = std::hypot(at_start[i].x - at_start[j].x, at_start[i].y - at_start[j].y) -
+                         scene_.objects[i].radius - scene_.objects[j].radius;
+      if (gap < kMinHintGap) continue;
+      closing.push_back({lifted_[*p], static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), gap});
     }
   }
   for (NodeId a = 0; a < nodes; ++a) {
@@ -86,8 +78,8 @@ VerbMdp::VerbMdp(const sim::Scene& scene, const sim::RelationExtractor& extracto
     if (st.steps == 0) continue;
     for (const auto& [p, share] : st.share) {
       if (share < kStageHintShare - 1e-9) continue;
-      const auto c = std::find_if(closing.begin(), closing.end(), [&](const auto& h) { return h.first == p; });
-      hints_[a].push_back(c != closing.end() ? Hint{p, c->second} : Hint{p});
+      const auto c = std::find_if(closing.begin(), closing.end(), [&](const Hint& h) { return h.prop == p; });
+      hints_[a].push_back(c != closing.end() ? *c : Hint{p});
     }
   }
   // A contact the episode starts with is its scene (a waypoint lying on the
@@ -122,7 +114,6 @@ VerbMdp::State VerbMdp::initial() const {
   s.grounded = extractor_.extract(s.objects, nullptr, nullptr);
   s.lifted = lift(s.grounded);
   s.earlier_seen = earlier_seen(s.lifted, 0);
-  s.farthest = farthest(s.objects, {});
   std::vector<RecognitionEvent> events;
   s.recognizer.push_under_way(s.lifted, events);
   s.potential = compute_potential(s);
@@ -139,7 +130,6 @@ MdpStep<VerbMdp::State> VerbMdp::step(const State& s, int action) const {
   std::vector<RecognitionEvent> events;
   out.next.recognizer.push(out.next.lifted, events);
   out.next.earlier_seen = earlier_seen(out.next.lifted, s.earlier_seen);
-  out.next.farthest = farthest(out.next.objects, s.farthest);
   out.next.potential = compute_potential(out.next);
   if (forbidden(out.next) || out.next.recognizer.violated_now()) {
     out.cost = violation_cost_;
@@ -165,7 +155,6 @@ std::uint64_t VerbMdp::key(const State& s) const {
   }
   for (const auto& sc : s.world.scripts) mix((sc.intercepted ? 2 : 0) | (sc.arrived ? 1 : 0));
   mix(static_cast<std::int64_t>(s.earlier_seen));
-  for (double g : s.farthest) mix(std::llround(g * 1000.0));
   mix(-1);
   for (NodeId n : s.recognizer.positive_nodes()) mix(n);
   mix(-2);
@@ -187,29 +176,20 @@ double VerbMdp::compute_potential(const State& s) const {
   if (hints.empty() || stage_hint_weight_ == 0) return static_cast<double>(h);
   double missing = 0;
   for (const Hint& hint : hints) {
-    if (hint.pair < 0) {
+    if (hint.a < 0) {
       missing += s.lifted.contains(hint.prop) ? 0 : 1;
       continue;
     }
-    const auto k = static_cast<std::size_t>(hint.pair);
-    missing += distance_hint_share(gap(s.objects, k), s.farthest[k]);
+    const sim::ObjectState& x = s.objects[static_cast<std::size_t>(hint.a)];
+    const sim::ObjectState& y = s.objects[static_cast<std::size_t>(hint.b)];
+    const double gap = std::hypot(x.x - y.x, x.y - y.y) - scene_.objects[static_cast<std::size_t>(hint.a)].radius -
+                       scene_.objects[static_cast<std::size_t>(hint.b)].radius;
+    missing += distance_hint_share(gap, hint.start_gap);
   }
   return static_cast<double>(h) + stage_hint_weight_ * missing / static_cast<double>(hints.size());
 }
 
-double VerbMdp::gap(const std::vector<sim::ObjectState>& objects, std::size_t pair) const {
-  const auto [a, b] = gap_pairs_[pair];
-  return std::hypot(objects[a].x - objects[b].x, objects[a].y - objects[b].y) - scene_.objects[a].radius -
-         scene_.objects[b].radius;
-}
-
-std::vector<double> VerbMdp::farthest(const std::vector<sim::ObjectState>& objects, std::vector<double> before) const {
-  before.resize(gap_pairs_.size(), 0.0);
-  for (std::size_t k = 0; k < gap_pairs_.size(); ++k) before[k] = std::max(before[k], gap(objects, k));
-  return before;
-}
-
-double distance_hint_share(double gap, double farthest) { return std::clamp(gap / farthest, 0.0, 1.0); }
+double distance_hint_share(double gap, double start_gap) { return std::clamp(gap / start_gap, 0.0, 1.0); }
 
 bool VerbMdp::forbidden(const State& s) const {
   if (std::any_of(forbidden_.begin(), forbidden_.end(), [&](PropId c) { return s.lifted.contains(c); })) return true;

@@ -18,11 +18,10 @@
 //    times the share of them the state lacks. Inside a stage h is flat; the
 //    hints break the tie ("approach the place", where avoid's machine only
 //    says "be at the place"). A hint that the distance between two objects
-//    decreases is lacking by the share of the farthest gap between them so
-//    far (centre distance less both radii; the episode's start included)
-//    still open, in [0, 1], not by whether the last step shrank it: a fast
-//    approach lacks less than a slow one, from wherever it starts (see
-//    distance_hint_share).
+//    decreases is lacking by the share of the episode's starting gap between
+//    them (centre distance less both radii) still open, in [0, 1], not by
+//    whether the last step shrank it: a fast approach lacks less than a slow
+//    one (see distance_hint_share).
 //  - the forbidden contacts, the Collision propositions between two roles
 //    that no stage's demonstrations held and no edge asks for: touching one
 //    is a violation (cost and terminal) — "never the enemy" — what positive
@@ -65,9 +64,9 @@ inline constexpr double kStageHintShare = 0.5;
 inline constexpr double kMinHintGap = 0.05;
 
 // How much of a distance-decrease hint a state lacks: the share of the
-// farthest gap so far still open, gap / farthest clamped to [0, 1] (1: as
-// far as it has ever been, 0: touching).
-double distance_hint_share(double gap, double farthest);
+// starting gap still open, gap / start_gap clamped to [0, 1] (1: no closer
+// than at the start, 0: touching).
+double distance_hint_share(double gap, double start_gap);
 
 class VerbMdp {
  public:
@@ -79,7 +78,6 @@ class VerbMdp {
     StreamingRecognizer recognizer;
     std::int32_t steps = 0;
     std::uint64_t earlier_seen = 0;  // bit k: the k-th "earlier" contact of an order has held
-    std::vector<double> farthest = {};  // per gap pair (VerbMdp::gap_pairs_): the largest gap so far
     double potential = 0;            // h(s), computed once when the state is made
   };
 
@@ -114,19 +112,14 @@ class VerbMdp {
   // (propositions held in at least kStageHintShare of the stage's steps),
   // and the forbidden contacts (Collision propositions between two roles no
   // stage held and no edge asks for).
-  // A hint; a distance-decrease hint between two objects also names their
-  // pair in gap_pairs_.
+  // A hint; a distance-decrease hint between objects a and b (scene
+  // indices) also carries the gap between them in the scene's first state.
   struct Hint {
     PropId prop = 0;
-    std::int32_t pair = -1;  // -1: a 0/1 hint
+    std::int32_t a = -1, b = -1;  // -1: a 0/1 hint
+    double start_gap = 0;
   };
   std::vector<std::vector<Hint>> hints_;
-  // The object pairs (scene indices, a < b) some distance-decrease hint
-  // measures by their gap.
-  std::vector<std::pair<std::size_t, std::size_t>> gap_pairs_;
-  double gap(const std::vector<sim::ObjectState>& objects, std::size_t pair) const;
-  // `before` (empty: none yet) with each pair's current gap taken in.
-  std::vector<double> farthest(const std::vector<sim::ObjectState>& objects, std::vector<double> before) const;
   std::vector<PropId> forbidden_;
   // The positive machine's contact orders (a before b) as (bit of a, b); at
   // most 64 distinct a's are kept.
