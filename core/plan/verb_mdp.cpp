@@ -184,9 +184,7 @@ double VerbMdp::compute_potential(const State& s) const {
     const sim::ObjectState& y = s.objects[static_cast<std::size_t>(hint.b)];
     const double gap = std::hypot(x.x - y.x, x.y - y.y) - scene_.objects[static_cast<std::size_t>(hint.a)].radius -
                        scene_.objects[static_cast<std::size_t>(hint.b)].radius;
-    // Half whether the distance shrinks now (the 0/1 hint: a gradient at any
-    // gap), half how much of the starting gap is still open (speed).
-    missing += 0.5 * (s.lifted.contains(hint.prop) ? 0 : 1) + 0.5 * distance_hint_share(gap, hint.start_gap);
+    missing += distance_hint_share(gap, hint.start_gap);
   }
   return static_cast<double>(h) + stage_hint_weight_ * missing / static_cast<double>(hints.size());
 }
