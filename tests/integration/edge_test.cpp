@@ -383,17 +383,31 @@ TEST(Edge, EveryTransportRefusalIsLoggedAndCounted) {
        {400, "POST /v1/verbs HTTP/1.1\r\nContent-Length: 3\r\nTransfer-Encoding: chunked\r\n\r\n0\r\n\r\n"}},
       {"body-too-large", {413, "POST /v1/verbs HTTP/1.1\r\nContent-Length: 5000\r\n\r\n{}"}},
   };
+  // A held connection's slot is given back just after its socket closes: on a
+  // loaded machine the next connection may still find every slot taken. Such
+  // a 503 is a refusal too (counted and logged as one); the request is sent
+  // again once a slot is free.
+  int late_slots = 0;
   for (const auto& [reason, p] : provoke) {
-    RawConnection conn(d.port());
-    conn.send_all(p.second);
-    const auto answer = conn.read_response(5000);
+    std::string answer;
+    for (;;) {
+      RawConnection conn(d.port());
+      conn.send_all(p.second);
+      answer = conn.read_response(5000);
+      if (status_of(answer) != 503 || body_of(answer).value("type", "") != "urn:verbd:problem:too-many-connections" ||
+          late_slots >= 100) {
+        break;
+      }
+      ++late_slots;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
     EXPECT_EQ(status_of(answer), p.first) << reason << ": " << answer.substr(0, 300);
     EXPECT_EQ(body_of(answer).value("type", ""), "urn:verbd:problem:" + reason) << answer.substr(0, 300);
   }
   auto c = d.client();
   auto m = c->Get("/metrics");
   ASSERT_TRUE(m);
-  std::map<std::string, int> want = {{"too-many-connections", 1}, {"request-timeout", 5}};
+  std::map<std::string, int> want = {{"too-many-connections", 1 + late_slots}, {"request-timeout", 5}};
   for (const auto& [reason, p] : provoke) want[reason] = 1;
   for (const auto& [reason, n] : want) {
     EXPECT_EQ(counter(m->body, "verbd_http_refusals_total{reason=\"" + reason + "\"}"), n) << reason << "\n" << m->body;
