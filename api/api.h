@@ -200,13 +200,12 @@ class Api {
   // Read-your-writes (training.cpp). parse_wait reads ?wait= (a duration:
   // 10s, 500ms, or seconds) bounded by max_training_wait; none without it.
   std::optional<Problem> parse_wait(const httplib::Request& req, std::optional<std::chrono::milliseconds>* wait) const;
-  // The training of verb `v` (as just read) as the API shows it: counters,
-  // whether a build is running, the versions of its models.
+  // The training of verb `v` (as just read) as the API shows it: counters
+  // and the versions of its models.
   struct TrainingNow {
     std::int64_t verb_id = 0;
     std::int64_t changes = 0;
     std::int64_t trained_through = 0;
-    bool building = false;
     std::map<ModelKind, std::int64_t> versions;
   };
   Result<TrainingNow> training_now(const storage::Verb& v);

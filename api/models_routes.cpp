@@ -41,11 +41,13 @@ json excluded_json(storage::Store& store, const std::string& verb) {
 }
 
 // The training members of a model answer: the change counter its models
-// include, the verb's counter, and whether a build is pending.
-void add_counters(json& out, std::int64_t trained_through, std::int64_t changes, bool building) {
+// include, the verb's counter, and whether changes wait for a build. A build
+// that runs with nothing new (a warm-up, a retry that lost a race) is not
+// pending: it would change the answer, and so its ETag, for nothing.
+void add_counters(json& out, std::int64_t trained_through, std::int64_t changes) {
   out["trained_through"] = trained_through;
   out["changes"] = changes;
-  out["pending"] = changes > trained_through || building;
+  out["pending"] = changes > trained_through;
 }
 
 // A JSON model answer with a strong ETag from its body; 304 without a body
@@ -79,7 +81,7 @@ Reply Api::get_model(const Call& c) {
   json out{{"verb", m->verb}, {"kind", model_kind_name(m->kind)}, {"version", m->version},
            {"trained_on", m->trained_on}, {"excluded", excluded_json(store_, m->verb)},
            {"updated_at", m->updated_at}};
-  add_counters(out, m->trained_through, v->changes, trainer_.building(v->id));
+  add_counters(out, m->trained_through, v->changes);
   out["model"] = json::parse(m->body, nullptr, false);
   return tagged(c.req, out);
 }
@@ -137,7 +139,7 @@ Reply Api::vfsm_model(const Call& c, const std::string& verb) {
     if (!v) return Reply::fail(problem_from(v.error()));
     json out{{"verb", verb}, {"kind", "vfsm"}, {"version", version}, {"positive", part(*pos)},
              {"negative", std::move(negative)}, {"excluded", excluded_json(store_, verb)}};
-    add_counters(out, pos->trained_through, v->changes, trainer_.building(v->id));
+    add_counters(out, pos->trained_through, v->changes);
     return tagged(c.req, out);
   }
   SymbolTable symbols;
@@ -208,7 +210,7 @@ Reply Api::model_events(const Call& c) {
       for (const auto& [kind, version] : now->versions) versions[model_kind_name(kind)] = version;
       return jobs::sse_text(now->trained_through, "model-ready",
                             {{"verb", verb}, {"trained_through", now->trained_through}, {"changes", now->changes},
-                             {"pending", now->changes > now->trained_through || now->building},
+                             {"pending", now->changes > now->trained_through},
                              {"versions", std::move(versions)}});
     };
     write_sse(res, after, source, [this] { return draining(); },

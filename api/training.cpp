@@ -56,7 +56,6 @@ Result<Api::TrainingNow> Api::training_now(const storage::Verb& v) {
   TrainingNow now;
   now.verb_id = v.id;
   now.changes = v.changes;
-  now.building = trainer_.building(v.id);
   // The trainer is the only writer of trained_through: what it stored last
   // is at least as new as the verb read before.
   if (auto trained = trainer_.trained(v.id); trained && trained->trained_through >= v.trained_through) {
@@ -76,8 +75,8 @@ json Api::verb_view(const storage::Verb& v) {
   json out = verb_json(v);
   auto now = training_now(v);
   if (!now) return out;  // the store is busy: the verb without its training
-  // Pending: changes the stored models do not include yet. A build of a
-  // verb that has none (the trainer's warm-up after a start) is not.
+  // Pending: changes the stored models do not include yet (as in the model
+  // answers, models_routes.cpp).
   out["training"] = {{"changes", now->changes},
                      {"trained_through", now->trained_through},
                      {"pending", now->changes > now->trained_through}};
