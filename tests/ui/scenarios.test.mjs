@@ -5,10 +5,11 @@
 // where the user sees it; both viewports.
 import { test, after, before } from "node:test";
 import assert from "node:assert/strict";
-import { existsSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
+import { mkdtempSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
-import { startDaemon, launchBrowser, openPage, call, overflowsSideways, screenshot, sharedData } from "./lib/harness.mjs";
+import { startDaemon, launchBrowser, openPage, call, overflowsSideways, screenshot } from "./lib/harness.mjs";
+import { goScenarios, smallGoYaml } from "./lib/ww2d.mjs";
 
 let browser;
 before(async () => {
@@ -18,31 +19,13 @@ after(async () => {
   await browser?.close();
 });
 
-const SMALL_YAML = ["55", "45"].map((x) => `---
-start:
-  - name: person
-    className: agent
-    attributes: {x: 50, y: 50, heading: 0, vx: 0, vy: 0, vtheta: 0, shape-type: circle, radius: 0.25}
-  - name: place
-    className: obstacle
-    attributes: {x: ${x}, y: 50, heading: 0, vx: 0, vy: 0, vtheta: 0, shape-type: circle, radius: 0.5}
-actions: [person 1000, person 1000]
-`).join("");
-
-// The teacher's go scenarios as a file to pick, and how many it holds.
-function goYaml(dir) {
-  const shared = join(sharedData, "teacher/ww2d/go.yaml");
-  const text = sharedData && existsSync(shared) ? readFileSync(shared, "utf8") : SMALL_YAML;
-  const file = join(dir, "go.yaml");
-  writeFileSync(file, text);
-  return { file, count: (text.match(/^---/gm) ?? []).length };
-}
+const SMALL_YAML = smallGoYaml([["55", "50"], ["45", "50"]]);
 
 test("upload a YAML set with the file picker and see its layouts", async () => {
   const d = await startDaemon();
   const dir = mkdtempSync(join(tmpdir(), "verbd-ui-sc-"));
   try {
-    const { file, count } = goYaml(dir);
+    const { file, count } = goScenarios(dir, SMALL_YAML);
     const page = await openPage(browser, d.url);
     await page.goto(d.url + "/ui/#/scenarios");
     await page.getByText("No scenario sets yet").waitFor();

@@ -7,10 +7,11 @@
 import { test, after, before } from "node:test";
 import assert from "node:assert/strict";
 import { execFileSync } from "node:child_process";
-import { existsSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
+import { mkdtempSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
-import { startDaemon, launchBrowser, openPage, call, overflowsSideways, screenshot, sharedData } from "./lib/harness.mjs";
+import { startDaemon, launchBrowser, openPage, call, overflowsSideways, screenshot } from "./lib/harness.mjs";
+import { goScenarios, smallGoYaml } from "./lib/ww2d.mjs";
 
 let browser;
 before(async () => {
@@ -20,29 +21,11 @@ after(async () => {
   await browser?.close();
 });
 
-// The teacher's go scenarios (the authors' file, else three written here).
-function goYaml(dir) {
-  const shared = join(sharedData, "teacher/ww2d/go.yaml");
-  const text = sharedData && existsSync(shared) ? readFileSync(shared, "utf8") : [["55", "50"], ["45", "50"], ["50", "55"]].map(([x, y]) => `---
-start:
-  - name: person
-    className: agent
-    attributes: {x: 50, y: 50, heading: 0, vx: 0, vy: 0, vtheta: 0, shape-type: circle, radius: 0.25}
-  - name: place
-    className: obstacle
-    attributes: {x: ${x}, y: ${y}, heading: 0, vx: 0, vy: 0, vtheta: 0, shape-type: circle, radius: 0.5}
-actions: [person 1000, person 1000, person 1000]
-`).join("");
-  const file = join(dir, "go.yaml");
-  writeFileSync(file, text);
-  return { file, text };
-}
-
 test("three teaching episodes draw a learning curve that grows as each finishes", async () => {
   const d = await startDaemon();
   const dir = mkdtempSync(join(tmpdir(), "verbd-ui-teach-"));
   try {
-    const { file, text } = goYaml(dir);
+    const { file, text } = goScenarios(dir, smallGoYaml([["55", "50"], ["45", "50"], ["50", "55"]], 3));
     await call(d.url, "POST", "/v1/verbs", { name: "go", roles: ["agent", "place"] });
     const set = await call(d.url, "POST", "/v1/scenarios?verb=go&name=go-teacher", text, { type: "application/yaml" });
     const page = await openPage(browser, d.url);

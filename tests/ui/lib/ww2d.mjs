@@ -3,7 +3,7 @@
 // scenarios, or, when the data is absent, on scenarios made by `verbd
 // scenarios generate`.
 import { execFileSync } from "node:child_process";
-import { existsSync, readFileSync } from "node:fs";
+import { existsSync, readFileSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
 import { sharedData, call } from "./harness.mjs";
 
@@ -15,6 +15,33 @@ export function scenariosFile(verb, dir) {
   const out = join(dir, `${verb}.yaml`);
   execFileSync(process.env.VERBD_BIN, ["scenarios", "generate", "--verb", verb, "--count", "12", "--seed", "1", "--out", out]);
   return out;
+}
+
+// A small go set in the teacher's format, written here (no data needed):
+// person at (10 m, 10 m) facing +x, the place at each of `places` ([x, y] in
+// the files' units of 0.2 m), each scenario with `forward` forward actions.
+export function smallGoYaml(places, forward = 2) {
+  const actions = Array(forward).fill("person 1000").join(", ");
+  return places.map(([x, y]) => `---
+start:
+  - name: person
+    className: agent
+    attributes: {x: 50, y: 50, heading: 0, vx: 0, vy: 0, vtheta: 0, shape-type: circle, radius: 0.25}
+  - name: place
+    className: obstacle
+    attributes: {x: ${x}, y: ${y}, heading: 0, vx: 0, vy: 0, vtheta: 0, shape-type: circle, radius: 0.5}
+actions: [${actions}]
+`).join("");
+}
+
+// The authors' go scenarios when the data is there, else `fallback`; as text
+// and as a file in `dir` (for a file picker).
+export function goScenarios(dir, fallback) {
+  const shared = sharedData ? join(sharedData, "teacher", "ww2d", "go.yaml") : "";
+  const text = shared && existsSync(shared) ? readFileSync(shared, "utf8") : fallback;
+  const file = join(dir, "go.yaml");
+  writeFileSync(file, text);
+  return { file, text, count: (text.match(/^---/gm) ?? []).length };
 }
 
 export function scenarioCount(file) {
