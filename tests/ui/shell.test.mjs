@@ -46,7 +46,9 @@ test("keyboard: the sections are reachable with Tab and Enter", async () => {
     assert.ok(reached, "Tab never reached the Scenarios link");
     await page.keyboard.press("Enter");
     await page.waitForURL(/#\/scenarios$/);
-    assert.equal(await page.locator('nav a[aria-current="page"]').textContent(), "Scenarios");
+    // The URL changes before the hashchange handler renders: wait for the nav to follow.
+    await page.locator('nav a[aria-current="page"]').filter({ hasText: "Scenarios" }).waitFor();
+    assert.equal(await page.locator('nav a[aria-current="page"]').count(), 1);
   } finally {
     await d.stop();
   }
