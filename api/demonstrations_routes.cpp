@@ -2,6 +2,10 @@
 // NDJSON), POST /v1/verbs/{verb}:import (a Kerr Lisp fluent file), GET
 // /v1/verbs/{verb}/demonstrations, GET/DELETE /v1/demonstrations/{id} and
 // PUT /v1/demonstrations/{id}/label (given, or ?auto=true: the validator's).
+#include <algorithm>
+#include <string>
+#include <vector>
+
 #include <httplib.h>
 
 #include "api/api.h"
@@ -73,22 +77,23 @@ Parsed ndjson_to_body(const std::string& text) {
 }
 
 // ?include=states: the relational form's states, one per step as recognition
-// counts them (consecutive identical states collapsed), and for a tracks
-// trace each step's first frame ("step_frames"), so that a player of the
-// frames can show the state and place recognition's steps. Refused past the
-// largest body the server accepts (the states cost about as much to send).
-Decoded<json> states_json(const storage::Demonstration& d, std::size_t max_bytes) {
-  const RelationalTrace& r = *d.relational;
+// counts them (consecutive identical states collapsed, whatever the format
+// the trace was uploaded in), and for a tracks trace each step's first frame
+// ("step_frames"), so that a player of the frames can show the state and
+// place recognition's steps. Refused past the largest body the server
+// accepts (the states cost about as much to send).
+std::size_t states_bytes(const RelationalTrace& r) {
   std::size_t bytes = 2 + 3 * static_cast<std::size_t>(std::max(r.length, 0));
   for (const auto& f : r.fluents) {
     bytes += static_cast<std::size_t>(std::max(f.end - f.start, 0)) * (f.prop.size() + 3);
   }
-  if (bytes > max_bytes) {
-    return {std::nullopt, too_much_work("the states of the answer, in bytes (estimated)", bytes, max_bytes,
-                                        "max-body-bytes", "include")};
-  }
+  return bytes;
+}
+
+// `trace` is the demonstration's trace as uploaded (demo_json's "trace").
+json states_json(const storage::Demonstration& d, const json& trace) {
   SymbolTable symbols;
-  const Pmts pmts = pmts_of(r, symbols);
+  const Pmts pmts = collapse(pmts_of(*d.relational, symbols));
   json states = json::array();
   for (const State& s : pmts) {
     json props = json::array();
@@ -96,20 +101,31 @@ Decoded<json> states_json(const storage::Demonstration& d, std::size_t max_bytes
     states.push_back(std::move(props));
   }
   json out{{"states", std::move(states)}};
-  if (d.trace_format == "tracks" && d.trace_json) {
+  if (d.trace_format == "tracks" && trace.is_object() && trace.contains("tracks")) {
     // The frames' states again (the upload's extraction), collapsed the way
     // the stored form was; left out if they no longer agree (an older
     // extractor stored it).
-    const json trace = json::parse(*d.trace_json, nullptr, false);
-    if (trace.is_object() && trace.contains("tracks")) {
-      SymbolTable frame_symbols;
-      std::vector<std::size_t> first;
-      auto tracks = sim::tracks_from_json(trace["tracks"]);
-      auto frames = tracks ? sim::states_from_tracks(*tracks, frame_symbols) : Result<Pmts>(tracks.error());
-      if (frames && collapse(*frames, &first).size() == pmts.size()) out["step_frames"] = first;
+    SymbolTable frame_symbols;
+    std::vector<std::size_t> first;
+    auto tracks = sim::tracks_from_json(trace["tracks"]);
+    auto frames = tracks ? sim::states_from_tracks(*tracks, frame_symbols) : Result<Pmts>(tracks.error());
+    if (frames) {
+      const Pmts collapsed = collapse(*frames, &first);
+      // The same propositions step by step (each table interns in its own order).
+      auto names = [](const State& st, const SymbolTable& table) {
+        std::vector<std::string> n;
+        for (PropId p : st.props()) n.push_back(table.name(p));
+        std::sort(n.begin(), n.end());
+        return n;
+      };
+      bool same = collapsed.size() == pmts.size();
+      for (std::size_t k = 0; same && k < pmts.size(); ++k) {
+        same = names(collapsed[k], frame_symbols) == names(pmts[k], symbols);
+      }
+      if (same) out["step_frames"] = first;
     }
   }
-  return {std::move(out), {}};
+  return out;
 }
 
 }  // namespace
@@ -272,9 +288,23 @@ Reply Api::get_demonstration(const Call& c) {
   if (!d) return Reply::fail(problem_from(d.error()));
   json out = demo_json(*d);
   if (with_states) {
-    auto states = states_json(*d, options_.max_body_bytes);
-    if (!states.ok()) return Reply::fail(states.problem);
-    out.update(*states.value);
+    const std::size_t bytes = states_bytes(*d->relational);
+    if (bytes > options_.max_body_bytes) {
+      return Reply::fail(too_much_work("the states of the answer, in bytes (estimated)", bytes,
+                                       options_.max_body_bytes, "max-body-bytes", "include"));
+    }
+    // What building them holds is reserved like a body of their size.
+    auto held = memory_.reserve(bytes * kBodyMemoryFactor);
+    if (!held) {
+      Reply r = Reply::fail(Problem{503, "memory-budget",
+                                    "the requests in flight hold the server's memory budget (--memory-budget); "
+                                    "the states of this demonstration need about " +
+                                        std::to_string(bytes * kBodyMemoryFactor) + " bytes: retry shortly",
+                                    "include"});
+      r.headers.emplace_back("Retry-After", "1");
+      return r;
+    }
+    out.update(states_json(*d, out.contains("trace") ? out["trace"] : json()));
   }
   return Reply::json(200, out);
 }

@@ -47,7 +47,7 @@ const char* const kDocument = R"json(
         "created_at": {"type": "string", "format": "date-time"}, "demonstrations": {"type": "integer"},
         "labels": {"type": "object", "description": "the demonstrations counted by label", "properties": {
           "success": {"type": "integer"}, "violation": {"type": "integer"}, "neither": {"type": "integer"}, "unlabelled": {"type": "integer"}}},
-        "training": {"type": "object", "description": "the verb's change counter, the change its stored models include, and whether changes wait for a build (changes > trained_through)", "properties": {
+        "training": {"type": "object", "description": "the verb's change counter, the change its stored models include, and whether changes wait for a build (changes > trained_through); left out, with models, when the store is too busy to read them", "properties": {
           "changes": {"type": "integer"}, "trained_through": {"type": "integer"}, "pending": {"type": "boolean"}}},
         "models": {"type": "object", "description": "the version of each stored model by kind (signature, vfsm-positive, vfsm-negative)", "additionalProperties": {"type": "integer"}}}},
       "Training": {"type": "object", "description": "Writes answer before their models are built (the trainer builds off the request path). A model includes this write once the verb's trained_through >= change.", "required": ["change", "trained_through", "pending"], "properties": {
@@ -86,6 +86,8 @@ const char* const kDocument = R"json(
         "scenario": {"type": "string", "nullable": true},
         "created_at": {"type": "string", "format": "date-time"}, "updated_at": {"type": "string", "format": "date-time"},
         "trace": {"$ref": "#/components/schemas/Trace"},
+        "states": {"type": "array", "items": {"type": "array", "items": {"type": "string"}}, "description": "with ?include=states: the true propositions per collapsed step"},
+        "step_frames": {"type": "array", "items": {"type": "integer"}, "description": "with ?include=states, a tracks trace: the first frame of each step"},
         "training": {"$ref": "#/components/schemas/Training"}, "models": {"$ref": "#/components/schemas/TrainedVersions"}}},
       "VfsmPart": {"type": "object", "properties": {
         "version": {"type": "integer"}, "trained_on": {"type": "array", "items": {"type": "integer"}},
@@ -284,8 +286,8 @@ const char* const kDocument = R"json(
       "parameters": [{"$ref": "#/components/parameters/id"}],
       "get": {"operationId": "getDemonstration", "summary": "One demonstration with its trace as uploaded",
         "parameters": [{"name": "include", "in": "query", "required": false, "schema": {"type": "string", "enum": ["states"]},
-          "description": "states: also `states`, the relational form's true propositions per step (consecutive identical states collapsed: the steps POST /v1/recognize counts), and for a tracks trace `step_frames`, the first frame of each step. 422 too-much-work when the states would pass --max-body-bytes"}],
-        "responses": {"200": {"description": "The demonstration", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Demonstration"}}}}, "404": {"$ref": "#/components/responses/Problem"}}},
+          "description": "states: also `states`, the relational form's true propositions per step (consecutive identical states collapsed, whatever the trace's format: the steps POST /v1/recognize counts), and for a tracks trace `step_frames`, the first frame of each step. 422 too-much-work when the states would pass --max-body-bytes (estimated before collapsing); 503 memory-budget while the requests in flight hold the memory building them needs"}],
+        "responses": {"200": {"description": "The demonstration", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Demonstration"}}}}, "404": {"$ref": "#/components/responses/Problem"}, "422": {"$ref": "#/components/responses/Problem"}}},
       "delete": {"operationId": "deleteDemonstration", "summary": "Delete a demonstration; the models are retrained without it off the request path",
         "parameters": [{"$ref": "#/components/parameters/wait"}],
         "responses": {"204": {"description": "Deleted. The training state as headers (a 204 has no body): Training-Change, Training-Trained-Through, Training-Pending (true|false) and, with ?wait=, Training-Wait (included|timeout|refused-busy)"}, "404": {"$ref": "#/components/responses/Problem"}}}

@@ -177,14 +177,19 @@ Result<Paged<Demonstration>> SqliteStore::list_demonstrations(const std::string&
   VERBD_READER(r);
   auto v = verb_row(*r.get(), verb, false);  // its id only: no count
   if (!v) return v.error();
-  // ?4 / ?5 empty: no filter on the label / source ('' is neither a label nor a source).
-  auto q = r->query(std::string("SELECT ") + kDemoColumns +
-                    " FROM demonstrations d JOIN verbs v ON v.id = d.verb_id WHERE d.verb_id = ?1 AND d.id > ?2 "
-                    "AND (?4 = '' OR (?4 = 'unlabelled' AND d.label IS NULL) OR d.label = ?4) "
-                    "AND (?5 = '' OR d.source = ?5) ORDER BY d.id LIMIT ?3");
-  const std::string label = filter.unlabelled ? "unlabelled" : filter.label ? label_name(*filter.label) : "";
-  const std::string source = filter.source ? std::string(source_name(*filter.source)) : "";
-  q.bind(1, v->id).bind(2, page.after_id).bind(3, std::int64_t{page.size} + 1).bind(4, label).bind(5, source);
+  // One fixed text per filter, each a plain conjunction of equalities, so
+  // that SQLite walks the index of that filter (migration 8) in id order and
+  // reads only the rows of the page; an OR of optional filters defeats every
+  // index and reads each demonstration of the verb.
+  std::string where = "d.verb_id = ?1 AND d.id > ?2";
+  if (filter.unlabelled) where += " AND d.label IS NULL";
+  else if (filter.label) where += " AND d.label = ?4";
+  if (filter.source) where += " AND d.source = ?5";
+  auto q = r->query(std::string("SELECT ") + kDemoColumns + " FROM demonstrations d JOIN verbs v ON v.id = d.verb_id WHERE " +
+                    where + " ORDER BY d.id LIMIT ?3");
+  q.bind(1, v->id).bind(2, page.after_id).bind(3, std::int64_t{page.size} + 1);
+  if (filter.label && !filter.unlabelled) q.bind(4, std::string(label_name(*filter.label)));
+  if (filter.source) q.bind(5, std::string(source_name(*filter.source)));
   std::vector<Demonstration> rows;
   while (q.step()) rows.push_back(demo_from_row(q));
   if (q.error()) return from_query(q, "listing demonstrations");

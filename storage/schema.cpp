@@ -221,11 +221,15 @@ ALTER TABLE demonstrations DROP COLUMN relational;
 ALTER TABLE demonstrations RENAME COLUMN relational_v7 TO relational;
 )sql",
     // 8: a verb's demonstrations counted by label (the verb view's
-    // "labels") and listed by label or source (GET …/demonstrations?label=&
-    // source=) from an index, without reading their rows: GET /v1/verbs/go
-    // of 100 001 demonstrations in 17 ms instead of 53 ms (docs/results.md).
+    // "labels", from the first index without reading rows: GET /v1/verbs/go
+    // of 100 001 demonstrations in 17 ms instead of 53 ms, docs/results.md),
+    // and listed by label, source or both (GET …/demonstrations?label=&
+    // source=) in id order from the index of that filter, reading only the
+    // rows of the page.
     R"sql(
-CREATE INDEX demonstrations_by_label ON demonstrations(verb_id, label, source);
+CREATE INDEX demonstrations_by_label ON demonstrations(verb_id, label, id);
+CREATE INDEX demonstrations_by_source ON demonstrations(verb_id, source, id);
+CREATE INDEX demonstrations_by_label_source ON demonstrations(verb_id, label, source, id);
 )sql",
 };
 constexpr int kMigrationCount = static_cast<int>(sizeof(kMigrations) / sizeof(kMigrations[0]));

@@ -6,7 +6,7 @@
 // and Box2D's profile timer reads no clock.
 #include "server/process_tuning.h"
 
-#include <box2d/b2_timer.h>
+#include <box2d/box2d.h>
 #include <gtest/gtest.h>
 #include <spdlog/sinks/ostream_sink.h>
 #include <spdlog/spdlog.h>
@@ -64,6 +64,36 @@ TEST_F(ProcessTuning, BoxTwoDsProfileTimerReadsNoClock) {
   EXPECT_EQ(timer.GetMilliseconds(), 0.0f);
   timer.Reset();
   EXPECT_EQ(timer.GetMilliseconds(), 0.0f);
+}
+
+// And libbox2d's own timers are these: its calls reach the executable's
+// b2Timer through the PLT (a Box2D linked statically or bound with
+// -Bsymbolic would keep timing itself, and the saving would be lost
+// silently). A world of many touching bodies stepped for a while would show
+// a step time well above 0 ms if Box2D still read the clock.
+TEST_F(ProcessTuning, LibBoxTwoDsWorldStepsReadNoClock) {
+  b2World world(b2Vec2(0.0f, 0.0f));
+  b2CircleShape circle;
+  circle.m_radius = 0.25f;
+  for (int i = 0; i < 400; ++i) {
+    b2BodyDef def;
+    def.type = b2_dynamicBody;
+    def.position.Set(static_cast<float>(i % 20) * 0.45f, static_cast<float>(i / 20) * 0.45f);
+    def.linearVelocity.Set(static_cast<float>(i % 7) - 3.0f, static_cast<float>(i % 5) - 2.0f);
+    world.CreateBody(&def)->CreateFixture(&circle, 1.0f);
+  }
+  float step = 0.0f, solve = 0.0f, collide = 0.0f;
+  const auto start = std::chrono::steady_clock::now();
+  int steps = 0;
+  for (; steps < 200 || std::chrono::steady_clock::now() - start < std::chrono::milliseconds(50); ++steps) {
+    world.Step(0.015f, 8, 3);
+    step += world.GetProfile().step;
+    solve += world.GetProfile().solve;
+    collide += world.GetProfile().collide;
+  }
+  EXPECT_EQ(step, 0.0f) << steps << " steps";
+  EXPECT_EQ(solve, 0.0f);
+  EXPECT_EQ(collide, 0.0f);
 }
 
 TEST_F(ProcessTuning, DatabaseTimestampsAreTheRealTime) {

@@ -100,6 +100,15 @@ TEST_F(TracksTest, StatesOnRequestGiveEachStepAndItsFirstFrame) {
   ASSERT_EQ(sb.status, 200) << sb.body.dump();
   EXPECT_EQ(sb.body["states"], (json{{"A(r2)"}, {"A(r2)", "B(r2)"}}));
   EXPECT_FALSE(sb.body.contains("step_frames"));
+  // A fluents trace is stored step by step; its states are collapsed as
+  // recognition counts them, so recognition's steps index them.
+  auto fl = post(*c, "/v1/verbs/go/demonstrations",
+                 {{"trace", {{"fluents", {{{"p", "A(r2)"}, {"start", 0}, {"end", 3}}, {{"p", "B(r2)"}, {"start", 2}, {"end", 5}}}},
+                             {"length", 5}}}});
+  ASSERT_EQ(fl.status, 201) << fl.body.dump();
+  auto fb = get(*c, "/v1/demonstrations/" + std::to_string(fl.body["id"].get<int>()) + "?include=states");
+  ASSERT_EQ(fb.status, 200) << fb.body.dump();
+  EXPECT_EQ(fb.body["states"], (json{{"A(r2)"}, {"A(r2)", "B(r2)"}, {"B(r2)"}})) << fb.body.dump();
   expect_problem(get(*c, path + "?include=frames"), 422, "include");
 }
 

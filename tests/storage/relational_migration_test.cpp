@@ -97,11 +97,12 @@ TEST_F(RelationalMigrationTest, AVersion6FileIsConvertedAndReadsBackTheSame) {
   EXPECT_GT(add(demo(Label::kSuccess, 2)), gone);
   store_.reset();
   EXPECT_EQ(count_on_file("SELECT count(*) FROM demonstrations WHERE typeof(relational) <> 'blob'"), 0);
-  // Its two indexes stay through migration 7; migration 8 adds the third.
+  // Its two indexes stay through migration 7; migration 8 adds three, one per list filter.
   EXPECT_EQ(count_on_file("SELECT count(*) FROM pragma_index_list('demonstrations') WHERE name IN "
-                          "('demonstrations_by_verb', 'demonstrations_by_change', 'demonstrations_by_label')"),
-            3);
-  EXPECT_EQ(count_on_file("SELECT count(*) FROM pragma_index_list('demonstrations')"), 3);
+                          "('demonstrations_by_verb', 'demonstrations_by_change', 'demonstrations_by_label', "
+                          "'demonstrations_by_source', 'demonstrations_by_label_source')"),
+            5);
+  EXPECT_EQ(count_on_file("SELECT count(*) FROM pragma_index_list('demonstrations')"), 5);
 }
 
 TEST_F(RelationalMigrationTest, ARowThatDoesNotDecodeRefusesTheFileAndLeavesItAtVersion6) {
