@@ -1,15 +1,17 @@
 """The client's parts that need no daemon: the SSE parser, the retry waits, the
 NDJSON lines and their chunks, problem documents that are not JSON."""
 
+import http.server
 import json
 import os
 import sys
+import threading
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from verbd_client import ProblemError, traces  # noqa: E402
-from verbd_client.sse import EventParser  # noqa: E402
+from verbd_client.sse import EventParser, EventStream  # noqa: E402
 from verbd_client.transport import Response, Transport, problem_of  # noqa: E402
 
 
@@ -46,6 +48,50 @@ class RetryWaitTest(unittest.TestCase):
                          ("http", "localhost", 8080, "/prefix/v1/verbs?b=true"))
         with self.assertRaises(ValueError):
             Transport("ftp://x")
+
+
+class EventStreamWaitTest(unittest.TestCase):
+    """The waits between event connections follow Transport.wait_before_retry: a 503's
+    Retry-After, then exponential backoff (with jitter) after connections cut short."""
+
+    def test_waits_follow_the_transport_rule(self):
+        answers = [
+            b"HTTP/1.1 503 Service Unavailable\r\nRetry-After: 2\r\nContent-Type: application/problem+json\r\n"
+            b"Content-Length: 2\r\nConnection: close\r\n\r\n{}",
+            b"HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nTransfer-Encoding: chunked\r\n\r\n"
+            b"f\r\nid: 1\ndata: 1\n\n\r\n",  # cut: no last chunk
+            b"HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nTransfer-Encoding: chunked\r\n\r\n",  # cut
+            b"HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nTransfer-Encoding: chunked\r\n\r\n"
+            b"f\r\nid: 2\ndata: 2\n\n\r\n0\r\n\r\n",
+        ]
+        seen = []
+
+        class Handler(http.server.BaseHTTPRequestHandler):
+            def do_GET(self):
+                seen.append(self.headers.get("Last-Event-ID"))
+                self.wfile.write(answers[len(seen) - 1])
+                self.wfile.flush()
+                self.close_connection = True
+
+            def log_message(self, *args):
+                pass
+
+        server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        threading.Thread(target=server.serve_forever, daemon=True).start()
+        try:
+            t = Transport(f"http://127.0.0.1:{server.server_port}", backoff=1.0, max_retry_wait=10)
+            waits = []
+            t.sleep = waits.append
+            with EventStream(t, "/v1/events", read_timeout=5) as s:
+                self.assertEqual([e.data for e in s], [1, 2])
+        finally:
+            server.shutdown()
+            server.server_close()
+        self.assertEqual(seen, [None, None, "1", "1"])
+        self.assertEqual(len(waits), 3, waits)
+        self.assertEqual(waits[0], 2.0)                 # Retry-After
+        self.assertTrue(0.5 <= waits[1] <= 1.5, waits)  # backoff * 2^0 * jitter
+        self.assertTrue(1.0 <= waits[2] <= 3.0, waits)  # backoff * 2^1 * jitter
 
 
 class NdjsonTest(unittest.TestCase):

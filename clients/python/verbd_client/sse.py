@@ -10,7 +10,10 @@ It stops when verbd ends the stream (the stream closed, the job finished, the
 verb deleted); after ``max_reconnects`` reconnections in a row that brought
 no event, it raises the last error. A reconnection answered 429 or 503 (the
 event connections are taken: verbd frees a cut one only when it next writes
-to it) waits ``Retry-After`` and tries again; any other error answer (404:
+to it) waits ``Retry-After`` and tries again; every wait between connections
+follows ``Transport.wait_before_retry`` (the server's ``Retry-After`` or
+``retry:`` field, else exponential backoff with jitter, within
+``max_retry_wait``; a 429/503 asking longer is raised); any other error answer (404:
 the stream was closed meanwhile) is raised as ProblemError.
 
 An EventStream is an iterator for one thread; ``close()`` (or leaving a
@@ -83,14 +86,12 @@ class EventParser:
 
 
 class EventStream:
-    def __init__(self, transport, path, last_event_id=None, read_timeout=30.0, max_reconnects=5,
-                 reconnect_wait=0.2):
+    def __init__(self, transport, path, last_event_id=None, read_timeout=30.0, max_reconnects=5):
         self._t = transport
         self._path = path
         self.last_event_id = last_event_id
         self.read_timeout = read_timeout
         self.max_reconnects = max_reconnects
-        self.reconnect_wait = reconnect_wait
         #: event connections opened so far (1 + reconnections that were answered 200)
         self.connections = 0
         self._conn = None
@@ -180,8 +181,8 @@ class EventStream:
                 # The event connections are taken (429, 503): wait as told, within bounds.
                 self._drop()
                 self._failures += 1
-                wait = e.retry_after if e.retry_after is not None else self.reconnect_wait
-                if e.status not in (429, 503) or self._failures > self.max_reconnects or wait > self._t.max_retry_wait:
+                wait = self._t.wait_before_retry(self._failures - 1, e.retry_after)
+                if e.status not in (429, 503) or self._failures > self.max_reconnects or wait is None:
                     self._done = True
                     raise
                 self._t.sleep(wait)
@@ -193,8 +194,11 @@ class EventStream:
                     self._done = True
                     raise TransportError(f"GET {self._path}: the event stream failed {self._failures} times: {e!r}",
                                          e, self._failures) from e
-                wait = self._parser.retry_ms / 1000 if self._parser.retry_ms else self.reconnect_wait
-                self._t.sleep(min(wait * self._failures, self._t.max_retry_wait))
+                # The transport's rule: the stream's own "retry:" (the server's word, as
+                # Retry-After is), else exponential backoff with jitter; within max_retry_wait.
+                told = self._parser.retry_ms / 1000 if self._parser.retry_ms else None
+                wait = self._t.wait_before_retry(self._failures - 1, told)
+                self._t.sleep(self._t.max_retry_wait if wait is None else wait)
                 continue
             if not line:  # the server ended the stream
                 self.close()
