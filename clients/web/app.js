@@ -24,8 +24,16 @@ function match(path) {
     const params = {};
     let ok = true;
     want.forEach((w, i) => {
-      if (w.startsWith(":")) params[w.slice(1)] = decodeURIComponent(parts[i]);
-      else if (w !== parts[i]) ok = false;
+      if (!w.startsWith(":")) {
+        if (w !== parts[i]) ok = false;
+        return;
+      }
+      try {
+        params[w.slice(1)] = decodeURIComponent(parts[i]);
+      } catch (e) {
+        if (!(e instanceof URIError)) throw e;
+        ok = false;  // not a valid escape (#/verbs/%E0%A4): no such page
+      }
     });
     if (ok) return { module, section, params, kind: pattern.split("/")[2] };
   }

@@ -77,13 +77,49 @@ test("with API keys: files are open, data needs the tab's key", async () => {
     page.verbd.expect(/401/);  // the first list, before the key is entered
     await page.goto(d.url + "/ui/");
     await page.getByRole("alert").filter({ hasText: "API key" }).waitFor();
+    assert.equal(await page.getByLabel("API key").getAttribute("name"), null, "a named key field would be submitted in the URL");
     await page.getByLabel("API key").fill(key);
     await page.getByRole("button", { name: "Use" }).click();
     await page.getByRole("link", { name: "guarded" }).waitFor();
+    assert.ok(!page.url().includes(key), page.url());
     // Kept for the tab (sessionStorage), so a reload still lists.
     await page.reload();
     await page.getByRole("link", { name: "guarded" }).waitFor();
     assert.equal(await page.evaluate(() => localStorage.length), 0, "the key must not be kept beyond the tab");
+    assert.deepEqual(page.verbd.problems(), []);
+  } finally {
+    await d.stop();
+  }
+});
+
+test("Enter in the key field before app.js runs never puts the key in the URL", async () => {
+  const d = await startDaemon();
+  const key = "s3cret-typed-too-early";
+  try {
+    const page = await openPage(browser, d.url);
+    page.verbd.expect(/Failed to load resource/);  // app.js held back on purpose
+    await page.route("**/ui/app.js", (route) => route.abort());
+    await page.goto(d.url + "/ui/");
+    await page.getByLabel("API key").fill(key);
+    await Promise.all([page.waitForEvent("framenavigated"), page.getByLabel("API key").press("Enter")]);
+    await page.waitForLoadState();
+    assert.ok(!page.url().includes(key), `the key is in the URL: ${page.url()}`);
+    assert.deepEqual(page.verbd.problems(), []);
+  } finally {
+    await d.stop();
+  }
+});
+
+test("a hash that is not valid percent-encoding is Not found, not an uncaught error", async () => {
+  const d = await startDaemon();
+  try {
+    await call(d.url, "POST", "/v1/verbs", { name: "approach", roles: ["agent"] });
+    const page = await openPage(browser, d.url);
+    await page.goto(d.url + "/ui/#/verbs");
+    await page.getByRole("link", { name: "approach" }).waitFor();
+    await page.evaluate(() => (location.hash = "#/verbs/%E0%A4"));
+    await page.getByRole("heading", { name: "Not found" }).waitFor();
+    assert.equal(await page.getByRole("link", { name: "approach" }).count(), 0, "the old view stayed");
     assert.deepEqual(page.verbd.problems(), []);
   } finally {
     await d.stop();
