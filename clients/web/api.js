@@ -76,19 +76,43 @@ export async function blobUrl(path, { signal } = {}) {
   return URL.createObjectURL(await res.blob());
 }
 
+// The longest Retry-After a refused event connection is waited for (as the
+// Python client's max_retry_wait); a longer one is raised.
+const MAX_RETRY_MS = 10000;
+
+// Retry-After (seconds, or an HTTP date) in ms; null when absent or unreadable.
+function retryAfterMs(res) {
+  const v = res.headers.get("Retry-After");
+  if (v === null || v.trim() === "") return null;
+  if (/^\d+$/.test(v.trim())) return Number(v.trim()) * 1000;
+  const at = Date.parse(v);
+  return Number.isNaN(at) ? null : Math.max(0, at - Date.now());
+}
+
 // Server-Sent Events read with fetch (EventSource cannot send the key):
 // calls onEvent({id, event, data}) for each event (data parsed as JSON when
 // it is JSON), reconnects after a dropped connection with Last-Event-ID, and
-// ends when the server ends the stream or `signal` aborts. Resolves with
-// the last event id seen.
+// ends when the server ends the stream or `signal` aborts. A connection
+// refused 429 or 503 (the daemon's event connections are all taken) is tried
+// again after its Retry-After (retryMs without one), up to MAX_RETRY_MS;
+// another error answer is thrown. Resolves with the last event id seen.
 export async function events(path, onEvent, { signal, lastEventId = 0, retryMs = 1000 } = {}) {
   let last = lastEventId;
   for (;;) {
     let ended = false;
+    let wait = retryMs;
+    let refused = null;  // a 429/503 that asked for a longer wait than MAX_RETRY_MS
     try {
       const h = headers({ Accept: "text/event-stream" });
       if (last) h["Last-Event-ID"] = String(last);
       const res = await fetch(path, { headers: h, signal });
+      if (res.status === 429 || res.status === 503) {
+        const told = retryAfterMs(res);
+        const problem = await fail(res);
+        if (told !== null && told > MAX_RETRY_MS) refused = problem;
+        wait = Math.max(100, told ?? retryMs);
+        throw problem;
+      }
       if (!res.ok) throw await fail(res);
       const reader = res.body.pipeThrough(new TextDecoderStream()).getReader();
       let buffer = "";
@@ -109,11 +133,25 @@ export async function events(path, onEvent, { signal, lastEventId = 0, retryMs =
       ended = true;
     } catch (e) {
       if (signal?.aborted) return last;
-      if (e instanceof ApiError && e.status < 500) throw e;
+      if (refused) throw refused;
+      if (e instanceof ApiError && e.status < 500 && e.status !== 429) throw e;
     }
     if (ended || signal?.aborted) return last;
-    await new Promise((r) => setTimeout(r, retryMs));
+    await sleep(wait, signal);
   }
+}
+
+// Resolves after ms, or at once when signal aborts.
+function sleep(ms, signal) {
+  return new Promise((resolve) => {
+    const t = setTimeout(done, ms);
+    function done() {
+      clearTimeout(t);
+      signal?.removeEventListener("abort", done);
+      resolve();
+    }
+    signal?.addEventListener("abort", done, { once: true });
+  });
 }
 
 function parseEvent(block) {

@@ -113,6 +113,24 @@ test("a verb's page: machines, heaviest tokens, filter, relabel, delete", async 
     await page.getByLabel("Source", { exact: true }).selectOption("");
     await page.locator(`table.demos tr[data-demo="${ids[0]}"]`).waitFor();
 
+    // Overlapping loads: the answer of an earlier, slow load (any label)
+    // arriving after the later one's (violation) is not shown.
+    const slowMs = 1500;
+    await page.route(/\/demonstrations\?/, async (route) => {
+      if (!route.request().url().includes("label=")) await new Promise((r) => setTimeout(r, slowMs));
+      await route.fallback();
+    });
+    await page.getByLabel("Source", { exact: true }).selectOption("teacher");  // slow: no label
+    await page.getByLabel("Label", { exact: true }).selectOption("violation");  // at once
+    await page.locator(`table.demos tr[data-demo="${violation}"]`).waitFor();
+    await page.waitForTimeout(slowMs + 1000);
+    assert.deepEqual(await rows.evaluateAll((r) => r.map((x) => Number(x.dataset.demo))), [violation],
+                     "the slow answer of the earlier load replaced the later one");
+    await page.unroute(/\/demonstrations\?/);
+    await page.getByLabel("Label", { exact: true }).selectOption("");
+    await page.getByLabel("Source", { exact: true }).selectOption("");
+    await page.locator(`table.demos tr[data-demo="${ids[0]}"]`).waitFor();
+
     // Relabel the first success as neither, from the page.
     await page.getByLabel(`Label of demonstration ${ids[0]}`, { exact: true }).selectOption("neither");
     await page.locator(`tr[data-demo="${ids[0]}"] .row-state`, { hasText: "saved" }).waitFor();
@@ -221,6 +239,13 @@ test("with API keys: the machine image and the model events carry the tab's key"
     await page.getByRole("button", { name: "Use" }).click();
     await page.waitForFunction(() => document.querySelector("img.machine")?.naturalWidth > 0);
     await page.locator("table.tokens tbody tr").first().waitFor();
+    const first = await page.locator("img.machine").getAttribute("src");
+    // Full size, in the page (no link to a blob URL that the page revokes).
+    assert.equal(await page.locator('a[href^="blob:"]').count(), 0);
+    const full = page.getByRole("button", { name: "Full size" });
+    await full.click();
+    assert.equal(await full.getAttribute("aria-pressed"), "true");
+    assert.equal(await page.locator("img.machine").evaluate((el) => getComputedStyle(el).maxWidth), "none");
     // A violation builds the negative machine: the page hears it over the
     // model events (with the key) and redraws.
     await call(d.url, "POST", "/v1/verbs/approach/demonstrations?wait=30s",
@@ -228,8 +253,58 @@ test("with API keys: the machine image and the model events carry the tab's key"
     await page.locator("figcaption", { hasText: /negative machine v\d+ \(1 trace\)/ }).waitFor({ timeout: 10000 }).catch(async (e) => {
       throw new Error(`${e.message}; the caption: ${await page.locator(".machines figcaption").textContent()}; facts: ${await page.locator("dl.facts").textContent()}`);
     });
+    // The new drawing has a URL of its own; the old one is revoked, not kept
+    // until the page is left; the size chosen stays.
+    const second = await page.locator("img.machine").getAttribute("src");
+    assert.notEqual(second, first);
+    page.verbd.expect(/ERR_FILE_NOT_FOUND/);  // the revoked URL, loaded below on purpose
+    // (as an image: the CSP's connect-src 'self' keeps fetch() off blob: URLs)
+    const revoked = (u) => page.evaluate((x) => new Promise((resolve) => {
+      const img = new Image();
+      img.onload = () => resolve(false);
+      img.onerror = () => resolve(true);
+      img.src = x;
+    }), u);
+    assert.equal(await revoked(first), true, "the replaced drawing's blob URL is still alive");
+    assert.equal(await revoked(second), false);
+    assert.equal(await page.getByRole("button", { name: "Full size" }).getAttribute("aria-pressed"), "true");
     assert.deepEqual(page.verbd.problems(), []);
   } finally {
+    await d.stop();
+  }
+});
+
+test("model events refused 429 (the client's event share taken): the page waits Retry-After and connects", async () => {
+  const d = await startDaemon({ args: ["--max-event-connections-per-client", "1"] });
+  const held = new AbortController();
+  try {
+    await call(d.url, "POST", "/v1/verbs", { name: "approach", roles: ["agent"] });
+    await call(d.url, "POST", "/v1/verbs/approach/demonstrations?wait=30s",
+               { label: "success", binding: { agent: "wubble" }, trace: states(3) });
+    // The one event connection this client (127.0.0.1) may hold.
+    const hold = await fetch(`${d.url}/v1/verbs/approach/model/events`, { headers: { Accept: "text/event-stream" }, signal: held.signal });
+    assert.equal(hold.status, 200);
+    const page = await openPage(browser, d.url);
+    page.verbd.expect(/status of 429/);
+    const answers = [];
+    page.on("response", (r) => {
+      if (r.url().includes("/model/events")) answers.push(r.status());
+    });
+    await page.goto(d.url + "/ui/#/verbs/approach");
+    await page.waitForFunction(() => document.querySelector("img.machine")?.naturalWidth > 0);
+    for (let i = 0; i < 100 && !answers.includes(429); ++i) await page.waitForTimeout(100);
+    assert.deepEqual(answers, [429]);
+    // Freed (verbd notices the cut at its next keep-alive): the page's next try connects.
+    held.abort();
+    for (let i = 0; i < 300 && !answers.includes(200); ++i) await page.waitForTimeout(100);
+    assert.equal(answers.at(-1), 200, `answers: ${answers}`);
+    assert.equal(await page.getByRole("alert").count(), 0, "the refusal was shown as an error");
+    await call(d.url, "POST", "/v1/verbs/approach/demonstrations?wait=30s",
+               { label: "violation", binding: { agent: "wubble" }, trace: states(5) });
+    await page.locator("figcaption", { hasText: /negative machine v\d+ \(1 trace\)/ }).waitFor({ timeout: 10000 });
+    assert.deepEqual(page.verbd.problems(), []);
+  } finally {
+    held.abort();
     await d.stop();
   }
 });

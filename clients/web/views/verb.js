@@ -44,10 +44,9 @@ export async function render(root, params, ctx) {
     h("p", { class: "crumbs" }, h("a", { href: "#/verbs" }, "Verbs"), " / "),
     h("h1", {}, verb), facts, machines, tokens, demos, episodes);
 
-  const urls = [];
   const timers = new Set();
   const cleanup = () => {
-    urls.forEach((u) => URL.revokeObjectURL(u));
+    dropDrawing(shownMachines);
     timers.forEach((t) => clearTimeout(t));
   };
   const later = (fn, ms) => {
@@ -61,10 +60,10 @@ export async function render(root, params, ctx) {
   // Each section loads on its own: one failing leaves the others.
   // What each section shows, kept across reloads: a section redraws only
   // when its model's version moved; the token count input stays.
-  const shownMachines = { version: null };
+  const shownMachines = { version: null, url: null, full: false };
   const shownTokens = { version: null, parts: null };
   const models = async () => {
-    await Promise.all([drawMachines(machines, base, verb, ctx, urls, shownMachines),
+    await Promise.all([drawMachines(machines, base, verb, ctx, shownMachines),
                        heaviestTokens(tokens, base, ctx, shownTokens)]);
   };
   const changed = async () => {
@@ -91,8 +90,16 @@ export async function render(root, params, ctx) {
   return cleanup;
 }
 
-// The machine pair as an image. 404: no machine yet; 503: no Graphviz.
-async function drawMachines(section, base, verb, ctx, urls, shown) {
+// Revokes the object URL of the drawing shown (it is replaced or goes).
+function dropDrawing(shown) {
+  if (shown.url) URL.revokeObjectURL(shown.url);
+  shown.url = null;
+}
+
+// The machine pair as an image (one object URL alive: the drawing shown),
+// fitted to the width or at full size in the page, scrolled sideways.
+// 404: no machine yet; 503: no Graphviz.
+async function drawMachines(section, base, verb, ctx, shown) {
   if (!section.firstChild) {
     replace(section, h("h2", { id: "h-machines" }, "Verb FSMs"), h("p", { class: "muted" }, "Drawing the machines…"));
   }
@@ -103,6 +110,7 @@ async function drawMachines(section, base, verb, ctx, urls, shown) {
     if (ctx.signal.aborted) return;
     shown.version = null;
     replace(section, h("h2", { id: "h-machines" }, "Verb FSMs"));
+    dropDrawing(shown);
     if (e instanceof ApiError && e.status === 404) {
       section.append(h("p", { class: "notice" }, "No Verb FSM yet: label a demonstration of ", verb, " success or violation and the trainer builds one."));
     } else showError(section, e);
@@ -120,6 +128,7 @@ async function drawMachines(section, base, verb, ctx, urls, shown) {
   } catch (e) {
     if (ctx.signal.aborted) return;
     replace(section, h("h2", { id: "h-machines" }, "Verb FSMs"), caption);
+    dropDrawing(shown);
     if (e instanceof ApiError && e.status === 503) {
       section.append(h("p", { class: "notice", role: "alert" },
         "The daemon cannot draw the machines: ", e.detail || e.title,
@@ -128,12 +137,21 @@ async function drawMachines(section, base, verb, ctx, urls, shown) {
     } else showError(section, e);
     return;
   }
-  urls.push(url);
-  shown.version = model.version;
   const img = h("img", { src: url, class: "machine", alt: `The Verb FSMs of ${verb}: the positive machine and the negative machine` });
-  caption.append(" · ", h("a", { href: url, target: "_blank", rel: "noopener" }, "the drawing at full size"));
+  const wrap = h("div", { class: "machine-wrap" }, img);
+  const full = h("button", { type: "button", class: "machine-size" }, "Full size");
+  const size = (on) => {
+    shown.full = on;  // kept for the next build's drawing
+    wrap.classList.toggle("full", on);
+    full.setAttribute("aria-pressed", String(on));
+  };
+  size(Boolean(shown.full));
+  full.addEventListener("click", () => size(!shown.full));
   replace(section, h("h2", { id: "h-machines" }, "Verb FSMs"),
-    h("figure", {}, h("div", { class: "machine-wrap" }, img), caption));
+    h("figure", {}, wrap, caption, h("p", { class: "controls" }, full)));
+  dropDrawing(shown);  // the previous drawing's URL, now that its image is gone
+  shown.url = url;
+  shown.version = model.version;
 }
 
 // The N heaviest tokens of the signature (N chosen by the user). The input
@@ -206,7 +224,11 @@ function demonstrations(section, base, verb, ctx, changed) {
       h("label", { for: "demo-source" }, "Source "), source),
     list, pager);
 
+  // Loads overlap (a filter change, the pager, the episodes' reload): only
+  // the latest one's answer is shown, whatever order the answers come in.
+  let generation = 0;
   const load = async () => {
+    const mine = ++generation;
     replace(list, h("p", { class: "muted" }, "Loading…"));
     replace(pager);
     const q = new URLSearchParams({ page_size: String(PAGE_SIZE) });
@@ -217,12 +239,14 @@ function demonstrations(section, base, verb, ctx, changed) {
     try {
       page = await get(`${base}/demonstrations?${q}`, { signal: ctx.signal });
     } catch (e) {
+      if (mine !== generation) return;
       if (!ctx.signal.aborted) {
         replace(list);
         showError(list, e);
       }
       return;
     }
+    if (mine !== generation) return;  // a later load is under way or shown
     if (!page.demonstrations.length) {
       replace(list, h("p", { class: "muted" }, stack.length ? "No more demonstrations." : "No demonstrations match."));
     } else {
