@@ -8,6 +8,7 @@ ProblemError; retries, lost answers and dropped event streams go through a
 misbehaving proxy (tests/proxy.py).
 """
 
+import inspect
 import os
 import re
 import socket
@@ -118,6 +119,32 @@ class VerbsAndDemonstrationsTest(DaemonCase):
         got = c.get_demonstration(d1.id)
         self.assertEqual(got.trace, {"states": GO_STATES})
         self.assertEqual(got.scenario, "s-1")
+        self.assertIsNone(got.states)
+        # include="states": the relational states per step; a tracks trace also says each step's first frame.
+        with_states = c.get_demonstration(d1.id, include="states")
+        self.assertEqual((with_states.states, with_states.step_frames), (GO_STATES, None))
+        tracked = c.get_demonstration(d3.id, include="states")
+        self.assertEqual(len(tracked.states), tracked.steps)
+        self.assertEqual(len(tracked.step_frames), tracked.steps)
+        self.assertEqual(tracked.step_frames[0], 0)
+        self.assertEqual(tracked.step_frames, sorted(tracked.step_frames))
+        # The filters: by label (unlabelled: none), by source, both.
+        listed = lambda **kw: [d.id for d in Client.iter_all(c.list_demonstrations, "go", **kw)]  # noqa: E731
+        self.assertEqual(listed(label="success"), [d1.id, d2.id, d3.id])
+        self.assertEqual(listed(label="unlabelled"), [n1.id, n3.id])
+        self.assertEqual(listed(source="robot"), [d3.id])
+        self.assertEqual(listed(label="success", source="teacher", page_size=1), [d1.id, d2.id])
+        self.assertEqual(listed(label="violation"), [])
+        with self.assertRaises(ProblemError) as e:
+            c.list_demonstrations("go", label="great")
+        self.assertEqual(e.exception.status, 422)
+        # The verb's view: its demonstrations by label, its training state, its models' versions.
+        v = c.get_verb("go")
+        self.assertEqual((v.labels.success, v.labels.violation, v.labels.neither, v.labels.unlabelled), (3, 0, 1, 2))
+        self.assertEqual(v.training.pending, v.training.changes > v.training.trained_through)
+        self.assertGreaterEqual(v.training.trained_through, d1.training.change)
+        self.assertIsInstance(v.models["signature"], int)
+        self.assertEqual(c.list_verbs().items[[x.name for x in c.list_verbs()].index("go")].labels.success, 3)
         page = c.list_demonstrations("go", page_size=2)
         self.assertEqual([d.id for d in page], [d1.id, d2.id])
         ids = [d.id for d in Client.iter_all(c.list_demonstrations, "go", page_size=2)]
@@ -523,6 +550,37 @@ class RoutesTest(unittest.TestCase):
             self.assertIn(op, OPERATIONS, f"{method} {path} ({op}) has no Client method: add one")
             self.assertTrue(callable(getattr(Client, OPERATIONS[op], None)), f"Client.{OPERATIONS[op]} is missing")
         self.assertEqual(set(OPERATIONS) - ids, set(), "OPERATIONS names routes the daemon no longer has")
+
+    # Query parameters that another method sends (name → that Client method), or that a
+    # method takes under another keyword (name → keyword).
+    QUERY_ELSEWHERE = {("setLabel", "auto"): "auto_label"}
+    QUERY_KEYWORD = {}
+
+    def test_every_query_parameter_is_a_keyword(self):
+        shared = self.doc.get("components", {}).get("parameters", {})
+
+        def resolve(p):
+            return shared[p["$ref"].rsplit("/", 1)[1]] if "$ref" in p else p
+
+        missing = []
+        for path, item in self.doc["paths"].items():
+            for method, op in item.items():
+                if method == "parameters":
+                    continue
+                op_id = op.get("operationId")
+                name = OPERATIONS.get(op_id)
+                if name is None:
+                    continue  # test_every_route_has_a_client_method says so
+                params = [resolve(p) for p in item.get("parameters", []) + op.get("parameters", [])]
+                for q in (p["name"] for p in params if p["in"] == "query"):
+                    other = self.QUERY_ELSEWHERE.get((op_id, q))
+                    if other is not None:
+                        self.assertTrue(callable(getattr(Client, other, None)), f"Client.{other} is missing")
+                        continue
+                    keyword = self.QUERY_KEYWORD.get((op_id, q), q)
+                    if keyword not in inspect.signature(getattr(Client, name)).parameters:
+                        missing.append(f"{method.upper()} {path} ?{q}: Client.{name} has no {keyword}=")
+        self.assertEqual(missing, [], "query parameters the client cannot send")
 
     def test_every_route_was_called_by_the_tests(self):
         if not os.environ.get("VERBD_CLIENT_ALL_TESTS"):

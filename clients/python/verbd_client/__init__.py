@@ -11,15 +11,15 @@
 from . import traces
 from .client import OPERATIONS, Client
 from .errors import ProblemError, TransportError, VerbdError
-from .models import (Classification, Demonstration, Episode, Execution, Health, Import, Model, ModelVersion,
-                     Occurrence, Page, Ranked, Recognition, ScenarioSet, StatesResult, Stream, StreamEvent,
-                     Training, Verb)
+from .models import (Classification, Demonstration, Episode, Execution, Health, Import, LabelCounts, Model,
+                     ModelVersion, Occurrence, Page, Ranked, Recognition, ScenarioSet, StatesResult, Stream,
+                     StreamEvent, Training, Verb, VerbTraining)
 from .sse import Event, EventStream
 
 __all__ = [
     "Client", "OPERATIONS", "traces", "ProblemError", "TransportError", "VerbdError", "Event", "EventStream",
-    "Classification", "Demonstration", "Episode", "Execution", "Health", "Import", "Model", "ModelVersion",
-    "Occurrence", "Page", "Ranked", "Recognition", "ScenarioSet", "StatesResult", "Stream", "StreamEvent",
-    "Training", "Verb",
+    "Classification", "Demonstration", "Episode", "Execution", "Health", "Import", "LabelCounts", "Model",
+    "ModelVersion", "Occurrence", "Page", "Ranked", "Recognition", "ScenarioSet", "StatesResult", "Stream",
+    "StreamEvent", "Training", "Verb", "VerbTraining",
 ]
 __version__ = "0.1.0"

@@ -236,14 +236,18 @@ class Client:
                          body=lisp, content_type="text/plain", create=True, idempotency_key=idempotency_key)
         return Import.from_json(res.json())
 
-    def list_demonstrations(self, verb, *, page_size=None, page_token=None):
+    def list_demonstrations(self, verb, *, label=None, source=None, page_size=None, page_token=None):
+        """A page of the verb's demonstrations; ``label`` (success, violation, neither,
+        unlabelled) and ``source`` (teacher, robot) keep only those."""
         res = self._call("GET", f"/v1/verbs/{_seg(verb)}/demonstrations",
-                         query={"page_size": page_size, "page_token": page_token})
+                         query={"label": label, "source": source, "page_size": page_size, "page_token": page_token})
         return self._page(res, "demonstrations", Demonstration)
 
-    def get_demonstration(self, id):
-        """One demonstration with its trace as uploaded."""
-        return Demonstration.from_json(self._call("GET", f"/v1/demonstrations/{_seg(id)}").json())
+    def get_demonstration(self, id, *, include=None):
+        """One demonstration with its trace as uploaded; ``include="states"`` adds ``states``
+        (and ``step_frames`` for a tracks trace)."""
+        return Demonstration.from_json(self._call("GET", f"/v1/demonstrations/{_seg(id)}",
+                                                  query={"include": include}).json())
 
     def delete_demonstration(self, id, *, wait=None):
         """Deletes a demonstration; returns the Training state the daemon sends as headers."""

@@ -56,18 +56,48 @@ class Training(_Result):
 
 
 @dataclass
+class LabelCounts(_Result):
+    """A verb's demonstrations counted by label."""
+
+    success: Optional[int] = _f()
+    violation: Optional[int] = _f()
+    neither: Optional[int] = _f()
+    unlabelled: Optional[int] = _f()
+    raw: Dict[str, Any] = field(default_factory=dict, repr=False)
+
+
+@dataclass
+class VerbTraining(_Result):
+    """A verb's training state: its change counter (``changes``), the change its stored
+    models include (``trained_through``), and ``pending`` (changes > trained_through)."""
+
+    changes: Optional[int] = _f()
+    trained_through: Optional[int] = _f()
+    pending: Optional[bool] = _f()
+    raw: Dict[str, Any] = field(default_factory=dict, repr=False)
+
+
+@dataclass
 class Verb(_Result):
+    """A verb; ``models`` maps each stored model's kind (signature, vfsm-positive,
+    vfsm-negative) to its version."""
+
     name: Optional[str] = _f()
     roles: Optional[List[str]] = _f()
     created_at: Optional[str] = _f()
     demonstrations: Optional[int] = _f()
+    labels: Optional[LabelCounts] = _f(_one(LabelCounts))
+    training: Optional[VerbTraining] = _f(_one(VerbTraining))
+    models: Optional[Dict[str, int]] = _f()
     raw: Dict[str, Any] = field(default_factory=dict, repr=False)
 
 
 @dataclass
 class Demonstration(_Result):
-    """A stored demonstration; ``trace`` only from get_demonstration; ``training`` and
-    ``models`` (kind → version, once not pending) from writes."""
+    """A stored demonstration; ``trace`` only from get_demonstration, and with
+    ``include="states"`` also ``states`` (the true propositions per step, consecutive
+    identical states collapsed) and, for a tracks trace, ``step_frames`` (each step's
+    first frame); ``training`` and ``models`` (kind → version, once not pending) from writes."""
 
     id: Optional[int] = _f()
     verb: Optional[str] = _f()
@@ -82,6 +112,8 @@ class Demonstration(_Result):
     created_at: Optional[str] = _f()
     updated_at: Optional[str] = _f()
     trace: Optional[Dict[str, Any]] = _f()
+    states: Optional[List[List[str]]] = _f()
+    step_frames: Optional[List[int]] = _f()
     training: Optional[Training] = _f(_one(Training))
     models: Optional[Dict[str, int]] = _f()
     raw: Dict[str, Any] = field(default_factory=dict, repr=False)
