@@ -76,8 +76,9 @@ VerbMdp::VerbMdp(const sim::Scene& scene, const sim::RelationExtractor& extracto
   for (NodeId a = 0; a < nodes; ++a) {
     const Vfsm::StageStats& st = positive.stage_stats(a);
     if (st.steps == 0) continue;
-    for (const auto& [p, share] : st.share) {
+    for (const auto& [prop, share] : st.share) {
       if (share < kStageHintShare - 1e-9) continue;
+      const PropId p = prop;  // a plain variable: clang 14 cannot capture a structured binding
       const auto c = std::find_if(closing.begin(), closing.end(), [&](const Hint& h) { return h.prop == p; });
       hints_[a].push_back(c != closing.end() ? *c : Hint{p});
     }
