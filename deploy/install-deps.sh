@@ -15,6 +15,10 @@ packages=(
   graphviz wrk curl jq python3
   python3-venv  # the Python client's offline install test (a venv with pip, clients/python)
   nginx
+  # PostgreSQL (issue #20): libpq for the store, the 15 server for the tests'
+  # throwaway cluster (tests/support/pg_cluster.sh). The package's own
+  # cluster (postgresql@15-main) is not used by the tests.
+  postgresql libpq-dev
   chromium chromium-driver
 )
 # Node.js for the browser tests (tests/ui): Debian's nodejs and npm, unless a
