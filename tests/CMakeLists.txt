@@ -41,6 +41,46 @@ if(TARGET integration_test)
   target_link_libraries(integration_test PRIVATE z)
 endif()
 
+# The PostgreSQL variants (issue #20): the storage and integration tests again,
+# each with VERBD_TEST_POSTGRES naming a throwaway cluster that the
+# postgres_start fixture starts (tests/support/pg_cluster.sh: initdb under
+# the build tree, a Unix socket in its folder, no TCP port) and postgres_stop
+# stops, whatever the tests did. Labelled `postgres` (ctest -L postgres runs
+# them alone) and named pg.<Suite>.<Test>. Without the server binaries at
+# configure time the variants are not registered and postgres_start reports
+# itself skipped, saying why.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(VERBD_TEST_LIBPQ REQUIRED IMPORTED_TARGET libpq)
+foreach(t storage_test integration_test)
+  if(TARGET ${t})
+    target_link_libraries(${t} PRIVATE PkgConfig::VERBD_TEST_LIBPQ)
+  endif()
+endforeach()
+set(VERBD_PG_CLUSTER ${CMAKE_CURRENT_SOURCE_DIR}/support/pg_cluster.sh)
+set(VERBD_PG_DIR ${CMAKE_BINARY_DIR}/pg)
+execute_process(COMMAND bash ${VERBD_PG_CLUSTER} bindir OUTPUT_VARIABLE VERBD_PG_BINDIR
+                OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE VERBD_PG_MISSING)
+execute_process(COMMAND bash ${VERBD_PG_CLUSTER} uri ${VERBD_PG_DIR} OUTPUT_VARIABLE VERBD_PG_URI
+                OUTPUT_STRIP_TRAILING_WHITESPACE)
+add_test(NAME postgres_start COMMAND bash ${VERBD_PG_CLUSTER} start ${VERBD_PG_DIR})
+add_test(NAME postgres_stop COMMAND bash ${VERBD_PG_CLUSTER} stop ${VERBD_PG_DIR})
+set_tests_properties(postgres_start PROPERTIES FIXTURES_SETUP postgres LABELS postgres TIMEOUT 120
+                                               SKIP_RETURN_CODE 77)
+set_tests_properties(postgres_stop PROPERTIES FIXTURES_CLEANUP postgres LABELS postgres TIMEOUT 60)
+if(VERBD_PG_MISSING)
+  message(STATUS "PostgreSQL server binaries not found: the PostgreSQL test variants are not registered "
+                 "(deploy/install-deps.sh installs the postgresql package)")
+else()
+  message(STATUS "PostgreSQL test variants: ${VERBD_PG_BINDIR}, cluster in ${VERBD_PG_DIR}")
+  foreach(t storage_test integration_test)
+    if(TARGET ${t})
+      gtest_discover_tests(${t} TEST_PREFIX "pg." DISCOVERY_TIMEOUT 60
+        PROPERTIES LABELS postgres TIMEOUT 300 FIXTURES_REQUIRED postgres
+                   ENVIRONMENT "VERBD_TEST_POSTGRES=${VERBD_PG_URI}")
+    endif()
+  endforeach()
+endif()
+
 # The SQLite VFS that injects write, sync and full-disk faults
 # (tests/support/fault_vfs.h), for the storage and integration fault tests.
 add_library(verbd_fault_vfs STATIC support/fault_vfs.cpp)

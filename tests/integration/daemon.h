@@ -1,6 +1,8 @@
 // Daemon: a real `verbd serve` process for integration tests, on a free
 // loopback port (--listen 127.0.0.1:0; the port is read from its first
 // stdout line) with its own database file. Tests speak only HTTP to it.
+// In the PostgreSQL variant of the tests (VERBD_TEST_POSTGRES set) the daemon
+// runs on a PostgreSQL database instead of the file (daemon_db).
 //
 // Owns the child process: the destructor stops it (SIGKILL if still
 // running), and the child is killed when the test process dies. Not thread-safe; client() returns a new client per call.
@@ -17,10 +19,13 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "support/pg_test_db.h"
 
 namespace verbd::testing {
 
@@ -32,6 +37,21 @@ inline std::string temp_dir(const std::string& tag) {
   return dir.string();
 }
 
+// What `verbd serve --db` gets for the database file `path`: the path, or in
+// the PostgreSQL variant a fresh database's URI (fresh_pg_database), the same
+// one whenever this process names the same path again, so that a test
+// restarting its daemon "on the same file" finds its data again.
+inline std::string daemon_db(const std::string& path) {
+  if (!pg_test_cluster()) return path;
+  static std::map<std::string, std::string> databases;
+  auto at = databases.find(path);
+  if (at != databases.end()) return at->second;
+  const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
+  const auto* suite = ::testing::UnitTest::GetInstance()->current_test_suite();
+  const std::string tag = test != nullptr ? test->name() : suite != nullptr ? suite->name() : "daemon";
+  return databases.emplace(path, *fresh_pg_database(tag)).first->second;
+}
+
 class Daemon {
  public:
   explicit Daemon(std::string db, std::vector<std::string> extra = {}) : db_(std::move(db)), extra_(std::move(extra)) {}
@@ -41,6 +61,7 @@ class Daemon {
 
   // Starts the server and waits until /readyz answers 200. False on failure.
   bool start() {
+    const std::string db = daemon_db(db_);
     int out[2];
     if (pipe(out) != 0) return false;
     pid_ = fork();
@@ -50,7 +71,7 @@ class Daemon {
       dup2(out[1], STDOUT_FILENO);
       close(out[0]);
       close(out[1]);
-      std::vector<std::string> args = {VERBD_BINARY, "serve", "--listen", "127.0.0.1:0", "--db", db_,
+      std::vector<std::string> args = {VERBD_BINARY, "serve", "--listen", "127.0.0.1:0", "--db", db,
                                        "--log-level", "warn"};
       // 8 HTTP threads unless the test chooses (a flag may be given once).
       if (std::find(extra_.begin(), extra_.end(), "--http-threads") == extra_.end()) {

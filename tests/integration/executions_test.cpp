@@ -351,7 +351,9 @@ TEST(ExecutionRestart, AnInterruptedJobRunsAgainAtTheNextStart) {
     wait_for(*c, path, [](const json& j) { return status_of(j) == "running" && j["progress"]["actions"].get<int>() >= 1; });
     EXPECT_EQ(d.terminate(), 0);
   }
-  {  // The stored record, read while no server runs: interrupted.
+  if (pg_test_cluster()) {  // The stored record, read while no server runs: interrupted.
+    EXPECT_EQ(pg_value(daemon_db(db), "SELECT status || ' ' || attempts FROM executions"), "interrupted 1");
+  } else {
     sqlite3* raw = nullptr;
     ASSERT_EQ(sqlite3_open_v2(db.c_str(), &raw, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
     sqlite3_stmt* q = nullptr;

@@ -32,6 +32,7 @@ TEST(Lifecycle, SigtermDrainsFinishesInFlightAndExitsZero) {
   EXPECT_EQ(status_of(raw), 201) << raw;
   EXPECT_EQ(d.wait_exit(std::chrono::milliseconds(8000)), 0);
   EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(4));
+  // SQLite's: the WAL checkpointed into the file at the stop.
   EXPECT_FALSE(std::filesystem::exists(dir + "/verbd.db-wal") && std::filesystem::file_size(dir + "/verbd.db-wal") > 0)
       << "the WAL was not checkpointed";
 
@@ -120,10 +121,14 @@ TEST(Lifecycle, RefusesADatabaseFromANewerVerbd) {
     ASSERT_TRUE(d.start());
     EXPECT_EQ(d.terminate(), 0);
   }
-  ASSERT_EQ(system(("sqlite3 " + db + " 'PRAGMA user_version=99' >/dev/null 2>&1").c_str()), 0)
-      << "needs the sqlite3 shell (deploy/install-deps.sh installs it)";
+  if (pg_test_cluster()) {
+    ASSERT_EQ(pg_exec(daemon_db(db), "INSERT INTO schema_version VALUES (99, 'later')"), "");
+  } else {
+    ASSERT_EQ(system(("sqlite3 " + db + " 'PRAGMA user_version=99' >/dev/null 2>&1").c_str()), 0)
+        << "needs the sqlite3 shell (deploy/install-deps.sh installs it)";
+  }
   std::string out;
-  EXPECT_EQ(run_verbd("serve --listen 127.0.0.1:0 --db " + db, &out), 1);
+  EXPECT_EQ(run_verbd("serve --listen 127.0.0.1:0 --db '" + daemon_db(db) + "'", &out), 1);
   EXPECT_NE(out.find("newer than this verbd knows"), std::string::npos) << out;
   std::filesystem::remove_all(dir);
 }

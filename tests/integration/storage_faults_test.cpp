@@ -28,6 +28,7 @@ namespace {
 class StorageFaultsTest : public ::testing::Test {
  protected:
   void SetUp() override {
+    VERBD_SQLITE_ONLY("faults of the SQLite file's disk (the fault VFS)");
     vfs().reset();
     dir_ = temp_dir("faults");
     path_ = dir_ + "/f.db";

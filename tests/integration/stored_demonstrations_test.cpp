@@ -60,6 +60,7 @@ bool contains_id(const json& ids, std::int64_t id) {
 }
 
 TEST(StoredDemonstrations, OneOverTodaysLimitsIsLeftOutOfTrainingAndReported) {
+  VERBD_SQLITE_ONLY("it writes the over-limit row straight into the SQLite file");
   const std::string dir = temp_dir("stored-limits");
   const std::string db = dir + "/v.db";
   {

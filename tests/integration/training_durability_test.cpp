@@ -100,6 +100,7 @@ std::vector<std::int64_t> ids_of(const json& a) {
 }
 
 TEST(TrainingDurability, SigkillDuringABurstOfLabelledUploads) {
+  VERBD_SQLITE_ONLY("the retrain it compares with runs on a copy of the SQLite file");
   const auto dir = temp_dir("training-durability");
   const std::string db = dir + "/verbd.db";
   // The moment of the kill: after a seeded-random number of acknowledged uploads.
@@ -137,6 +138,7 @@ TEST(TrainingDurability, SigkillDuringABurstOfLabelledUploads) {
 }
 
 TEST(TrainingDurability, SigkillDuringABuildResumesItAtStart) {
+  VERBD_SQLITE_ONLY("the retrain it compares with runs on a copy of the SQLite file");
   const std::string lisp_path = std::string(VERBD_SHARED_DATA) + "/kerr/ww3d/push.lisp";
   std::ifstream in(lisp_path);
   if (!in) {

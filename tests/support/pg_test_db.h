@@ -24,6 +24,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <optional>
@@ -77,6 +78,33 @@ inline std::string pg_exec(const std::string& uri, const std::string& sql) {
   PQclear(res);
   PQfinish(conn);
   return message;
+}
+
+// The single value (as text) the query `sql` reads on the database at
+// `uri`, or nullopt when it fails or reads no single non-null value.
+inline std::optional<std::string> pg_value(const std::string& uri, const std::string& sql) {
+  PGconn* conn = PQconnectdb(uri.c_str());
+  std::optional<std::string> value;
+  if (PQstatus(conn) == CONNECTION_OK) {
+    PGresult* res = PQexec(conn, sql.c_str());
+    if (PQresultStatus(res) == PGRES_TUPLES_OK && PQntuples(res) == 1 && PQnfields(res) == 1 && !PQgetisnull(res, 0, 0)) {
+      value = std::string(PQgetvalue(res, 0, 0));
+    }
+    PQclear(res);
+  }
+  PQfinish(conn);
+  return value;
+}
+
+// The single integer the query `sql` reads on the database at `uri`, or
+// nullopt when it fails or reads no integer.
+inline std::optional<std::int64_t> pg_scalar(const std::string& uri, const std::string& sql) {
+  const auto text = pg_value(uri, sql);
+  if (!text) return std::nullopt;
+  char* end = nullptr;
+  const long long n = std::strtoll(text->c_str(), &end, 10);
+  if (end == text->c_str() || *end != '\0') return std::nullopt;
+  return n;
 }
 
 namespace pg_detail {
