@@ -9,7 +9,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config git ca-certificates
   libeigen3-dev libbox2d-dev libcpp-httplib-dev nlohmann-json3-dev
-  libsqlite3-dev sqlite3 libgtest-dev libgmock-dev libbenchmark-dev
+  libsqlite3-dev sqlite3 libpq-dev postgresql libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libyaml-cpp-dev libspdlog-dev libfmt-dev
   libssl-dev zlib1g-dev libbrotli-dev
   graphviz wrk curl jq python3

@@ -1,4 +1,5 @@
-// `verbd serve`: the daemon. Opens (and migrates) the SQLite store, starts
+// `verbd serve`: the daemon. Opens (and migrates) the store --db names
+// (a SQLite file or a PostgreSQL database, storage/open_store.h), starts
 // the trainer (builds left pending are queued again), installs the REST API
 // on a cpp-httplib server, starts the execution workers (jobs a stopped or
 // crashed server left behind are queued again), and runs until SIGTERM or
@@ -20,7 +21,7 @@
 #include "server/http_server.h"
 #include "server/json_log.h"
 #include "server/serve_config.h"
-#include "storage/sqlite_store.h"
+#include "storage/open_store.h"
 
 namespace verbd::cli {
 
@@ -57,7 +58,9 @@ int run_serve(const server::ServeConfig& cfg) {
                 "--allow-unauthenticated (VERBD_ALLOW_UNAUTHENTICATED=true) when something in front authenticates");
   }
 
-  storage::SqliteOptions store_options{cfg.db, cfg.busy_timeout_ms};
+  storage::StoreOptions store_options;
+  store_options.busy_timeout_ms = cfg.busy_timeout_ms;
+  store_options.pool_size = cfg.db_pool_size;
   store_options.idempotency_ttl = std::chrono::seconds(static_cast<std::int64_t>(cfg.idempotency_ttl_seconds));
   store_options.max_batch = cfg.max_write_batch;
   // Stored demonstrations get the upload route's work-limit check before they train.
@@ -70,9 +73,9 @@ int run_serve(const server::ServeConfig& cfg) {
     log(api::LogLevel::kWarn, {{"msg", "stored demonstration left out of training: over the work limits"},
                                {"verb", verb}, {"demonstration", id}, {"why", why}});
   };
-  auto opened = storage::SqliteStore::open(store_options);
+  auto opened = storage::open_store(cfg.db, store_options);
   if (!opened) return fail(opened.error().message);
-  std::unique_ptr<storage::SqliteStore> store = std::move(opened).value();
+  std::unique_ptr<storage::Store> store = std::move(opened).value();
 
   api::ApiOptions options;
   options.max_body_bytes = cfg.max_body_bytes;
@@ -137,12 +140,12 @@ int run_serve(const server::ServeConfig& cfg) {
     return fail(started.error().message);
   }
 
-  log(api::LogLevel::kInfo, {{"msg", "listening"}, {"url", url}, {"db", cfg.db}, {"http_threads", cfg.http_threads},
+  log(api::LogLevel::kInfo, {{"msg", "listening"}, {"url", url}, {"db", storage::redacted_db(cfg.db)}, {"http_threads", cfg.http_threads},
                              {"workers", cfg.workers}, {"execution_queue", cfg.execution_queue},
                              {"requeued_executions", api.executions().queued()}, {"training_queue", api.trainer().queue_length()},
                              {"auth", !cfg.api_keys.empty()},
                              {"max_body_bytes", cfg.max_body_bytes}, {"pid", static_cast<int>(getpid())}});
-  std::printf("verbd listening on %s (database %s)\n", url.c_str(), cfg.db.c_str());
+  std::printf("verbd listening on %s (database %s)\n", url.c_str(), storage::redacted_db(cfg.db).c_str());
   std::fflush(stdout);
 
   int received = 0;
@@ -189,7 +192,7 @@ int run_serve(const server::ServeConfig& cfg) {
 void add_serve(CLI::App& app, Runner& run) {
   auto cfg = std::make_shared<server::ServeConfig>();
   auto* cmd = app.add_subcommand(
-      "serve", "Run the verbd daemon: the REST API on SQLite storage (defaults: 127.0.0.1:8080, ./verbd.db)");
+      "serve", "Run the verbd daemon: the REST API on SQLite or PostgreSQL storage (defaults: 127.0.0.1:8080, ./verbd.db)");
   server::add_serve_options(*cmd, *cfg);
   cmd->callback([cfg, &run] { run = [cfg] { return run_serve(*cfg); }; });
 }

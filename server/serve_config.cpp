@@ -10,8 +10,13 @@ namespace verbd::server {
 void add_serve_options(CLI::App& cmd, ServeConfig& c) {
   cmd.add_option("--listen", c.listen, "Address to listen on, host:port (port 0: any free port)")
       ->envname("VERBD_LISTEN")->capture_default_str();
-  cmd.add_option("--db", c.db, "SQLite database file (created when missing)")
+  cmd.add_option("--db", c.db,
+                 "The store: a SQLite database file (created when missing), or a PostgreSQL connection URI "
+                 "(postgresql://user@host:port/dbname?... or postgres://...) shared by any number of processes")
       ->envname("VERBD_DB")->capture_default_str();
+  cmd.add_option("--db-pool-size", c.db_pool_size,
+                 "PostgreSQL only: connections of the store's pool, the most store calls that run at once")
+      ->envname("VERBD_DB_POOL_SIZE")->check(CLI::Range(1, 1000))->capture_default_str();
   cmd.add_option("--http-threads", c.http_threads,
                  "Connections served at once, one thread each (event streams have --max-event-connections more); "
                  "past them a new connection is answered 503 with Retry-After and closed")
@@ -41,7 +46,7 @@ void add_serve_options(CLI::App& cmd, ServeConfig& c) {
   cmd.add_option("--drain-seconds", c.drain_seconds,
                  "After SIGTERM, keep serving with /readyz failing this long before closing")
       ->envname("VERBD_DRAIN_SECONDS")->check(CLI::Range(0.0, 300.0))->capture_default_str();
-  cmd.add_option("--busy-timeout-ms", c.busy_timeout_ms, "SQLite busy timeout")
+  cmd.add_option("--busy-timeout-ms", c.busy_timeout_ms, "How long a store call waits for the database: SQLite's busy timeout, or a free PostgreSQL connection")
       ->envname("VERBD_BUSY_TIMEOUT_MS")->check(CLI::Range(0, 600000))->capture_default_str();
   cmd.add_option("--stream-idle-seconds", c.stream_idle_seconds,
                  "Live-recognition streams with no states posted and no event connection expire after this long "

@@ -12,13 +12,14 @@
 #include "api/streams.h"
 #include "server/jobs/executions.h"
 #include "server/jobs/trainer.h"
-#include "storage/sqlite_store.h"
+#include "storage/open_store.h"
 
 namespace verbd::server {
 
 struct ServeConfig {
   std::string listen = "127.0.0.1:8080";  // host:port; port 0 picks a free one
-  std::string db = "./verbd.db";
+  std::string db = "./verbd.db";  // a SQLite file, or a postgresql:// URI (storage/open_store.h)
+  int db_pool_size = storage::StoreOptions{}.pool_size;  // PostgreSQL connections at most
   // Connections served at once besides event streams, one thread each; past them 503. The default
   // follows a rule (docs/results.md#hardening): all threads held by slow clients (the worst, ~123 KiB
   // each with a full header block, tests/bench/connection_cost.py) take at most 1/16 of the default
@@ -55,7 +56,7 @@ struct ServeConfig {
   double max_training_wait_seconds = 30;  // longest ?wait= a write may ask for
   int max_training_waiters = 64;          // requests waiting for the trainer at once; past it they answer pending
   double training_retry_seconds = 1;      // after a failed build, before the trainer retries it
-  std::size_t max_write_batch = storage::SqliteOptions{}.max_batch;  // writes one transaction commits at most
+  std::size_t max_write_batch = storage::StoreOptions{}.max_batch;  // writes one transaction commits at most
   // MiB the trainer's per-verb states may hold between builds (server/jobs/trainer.h). The default
   // follows a rule: a quarter of the default --memory-budget (1 GiB), so the trainer's warm state and
   // the in-flight requests together stay within 1.25 GiB.

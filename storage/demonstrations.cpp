@@ -128,7 +128,7 @@ Result<std::int64_t> SqliteStore::delete_demonstration(std::int64_t id) {
     const auto was = label_of(q, 1);
     q.run();
     if (q.error()) return from_query(q, "deleting demonstration");
-    forget_excluded(id);
+    exclusions_.forget(id);
     if (!in_training_set(was)) return std::int64_t{0};
     auto change = bump_changes(db, verb_id);
     if (!change) return change.error();
@@ -165,7 +165,7 @@ Result<Demonstration> SqliteStore::set_label(std::int64_t id, std::optional<Labe
     u.bind(3, now_rfc3339());
     if (change) u.bind(4, *change); else u.bind_null(4);
     if (!u.run()) return from_query(u, "relabelling demonstration");
-    if (!in_training_set(label)) forget_excluded(id);  // it trains nothing now
+    if (!in_training_set(label)) exclusions_.forget(id);  // it trains nothing now
     return Status::Ok();
   });
   if (!w) return w.error();

@@ -173,39 +173,6 @@ Status write_model(SqliteDb& db, std::int64_t verb_id, std::int64_t through, con
 
 }  // namespace
 
-std::optional<std::string> SqliteStore::exclusion(const std::string& verb, std::int64_t verb_id, std::int64_t id,
-                                                  const RelationalTrace& trace) {
-  if (!options_.training_check) return std::nullopt;
-  auto why = options_.training_check(trace);
-  bool fresh = false;
-  {
-    std::lock_guard lock(excluded_mu_);
-    if (!why) {
-      auto it = excluded_.find(verb_id);
-      if (it != excluded_.end()) it->second.erase(id);
-      return std::nullopt;
-    }
-    fresh = excluded_[verb_id].insert_or_assign(id, *why).second;
-  }
-  if (fresh && options_.on_excluded) options_.on_excluded(verb, id, *why);
-  return why;
-}
-
-Result<SqliteStore::Trainable> SqliteStore::trainable(const std::string& verb, std::int64_t verb_id, std::int64_t id,
-                                                      std::string_view blob, const std::string& binding_json) {
-  auto rel = stored_relational(id, blob);
-  if (!rel) return rel.error();
-  Trainable t;
-  t.excluded = exclusion(verb, verb_id, id, *rel);
-  if (!t.excluded) t.lifted = lift(*rel, parse_binding(binding_json));
-  return t;
-}
-
-void SqliteStore::forget_excluded(std::int64_t id) {
-  std::lock_guard lock(excluded_mu_);
-  for (auto& [verb, ids] : excluded_) ids.erase(id);
-}
-
 Result<std::vector<Store::Excluded>> SqliteStore::excluded_from_training(const std::string& verb) {
   std::int64_t verb_id = 0;
   {
@@ -214,13 +181,7 @@ Result<std::vector<Store::Excluded>> SqliteStore::excluded_from_training(const s
     if (!v) return v.error();
     verb_id = v->id;
   }
-  std::lock_guard lock(excluded_mu_);
-  std::vector<Excluded> out;
-  auto it = excluded_.find(verb_id);
-  if (it != excluded_.end()) {
-    for (const auto& [id, why] : it->second) out.push_back({id, why});
-  }
-  return out;
+  return exclusions_.of_verb(verb_id);
 }
 
 // ---------------------------------------------------------------- training
@@ -250,11 +211,11 @@ Result<TrainingDelta> SqliteStore::training_delta(std::int64_t verb_id, std::int
     d.id = q.int64(0);
     if (!q.is_null(1)) d.label = parse_label(q.text(1));
     if (!in_training_set(d.label)) {
-      forget_excluded(d.id);
+      exclusions_.forget(d.id);
       out.changed.push_back(std::move(d));
       continue;
     }
-    auto t = trainable(v->name, verb_id, d.id, q.blob(3), q.text(2));
+    auto t = exclusions_.trainable(v->name, verb_id, d.id, q.blob(3), q.text(2));
     if (!t) return t.error();
     d.excluded = std::move(t->excluded);
     d.lifted = std::move(t->lifted);
@@ -442,7 +403,7 @@ Result<std::vector<std::pair<std::int64_t, RelationalTrace>>> SqliteStore::train
   q.bind(1, v->id);
   std::vector<std::pair<std::int64_t, RelationalTrace>> out;
   while (q.step()) {
-    auto t = trainable(verb, v->id, q.int64(0), q.blob(2), q.text(1));
+    auto t = exclusions_.trainable(verb, v->id, q.int64(0), q.blob(2), q.text(1));
     if (!t) return t.error();
     if (!t->excluded) out.emplace_back(q.int64(0), std::move(t->lifted));
   }

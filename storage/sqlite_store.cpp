@@ -22,6 +22,7 @@ SqliteStore::Reader SqliteStore::reader() {
 SqliteStore::SqliteStore(SqliteOptions options, std::unique_ptr<SqliteDb> writer)
     : options_(std::move(options)),
       writer_db_(std::move(writer)),
+      exclusions_(options_.training_check, options_.on_excluded),
       writer_([this] { return end_batch(); }, options_.max_batch) {}
 
 Status SqliteStore::end_batch() {

@@ -40,6 +40,7 @@
 #include "storage/schema.h"
 #include "storage/sqlite_db.h"
 #include "storage/store.h"
+#include "storage/training_exclusions.h"
 #include "storage/writer.h"
 
 namespace verbd::storage {
@@ -221,23 +222,6 @@ class SqliteStore final : public Store {
   // Bumps the verb's change counter in this transaction and returns its new
   // value; the listener hears of it after COMMIT.
   Result<std::int64_t> bump_changes(SqliteDb& db, std::int64_t verb_id);
-  // Why stored demonstration `id` of the verb may not train
-  // (options_.training_check), or nullopt when it may; one that may not is
-  // remembered in excluded_ and reported once to options_.on_excluded.
-  std::optional<std::string> exclusion(const std::string& verb, std::int64_t verb_id, std::int64_t id,
-                                       const RelationalTrace& trace);
-  // A deleted or unlabelled demonstration is no longer excluded.
-  void forget_excluded(std::int64_t id);
-  // What stored labelled demonstration `id` trains on: its relational form
-  // (the column's blob) lifted by its binding (the column's JSON), unless it
-  // is excluded (exclusion above: then only why). kInternal for a damaged row.
-  struct Trainable {
-    std::optional<std::string> excluded;
-    RelationalTrace lifted;  // empty when excluded
-  };
-  Result<Trainable> trainable(const std::string& verb, std::int64_t verb_id, std::int64_t id, std::string_view blob,
-                              const std::string& binding_json);
-
   SqliteOptions options_;
   std::unique_ptr<SqliteDb> writer_db_;
   // What the transaction in progress did, for after its COMMIT (writer
@@ -261,9 +245,7 @@ class SqliteStore final : public Store {
   std::mutex pool_mu_;
   std::vector<std::unique_ptr<SqliteDb>> idle_readers_;
 
-  // Demonstrations training_check left out: verb id -> demonstration id -> why.
-  mutable std::mutex excluded_mu_;
-  std::map<std::int64_t, std::map<std::int64_t, std::string>> excluded_;
+  TrainingExclusions exclusions_;  // what options_.training_check leaves out
 
   std::atomic<std::uint64_t> generation_{1};
   std::atomic<std::uint64_t> models_generation_{1};

@@ -42,7 +42,7 @@ ALLOWED_FOLDERS = {
 # path, what it is). core/ is the method alone: no HTTP, SQL or logging;
 # below api/ nothing speaks HTTP.
 HTTP = (re.compile(r"^httplib\.h$"), "cpp-httplib")
-SQL = (re.compile(r"^sqlite3\.h$"), "SQLite")
+SQL = (re.compile(r"^(sqlite3|libpq-fe)\.h$"), "SQL (SQLite, libpq)")
 LOGGING = (re.compile(r"^spdlog/"), "spdlog")
 FORBIDDEN_LIBRARIES = {
     "core": [HTTP, SQL, LOGGING],
