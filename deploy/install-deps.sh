@@ -9,16 +9,13 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config git ca-certificates
   libeigen3-dev libbox2d-dev libcpp-httplib-dev nlohmann-json3-dev
-  libsqlite3-dev sqlite3 libgtest-dev libgmock-dev libbenchmark-dev
+  # postgresql: the 15 server of the tests' throwaway cluster (tests/support/pg_cluster.sh)
+  libsqlite3-dev sqlite3 libpq-dev postgresql libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libyaml-cpp-dev libspdlog-dev libfmt-dev
   libssl-dev zlib1g-dev libbrotli-dev
   graphviz wrk curl jq python3
   python3-venv  # the Python client's offline install test (a venv with pip, clients/python)
   nginx
-  # PostgreSQL (issue #20): libpq for the store, the 15 server for the tests'
-  # throwaway cluster (tests/support/pg_cluster.sh). The package's own
-  # cluster (postgresql@15-main) is not used by the tests.
-  postgresql libpq-dev
   chromium chromium-driver
 )
 # Node.js for the browser tests (tests/ui): Debian's nodejs and npm, unless a
