@@ -5,7 +5,8 @@
 // server::GuardedServer itself and never reaches a route, and every such
 // refusal is reported to the refusal sink: logged and counted by the Api.
 // In process: one end of a socketpair served by GuardedServer::serve_connection
-// (the entry point the HTTP fuzz harness uses), the Api on a real store.
+// (the entry point the HTTP fuzz harness uses), the Api on a real store (a
+// SQLite file, or a fresh PostgreSQL database in the PostgreSQL variant).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -19,7 +20,7 @@
 #include "fuzz/http_fixture.h"
 #include "http_util.h"
 #include "server/http_server.h"
-#include "storage/sqlite_store.h"
+#include "storage/open_store.h"
 
 namespace verbd::testing {
 namespace {
@@ -28,7 +29,7 @@ class TransportTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = temp_dir("transport");
-    auto s = storage::SqliteStore::open({dir_ + "/t.db", 2000});
+    auto s = storage::open_store(fresh_pg_database("transport").value_or(dir_ + "/t.db"), {});
     ASSERT_TRUE(s.ok()) << s.error().message;
     store_ = std::move(s).value();
     api::ApiOptions options;
@@ -67,7 +68,7 @@ class TransportTest : public ::testing::Test {
   }
 
   std::string dir_;
-  std::unique_ptr<storage::SqliteStore> store_;
+  std::unique_ptr<storage::Store> store_;
   std::unique_ptr<api::Api> api_;
   std::unique_ptr<server::GuardedServer> server_;
   std::mutex mu_;

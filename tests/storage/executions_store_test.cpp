@@ -1,4 +1,4 @@
-// SqliteStore: scenario sets and execution jobs (schema versions 3 and 4) —
+// The store (both backends): scenario sets and execution jobs (schema versions 3 and 4) —
 // the migrations from version-2 and version-3 files, the job life cycle,
 // re-queueing after a stop or a crash, filters and pagination, that job
 // writes leave the model generation alone, and teaching episodes whose robot
@@ -13,7 +13,6 @@ namespace {
 
 class JobStoreTest : public testing::StoreTest {
  protected:
-  void reopen() { StoreTest::reopen({path_, 2000}); }
   std::int64_t scenarios(int n) {
     auto s = store_->create_scenario_set("set", "[" + std::string(n > 0 ? "{}" : "") + std::string(n > 1 ? ",{}" : "") + "]", n, std::nullopt);
     EXPECT_TRUE(s.ok());
@@ -22,6 +21,7 @@ class JobStoreTest : public testing::StoreTest {
 };
 
 TEST_F(JobStoreTest, MigratesAVersion2FileKeepingItsData) {
+  VERBD_SQLITE_ONLY("the migration of a version-2 SQLite file");
   ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
   store_.reset();
   // What a version-2 file looks like: no scenarios, no executions.
@@ -161,6 +161,7 @@ TEST_F(JobStoreTest, ListFiltersByVerbAndStatus) {
 }
 
 TEST_F(JobStoreTest, MigratesAVersion3FileKeepingItsJobs) {
+  VERBD_SQLITE_ONLY("the migration of a version-3 SQLite file");
   ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
   const auto set = scenarios(1);
   const auto job = store_->create_execution({"go", set, 0, R"({"planner":"uct"})"})->id;

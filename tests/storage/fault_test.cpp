@@ -22,6 +22,7 @@
 #include "storage/sqlite_store.h"
 #include "support/fault_vfs.h"
 #include "support/integrity.h"
+#include "support/pg_test_db.h"
 
 namespace verbd::storage {
 namespace {
@@ -32,6 +33,7 @@ using testing::integrity_check;
 class FaultTest : public ::testing::Test {
  protected:
   void SetUp() override {
+    VERBD_SQLITE_ONLY("faults of the SQLite file's disk (the fault VFS) and of its writer's batches");
     vfs().reset();
     dir_ = std::filesystem::temp_directory_path() /
            ("verbd-fault-" + std::to_string(::getpid()) + "-" +

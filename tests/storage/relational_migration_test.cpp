@@ -15,6 +15,7 @@ using testing::StoreTest;
 class RelationalMigrationTest : public StoreTest {
  protected:
   void SetUp() override {
+    VERBD_SQLITE_ONLY("migration 7 of a version-6 SQLite file (relational forms from JSON text to BLOBs)");
     StoreTest::SetUp();
     ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
     verb_ = store_->get_verb("go")->id;
@@ -85,7 +86,7 @@ TEST_F(RelationalMigrationTest, AVersion6FileIsConvertedAndReadsBackTheSame) {
   EXPECT_EQ(count_on_file("SELECT count(*) FROM demonstrations WHERE typeof(relational) = 'text' "
                           "AND relational LIKE '{\"fluents\":%'"),
             static_cast<std::int64_t>(ids.size()));
-  reopen({path_, 2000});
+  reopen();
   ASSERT_EQ(store_->stats()->schema_version, SqliteStore::kSchemaVersion);
 
   const Seen after = seen(ids);

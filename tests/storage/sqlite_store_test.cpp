@@ -1,4 +1,4 @@
-// SqliteStore: schema migration and refusal, verbs, demonstrations,
+// The Store on both backends (store_fixture.h): schema migration and refusal, verbs, demonstrations,
 // pagination, idempotency records, concurrent readers and writers. The
 // training contract (change counters, training reads, write_models) is in
 // training_store_test.cpp.
@@ -17,13 +17,14 @@ using testing::StoreTest;
 TEST_F(StoreTest, MigratesToTheCurrentVersionAndReopens) {
   auto st = store_->stats();
   ASSERT_TRUE(st.ok());
-  EXPECT_EQ(st->schema_version, SqliteStore::kSchemaVersion);
+  EXPECT_EQ(st->schema_version, schema_version());
   ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
-  reopen({path_, 2000});
+  reopen();
   EXPECT_TRUE(store_->get_verb("go").ok());
 }
 
 TEST_F(StoreTest, RefusesNewerAndForeignFiles) {
+  VERBD_SQLITE_ONLY("a newer user_version, a foreign file and junk bytes are SQLite files (PgStoreTest refuses a newer PostgreSQL schema)");
   store_.reset();
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
@@ -156,7 +157,7 @@ TEST_F(StoreTest, VerbsAndModelVersionsArePaged) {
 // Issue #17 finding 6: an idempotency key expires; reused after its TTL it
 // is a new request, and expired records are purged (at open and by claims).
 TEST_F(StoreTest, IdempotencyKeysExpireAndArePurged) {
-  SqliteOptions short_ttl{path_, 2000};
+  auto short_ttl = options();
   short_ttl.idempotency_ttl = std::chrono::milliseconds(300);
   reopen(short_ttl);
   ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
@@ -178,7 +179,7 @@ TEST_F(StoreTest, IdempotencyKeysExpireAndArePurged) {
   EXPECT_EQ((*rec)->fingerprint, "POST /x other");
   EXPECT_EQ((*rec)->ids, std::vector<std::int64_t>{again->id});
 
-  auto rows = [&] { return count_on_file("SELECT count(*) FROM idempotency_keys"); };
+  auto rows = [&] { return count_rows("SELECT count(*) FROM idempotency_keys"); };
   // The claim purged the expired "old" records; only the live k1 is left.
   EXPECT_EQ(rows(), 1);
   // At open, whatever expired meanwhile is purged too.
@@ -189,11 +190,12 @@ TEST_F(StoreTest, IdempotencyKeysExpireAndArePurged) {
 
 // A version-4 file (before keys expired) opens and is migrated.
 TEST_F(StoreTest, AVersion4FileOpensWithItsIdempotencyKeys) {
+  VERBD_SQLITE_ONLY("the migration of a version-4 SQLite file");
   ASSERT_TRUE(store_->create_verb("go", {"agent"}, IdempotencyKey{"k1", "f"}).ok());
   store_.reset();
   downgrade_to_v5();
   exec_on_file("DROP INDEX idempotency_keys_by_age; PRAGMA user_version=4");
-  reopen({path_, 2000});
+  reopen();
   EXPECT_EQ(store_->stats()->schema_version, SqliteStore::kSchemaVersion);
   auto rec = store_->find_idempotency("k1");
   ASSERT_TRUE(rec.ok() && rec->has_value());

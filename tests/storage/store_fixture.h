@@ -1,7 +1,11 @@
-// StoreTest: a fresh SqliteStore in a temporary folder per test, and the
-// small demonstrations the storage tests upload. Shared by the storage test
-// files; one store per test, used from the test's thread (and the threads
-// it starts).
+// StoreTest: a fresh store per test, opened through storage::open_store,
+// and the small demonstrations the storage tests upload. Shared by the
+// storage test files; one store per test, used from the test's thread (and
+// the threads it starts). The store is a SqliteStore on a file in a
+// temporary folder, or, in the PostgreSQL variant of the tests
+// (VERBD_TEST_POSTGRES set; tests/support/pg_test_db.h), a PgStore on a
+// fresh database. A test about SQLite itself (its file, old SQLite files)
+// starts with VERBD_SQLITE_ONLY("why").
 #pragma once
 
 #include <gtest/gtest.h>
@@ -13,8 +17,11 @@
 #include <string>
 
 #include "storage/codecs.h"
+#include "storage/open_store.h"
+#include "storage/pg_store.h"
 #include "storage/relational_codec.h"
 #include "storage/sqlite_store.h"
+#include "support/pg_test_db.h"
 
 namespace verbd::storage::testing {
 
@@ -114,22 +121,34 @@ inline std::string exec_sql(const std::string& path, const std::string& sql) {
 class StoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
+    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
     dir_ = std::filesystem::temp_directory_path() /
-           ("verbd-store-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->test_suite_name() + "." +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+           ("verbd-store-" + std::to_string(::getpid()) + "-" + test->test_suite_name() + "." + test->name());
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
     path_ = (dir_ / "s.db").string();
-    reopen({path_, 2000});
+    pg_ = verbd::testing::fresh_pg_database(test->name());
+    reopen();
   }
   void TearDown() override {
     store_.reset();
     std::filesystem::remove_all(dir_);
   }
-  void reopen(const SqliteOptions& options) {
+  // Whether the store is the PostgreSQL one.
+  bool on_postgres() const { return pg_.has_value(); }
+  // What the store was opened from (open_store's `db`): the file or the URI.
+  const std::string& db() const { return pg_ ? *pg_ : path_; }
+  // The schema version the store's backend writes.
+  int schema_version() const { return on_postgres() ? PgStore::kSchemaVersion : SqliteStore::kSchemaVersion; }
+  // The options every test opens its store with unless it says otherwise.
+  static StoreOptions options() {
+    StoreOptions o;
+    o.busy_timeout_ms = 2000;
+    return o;
+  }
+  void reopen(const StoreOptions& options = StoreTest::options()) {
     store_.reset();
-    auto s = SqliteStore::open(options);
+    auto s = open_store(db(), options);
     ASSERT_TRUE(s.ok()) << s.error().message;
     store_ = std::move(s).value();
   }
@@ -163,10 +182,20 @@ class StoreTest : public ::testing::Test {
     sqlite3_close(db);
     return n;
   }
+  // The single integer `sql` (SQL both backends read alike) reads from the
+  // store's database through another connection: the file, or the
+  // PostgreSQL database; -1 when the query fails.
+  std::int64_t count_rows(const std::string& sql) {
+    if (!on_postgres()) return count_on_file(sql);
+    const auto n = verbd::testing::pg_scalar(*pg_, sql);
+    EXPECT_TRUE(n.has_value()) << sql;
+    return n.value_or(-1);
+  }
 
   std::filesystem::path dir_;
   std::string path_;
-  std::unique_ptr<SqliteStore> store_;
+  std::optional<std::string> pg_;  // the PostgreSQL database's URI, in that variant
+  std::unique_ptr<Store> store_;
 };
 
 }  // namespace verbd::storage::testing

@@ -1,4 +1,4 @@
-// SqliteStore's training contract (issue #16): the writes train nothing and
+// The store's training contract (issue #16), on both backends: the writes train nothing and
 // bump the verb's change counter only when a training set changed; the
 // trainer's reads (training_delta full and incremental, training_backlog,
 // verb_models) and its one write (write_models: versions as diffs,
@@ -143,7 +143,7 @@ TEST_F(TrainingStoreTest, AnIncrementalReadHoldsWhatChangedSinceTheLastBuild) {
   // A build through 7 consumes the removal; a read from before that build
   // cannot be incremental any more and is full.
   ASSERT_TRUE(store_->write_models(verb_, 7, {}).ok());
-  EXPECT_EQ(count_on_file("SELECT count(*) FROM training_removals"), 0);
+  EXPECT_EQ(count_rows("SELECT count(*) FROM training_removals"), 0);
   auto stale = store_->training_delta(verb_, 3);
   EXPECT_TRUE(stale->full);
   EXPECT_EQ(ids_of(*stale), (Ids{b, u, e}));
@@ -155,7 +155,7 @@ TEST_F(TrainingStoreTest, AnIncrementalReadHoldsWhatChangedSinceTheLastBuild) {
 }
 
 TEST_F(TrainingStoreTest, DemonstrationsOverTheWorkLimitsAreExcludedInTheRead) {
-  SqliteOptions checked{path_, 2000};
+  auto checked = options();
   checked.training_check = [](const RelationalTrace& t) -> std::optional<std::string> {
     if (t.fluents.size() > 5) return std::string("over --max-fluents");
     return std::nullopt;
@@ -388,7 +388,7 @@ TEST_F(TrainingStoreTest, TheBacklogListsPendingVerbs) {
   EXPECT_EQ((*warm)[0].trained_through, 1);
   // Pending survives a restart: it is stored.
   add(Label::kViolation, 2);
-  reopen({path_, 2000});
+  reopen();
   pending = store_->training_backlog(false);
   ASSERT_EQ(pending->size(), 1u);
   EXPECT_EQ((*pending)[0].changes, 2);
@@ -399,6 +399,7 @@ TEST_F(TrainingStoreTest, TheBacklogListsPendingVerbs) {
 // converted to diffs, and every verb with a labelled demonstration comes
 // out pending, so that the trainer rebuilds it once.
 TEST_F(TrainingStoreTest, AVersion5FileIsConvertedAndItsLabelledVerbsArePending) {
+  VERBD_SQLITE_ONLY("the migration of a version-5 SQLite file");
   const auto a = add(Label::kSuccess, 3, "a");
   const auto b = add(Label::kSuccess, 4, "b");
   const auto c = add(Label::kViolation, 4, "c");
@@ -422,7 +423,7 @@ TEST_F(TrainingStoreTest, AVersion5FileIsConvertedAndItsLabelledVerbsArePending)
       "INSERT INTO model_versions VALUES (" + v + ", 'signature', 3, '[" + id(b) + "]', '2026-01-01T00:00:03.000Z');"
       "INSERT INTO model_versions VALUES (" + v + ", 'vfsm-negative', 1, '[" + id(c) +
       "]', '2026-01-01T00:00:03.000Z');");
-  reopen({path_, 2000});
+  reopen();
   EXPECT_EQ(store_->stats()->schema_version, SqliteStore::kSchemaVersion);
 
   auto hist = store_->list_model_versions("go", ModelKind::kSignature, {});

@@ -155,6 +155,12 @@ case "$cmd" in
     ;;
   stop)
     bin=$(find_bindir || true)
+    # What the server cost the run: its CPU time, the backends it reaped
+    # included (it is no child of ctest, so ctest's own times miss it).
+    pid=$(postmaster_pid)
+    if [ -n "$pid" ] && [ -r "/proc/$pid/stat" ]; then
+      awk -v tck="$(getconf CLK_TCK)" '{ sub(/^.*\) /, ""); printf "pg_cluster: server CPU user=%.2fs sys=%.2fs\n", ($12 + $14) / tck, ($13 + $15) / tck }' "/proc/$pid/stat"
+    fi
     stop_cluster "$bin"
     rm -rf "$data" "$dir"/.s.PGSQL.*
     ;;
