@@ -41,7 +41,8 @@ if(TARGET integration_test)
   target_link_libraries(integration_test PRIVATE z)
 endif()
 
-# The PostgreSQL variants (issue #20): the storage and integration tests again,
+# The PostgreSQL variants (issue #20): the storage, jobs (the trainer on a
+# store) and integration tests again,
 # each with VERBD_TEST_POSTGRES naming a throwaway cluster that the
 # postgres_start fixture starts (tests/support/pg_cluster.sh: initdb under
 # the build tree, a Unix socket in its folder, no TCP port) and postgres_stop
@@ -51,7 +52,7 @@ endif()
 # itself skipped, saying why.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(VERBD_TEST_LIBPQ REQUIRED IMPORTED_TARGET libpq)
-foreach(t storage_test integration_test)
+foreach(t storage_test jobs_test integration_test)
   if(TARGET ${t})
     target_link_libraries(${t} PRIVATE PkgConfig::VERBD_TEST_LIBPQ)
   endif()
@@ -72,7 +73,7 @@ if(VERBD_PG_MISSING)
                  "(deploy/install-deps.sh installs the postgresql package)")
 else()
   message(STATUS "PostgreSQL test variants: ${VERBD_PG_BINDIR}, cluster in ${VERBD_PG_DIR}")
-  foreach(t storage_test integration_test)
+  foreach(t storage_test jobs_test integration_test)
     if(TARGET ${t})
       gtest_discover_tests(${t} TEST_PREFIX "pg." DISCOVERY_TIMEOUT 60
         PROPERTIES LABELS postgres TIMEOUT 300 FIXTURES_REQUIRED postgres

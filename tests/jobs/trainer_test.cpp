@@ -290,7 +290,7 @@ TEST_F(TrainerTest, ANewTrainerBuildsWhatWasPendingAndSeedsFromTheStoredModels) 
   const auto v = add(demo(Label::kViolation, 3, "c"));
   const auto verb = store_->get_verb("go");
   EXPECT_GT(verb->changes, verb->trained_through);
-  reopen({path_, 2000});
+  reopen();
   start_trainer();
   settle();
   expect_equal_to_a_retrain();
@@ -335,13 +335,14 @@ TEST_F(TrainerTest, ASignatureStoredWithOtherOptionsIsRetrainedNotSeeded) {
 // file of schema 5 opens with its labelled verbs pending, and the trainer
 // builds them once at start.
 TEST_F(TrainerTest, AnOlderFilesVerbsAreBuiltAtStart) {
+  VERBD_SQLITE_ONLY("a version-5 SQLite file");
   ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
   add(demo(Label::kSuccess, 3, "a"));
   add(demo(Label::kViolation, 4, "b"));
   add(demo(Label::kSuccess, 5, "c"));
   store_.reset();
   downgrade_to_v5();  // a file holding no models, as schema 5 wrote it
-  reopen({path_, 2000});
+  reopen();
   const auto verb = store_->get_verb("go");
   EXPECT_EQ(verb->changes, 1);
   EXPECT_EQ(verb->trained_through, 0);
@@ -356,8 +357,11 @@ TEST_F(TrainerTest, AnOlderFilesVerbsAreBuiltAtStart) {
 // A build whose write fails (here: every fsync fails) is counted, and
 // retried after the backoff until the store takes it.
 TEST_F(TrainerTest, AFailedBuildIsRetriedAfterTheBackoff) {
+  VERBD_SQLITE_ONLY("fsync faults of the SQLite file (the fault VFS)");
   FaultVfs::instance().reset();
-  reopen({path_, 2000, FaultVfs::kName});
+  auto on_faults = options();
+  on_faults.vfs = FaultVfs::kName;
+  reopen(on_faults);
   ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
   add(demo(Label::kSuccess, 3, "a"));
   add(demo(Label::kViolation, 4, "b"));
@@ -433,14 +437,20 @@ TEST_F(TrainerTest, WaitsEndOnTheirChangeTheirDeadlineACancelOrTheVerbsDeletion)
   EXPECT_FALSE(trainer_->wait(verb_id, 1000, Clock::now() + std::chrono::seconds(60)));
   EXPECT_LT(Clock::now() - t1, std::chrono::seconds(30));
   deleter.join();
-  // A verb created again under the same id trains from nothing.
+  // A verb created again under the same id trains from nothing. (SQLite
+  // reuses a deleted verb's id; PostgreSQL's come from a sequence and are
+  // never reused, so there the verb created again is simply a new one.)
   ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
-  ASSERT_EQ(store_->get_verb("go")->id, verb_id) << "SQLite reused the id";
+  const auto again = store_->get_verb("go")->id;
+  if (!on_postgres()) {
+    ASSERT_EQ(again, verb_id) << "SQLite reused the id";
+  }
   demos_.clear();
   add(demo(Label::kViolation, 3, "z"));
   settle();
   expect_equal_to_a_retrain();
-  EXPECT_FALSE(trainer_->trained(verb_id)->versions.count(ModelKind::kSignature));
+  ASSERT_TRUE(trainer_->trained(again).has_value());
+  EXPECT_FALSE(trainer_->trained(again)->versions.count(ModelKind::kSignature));
   trainer_->shutdown();
   EXPECT_FALSE(trainer_->wait(verb_id, 1000, Clock::now() + std::chrono::seconds(60)));
 }
