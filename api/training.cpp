@@ -102,6 +102,12 @@ void Api::add_training(json& out, const std::string& verb, std::int64_t change,
       const bool reached = trainer_.wait(v->id, change, std::chrono::steady_clock::now() + *wait);
       training_waiters_.fetch_sub(1);
       waited = reached ? "included" : "timeout";
+      // The wait may end on the store's counter before this process's
+      // trainer published its build (trained() still empty): read the verb
+      // again, or the answer would show the counters from before the wait.
+      if (reached) {
+        if (auto again = store_.find_verb(verb)) v = std::move(again);
+      }
     }
   }
   auto now = training_now(*v);
