@@ -192,6 +192,21 @@ int PgConn::backend_pid() const { return PQbackendPID(conn_); }
 
 // ---------------------------------------------------------------- PgPool
 
+bool pg_connection_lost(const PgConn& conn) {
+  const std::string& state = conn.sqlstate();
+  return !conn.healthy() || state.rfind("08", 0) == 0 || state == "57P01" || state == "57P02" || state == "57P03";
+}
+
+PgPool::Lease& PgPool::Lease::operator=(Lease&& o) noexcept {
+  if (this != &o) {
+    if (pool_ != nullptr && conn_) pool_->give_back(std::move(conn_));
+    pool_ = o.pool_;
+    conn_ = std::move(o.conn_);
+    o.pool_ = nullptr;
+  }
+  return *this;
+}
+
 PgPool::Lease::~Lease() {
   if (pool_ != nullptr && conn_) pool_->give_back(std::move(conn_));
 }

@@ -128,6 +128,12 @@ inline bool pg_retryable(std::string_view sqlstate) {
   return sqlstate == kPgSerializationFailure || sqlstate == kPgDeadlock;
 }
 
+// Whether the connection `conn`'s last statement failed on is gone (the
+// server closed it: a restart, pg_terminate_backend, a network failure):
+// then nothing it began can commit, and the work may be run again on
+// another connection.
+bool pg_connection_lost(const PgConn& conn);
+
 // A bounded pool of connections to one database.
 class PgPool {
  public:
@@ -144,6 +150,7 @@ class PgPool {
    public:
     Lease(PgPool* pool, std::unique_ptr<PgConn> conn) : pool_(pool), conn_(std::move(conn)) {}
     Lease(Lease&& o) noexcept : pool_(o.pool_), conn_(std::move(o.conn_)) { o.pool_ = nullptr; }
+    Lease& operator=(Lease&& o) noexcept;
     Lease(const Lease&) = delete;
     Lease& operator=(const Lease&) = delete;
     ~Lease();
@@ -162,7 +169,9 @@ class PgPool {
   // serialization failure or deadlock (pg_retryable: its last statement's
   // SQLSTATE, or the COMMIT's) runs again, up to `attempts` times, so a
   // body must be restartable (keep its effects in what it returns, or reset
-  // them at its start). `on_commit` runs after a COMMIT that
+  // them at its start). A connection found lost before the COMMIT was sent
+  // (pg_connection_lost) is replaced once and the body run again there; one
+  // lost during the COMMIT is kUnavailable (whether it committed is unknown). `on_commit` runs after a COMMIT that
   // succeeded, as on_commit(conn, result), with the connection still
   // leased (for post-commit statements).
   template <typename R, typename F, typename C>
@@ -186,28 +195,39 @@ template <typename R, typename F, typename C>
 R PgPool::transaction(const std::string& begin, F&& body, C&& on_commit, int attempts) {
   auto lease = acquire();
   if (!lease) return R(lease.error());
-  PgConn& c = **lease;
+  bool replaced = false;
   for (int attempt = 1;; ++attempt) {
-    if (auto b = c.exec(begin); !b) return R(b.error());
+    PgConn& c = **lease;
     std::optional<R> out;
-    try {
-      out.emplace(body(c));
-    } catch (const std::exception& e) {
-      out.emplace(Error{ErrorCode::kInternal, std::string("a database call threw: ") + e.what(), ""});
-    } catch (...) {
-      out.emplace(Error{ErrorCode::kInternal, "a database call threw an unknown exception", ""});
-    }
-    std::string state = c.sqlstate();
-    if (out->ok()) {
-      auto committed = c.exec("COMMIT");
-      if (committed.ok()) {
-        on_commit(c, *out);
-        return std::move(*out);
-      }
-      state = c.sqlstate();
-      out.emplace(committed.error());
+    bool committing = false;
+    if (auto b = c.exec(begin); !b) {
+      out.emplace(b.error());
     } else {
-      (void)c.exec("ROLLBACK");
+      try {
+        out.emplace(body(c));
+      } catch (const std::exception& e) {
+        out.emplace(Error{ErrorCode::kInternal, std::string("a database call threw: ") + e.what(), ""});
+      } catch (...) {
+        out.emplace(Error{ErrorCode::kInternal, "a database call threw an unknown exception", ""});
+      }
+      if (out->ok()) {
+        committing = true;
+        auto committed = c.exec("COMMIT");
+        if (committed.ok()) {
+          on_commit(c, *out);
+          return std::move(*out);
+        }
+        out.emplace(committed.error());
+      } else if (c.healthy()) {
+        (void)c.exec("ROLLBACK");
+      }
+    }
+    const std::string state = c.sqlstate();
+    if (!committing && !replaced && pg_connection_lost(c)) {
+      replaced = true;  // nothing of this attempt can have committed: once more on a fresh connection
+      lease = acquire();
+      if (!lease) return R(lease.error());
+      continue;
     }
     if (!pg_retryable(state) || attempt >= attempts || !c.healthy()) return std::move(*out);
     // Another transaction won the race: back off a little, then run again.

@@ -38,14 +38,19 @@ R PgStore::write(F&& body, bool job_only) {
 
 template <typename R, typename F>
 R PgStore::read(F&& body) {
-  auto lease = pool_.acquire();
-  if (!lease) return R(lease.error());
-  try {
-    return body(**lease);
-  } catch (const std::exception& e) {
-    return R(Error{ErrorCode::kInternal, std::string("a read threw: ") + e.what(), ""});
-  } catch (...) {
-    return R(Error{ErrorCode::kInternal, "a read threw an unknown exception", ""});
+  // A connection the server closed while it sat in the pool fails the
+  // first statement: the read runs once more on a fresh one.
+  for (int attempt = 1;; ++attempt) {
+    auto lease = pool_.acquire();
+    if (!lease) return R(lease.error());
+    try {
+      R out = body(**lease);
+      if (out.ok() || attempt > 1 || !pg_connection_lost(**lease)) return out;
+    } catch (const std::exception& e) {
+      return R(Error{ErrorCode::kInternal, std::string("a read threw: ") + e.what(), ""});
+    } catch (...) {
+      return R(Error{ErrorCode::kInternal, "a read threw an unknown exception", ""});
+    }
   }
 }
 

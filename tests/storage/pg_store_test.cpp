@@ -458,6 +458,34 @@ TEST_F(PgStoreTest, AnotherProcessSeesAModelWithinTheBound) {
   EXPECT_EQ(heard_b.size(), 1u);
 }
 
+TEST_F(PgStoreTest, ConnectionsTheServerClosedAreReplacedAndNothingIsMissed) {
+  auto a = open();
+  auto b = open();
+  ASSERT_TRUE(a && b);
+  auto v = a->create_verb("go", {"agent"}, std::nullopt);
+  ASSERT_TRUE(v.ok());
+  std::mutex mu;
+  std::set<std::int64_t> heard_b;
+  b->set_training_listener([&](std::int64_t, std::int64_t change) {
+    std::lock_guard lock(mu);
+    heard_b.insert(change);
+  });
+  // The server closes every connection of both stores (an operator, a
+  // restart, an idle timeout): pooled ones and the watchers'.
+  sql("SELECT pg_terminate_backend(pid) FROM pg_stat_activity WHERE datname = current_database() "
+      "AND pid <> pg_backend_pid()");
+  // The next calls reconnect instead of failing.
+  auto d = a->add_demonstration("go", demo(Label::kSuccess, 2), std::nullopt);
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  EXPECT_EQ(b->get_verb("go")->changes, 1);
+  // B's watcher missed nothing: it hears of A's change, by NOTIFY once it
+  // listens again or from the backlog it reads when it comes back.
+  EXPECT_TRUE(within(kCrossProcessBound + 500ms, [&] {
+    std::lock_guard lock(mu);
+    return heard_b.count(1) == 1;
+  }));
+}
+
 TEST_F(PgStoreTest, ApiKeysAreReplacedAsOneSet) {
   auto a = open();
   auto b = open();
