@@ -39,7 +39,7 @@ Reply Api::metrics_text(const Call&) {
     gauge("verbd_verbs", "Verbs stored.", static_cast<double>(s->verbs));
     gauge("verbd_demonstrations", "Demonstrations stored.", static_cast<double>(s->demonstrations));
     gauge("verbd_models", "Learned models stored.", static_cast<double>(s->models));
-    gauge("verbd_schema_version", "Schema version of the database file.", s->schema_version);
+    gauge("verbd_schema_version", "Schema version of the database (its backend's own sequence: SQLite file or PostgreSQL).", s->schema_version);
     gauge("verbd_scenario_sets", "Scenario sets stored.", static_cast<double>(s->scenario_sets));
     out += "# HELP verbd_executions Execution jobs stored, by status.\n# TYPE verbd_executions gauge\n";
     for (const auto& [status, n] : s->executions) {

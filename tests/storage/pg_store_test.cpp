@@ -452,6 +452,13 @@ TEST_F(PgStoreTest, AnotherProcessSeesAModelWithinTheBound) {
   ASSERT_TRUE(seen) << "B never saw A's model";
   std::cout << "B saw A's model after " << seen->count() << " ms\n";
   EXPECT_EQ(b->get_model("go", ModelKind::kSignature)->version, 1);
+  // A change whose NOTIFY never came (the sequence moved alone): the poll
+  // finds it within the bound.
+  models_b = b->models_generation();
+  sql("SELECT nextval('verbd_models_generation')");
+  seen = within(kCrossProcessBound, [&] { return b->models_generation() > models_b; });
+  ASSERT_TRUE(seen) << "B's poll never saw the sequence move";
+  std::cout << "B's poll saw the sequence after " << seen->count() << " ms\n";
   // B heard of the one bump only: write_models bumps no counter.
   std::this_thread::sleep_for(300ms);
   std::lock_guard lock(mu);
