@@ -20,7 +20,7 @@ struct VerbCounters {
 };
 Result<VerbCounters> verb_counters(PgConn& c, std::int64_t verb_id, bool lock = false) {
   auto q = c.query(std::string("SELECT name, changes, trained_through FROM verbs WHERE id = $1") +
-                       (lock ? " FOR UPDATE" : ""),
+                       (lock ? " FOR NO KEY UPDATE" : ""),
                    PgParams().add(verb_id));
   VERBD_PG_TRY(q);
   if (q->empty()) return Error{ErrorCode::kNotFound, "no verb " + std::to_string(verb_id), "verb"};
@@ -268,7 +268,9 @@ Result<std::vector<Model>> PgStore::write_models(std::int64_t verb_id, std::int6
   });
   if (!plans) return plans.error();
   return write<Result<std::vector<Model>>>([&](PgConn& c, WriteEffects& fx) -> Result<std::vector<Model>> {
-    auto v = verb_counters(c, verb_id, true);  // FOR UPDATE: one build of the verb at a time, in any process
+    // One build of the verb at a time, in any process; NO KEY: demonstrations
+    // inserted meanwhile (which only share-lock the verb's key) do not wait.
+    auto v = verb_counters(c, verb_id, true);
     if (!v) return v.error();
     if (through < v->trained_through || through > v->changes) {
       return Error{ErrorCode::kConflict,

@@ -7,9 +7,9 @@
 // kept apart by the database: unique constraints (two creates of one verb
 // name, one idempotency key), row locks (a verb's change counter is bumped
 // by an UPDATE of its row, which serializes the bumps; write_models locks
-// the verb's row, so two builds of one verb cannot both store a version;
-// set_label and finish_episode lock the row they change) and an advisory
-// lock (replace_api_keys). A transaction that fails with a serialization
+// the verb's row FOR NO KEY UPDATE, so two builds of one verb cannot both
+// store a version; set_label and finish_episode lock the row they change)
+// and an advisory lock (replace_api_keys). A transaction that fails with a serialization
 // failure or a deadlock is run again (PgPool::transaction). Reads run on
 // pooled connections, those of several queries in one REPEATABLE READ
 // transaction so that they agree.
@@ -192,13 +192,16 @@ class PgStore final : public Store {
   void watch();
 
   // Helpers that run inside a transaction or a read.
-  Result<Verb> verb_row(PgConn& c, const std::string& name, bool counted, bool lock = false);
+  // The verb named `name`; `counted` false leaves Verb::demonstrations 0
+  // (counting costs O(demonstrations): writes skip it).
+  Result<Verb> verb_row(PgConn& c, const std::string& name, bool counted);
   Result<std::int64_t> insert_demo(PgConn& c, const Verb& verb, const NewDemonstration& demo, std::int64_t change);
   Result<std::int64_t> bump_changes(PgConn& c, WriteEffects& fx, std::int64_t verb_id);
   Status claim_idempotency(PgConn& c, const IdempotencyKey& idem, const std::string& kind,
                            const std::vector<std::int64_t>& ids);
   Result<std::int64_t> purge_idempotency(PgConn& c, std::int64_t batch);
   std::string idempotency_cutoff() const;
+  // `lock`: FOR UPDATE of the job's row, until the transaction ends.
   Result<ExecutionRecord> execution_row(PgConn& c, std::int64_t id, bool lock = false);
   Result<ExecutionRecord> write_execution(std::int64_t id, const ExecutionUpdate& update,
                                           const NewDemonstration* robot_trace);

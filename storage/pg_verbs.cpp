@@ -29,9 +29,8 @@ Verb verb_from_row(const PgRows& r, int i) {
 
 }  // namespace
 
-Result<Verb> PgStore::verb_row(PgConn& c, const std::string& name, bool counted, bool lock) {
-  auto q = c.query(std::string(counted ? kVerbSelect : kVerbSelectUncounted) + " WHERE v.name = $1" +
-                       (lock ? " FOR UPDATE OF v" : ""),
+Result<Verb> PgStore::verb_row(PgConn& c, const std::string& name, bool counted) {
+  auto q = c.query(std::string(counted ? kVerbSelect : kVerbSelectUncounted) + " WHERE v.name = $1",
                    PgParams().add(name));
   VERBD_PG_TRY(q);
   if (q->empty()) return Error{ErrorCode::kNotFound, "no verb named '" + name + "'", "verb"};
