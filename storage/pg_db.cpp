@@ -131,13 +131,21 @@ Error pg_error(std::string_view sqlstate, const std::string& what, const std::st
 // ---------------------------------------------------------------- PgConn
 
 Result<std::unique_ptr<PgConn>> PgConn::connect(const std::string& uri) {
-  pg_conn* raw = PQconnectdb(uri.c_str());
+  // A server that does not answer fails the connect after 10 s, unless the
+  // URI says otherwise (its settings come after, and win).
+  const char* const keys[] = {"connect_timeout", "dbname", nullptr};
+  const char* const values[] = {"10", uri.c_str(), nullptr};
+  pg_conn* raw = PQconnectdbParams(keys, values, 1);
   std::unique_ptr<PgConn> conn(new PgConn(raw));
   if (raw == nullptr || PQstatus(raw) != CONNECTION_OK) {
     std::string why = raw == nullptr ? "out of memory" : PQerrorMessage(raw);
     while (!why.empty() && (why.back() == '\n' || why.back() == ' ')) why.pop_back();
     return Error{ErrorCode::kUnavailable, "cannot connect to the PostgreSQL database: " + why, "db"};
   }
+  // libpq prints the server's notices (and the FATAL of a connection the
+  // server ends) on stderr, which holds the daemon's JSON log: errors come
+  // back as results instead, and notices are dropped.
+  PQsetNoticeProcessor(raw, [](void*, const char*) {}, nullptr);
   // synchronous_commit on: a write that returned ok survives a crash of the
   // server. Timestamps are stored as RFC 3339 text, so the time zone only
   // matters for now(); hex BYTEA is what PgRows::bytes decodes.

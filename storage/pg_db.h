@@ -88,7 +88,8 @@ inline constexpr std::string_view kPgDiskFull = "53100";
 // so that a caller can tell a unique violation or a retryable failure.
 class PgConn {
  public:
-  // Connects to `uri` (a libpq connection URI) and sets the session up:
+  // Connects to `uri` (a libpq connection URI; connect_timeout 10 s unless
+  // it sets one) and sets the session up:
   // synchronous_commit on, UTC, and application_name verbd. kUnavailable
   // when the server cannot be reached or refuses.
   static Result<std::unique_ptr<PgConn>> connect(const std::string& uri);

@@ -147,7 +147,8 @@ void PgStore::watch() {
     (void)::poll(&pfd, 1, static_cast<int>(options_.poll_interval.count()));
     if (PQconsumeInput(conn->handle()) == 0) {
       missed = true;
-      continue;  // lost: reconnect
+      conn.reset();  // lost: reconnect
+      continue;
     }
     std::vector<std::pair<std::int64_t, std::int64_t>> changes;
     while (PGnotify* n = PQnotifies(conn->handle())) {
