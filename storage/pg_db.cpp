@@ -183,6 +183,57 @@ Result<PgRows> PgConn::query(const std::string& sql, const PgParams& params) {
   return PgRows(res);
 }
 
+Result<std::vector<PgRows>> PgConn::query_each(const std::string& sql, const std::vector<PgParams>& each) {
+  // Chunks keep what the server answers before this side reads small, so
+  // that neither side's socket buffer fills while the other waits.
+  constexpr std::size_t kChunk = 128;
+  std::vector<PgRows> out;
+  out.reserve(each.size());
+  for (std::size_t start = 0; start < each.size(); start += kChunk) {
+    const std::size_t end = std::min(each.size(), start + kChunk);
+    if (PQenterPipelineMode(conn_) != 1) return failed(nullptr, sql);
+    std::size_t sent = 0;
+    for (std::size_t i = start; i < end; ++i) {
+      const auto values = each[i].values();
+      if (PQsendQueryParams(conn_, sql.c_str(), each[i].size(), nullptr, values.data(), each[i].lengths().data(),
+                            each[i].formats().data(), 0) != 1) {
+        break;
+      }
+      ++sent;
+    }
+    const bool synced = PQpipelineSync(conn_) == 1;
+    std::optional<Error> error;
+    for (std::size_t i = 0; i < sent && synced; ++i) {
+      pg_result* res = PQgetResult(conn_);
+      if (res == nullptr) break;
+      const auto status = PQresultStatus(res);
+      if (!error && (status == PGRES_TUPLES_OK || status == PGRES_COMMAND_OK)) {
+        out.emplace_back(res);
+      } else if (!error) {
+        error = failed(res, sql);  // the first failure; the rest were skipped (PGRES_PIPELINE_ABORTED)
+      } else {
+        PQclear(res);
+      }
+      if (pg_result* done = PQgetResult(conn_)) PQclear(done);  // the NULL that ends each statement's results
+    }
+    // Up to the sync's own result, then out of pipeline mode.
+    for (pg_result* res = synced ? PQgetResult(conn_) : nullptr; res != nullptr; res = PQgetResult(conn_)) {
+      const bool sync = PQresultStatus(res) == PGRES_PIPELINE_SYNC;
+      PQclear(res);
+      if (sync) break;
+    }
+    if (PQexitPipelineMode(conn_) != 1) broken_ = true;
+    if (error) return *error;
+    if (sent < end - start || !synced || broken_) {
+      Error e = failed(nullptr, sql);
+      broken_ = true;
+      return e;
+    }
+  }
+  sqlstate_.clear();
+  return out;
+}
+
 Status PgConn::exec(const std::string& sql) {
   pg_result* res = PQexec(conn_, sql.c_str());
   // PQexec of several statements returns the last one's result; an error stops at the failing one.
@@ -193,7 +244,7 @@ Status PgConn::exec(const std::string& sql) {
   return Status::Ok();
 }
 
-bool PgConn::healthy() const { return conn_ != nullptr && PQstatus(conn_) == CONNECTION_OK; }
+bool PgConn::healthy() const { return conn_ != nullptr && !broken_ && PQstatus(conn_) == CONNECTION_OK; }
 bool PgConn::idle() const { return conn_ != nullptr && PQtransactionStatus(conn_) == PQTRANS_IDLE; }
 int PgConn::socket() const { return PQsocket(conn_); }
 int PgConn::backend_pid() const { return PQbackendPID(conn_); }

@@ -98,6 +98,10 @@ class PgConn {
   ~PgConn();
 
   Result<PgRows> query(const std::string& sql, const PgParams& params = {});
+  // Runs `sql` once per parameter set, in order, in one round trip per 128
+  // (libpq's pipeline mode): the rows of each, or the first error (the
+  // later ones did not run).
+  Result<std::vector<PgRows>> query_each(const std::string& sql, const std::vector<PgParams>& each);
   // Runs SQL without parameters (several statements allowed).
   Status exec(const std::string& sql);
   const std::string& sqlstate() const { return sqlstate_; }
@@ -115,6 +119,7 @@ class PgConn {
   Error failed(pg_result* res, const std::string& sql);
   pg_conn* conn_;
   std::string sqlstate_;
+  bool broken_ = false;  // left in a state libpq cannot use again (a pipeline that did not end)
 };
 
 // The Store error of a failed statement: kUnavailable when the connection

@@ -61,28 +61,38 @@ Result<std::int64_t> PgStore::bump_changes(PgConn& c, WriteEffects& fx, std::int
   return change;
 }
 
-Result<std::int64_t> PgStore::insert_demo(PgConn& c, const Verb& verb, const NewDemonstration& demo,
-                                          std::int64_t change) {
-  if (auto s = check_roles_of(verb.name, verb.roles, demo.binding); !s) return s.error();
-  RoleBinding ordered;  // the binding in the verb's role order
-  for (const auto& r : verb.roles)
-    for (const auto& p : demo.binding)
-      if (p.first == r) ordered.push_back(p);
+Result<std::vector<std::int64_t>> PgStore::insert_demos(PgConn& c, const Verb& verb,
+                                                        const std::vector<const NewDemonstration*>& demos,
+                                                        std::int64_t change) {
   const auto now = now_rfc3339();
-  PgParams p;
-  p.add(verb.id).add(source_name(demo.source));
-  if (demo.label) p.add(label_name(*demo.label));
-  else p.add_null();
-  p.add(binding_json(ordered)).add(demo.trace_format).add(demo.trace_json).add_bytes(relational_to_blob(demo.relational));
-  p.add(std::int64_t{demo.relational.length}).add(static_cast<std::int64_t>(demo.relational.fluents.size()));
-  p.add_opt(demo.scenario).add(now).add(in_training_set(demo.label) ? change : std::int64_t{0});
-  auto q = c.query(
+  std::vector<PgParams> rows;
+  rows.reserve(demos.size());
+  for (const NewDemonstration* demo : demos) {
+    if (auto s = check_roles_of(verb.name, verb.roles, demo->binding); !s) return s.error();
+    RoleBinding ordered;  // the binding in the verb's role order
+    for (const auto& r : verb.roles)
+      for (const auto& p : demo->binding)
+        if (p.first == r) ordered.push_back(p);
+    PgParams& p = rows.emplace_back();
+    p.add(verb.id).add(source_name(demo->source));
+    if (demo->label) p.add(label_name(*demo->label));
+    else p.add_null();
+    p.add(binding_json(ordered)).add(demo->trace_format).add(demo->trace_json)
+        .add_bytes(relational_to_blob(demo->relational));
+    p.add(std::int64_t{demo->relational.length}).add(static_cast<std::int64_t>(demo->relational.fluents.size()));
+    p.add_opt(demo->scenario).add(now).add(in_training_set(demo->label) ? change : std::int64_t{0});
+  }
+  // One round trip for the lot (an import of thousands).
+  auto q = c.query_each(
       "INSERT INTO demonstrations(verb_id, source, label, binding, trace_format, trace, relational, steps, "
       "fluents, scenario, created_at, updated_at, labelled_change) "
       "VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $11, $12) RETURNING id",
-      p);
+      rows);
   if (!q) return verb_gone_or(c, verb.name, q.error());
-  return q->int64(0, 0);
+  std::vector<std::int64_t> ids;
+  ids.reserve(q->size());
+  for (const auto& r : *q) ids.push_back(r.int64(0, 0));
+  return ids;
 }
 
 Result<Demonstration> PgStore::add_demonstration(const std::string& verb, const NewDemonstration& demo,
@@ -104,11 +114,12 @@ Result<Added> PgStore::add_demonstrations(const std::string& verb, const std::ve
       if (!change) return change.error();
       out.change = *change;
     }
-    for (const auto& d : demos) {
-      auto id = insert_demo(c, *v, d, out.change);
-      if (!id) return id.error();
-      out.ids.push_back(*id);
-    }
+    std::vector<const NewDemonstration*> all;
+    all.reserve(demos.size());
+    for (const auto& d : demos) all.push_back(&d);
+    auto ids = insert_demos(c, *v, all, out.change);
+    if (!ids) return ids.error();
+    out.ids = std::move(ids).value();
     if (idem) {
       auto cl = claim_idempotency(c, *idem, demos.size() == 1 ? "demonstration" : "import", out.ids);
       if (!cl) return cl.error();

@@ -141,10 +141,10 @@ Result<ExecutionRecord> PgStore::write_execution(std::int64_t id, const Executio
           if (!e->demonstration_id) {  // a re-run after a crash keeps the first one
             auto v = verb_row(c, e->verb, false);
             if (!v) return v.error();
-            auto demo_id = insert_demo(c, *v, *robot_trace, 0);  // unlabelled: no change to count
+            auto demo_id = insert_demos(c, *v, {robot_trace}, 0);  // unlabelled: no change to count
             if (!demo_id) return demo_id.error();
             auto link = c.query("UPDATE executions SET demonstration_id = $2 WHERE id = $1",
-                                PgParams().add(id).add(*demo_id));
+                                PgParams().add(id).add(demo_id->front()));
             VERBD_PG_TRY(link);
           }
         }

@@ -195,7 +195,12 @@ class PgStore final : public Store {
   // The verb named `name`; `counted` false leaves Verb::demonstrations 0
   // (counting costs O(demonstrations): writes skip it).
   Result<Verb> verb_row(PgConn& c, const std::string& name, bool counted);
-  Result<std::int64_t> insert_demo(PgConn& c, const Verb& verb, const NewDemonstration& demo, std::int64_t change);
+  // Stores `demos` (their roles checked against the verb's) with
+  // labelled_change `change` for those labelled success or violation; their
+  // ids, in order.
+  Result<std::vector<std::int64_t>> insert_demos(PgConn& c, const Verb& verb,
+                                                 const std::vector<const NewDemonstration*>& demos,
+                                                 std::int64_t change);
   Result<std::int64_t> bump_changes(PgConn& c, WriteEffects& fx, std::int64_t verb_id);
   Status claim_idempotency(PgConn& c, const IdempotencyKey& idem, const std::string& kind,
                            const std::vector<std::int64_t>& ids);

@@ -5,6 +5,7 @@
 // bound on seeing another's change (generations and the training listener).
 #include <libpq-fe.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <mutex>
@@ -491,6 +492,35 @@ TEST_F(PgStoreTest, ConnectionsTheServerClosedAreReplacedAndNothingIsMissed) {
     std::lock_guard lock(mu);
     return heard_b.count(1) == 1;
   }));
+}
+
+TEST_F(PgStoreTest, ALargeImportIsStoredInOrderAndAFailingOneStoresNothing) {
+  auto s = open();
+  ASSERT_NE(s, nullptr);
+  ASSERT_TRUE(s->create_verb("go", {"agent"}, std::nullopt).ok());
+  // More than one pipeline chunk (128 statements).
+  std::vector<NewDemonstration> demos;
+  for (int i = 0; i < 300; ++i) demos.push_back(demo(i % 3 == 0 ? std::optional(Label::kSuccess) : std::nullopt, 1 + i % 7));
+  auto added = s->add_demonstrations("go", demos, std::nullopt);
+  ASSERT_TRUE(added.ok()) << added.error().message;
+  ASSERT_EQ(added->ids.size(), 300u);
+  EXPECT_TRUE(std::is_sorted(added->ids.begin(), added->ids.end()));
+  EXPECT_EQ(added->change, 1);
+  EXPECT_EQ(s->get_demonstration(added->ids[299], true)->relational->fluents.size(), 299u % 7 + 1);
+  EXPECT_EQ(s->get_verb("go")->labels.success, 100);
+
+  // The database refuses one row in the middle (text that is not UTF-8,
+  // which the API never hands in): the whole import fails, nothing of it
+  // stays, and the connection serves the next write.
+  demos[200].trace_json = "{\"x\": \"\xff\"}";
+  auto failed = s->add_demonstrations("go", demos, std::nullopt);
+  ASSERT_FALSE(failed.ok());
+  EXPECT_EQ(failed.error().code, ErrorCode::kInternal);
+  EXPECT_EQ(s->get_verb("go")->demonstrations, 300);
+  EXPECT_EQ(s->get_verb("go")->changes, 1);
+  demos[200].trace_json = "{}";
+  EXPECT_TRUE(s->add_demonstrations("go", demos, std::nullopt).ok());
+  EXPECT_EQ(s->get_verb("go")->demonstrations, 600);
 }
 
 TEST_F(PgStoreTest, ApiKeysAreReplacedAsOneSet) {
