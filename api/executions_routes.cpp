@@ -241,17 +241,17 @@ Reply Api::execution_events(const Call& c) {
     return Reply::fail(Problem{410, jobs::kLogEvicted, events.error().message, ""});
   }
   if (!events) return Reply::fail(problem_from(events.error()));
-  std::shared_ptr<jobs::EventLog> log = std::move(events).value();
+  jobs::Executions::EventReader reader = std::move(events).value();
   // Execution and recognition event connections share one bound: each holds an HTTP thread.
   if (auto refused = event_connection_refused(streams_.acquire_connection(c.client),
                                               "poll GET /v1/executions/" + std::to_string(*id))) {
     return *refused;
   }
   Reply r;
-  r.raw = [this, log, after, client = c.client](httplib::Response& res) {
+  r.raw = [this, reader = std::move(reader), after, client = c.client](httplib::Response& res) {
     write_sse(
         res, after,
-        [log](std::int64_t* cursor, bool* finished) { return log->next(cursor, std::chrono::milliseconds(500), finished); },
+        [reader](std::int64_t* cursor, bool* finished) { return reader(cursor, std::chrono::milliseconds(500), finished); },
         [this] { return draining(); }, [this, client] { streams_.release_connection(client); });
   };
   return r;

@@ -33,4 +33,8 @@ void add_scenarios(CLI::App& app, Runner& run);
 // Registers `verbd serve`, the daemon (server/serve_command.cpp).
 void add_serve(CLI::App& app, Runner& run);
 
+// Registers `verbd worker`, execution jobs of a shared store without the
+// HTTP API (server/worker_command.cpp).
+void add_worker(CLI::App& app, Runner& run);
+
 }  // namespace verbd::cli

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   verbd::cli::add_simulate(app, run);
   verbd::cli::add_scenarios(app, run);
   verbd::cli::add_serve(app, run);
+  verbd::cli::add_worker(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

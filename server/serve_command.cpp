@@ -1,4 +1,6 @@
-// `verbd serve`: the daemon. Opens (and migrates) the SQLite store, starts
+// `verbd serve`: the daemon. Opens (and migrates) the store — a SQLite file,
+// or with a postgresql:// URI the PostgreSQL store it shares with other
+// replicas and `verbd worker` processes — starts
 // the trainer (builds left pending are queued again), installs the REST API
 // on a cpp-httplib server, starts the execution workers (jobs a stopped or
 // crashed server left behind are queued again), and runs until SIGTERM or
@@ -49,6 +51,9 @@ int run_serve(const server::ServeConfig& cfg) {
   int port = 0;
   std::string error;
   if (!server::split_listen(cfg.listen, &host, &port, &error)) return fail(error);
+  if (cfg.lease_renew_seconds * 2 > cfg.lease_seconds) {
+    return fail("--lease-renew-seconds must be at most half of --lease-seconds (a late renewal must not lose the job)");
+  }
   // Anyone who can reach a non-loopback address could change every model:
   // serving it without keys must be asked for by name.
   if (!server::is_loopback_host(host) && cfg.api_keys.empty() && !cfg.allow_unauthenticated) {
@@ -70,9 +75,19 @@ int run_serve(const server::ServeConfig& cfg) {
     log(api::LogLevel::kWarn, {{"msg", "stored demonstration left out of training: over the work limits"},
                                {"verb", verb}, {"demonstration", id}, {"why", why}});
   };
-  auto opened = storage::SqliteStore::open(store_options);
-  if (!opened) return fail(opened.error().message);
-  std::unique_ptr<storage::SqliteStore> store = std::move(opened).value();
+  // A PostgreSQL URI: the store other replicas and `verbd worker` processes
+  // share (jobs are claimed with leases, their events go through it).
+  const bool shared = server::is_postgres_url(cfg.db);
+  std::unique_ptr<storage::Store> store;
+  if (shared) {
+    auto opened = server::open_shared_store(cfg.db);
+    if (!opened) return fail(opened.error().message);
+    store = std::move(opened).value();
+  } else {
+    auto opened = storage::SqliteStore::open(store_options);
+    if (!opened) return fail(opened.error().message);
+    store = std::move(opened).value();
+  }
 
   api::ApiOptions options;
   options.max_body_bytes = cfg.max_body_bytes;
@@ -91,6 +106,10 @@ int run_serve(const server::ServeConfig& cfg) {
   options.executions.queue_capacity = static_cast<std::size_t>(cfg.execution_queue);
   options.executions.kept_logs = cfg.kept_execution_logs;
   options.executions.kept_log_bytes = cfg.kept_execution_log_bytes;
+  options.executions.shared_store = shared;
+  options.executions.lease = std::chrono::milliseconds(static_cast<std::int64_t>(cfg.lease_seconds * 1000));
+  options.executions.renew_every =
+      std::chrono::milliseconds(static_cast<std::int64_t>(cfg.lease_renew_seconds * 1000));
   options.max_training_wait = std::chrono::milliseconds(static_cast<std::int64_t>(cfg.max_training_wait_seconds * 1000));
   options.max_training_waiters = static_cast<std::size_t>(cfg.max_training_waiters);
   options.training.retry_backoff =
@@ -142,6 +161,10 @@ int run_serve(const server::ServeConfig& cfg) {
                              {"requeued_executions", api.executions().queued()}, {"training_queue", api.trainer().queue_length()},
                              {"auth", !cfg.api_keys.empty()},
                              {"max_body_bytes", cfg.max_body_bytes}, {"pid", static_cast<int>(getpid())}});
+  if (cfg.workers == 0 && !shared) {
+    log(api::LogLevel::kWarn, {{"msg", "--workers 0 on a SQLite file: no process will run execution jobs "
+                                       "(`verbd worker` needs PostgreSQL)"}});
+  }
   std::printf("verbd listening on %s (database %s)\n", url.c_str(), cfg.db.c_str());
   std::fflush(stdout);
 

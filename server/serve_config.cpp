@@ -10,7 +10,9 @@ namespace verbd::server {
 void add_serve_options(CLI::App& cmd, ServeConfig& c) {
   cmd.add_option("--listen", c.listen, "Address to listen on, host:port (port 0: any free port)")
       ->envname("VERBD_LISTEN")->capture_default_str();
-  cmd.add_option("--db", c.db, "SQLite database file (created when missing)")
+  cmd.add_option("--db", c.db,
+                 "SQLite database file (created when missing), or a PostgreSQL URI (postgresql://user@host/db) "
+                 "shared with other replicas and `verbd worker` processes")
       ->envname("VERBD_DB")->capture_default_str();
   cmd.add_option("--http-threads", c.http_threads,
                  "Connections served at once, one thread each (event streams have --max-event-connections more); "
@@ -18,12 +20,19 @@ void add_serve_options(CLI::App& cmd, ServeConfig& c) {
       ->envname("VERBD_HTTP_THREADS")->check(CLI::Range(1, 1024))->capture_default_str();
   cmd.add_option("--workers", c.workers,
                  "Simulator threads running execution jobs, one job each; planning is CPU-bound, so give at most "
-                 "the cores the server may use")
-      ->envname("VERBD_WORKERS")->check(CLI::Range(1, 256))->capture_default_str();
+                 "the cores the server may use. 0: none (with PostgreSQL, `verbd worker` processes run the jobs)")
+      ->envname("VERBD_WORKERS")->check(CLI::Range(0, 256))->capture_default_str();
   cmd.add_option("--execution-queue", c.execution_queue,
                  "Execution jobs that may wait for a worker; past it POST /v1/verbs/{verb}/executions answers 429 "
                  "with Retry-After")
       ->envname("VERBD_EXECUTION_QUEUE")->check(CLI::Range(1, 100000))->capture_default_str();
+  cmd.add_option("--lease-seconds", c.lease_seconds,
+                 "A claimed execution job's lease: a process killed with its jobs leaves them to other workers "
+                 "(PostgreSQL) after this long")
+      ->envname("VERBD_LEASE_SECONDS")->check(CLI::Range(1.0, 3600.0))->capture_default_str();
+  cmd.add_option("--lease-renew-seconds", c.lease_renew_seconds,
+                 "How often the leases of running jobs are renewed (at most half of --lease-seconds)")
+      ->envname("VERBD_LEASE_RENEW_SECONDS")->check(CLI::Range(0.1, 1800.0))->capture_default_str();
   cmd.add_option("--api-keys", c.api_keys,
                  "Key file (`read|write NAME SECRET` per line); when given, /v1 needs Authorization: Bearer")
       ->envname("VERBD_API_KEYS")->check(CLI::ExistingFile);
@@ -193,6 +202,15 @@ EdgeLimits edge_limits(const ServeConfig& c) {
   e.max_body_bytes = c.max_body_bytes;
   e.max_connections = c.http_threads + c.max_event_connections;
   return e;
+}
+
+bool is_postgres_url(const std::string& db) {
+  return db.rfind("postgresql://", 0) == 0 || db.rfind("postgres://", 0) == 0;
+}
+
+Result<std::unique_ptr<storage::Store>> open_shared_store(const std::string& db) {
+  (void)db;
+  return Error{ErrorCode::kUnavailable, "this build has no PostgreSQL store yet (storage/pg_store.h)", ""};
 }
 
 }  // namespace verbd::server

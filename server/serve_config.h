@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstddef>
+#include <memory>
 #include <string>
 
 #include "server/edge_limits.h"
@@ -26,6 +27,10 @@ struct ServeConfig {
   int http_threads = 512;
   int workers = 1;         // simulator threads of execution jobs (CPU-bound: one per core to spare)
   int execution_queue = 16;  // queued execution jobs at most; past it POST .../executions answers 429
+  // A claimed job's lease and its renewal (server/jobs/executions.h): a process killed with jobs
+  // leaves them to other workers after lease_seconds at most.
+  double lease_seconds = 10;
+  double lease_renew_seconds = 2;
   std::string api_keys;    // key file; empty: no authentication
   std::string log_level = "info";
   std::size_t max_body_bytes = std::size_t{16} << 20;
@@ -77,6 +82,13 @@ EdgeLimits edge_limits(const ServeConfig& config);
 // ::ffff:127.x), "localhost". Anything else (0.0.0.0, ::, a name) may be
 // reachable from outside.
 bool is_loopback_host(const std::string& host);
+
+// True for a libpq connection URI (postgresql:// or postgres://): the
+// shared PostgreSQL store; anything else is a SQLite file path.
+bool is_postgres_url(const std::string& db);
+// The shared store at `db` (a PostgreSQL URI), migrated; an error when it
+// cannot be opened.
+Result<std::unique_ptr<storage::Store>> open_shared_store(const std::string& db);
 
 // The per-client share of `total` slots: `per_client` when given (> 0),
 // else half of them, at least 1; never more than `total`.

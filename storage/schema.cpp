@@ -231,6 +231,24 @@ CREATE INDEX demonstrations_by_label ON demonstrations(verb_id, label, id);
 CREATE INDEX demonstrations_by_source ON demonstrations(verb_id, source, id);
 CREATE INDEX demonstrations_by_label_source ON demonstrations(verb_id, label, source, id);
 )sql",
+    // 9: execution jobs claimed by workers with a lease (issue #20): who
+    // holds a running job and until when (milliseconds since the epoch), a
+    // client's cancel waiting for that worker, and the jobs' events stored
+    // for readers in other processes (the PostgreSQL store's twin; the
+    // SQLite daemon, one process, keeps its logs in memory).
+    R"sql(
+ALTER TABLE executions ADD COLUMN worker TEXT;
+ALTER TABLE executions ADD COLUMN lease_until INTEGER;
+ALTER TABLE executions ADD COLUMN cancel_requested INTEGER NOT NULL DEFAULT 0;
+CREATE INDEX executions_by_worker ON executions(worker) WHERE worker IS NOT NULL;
+CREATE TABLE execution_events (
+  execution_id  INTEGER NOT NULL REFERENCES executions(id) ON DELETE CASCADE,
+  id            INTEGER NOT NULL,       -- 1, 2, … per job, across its attempts
+  event         TEXT NOT NULL,
+  data          TEXT NOT NULL,          -- one JSON text
+  PRIMARY KEY (execution_id, id)
+) STRICT, WITHOUT ROWID;
+)sql",
 };
 constexpr int kMigrationCount = static_cast<int>(sizeof(kMigrations) / sizeof(kMigrations[0]));
 static_assert(kMigrationCount == kSchemaVersion);

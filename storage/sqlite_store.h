@@ -140,6 +140,17 @@ class SqliteStore final : public Store {
   Result<ExecutionRecord> finish_episode(std::int64_t id, const ExecutionUpdate& update,
                                          const NewDemonstration& robot_trace) override;
   Result<std::vector<std::int64_t>> requeue_executions() override;
+  Result<std::optional<ExecutionRecord>> claim_execution(const std::string& worker,
+                                                         std::chrono::milliseconds lease) override;
+  Result<std::vector<HeldExecution>> renew_leases(const std::string& worker, std::chrono::milliseconds lease) override;
+  Result<std::vector<std::int64_t>> cancel_requests(const std::string& worker) override;
+  Result<ExecutionRecord> request_cancel(std::int64_t id) override;
+  Result<std::int64_t> count_waiting_executions() override;
+  Result<std::int64_t> append_execution_event(std::int64_t id, const std::string& event,
+                                              const std::string& data) override;
+  Result<std::vector<ExecutionEvent>> execution_events(std::int64_t id, std::int64_t after,
+                                                       std::int32_t limit) override;
+  Result<std::int64_t> trim_execution_events(std::int64_t keep) override;
 
   Result<std::optional<IdempotencyRecord>> find_idempotency(const std::string& key) override;
 

@@ -23,6 +23,7 @@
 // transaction is rolled back and the next write starts afresh.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -220,16 +221,41 @@ struct ExecutionRecord {
   // An episode's robot trace, stored as a demonstration when the job
   // succeeded (finish_episode); kept even if that demonstration is deleted.
   std::optional<std::int64_t> demonstration_id;
+  // The worker that holds the job while it runs (claim_execution), and
+  // whether a client asked that worker to cancel it (request_cancel).
+  std::optional<std::string> worker;
+  bool cancel_requested = false;
 };
 
 // A status change: running stamps started_at (and clears the outcome of an
 // earlier attempt); succeeded, failed, cancelled and interrupted stamp
 // finished_at.
+//
+// `worker`, when given, is the ownership rule of jobs claimed with
+// claim_execution: the update is refused (kConflict naming "worker") unless
+// the job is running and still claimed by that worker — a worker whose
+// lease expired (another took the job) cannot store a second outcome. A
+// final status (and interrupted) releases the claim.
 struct ExecutionUpdate {
   JobStatus status = JobStatus::kRunning;
   std::optional<std::string> result_json;
   std::optional<std::string> error;
   std::optional<std::int64_t> model_version;
+  std::optional<std::string> worker = std::nullopt;
+};
+
+// A job a worker holds (renew_leases): whether a client asked to cancel it.
+struct HeldExecution {
+  std::int64_t id = 0;
+  bool cancel_requested = false;
+};
+
+// One stored event of a job (append_execution_event): its id (1, 2, … per
+// job, across attempts), its name and its data (one JSON text).
+struct ExecutionEvent {
+  std::int64_t id = 0;
+  std::string event;
+  std::string data;
 };
 
 struct ExecutionFilter {
@@ -458,6 +484,41 @@ class Store {
   // At start: jobs left running (a crash) or interrupted (a stop) go back to
   // queued with attempts + 1. Returns every queued job's id, oldest first.
   virtual Result<std::vector<std::int64_t>> requeue_executions() = 0;
+
+  // Execution jobs across processes (issue #20): workers claim jobs with a
+  // lease they renew. claim_execution gives `worker` the oldest claimable
+  // job — queued, interrupted (attempts + 1) or running with an expired (or
+  // no) lease (attempts + 1: its worker died) — as running, leased until
+  // now + `lease`; nullopt when there is none. Two workers never hold one
+  // job (PostgreSQL: SELECT … FOR UPDATE SKIP LOCKED).
+  virtual Result<std::optional<ExecutionRecord>> claim_execution(const std::string& worker,
+                                                                 std::chrono::milliseconds lease) = 0;
+  // Extends to now + `lease` the lease of every running job `worker` still
+  // holds, and returns them (a job of the worker that is missing was taken
+  // by another after its lease expired).
+  virtual Result<std::vector<HeldExecution>> renew_leases(const std::string& worker,
+                                                          std::chrono::milliseconds lease) = 0;
+  // The running jobs of `worker` a client asked to cancel (a read: polled).
+  virtual Result<std::vector<std::int64_t>> cancel_requests(const std::string& worker) = 0;
+  // A client's cancel: a queued or interrupted job is cancelled at once
+  // (the record answered is final); a running one is marked
+  // cancel_requested for the worker that holds it (the record answered is
+  // still running). kNotFound naming "id"; kConflict for a finished job.
+  virtual Result<ExecutionRecord> request_cancel(std::int64_t id) = 0;
+  // Jobs waiting for a worker (queued or interrupted): the queue bound.
+  virtual Result<std::int64_t> count_waiting_executions() = 0;
+
+  // Events of jobs, stored so that any process can serve them.
+  // append_execution_event gives the event the job's next id (1 + its last
+  // one) and returns it; kNotFound naming "id" for an unknown job.
+  virtual Result<std::int64_t> append_execution_event(std::int64_t id, const std::string& event,
+                                                      const std::string& data) = 0;
+  // The job's events after event `after`, oldest first, `limit` at most.
+  virtual Result<std::vector<ExecutionEvent>> execution_events(std::int64_t id, std::int64_t after,
+                                                               std::int32_t limit) = 0;
+  // Deletes the events of finished jobs except those of the `keep` most
+  // recently finished; how many events it deleted.
+  virtual Result<std::int64_t> trim_execution_events(std::int64_t keep) = 0;
 
   // Idempotency: the record of a key, if it was used (nullopt otherwise).
   virtual Result<std::optional<IdempotencyRecord>> find_idempotency(const std::string& key) = 0;

@@ -1,7 +1,11 @@
 #include "server/jobs/executions.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <thread>
 
 #include "core/learn/ml_model.h"
 #include "core/plan/execute.h"
@@ -121,12 +125,30 @@ struct Executions::Job {
   State state = State::kQueued;  // under mu_
   bool interrupt = false;        // under mu_: the cancel comes from shutdown()
   std::atomic<bool> cancel{false};
+  std::atomic<bool> lost{false};  // its lease was found taken by another worker
   std::atomic<std::int32_t> actions{0};
   std::atomic<std::int32_t> max_actions{0};  // the horizon, once the job runs (0: not known yet)
 };
 
+namespace {
+
+// host:pid:n, unique among the processes of one database.
+std::string make_worker_id() {
+  static std::atomic<int> instances{0};
+  char host[256] = {0};
+  if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "host");
+  return std::string(host) + ":" + std::to_string(static_cast<long>(getpid())) + ":" +
+         std::to_string(instances.fetch_add(1) + 1);
+}
+
+bool final_status(storage::JobStatus s) {
+  return s == storage::JobStatus::kSucceeded || s == storage::JobStatus::kFailed || s == storage::JobStatus::kCancelled;
+}
+
+}  // namespace
+
 Executions::Executions(storage::Store& store, ExecutionOptions options, Trainer* trainer)
-    : store_(store), options_(options), trainer_(trainer) {}
+    : store_(store), options_(options), trainer_(trainer), worker_id_(make_worker_id()) {}
 
 Executions::~Executions() { shutdown(); }
 
@@ -140,7 +162,31 @@ std::shared_ptr<Executions::Job> Executions::job_locked(std::int64_t id) {
   return j;
 }
 
+void Executions::publish(const std::shared_ptr<Job>& job, const std::string& event, const json& data) {
+  if (!options_.shared_store) {
+    job->log->append(event, data);
+    return;
+  }
+  // A lost event (the database unreachable) leaves a gap readers skip; the
+  // record still has the outcome.
+  (void)store_.append_execution_event(job->id, event,
+                                      data.dump(-1, ' ', false, json::error_handler_t::replace));
+}
+
 void Executions::retire(const std::shared_ptr<Job>& job) {
+  finished_count_.fetch_add(1);
+  if (options_.shared_store) {
+    // The events live in the store: bound them there, every 16 job ends of
+    // this process (the kept jobs are the most recently finished ones).
+    {
+      std::lock_guard lock(mu_);
+      jobs_.erase(job->id);
+    }
+    if (finished_count_.load() % 16 == 0) {
+      (void)store_.trim_execution_events(static_cast<std::int64_t>(options_.kept_logs));
+    }
+    return;
+  }
   const std::size_t bytes = job->log->bytes();  // closed: final
   std::lock_guard lock(mu_);
   finished_.push_back({job->id, bytes});
@@ -158,19 +204,27 @@ bool Executions::ours_locked(std::int64_t id) const {
 
 Status Executions::start() {
   sim::init_physics();  // Box2D's lazy static tables, before any worker exists
-  auto ids = store_.requeue_executions();
-  if (!ids) return Error{ids.error().code, "cannot re-queue execution jobs: " + ids.error().message};
+  std::vector<std::int64_t> ids;
+  if (!options_.shared_store) {
+    // One process owns the file: whatever ran when it stopped runs again now.
+    auto requeued = store_.requeue_executions();
+    if (!requeued) return Error{requeued.error().code, "cannot re-queue execution jobs: " + requeued.error().message};
+    ids = std::move(requeued).value();
+  } else if (auto ping = store_.count_waiting_executions(); !ping) {
+    return Error{ping.error().code, "cannot read the execution jobs: " + ping.error().message};
+  }
   std::lock_guard lock(mu_);
   if (started_) return Status::Ok();
-  for (auto id : *ids) {
+  for (auto id : ids) {
     if (jobs_.count(id)) continue;  // submitted before start()
     auto job = job_locked(id);
     requeued_.insert(id);
     job->log->append("queued", {{"execution", id}, {"status", "queued"}, {"requeued", true}});
-    queue_.push_back(id);
   }
+  ++submitted_;
   started_ = true;
   for (int i = 0; i < options_.workers; ++i) workers_.emplace_back([this] { worker_loop(); });
+  if (options_.workers > 0) keeper_ = std::thread([this] { keeper_loop(); });
   return Status::Ok();
 }
 
@@ -179,7 +233,7 @@ void Executions::shutdown() {
     std::lock_guard lock(mu_);
     stopping_ = true;
     for (auto& [id, job] : jobs_) {
-      // A job a client already cancelled stays cancelled; the others run again at the next start.
+      // A job a client already cancelled stays cancelled; the others run again.
       if (job->state == Job::State::kRunning && !job->cancel.load()) {
         job->interrupt = true;
         job->cancel.store(true);
@@ -190,6 +244,7 @@ void Executions::shutdown() {
   for (auto& t : workers_)
     if (t.joinable()) t.join();
   workers_.clear();
+  if (keeper_.joinable()) keeper_.join();
   wake_readers();
 }
 
@@ -199,8 +254,8 @@ void Executions::wake_readers() {
 }
 
 std::size_t Executions::queued() const {
-  std::lock_guard lock(mu_);
-  return queue_.size();
+  auto n = store_.count_waiting_executions();
+  return n ? static_cast<std::size_t>(*n) : 0;
 }
 
 int Executions::running() const {
@@ -223,58 +278,60 @@ Result<storage::ExecutionRecord> Executions::submit(const storage::NewExecution&
   if (stopping_) {
     return Error{ErrorCode::kUnavailable, "the server is shutting down; submit the execution again later", kShuttingDown};
   }
-  if (queue_.size() >= options_.queue_capacity) {
+  auto waiting = store_.count_waiting_executions();
+  if (!waiting) return waiting.error();
+  if (static_cast<std::size_t>(*waiting) >= options_.queue_capacity) {
     return Error{ErrorCode::kUnavailable,
                  "the execution queue is full (" + std::to_string(options_.queue_capacity) + " jobs wait for " +
-                     std::to_string(options_.workers) + " worker(s)); retry after a job has finished",
+                     (options_.shared_store ? std::string("the workers")
+                                            : std::to_string(options_.workers) + " worker(s)") +
+                     "); retry after a job has finished",
                  kQueueFull};
   }
   auto rec = store_.create_execution(job);
   if (!rec) return rec.error();
   if (!first_submitted_) first_submitted_ = rec->id;
-  auto j = job_locked(rec->id);
-  j->log->append("queued", {{"execution", rec->id}, {"status", "queued"}, {"position", queue_.size() + 1}});
-  queue_.push_back(rec->id);
-  cv_.notify_one();
+  const json queued{{"execution", rec->id}, {"status", "queued"}, {"position", *waiting + 1}};
+  if (options_.shared_store) {
+    (void)store_.append_execution_event(rec->id, "queued", queued.dump());
+  } else {
+    job_locked(rec->id)->log->append("queued", queued);
+  }
+  ++submitted_;
+  cv_.notify_all();  // the keeper waits on it too
   return std::move(rec).value();
 }
 
 Result<json> Executions::cancel(std::int64_t id) {
-  std::shared_ptr<Job> queued_job;
-  bool asked = false;
+  auto rec = store_.request_cancel(id);
+  if (!rec) return unknown_execution(rec.error(), id);
+  std::shared_ptr<Job> local;
   {
     std::lock_guard lock(mu_);
     auto it = jobs_.find(id);
-    if (it != jobs_.end() && it->second->state == Job::State::kRunning) {
-      it->second->cancel.store(true);
-      asked = true;
-    } else if (it != jobs_.end() && it->second->state == Job::State::kQueued) {
-      queue_.erase(std::remove(queue_.begin(), queue_.end(), id), queue_.end());
-      it->second->state = Job::State::kDone;
-      queued_job = it->second;
+    if (it != jobs_.end()) local = it->second;
+    if (local && rec->status == storage::JobStatus::kRunning) {
+      local->cancel.store(true);  // run here: it stops now, not at the next poll
+    } else if (local && local->state == Job::State::kQueued) {
+      local->state = Job::State::kDone;
+    } else {
+      local.reset();
     }
   }
-  if (asked) {
-    auto rec = store_.get_execution(id);
-    if (!rec) return rec.error();
-    json j = describe(*rec);
+  json j = describe(*rec);
+  if (rec->status == storage::JobStatus::kRunning) {
     j["cancel_requested"] = true;
     return j;
   }
-  if (queued_job) {
-    auto rec = store_.update_execution(id, {storage::JobStatus::kCancelled, std::nullopt, std::nullopt, std::nullopt});
-    if (!rec) return rec.error();
-    json j = describe(*rec);
-    queued_job->log->append("cancelled", j);
-    queued_job->log->close();
-    retire(queued_job);
-    return j;
+  // It was waiting: cancelled at once, by this call.
+  if (local) {
+    publish(local, "cancelled", j);
+    local->log->close();
+    retire(local);
+  } else if (options_.shared_store) {
+    (void)store_.append_execution_event(id, "cancelled", j.dump(-1, ' ', false, json::error_handler_t::replace));
   }
-  auto rec = store_.get_execution(id);
-  if (!rec) return unknown_execution(rec.error(), id);
-  return Error{ErrorCode::kConflict, "execution " + std::to_string(id) + " is " +
-                                         std::string(storage::job_status_name(rec->status)) +
-                                         ": only queued or running executions can be cancelled"};
+  return j;
 }
 
 json Executions::describe(const storage::ExecutionRecord& rec) const {
@@ -323,20 +380,41 @@ json Executions::describe(const storage::ExecutionRecord& rec) const {
          {"events_url", "/v1/executions/" + std::to_string(rec.id) + "/events"},
          {"episode", rec.episode}};
   if (rec.episode) j["demonstration"] = rec.demonstration_id ? json(*rec.demonstration_id) : json(nullptr);
+  if (rec.status == storage::JobStatus::kRunning) {
+    j["worker"] = opt_json(rec.worker);
+    if (rec.cancel_requested) j["cancel_requested"] = true;
+  }
   if (result.is_object() && result.contains("trajectory")) j["trajectory"] = result["trajectory"];
   return j;
 }
 
-Result<std::shared_ptr<EventLog>> Executions::events(std::int64_t id) {
+std::shared_ptr<EventLog> Executions::log_of_record(const storage::ExecutionRecord& rec) const {
+  auto log = std::make_shared<EventLog>();
+  log->append("queued", {{"execution", rec.id}, {"status", "queued"}});
+  if (rec.started_at) log->append("started", {{"execution", rec.id}, {"attempt", rec.attempts}, {"started_at", *rec.started_at}});
+  if (rec.status != storage::JobStatus::kQueued && rec.status != storage::JobStatus::kRunning) {
+    log->append(std::string(storage::job_status_name(rec.status)), describe(rec));
+    log->close();
+  }
+  return log;
+}
+
+Result<Executions::EventReader> Executions::events(std::int64_t id) {
+  auto local_reader = [](std::shared_ptr<EventLog> log) -> EventReader {
+    return [log](std::int64_t* after, std::chrono::milliseconds wait, bool* finished) {
+      return log->next(after, wait, finished);
+    };
+  };
   bool ours = false;
-  {
+  if (!options_.shared_store) {
     std::lock_guard lock(mu_);
     auto it = jobs_.find(id);
-    if (it != jobs_.end()) return it->second->log;
+    if (it != jobs_.end()) return local_reader(it->second->log);
     ours = ours_locked(id);
   }
   auto rec = store_.get_execution(id);
   if (!rec) return unknown_execution(rec.error(), id);
+  if (options_.shared_store) return stored_events(id);
   if (ours) {
     return Error{ErrorCode::kNotFound,
                  "the events of execution " + std::to_string(id) + " were evicted: the server keeps the logs of the last " +
@@ -346,34 +424,157 @@ Result<std::shared_ptr<EventLog>> Executions::events(std::int64_t id) {
                  kLogEvicted};
   }
   // A job of an earlier run: its story from the record.
-  auto log = std::make_shared<EventLog>();
-  log->append("queued", {{"execution", id}, {"status", "queued"}});
-  if (rec->started_at) log->append("started", {{"execution", id}, {"attempt", rec->attempts}, {"started_at", *rec->started_at}});
-  if (rec->status != storage::JobStatus::kQueued && rec->status != storage::JobStatus::kRunning) {
-    log->append(std::string(storage::job_status_name(rec->status)), describe(*rec));
-    log->close();
+  return local_reader(log_of_record(*rec));
+}
+
+Executions::EventReader Executions::stored_events(std::int64_t id) {
+  // The reader's state across calls: whether the final event was read, and
+  // since when the record has been final without it (its worker stores the
+  // outcome, then the final event: a short grace, then it is rebuilt).
+  struct State {
+    bool done = false;
+    std::optional<Clock::time_point> final_since;
+    std::shared_ptr<EventLog> rebuilt;  // the story from the record, when no event is stored
+  };
+  auto state = std::make_shared<State>();
+  return [this, id, state](std::int64_t* after, std::chrono::milliseconds wait, bool* finished) -> std::string {
+    *finished = false;
+    if (state->rebuilt) return state->rebuilt->next(after, std::chrono::milliseconds(0), finished);
+    if (state->done) {
+      *finished = true;
+      return "";
+    }
+    const auto deadline = Clock::now() + wait;
+    for (;;) {
+      auto events = store_.execution_events(id, *after, 256);
+      if (events && !events->empty()) {
+        std::string text;
+        for (const auto& e : *events) {
+          auto data = json::parse(e.data, nullptr, false);
+          text += sse_text(e.id, e.event, data.is_discarded() ? json(nullptr) : data);
+          *after = e.id;
+          if (e.event == "succeeded" || e.event == "failed" || e.event == "cancelled") state->done = true;
+        }
+        return text;
+      }
+      auto rec = store_.get_execution(id);
+      if (!rec) {  // deleted with its verb
+        *finished = true;
+        return "";
+      }
+      if (final_status(rec->status)) {
+        if (!state->final_since) state->final_since = Clock::now();
+        const bool none_stored = *after == 0;
+        if (none_stored || Clock::now() - *state->final_since > std::chrono::seconds(2)) {
+          if (none_stored) {  // trimmed, or from before events were stored
+            state->rebuilt = log_of_record(*rec);
+            return state->rebuilt->next(after, std::chrono::milliseconds(0), finished);
+          }
+          // The final event was lost (its worker could not store it): the record's.
+          state->done = true;
+          *finished = true;
+          const std::int64_t next = *after + 1;
+          *after = next;
+          return sse_text(next, std::string(storage::job_status_name(rec->status)), describe(*rec));
+        }
+      }
+      if (Clock::now() >= deadline) return "";
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  };
+}
+
+void Executions::keeper_loop() {
+  auto next_renewal = Clock::now() + options_.renew_every;
+  for (;;) {
+    {
+      std::unique_lock lock(mu_);
+      cv_.wait_for(lock, options_.poll, [this] { return stopping_ && running_ == 0; });
+      if (stopping_ && running_ == 0) return;
+    }
+    // The jobs running here now: the renewal below must still find them.
+    std::vector<std::shared_ptr<Job>> running;
+    {
+      std::lock_guard lock(mu_);
+      for (auto& [id, job] : jobs_)
+        if (job->state == Job::State::kRunning) running.push_back(job);
+    }
+    if (running.empty()) {
+      next_renewal = Clock::now() + options_.renew_every;
+      continue;
+    }
+    if (Clock::now() >= next_renewal) {
+      next_renewal = Clock::now() + options_.renew_every;
+      auto held = store_.renew_leases(worker_id_, options_.lease);
+      if (!held) {
+        renewals_failed_.fetch_add(1);
+        continue;
+      }
+      std::set<std::int64_t> ours;
+      for (const auto& h : *held) {
+        ours.insert(h.id);
+        if (!h.cancel_requested) continue;
+        for (auto& job : running)
+          if (job->id == h.id) job->cancel.store(true);
+      }
+      for (auto& job : running) {
+        if (ours.count(job->id)) continue;
+        std::lock_guard lock(mu_);
+        if (job->state != Job::State::kRunning) continue;  // it ended meanwhile
+        job->lost.store(true);   // another worker has it: stop; its outcome would be refused
+        job->cancel.store(true);
+      }
+    } else if (options_.shared_store) {
+      // A cancel made through another process reaches this one here.
+      auto asked = store_.cancel_requests(worker_id_);
+      if (!asked) continue;
+      for (auto id : *asked)
+        for (auto& job : running)
+          if (job->id == id) job->cancel.store(true);
+    }
   }
-  return log;
 }
 
 void Executions::worker_loop() {
+  std::uint64_t seen = 0;  // submitted_ at this worker's last empty claim
+  bool first = true;
   for (;;) {
-    std::shared_ptr<Job> job;
     {
       std::unique_lock lock(mu_);
-      cv_.wait(lock, [this] { return stopping_ || !queue_.empty(); });
+      auto ready = [&] { return stopping_ || first || submitted_ != seen; };
+      if (options_.shared_store) {
+        cv_.wait_for(lock, options_.poll, ready);  // other processes submit too
+      } else {
+        cv_.wait(lock, ready);
+      }
       if (stopping_) return;  // queued jobs stay queued in the store
-      const auto id = queue_.front();
-      queue_.pop_front();
-      job = job_locked(id);
+      first = false;
+      seen = submitted_;
+    }
+    auto claim = store_.claim_execution(worker_id_, options_.lease);
+    if (!claim || !*claim) {
+      if (!claim) {  // the store is unreachable: try again after a poll
+        std::unique_lock lock(mu_);
+        cv_.wait_for(lock, options_.poll, [this] { return stopping_; });
+        first = true;
+      }
+      continue;
+    }
+    first = true;  // there may be more: claim again before waiting
+    claimed_.fetch_add(1);
+    std::shared_ptr<Job> job;
+    {
+      std::lock_guard lock(mu_);
+      job = job_locked((*claim)->id);
       job->state = Job::State::kRunning;
+      if ((*claim)->cancel_requested) job->cancel.store(true);
       ++running_;
     }
     // No exception may end a worker: one from a job (a bug, or memory
     // running out) fails that job, and the worker takes the next.
     std::string thrown;
     try {
-      run(job);
+      run(job, **claim);
     } catch (const std::exception& e) {
       thrown = e.what();
     } catch (...) {
@@ -400,8 +601,10 @@ void Executions::fail_thrown(const std::shared_ptr<Job>& job, const std::string&
   }
 }
 
-void Executions::finish(const std::shared_ptr<Job>& job, const storage::ExecutionUpdate& update,
+void Executions::finish(const std::shared_ptr<Job>& job, const storage::ExecutionUpdate& given,
                         const storage::NewDemonstration* robot_trace) {
+  storage::ExecutionUpdate update = given;
+  update.worker = worker_id_;  // refused unless this worker still holds the job
   auto rec = robot_trace ? store_.finish_episode(job->id, update, *robot_trace) : store_.update_execution(job->id, update);
   {
     // Done before the final event is published: a client that has read it
@@ -410,11 +613,16 @@ void Executions::finish(const std::shared_ptr<Job>& job, const storage::Executio
     job->state = Job::State::kDone;
     --running_;
   }
+  cv_.notify_all();  // the keeper waits for the last running job at shutdown
   if (rec) {
-    job->log->append(std::string(storage::job_status_name(rec->status)), describe(*rec));
+    // A job handed back (queued again) tells its readers so; another
+    // attempt's events follow.
+    publish(job, std::string(storage::job_status_name(rec->status)), describe(*rec));
+  } else if (rec.error().code == ErrorCode::kConflict && rec.error().where == "worker") {
+    job->lost.store(true);  // another worker runs it now: its events and outcome are the job's
   } else {
-    job->log->append("failed", {{"execution", job->id}, {"status", "failed"},
-                                {"error", "the job's outcome could not be stored: " + rec.error().message}});
+    publish(job, "failed", {{"execution", job->id}, {"status", "failed"},
+                            {"error", "the job's outcome could not be stored: " + rec.error().message}});
   }
   job->log->close();
   retire(job);
@@ -422,23 +630,48 @@ void Executions::finish(const std::shared_ptr<Job>& job, const storage::Executio
 
 storage::JobStatus Executions::stopped_status(const std::shared_ptr<Job>& job) {
   std::lock_guard lock(mu_);
-  return job->interrupt ? storage::JobStatus::kInterrupted : storage::JobStatus::kCancelled;
+  if (!job->interrupt) return storage::JobStatus::kCancelled;
+  // Stopped by shutdown(): handed back for any worker (shared store), or
+  // left for this server's next start.
+  return options_.shared_store ? storage::JobStatus::kQueued : storage::JobStatus::kInterrupted;
 }
 
 bool Executions::wait_for_model(const std::shared_ptr<Job>& job, const storage::ExecutionRecord& rec,
                                 std::int64_t change, std::string* why) {
-  if (!trainer_ || change <= 0) return true;
+  if (change <= 0 || (!trainer_ && !options_.shared_store)) return true;
   auto verb = store_.get_verb(rec.verb);
   if (!verb) {
     *why = "verb '" + rec.verb + "': " + verb.error().message;
     return false;
   }
   if (verb->trained_through >= change) return true;
-  job->log->append("progress", {{"execution", job->id},
-                                {"actions", 0},
-                                {"waiting", "waiting-for-model"},
-                                {"model_change", change},
-                                {"trained_through", verb->trained_through}});
+  publish(job, "progress", {{"execution", job->id},
+                            {"actions", 0},
+                            {"waiting", "waiting-for-model"},
+                            {"model_change", change},
+                            {"trained_through", verb->trained_through}});
+  if (!trainer_) {
+    // A worker process: the trainer of a `serve` process stores the
+    // models; the verb's trained_through says when they include `change`.
+    for (;;) {
+      {
+        std::unique_lock lock(mu_);
+        cv_.wait_for(lock, options_.poll, [&] { return job->cancel.load(); });
+      }
+      if (job->cancel.load()) {
+        finish(job, {stopped_status(job), std::nullopt, std::nullopt, std::nullopt});
+        return false;
+      }
+      auto now = store_.get_verb(rec.verb);
+      if (!now) {
+        *why = now.error().code == ErrorCode::kNotFound
+                   ? "verb '" + rec.verb + "' was deleted while the job waited for its model"
+                   : "verb '" + rec.verb + "': " + now.error().message;
+        return false;
+      }
+      if (now->trained_through >= change) return true;
+    }
+  }
   // In slices, so that a stop of the trainer (which ends every wait) is
   // noticed and a job is not left spinning.
   while (!trainer_->wait(verb->id, change, Clock::now() + std::chrono::seconds(1), &job->cancel)) {
@@ -458,25 +691,14 @@ bool Executions::wait_for_model(const std::shared_ptr<Job>& job, const storage::
   return true;
 }
 
-void Executions::run(const std::shared_ptr<Job>& job) {
+void Executions::run(const std::shared_ptr<Job>& job, const storage::ExecutionRecord& claimed) {
   using storage::JobStatus;
   const std::int64_t id = job->id;
   auto fail = [&](const std::string& why, std::optional<std::int64_t> version = std::nullopt) {
     finish(job, {JobStatus::kFailed, std::nullopt, why, version});
   };
-  auto rec = store_.update_execution(id, {JobStatus::kRunning, std::nullopt, std::nullopt, std::nullopt});
-  if (!rec) {  // deleted with its verb since it was queued
-    job->log->append("failed", {{"execution", id}, {"status", "failed"}, {"error", rec.error().message}});
-    job->log->close();
-    {
-      std::lock_guard lock(mu_);
-      job->state = Job::State::kDone;
-      --running_;
-    }
-    retire(job);
-    return;
-  }
-  job->log->append("started", {{"execution", id}, {"attempt", rec->attempts}, {"started_at", rec->started_at.value_or("")}});
+  const storage::ExecutionRecord* rec = &claimed;
+  publish(job, "started", {{"execution", id}, {"attempt", rec->attempts}, {"started_at", rec->started_at.value_or("")}});
   const auto request = ExecutionRequest::from_json(rec->request_json);
   if (!request) return fail("the stored request of this job cannot be read");
   if (std::string why; !wait_for_model(job, *rec, request->model_change, &why)) {
@@ -540,7 +762,7 @@ void Executions::run(const std::shared_ptr<Job>& job) {
       const sim::ObjectState& o = last_objects[i];
       poses.push_back({{"name", scenario->objects[i].name}, {"x", o.x}, {"y", o.y}, {"heading", o.heading}});
     }
-    job->log->append("progress", {{"execution", id},
+    publish(job, "progress", {{"execution", id},
                                   {"actions", done},
                                   {"max_actions", max},
                                   {"action", last_action ? json(*last_action) : json(nullptr)},
@@ -572,9 +794,9 @@ void Executions::run(const std::shared_ptr<Job>& job) {
   auto ex = execute_verb(*scenario, rec->verb, request->binding, models, symbols, options, &job->cancel, progress);
   if (!ex) return fail(ex.error().describe(), version);
 
-  if (ex->cancelled && stopped_status(job) == JobStatus::kInterrupted) {
-    // Runs again at the next start: keep no partial outcome.
-    finish(job, {JobStatus::kInterrupted, std::nullopt, std::nullopt, version});
+  if (const auto stopped = stopped_status(job); ex->cancelled && stopped != JobStatus::kCancelled) {
+    // Runs again (another worker, or the next start): keep no partial outcome.
+    finish(job, {stopped, std::nullopt, std::nullopt, version});
     return;
   }
   const bool labelled = sim::find_verb(rec->verb) != nullptr;

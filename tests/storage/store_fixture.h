@@ -18,11 +18,16 @@
 
 namespace verbd::storage::testing {
 
-// SQL that turns a current file into what schema version 6 wrote: the
-// demonstrations table as its frozen DDL had it, relational forms as JSON
+// SQL that turns a current file into what schema version 6 wrote: no job
+// leases nor stored job events (9), the demonstrations table as its frozen DDL had it, relational forms as JSON
 // text (through relational_json(blob), which exec_sql provides). The
 // AUTOINCREMENT counter and the indexes are kept.
 inline constexpr const char* kDowngradeToV6 = R"sql(
+DROP TABLE execution_events;
+DROP INDEX executions_by_worker;
+ALTER TABLE executions DROP COLUMN worker;
+ALTER TABLE executions DROP COLUMN lease_until;
+ALTER TABLE executions DROP COLUMN cancel_requested;
 CREATE TABLE demonstrations_v6 (
   id            INTEGER PRIMARY KEY AUTOINCREMENT,
   verb_id       INTEGER NOT NULL REFERENCES verbs(id) ON DELETE CASCADE,

@@ -1,0 +1,243 @@
+// Executions on a shared store (issue #20), in one test process: an "API"
+// Executions without workers submits, reads events and cancels, while
+// other Executions objects — each its own worker identity, as `verbd
+// worker` processes are — claim and run the jobs. Every job ends exactly
+// once; the events of a job run by a worker are read through the API side
+// (ids in order, one final event); a cancel made through the API side
+// reaches the worker within its poll; a worker that stops hands its
+// running job back (queued, attempts + 1) and another runs it to the end;
+// a job whose worker died (its lease never renewed) is claimed again after
+// the lease. The jobs are teaching episodes of go, which plan from an
+// empty model (no training needed). The store is SQLite (one process
+// here); the same code runs on PostgreSQL.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "core/sim/scenario.h"
+#include "server/jobs/executions.h"
+#include "storage/sqlite_store.h"
+#include "support/open_field.h"
+
+namespace verbd::jobs {
+namespace {
+
+using namespace std::chrono_literals;
+using nlohmann::json;
+using storage::JobStatus;
+
+class SharedExecutionsTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("verbd-shared-jobs-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    auto s = storage::SqliteStore::open({(dir_ / "s.db").string(), 2000});
+    ASSERT_TRUE(s.ok()) << s.error().message;
+    store_ = std::move(s).value();
+    ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
+    const json scenarios = json::array({sim::scenario_to_json(verbd::testing::open_field(2, 0))});
+    auto set = store_->create_scenario_set("open", scenarios.dump(), 1, std::nullopt);
+    ASSERT_TRUE(set.ok());
+    set_ = set->id;
+  }
+  void TearDown() override {
+    workers_.clear();
+    api_.reset();
+    store_.reset();
+    std::filesystem::remove_all(dir_);
+  }
+  static ExecutionOptions shared(int workers) {
+    ExecutionOptions o;
+    o.workers = workers;
+    o.queue_capacity = 100;
+    o.shared_store = true;
+    o.lease = 1000ms;
+    o.renew_every = 200ms;
+    o.poll = 50ms;
+    return o;
+  }
+  void start_api() {
+    api_ = std::make_unique<Executions>(*store_, shared(0));
+    ASSERT_TRUE(api_->start().ok());
+  }
+  Executions& add_worker() {
+    workers_.push_back(std::make_unique<Executions>(*store_, shared(1)));
+    EXPECT_TRUE(workers_.back()->start().ok());
+    return *workers_.back();
+  }
+  std::int64_t submit(std::int32_t max_actions, std::int32_t iterations) {
+    ExecutionRequest r;
+    r.binding = {{"agent", "person"}, {"place", "place"}};
+    r.iterations = iterations;
+    r.max_actions = max_actions;
+    storage::NewExecution job{"go", set_, 0, r.to_json().dump(), true};
+    auto rec = api_->submit(job);
+    EXPECT_TRUE(rec.ok()) << rec.error().message;
+    return rec.ok() ? rec->id : 0;
+  }
+  storage::ExecutionRecord wait_for(std::int64_t id, const std::function<bool(const storage::ExecutionRecord&)>& done,
+                                    std::chrono::seconds limit = 60s) {
+    const auto deadline = std::chrono::steady_clock::now() + limit;
+    for (;;) {
+      auto rec = store_->get_execution(id);
+      EXPECT_TRUE(rec.ok());
+      if (!rec.ok() || done(*rec) || std::chrono::steady_clock::now() > deadline) return rec.ok() ? *rec : storage::ExecutionRecord{};
+      std::this_thread::sleep_for(20ms);
+    }
+  }
+  static bool ended(const storage::ExecutionRecord& r) {
+    return r.status == JobStatus::kSucceeded || r.status == JobStatus::kFailed || r.status == JobStatus::kCancelled;
+  }
+  // The job's events through the API side, until its stream ends.
+  std::vector<std::pair<std::int64_t, std::string>> read_events(std::int64_t id) {
+    auto reader = api_->events(id);
+    EXPECT_TRUE(reader.ok());
+    std::vector<std::pair<std::int64_t, std::string>> out;
+    if (!reader.ok()) return out;
+    std::int64_t after = 0;
+    bool finished = false;
+    const auto deadline = std::chrono::steady_clock::now() + 60s;
+    while (!finished && std::chrono::steady_clock::now() < deadline) {
+      const std::string text = (*reader)(&after, 500ms, &finished);
+      std::size_t pos = 0;
+      while ((pos = text.find("id: ", pos)) != std::string::npos) {
+        const auto nl = text.find('\n', pos);
+        const auto id_value = std::stoll(text.substr(pos + 4, nl - pos - 4));
+        const auto ev = text.find("event: ", nl);
+        const auto ev_end = text.find('\n', ev);
+        out.emplace_back(id_value, text.substr(ev + 7, ev_end - ev - 7));
+        pos = ev_end;
+      }
+    }
+    EXPECT_TRUE(finished);
+    return out;
+  }
+
+  std::filesystem::path dir_;
+  std::unique_ptr<storage::SqliteStore> store_;
+  std::int64_t set_ = 0;
+  std::unique_ptr<Executions> api_;
+  std::vector<std::unique_ptr<Executions>> workers_;
+};
+
+TEST_F(SharedExecutionsTest, WorkersRunTheJobsOnceAndTheApiSideServesTheirEvents) {
+  start_api();
+  std::vector<std::int64_t> ids;
+  for (int k = 0; k < 4; ++k) ids.push_back(submit(3, 30));
+  EXPECT_EQ(api_->queued(), 4u);
+  Executions& w1 = add_worker();
+  Executions& w2 = add_worker();
+  for (auto id : ids) {
+    auto rec = wait_for(id, ended);
+    EXPECT_EQ(rec.status, JobStatus::kSucceeded) << id << ": " << rec.error.value_or("");
+    EXPECT_EQ(rec.attempts, 1);
+    EXPECT_FALSE(rec.worker);
+    EXPECT_TRUE(rec.demonstration_id);  // the episode's robot trace, stored once
+    auto events = read_events(id);
+    ASSERT_GE(events.size(), 3u);
+    EXPECT_EQ(events.front().second, "queued");
+    EXPECT_EQ(events[1].second, "started");
+    EXPECT_EQ(events.back().second, "succeeded");
+    for (std::size_t k = 0; k < events.size(); ++k) EXPECT_EQ(events[k].first, static_cast<std::int64_t>(k + 1));
+  }
+  EXPECT_EQ(w1.claimed() + w2.claimed(), 4u);
+  EXPECT_EQ(api_->claimed(), 0u);
+  EXPECT_EQ(store_->get_verb("go")->demonstrations, 4);
+}
+
+TEST_F(SharedExecutionsTest, ACancelThroughTheApiSideReachesTheWorker) {
+  start_api();
+  add_worker();
+  const auto id = submit(400, 1000);  // minutes of planning if not stopped
+  wait_for(id, [](const auto& r) { return r.status == JobStatus::kRunning; });
+  std::this_thread::sleep_for(200ms);
+  const auto asked = std::chrono::steady_clock::now();
+  auto c = api_->cancel(id);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ((*c)["status"], "running");
+  EXPECT_EQ((*c)["cancel_requested"], true);
+  auto rec = wait_for(id, ended, 20s);
+  const auto took = std::chrono::steady_clock::now() - asked;
+  EXPECT_EQ(rec.status, JobStatus::kCancelled);
+  // The poll (50 ms here) plus one planner decision.
+  EXPECT_LT(took, 10s);
+  auto events = read_events(id);
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back().second, "cancelled");
+  EXPECT_EQ(api_->cancel(id).error().code, ErrorCode::kConflict);
+}
+
+TEST_F(SharedExecutionsTest, AStoppingWorkerHandsItsJobBackToAnother) {
+  start_api();
+  const auto id = submit(400, 1000);
+  {
+    Executions& w1 = add_worker();
+    wait_for(id, [](const auto& r) { return r.status == JobStatus::kRunning; });
+    w1.shutdown();  // SIGTERM of a worker process
+  }
+  auto back = store_->get_execution(id);
+  EXPECT_EQ(back->status, JobStatus::kQueued);
+  EXPECT_EQ(back->attempts, 2);
+  EXPECT_FALSE(back->worker);
+  add_worker();
+  wait_for(id, [](const auto& r) { return r.status == JobStatus::kRunning; });
+  ASSERT_TRUE(api_->cancel(id).ok());
+  auto rec = wait_for(id, ended, 20s);
+  EXPECT_EQ(rec.status, JobStatus::kCancelled);
+  EXPECT_EQ(rec.attempts, 2);
+  auto events = read_events(id);
+  std::vector<std::string> names;
+  for (const auto& e : events) names.push_back(e.second);
+  // queued, started, progress…, queued (handed back), started, progress…, cancelled.
+  EXPECT_EQ(std::count(names.begin(), names.end(), "started"), 2);
+  EXPECT_EQ(std::count(names.begin(), names.end(), "queued"), 2);
+  EXPECT_EQ(names.back(), "cancelled");
+}
+
+TEST_F(SharedExecutionsTest, AJobOfADeadWorkerIsClaimedAgainAfterItsLease) {
+  start_api();
+  const auto id = submit(3, 30);
+  // A worker that claimed it and died: its lease (300 ms) is never renewed.
+  auto dead = store_->claim_execution("dead-worker", 300ms);
+  ASSERT_TRUE(dead.ok() && dead->has_value());
+  add_worker();
+  auto rec = wait_for(id, ended);
+  EXPECT_EQ(rec.status, JobStatus::kSucceeded) << rec.error.value_or("");
+  EXPECT_EQ(rec.attempts, 2);
+  // It comes back: its outcome is refused, the stored one stays.
+  storage::ExecutionUpdate late{JobStatus::kFailed, std::nullopt, "late", std::nullopt};
+  late.worker = "dead-worker";
+  EXPECT_EQ(store_->update_execution(id, late).error().code, ErrorCode::kConflict);
+  EXPECT_EQ(store_->get_execution(id)->status, JobStatus::kSucceeded);
+}
+
+TEST_F(SharedExecutionsTest, AQueuedJobIsCancelledAtOnceAndTheQueueIsBounded) {
+  auto o = shared(0);
+  o.queue_capacity = 2;
+  api_ = std::make_unique<Executions>(*store_, o);
+  ASSERT_TRUE(api_->start().ok());
+  const auto a = submit(3, 30);
+  submit(3, 30);
+  ExecutionRequest r;
+  r.binding = {{"agent", "person"}, {"place", "place"}};
+  auto full = api_->submit({"go", set_, 0, r.to_json().dump(), true});
+  ASSERT_FALSE(full.ok());
+  EXPECT_EQ(full.error().where, kQueueFull);
+  auto c = api_->cancel(a);
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ((*c)["status"], "cancelled");
+  auto events = read_events(a);
+  ASSERT_EQ(events.size(), 2u);
+  EXPECT_EQ(events.back().second, "cancelled");
+  EXPECT_TRUE(api_->submit({"go", set_, 0, r.to_json().dump(), true}).ok());  // room again
+}
+
+}  // namespace
+}  // namespace verbd::jobs

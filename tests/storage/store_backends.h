@@ -1,0 +1,60 @@
+// The store backends a backend-neutral store test runs on: SQLite always
+// (a fresh file per test, in a folder of this process removed at exit),
+// PostgreSQL when a test cluster is given (VERBD_TEST_POSTGRES, a fresh
+// database per test) and this build has its store; otherwise the
+// PostgreSQL variant skips, saying why.
+#pragma once
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "storage/sqlite_store.h"
+
+namespace verbd::storage::testing {
+
+struct Backend {
+  std::string name;
+  // A fresh, empty store for the test named `tag`; null when this backend
+  // cannot run here (skip_reason says why).
+  std::function<std::unique_ptr<Store>(const std::string& tag)> open;
+  std::string skip_reason;
+};
+
+inline std::filesystem::path backend_scratch_dir() {
+  // Removed when the test program exits.
+  struct Dir {
+    std::filesystem::path path = std::filesystem::temp_directory_path() /
+                                 ("verbd-backends-" + std::to_string(::getpid()));
+    ~Dir() {
+      std::error_code ec;
+      std::filesystem::remove_all(path, ec);
+    }
+  };
+  static Dir dir;
+  std::filesystem::create_directories(dir.path);
+  return dir.path;
+}
+
+inline std::vector<Backend> store_backends() {
+  std::vector<Backend> out;
+  out.push_back({"sqlite",
+                 [](const std::string& tag) -> std::unique_ptr<Store> {
+                   const auto path = backend_scratch_dir() / (tag + ".db");
+                   std::error_code ec;
+                   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + suffix, ec);
+                   auto s = SqliteStore::open({path.string(), 2000});
+                   if (!s) return nullptr;
+                   return std::move(s).value();
+                 },
+                 "the SQLite store could not be opened"});
+  out.push_back({"postgres", [](const std::string&) -> std::unique_ptr<Store> { return nullptr; },
+                 "this build has no PostgreSQL store yet"});
+  return out;
+}
+
+}  // namespace verbd::storage::testing
