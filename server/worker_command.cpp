@@ -12,6 +12,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -24,6 +25,7 @@
 #include "server/jobs/executions.h"
 #include "server/json_log.h"
 #include "server/serve_config.h"
+#include "storage/open_store.h"
 
 namespace verbd::cli {
 
@@ -36,6 +38,7 @@ struct WorkerConfig {
   double lease_seconds = 10;
   double lease_renew_seconds = 2;
   std::string log_level = "info";
+  int db_pool_size = 4;
 };
 
 std::chrono::milliseconds ms_of(double seconds) {
@@ -74,7 +77,7 @@ int run_worker(const WorkerConfig& cfg) {
     std::cerr << "verbd worker: " << what << "\n";
     return 1;
   };
-  if (!server::is_postgres_url(cfg.db)) {
+  if (!storage::is_postgres_url(cfg.db)) {
     return fail("--db " + cfg.db + " is a SQLite file, which one process owns: `verbd worker` needs the shared "
                 "PostgreSQL store (--db postgresql://user@host/db); with SQLite, run the jobs in the daemon "
                 "(`verbd serve --workers N`)");
@@ -87,7 +90,10 @@ int run_worker(const WorkerConfig& cfg) {
   std::string error;
   if (!server::split_listen(cfg.listen, &host, &port, &error)) return fail(error);
 
-  auto opened = server::open_shared_store(cfg.db);
+  storage::StoreOptions store_options;
+  // Enough connections for the simulator threads, the lease keeper and the ops port.
+  store_options.pool_size = std::max(cfg.db_pool_size, cfg.workers + 3);
+  auto opened = storage::open_store(cfg.db, store_options);
   if (!opened) return fail(opened.error().message);
   std::unique_ptr<storage::Store> store = std::move(opened).value();
 
@@ -175,6 +181,9 @@ void add_worker(CLI::App& app, Runner& run) {
   cmd->add_option("--lease-renew-seconds", cfg->lease_renew_seconds,
                   "How often the worker renews the leases of its running jobs (at most half of --lease-seconds)")
       ->envname("VERBD_LEASE_RENEW_SECONDS")->check(CLI::Range(0.1, 1800.0))->capture_default_str();
+  cmd->add_option("--db-pool-size", cfg->db_pool_size,
+                  "Connections of the store's pool (at least --workers + 3 are opened)")
+      ->envname("VERBD_DB_POOL_SIZE")->check(CLI::Range(1, 1000))->capture_default_str();
   cmd->add_option("--log-level", cfg->log_level, "debug, info, warn, error or off")
       ->envname("VERBD_LOG_LEVEL")->check(CLI::IsMember({"debug", "info", "warn", "error", "off"}))
       ->capture_default_str();

@@ -8,19 +8,20 @@
 // running job back (queued, attempts + 1) and another runs it to the end;
 // a job whose worker died (its lease never renewed) is claimed again after
 // the lease. The jobs are teaching episodes of go, which plan from an
-// empty model (no training needed). The store is SQLite (one process
-// here); the same code runs on PostgreSQL.
+// empty model (no training needed). On every store backend
+// (tests/storage/store_backends.h): SQLite, and PostgreSQL when
+// VERBD_TEST_POSTGRES names a cluster.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
-#include <filesystem>
 #include <thread>
 
 #include <nlohmann/json.hpp>
 
 #include "core/sim/scenario.h"
 #include "server/jobs/executions.h"
-#include "storage/sqlite_store.h"
+#include "storage/store_backends.h"
 #include "support/open_field.h"
 
 namespace verbd::jobs {
@@ -30,17 +31,14 @@ using namespace std::chrono_literals;
 using nlohmann::json;
 using storage::JobStatus;
 
-class SharedExecutionsTest : public ::testing::Test {
+class SharedExecutionsTest : public ::testing::TestWithParam<storage::testing::Backend> {
  protected:
   void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("verbd-shared-jobs-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-    auto s = storage::SqliteStore::open({(dir_ / "s.db").string(), 2000});
-    ASSERT_TRUE(s.ok()) << s.error().message;
-    store_ = std::move(s).value();
+    std::string tag = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    std::replace(tag.begin(), tag.end(), '/', '_');
+    store_ = GetParam().open(tag);
+    if (!store_ && GetParam().name == "sqlite") FAIL() << GetParam().skip_reason;
+    if (!store_) GTEST_SKIP() << GetParam().skip_reason;
     ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
     const json scenarios = json::array({sim::scenario_to_json(verbd::testing::open_field(2, 0))});
     auto set = store_->create_scenario_set("open", scenarios.dump(), 1, std::nullopt);
@@ -51,7 +49,6 @@ class SharedExecutionsTest : public ::testing::Test {
     workers_.clear();
     api_.reset();
     store_.reset();
-    std::filesystem::remove_all(dir_);
   }
   static ExecutionOptions shared(int workers) {
     ExecutionOptions o;
@@ -120,14 +117,13 @@ class SharedExecutionsTest : public ::testing::Test {
     return out;
   }
 
-  std::filesystem::path dir_;
-  std::unique_ptr<storage::SqliteStore> store_;
+  std::unique_ptr<storage::Store> store_;
   std::int64_t set_ = 0;
   std::unique_ptr<Executions> api_;
   std::vector<std::unique_ptr<Executions>> workers_;
 };
 
-TEST_F(SharedExecutionsTest, WorkersRunTheJobsOnceAndTheApiSideServesTheirEvents) {
+TEST_P(SharedExecutionsTest, WorkersRunTheJobsOnceAndTheApiSideServesTheirEvents) {
   start_api();
   std::vector<std::int64_t> ids;
   for (int k = 0; k < 4; ++k) ids.push_back(submit(3, 30));
@@ -152,7 +148,7 @@ TEST_F(SharedExecutionsTest, WorkersRunTheJobsOnceAndTheApiSideServesTheirEvents
   EXPECT_EQ(store_->get_verb("go")->demonstrations, 4);
 }
 
-TEST_F(SharedExecutionsTest, ACancelThroughTheApiSideReachesTheWorker) {
+TEST_P(SharedExecutionsTest, ACancelThroughTheApiSideReachesTheWorker) {
   start_api();
   add_worker();
   const auto id = submit(400, 1000);  // minutes of planning if not stopped
@@ -174,7 +170,7 @@ TEST_F(SharedExecutionsTest, ACancelThroughTheApiSideReachesTheWorker) {
   EXPECT_EQ(api_->cancel(id).error().code, ErrorCode::kConflict);
 }
 
-TEST_F(SharedExecutionsTest, AStoppingWorkerHandsItsJobBackToAnother) {
+TEST_P(SharedExecutionsTest, AStoppingWorkerHandsItsJobBackToAnother) {
   start_api();
   const auto id = submit(400, 1000);
   {
@@ -201,7 +197,7 @@ TEST_F(SharedExecutionsTest, AStoppingWorkerHandsItsJobBackToAnother) {
   EXPECT_EQ(names.back(), "cancelled");
 }
 
-TEST_F(SharedExecutionsTest, AJobOfADeadWorkerIsClaimedAgainAfterItsLease) {
+TEST_P(SharedExecutionsTest, AJobOfADeadWorkerIsClaimedAgainAfterItsLease) {
   start_api();
   const auto id = submit(3, 30);
   // A worker that claimed it and died: its lease (300 ms) is never renewed.
@@ -218,7 +214,7 @@ TEST_F(SharedExecutionsTest, AJobOfADeadWorkerIsClaimedAgainAfterItsLease) {
   EXPECT_EQ(store_->get_execution(id)->status, JobStatus::kSucceeded);
 }
 
-TEST_F(SharedExecutionsTest, AQueuedJobIsCancelledAtOnceAndTheQueueIsBounded) {
+TEST_P(SharedExecutionsTest, AQueuedJobIsCancelledAtOnceAndTheQueueIsBounded) {
   auto o = shared(0);
   o.queue_capacity = 2;
   api_ = std::make_unique<Executions>(*store_, o);
@@ -238,6 +234,9 @@ TEST_F(SharedExecutionsTest, AQueuedJobIsCancelledAtOnceAndTheQueueIsBounded) {
   EXPECT_EQ(events.back().second, "cancelled");
   EXPECT_TRUE(api_->submit({"go", set_, 0, r.to_json().dump(), true}).ok());  // room again
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, SharedExecutionsTest, ::testing::ValuesIn(storage::testing::store_backends()),
+                         [](const auto& info) { return info.param.name; });
 
 }  // namespace
 }  // namespace verbd::jobs

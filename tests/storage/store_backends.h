@@ -1,8 +1,9 @@
 // The store backends a backend-neutral store test runs on: SQLite always
 // (a fresh file per test, in a folder of this process removed at exit),
 // PostgreSQL when a test cluster is given (VERBD_TEST_POSTGRES, a fresh
-// database per test) and this build has its store; otherwise the
-// PostgreSQL variant skips, saying why.
+// database per test, tests/support/pg_test_db.h); otherwise the PostgreSQL
+// variant skips, saying why. A cluster that is given but fails throws (the
+// test fails, it does not skip).
 #pragma once
 
 #include <unistd.h>
@@ -10,10 +11,13 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "storage/open_store.h"
 #include "storage/sqlite_store.h"
+#include "support/pg_test_db.h"
 
 namespace verbd::storage::testing {
 
@@ -52,8 +56,15 @@ inline std::vector<Backend> store_backends() {
                    return std::move(s).value();
                  },
                  "the SQLite store could not be opened"});
-  out.push_back({"postgres", [](const std::string&) -> std::unique_ptr<Store> { return nullptr; },
-                 "this build has no PostgreSQL store yet"});
+  out.push_back({"postgres",
+                 [](const std::string& tag) -> std::unique_ptr<Store> {
+                   auto uri = verbd::testing::fresh_pg_database(tag);
+                   if (!uri) return nullptr;
+                   auto s = open_store(*uri, StoreOptions{});
+                   if (!s) throw std::runtime_error("opening " + *uri + ": " + s.error().message);
+                   return std::move(s).value();
+                 },
+                 "VERBD_TEST_POSTGRES is not set"});
   return out;
 }
 
