@@ -158,7 +158,7 @@ const char* const kDocument = R"json(
         "binding": {"$ref": "#/components/schemas/Binding"}, "planner": {"type": "string", "enum": ["uct", "ml"]},
         "iterations": {"type": "integer"}, "seed": {"type": "integer"}, "threads": {"type": "integer"},
         "status": {"type": "string", "enum": ["queued", "running", "succeeded", "failed", "cancelled", "interrupted"]},
-        "attempts": {"type": "integer", "description": "1 + the times the job was re-queued after a stop or crash"},
+        "attempts": {"type": "integer", "description": "1 + the times the job was re-queued after a stop or crash, or claimed again after its worker's lease expired"},
         "max_actions": {"type": "integer", "nullable": true, "description": "the horizon the job runs with: the request's, else the scene's once the job has started (null while a job without max_actions is queued)"},
         "progress": {"type": "object", "properties": {"actions": {"type": "integer"}, "max_actions": {"type": "integer", "nullable": true}}},
         "label": {"type": "string", "enum": ["success", "violation", "neither"], "nullable": true, "description": "the validator's; null until done and for verbs WW2D has no validator for"},
@@ -168,6 +168,7 @@ const char* const kDocument = R"json(
         "model_version": {"type": "integer", "nullable": true}, "error": {"type": "string", "nullable": true},
         "created_at": {"type": "string"}, "started_at": {"type": "string", "nullable": true}, "finished_at": {"type": "string", "nullable": true},
         "events_url": {"type": "string"}, "cancel_requested": {"type": "boolean"},
+        "worker": {"type": "string", "nullable": true, "description": "while running: the worker that holds the job (host:pid:n)"},
         "episode": {"type": "boolean", "description": "a teaching episode (POST /v1/verbs/{verb}/episodes)"},
         "demonstration": {"type": "integer", "nullable": true, "description": "episodes: the robot's trace, stored as an unlabelled robot demonstration when the job succeeded"}}},
       "Episode": {"type": "object", "properties": {
