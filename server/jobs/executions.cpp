@@ -680,12 +680,19 @@ bool Executions::wait_for_model(const std::shared_ptr<Job>& job, const storage::
       return false;
     }
     if (trainer_->stopped()) {
-      finish(job, {storage::JobStatus::kInterrupted, std::nullopt, std::nullopt, std::nullopt});
+      // Shutting down: runs again (handed back with a shared store, at the next start otherwise).
+      finish(job, {options_.shared_store ? storage::JobStatus::kQueued : storage::JobStatus::kInterrupted,
+                   std::nullopt, std::nullopt, std::nullopt});
       return false;
     }
     if (trainer_->gone(verb->id)) {
       *why = "verb '" + rec.verb + "' was deleted while the job waited for its model";
       return false;
+    }
+    if (options_.shared_store) {
+      // Another replica's trainer may be the one that builds it.
+      auto now = store_.get_verb(rec.verb);
+      if (now && now->trained_through >= change) return true;
     }
   }
   return true;
