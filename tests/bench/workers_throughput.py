@@ -7,9 +7,12 @@ cluster --cluster names (a libpq URI of its `postgres` database; psql creates
 the database), the API process, K workers of --threads simulator threads
 each, then --jobs teaching episodes of go on one obstacle-free scenario
 (planning from an empty model: no training) posted at once; the clock runs
-from the first POST to the last job's end. Prints per K: jobs, wall seconds,
-jobs per minute, the CPU seconds of the worker processes (user+sys, from
-/proc), and whether every job ended once (one outcome: succeeded, attempts 1).
+from the first POST to the last job's end. With --kill-after N the first
+worker is SIGKILLed once N jobs ended (it is mid-job) and a new one started:
+its jobs wait for their lease (10 s) and run again. Prints per K: jobs, wall
+seconds, jobs per minute, the CPU seconds of the worker processes
+(user+sys, from /proc), the jobs run more than once, and whether every job
+ended once (succeeded, one robot demonstration each, none other stored).
 
     python3 tests/bench/workers_throughput.py --verbd build/server/verbd \\
         --cluster postgresql://verbd@127.0.0.1:55403/postgres --jobs 60 --workers-processes 1,2
@@ -94,7 +97,15 @@ def run(opts, k):
             assert status == 202, j
             ids.append(j["id"])
         outcomes = {}
+        killed = None
         while len(outcomes) < len(ids):
+            if opts.kill_after and killed is None and len(outcomes) >= opts.kill_after:
+                # SIGKILL the first worker (mid-job: it always has one here) and start a replacement.
+                killed = workers[0]
+                killed.kill()
+                killed.wait()
+                workers[0] = start([opts.verbd, "worker", "--db", db, "--listen", "127.0.0.1:0", "--workers",
+                                    str(opts.threads), "--log-level", "error"], "http://127.0.0.1:")[0]
             time.sleep(0.2)  # one listing per poll: the bench must not load the API and the database itself
             token = None
             while True:
@@ -107,11 +118,19 @@ def run(opts, k):
                 if not token:
                     break
         wall = time.monotonic() - t0
-        cpu = sum(cpu_seconds(w.pid) for w in workers) - cpu0
-        once = all(j["status"] == "succeeded" and j["attempts"] == 1 for j in outcomes.values())
-        return {"worker_processes": k, "threads_each": opts.threads, "jobs": opts.jobs, "wall_s": round(wall, 2),
-                "jobs_per_minute": round(60 * opts.jobs / wall, 1), "worker_cpu_s": round(cpu, 2),
-                "cpu_s_per_job": round(cpu / opts.jobs, 3), "every_job_once": once}
+        cpu = sum(cpu_seconds(w.pid) for w in workers) - cpu0  # a killed worker's CPU is not counted
+        _, verb = call(url, "GET", "/v1/verbs/go")
+        demos = {j["demonstration"] for j in outcomes.values()}
+        # Once: every job succeeded with one robot demonstration of its own, and the verb has no other.
+        once = (all(j["status"] == "succeeded" for j in outcomes.values()) and len(demos) == len(ids)
+                and None not in demos and verb["demonstrations"] == len(ids))
+        out = {"worker_processes": k, "threads_each": opts.threads, "jobs": opts.jobs, "wall_s": round(wall, 2),
+               "jobs_per_minute": round(60 * opts.jobs / wall, 1), "worker_cpu_s": round(cpu, 2),
+               "cpu_s_per_job": round(cpu / opts.jobs, 3), "every_job_once": once,
+               "retried": sum(1 for j in outcomes.values() if j["attempts"] > 1)}
+        if opts.kill_after:
+            out["killed_after"] = opts.kill_after
+        return out
     finally:
         for w in workers:
             w.send_signal(signal.SIGTERM)
@@ -129,6 +148,8 @@ def main():
     ap.add_argument("--threads", type=int, default=1, help="simulator threads per worker process")
     ap.add_argument("--max-actions", type=int, default=12)
     ap.add_argument("--iterations", type=int, default=150)
+    ap.add_argument("--kill-after", type=int, default=0,
+                    help="SIGKILL the first worker once this many jobs ended, and start another (0: never)")
     opts = ap.parse_args()
     for k in [int(x) for x in opts.workers_processes.split(",")]:
         print(json.dumps(run(opts, k)), flush=True)
