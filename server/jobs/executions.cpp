@@ -557,6 +557,8 @@ void Executions::worker_loop() {
         std::unique_lock lock(mu_);
         cv_.wait_for(lock, options_.poll, [this] { return stopping_; });
         first = true;
+      } else if (!options_.shared_store) {
+        close_vanished();
       }
       continue;
     }
@@ -585,6 +587,28 @@ void Executions::worker_loop() {
     // resident in this thread's malloc arena (heap_trim.h).
     job.reset();
     release_free_heap();
+  }
+}
+
+void Executions::close_vanished() {
+  std::vector<std::shared_ptr<Job>> queued;
+  {
+    std::lock_guard lock(mu_);
+    for (auto& [id, job] : jobs_)
+      if (job->state == Job::State::kQueued) queued.push_back(job);
+  }
+  for (auto& job : queued) {
+    auto rec = store_.get_execution(job->id);
+    if (rec || rec.error().code != ErrorCode::kNotFound) continue;
+    {
+      std::lock_guard lock(mu_);
+      if (job->state != Job::State::kQueued) continue;
+      job->state = Job::State::kDone;
+    }
+    // Deleted with its verb while it waited: its readers are told so.
+    job->log->append("failed", {{"execution", job->id}, {"status", "failed"}, {"error", rec.error().message}});
+    job->log->close();
+    retire(job);
   }
 }
 

@@ -188,6 +188,10 @@ class Executions {
  private:
   struct Job;
   void worker_loop();
+  // Store of one process: closes the logs of queued jobs of this process
+  // that are gone from the store (deleted with their verb), after a claim
+  // found nothing.
+  void close_vanished();
   // Renews the leases of the running jobs and polls their cancel requests.
   void keeper_loop();
   // Publishes an event of the job: to its in-memory log, or to the store

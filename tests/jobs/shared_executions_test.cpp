@@ -235,6 +235,42 @@ TEST_P(SharedExecutionsTest, AQueuedJobIsCancelledAtOnceAndTheQueueIsBounded) {
   EXPECT_TRUE(api_->submit({"go", set_, 0, r.to_json().dump(), true}).ok());  // room again
 }
 
+// The store of one process (SQLite, in-memory logs): a queued job deleted
+// with its verb ends its event stream (failed) once the worker finds the
+// queue empty, instead of leaving its readers waiting.
+TEST(LocalExecutionsTest, AQueuedJobDeletedWithItsVerbEndsItsStream) {
+  auto store = storage::testing::store_backends().front().open("LocalExecutionsDeleted");
+  ASSERT_TRUE(store);
+  ASSERT_TRUE(store->create_verb("go", {"agent", "place"}, std::nullopt).ok());
+  const json scenarios = json::array({sim::scenario_to_json(verbd::testing::open_field(2, 0))});
+  const auto set = store->create_scenario_set("open", scenarios.dump(), 1, std::nullopt)->id;
+  ExecutionOptions o;
+  o.workers = 1;
+  Executions ex(*store, o);
+  ASSERT_TRUE(ex.start().ok());
+  ExecutionRequest r;
+  r.binding = {{"agent", "person"}, {"place", "place"}};
+  r.iterations = 1000;
+  r.max_actions = 400;
+  const auto running = ex.submit({"go", set, 0, r.to_json().dump(), true});
+  ASSERT_TRUE(running.ok());
+  for (int i = 0; i < 500 && store->get_execution(running->id)->status != JobStatus::kRunning; ++i) {
+    std::this_thread::sleep_for(10ms);
+  }
+  const auto queued = ex.submit({"go", set, 0, r.to_json().dump(), true});
+  ASSERT_TRUE(queued.ok());
+  ASSERT_TRUE(store->delete_verb("go").ok());
+  auto reader = ex.events(queued->id);
+  ASSERT_TRUE(reader.ok());
+  std::int64_t after = 0;
+  bool finished = false;
+  std::string text;
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (!finished && std::chrono::steady_clock::now() < deadline) text += (*reader)(&after, 500ms, &finished);
+  EXPECT_TRUE(finished);
+  EXPECT_NE(text.find("event: failed"), std::string::npos) << text;
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, SharedExecutionsTest, ::testing::ValuesIn(storage::testing::store_backends()),
                          [](const auto& info) { return info.param.name; });
 
