@@ -50,6 +50,9 @@ int run_serve(const server::ServeConfig& cfg) {
   int port = 0;
   std::string error;
   if (!server::split_listen(cfg.listen, &host, &port, &error)) return fail(error);
+  if (cfg.lease_renew_seconds * 2 > cfg.lease_seconds) {
+    return fail("--lease-renew-seconds must be at most half of --lease-seconds (a late renewal must not lose the job)");
+  }
   // Anyone who can reach a non-loopback address could change every model:
   // serving it without keys must be asked for by name.
   if (!server::is_loopback_host(host) && cfg.api_keys.empty() && !cfg.allow_unauthenticated) {
@@ -73,6 +76,9 @@ int run_serve(const server::ServeConfig& cfg) {
     log(api::LogLevel::kWarn, {{"msg", "stored demonstration left out of training: over the work limits"},
                                {"verb", verb}, {"demonstration", id}, {"why", why}});
   };
+  // A PostgreSQL URI: the store other replicas and `verbd worker` processes
+  // share (jobs are claimed with leases, their events go through it).
+  const bool shared = storage::is_postgres_url(cfg.db);
   auto opened = storage::open_store(cfg.db, store_options);
   if (!opened) return fail(opened.error().message);
   std::unique_ptr<storage::Store> store = std::move(opened).value();
@@ -94,6 +100,10 @@ int run_serve(const server::ServeConfig& cfg) {
   options.executions.queue_capacity = static_cast<std::size_t>(cfg.execution_queue);
   options.executions.kept_logs = cfg.kept_execution_logs;
   options.executions.kept_log_bytes = cfg.kept_execution_log_bytes;
+  options.executions.shared_store = shared;
+  options.executions.lease = std::chrono::milliseconds(static_cast<std::int64_t>(cfg.lease_seconds * 1000));
+  options.executions.renew_every =
+      std::chrono::milliseconds(static_cast<std::int64_t>(cfg.lease_renew_seconds * 1000));
   options.max_training_wait = std::chrono::milliseconds(static_cast<std::int64_t>(cfg.max_training_wait_seconds * 1000));
   options.max_training_waiters = static_cast<std::size_t>(cfg.max_training_waiters);
   options.training.retry_backoff =
@@ -145,6 +155,10 @@ int run_serve(const server::ServeConfig& cfg) {
                              {"requeued_executions", api.executions().queued()}, {"training_queue", api.trainer().queue_length()},
                              {"auth", !cfg.api_keys.empty()},
                              {"max_body_bytes", cfg.max_body_bytes}, {"pid", static_cast<int>(getpid())}});
+  if (cfg.workers == 0 && !shared) {
+    log(api::LogLevel::kWarn, {{"msg", "--workers 0 on a SQLite file: no process will run execution jobs "
+                                       "(`verbd worker` needs PostgreSQL)"}});
+  }
   std::printf("verbd listening on %s (database %s)\n", url.c_str(), storage::redacted_db(cfg.db).c_str());
   std::fflush(stdout);
 

@@ -23,12 +23,19 @@ void add_serve_options(CLI::App& cmd, ServeConfig& c) {
       ->envname("VERBD_HTTP_THREADS")->check(CLI::Range(1, 1024))->capture_default_str();
   cmd.add_option("--workers", c.workers,
                  "Simulator threads running execution jobs, one job each; planning is CPU-bound, so give at most "
-                 "the cores the server may use")
-      ->envname("VERBD_WORKERS")->check(CLI::Range(1, 256))->capture_default_str();
+                 "the cores the server may use. 0: none (with PostgreSQL, `verbd worker` processes run the jobs)")
+      ->envname("VERBD_WORKERS")->check(CLI::Range(0, 256))->capture_default_str();
   cmd.add_option("--execution-queue", c.execution_queue,
                  "Execution jobs that may wait for a worker; past it POST /v1/verbs/{verb}/executions answers 429 "
                  "with Retry-After")
       ->envname("VERBD_EXECUTION_QUEUE")->check(CLI::Range(1, 100000))->capture_default_str();
+  cmd.add_option("--lease-seconds", c.lease_seconds,
+                 "A claimed execution job's lease: a process killed with its jobs leaves them to other workers "
+                 "(PostgreSQL) after this long")
+      ->envname("VERBD_LEASE_SECONDS")->check(CLI::Range(1.0, 3600.0))->capture_default_str();
+  cmd.add_option("--lease-renew-seconds", c.lease_renew_seconds,
+                 "How often the leases of running jobs are renewed (at most half of --lease-seconds)")
+      ->envname("VERBD_LEASE_RENEW_SECONDS")->check(CLI::Range(0.1, 1800.0))->capture_default_str();
   cmd.add_option("--api-keys", c.api_keys,
                  "Key file (`read|write NAME SECRET` per line); when given, /v1 needs Authorization: Bearer")
       ->envname("VERBD_API_KEYS")->check(CLI::ExistingFile);

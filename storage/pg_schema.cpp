@@ -143,6 +143,24 @@ CREATE SEQUENCE verbd_generation;
 CREATE SEQUENCE verbd_models_generation;
 SELECT setval('verbd_generation', 1), setval('verbd_models_generation', 1);
 )sql",
+    // 2: execution jobs claimed by workers with a lease (issue #20; the
+    // SQLite schema's 9): who holds a running job and until when
+    // (milliseconds since the epoch, by the database's clock, so that every
+    // machine agrees), a client's cancel waiting for that worker, and the
+    // jobs' events, which any replica serves.
+    R"sql(
+ALTER TABLE executions ADD COLUMN worker TEXT;
+ALTER TABLE executions ADD COLUMN lease_until BIGINT;
+ALTER TABLE executions ADD COLUMN cancel_requested BOOLEAN NOT NULL DEFAULT false;
+CREATE INDEX executions_by_worker ON executions(worker) WHERE worker IS NOT NULL;
+CREATE TABLE execution_events (
+  execution_id  BIGINT NOT NULL REFERENCES executions(id) ON DELETE CASCADE,
+  id            BIGINT NOT NULL,             -- 1, 2, … per job, across its attempts
+  event         TEXT NOT NULL,
+  data          TEXT NOT NULL,               -- one JSON text
+  PRIMARY KEY (execution_id, id)
+);
+)sql",
 };
 constexpr int kPgMigrationCount = static_cast<int>(sizeof(kPgMigrations) / sizeof(kPgMigrations[0]));
 static_assert(kPgMigrationCount == kPgSchemaVersion);
