@@ -5,6 +5,7 @@
 #include <limits>
 #include <optional>
 
+#include "core/learn/prefix_max.h"
 #include "core/learn/token_ids.h"
 
 namespace verbd {
@@ -29,13 +30,20 @@ struct Encoded {
 // Maps tokens to small dense symbols so the inner loops compare 32-bit
 // integers; signature tokens the sequence lacks get kAbsent (never equal).
 Encoded encode(std::span<const TokenKey> sig, std::span<const TokenKey> seq) {
+  constexpr std::size_t kAhead = 8;  // tokens whose slots are fetched ahead (token_ids.h)
   TokenIds ids(seq.size());
   Encoded e;
-  e.seq.reserve(seq.size());
-  for (TokenKey t : seq) e.seq.push_back(ids.intern(t));
+  e.seq.resize(seq.size());
+  for (std::size_t j = 0; j < seq.size(); ++j) {
+    if (j + kAhead < seq.size()) ids.prefetch(seq[j + kAhead]);
+    e.seq[j] = ids.intern(seq[j]);
+  }
   e.alphabet = static_cast<std::uint32_t>(ids.size());
-  e.sig.reserve(sig.size());
-  for (TokenKey t : sig) e.sig.push_back(ids.find(t));  // TokenIds::kNone == kAbsent
+  e.sig.resize(sig.size());
+  for (std::size_t i = 0; i < sig.size(); ++i) {
+    if (i + kAhead < sig.size()) ids.prefetch(sig[i + kAhead]);
+    e.sig[i] = ids.find(sig[i]);  // TokenIds::kNone == kAbsent
+  }
   return e;
 }
 
@@ -176,9 +184,9 @@ void hirschberg(const Problem<S>& p, std::size_t i0, std::size_t i1, std::size_t
 // matches (a_i' = b_j') increasing in both row and column inside [1,i] x
 // [1,j]. So only the matches are visited: the value of the match (i,j),
 // V(i,j) = s_i + H'(i-1,j-1), is s_i plus the largest V of an earlier row and
-// an earlier column, read from prefix maxima over the columns (a Fenwick
-// tree) that hold every earlier row's matches. Rows in order, each row's
-// matches right to left (so a row does not read its own). Time
+// an earlier column, read from prefix maxima over the columns
+// (prefix_max.h) that hold every earlier row's matches. Rows in order, each
+// row's matches right to left (so a row does not read its own). Time
 // O(matches · log m) plus the pass over the rows, memory linear in m,
 // whatever the number of cells — long episodes share few tokens, so their
 // matches are a tiny part of the matrix.
@@ -205,27 +213,6 @@ std::span<const std::uint32_t> positions(const Columns& c, std::uint32_t x) {
   return {c.pos.data() + c.start[x], static_cast<std::size_t>(c.start[x + 1] - c.start[x])};
 }
 
-// Prefix maxima of the match values by column (Fenwick tree, 1-based).
-template <typename S>
-class PrefixMax {
- public:
-  explicit PrefixMax(std::size_t m) : t_(m + 1, S{0}) {}
-  // The largest value at columns [0, c), or 0.
-  S below(std::size_t c) const {
-    S best{0};
-    for (; c > 0; c &= c - 1) best = std::max(best, t_[c]);
-    return best;
-  }
-  // Records value v at column c.
-  void raise(std::size_t c, S v) {
-    for (std::size_t x = c + 1; x < t_.size(); x += x & (~x + 1)) t_[x] = std::max(t_[x], v);
-  }
-  std::vector<S>& data() { return t_; }
-
- private:
-  std::vector<S> t_;
-};
-
 // The forward pass over rows [i0, i1): calls on_match(i, h, v) with the value
 // v of row i's match at its h-th position (right to left).
 template <typename S, typename OnMatch>
@@ -235,11 +222,7 @@ void forward_rows(const Problem<S>& p, const Columns& cols, std::size_t i0, std:
     if (p.a[i] == kAbsent) continue;
     const auto hits = positions(cols, p.a[i]);
     const S s = p.s[i];
-    for (std::size_t h = hits.size(); h-- > 0;) {
-      const S v = pm.below(hits[h]) + s;
-      on_match(i, h, v);
-      pm.raise(hits[h], v);
-    }
+    for (std::size_t h = hits.size(); h-- > 0;) on_match(i, h, pm.extend(hits[h], s));
   }
 }
 
@@ -281,6 +264,10 @@ constexpr std::size_t kChainBudget = std::size_t{1} << 24;
 
 template <typename S>
 class ChainTrace {
+  // Rows whose scattered index entries are fetched ahead of their use: they
+  // arrive while the rows before them are worked.
+  static constexpr std::size_t kAhead = 8;
+
  public:
   ChainTrace(const Problem<S>& p, const Columns& cols, std::size_t budget)
       : p_(p), cols_(cols), m_(p.b.size()), pm_(m_) {
@@ -288,9 +275,13 @@ class ChainTrace {
     // a long signature) are only deleted.
     offset_.push_back(0);
     for (std::size_t i = 0; i < p.a.size(); ++i) {
+      if (i + kAhead < p.a.size() && p.a[i + kAhead] != kAbsent) {
+        __builtin_prefetch(cols.start.data() + p.a[i + kAhead]);
+      }
       if (p.a[i] == kAbsent) continue;
       rows_.push_back(static_cast<std::uint32_t>(i));
-      offset_.push_back(offset_.back() + positions(cols, p.a[i]).size());
+      first_.push_back(cols.start[p.a[i]]);
+      offset_.push_back(offset_.back() + (cols.start[p.a[i] + 1] - first_.back()));
     }
     const std::size_t n = rows_.size(), total = offset_[n];
     // Rows rows_[block_[b] … block_[b+1]) form block b; each block holds
@@ -313,12 +304,9 @@ class ChainTrace {
       score_ = pm_.below(m_);
       return;
     }
-    start_rows_.resize((blocks - 1) * (m_ + 1));
+    start_steps_.resize(blocks);
     for (std::size_t b = 0; b < blocks; ++b) {
-      if (b > 0) {
-        std::copy(pm_.data().begin(), pm_.data().end(),
-                  start_rows_.begin() + static_cast<std::ptrdiff_t>((b - 1) * (m_ + 1)));
-      }
+      if (b > 0) start_steps_[b] = pm_.steps();
       forward(block_[b], block_[b + 1], false);
     }
     score_ = pm_.below(m_);
@@ -327,21 +315,21 @@ class ChainTrace {
 
   // Appends the steps, first token first.
   void trace(std::vector<AlignStep>& out) {
-    std::vector<AlignStep> rev;
-    rev.reserve(p_.a.size() + m_);
+    // Written last step first, then turned round in place.
+    const std::size_t first = out.size();
     std::size_t i = p_.a.size(), j = m_;  // rows and columns left, 1-based
     std::size_t k = rows_.size();          // rows_[0 … k) lie above row i
     S v = score_;
     auto insert_down_to = [&](std::size_t to) {
-      for (; j > to; --j) rev.push_back({AlignOp::kInsert, 0, static_cast<std::uint32_t>(j - 1)});
+      for (; j > to; --j) out.push_back({AlignOp::kInsert, 0, static_cast<std::uint32_t>(j - 1)});
     };
     auto delete_down_to = [&](std::size_t to) {
-      for (; i > to; --i) rev.push_back({AlignOp::kDelete, static_cast<std::uint32_t>(i - 1), 0});
+      for (; i > to; --i) out.push_back({AlignOp::kDelete, static_cast<std::uint32_t>(i - 1), 0});
     };
     auto match = [&](std::size_t kk, std::uint32_t q) {  // present row kk, column q (0-based)
       const std::size_t r = rows_[kk];
       delete_down_to(r + 1);
-      rev.push_back({AlignOp::kMatch, static_cast<std::uint32_t>(r), q});
+      out.push_back({AlignOp::kMatch, static_cast<std::uint32_t>(r), q});
       v -= p_.s[r];
       i = r;
       j = q;
@@ -351,7 +339,7 @@ class ChainTrace {
       // Row i itself: its largest column <= j of value v.
       const std::size_t top = k - 1;
       if (rows_[top] == i - 1) {
-        const auto hits = positions(cols_, p_.a[rows_[top]]);
+        const auto hits = row_hits(top);
         const S* val = values(top);
         std::size_t h = static_cast<std::size_t>(
             std::lower_bound(hits.begin(), hits.end(), static_cast<std::uint32_t>(j)) - hits.begin());
@@ -367,7 +355,8 @@ class ChainTrace {
       // The nearest row above with a match of value v: its leftmost one.
       bool found = false;
       for (; k > 0 && !found; --k) {
-        const auto hits = positions(cols_, p_.a[rows_[k - 1]]);
+        if (k > kAhead) __builtin_prefetch(cols_.pos.data() + first_[k - 1 - kAhead]);
+        const auto hits = row_hits(k - 1);
         const S* val = values(k - 1);
         for (std::size_t h = 0; h < hits.size() && hits[h] < j; ++h) {
           if (val[h] == v) {
@@ -383,33 +372,32 @@ class ChainTrace {
     }
     insert_down_to(0);
     delete_down_to(0);
-    out.insert(out.end(), rev.rbegin(), rev.rend());
+    std::reverse(out.begin() + static_cast<std::ptrdiff_t>(first), out.end());
   }
 
  private:
   // The forward pass over present rows [k0, k1) from pm_; keeps V when `keep`.
   void forward(std::size_t k0, std::size_t k1, bool keep) {
     for (std::size_t k = k0; k < k1; ++k) {
-      const std::size_t i = rows_[k];
-      const auto hits = positions(cols_, p_.a[i]);
-      const S s = p_.s[i];
+      if (k + kAhead < k1) __builtin_prefetch(cols_.pos.data() + first_[k + kAhead]);
+      const auto hits = row_hits(k);
+      const S s = p_.s[rows_[k]];
       S* val = keep ? values_.data() + (offset_[k] - offset_[k0]) : nullptr;
       for (std::size_t h = hits.size(); h-- > 0;) {
-        const S v = pm_.below(hits[h]) + s;
+        const S v = pm_.extend(hits[h], s);
         if (val != nullptr) val[h] = v;
-        pm_.raise(hits[h], v);
       }
     }
   }
 
+  // Present row k's match columns, ascending.
+  std::span<const std::uint32_t> row_hits(std::size_t k) const {
+    return {cols_.pos.data() + first_[k], static_cast<std::size_t>(offset_[k + 1] - offset_[k])};
+  }
+
   // Recomputes block b's V from the prefix maxima at its start.
   void load(std::size_t b) {
-    if (b == 0) {
-      std::fill(pm_.data().begin(), pm_.data().end(), S{0});
-    } else {
-      const auto from = start_rows_.begin() + static_cast<std::ptrdiff_t>((b - 1) * (m_ + 1));
-      std::copy(from, from + static_cast<std::ptrdiff_t>(m_ + 1), pm_.data().begin());
-    }
+    pm_.restore(start_steps_[b]);
     values_.resize(offset_[block_[b + 1]] - offset_[block_[b]]);
     forward(block_[b], block_[b + 1], true);
     loaded_ = b;
@@ -426,9 +414,10 @@ class ChainTrace {
   std::size_t m_;
   PrefixMax<S> pm_;                    // the forward pass's state
   std::vector<std::uint32_t> rows_;    // the rows whose token the sequence has
+  std::vector<std::uint32_t> first_;   // present row k's columns start at cols_.pos[first_[k]]
   std::vector<std::size_t> offset_;    // present row k's matches: [offset_[k], offset_[k+1])
   std::vector<std::size_t> block_;     // blocks of present rows
-  std::vector<S> start_rows_;          // pm_ before each block but the first
+  std::vector<typename PrefixMax<S>::Steps> start_steps_;  // pm_ before each block (none before the first)
   std::vector<S> values_;              // V of the loaded block
   std::size_t loaded_ = 0;             // the block whose V values_ holds
   S score_ = 0;
@@ -436,11 +425,11 @@ class ChainTrace {
 
 // Builds the transformed problem. gain(i) = s_i; skip(i) = g_i.
 template <typename S>
-Problem<S> make_problem(const Encoded& e, std::span<const std::int32_t> weights,
+Problem<S> make_problem(Encoded&& e, std::span<const std::int32_t> weights,
                         const AlignmentCosts& costs) {
   Problem<S> p;
-  p.a = e.sig;
-  p.b = e.seq;
+  p.a = std::move(e.sig);
+  p.b = std::move(e.seq);
   p.c = static_cast<S>(costs.skip_sequence);
   p.alphabet = e.alphabet;
   p.s.resize(weights.size());
@@ -493,13 +482,13 @@ Alignment detail::align_with_chain_budget(std::span<const TokenKey> signature,
                                           std::span<const std::int32_t> weights,
                                           std::span<const TokenKey> sequence,
                                           const AlignmentCosts& costs, std::size_t chain_budget) {
-  const Encoded e = encode(signature, sequence);
+  Encoded e = encode(signature, sequence);
   Alignment result;
   result.steps.reserve(signature.size() + sequence.size());
   if (fits_int32(weights, costs, sequence.size())) {
-    trace(make_problem<std::int32_t>(e, weights, costs), chain_budget, result.steps);
+    trace(make_problem<std::int32_t>(std::move(e), weights, costs), chain_budget, result.steps);
   } else {
-    trace(make_problem<std::int64_t>(e, weights, costs), chain_budget, result.steps);
+    trace(make_problem<std::int64_t>(std::move(e), weights, costs), chain_budget, result.steps);
   }
   for (const AlignStep& st : result.steps) {
     switch (st.op) {
@@ -521,10 +510,10 @@ Alignment align(std::span<const TokenKey> signature, std::span<const std::int32_
 std::int64_t alignment_score(std::span<const TokenKey> signature,
                              std::span<const std::int32_t> weights,
                              std::span<const TokenKey> sequence, const AlignmentCosts& costs) {
-  const Encoded e = encode(signature, sequence);
+  Encoded e = encode(signature, sequence);
   const std::int64_t h = fits_int32(weights, costs, sequence.size())
-                             ? score_only(make_problem<std::int32_t>(e, weights, costs))
-                             : score_only(make_problem<std::int64_t>(e, weights, costs));
+                             ? score_only(make_problem<std::int32_t>(std::move(e), weights, costs))
+                             : score_only(make_problem<std::int64_t>(std::move(e), weights, costs));
   return h - skip_total(weights, costs);
 }
 

@@ -8,7 +8,11 @@ namespace verbd {
 LcsIndex::LcsIndex(std::span<const TokenKey> a)
     : length_(a.size()), words_((a.size() + 63) / 64), ids_(a.size()) {
   std::vector<std::uint32_t> id(a.size());
-  for (std::size_t i = 0; i < a.size(); ++i) id[i] = ids_.intern(a[i]);
+  constexpr std::size_t kAhead = 8;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (i + kAhead < a.size()) ids_.prefetch(a[i + kAhead]);
+    id[i] = ids_.intern(a[i]);
+  }
   start_.assign(ids_.size() + 1, 0);
   for (std::uint32_t x : id) ++start_[x + 1];
   for (std::size_t x = 1; x < start_.size(); ++x) start_[x] += start_[x - 1];
@@ -119,8 +123,10 @@ struct Recurrence {
 std::size_t LcsIndex::lcs(std::span<const TokenKey> b) const {
   if (length_ == 0 || b.empty()) return 0;
   Recurrence c(words_);
-  for (TokenKey t : b) {
-    const std::uint32_t x = ids_.find(t);
+  constexpr std::size_t kAhead = 8;  // tokens whose slots are fetched ahead (token_ids.h)
+  for (std::size_t j = 0; j < b.size(); ++j) {
+    if (j + kAhead < b.size()) ids_.prefetch(b[j + kAhead]);
+    const std::uint32_t x = ids_.find(b[j]);
     if (x == TokenIds::kNone) continue;  // no match in a: the column leaves V unchanged
     if (dense_of_[x] >= 0) {
       c.dense(dense_.data() + static_cast<std::size_t>(dense_of_[x]) * words_);

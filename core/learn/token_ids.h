@@ -41,6 +41,12 @@ class TokenIds {
     }
   }
 
+  // Starts loading t's slot into the cache: a loop over many tokens that
+  // calls this a few tokens ahead of find() or intern() overlaps the cache
+  // misses of a table larger than the cache. (Only a hint: no effect on
+  // results.)
+  void prefetch(TokenKey t) const { __builtin_prefetch(slots_.data() + slot(t)); }
+
   std::size_t size() const { return size_; }
 
  private:
