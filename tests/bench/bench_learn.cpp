@@ -5,12 +5,18 @@
 //   BM_SignatureUpdate    one signature update (alignment with traceback)
 //   BM_ClassifySix        one episode against 6 trained signatures
 //   BM_Ww3dCv             the 10-fold CV of ww3d, both methods
+//   BM_MocapSignatureTraining  one class signature of kerr/mocap (~556 000
+//                         tokens per episode) trained on 10 episodes as a CV
+//                         fold trains it: 9 alignments with traceback, a prune
+//   BM_MocapSignatureDistance  that signature's view against a held-out episode
 //   BM_LongCv             10-fold CV of 120 generated episodes of ~20 000 and
 //                         ~25 000 tokens (issue #18's set)
 // Counters: cells/s is DP cells (n·m) per second.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <map>
 
 #include "core/learn/lcs.h"
 #include "core/learn/signature.h"
@@ -113,6 +119,57 @@ void BM_Ww3dCv(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_Ww3dCv)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
+
+// The largest class of kerr/mocap, at most 11 episodes (the CV's signature
+// sequences), or empty when the authors' data is absent.
+std::vector<std::vector<TokenKey>> mocap_class() {
+  const std::string dir = std::string(VERBD_SHARED_DATA) + "/kerr/mocap";
+  if (!std::filesystem::is_directory(dir)) return {};
+  SymbolTable symbols;
+  const Dataset d = read_kerr_dir(dir, symbols).value();
+  std::map<std::string, std::size_t> size;
+  for (const auto& e : d.episodes) ++size[e.label];
+  const std::string label =
+      std::max_element(size.begin(), size.end(), [](const auto& a, const auto& b) {
+        return a.second < b.second;
+      })->first;
+  std::vector<std::vector<TokenKey>> out;
+  for (const auto& e : d.episodes) {
+    if (e.label != label || out.size() == 11) continue;
+    out.push_back(make_sequence(e.fluents, symbols, CvOptions{}.sequence).tokens);
+  }
+  return out;
+}
+
+void BM_MocapSignatureTraining(benchmark::State& state) {
+  const auto episodes = mocap_class();
+  if (episodes.empty()) {
+    state.SkipWithError("authors' data (kerr/mocap) not found: skipped");
+    return;
+  }
+  for (auto _ : state) {
+    Signature s;
+    for (std::size_t k = 0; k + 1 < episodes.size(); ++k) s.update(episodes[k]);
+    state.counters["signature_tokens"] = static_cast<double>(s.tokens().size());
+  }
+  state.counters["tokens"] = static_cast<double>(episodes[0].size());
+  state.counters["episodes"] = static_cast<double>(episodes.size() - 1);
+}
+BENCHMARK(BM_MocapSignatureTraining)->Unit(benchmark::kSecond)->Iterations(1);
+
+void BM_MocapSignatureDistance(benchmark::State& state) {
+  const auto episodes = mocap_class();
+  if (episodes.empty()) {
+    state.SkipWithError("authors' data (kerr/mocap) not found: skipped");
+    return;
+  }
+  Signature s;
+  for (std::size_t k = 0; k + 1 < episodes.size(); ++k) s.update(episodes[k]);
+  const SignatureView view = s.view();
+  for (auto _ : state) benchmark::DoNotOptimize(view.distance(episodes.back()));
+  state.counters["view_tokens"] = static_cast<double>(view.size());
+}
+BENCHMARK(BM_MocapSignatureDistance)->Unit(benchmark::kMillisecond);
 
 void BM_LongCv(benchmark::State& state) {
   SymbolTable symbols;
