@@ -380,6 +380,7 @@ class ChainTrace {
   void forward(std::size_t k0, std::size_t k1, bool keep) {
     for (std::size_t k = k0; k < k1; ++k) {
       if (k + kAhead < k1) __builtin_prefetch(cols_.pos.data() + first_[k + kAhead]);
+      if (k + kAhead / 2 < k1) pm_.prefetch(cols_.pos[first_[k + kAhead / 2]]);
       const auto hits = row_hits(k);
       const S s = p_.s[rows_[k]];
       S* val = keep ? values_.data() + (offset_[k] - offset_[k0]) : nullptr;

@@ -56,6 +56,13 @@ class PrefixMax {
     return v;
   }
 
+  // Starts loading what below(c) and raise(c, ·) read near column c (a
+  // hint; no effect on results).
+  void prefetch(std::size_t c) const {
+    __builtin_prefetch(bits_[0].data() + c / 64);
+    __builtin_prefetch(value_.data() + c);
+  }
+
   // The steps, left to right: the whole state, for restore().
   Steps steps() const {
     Steps out;

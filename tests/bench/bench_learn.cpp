@@ -7,7 +7,8 @@
 //   BM_Ww3dCv             the 10-fold CV of ww3d, both methods
 //   BM_MocapSignatureTraining  one class signature of kerr/mocap (~556 000
 //                         tokens per episode) trained on 10 episodes as a CV
-//                         fold trains it: 9 alignments with traceback, a prune
+//                         fold trains it (its options): 9 alignments with
+//                         traceback, a prune
 //   BM_MocapSignatureDistance  that signature's view against a held-out episode
 //   BM_LongCv             10-fold CV of 120 generated episodes of ~20 000 and
 //                         ~25 000 tokens (issue #18's set)
@@ -148,7 +149,7 @@ void BM_MocapSignatureTraining(benchmark::State& state) {
     return;
   }
   for (auto _ : state) {
-    Signature s;
+    Signature s(CvOptions{}.signature);
     for (std::size_t k = 0; k + 1 < episodes.size(); ++k) s.update(episodes[k]);
     state.counters["signature_tokens"] = static_cast<double>(s.tokens().size());
   }
@@ -163,7 +164,7 @@ void BM_MocapSignatureDistance(benchmark::State& state) {
     state.SkipWithError("authors' data (kerr/mocap) not found: skipped");
     return;
   }
-  Signature s;
+  Signature s(CvOptions{}.signature);
   for (std::size_t k = 0; k + 1 < episodes.size(); ++k) s.update(episodes[k]);
   const SignatureView view = s.view();
   for (auto _ : state) benchmark::DoNotOptimize(view.distance(episodes.back()));
