@@ -5,7 +5,6 @@
 #include <limits>
 #include <optional>
 
-#include "core/learn/prefix_max.h"
 #include "core/learn/token_ids.h"
 
 namespace verbd {
@@ -184,9 +183,9 @@ void hirschberg(const Problem<S>& p, std::size_t i0, std::size_t i1, std::size_t
 // matches (a_i' = b_j') increasing in both row and column inside [1,i] x
 // [1,j]. So only the matches are visited: the value of the match (i,j),
 // V(i,j) = s_i + H'(i-1,j-1), is s_i plus the largest V of an earlier row and
-// an earlier column, read from prefix maxima over the columns
-// (prefix_max.h) that hold every earlier row's matches. Rows in order, each
-// row's matches right to left (so a row does not read its own). Time
+// an earlier column, read from prefix maxima over the columns (a Fenwick
+// tree) that hold every earlier row's matches. Rows in order, each row's
+// matches right to left (so a row does not read its own). Time
 // O(matches · log m) plus the pass over the rows, memory linear in m,
 // whatever the number of cells — long episodes share few tokens, so their
 // matches are a tiny part of the matrix.
@@ -213,6 +212,27 @@ std::span<const std::uint32_t> positions(const Columns& c, std::uint32_t x) {
   return {c.pos.data() + c.start[x], static_cast<std::size_t>(c.start[x + 1] - c.start[x])};
 }
 
+// Prefix maxima of the match values by column (Fenwick tree, 1-based).
+template <typename S>
+class PrefixMax {
+ public:
+  explicit PrefixMax(std::size_t m) : t_(m + 1, S{0}) {}
+  // The largest value at columns [0, c), or 0.
+  S below(std::size_t c) const {
+    S best{0};
+    for (; c > 0; c &= c - 1) best = std::max(best, t_[c]);
+    return best;
+  }
+  // Records value v at column c.
+  void raise(std::size_t c, S v) {
+    for (std::size_t x = c + 1; x < t_.size(); x += x & (~x + 1)) t_[x] = std::max(t_[x], v);
+  }
+  std::vector<S>& data() { return t_; }
+
+ private:
+  std::vector<S> t_;
+};
+
 // The forward pass over rows [i0, i1): calls on_match(i, h, v) with the value
 // v of row i's match at its h-th position (right to left).
 template <typename S, typename OnMatch>
@@ -222,7 +242,11 @@ void forward_rows(const Problem<S>& p, const Columns& cols, std::size_t i0, std:
     if (p.a[i] == kAbsent) continue;
     const auto hits = positions(cols, p.a[i]);
     const S s = p.s[i];
-    for (std::size_t h = hits.size(); h-- > 0;) on_match(i, h, pm.extend(hits[h], s));
+    for (std::size_t h = hits.size(); h-- > 0;) {
+      const S v = pm.below(hits[h]) + s;
+      on_match(i, h, v);
+      pm.raise(hits[h], v);
+    }
   }
 }
 
@@ -304,9 +328,12 @@ class ChainTrace {
       score_ = pm_.below(m_);
       return;
     }
-    start_steps_.resize(blocks);
+    start_rows_.resize((blocks - 1) * (m_ + 1));
     for (std::size_t b = 0; b < blocks; ++b) {
-      if (b > 0) start_steps_[b] = pm_.steps();
+      if (b > 0) {
+        std::copy(pm_.data().begin(), pm_.data().end(),
+                  start_rows_.begin() + static_cast<std::ptrdiff_t>((b - 1) * (m_ + 1)));
+      }
       forward(block_[b], block_[b + 1], false);
     }
     score_ = pm_.below(m_);
@@ -380,13 +407,13 @@ class ChainTrace {
   void forward(std::size_t k0, std::size_t k1, bool keep) {
     for (std::size_t k = k0; k < k1; ++k) {
       if (k + kAhead < k1) __builtin_prefetch(cols_.pos.data() + first_[k + kAhead]);
-      if (k + kAhead / 2 < k1) pm_.prefetch(cols_.pos[first_[k + kAhead / 2]]);
       const auto hits = row_hits(k);
       const S s = p_.s[rows_[k]];
       S* val = keep ? values_.data() + (offset_[k] - offset_[k0]) : nullptr;
       for (std::size_t h = hits.size(); h-- > 0;) {
-        const S v = pm_.extend(hits[h], s);
+        const S v = pm_.below(hits[h]) + s;
         if (val != nullptr) val[h] = v;
+        pm_.raise(hits[h], v);
       }
     }
   }
@@ -398,7 +425,12 @@ class ChainTrace {
 
   // Recomputes block b's V from the prefix maxima at its start.
   void load(std::size_t b) {
-    pm_.restore(start_steps_[b]);
+    if (b == 0) {
+      std::fill(pm_.data().begin(), pm_.data().end(), S{0});
+    } else {
+      const auto from = start_rows_.begin() + static_cast<std::ptrdiff_t>((b - 1) * (m_ + 1));
+      std::copy(from, from + static_cast<std::ptrdiff_t>(m_ + 1), pm_.data().begin());
+    }
     values_.resize(offset_[block_[b + 1]] - offset_[block_[b]]);
     forward(block_[b], block_[b + 1], true);
     loaded_ = b;
@@ -418,7 +450,7 @@ class ChainTrace {
   std::vector<std::uint32_t> first_;   // present row k's columns start at cols_.pos[first_[k]]
   std::vector<std::size_t> offset_;    // present row k's matches: [offset_[k], offset_[k+1])
   std::vector<std::size_t> block_;     // blocks of present rows
-  std::vector<typename PrefixMax<S>::Steps> start_steps_;  // pm_ before each block (none before the first)
+  std::vector<S> start_rows_;          // pm_ before each block but the first
   std::vector<S> values_;              // V of the loaded block
   std::size_t loaded_ = 0;             // the block whose V values_ holds
   S score_ = 0;
