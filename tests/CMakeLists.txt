@@ -41,6 +41,16 @@ if(TARGET integration_test)
   target_link_libraries(integration_test PRIVATE z)
 endif()
 
+# The deployment files (deploy/compose*.yaml, deploy/k8s/) against this
+# build: its flags (`verbd serve --help`), routes and the Dockerfile.
+find_package(yaml-cpp REQUIRED)
+verbd_test(deploy verbd_api yaml-cpp)
+if(TARGET deploy_test)
+  add_dependencies(deploy_test verbd)
+  target_compile_definitions(deploy_test PRIVATE VERBD_BINARY="$<TARGET_FILE:verbd>"
+                                                VERBD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+
 # The SQLite VFS that injects write, sync and full-disk faults
 # (tests/support/fault_vfs.h), for the storage and integration fault tests.
 add_library(verbd_fault_vfs STATIC support/fault_vfs.cpp)
