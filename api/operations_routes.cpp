@@ -64,6 +64,10 @@ Reply Api::metrics_text(const Call&) {
          "# TYPE verbd_training_builds_total counter\n";
   out += "verbd_training_builds_total{result=\"ok\"} " + std::to_string(training.builds_ok) + "\n";
   out += "verbd_training_builds_total{result=\"failed\"} " + std::to_string(training.builds_failed) + "\n";
+  out += "# HELP verbd_training_claims_refused_total Builds left to another process that held the verb's training "
+         "claim (several processes on one database).\n"
+         "# TYPE verbd_training_claims_refused_total counter\n";
+  out += "verbd_training_claims_refused_total " + std::to_string(training.claims_refused) + "\n";
   out += "# HELP verbd_training_build_seconds Time the trainer spent training one model, by kind.\n"
          "# TYPE verbd_training_build_seconds histogram\n";
   for (ModelKind kind : kModelKinds) {  // every kind, trained or not: the series exist from the start

@@ -93,9 +93,7 @@ int run_serve(const server::ServeConfig& cfg) {
   options.executions.kept_log_bytes = cfg.kept_execution_log_bytes;
   options.max_training_wait = std::chrono::milliseconds(static_cast<std::int64_t>(cfg.max_training_wait_seconds * 1000));
   options.max_training_waiters = static_cast<std::size_t>(cfg.max_training_waiters);
-  options.training.retry_backoff =
-      std::chrono::milliseconds(static_cast<std::int64_t>(cfg.training_retry_seconds * 1000));
-  options.training.max_memory_bytes = cfg.max_trainer_memory_mb << 20;
+  options.training = server::trainer_options(cfg);
   options.training.on_error = [log](std::int64_t verb_id, const std::string& why) {
     log(api::LogLevel::kWarn, {{"msg", "model build failed; retrying"}, {"verb_id", verb_id}, {"error", why}});
   };

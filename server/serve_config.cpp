@@ -166,6 +166,13 @@ void add_work_limit_options(CLI::App& cmd, ServeConfig& c) {
       ->capture_default_str();
 }
 
+jobs::TrainerOptions trainer_options(const ServeConfig& c) {
+  jobs::TrainerOptions t;
+  t.retry_backoff = std::chrono::milliseconds(static_cast<std::int64_t>(c.training_retry_seconds * 1000));
+  t.max_memory_bytes = c.max_trainer_memory_mb << 20;
+  return t;
+}
+
 bool split_listen(const std::string& listen, std::string* host, int* port, std::string* error) {
   const auto colon = listen.rfind(':');
   if (colon == std::string::npos || colon == 0 || colon + 1 == listen.size()) {

@@ -66,6 +66,12 @@ void add_serve_options(CLI::App& cmd, ServeConfig& config);
 // The work-limit and memory-budget flags (called by add_serve_options).
 void add_work_limit_options(CLI::App& cmd, ServeConfig& config);
 
+// The trainer's options from the settings (--training-retry-seconds,
+// --max-trainer-memory-mb), for `verbd serve` and any other process that
+// trains on the same database (`verbd worker`): construct its jobs::Trainer
+// with them (on_error left for the caller's log) and start() it.
+jobs::TrainerOptions trainer_options(const ServeConfig& config);
+
 // Splits "host:port"; false (with a message) when malformed.
 bool split_listen(const std::string& listen, std::string* host, int* port, std::string* error);
 

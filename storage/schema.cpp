@@ -231,6 +231,17 @@ CREATE INDEX demonstrations_by_label ON demonstrations(verb_id, label, id);
 CREATE INDEX demonstrations_by_source ON demonstrations(verb_id, source, id);
 CREATE INDEX demonstrations_by_label_source ON demonstrations(verb_id, label, source, id);
 )sql",
+    // 9: training claims (issue #20, Store::claim_training): the process
+    // that builds a verb's models now, until lease_until (milliseconds
+    // since the Unix epoch, the writers' clock), so that two processes on
+    // one file do not build the same change twice. Goes with its verb.
+    R"sql(
+CREATE TABLE training_claims (
+  verb_id      INTEGER PRIMARY KEY REFERENCES verbs(id) ON DELETE CASCADE,
+  owner        TEXT NOT NULL,
+  lease_until  INTEGER NOT NULL
+) STRICT;
+)sql",
 };
 constexpr int kMigrationCount = static_cast<int>(sizeof(kMigrations) / sizeof(kMigrations[0]));
 static_assert(kMigrationCount == kSchemaVersion);

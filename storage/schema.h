@@ -15,7 +15,7 @@
 namespace verbd::storage {
 
 // The schema version this code writes; files with a larger one are refused.
-inline constexpr int kSchemaVersion = 8;
+inline constexpr int kSchemaVersion = 9;
 
 // Brings the file at `path` (open as `db`) to kSchemaVersion. Errors:
 // kUnavailable when the file cannot be locked; kInvalid when it is not a

@@ -19,8 +19,8 @@
 // whose version is newer than this code knows is refused.
 //
 // The methods live in one file per stored entity: verbs.cpp,
-// demonstrations.cpp, models.cpp, scenario_sets.cpp, executions.cpp,
-// keys.cpp, stats.cpp; open/close and the read/write plumbing in
+// demonstrations.cpp, models.cpp, training_claims.cpp, scenario_sets.cpp,
+// executions.cpp, keys.cpp, stats.cpp; open/close and the read/write plumbing in
 // sqlite_store.cpp, with the helpers they share in sqlite_store_internal.h.
 //
 // Thread-safe: any number of threads may call any method at once.
@@ -123,6 +123,9 @@ class SqliteStore final : public Store {
   Result<std::map<ModelKind, std::int64_t>> model_versions(std::int64_t verb_id) override;
   Result<std::vector<Model>> write_models(std::int64_t verb_id, std::int64_t through,
                                           const std::vector<ModelUpdate>& updates) override;
+  Result<TrainingClaim> claim_training(std::int64_t verb_id, const std::string& owner,
+                                       std::chrono::milliseconds lease) override;
+  Status release_training(std::int64_t verb_id, const std::string& owner) override;
   std::uint64_t models_generation() const override {
     return models_generation_.load(std::memory_order_acquire);
   }

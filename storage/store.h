@@ -23,6 +23,7 @@
 // transaction is rolled back and the next write starts afresh.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -281,6 +282,15 @@ struct TrainingBacklog {
   std::int64_t trained_through = 0;
 };
 
+// The answer to Store::claim_training: whether the claim was granted, and
+// the verb's counters read in the same transaction (what a process that
+// was refused learns of the build going on elsewhere).
+struct TrainingClaim {
+  bool granted = false;
+  std::int64_t changes = 0;
+  std::int64_t trained_through = 0;
+};
+
 // What a build writes for one kind (Store::write_models). `body` nullopt:
 // the kind has nothing to train on; its model is deleted (its history stays).
 struct ModelUpdate {
@@ -296,6 +306,7 @@ class Store {
   using TrainingDelta = storage::TrainingDelta;
   using TrainingBacklog = storage::TrainingBacklog;
   using ModelUpdate = storage::ModelUpdate;
+  using TrainingClaim = storage::TrainingClaim;
 
   virtual ~Store() = default;
 
@@ -415,6 +426,22 @@ class Store {
   // without training sets), by kind.
   virtual Result<std::vector<Model>> write_models(std::int64_t verb_id, std::int64_t through,
                                                   const std::vector<ModelUpdate>& updates) = 0;
+
+  // Training claims: with several processes on one database (issue #20),
+  // one at a time builds a verb. claim_training grants `owner` (a process's
+  // unique name) the verb until `lease` from now when nobody holds it, when
+  // `owner` holds it already (a renewal) or when the holder's lease ran out
+  // (it died or stalled); otherwise granted is false. Either way it returns
+  // the verb's changes and trained_through as read in its transaction.
+  // release_training gives the claim up (nothing when `owner` does not hold
+  // it). The claim is advisory: write_models still refuses a stale build
+  // with kConflict, so a build whose lease ran out and was taken over wastes
+  // work but stores nothing wrong. A deleted verb's claim goes with it.
+  // kNotFound naming "verb" when the verb is gone. Job writes: they do not
+  // advance generation().
+  virtual Result<TrainingClaim> claim_training(std::int64_t verb_id, const std::string& owner,
+                                               std::chrono::milliseconds lease) = 0;
+  virtual Status release_training(std::int64_t verb_id, const std::string& owner) = 0;
 
   // Increases on every committed change to models or to the set of verbs
   // (create/delete verb, write_models), not on demonstration writes: what the

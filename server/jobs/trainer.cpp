@@ -1,7 +1,11 @@
 #include "server/jobs/trainer.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdint>
+#include <cstdio>
+#include <random>
 #include <utility>
 
 #include <nlohmann/json.hpp>
@@ -29,6 +33,17 @@ std::vector<RelationalTrace> traces_of(const Traces& traces) {
   out.reserve(traces.size());
   for (const auto& [id, trace] : traces) out.push_back(trace);
   return out;
+}
+
+// This process's default name in the training claims: host, pid and a
+// random number (a pid is reused across restarts and containers).
+std::string default_owner() {
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
+  std::random_device rd;
+  char random[17];
+  std::snprintf(random, sizeof random, "%08x%08x", rd(), rd());
+  return std::string(host) + "/" + std::to_string(getpid()) + "/" + random;
 }
 
 // How long a waiter with a cancel flag sleeps between looks at it.
@@ -97,6 +112,10 @@ struct Trainer::VerbState {
   // The stored models: each kind that exists, with its training set and version.
   std::map<ModelKind, std::vector<std::int64_t>> stored;
   std::map<ModelKind, std::int64_t> versions;
+  // The verb's stored trained_through when `stored` last agreed with the
+  // store (this process's read or write of the models); another process's
+  // build moves the stored one past it. -1: unknown.
+  std::int64_t stored_as_of = -1;
   std::uint64_t built = 0;       // when its last build began (Trainer::builds_): eviction order
   std::size_t trace_bytes = 0;   // estimated bytes of success and violation, kept as they change
   std::size_t bytes = 0;         // estimated bytes of the whole state after its last build
@@ -128,7 +147,8 @@ struct Trainer::VerbState {
   }
 };
 
-Trainer::Trainer(storage::Store& store, TrainerOptions options) : store_(store), options_(std::move(options)) {}
+Trainer::Trainer(storage::Store& store, TrainerOptions options)
+    : store_(store), options_(std::move(options)), owner_(options_.owner.empty() ? default_owner() : options_.owner) {}
 
 Trainer::~Trainer() { shutdown(); }
 
@@ -151,6 +171,7 @@ Status Trainer::start() {
       dirty_.emplace(b.verb_id, now);
     }
   }
+  lease_thread_ = std::thread([this] { renew_claims(); });
   thread_ = std::thread([this] {
     // build() catches what training throws; this catches the rest (memory
     // running out in the bookkeeping), so no exception ends the thread.
@@ -184,7 +205,36 @@ void Trainer::shutdown() {
   stop_.store(true);
   work_cv_.notify_all();
   done_cv_.notify_all();
+  lease_cv_.notify_all();
   if (thread_.joinable()) thread_.join();
+  if (lease_thread_.joinable()) lease_thread_.join();
+}
+
+void Trainer::renew_claims() {
+  std::unique_lock lock(mu_);
+  while (!stopping_) {
+    lease_cv_.wait_for(lock, std::max(options_.claim_lease / 3, std::chrono::milliseconds(1)));
+    if (stopping_) return;
+    lock.unlock();
+    {
+      std::lock_guard claim(claim_mu_);
+      // A refusal (the lease ran out and another process took the verb)
+      // changes nothing here: write_models refuses whichever build is stale.
+      if (claimed_ != 0) (void)store_.claim_training(claimed_, owner_, options_.claim_lease);
+    }
+    lock.lock();
+  }
+}
+
+void Trainer::poll_backlog() {
+  auto backlog = store_.training_backlog(false);
+  if (!backlog) return;  // the next poll reads it again
+  std::lock_guard lock(mu_);
+  const auto now = Clock::now();
+  for (const auto& b : *backlog) {
+    if (b.verb_id == building_) continue;  // its build reads the changes, or finds it claimed
+    dirty_.emplace(b.verb_id, now);
+  }
 }
 
 void Trainer::notify(std::int64_t verb_id, std::int64_t change) {
@@ -211,6 +261,16 @@ bool Trainer::wait(std::int64_t verb_id, std::int64_t change, Clock::time_point 
     if (v) {
       auto& through = stored_through_[verb_id];
       through = std::max(through, v->trained_through);
+    }
+  }
+  {
+    auto it = stored_through_.find(verb_id);
+    if ((it == stored_through_.end() || it->second < change) && building_ != verb_id && !gone_.count(verb_id) &&
+        dirty_.emplace(verb_id, Clock::now()).second) {
+      // Not built as far as this process knows, and not queued here: maybe
+      // another process builds it (or built it). The trainer claims it: it
+      // builds the change, or learns of the build elsewhere.
+      work_cv_.notify_one();
     }
   }
   for (;;) {
@@ -256,11 +316,18 @@ void Trainer::loop() {
   std::unique_lock lock(mu_);
   std::int64_t last = 0;
   while (!stopping_) {
+    if (Clock::now() >= next_poll_) {
+      next_poll_ = Clock::now() + options_.poll_interval;
+      lock.unlock();
+      poll_backlog();
+      lock.lock();
+      continue;
+    }
     // Round robin over the dirty verbs whose time has come, so a verb that
     // is written without pause does not starve the others.
     const auto now = Clock::now();
     std::int64_t verb = 0;
-    auto next = Clock::time_point::max();
+    auto next = next_poll_;
     auto pick = [&](auto from, auto to) {
       for (auto it = from; it != to && verb == 0; ++it) {
         if (it->second <= now) verb = it->first;
@@ -270,15 +337,14 @@ void Trainer::loop() {
     pick(dirty_.upper_bound(last), dirty_.end());
     pick(dirty_.begin(), dirty_.upper_bound(last));
     if (verb == 0) {
-      if (next == Clock::time_point::max()) work_cv_.wait(lock);
-      else work_cv_.wait_until(lock, next);
+      work_cv_.wait_until(lock, next);
       continue;
     }
     dirty_.erase(verb);
     building_ = verb;
     last = verb;
     lock.unlock();
-    const Status built = build(verb);
+    const bool built = claim_and_build(verb);
     lock.lock();
     building_ = 0;
     if (!built && !stopping_) {
@@ -290,10 +356,54 @@ void Trainer::loop() {
   }
 }
 
-Status Trainer::build(std::int64_t verb_id) {
+bool Trainer::claim_and_build(std::int64_t verb_id) {
+  auto claim = store_.claim_training(verb_id, owner_, options_.claim_lease);
+  if (!claim && claim.error().code != ErrorCode::kNotFound) {
+    record_failure("cannot claim the verb's training: " + claim.error().message);
+    if (options_.on_error) {
+      try {
+        options_.on_error(verb_id, "cannot claim the verb's training: " + claim.error().message);
+      } catch (...) {
+      }
+    }
+    return false;
+  }
+  if (claim && !claim->granted) {
+    // Another process builds the verb: what it stored so far wakes the
+    // waiters here; while changes are pending, look again later.
+    std::lock_guard lock(mu_);
+    ++stats_.claims_refused;
+    auto& through = stored_through_[verb_id];
+    if (claim->trained_through > through) {
+      through = claim->trained_through;
+      trained_.erase(verb_id);  // stored elsewhere: the store tells its versions
+    }
+    if (claim->changes > claim->trained_through) {
+      auto [it, fresh] = dirty_.emplace(verb_id, Clock::now() + options_.poll_interval);
+      (void)it;
+      (void)fresh;
+    }
+    return true;
+  }
+  // Granted (or the verb is gone: build() forgets it).
+  if (claim) {
+    std::lock_guard c(claim_mu_);
+    claimed_ = verb_id;
+  }
+  const Status built = build(verb_id, claim ? claim->trained_through : -1);
+  if (claim) {
+    std::lock_guard c(claim_mu_);
+    claimed_ = 0;
+    // A release that fails leaves the lease to run out.
+    (void)store_.release_training(verb_id, owner_);
+  }
+  return static_cast<bool>(built);
+}
+
+Status Trainer::build(std::int64_t verb_id, std::int64_t stored_through) {
   Status s = Status::Ok();
   try {
-    s = build_unguarded(verb_id);
+    s = build_unguarded(verb_id, stored_through);
   } catch (const std::exception& e) {
     s = Error{ErrorCode::kInternal, std::string("training threw: ") + e.what(), ""};
   } catch (...) {
@@ -390,7 +500,7 @@ void Trainer::verb_deleted(std::int64_t verb_id) {
   work_cv_.notify_one();
 }
 
-Status Trainer::build_unguarded(std::int64_t verb_id) {
+Status Trainer::build_unguarded(std::int64_t verb_id, std::int64_t claimed_through) {
   {
     std::lock_guard lock(mu_);
     if (deleted_.erase(verb_id)) states_.erase(verb_id);
@@ -414,7 +524,7 @@ Status Trainer::build_unguarded(std::int64_t verb_id) {
       stored_through_.erase(verb_id);
       trained_.erase(verb_id);
     }
-    return build_unguarded(verb_id);
+    return build_unguarded(verb_id, claimed_through);
   }
   if (cold) slot = std::make_unique<VerbState>();
   VerbState& s = *slot;
@@ -423,15 +533,21 @@ Status Trainer::build_unguarded(std::int64_t verb_id) {
 
   // Cold: what is stored, so that models whose training set is still right
   // are kept (and the signature seeded from its body instead of retrained).
+  // Warm, but another process stored a build since this one's: its stored
+  // training sets replace the ones this process remembers (the signature
+  // held here stays: it is the signature of its own successes).
   std::optional<std::string> stored_signature;
-  if (cold) {
+  if (cold || claimed_through < 0 || s.stored_as_of != claimed_through) {
     auto models = store_.verb_models(verb_id);
     if (!models) return models.error();
+    s.stored.clear();
+    s.versions.clear();
     for (auto& m : *models) {
       s.stored[m.kind] = m.trained_on;
       s.versions[m.kind] = m.version;
-      if (m.kind == ModelKind::kSignature) stored_signature = std::move(m.body);
+      if (cold && m.kind == ModelKind::kSignature) stored_signature = std::move(m.body);
     }
+    s.stored_as_of = claimed_through;
   }
 
   // The delta, applied.
@@ -568,6 +684,7 @@ Status Trainer::build_unguarded(std::int64_t verb_id) {
     if (u.body) s.stored[u.kind] = u.trained_on;
     else s.stored.erase(u.kind);
   }
+  s.stored_as_of = s.through;
   s.versions.clear();
   for (const auto& m : *written) s.versions[m.kind] = m.version;
   publish();

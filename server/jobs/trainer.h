@@ -40,6 +40,24 @@
 // the verb being built is held whole (a Verb FSM retrains from its class's
 // whole set), so the peak is the budget plus the largest verb's state.
 //
+// Several processes on one database (issue #20: API replicas and `verbd
+// worker` processes on PostgreSQL, or two processes on one SQLite file):
+// each has a trainer, and one at a time builds a verb. Before a build the
+// trainer claims the verb in the store (Store::claim_training, a lease
+// renewed every third of TrainerOptions::claim_lease while the build runs,
+// released after it); a verb another process holds is not built here but
+// looked at again every poll_interval, and what that look reads of the
+// verb's trained_through wakes this process's waiters once the other
+// process stored the change. A process that died mid-build loses its claim
+// when the lease runs out and another process builds the verb. Every
+// poll_interval the trainer also reads the store's training backlog, so
+// that changes written through another process are built even when that
+// process is gone, and wait() marks its verb for a look, so that a waiter
+// sees a build finished elsewhere within about poll_interval. A build that
+// another process's stored models overtook re-reads the stored training
+// sets before deciding what to retrain (nothing is retrained twice for the
+// same set).
+//
 // Ownership and threading: borrows the Store, which must outlive it. Every
 // public method is thread-safe; notify() is cheap (it takes one mutex and
 // never touches the store), as the store's listener contract asks. The
@@ -76,6 +94,19 @@ struct TrainerOptions {
   // past it the least recently built are evicted. 0: none is kept. (The
   // default's rule: server/serve_config.h, max_trainer_memory_mb.)
   std::size_t max_memory_bytes = std::size_t{256} << 20;
+  // This process's name in the store's training claims; empty: the host
+  // name, the process id and a random number.
+  std::string owner;
+  // How long a training claim holds unless renewed (it is renewed every
+  // third of it while a build runs): a verb whose builder died is built
+  // elsewhere after at most this. The default's rule: a third of the
+  // default --max-training-wait-seconds (30 s), so that a request waiting
+  // the longest default wait still sees a dead builder's verb taken over.
+  std::chrono::milliseconds claim_lease{10000};
+  // How often the trainer reads the training backlog, and looks again at a
+  // verb another process is building. The default's rule: a tenth of the
+  // claim lease.
+  std::chrono::milliseconds poll_interval{1000};
 };
 
 // Estimates of the bytes a value holds, its object and its heap buffers
@@ -107,6 +138,7 @@ struct TrainerStats {
   std::optional<std::string> last_error;
   std::size_t memory_bytes = 0;  // estimate of the verbs' states held between builds
   std::uint64_t evictions = 0;   // verb states evicted to keep memory_bytes within the budget
+  std::uint64_t claims_refused = 0;  // builds left to another process that held the verb's claim
 };
 
 class Trainer {
@@ -138,6 +170,7 @@ class Trainer {
   // before its first build here: read the store instead).
   std::optional<TrainedState> trained(std::int64_t verb_id) const;
 
+  const std::string& owner() const { return owner_; }  // its name in the store's training claims
   bool stopped() const;              // shutdown() was called
   bool gone(std::int64_t verb_id) const;  // deleted, as far as the trainer knows (waits on it end)
   std::size_t queue_length() const;  // dirty verbs not yet built
@@ -147,9 +180,19 @@ class Trainer {
  private:
   struct VerbState;
   void loop();
-  // One build of the verb; an error leaves it for a retry.
-  Status build(std::int64_t verb_id);
-  Status build_unguarded(std::int64_t verb_id);
+  // Claims the verb and builds it, or learns of the build elsewhere;
+  // false when the build failed (retried after the backoff).
+  bool claim_and_build(std::int64_t verb_id);
+  // One build of the verb; an error leaves it for a retry. `stored_through`:
+  // the verb's trained_through as the claim read it (-1: unknown); when
+  // another process stored a build since this one's, the stored training
+  // sets are read again before anything is retrained.
+  Status build(std::int64_t verb_id, std::int64_t stored_through);
+  Status build_unguarded(std::int64_t verb_id, std::int64_t stored_through);
+  // Reads the training backlog: verbs with changes pending become dirty.
+  void poll_backlog();
+  // Renews the claim of the build in progress every third of the lease.
+  void renew_claims();
   void record_failure(const std::string& error);
   void observe(ModelKind kind, double seconds);
   // The verb was deleted: its state dropped, its waiters released.
@@ -161,6 +204,7 @@ class Trainer {
 
   storage::Store& store_;
   const TrainerOptions options_;
+  const std::string owner_;
 
   mutable std::mutex mu_;
   std::condition_variable work_cv_;   // the trainer thread: a verb became dirty, or shutdown
@@ -179,11 +223,21 @@ class Trainer {
   bool stopping_ = false;
   std::atomic<bool> stop_{false};  // stopping_, read by a build between its kinds
   TrainerStats stats_;
+  std::condition_variable lease_cv_;  // the renewal thread: shutdown
+
+  // The verb whose claim this process holds (0: none): set by the trainer
+  // thread, renewed by the renewal thread; under claim_mu_, which the
+  // renewal holds through its store call, so that no renewal lands after
+  // the release.
+  std::mutex claim_mu_;
+  std::int64_t claimed_ = 0;
 
   // Trainer thread only.
   std::map<std::int64_t, std::unique_ptr<VerbState>> states_;
   std::uint64_t builds_ = 0;  // builds begun, the age of a state (VerbState::built)
+  std::chrono::steady_clock::time_point next_poll_{};  // of the training backlog
   std::thread thread_;
+  std::thread lease_thread_;
 };
 
 }  // namespace verbd::jobs

@@ -34,7 +34,10 @@ class TrainerTest : public storage::testing::StoreTest {
     StoreTest::TearDown();
   }
   void start_trainer(std::size_t max_memory_bytes = TrainerOptions{}.max_memory_bytes) {
-    trainer_ = std::make_unique<Trainer>(*store_, TrainerOptions{std::chrono::milliseconds(20), {}, max_memory_bytes});
+    TrainerOptions options;
+    options.retry_backoff = std::chrono::milliseconds(20);
+    options.max_memory_bytes = max_memory_bytes;
+    trainer_ = std::make_unique<Trainer>(*store_, options);
     ASSERT_TRUE(trainer_->start().ok());
   }
   // Waits until the verb's models include every change made so far.
@@ -364,11 +367,13 @@ TEST_F(TrainerTest, AFailedBuildIsRetriedAfterTheBackoff) {
   FaultVfs::instance().fail_all_syncs(true);
   std::vector<std::pair<std::int64_t, std::string>> errors;
   std::mutex mu;
-  trainer_ = std::make_unique<Trainer>(*store_, TrainerOptions{std::chrono::milliseconds(20),
-                                                               [&](std::int64_t verb, const std::string& why) {
-                                                                 std::lock_guard lock(mu);
-                                                                 errors.emplace_back(verb, why);
-                                                               }});
+  TrainerOptions options;
+  options.retry_backoff = std::chrono::milliseconds(20);
+  options.on_error = [&](std::int64_t verb, const std::string& why) {
+    std::lock_guard lock(mu);
+    errors.emplace_back(verb, why);
+  };
+  trainer_ = std::make_unique<Trainer>(*store_, options);
   ASSERT_TRUE(trainer_->start().ok());
   const auto verb_id = store_->get_verb("go")->id;
   for (int i = 0; i < 500 && trainer_->stats().builds_failed < 2; ++i) {

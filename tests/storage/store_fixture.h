@@ -21,8 +21,10 @@ namespace verbd::storage::testing {
 // SQL that turns a current file into what schema version 6 wrote: the
 // demonstrations table as its frozen DDL had it, relational forms as JSON
 // text (through relational_json(blob), which exec_sql provides). The
-// AUTOINCREMENT counter and the indexes are kept.
+// AUTOINCREMENT counter and the indexes are kept; the training claims of
+// version 9 go.
 inline constexpr const char* kDowngradeToV6 = R"sql(
+DROP TABLE training_claims;
 CREATE TABLE demonstrations_v6 (
   id            INTEGER PRIMARY KEY AUTOINCREMENT,
   verb_id       INTEGER NOT NULL REFERENCES verbs(id) ON DELETE CASCADE,
