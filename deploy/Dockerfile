@@ -14,13 +14,14 @@ RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DVERBD_TESTS=OFF -DVERBD_BE
  && strip /build/server/verbd
 
 FROM debian:12-slim
-# Run-time libraries of the binary (cpp-httplib is a shared library on Debian),
+# Run-time libraries of the binary (cpp-httplib is a shared library on Debian;
+# libpq: the PostgreSQL store, --db postgresql://…; tests/deploy checks the list),
 # and Graphviz: `dot` draws the Verb FSMs (GET /v1/verbs/{verb}/model?kind=vfsm&format=svg,
 # the machines on the web UI's verb page; without it that route answers 503).
 # The web UI itself is embedded in the binary.
 RUN apt-get update -qq \
  && apt-get install -y -qq --no-install-recommends \
-      libcpp-httplib0.11 libsqlite3-0 libspdlog1.10 libfmt9 libbox2d2 libyaml-cpp0.7 \
+      libcpp-httplib0.11 libsqlite3-0 libpq5 libspdlog1.10 libfmt9 libbox2d2 libyaml-cpp0.7 \
       libssl3 zlib1g libbrotli1 curl ca-certificates graphviz \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --uid 10001 --home-dir /data --shell /usr/sbin/nologin verbd \

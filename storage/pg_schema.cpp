@@ -143,6 +143,16 @@ CREATE SEQUENCE verbd_generation;
 CREATE SEQUENCE verbd_models_generation;
 SELECT setval('verbd_generation', 1), setval('verbd_models_generation', 1);
 )sql",
+    // 2: training claims (Store::claim_training, the SQLite schema 9): the
+    // process that builds a verb's models now, until lease_until (the
+    // database's clock, so that the processes' clocks need not agree).
+    R"sql(
+CREATE TABLE training_claims (
+  verb_id      BIGINT PRIMARY KEY REFERENCES verbs(id) ON DELETE CASCADE,
+  owner        TEXT NOT NULL,
+  lease_until  TIMESTAMPTZ NOT NULL
+);
+)sql",
 };
 constexpr int kPgMigrationCount = static_cast<int>(sizeof(kPgMigrations) / sizeof(kPgMigrations[0]));
 static_assert(kPgMigrationCount == kPgSchemaVersion);

@@ -33,7 +33,7 @@
 // database whose version is newer than this code knows is refused.
 //
 // The methods live in one file per stored entity, like SqliteStore's:
-// pg_verbs.cpp, pg_demonstrations.cpp, pg_models.cpp, pg_scenario_sets.cpp,
+// pg_verbs.cpp, pg_demonstrations.cpp, pg_models.cpp, pg_training_claims.cpp, pg_scenario_sets.cpp,
 // pg_executions.cpp, pg_keys.cpp; open, the write plumbing, the watcher and
 // the operations in pg_store.cpp, with the helpers they share in
 // pg_store_internal.h.
@@ -123,6 +123,9 @@ class PgStore final : public Store {
   Result<std::map<ModelKind, std::int64_t>> model_versions(std::int64_t verb_id) override;
   Result<std::vector<Model>> write_models(std::int64_t verb_id, std::int64_t through,
                                           const std::vector<ModelUpdate>& updates) override;
+  Result<TrainingClaim> claim_training(std::int64_t verb_id, const std::string& owner,
+                                       std::chrono::milliseconds lease) override;
+  Status release_training(std::int64_t verb_id, const std::string& owner) override;
   std::uint64_t models_generation() const override { return models_generation_.load(std::memory_order_acquire); }
   void set_training_listener(TrainingListener listener) override;
 

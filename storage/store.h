@@ -432,7 +432,9 @@ class Store {
   // unique name) the verb until `lease` from now when nobody holds it, when
   // `owner` holds it already (a renewal) or when the holder's lease ran out
   // (it died or stalled); otherwise granted is false. Either way it returns
-  // the verb's changes and trained_through as read in its transaction.
+  // the verb's changes and trained_through as read in its transaction after
+  // the claim, so a granted claim's trained_through includes every build
+  // whose claim was released before.
   // release_training gives the claim up (nothing when `owner` does not hold
   // it). The claim is advisory: write_models still refuses a stale build
   // with kConflict, so a build whose lease ran out and was taken over wastes

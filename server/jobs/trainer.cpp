@@ -263,23 +263,25 @@ bool Trainer::wait(std::int64_t verb_id, std::int64_t change, Clock::time_point 
       through = std::max(through, v->trained_through);
     }
   }
-  {
-    auto it = stored_through_.find(verb_id);
-    if ((it == stored_through_.end() || it->second < change) && building_ != verb_id && !gone_.count(verb_id) &&
-        dirty_.emplace(verb_id, Clock::now()).second) {
-      // Not built as far as this process knows, and not queued here: maybe
-      // another process builds it (or built it). The trainer claims it: it
-      // builds the change, or learns of the build elsewhere.
-      work_cv_.notify_one();
-    }
-  }
+  // Until the change is reached, the verb is marked for a look every
+  // poll_interval (unless it is being built or queued here): maybe another
+  // process builds it or built it, which this process hears of from no
+  // notification. The trainer claims it then: it builds the change, or
+  // learns of the build elsewhere.
+  auto next_look = Clock::now();
   for (;;) {
     auto it = stored_through_.find(verb_id);
     if (it != stored_through_.end() && it->second >= change) return true;
     if (stopping_ || gone_.count(verb_id) || (cancel && cancel->load())) return false;
     const auto now = Clock::now();
     if (now >= deadline) return false;
-    done_cv_.wait_until(lock, cancel ? std::min(deadline, now + kCancelPoll) : deadline);
+    if (now >= next_look) {
+      if (building_ != verb_id && dirty_.emplace(verb_id, now).second) work_cv_.notify_one();
+      next_look = now + options_.poll_interval;
+    }
+    auto wake = std::min(deadline, next_look);
+    if (cancel) wake = std::min(wake, now + kCancelPoll);
+    done_cv_.wait_until(lock, wake);
   }
 }
 

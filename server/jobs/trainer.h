@@ -52,8 +52,9 @@
 // when the lease runs out and another process builds the verb. Every
 // poll_interval the trainer also reads the store's training backlog, so
 // that changes written through another process are built even when that
-// process is gone, and wait() marks its verb for a look, so that a waiter
-// sees a build finished elsewhere within about poll_interval. A build that
+// process is gone, and wait() marks its verb for a look every
+// poll_interval until its change is reached, so that a waiter sees a build
+// finished elsewhere within about poll_interval. A build that
 // another process's stored models overtook re-reads the stored training
 // sets before deciding what to retrain (nothing is retrained twice for the
 // same set).

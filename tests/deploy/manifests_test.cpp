@@ -201,6 +201,39 @@ TEST(DockerfileTest, BuildsTheImageTheManifestsRun) {
   EXPECT_NE(text.find("--uid 10001"), std::string::npos);
 }
 
+// The run-time stage installs the Debian package of every shared library
+// the binary links directly (readelf's NEEDED, found by ldd, owned per
+// dpkg -S), but those of the base image (libc, libgcc, libstdc++).
+TEST(DockerfileTest, TheRuntimeStageHoldsEveryLibraryTheBinaryNeeds) {
+  const std::string bin = VERBD_BINARY;
+  const auto needed = verbd::testing::run_shell("readelf -d " + bin + " 2>/dev/null");
+  const auto ldd = verbd::testing::run_shell("ldd " + bin + " 2>/dev/null");
+  if (needed.status != 0 || ldd.status != 0 || verbd::testing::run_shell("command -v dpkg").status != 0) {
+    GTEST_SKIP() << "readelf, ldd or dpkg is missing: the run-time libraries are not checked";
+  }
+  const std::string text = read_text(kDeploy / "Dockerfile");
+  const std::string runtime = text.substr(text.rfind("\nFROM "));
+  const std::set<std::string> base = {"libc6", "libgcc-s1", "libstdc++6"};
+  std::smatch m;
+  int checked = 0;
+  const std::regex soname(R"(\(NEEDED\)\s+Shared library: \[([^\]]+)\])");
+  for (std::sregex_iterator it(needed.out.begin(), needed.out.end(), soname), end; it != end; ++it) {
+    const std::string lib = (*it)[1];
+    ASSERT_TRUE(std::regex_search(ldd.out, m, std::regex(std::regex_replace(lib, std::regex(R"([.+])"), R"(\$&)") +
+                                                         R"( => (\S+))")))
+        << lib << " not found by ldd";
+    const auto owner = verbd::testing::run_shell("p=$(realpath " + m[1].str() + "); dpkg -S \"$p\" 2>/dev/null || " +
+                                                 "dpkg -S \"${p#/usr}\" 2>/dev/null");
+    ASSERT_EQ(owner.status, 0) << lib << " (" << m[1] << ") belongs to no Debian package";
+    const std::string package = owner.out.substr(0, owner.out.find(':'));
+    ++checked;
+    if (base.count(package)) continue;
+    EXPECT_NE(runtime.find(" " + package + " "), std::string::npos)
+        << "deploy/Dockerfile's run-time stage does not install " << package << " (" << lib << ")";
+  }
+  EXPECT_GE(checked, 5);
+}
+
 TEST(ComposeTest, EveryServiceMatchesTheCode) {
   const auto files = compose_files();
   ASSERT_GE(files.size(), 2u) << "deploy/compose.yaml and deploy/compose.postgres.yaml";
