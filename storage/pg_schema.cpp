@@ -161,6 +161,16 @@ CREATE TABLE execution_events (
   PRIMARY KEY (execution_id, id)
 );
 )sql",
+    // 3: training claims (Store::claim_training, the SQLite schema 10): the
+    // process that builds a verb's models now, until lease_until (the
+    // database's clock, so that the processes' clocks need not agree).
+    R"sql(
+CREATE TABLE training_claims (
+  verb_id      BIGINT PRIMARY KEY REFERENCES verbs(id) ON DELETE CASCADE,
+  owner        TEXT NOT NULL,
+  lease_until  TIMESTAMPTZ NOT NULL
+);
+)sql",
 };
 constexpr int kPgMigrationCount = static_cast<int>(sizeof(kPgMigrations) / sizeof(kPgMigrations[0]));
 static_assert(kPgMigrationCount == kPgSchemaVersion);

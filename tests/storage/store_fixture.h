@@ -28,8 +28,10 @@ namespace verbd::storage::testing {
 // SQL that turns a current file into what schema version 6 wrote: no job
 // leases nor stored job events (9), the demonstrations table as its frozen DDL had it, relational forms as JSON
 // text (through relational_json(blob), which exec_sql provides). The
-// AUTOINCREMENT counter and the indexes are kept.
+// AUTOINCREMENT counter and the indexes are kept; the training claims of
+// version 10 go.
 inline constexpr const char* kDowngradeToV6 = R"sql(
+DROP TABLE training_claims;
 DROP TABLE execution_events;
 DROP INDEX executions_by_worker;
 ALTER TABLE executions DROP COLUMN worker;
