@@ -67,11 +67,7 @@ int run_serve(const server::ServeConfig& cfg) {
   store_options.idempotency_ttl = std::chrono::seconds(static_cast<std::int64_t>(cfg.idempotency_ttl_seconds));
   store_options.max_batch = cfg.max_write_batch;
   // Stored demonstrations get the upload route's work-limit check before they train.
-  store_options.training_check = [limits = cfg.work_limits](const RelationalTrace& trace) -> std::optional<std::string> {
-    auto refused = api::check_trace_work(trace, limits, "trace");
-    if (!refused) return std::nullopt;
-    return refused->detail;
-  };
+  store_options.training_check = server::stored_trace_check(cfg.work_limits);
   store_options.on_excluded = [log](const std::string& verb, std::int64_t id, const std::string& why) {
     log(api::LogLevel::kWarn, {{"msg", "stored demonstration left out of training: over the work limits"},
                                {"verb", verb}, {"demonstration", id}, {"why", why}});

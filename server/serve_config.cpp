@@ -185,6 +185,14 @@ jobs::TrainerOptions trainer_options(const ServeConfig& c) {
   return t;
 }
 
+std::function<std::optional<std::string>(const RelationalTrace&)> stored_trace_check(const api::WorkLimits& limits) {
+  return [limits](const RelationalTrace& trace) -> std::optional<std::string> {
+    auto refused = api::check_trace_work(trace, limits, "trace");
+    if (!refused) return std::nullopt;
+    return refused->detail;
+  };
+}
+
 bool split_listen(const std::string& listen, std::string* host, int* port, std::string* error) {
   const auto colon = listen.rfind(':');
   if (colon == std::string::npos || colon == 0 || colon + 1 == listen.size()) {

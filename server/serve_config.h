@@ -5,6 +5,8 @@
 
 #include <CLI/CLI.hpp>
 #include <cstddef>
+#include <functional>
+#include <optional>
 #include <string>
 
 #include "server/edge_limits.h"
@@ -76,6 +78,13 @@ void add_work_limit_options(CLI::App& cmd, ServeConfig& config);
 // trains on the same database (`verbd worker`): construct its jobs::Trainer
 // with them (on_error left for the caller's log) and start() it.
 jobs::TrainerOptions trainer_options(const ServeConfig& config);
+
+// The store's training check (storage::StoreOptions::training_check) from
+// the work limits: a stored demonstration over the upload route's limits
+// trains no model. Every process that trains on a database (`serve`,
+// `worker`) takes it from the same flags, so that a verb's models do not
+// depend on which process built them.
+std::function<std::optional<std::string>(const RelationalTrace&)> stored_trace_check(const api::WorkLimits& limits);
 
 // Splits "host:port"; false (with a message) when malformed.
 bool split_listen(const std::string& listen, std::string* host, int* port, std::string* error);

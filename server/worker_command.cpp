@@ -1,6 +1,9 @@
 // `verbd worker`: a process without the HTTP API that runs execution jobs
 // of a shared (PostgreSQL) store (issue #20). Its N simulator threads claim
-// jobs with a lease they renew (server/jobs/executions.h); its ops port
+// jobs with a lease they renew (server/jobs/executions.h), and its trainer
+// (unless --train=false) builds the models of verbs that changed, claiming
+// each verb for its build (server/jobs/trainer.h) as a `serve` process's
+// trainer does, with the same work limits on stored traces; its ops port
 // (--listen) serves /livez (the process runs), /readyz (the store answers;
 // 503 once SIGTERM arrived) and /metrics (jobs running, claimed, finished,
 // lease renewals that failed). SIGTERM or SIGINT: the running jobs stop
@@ -17,12 +20,14 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <sstream>
 #include <thread>
 
 #include "server/commands.h"
 #include "server/jobs/executions.h"
+#include "server/jobs/trainer.h"
 #include "server/json_log.h"
 #include "server/serve_config.h"
 #include "storage/open_store.h"
@@ -39,13 +44,17 @@ struct WorkerConfig {
   double lease_renew_seconds = 2;
   std::string log_level = "info";
   int db_pool_size = 4;
+  bool train = true;
+  // The trainer's settings and the work limits of stored traces, under the
+  // same flags as `verbd serve`'s (only these fields are read).
+  server::ServeConfig training;
 };
 
 std::chrono::milliseconds ms_of(double seconds) {
   return std::chrono::milliseconds(static_cast<std::int64_t>(seconds * 1000));
 }
 
-std::string metrics_text(const jobs::Executions& ex, bool ready) {
+std::string metrics_text(const jobs::Executions& ex, const jobs::Trainer* trainer, bool ready) {
   std::ostringstream out;
   auto metric = [&](const char* name, const char* type, const char* help, double value) {
     out << "# HELP " << name << " " << help << "\n# TYPE " << name << " " << type << "\n" << name << " " << value << "\n";
@@ -59,6 +68,15 @@ std::string metrics_text(const jobs::Executions& ex, bool ready) {
          static_cast<double>(ex.finished()));
   metric("verbd_worker_lease_renewals_failed_total", "counter", "Lease renewals the store did not take.",
          static_cast<double>(ex.lease_renewals_failed()));
+  if (trainer != nullptr) {
+    const auto t = trainer->stats();
+    metric("verbd_worker_model_builds_total", "counter", "Model builds this worker's trainer stored.",
+           static_cast<double>(t.builds_ok));
+    metric("verbd_worker_model_builds_failed_total", "counter", "Model builds that failed (retried after a backoff).",
+           static_cast<double>(t.builds_failed));
+    metric("verbd_worker_training_claims_refused_total", "counter",
+           "Builds left to another process that held the verb's training claim.", static_cast<double>(t.claims_refused));
+  }
   metric("verbd_worker_ready", "gauge", "1 while the store answers and the worker takes jobs.", ready ? 1 : 0);
   return out.str();
 }
@@ -91,8 +109,13 @@ int run_worker(const WorkerConfig& cfg) {
   if (!server::split_listen(cfg.listen, &host, &port, &error)) return fail(error);
 
   storage::StoreOptions store_options;
-  // Enough connections for the simulator threads, the lease keeper and the ops port.
-  store_options.pool_size = std::max(cfg.db_pool_size, cfg.workers + 3);
+  // Enough connections for the simulator threads, the lease keeper, the trainer and the ops port.
+  store_options.pool_size = std::max(cfg.db_pool_size, cfg.workers + 4);
+  store_options.training_check = server::stored_trace_check(cfg.training.work_limits);
+  store_options.on_excluded = [log](const std::string& verb, std::int64_t id, const std::string& why) {
+    log(api::LogLevel::kWarn, {{"msg", "stored demonstration left out of training: over the work limits"},
+                               {"verb", verb}, {"demonstration", id}, {"why", why}});
+  };
   auto opened = storage::open_store(cfg.db, store_options);
   if (!opened) return fail(opened.error().message);
   std::unique_ptr<storage::Store> store = std::move(opened).value();
@@ -102,9 +125,17 @@ int run_worker(const WorkerConfig& cfg) {
   options.shared_store = true;
   options.lease = ms_of(cfg.lease_seconds);
   options.renew_every = ms_of(cfg.lease_renew_seconds);
-  // No trainer here: a job waiting for models polls the verb's stored
-  // trained_through (the trainer of a `serve` process builds them).
-  jobs::Executions executions(*store, options, nullptr);
+  // The trainer: a job waiting for models waits on it (and polls the
+  // verb's stored trained_through, which another process may advance).
+  std::unique_ptr<jobs::Trainer> trainer;
+  if (cfg.train) {
+    auto topts = server::trainer_options(cfg.training);
+    topts.on_error = [log](std::int64_t verb_id, const std::string& why) {
+      log(api::LogLevel::kWarn, {{"msg", "model build failed; retrying"}, {"verb_id", verb_id}, {"error", why}});
+    };
+    trainer = std::make_unique<jobs::Trainer>(*store, std::move(topts));
+  }
+  jobs::Executions executions(*store, options, trainer.get());
 
   std::atomic<bool> stopping{false};
   httplib::Server ops;
@@ -127,20 +158,27 @@ int run_worker(const WorkerConfig& cfg) {
     res.set_content("{\"status\":\"ready\"}", "application/json");
   });
   ops.Get("/metrics", [&](const httplib::Request&, httplib::Response& res) {
-    res.set_content(metrics_text(executions, !stopping.load() && store->ping().ok()),
+    res.set_content(metrics_text(executions, trainer.get(), !stopping.load() && store->ping().ok()),
                     "text/plain; version=0.0.4");
   });
   const int bound = port == 0 ? ops.bind_to_any_port(host) : (ops.bind_to_port(host, port) ? port : -1);
   if (bound < 0) return fail("cannot listen on " + cfg.listen + " (address in use or not local?)");
   std::thread listener([&ops] { ops.listen_after_bind(); });
 
+  if (trainer != nullptr) {
+    if (auto started = trainer->start(); !started) {
+      ops.stop();
+      listener.join();
+      return fail(started.error().message);
+    }
+  }
   if (auto started = executions.start(); !started) {
     ops.stop();
     listener.join();
     return fail(started.error().message);
   }
   log(api::LogLevel::kInfo, {{"msg", "worker running"}, {"ops", "http://" + host + ":" + std::to_string(bound)},
-                             {"workers", cfg.workers}, {"worker_id", executions.worker_id()},
+                             {"workers", cfg.workers}, {"train", cfg.train}, {"worker_id", executions.worker_id()},
                              {"lease_seconds", cfg.lease_seconds}, {"lease_renew_seconds", cfg.lease_renew_seconds},
                              {"pid", static_cast<int>(getpid())}});
   std::printf("verbd worker %s: ops on http://%s:%d\n", executions.worker_id().c_str(), host.c_str(), bound);
@@ -156,6 +194,7 @@ int run_worker(const WorkerConfig& cfg) {
   log(api::LogLevel::kInfo, {{"msg", "stopping: handing the running jobs back"}, {"signal", strsignal(received)},
                              {"running_executions", executions.running()}});
   executions.shutdown();  // within one planner decision; each job queued again (attempts + 1)
+  if (trainer != nullptr) trainer->shutdown();  // a build under way ends; its claim lapses or is released
   ops.stop();
   listener.join();
   log(api::LogLevel::kInfo, {{"msg", "stopped"}, {"claimed", executions.claimed()}, {"finished", executions.finished()}});
@@ -167,7 +206,9 @@ int run_worker(const WorkerConfig& cfg) {
 void add_worker(CLI::App& app, Runner& run) {
   auto cfg = std::make_shared<WorkerConfig>();
   auto* cmd = app.add_subcommand(
-      "worker", "Run execution jobs of a shared PostgreSQL store, without the HTTP API (ops port: /livez /readyz /metrics)");
+      "worker",
+      "Run execution jobs and model builds of a shared PostgreSQL store, without the HTTP API "
+      "(ops port: /livez /readyz /metrics)");
   cmd->add_option("--db", cfg->db, "The shared store: a PostgreSQL connection URI (postgresql://user@host/db)")
       ->envname("VERBD_DB")->required();
   cmd->add_option("--listen", cfg->listen, "Ops address (/livez, /readyz, /metrics), host:port (port 0: any free port)")
@@ -184,6 +225,24 @@ void add_worker(CLI::App& app, Runner& run) {
   cmd->add_option("--db-pool-size", cfg->db_pool_size,
                   "Connections of the store's pool (at least --workers + 3 are opened)")
       ->envname("VERBD_DB_POOL_SIZE")->check(CLI::Range(1, 1000))->capture_default_str();
+  cmd->add_option("--train", cfg->train,
+                  "Build the models of verbs that changed (one process at a time per verb, by a claim in the "
+                  "store); false: leave training to other processes")
+      ->envname("VERBD_WORKER_TRAIN")->capture_default_str();
+  cmd->add_option("--training-retry-seconds", cfg->training.training_retry_seconds,
+                  "After a failed model build, wait this long before retrying it (as verbd serve)")
+      ->envname("VERBD_TRAINING_RETRY_SECONDS")->check(CLI::Range(0.01, 3600.0))->capture_default_str();
+  cmd->add_option("--max-trainer-memory-mb", cfg->training.max_trainer_memory_mb,
+                  "MiB (estimated) the trainer may keep between builds (as verbd serve)")
+      ->envname("VERBD_MAX_TRAINER_MEMORY_MB")->check(CLI::Range(std::size_t{0}, std::size_t{1} << 20))
+      ->capture_default_str();
+  const auto positive = CLI::Range(std::size_t{1}, std::numeric_limits<std::size_t>::max());
+  cmd->add_option("--max-allen-pairs", cfg->training.work_limits.max_allen_pairs,
+                  "A stored trace with more related fluent pairs trains no model (give serve's value)")
+      ->envname("VERBD_MAX_ALLEN_PAIRS")->check(positive)->capture_default_str();
+  cmd->add_option("--max-trace-cells", cfg->training.work_limits.max_trace_cells,
+                  "A stored trace with more steps plus fluent durations trains no model (give serve's value)")
+      ->envname("VERBD_MAX_TRACE_CELLS")->check(positive)->capture_default_str();
   cmd->add_option("--log-level", cfg->log_level, "debug, info, warn, error or off")
       ->envname("VERBD_LOG_LEVEL")->check(CLI::IsMember({"debug", "info", "warn", "error", "off"}))
       ->capture_default_str();

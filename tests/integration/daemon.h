@@ -40,9 +40,11 @@ inline std::string temp_dir(const std::string& tag) {
 // What `verbd serve --db` gets for the database file `path`: the path, or in
 // the PostgreSQL variant a fresh database's URI (fresh_pg_database), the same
 // one whenever this process names the same path again, so that a test
-// restarting its daemon "on the same file" finds its data again.
+// restarting its daemon "on the same file" finds its data again. A
+// PostgreSQL URI (a test that shares one database between processes) is
+// passed as it is.
 inline std::string daemon_db(const std::string& path) {
-  if (!pg_test_cluster()) return path;
+  if (!pg_test_cluster() || path.rfind("postgresql://", 0) == 0 || path.rfind("postgres://", 0) == 0) return path;
   static std::map<std::string, std::string> databases;
   auto at = databases.find(path);
   if (at != databases.end()) return at->second;

@@ -334,8 +334,9 @@ TEST(ExecutionQueue, AFullQueueAnswers429WithRetryAfter) {
   std::filesystem::remove_all(dir);
 }
 
-// SIGTERM while a job runs: it is stored as interrupted, and the next start
-// runs it again (attempt 2) to a label.
+// SIGTERM while a job runs: it is stored as interrupted (on SQLite; on a
+// shared PostgreSQL store it is handed back at once, queued with attempt 2,
+// for any worker), and the next start runs it again (attempt 2) to a label.
 TEST(ExecutionRestart, AnInterruptedJobRunsAgainAtTheNextStart) {
   const std::string dir = temp_dir("restart");
   const std::string db = dir + "/verbd.db";
@@ -351,8 +352,8 @@ TEST(ExecutionRestart, AnInterruptedJobRunsAgainAtTheNextStart) {
     wait_for(*c, path, [](const json& j) { return status_of(j) == "running" && j["progress"]["actions"].get<int>() >= 1; });
     EXPECT_EQ(d.terminate(), 0);
   }
-  if (pg_test_cluster()) {  // The stored record, read while no server runs: interrupted.
-    EXPECT_EQ(pg_value(daemon_db(db), "SELECT status || ' ' || attempts FROM executions"), "interrupted 1");
+  if (pg_test_cluster()) {  // The stored record, read while no server runs: handed back.
+    EXPECT_EQ(pg_value(daemon_db(db), "SELECT status || ' ' || attempts FROM executions"), "queued 2");
   } else {
     sqlite3* raw = nullptr;
     ASSERT_EQ(sqlite3_open_v2(db.c_str(), &raw, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
@@ -448,6 +449,8 @@ class KeptLogsTest : public SharedDaemonTest<KeptLogsTest> {
 };
 
 TEST_F(KeptLogsTest, TheOldestFinishedLogPastTheCountIsEvictedWithAProblem) {
+  VERBD_SQLITE_ONLY("the in-memory logs' eviction; a shared store keeps the events in the database, trimmed to "
+                         "--kept-execution-logs every 16 job ends and then told from the job's record");
   auto c = daemon_->client();
   const std::string first = run_short_job(*c);
   const std::string second = run_short_job(*c);
@@ -477,6 +480,8 @@ TEST_F(KeptLogsTest, TheOldestFinishedLogPastTheCountIsEvictedWithAProblem) {
 }
 
 TEST(KeptLogBytes, ALogOverTheByteBoundIsEvicted) {
+  VERBD_SQLITE_ONLY("--kept-execution-log-bytes bounds the in-memory logs; a shared store keeps the events in the "
+                         "database");
   const auto dir = std::filesystem::temp_directory_path() / ("verbd-kept-bytes-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   {

@@ -6,7 +6,9 @@
 // demonstration per succeeded episode; a job's SSE stream, read through the
 // API process, ends with its outcome; a cancel posted to the API reaches the
 // worker running the job; the worker's ops port answers /livez, /readyz and
-// /metrics, and SIGTERM hands its job back. Skips without
+// /metrics, and SIGTERM hands its job back. A worker also builds the models
+// of verbs changed through the store (no `serve` process runs), unless
+// --train=false. Skips without
 // VERBD_TEST_POSTGRES; the refusal of a SQLite file always runs.
 #include <gtest/gtest.h>
 #include <sys/prctl.h>
@@ -20,6 +22,7 @@
 #include "daemon.h"
 #include "http_util.h"
 #include "support/open_field.h"
+#include "storage/open_store.h"
 #include "support/pg_test_db.h"
 
 namespace verbd::testing {
@@ -231,6 +234,55 @@ TEST(WorkersTest, JobsEndOnceAcrossWorkerProcessesWhenOneIsKilled) {
   EXPECT_EQ(post(*c, "/v1/executions/" + std::to_string(handed) + ":cancel", json::object()).body["status"],
             "cancelled");
   EXPECT_EQ(api.terminate(), 0);
+}
+
+// Labelled demonstrations written straight into the shared store, with no
+// `serve` process: a worker's trainer builds the verb's models; one started
+// with --train=false leaves them unbuilt.
+TEST(WorkersTest, AWorkerBuildsTheModelsOfVerbsThatChanged) {
+  auto db = fresh_pg_database("worker-train");
+  if (!db) GTEST_SKIP() << "VERBD_TEST_POSTGRES is not set";
+  auto opened = storage::open_store(*db, {});
+  ASSERT_TRUE(opened.ok()) << opened.error().message;
+  auto store = std::move(opened).value();
+  ASSERT_TRUE(store->create_verb("wander", {"agent"}, std::nullopt).ok());
+  for (int k = 0; k < 3; ++k) {
+    storage::NewDemonstration d;
+    d.label = Label::kSuccess;
+    d.binding = {{"agent", "r2"}};
+    d.trace_format = "fluents";
+    d.trace_json = "{}";
+    for (int f = 0; f < 4 + k; ++f) d.relational.fluents.push_back({"P" + std::to_string(f % 3) + "(r2)", f, f + 2});
+    d.relational.length = 8 + k;
+    ASSERT_TRUE(store->add_demonstration("wander", d, std::nullopt).ok());
+  }
+  auto trained = [&] {
+    auto v = store->find_verb("wander");
+    return v.ok() && v->changes > 0 && v->trained_through == v->changes;
+  };
+
+  {
+    WorkerProcess idle(*db, {"--workers", "1", "--train", "false"});
+    ASSERT_TRUE(idle.start());
+    std::this_thread::sleep_for(1500ms);  // past the trainer's 1 s backlog poll, had it one
+    EXPECT_FALSE(trained());
+    EXPECT_EQ(store->get_model("wander", ModelKind::kSignature).error().code, ErrorCode::kNotFound);
+    EXPECT_EQ(idle.terminate(), 0);
+  }
+  WorkerProcess builder(*db, {"--workers", "1"});
+  ASSERT_TRUE(builder.start());
+  for (int i = 0; i < 300 && !trained(); ++i) std::this_thread::sleep_for(50ms);
+  ASSERT_TRUE(trained());
+  auto model = store->get_model("wander", ModelKind::kSignature);
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  EXPECT_EQ(model->trained_on.size(), 3u);
+  EXPECT_TRUE(store->get_model("wander", ModelKind::kVfsmPositive).ok());
+  auto m = builder.ops().Get("/metrics");
+  ASSERT_TRUE(m);
+  const auto at = m->body.find("\nverbd_worker_model_builds_total ");
+  ASSERT_NE(at, std::string::npos) << m->body;
+  EXPECT_GE(std::stod(m->body.substr(at + 33)), 1.0) << m->body;
+  EXPECT_EQ(builder.terminate(), 0);
 }
 
 }  // namespace
