@@ -27,6 +27,10 @@ struct ServeConfig {
   int http_threads = 512;
   int workers = 1;         // simulator threads of execution jobs (CPU-bound: one per core to spare)
   int execution_queue = 16;  // queued execution jobs at most; past it POST .../executions answers 429
+  // A claimed job's lease and its renewal (server/jobs/executions.h): a process killed with jobs
+  // leaves them to other workers after lease_seconds at most.
+  double lease_seconds = 10;
+  double lease_renew_seconds = 2;
   std::string api_keys;    // key file; empty: no authentication
   std::string log_level = "info";
   std::size_t max_body_bytes = std::size_t{16} << 20;

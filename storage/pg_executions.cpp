@@ -1,7 +1,13 @@
 // PgStore: execution jobs (the `executions` table), with SqliteStore's
-// rules (storage/executions.cpp). Writes are job-only except
+// rules (storage/executions.cpp): claimed by workers of any process with
+// SELECT … FOR UPDATE SKIP LOCKED and a lease by the database's clock,
+// cancel requests on the row, and the jobs' events (execution_events,
+// inserted with synchronous_commit off: a crash may lose the last progress
+// events, never an outcome). Writes are job-only except
 // finish_episode, which stores a robot trace as a demonstration; it locks
 // the job's row, so that two attempts cannot both store one.
+#include <algorithm>
+
 #include "storage/pg_store_internal.h"
 
 namespace verbd::storage {
@@ -10,7 +16,12 @@ namespace {
 
 constexpr const char* kExecutionColumns =
     "e.id, v.name, e.scenario_id, e.scenario_index, e.request, e.status, e.attempts, e.result, e.error, "
-    "e.model_version, e.created_at, e.started_at, e.finished_at, e.episode, e.demonstration_id";
+    "e.model_version, e.created_at, e.started_at, e.finished_at, e.episode, e.demonstration_id, e.worker, "
+    "e.cancel_requested";
+
+// The database's clock in milliseconds since the epoch: every process's
+// leases are measured by it.
+constexpr const char* kNowMs = "(extract(epoch from clock_timestamp()) * 1000)::bigint";
 
 ExecutionRecord execution_from_row(const PgRows& r, int i) {
   ExecutionRecord e;
@@ -29,6 +40,8 @@ ExecutionRecord execution_from_row(const PgRows& r, int i) {
   e.finished_at = r.opt_text(i, 12);
   e.episode = r.boolean(i, 13);
   if (!r.is_null(i, 14)) e.demonstration_id = r.int64(i, 14);
+  e.worker = r.opt_text(i, 15);
+  e.cancel_requested = r.boolean(i, 16);
   return e;
 }
 
@@ -129,6 +142,17 @@ Result<ExecutionRecord> PgStore::write_execution(std::int64_t id, const Executio
   return write<Result<ExecutionRecord>>(
       [&](PgConn& c, WriteEffects&) -> Result<ExecutionRecord> {
         const auto now = now_rfc3339();
+        if (u.worker) {
+          // The row locked: a claim by another worker waits for this check's transaction.
+          auto e = execution_row(c, id, true);
+          if (!e) return e.error();
+          if (e->status != JobStatus::kRunning || e->worker != u.worker) {
+            return Error{ErrorCode::kConflict,
+                         "execution " + std::to_string(id) + " is no longer held by worker " + *u.worker +
+                             " (its lease expired and another worker took it, or it ended)",
+                         "worker"};
+          }
+        }
         if (robot_trace) {
           if (robot_trace->label) {
             return Error{ErrorCode::kInvalid, "an episode's robot trace waits for its label", "label"};
@@ -157,10 +181,13 @@ Result<ExecutionRecord> PgStore::write_execution(std::int64_t id, const Executio
         } else {
           q = c.query(
               "UPDATE executions SET status = $2, result = $3, error = $4, "
-              "model_version = coalesce($5::bigint, model_version), "
+              "model_version = coalesce($5::bigint, model_version), worker = NULL, lease_until = NULL, "
+              // a worker handing a job back: another attempt follows
+              "attempts = attempts + CASE WHEN $2 = 'queued' AND $7::text IS NOT NULL THEN 1 ELSE 0 END, "
+              "started_at = CASE WHEN $2 = 'queued' AND $7::text IS NOT NULL THEN NULL ELSE started_at END, "
               "finished_at = CASE WHEN $2 = 'queued' THEN NULL ELSE $6 END WHERE id = $1",
               PgParams().add(id).add(job_status_name(u.status)).add_opt(u.result_json).add_opt(u.error)
-                  .add_opt(u.model_version).add(now));
+                  .add_opt(u.model_version).add(now).add_opt(u.worker));
         }
         VERBD_PG_TRY(q);
         if (q->affected() == 0) return Error{ErrorCode::kNotFound, "no execution " + std::to_string(id), "id"};
@@ -174,13 +201,146 @@ Result<std::vector<std::int64_t>> PgStore::requeue_executions() {
       [&](PgConn& c, WriteEffects&) -> Result<std::vector<std::int64_t>> {
         auto u = c.query(
             "UPDATE executions SET status = 'queued', attempts = attempts + 1, started_at = NULL, "
-            "finished_at = NULL, result = NULL, error = NULL WHERE status IN ('running', 'interrupted')");
+            "finished_at = NULL, result = NULL, error = NULL, worker = NULL, lease_until = NULL "
+            "WHERE status IN ('running', 'interrupted')");
         VERBD_PG_TRY(u);
         auto q = c.query("SELECT id FROM executions WHERE status = 'queued' ORDER BY id");
         VERBD_PG_TRY(q);
         std::vector<std::int64_t> ids;
         for (int i = 0; i < q->size(); ++i) ids.push_back(q->int64(i, 0));
         return ids;
+      },
+      true);
+}
+
+// ---------------------------------------------------------------- workers
+
+Result<std::optional<ExecutionRecord>> PgStore::claim_execution(const std::string& worker,
+                                                                std::chrono::milliseconds lease) {
+  return write<Result<std::optional<ExecutionRecord>>>(
+      [&](PgConn& c, WriteEffects&) -> Result<std::optional<ExecutionRecord>> {
+        // The oldest claimable job that no other claimer holds locked.
+        auto pick = c.query(std::string("SELECT id FROM executions WHERE status IN ('queued', 'interrupted') "
+                                        "OR (status = 'running' AND (lease_until IS NULL OR lease_until < ") +
+                                kNowMs + ")) ORDER BY id LIMIT 1 FOR UPDATE SKIP LOCKED");
+        VERBD_PG_TRY(pick);
+        if (pick->empty()) return std::optional<ExecutionRecord>();
+        const std::int64_t id = pick->int64(0, 0);
+        auto u = c.query(std::string("UPDATE executions SET attempts = attempts + CASE WHEN status = 'queued' "
+                                     "THEN 0 ELSE 1 END, status = 'running', worker = $2, lease_until = ") +
+                             kNowMs + " + $3, started_at = $4, finished_at = NULL, result = NULL, error = NULL "
+                                      "WHERE id = $1",
+                         PgParams().add(id).add(worker).add(static_cast<std::int64_t>(lease.count())).add(now_rfc3339()));
+        VERBD_PG_TRY(u);
+        auto rec = execution_row(c, id);
+        if (!rec) return rec.error();
+        return std::optional<ExecutionRecord>(std::move(rec).value());
+      },
+      true);
+}
+
+Result<std::vector<HeldExecution>> PgStore::renew_leases(const std::string& worker, std::chrono::milliseconds lease) {
+  return write<Result<std::vector<HeldExecution>>>(
+      [&](PgConn& c, WriteEffects&) -> Result<std::vector<HeldExecution>> {
+        auto q = c.query(std::string("UPDATE executions SET lease_until = ") + kNowMs +
+                             " + $2 WHERE worker = $1 AND status = 'running' RETURNING id, cancel_requested",
+                         PgParams().add(worker).add(static_cast<std::int64_t>(lease.count())));
+        VERBD_PG_TRY(q);
+        std::vector<HeldExecution> held;
+        for (int i = 0; i < q->size(); ++i) held.push_back({q->int64(i, 0), q->boolean(i, 1)});
+        std::sort(held.begin(), held.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
+        return held;
+      },
+      true);
+}
+
+Result<std::vector<std::int64_t>> PgStore::cancel_requests(const std::string& worker) {
+  return read<Result<std::vector<std::int64_t>>>([&](PgConn& c) -> Result<std::vector<std::int64_t>> {
+    auto q = c.query(
+        "SELECT id FROM executions WHERE worker = $1 AND status = 'running' AND cancel_requested ORDER BY id",
+        PgParams().add(worker));
+    VERBD_PG_TRY(q);
+    std::vector<std::int64_t> ids;
+    for (int i = 0; i < q->size(); ++i) ids.push_back(q->int64(i, 0));
+    return ids;
+  });
+}
+
+Result<ExecutionRecord> PgStore::request_cancel(std::int64_t id) {
+  return write<Result<ExecutionRecord>>(
+      [&](PgConn& c, WriteEffects&) -> Result<ExecutionRecord> {
+        auto e = execution_row(c, id, true);
+        if (!e) return e.error();
+        if (e->status == JobStatus::kSucceeded || e->status == JobStatus::kFailed ||
+            e->status == JobStatus::kCancelled) {
+          return Error{ErrorCode::kConflict, "execution " + std::to_string(id) + " is " +
+                                                 std::string(job_status_name(e->status)) +
+                                                 ": only queued or running executions can be cancelled"};
+        }
+        auto q = e->status == JobStatus::kRunning
+                     ? c.query("UPDATE executions SET cancel_requested = true WHERE id = $1", PgParams().add(id))
+                     : c.query("UPDATE executions SET status = 'cancelled', finished_at = $2, worker = NULL, "
+                               "lease_until = NULL WHERE id = $1",
+                               PgParams().add(id).add(now_rfc3339()));
+        VERBD_PG_TRY(q);
+        return execution_row(c, id);
+      },
+      true);
+}
+
+Result<std::int64_t> PgStore::count_waiting_executions() {
+  return read<Result<std::int64_t>>([&](PgConn& c) -> Result<std::int64_t> {
+    auto q = c.query("SELECT count(*) FROM executions WHERE status IN ('queued', 'interrupted')");
+    VERBD_PG_TRY(q);
+    return q->int64(0, 0);
+  });
+}
+
+Result<std::int64_t> PgStore::append_execution_event(std::int64_t id, const std::string& event,
+                                                     const std::string& data) {
+  return write<Result<std::int64_t>>(
+      [&](PgConn& c, WriteEffects&) -> Result<std::int64_t> {
+        // Progress after every action: not worth a WAL flush each.
+        auto off = c.exec("SET LOCAL synchronous_commit = off");
+        if (!off) return off.error();
+        // The job's row locked: its events get their ids one at a time.
+        auto row = c.query("SELECT id FROM executions WHERE id = $1 FOR UPDATE", PgParams().add(id));
+        VERBD_PG_TRY(row);
+        if (row->empty()) return Error{ErrorCode::kNotFound, "no execution " + std::to_string(id), "id"};
+        auto q = c.query(
+            "INSERT INTO execution_events(execution_id, id, event, data) "
+            "SELECT $1, coalesce(max(id), 0) + 1, $2, $3 FROM execution_events WHERE execution_id = $1 "
+            "RETURNING id",
+            PgParams().add(id).add(event).add(data));
+        VERBD_PG_TRY(q);
+        return q->int64(0, 0);
+      },
+      true);
+}
+
+Result<std::vector<ExecutionEvent>> PgStore::execution_events(std::int64_t id, std::int64_t after,
+                                                             std::int32_t limit) {
+  return read<Result<std::vector<ExecutionEvent>>>([&](PgConn& c) -> Result<std::vector<ExecutionEvent>> {
+    auto q = c.query(
+        "SELECT id, event, data FROM execution_events WHERE execution_id = $1 AND id > $2 ORDER BY id LIMIT $3",
+        PgParams().add(id).add(after).add(std::int64_t{limit}));
+    VERBD_PG_TRY(q);
+    std::vector<ExecutionEvent> events;
+    for (int i = 0; i < q->size(); ++i) events.push_back({q->int64(i, 0), q->text(i, 1), q->text(i, 2)});
+    return events;
+  });
+}
+
+Result<std::int64_t> PgStore::trim_execution_events(std::int64_t keep) {
+  return write<Result<std::int64_t>>(
+      [&](PgConn& c, WriteEffects&) -> Result<std::int64_t> {
+        auto q = c.query(
+            "DELETE FROM execution_events WHERE execution_id IN ("
+            "SELECT id FROM executions WHERE status IN ('succeeded', 'failed', 'cancelled') "
+            "ORDER BY finished_at DESC, id DESC OFFSET $1)",
+            PgParams().add(keep));
+        VERBD_PG_TRY(q);
+        return q->affected();
       },
       true);
 }
