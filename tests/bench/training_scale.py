@@ -37,6 +37,7 @@ Exit status: non-zero only on errors (a refused request, a daemon that does not 
 
 Usage: python3 tests/bench/training_scale.py build/server/verbd [--mode states|ww3d|table] [--ns 10,100,1000]
          [--pool 100] [--chunk 2000] [--latency-samples 200] [--burst-seconds 5] [--phase-limit 180]
+         [--db-cluster postgresql://verbd@127.0.0.1:55405/postgres]   (the same on PostgreSQL, issue #20)
 """
 import argparse, http.client, json, os, re, statistics, subprocess, sys, tempfile, threading, time
 
@@ -58,6 +59,10 @@ p.add_argument("--table-uploads", type=int, default=3)
 p.add_argument("--data", default=DEFAULT_DATA, help="the authors' data folder (ww3d and table modes)")
 p.add_argument("--kerr-push", default=None, help="default: <data>/kerr/ww3d/push.lisp")
 p.add_argument("--log", default=None, help="keep the daemons' logs in this folder")
+p.add_argument("--db-cluster", default=None,
+               help="a libpq URI of a PostgreSQL cluster's postgres database: each daemon gets a fresh database "
+                    "there (psql creates it) instead of a temporary SQLite file; the size column is then "
+                    "pg_database_size")
 args = p.parse_args()
 default_ns = {"states": "10,100,1000,10000,100000", "ww3d": "10,100,1000", "table": "53,281,1034"}
 ns = [int(x) for x in (args.ns or default_ns[args.mode]).split(",")]
@@ -75,6 +80,11 @@ class Daemon:
     def __init__(self):
         self.dir = tempfile.mkdtemp(prefix="verbd-bench-")
         self.db = os.path.join(self.dir, "v.db")
+        if args.db_cluster:
+            name = f"bench_write_{os.getpid()}_{time.time_ns()}"
+            subprocess.run(["psql", args.db_cluster, "-q", "-c", f"CREATE DATABASE {name}"], check=True)
+            self.pg_name = name
+            self.db = re.sub(r"/postgres(\?|$)", "/" + name + r"\1", args.db_cluster, count=1)
         log = open(os.path.join(args.log or self.dir, f"verbd-{os.getpid()}-{time.time_ns()}.log"), "w")
         self.proc = subprocess.Popen([args.verbd, "serve", "--listen", "127.0.0.1:0", "--db", self.db,
                                       "--log-level", "warn"], stdout=subprocess.PIPE, stderr=log, text=True)
@@ -161,6 +171,10 @@ class Daemon:
         return time.perf_counter() - t0
 
     def size(self):
+        if args.db_cluster:
+            out = subprocess.run(["psql", args.db_cluster, "-tA", "-c", f"SELECT pg_database_size('{self.pg_name}')"],
+                                 check=True, capture_output=True, text=True).stdout
+            return int(out.strip())
         return sum(os.path.getsize(self.db + s) for s in ("", "-wal") if os.path.exists(self.db + s))
 
     def rss(self):

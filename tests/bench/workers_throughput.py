@@ -20,6 +20,7 @@ ended once (succeeded, one robot demonstration each, none other stored).
 Standard library only.
 """
 import argparse
+import datetime
 import json
 import os
 import random
@@ -72,10 +73,36 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / ticks  # utime + stime
 
 
+def fresh_database(cluster, tag):
+    """A new, empty database on the cluster (`cluster`: the URI of its postgres database, TCP or
+    ?host= socket form); its URI."""
+    name = f"bench_{tag}_{os.getpid()}_{random.randrange(10**6)}"
+    subprocess.run(["psql", cluster, "-q", "-c", f"CREATE DATABASE {name}"], check=True)
+    base, sep, query = cluster.partition("?")
+    return base.rsplit("/", 1)[0] + "/" + name + sep + query
+
+
+def seconds(stamp):
+    return datetime.datetime.fromisoformat(stamp).timestamp()
+
+
+def queue_overhead(outcomes):
+    """Per job, from the stored records: planning_seconds (what the planner reported), the rest of
+    started_at → finished_at (simulation, events, the outcome's write), and — meaningful with one
+    worker thread — the gap from one job's finished_at to the next one's started_at (its claim)."""
+    jobs = sorted((seconds(j["started_at"]), seconds(j["finished_at"]), j.get("planning_seconds") or 0.0)
+                  for j in outcomes.values() if j.get("started_at") and j.get("finished_at"))
+    if not jobs:
+        return {}
+    n = len(jobs)
+    gaps = [b[0] - a[1] for a, b in zip(jobs, jobs[1:])]
+    return {"planning_s_per_job": round(sum(p for _, _, p in jobs) / n, 4),
+            "in_job_rest_s": round(sum(f - s - p for s, f, p in jobs) / n, 4),
+            "gap_s_median": round(sorted(gaps)[len(gaps) // 2], 4) if gaps else None}
+
+
 def run(opts, k):
-    name = f"bench_workers_{os.getpid()}_{k}_{random.randrange(10**6)}"
-    subprocess.run(["psql", opts.cluster, "-q", "-c", f"CREATE DATABASE {name}"], check=True)
-    db = opts.cluster.rsplit("/", 1)[0] + "/" + name
+    db = fresh_database(opts.cluster, f"workers_{k}")
     api, port = start([opts.verbd, "serve", "--db", db, "--listen", "127.0.0.1:0", "--workers", "0",
                        "--execution-queue", str(opts.jobs + 10), "--log-level", "error"], "http://127.0.0.1:")
     url = f"http://127.0.0.1:{port}"
@@ -128,6 +155,7 @@ def run(opts, k):
                "jobs_per_minute": round(60 * opts.jobs / wall, 1), "worker_cpu_s": round(cpu, 2),
                "cpu_s_per_job": round(cpu / opts.jobs, 3), "every_job_once": once,
                "retried": sum(1 for j in outcomes.values() if j["attempts"] > 1)}
+        out.update(queue_overhead(outcomes))
         if opts.kill_after:
             out["killed_after"] = opts.kill_after
         return out
