@@ -8,11 +8,12 @@ What it does (on a throwaway cluster of its own, tests/support/pg_cluster.sh, re
   place) with one open scenario;
 - --jobs execution jobs (go episodes, --max-actions actions of --iterations UCT iterations: tiny) posted
   one every --pace seconds, alternately through A and B, each with an Idempotency-Key (a post that
-  gets no answer — its replica is restarting — is retried with the same key through the other);
+  gets no answer or a 503 — its replica is shutting down — is retried with the same key through the
+  other);
 - meanwhile labelled demonstrations of a fourth verb, carry, uploaded alternately through A and B the
   same way; the acknowledged ones (201 and an id) are recorded;
-- once --kill-after jobs ended, the first worker is SIGKILLed while it holds a running job (checked
-  through the job's `worker` field) and not replaced; once --restart-after jobs ended, replica B is
+- once --kill-after jobs ended, the first worker is SIGKILLed while it holds a running job (frozen with
+  SIGSTOP, then checked through the job's `worker` field, then killed) and not replaced; once --restart-after jobs ended, replica B is
   stopped (SIGTERM) and started again on the same database;
 - after the restart: one approach demonstration uploaded through the new B (`wait=10s`) makes a new
   approach model; classify through A must answer with that model_version (the time it took is printed).
@@ -82,10 +83,11 @@ class Replicas:
             return self.urls[i % 2] or self.urls[(i + 1) % 2]
 
     def post(self, i, path, body, key):
-        """POST through replica i % 2; no answer: the same key through the other, until one answers."""
+        """POST through replica i % 2; no answer, or a 503 (shutting down, busy): the same key through the
+        other, until one answers."""
         for attempt in range(40):
             status, res = call(self.url(i + attempt), "POST", path, body, key=key)
-            if status is not None:
+            if status is not None and status != 503:
                 return status, res
             with self.lock:
                 self.unanswered += 1
@@ -93,9 +95,8 @@ class Replicas:
         return None, None
 
     def restart_b(self):
-        with self.lock:
-            p, _ = self.procs[1]
-            self.urls[1] = None
+        """SIGTERM to B while clients still post to it (refused posts go to A with their key), then a new B."""
+        p, _ = self.procs[1]
         p.send_signal(signal.SIGTERM)
         p.wait()
         proc = self.serve()
@@ -189,12 +190,17 @@ def run(opts):
             if killed_job is None and len(ended) >= opts.kill_after:
                 victim = procs[0]
                 prefix = f"{host}:{victim.pid}:"
-                held = [j["id"] for j in rows if j["status"] == "running" and (j.get("worker") or "").startswith(prefix)]
+                # Frozen (SIGSTOP) first, so that the job it holds cannot end between the look and the kill.
+                victim.send_signal(signal.SIGSTOP)
+                held = [j["id"] for j in listing(replicas.url(0))
+                        if j["status"] == "running" and (j.get("worker") or "").startswith(prefix)]
                 if held:
                     victim.kill()
                     victim.wait()
                     killed_job = held[0]
                     report["killed_at_s"] = round(time.monotonic() - t0, 1)
+                else:
+                    victim.send_signal(signal.SIGCONT)
             if not restarted and len(ended) >= opts.restart_after:
                 replicas.restart_b()
                 restarted = True
