@@ -29,6 +29,7 @@ import argparse
 import http.client
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -58,6 +59,8 @@ class Cluster:
 
     def stop(self):
         r = subprocess.run([self.script, "stop", self.dir], capture_output=True, text=True)
+        if r.returncode == 0:
+            shutil.rmtree(self.dir, ignore_errors=True)  # its logs; the data went with `stop`
         return r.stdout.strip()
 
 
