@@ -80,6 +80,14 @@ else()
                    ENVIRONMENT "VERBD_TEST_POSTGRES=${VERBD_PG_URI}")
     endif()
   endforeach()
+  # Issue #20's multi-process run (tests/soak/multi_process.py, its own
+  # cluster): two replicas, three workers, 200 jobs, a worker SIGKILLed and a
+  # replica restarted; every job ends once, no acknowledged upload is lost.
+  # Skipped (77) without the authors' data.
+  add_test(NAME soak_multi_process
+           COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/soak/multi_process.py --verbd $<TARGET_FILE:verbd>)
+  set_tests_properties(soak_multi_process PROPERTIES LABELS "soak;postgres" TIMEOUT 900 SKIP_RETURN_CODE 77
+                       ENVIRONMENT "VERBD_DATA=${VERBD_SHARED_DATA}")
 endif()
 
 # The deployment files (deploy/compose*.yaml, deploy/k8s/) against this
