@@ -184,7 +184,7 @@ TEST(WorkersTest, JobsEndOnceAcrossWorkerProcessesWhenOneIsKilled) {
     EXPECT_TRUE(ended(j)) << j.dump();
     if (j["status"] == "succeeded") ++succeeded;
     if (j["attempts"].get<int>() > 1) ++retried;
-    EXPECT_TRUE(j["worker"].is_null() || !j.contains("worker"));
+    EXPECT_TRUE(!j.contains("worker") || j.at("worker").is_null()) << j.dump();  // at(): a const [] of a missing key asserts
   }
   EXPECT_EQ(succeeded, kJobs);
   EXPECT_GE(retried, 1);
