@@ -223,7 +223,7 @@ void add_worker(CLI::App& app, Runner& run) {
                   "How often the worker renews the leases of its running jobs (at most half of --lease-seconds)")
       ->envname("VERBD_LEASE_RENEW_SECONDS")->check(CLI::Range(0.1, 1800.0))->capture_default_str();
   cmd->add_option("--db-pool-size", cfg->db_pool_size,
-                  "Connections of the store's pool (at least --workers + 3 are opened)")
+                  "Connections of the store's pool (at least --workers + 4 are opened)")
       ->envname("VERBD_DB_POOL_SIZE")->check(CLI::Range(1, 1000))->capture_default_str();
   cmd->add_option("--train", cfg->train,
                   "Build the models of verbs that changed (one process at a time per verb, by a claim in the "

@@ -12,6 +12,23 @@ namespace verbd::storage {
 
 namespace {
 
+// The job's next event (a write's transaction serializes the ids).
+Result<std::int64_t> insert_event(SqliteDb& db, std::int64_t id, const std::string& event, const std::string& data) {
+  auto q = db.query(
+      "INSERT INTO execution_events(execution_id, id, event, data) "
+      "SELECT e.id, coalesce((SELECT max(x.id) FROM execution_events x WHERE x.execution_id = e.id), 0) + 1, "
+      "?2, ?3 FROM executions e WHERE e.id = ?1 RETURNING id");
+  q.bind(1, id).bind(2, event).bind(3, data);
+  if (!q.step()) {
+    if (q.error()) return from_query(q, "storing an execution event");
+    return Error{ErrorCode::kNotFound, "no execution " + std::to_string(id), "id"};
+  }
+  const std::int64_t seq = q.int64(0);
+  while (q.step()) {
+  }
+  return seq;
+}
+
 constexpr const char* kExecutionColumns =
     "e.id, v.name, e.scenario_id, e.scenario_index, e.request, e.status, e.attempts, e.result, e.error, "
     "e.model_version, e.created_at, e.started_at, e.finished_at, e.episode, e.demonstration_id, e.worker, e.cancel_requested";
@@ -231,7 +248,8 @@ Result<std::vector<std::int64_t>> SqliteStore::requeue_executions() {
 // ---------------------------------------------------------------- workers
 
 Result<std::optional<ExecutionRecord>> SqliteStore::claim_execution(const std::string& worker,
-                                                                    std::chrono::milliseconds lease) {
+                                                                    std::chrono::milliseconds lease,
+                                                                    const StartedEvent& started) {
   return write<Result<std::optional<ExecutionRecord>>>(
       [&](SqliteDb& db) -> Result<std::optional<ExecutionRecord>> {
         const std::int64_t now = epoch_ms();
@@ -259,6 +277,10 @@ Result<std::optional<ExecutionRecord>> SqliteStore::claim_execution(const std::s
         if (!u.run()) return from_query(u, "claiming execution");
         auto rec = execution_row(db, *id);
         if (!rec) return rec.error();
+        if (started) {
+          auto ev = insert_event(db, *id, "started", started(*rec));
+          if (!ev) return ev.error();
+        }
         return std::optional<ExecutionRecord>(std::move(rec).value());
       },
       true);
@@ -325,21 +347,7 @@ Result<std::int64_t> SqliteStore::count_waiting_executions() {
 Result<std::int64_t> SqliteStore::append_execution_event(std::int64_t id, const std::string& event,
                                                          const std::string& data) {
   return write<Result<std::int64_t>>(
-      [&](SqliteDb& db) -> Result<std::int64_t> {
-        auto q = db.query(
-            "INSERT INTO execution_events(execution_id, id, event, data) "
-            "SELECT e.id, coalesce((SELECT max(x.id) FROM execution_events x WHERE x.execution_id = e.id), 0) + 1, "
-            "?2, ?3 FROM executions e WHERE e.id = ?1 RETURNING id");
-        q.bind(1, id).bind(2, event).bind(3, data);
-        if (!q.step()) {
-          if (q.error()) return from_query(q, "storing an execution event");
-          return Error{ErrorCode::kNotFound, "no execution " + std::to_string(id), "id"};
-        }
-        const std::int64_t seq = q.int64(0);
-        while (q.step()) {
-        }
-        return seq;
-      },
+      [&](SqliteDb& db) -> Result<std::int64_t> { return insert_event(db, id, event, data); },
       true);
 }
 

@@ -16,6 +16,7 @@ PgParams& PgParams::add(std::int64_t v) {
 }
 
 PgParams& PgParams::add(std::string_view v) {
+  if (v.find('\0') != std::string_view::npos) nul_ = true;
   values_.emplace_back(std::string(v));
   lengths_.push_back(0);
   formats_.push_back(0);
@@ -173,7 +174,14 @@ Error PgConn::failed(pg_result* res, const std::string& sql) {
   return pg_error(sqlstate_, head, msg);
 }
 
+namespace {
+Error nul_refused() {
+  return Error{ErrorCode::kInvalid, "text holding a NUL character (U+0000) cannot be stored", ""};
+}
+}  // namespace
+
 Result<PgRows> PgConn::query(const std::string& sql, const PgParams& params) {
+  if (params.holds_nul()) return nul_refused();
   const auto values = params.values();
   pg_result* res = PQexecParams(conn_, sql.c_str(), params.size(), nullptr, values.data(), params.lengths().data(),
                                 params.formats().data(), 0);
@@ -187,6 +195,8 @@ Result<std::vector<PgRows>> PgConn::query_each(const std::string& sql, const std
   // Chunks keep what the server answers before this side reads small, so
   // that neither side's socket buffer fills while the other waits.
   constexpr std::size_t kChunk = 128;
+  for (const auto& p : each)
+    if (p.holds_nul()) return nul_refused();
   std::vector<PgRows> out;
   out.reserve(each.size());
   for (std::size_t start = 0; start < each.size(); start += kChunk) {

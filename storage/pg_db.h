@@ -45,10 +45,14 @@ class PgParams {
   std::vector<const char*> values() const;
   const std::vector<int>& lengths() const { return lengths_; }
   const std::vector<int>& formats() const { return formats_; }
+  // A text parameter holds a NUL character: libpq would cut it there (text
+  // parameters are C strings), so the statement is refused instead.
+  bool holds_nul() const { return nul_; }
 
  private:
   std::vector<std::optional<std::string>> values_;
   std::vector<int> lengths_, formats_;
+  bool nul_ = false;
 };
 
 // The rows of one statement (text format). Owns its PGresult.
@@ -205,6 +209,7 @@ R PgPool::transaction(const std::string& begin, F&& body, C&& on_commit, int att
   for (int attempt = 1;; ++attempt) {
     PgConn& c = **lease;
     std::optional<R> out;
+    std::optional<std::string> failed_state;
     bool committing = false;
     if (auto b = c.exec(begin); !b) {
       out.emplace(b.error());
@@ -224,11 +229,14 @@ R PgPool::transaction(const std::string& begin, F&& body, C&& on_commit, int att
           return std::move(*out);
         }
         out.emplace(committed.error());
-      } else if (c.healthy()) {
-        (void)c.exec("ROLLBACK");
+      } else {
+        // The body's SQLSTATE (a deadlock, a serialization failure) decides
+        // the retry; the ROLLBACK's success would clear it.
+        failed_state = c.sqlstate();
+        if (c.healthy()) (void)c.exec("ROLLBACK");
       }
     }
-    const std::string state = c.sqlstate();
+    const std::string state = failed_state ? *failed_state : c.sqlstate();
     if (!committing && !replaced && pg_connection_lost(c)) {
       replaced = true;  // nothing of this attempt can have committed: once more on a fresh connection
       lease = acquire();

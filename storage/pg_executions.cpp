@@ -14,6 +14,17 @@ namespace verbd::storage {
 
 namespace {
 
+// The job's next event; its row must be locked by the caller's transaction
+// (the ids are then taken one at a time).
+Result<std::int64_t> insert_event(PgConn& c, std::int64_t id, const std::string& event, const std::string& data) {
+  auto q = c.query(
+      "INSERT INTO execution_events(execution_id, id, event, data) "
+      "SELECT $1, coalesce(max(id), 0) + 1, $2, $3 FROM execution_events WHERE execution_id = $1 RETURNING id",
+      PgParams().add(id).add(event).add(data));
+  VERBD_PG_TRY(q);
+  return q->int64(0, 0);
+}
+
 constexpr const char* kExecutionColumns =
     "e.id, v.name, e.scenario_id, e.scenario_index, e.request, e.status, e.attempts, e.result, e.error, "
     "e.model_version, e.created_at, e.started_at, e.finished_at, e.episode, e.demonstration_id, e.worker, "
@@ -216,7 +227,8 @@ Result<std::vector<std::int64_t>> PgStore::requeue_executions() {
 // ---------------------------------------------------------------- workers
 
 Result<std::optional<ExecutionRecord>> PgStore::claim_execution(const std::string& worker,
-                                                                std::chrono::milliseconds lease) {
+                                                                std::chrono::milliseconds lease,
+                                                                const StartedEvent& started) {
   return write<Result<std::optional<ExecutionRecord>>>(
       [&](PgConn& c, WriteEffects&) -> Result<std::optional<ExecutionRecord>> {
         // The oldest claimable job that no other claimer holds locked.
@@ -234,6 +246,10 @@ Result<std::optional<ExecutionRecord>> PgStore::claim_execution(const std::strin
         VERBD_PG_TRY(u);
         auto rec = execution_row(c, id);
         if (!rec) return rec.error();
+        if (started) {
+          auto ev = insert_event(c, id, "started", started(*rec));
+          if (!ev) return ev.error();
+        }
         return std::optional<ExecutionRecord>(std::move(rec).value());
       },
       true);
@@ -307,13 +323,7 @@ Result<std::int64_t> PgStore::append_execution_event(std::int64_t id, const std:
         auto row = c.query("SELECT id FROM executions WHERE id = $1 FOR UPDATE", PgParams().add(id));
         VERBD_PG_TRY(row);
         if (row->empty()) return Error{ErrorCode::kNotFound, "no execution " + std::to_string(id), "id"};
-        auto q = c.query(
-            "INSERT INTO execution_events(execution_id, id, event, data) "
-            "SELECT $1, coalesce(max(id), 0) + 1, $2, $3 FROM execution_events WHERE execution_id = $1 "
-            "RETURNING id",
-            PgParams().add(id).add(event).add(data));
-        VERBD_PG_TRY(q);
-        return q->int64(0, 0);
+        return insert_event(c, id, event, data);
       },
       true);
 }

@@ -145,7 +145,8 @@ class SqliteStore final : public Store {
                                          const NewDemonstration& robot_trace) override;
   Result<std::vector<std::int64_t>> requeue_executions() override;
   Result<std::optional<ExecutionRecord>> claim_execution(const std::string& worker,
-                                                         std::chrono::milliseconds lease) override;
+                                                         std::chrono::milliseconds lease,
+                                                         const StartedEvent& started) override;
   Result<std::vector<HeldExecution>> renew_leases(const std::string& worker, std::chrono::milliseconds lease) override;
   Result<std::vector<std::int64_t>> cancel_requests(const std::string& worker) override;
   Result<ExecutionRecord> request_cancel(std::int64_t id) override;

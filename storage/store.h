@@ -518,9 +518,14 @@ class Store {
   // job — queued, interrupted (attempts + 1) or running with an expired (or
   // no) lease (attempts + 1: its worker died) — as running, leased until
   // now + `lease`; nullopt when there is none. Two workers never hold one
-  // job (PostgreSQL: SELECT … FOR UPDATE SKIP LOCKED).
+  // job (PostgreSQL: SELECT … FOR UPDATE SKIP LOCKED). `started`, when set,
+  // gives the data of the job's "started" event (append_execution_event),
+  // stored in the claim's own transaction: a worker killed just after its
+  // claim still leaves that attempt in the job's story.
+  using StartedEvent = std::function<std::string(const ExecutionRecord&)>;
   virtual Result<std::optional<ExecutionRecord>> claim_execution(const std::string& worker,
-                                                                 std::chrono::milliseconds lease) = 0;
+                                                                 std::chrono::milliseconds lease,
+                                                                 const StartedEvent& started) = 0;
   // Extends to now + `lease` the lease of every running job `worker` still
   // holds, and returns them (a job of the worker that is missing was taken
   // by another after its lease expired).

@@ -14,6 +14,7 @@
 #include "core/sim/world.h"
 #include "server/jobs/binding_json.h"
 #include "server/jobs/heap_trim.h"
+#include "server/jobs/instance_id.h"
 #include "core/learn/training.h"
 #include "core/qual/relational_trace.h"
 #include "storage/codecs.h"
@@ -132,13 +133,16 @@ struct Executions::Job {
 
 namespace {
 
-// host:pid:n, unique among the processes of one database.
+// host:pid:random:n, unique among the processes of one database, also
+// across container restarts (instance_id.h).
 std::string make_worker_id() {
   static std::atomic<int> instances{0};
-  char host[256] = {0};
-  if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "host");
-  return std::string(host) + ":" + std::to_string(static_cast<long>(getpid())) + ":" +
-         std::to_string(instances.fetch_add(1) + 1);
+  return instance_id(':') + ":" + std::to_string(instances.fetch_add(1) + 1);
+}
+
+// The event that opens an attempt.
+json started_event(const storage::ExecutionRecord& rec) {
+  return {{"execution", rec.id}, {"attempt", rec.attempts}, {"started_at", rec.started_at.value_or("")}};
 }
 
 bool final_status(storage::JobStatus s) {
@@ -484,6 +488,38 @@ Executions::EventReader Executions::stored_events(std::int64_t id) {
   };
 }
 
+void Executions::hand_back_orphans(const std::set<std::int64_t>& held_not_running) {
+  // A row this worker holds that no thread of it runs: its outcome could not
+  // be stored (the database failed then), or a claim is being registered
+  // right now. Held so at two renewals in a row, it is handed back (queued,
+  // attempts + 1) instead of being renewed for ever.
+  std::set<std::int64_t> still;
+  {
+    std::lock_guard lock(mu_);
+    for (auto id : held_not_running) {
+      auto it = jobs_.find(id);
+      if (it != jobs_.end() && it->second->state == Job::State::kRunning) continue;
+      if (orphan_suspects_.count(id)) {
+        still.insert(id);
+      } else {
+        orphan_suspects_.insert(id);
+      }
+    }
+    for (auto it = orphan_suspects_.begin(); it != orphan_suspects_.end();)
+      it = held_not_running.count(*it) && !still.count(*it) ? std::next(it) : orphan_suspects_.erase(it);
+  }
+  for (auto id : still) {
+    storage::ExecutionUpdate back;
+    back.status = storage::JobStatus::kQueued;
+    back.worker = worker_id_;
+    auto rec = store_.update_execution(id, back);  // a failure: tried again at the next renewal
+    if (rec) {
+      (void)store_.append_execution_event(id, "queued",
+                                          describe(*rec).dump(-1, ' ', false, json::error_handler_t::replace));
+    }
+  }
+}
+
 void Executions::keeper_loop() {
   auto next_renewal = Clock::now() + options_.renew_every;
   for (;;) {
@@ -511,12 +547,18 @@ void Executions::keeper_loop() {
         continue;
       }
       std::set<std::int64_t> ours;
+      std::set<std::int64_t> orphans;
       for (const auto& h : *held) {
         ours.insert(h.id);
-        if (!h.cancel_requested) continue;
+        bool local = false;
         for (auto& job : running)
-          if (job->id == h.id) job->cancel.store(true);
+          if (job->id == h.id) {
+            local = true;
+            if (h.cancel_requested) job->cancel.store(true);
+          }
+        if (!local) orphans.insert(h.id);
       }
+      hand_back_orphans(orphans);
       for (auto& job : running) {
         if (ours.count(job->id)) continue;
         std::lock_guard lock(mu_);
@@ -551,7 +593,14 @@ void Executions::worker_loop() {
       first = false;
       seen = submitted_;
     }
-    auto claim = store_.claim_execution(worker_id_, options_.lease);
+    // On a shared store the claim stores the "started" event itself.
+    storage::Store::StartedEvent started;
+    if (options_.shared_store) {
+      started = [](const storage::ExecutionRecord& rec) {
+        return started_event(rec).dump(-1, ' ', false, json::error_handler_t::replace);
+      };
+    }
+    auto claim = store_.claim_execution(worker_id_, options_.lease, started);
     if (!claim || !*claim) {
       if (!claim) {  // the store is unreachable: try again after a poll
         std::unique_lock lock(mu_);
@@ -620,8 +669,9 @@ void Executions::fail_thrown(const std::shared_ptr<Job>& job, const std::string&
     }
     finish(job, {storage::JobStatus::kFailed, std::nullopt, "internal error: " + what, std::nullopt});
   } catch (...) {
-    // Storing the failure failed too: the job stays running in the store and
-    // is re-queued at the next start, as after a crash.
+    // Storing the failure failed too: the job stays running in the store;
+    // the keeper hands it back (hand_back_orphans), or the next start
+    // queues it again, as after a crash.
   }
 }
 
@@ -729,7 +779,7 @@ void Executions::run(const std::shared_ptr<Job>& job, const storage::ExecutionRe
     finish(job, {JobStatus::kFailed, std::nullopt, why, version});
   };
   const storage::ExecutionRecord* rec = &claimed;
-  publish(job, "started", {{"execution", id}, {"attempt", rec->attempts}, {"started_at", rec->started_at.value_or("")}});
+  if (!options_.shared_store) publish(job, "started", started_event(*rec));  // shared: stored by the claim
   const auto request = ExecutionRequest::from_json(rec->request_json);
   if (!request) return fail("the stored request of this job cannot be read");
   if (std::string why; !wait_for_model(job, *rec, request->model_change, &why)) {

@@ -178,7 +178,7 @@ class Executions {
   std::uint64_t claimed() const { return claimed_.load(); }
   std::uint64_t finished() const { return finished_count_.load(); }
   std::uint64_t lease_renewals_failed() const { return renewals_failed_.load(); }
-  // The name this process's workers claim jobs under (host:pid:n).
+  // The name this process's workers claim jobs under (host:pid:random:n).
   const std::string& worker_id() const { return worker_id_; }
   // Finished jobs whose logs are kept, and those logs' bytes.
   std::size_t kept_logs() const;
@@ -194,6 +194,9 @@ class Executions {
   void close_vanished();
   // Renews the leases of the running jobs and polls their cancel requests.
   void keeper_loop();
+  // Hands back (queued again) the rows this worker holds that none of its
+  // threads runs, once seen so at two renewals in a row.
+  void hand_back_orphans(const std::set<std::int64_t>& held_not_running);
   // Publishes an event of the job: to its in-memory log, or to the store
   // when it is shared.
   void publish(const std::shared_ptr<Job>& job, const std::string& event, const nlohmann::json& data);
@@ -246,6 +249,7 @@ class Executions {
   std::set<std::int64_t> requeued_;
   std::optional<std::int64_t> first_submitted_;
   int running_ = 0;
+  std::set<std::int64_t> orphan_suspects_;  // held here but not running at the last renewal (keeper only)
   bool started_ = false;
   bool stopping_ = false;
   std::vector<std::thread> workers_;

@@ -13,6 +13,7 @@
 #include "core/learn/signature.h"
 #include "core/qual/relational_trace.h"
 #include "core/qual/symbol_table.h"
+#include "server/jobs/instance_id.h"
 
 namespace verbd::jobs {
 
@@ -37,14 +38,7 @@ std::vector<RelationalTrace> traces_of(const Traces& traces) {
 
 // This process's default name in the training claims: host, pid and a
 // random number (a pid is reused across restarts and containers).
-std::string default_owner() {
-  char host[256] = {};
-  if (gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
-  std::random_device rd;
-  char random[17];
-  std::snprintf(random, sizeof random, "%08x%08x", rd(), rd());
-  return std::string(host) + "/" + std::to_string(getpid()) + "/" + random;
-}
+std::string default_owner() { return instance_id('/'); }
 
 // How long a waiter with a cancel flag sleeps between looks at it.
 constexpr std::chrono::milliseconds kCancelPoll{100};

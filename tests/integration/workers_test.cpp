@@ -75,6 +75,10 @@ class WorkerProcess {
     pid_ = -1;
     return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   }
+  // SIGSTOP / SIGCONT: a stopped worker stores nothing, so what the store
+  // shows of its jobs then stays true until it is killed or resumed.
+  void pause() const { ::kill(pid_, SIGSTOP); }
+  void resume() const { ::kill(pid_, SIGCONT); }
   void kill_hard() {
     if (pid_ <= 0) return;
     ::kill(pid_, SIGKILL);
@@ -165,13 +169,27 @@ TEST(WorkersTest, JobsEndOnceAcrossWorkerProcessesWhenOneIsKilled) {
     ASSERT_TRUE(ready);
     EXPECT_EQ(ready->status, 200);
   }
-  // SIGKILL w1 while it runs a job (alone, it has one soon).
+  // SIGKILL w1 while it runs a job (alone, it has one soon). A job seen
+  // running may be finishing as it is seen: w1 is stopped first, and killed
+  // only if its job is still running after any COMMIT it had sent landed.
   std::int64_t killed_job = 0;
   for (int i = 0; i < 1500 && killed_job == 0; ++i) {
+    std::int64_t seen = 0;
     auto running = get(*c, "/v1/executions?verb=go&status=running");
     for (const auto& e : running.body["executions"])
-      if (e.value("worker", "") == w1.id()) killed_job = e["id"];
-    if (killed_job == 0) std::this_thread::sleep_for(10ms);
+      if (e.value("worker", "") == w1.id()) seen = e["id"];
+    if (seen == 0) {
+      std::this_thread::sleep_for(10ms);
+      continue;
+    }
+    w1.pause();
+    std::this_thread::sleep_for(100ms);
+    auto still = get(*c, "/v1/executions/" + std::to_string(seen));
+    if (still.body.value("status", "") == "running" && still.body.value("worker", "") == w1.id()) {
+      killed_job = seen;
+    } else {
+      w1.resume();
+    }
   }
   ASSERT_NE(killed_job, 0) << "worker 1 never ran a job";
   w1.kill_hard();

@@ -201,7 +201,7 @@ TEST_P(SharedExecutionsTest, AJobOfADeadWorkerIsClaimedAgainAfterItsLease) {
   start_api();
   const auto id = submit(3, 30);
   // A worker that claimed it and died: its lease (300 ms) is never renewed.
-  auto dead = store_->claim_execution("dead-worker", 300ms);
+  auto dead = store_->claim_execution("dead-worker", 300ms, {});
   ASSERT_TRUE(dead.ok() && dead->has_value());
   add_worker();
   auto rec = wait_for(id, ended);
@@ -212,6 +212,36 @@ TEST_P(SharedExecutionsTest, AJobOfADeadWorkerIsClaimedAgainAfterItsLease) {
   late.worker = "dead-worker";
   EXPECT_EQ(store_->update_execution(id, late).error().code, ErrorCode::kConflict);
   EXPECT_EQ(store_->get_execution(id)->status, JobStatus::kSucceeded);
+}
+
+// A row a worker holds that none of its threads runs (its outcome could not
+// be stored, so it stayed running): the keeper must not renew its lease for
+// ever but hand it back, so that it runs again.
+TEST_P(SharedExecutionsTest, ARowTheWorkerHoldsButDoesNotRunIsHandedBack) {
+  start_api();
+  Executions& w = add_worker();  // one thread
+  const auto busy = submit(400, 1000);
+  wait_for(busy, [](const auto& r) { return r.status == JobStatus::kRunning; });
+  const auto orphan = submit(3, 30);
+  // Taken under the worker's name while its only thread is busy: as if its
+  // outcome had failed to store, the row is "running" on w with no thread.
+  auto held = store_->claim_execution(w.worker_id(), 10s, {});
+  ASSERT_TRUE(held.ok() && held->has_value());
+  ASSERT_EQ((*held)->id, orphan);
+  auto back = wait_for(orphan, [](const auto& r) { return r.status != JobStatus::kRunning; }, 10s);
+  EXPECT_EQ(back.status, JobStatus::kQueued);  // renewals every 200 ms: handed back at the second
+  EXPECT_EQ(back.attempts, 2);
+  EXPECT_FALSE(back.worker);
+  EXPECT_EQ(store_->get_execution(busy)->status, JobStatus::kRunning);  // the job it runs keeps its lease
+  ASSERT_TRUE(api_->cancel(busy).ok());
+  auto rec = wait_for(orphan, ended);
+  EXPECT_EQ(rec.status, JobStatus::kSucceeded) << rec.error.value_or("");
+  EXPECT_EQ(rec.attempts, 2);
+  auto events = read_events(orphan);
+  std::vector<std::string> names;
+  for (const auto& e : events) names.push_back(e.second);
+  EXPECT_EQ(std::count(names.begin(), names.end(), "queued"), 2);  // submitted, handed back
+  EXPECT_EQ(names.back(), "succeeded");
 }
 
 TEST_P(SharedExecutionsTest, AQueuedJobIsCancelledAtOnceAndTheQueueIsBounded) {

@@ -4,7 +4,8 @@
 // outcome per job, even when a worker presumed dead comes back, teaching
 // episodes included), cancel requests stored on the row, hand-backs, the
 // queue count, concurrent claimers never sharing a job, and the jobs'
-// stored events (ids per job, paging, trimming with the kept bound).
+// stored events (ids per job, paging, trimming with the kept bound; a
+// claim's "started" event stored with the claim).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -45,13 +46,13 @@ class JobClaimsTest : public ::testing::TestWithParam<testing::Backend> {
     return j->id;
   }
   ExecutionRecord claim(const std::string& worker, std::chrono::milliseconds lease = 10s) {
-    auto c = store_->claim_execution(worker, lease);
+    auto c = store_->claim_execution(worker, lease, {});
     EXPECT_TRUE(c.ok()) << c.error().message;
     EXPECT_TRUE(c.ok() && c->has_value());
     return c.ok() && c->has_value() ? **c : ExecutionRecord{};
   }
   bool nothing_to_claim(const std::string& worker) {
-    auto c = store_->claim_execution(worker, 10s);
+    auto c = store_->claim_execution(worker, 10s, {});
     EXPECT_TRUE(c.ok()) << c.error().message;
     return c.ok() && !c->has_value();
   }
@@ -210,7 +211,7 @@ TEST_P(JobClaimsTest, ConcurrentClaimersNeverShareAJob) {
     claimers.emplace_back([&, w] {
       const std::string worker = "w" + std::to_string(w);
       for (;;) {
-        auto c = store_->claim_execution(worker, 10s);
+        auto c = store_->claim_execution(worker, 10s, {});
         if (!c.ok() || !c->has_value()) return;
         auto end = store_->update_execution((*c)->id, done(worker));
         std::lock_guard lock(mu);
@@ -253,6 +254,25 @@ TEST_P(JobClaimsTest, EventsAreNumberedPerJobPagedAndTrimmed) {
   EXPECT_TRUE(store_->execution_events(a, 0, 10)->empty());
   EXPECT_EQ(store_->execution_events(b, 0, 10)->size(), 1u);
   EXPECT_EQ(store_->execution_events(c, 0, 10)->size(), 1u);
+}
+
+// The "started" event of a claim is stored in the claim's transaction,
+// after the job's earlier events, with the data made from the claimed record.
+TEST_P(JobClaimsTest, AClaimStoresItsStartedEventWithIt) {
+  const auto a = job();
+  ASSERT_TRUE(store_->append_execution_event(a, "queued", "{}").ok());
+  auto c = store_->claim_execution("w1", 10s, [](const ExecutionRecord& r) {
+    return "{\"attempt\":" + std::to_string(r.attempts) + ",\"worker\":\"" + r.worker.value_or("") + "\"}";
+  });
+  ASSERT_TRUE(c.ok() && c->has_value()) << (c.ok() ? "none" : c.error().message);
+  auto events = store_->execution_events(a, 0, 10);
+  ASSERT_TRUE(events.ok());
+  ASSERT_EQ(events->size(), 2u);
+  EXPECT_EQ((*events)[1].id, 2);
+  EXPECT_EQ((*events)[1].event, "started");
+  EXPECT_EQ((*events)[1].data, R"({"attempt":1,"worker":"w1"})");
+  EXPECT_TRUE(nothing_to_claim("w2"));  // a claim without one stores no event
+  EXPECT_EQ(store_->execution_events(a, 0, 10)->size(), 2u);
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, JobClaimsTest, ::testing::ValuesIn(testing::store_backends()),

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "storage/open_store.h"
+#include "storage/pg_db.h"
 #include "storage/pg_store.h"
 #include "storage/store_fixture.h"
 #include "support/pg_test_db.h"
@@ -142,6 +143,58 @@ TEST_F(PgStoreTest, OpenStorePicksTheBackendFromTheUrl) {
   auto s = open_store(uri_, {});
   ASSERT_TRUE(s.ok()) << s.error().message;
   EXPECT_NE(dynamic_cast<PgStore*>(s->get()), nullptr);
+}
+
+// libpq passes text parameters as C strings: text with a NUL would be cut
+// there ("push\0x" naming verb "push"), so the store refuses it instead.
+TEST_F(PgStoreTest, TextHoldingANulIsRefusedNotCutShort) {
+  auto s = open();
+  ASSERT_NE(s, nullptr);
+  ASSERT_TRUE(s->create_verb("push", {"agent"}, std::nullopt).ok());
+  const std::string nul("push\0x", 6);
+  EXPECT_EQ(s->create_verb(nul, {"agent"}, std::nullopt).error().code, ErrorCode::kInvalid);
+  EXPECT_EQ(s->delete_verb(nul).error().code, ErrorCode::kInvalid);
+  EXPECT_TRUE(s->get_verb("push").ok());  // not deleted
+  // Inside JSON text (a binding, a trace) a NUL is escaped, \u0000, and kept whole.
+  auto added = s->add_demonstration("push", demo(Label::kSuccess, 2, nul), std::nullopt);
+  ASSERT_TRUE(added.ok()) << added.error().message;
+  auto back = s->get_demonstration(added->id, true);
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back->binding, demo(Label::kSuccess, 2, nul).binding);
+}
+
+// A transaction whose body fails with a serialization failure or a deadlock
+// runs again (the ROLLBACK after it must not hide its SQLSTATE); any other
+// error is returned at once.
+TEST_F(PgStoreTest, ATransactionThatLostARaceRunsAgain) {
+  PgPool pool(uri_, 2, 1s);
+  for (const std::string state : {"40001", "40P01"}) {
+    int runs = 0;
+    auto out = pool.transaction<Result<int>>(
+        "BEGIN",
+        [&](PgConn& c) -> Result<int> {
+          if (++runs == 1) {
+            auto q = c.query("DO $$ BEGIN RAISE EXCEPTION 'lost a race' USING ERRCODE = '" + state + "'; END $$");
+            if (!q) return q.error();
+          }
+          return runs;
+        },
+        [](PgConn&, const Result<int>&) {});
+    ASSERT_TRUE(out.ok()) << state << ": " << out.error().message;
+    EXPECT_EQ(*out, 2) << state;
+  }
+  int runs = 0;
+  auto other = pool.transaction<Result<int>>(
+      "BEGIN",
+      [&](PgConn& c) -> Result<int> {
+        ++runs;
+        auto q = c.query("SELECT 1 / 0");
+        if (!q) return q.error();
+        return 0;
+      },
+      [](PgConn&, const Result<int>&) {});
+  EXPECT_FALSE(other.ok());
+  EXPECT_EQ(runs, 1);
 }
 
 TEST_F(PgStoreTest, VerbsAndDemonstrationsRoundTripWithPages) {
