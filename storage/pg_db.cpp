@@ -132,10 +132,13 @@ Error pg_error(std::string_view sqlstate, const std::string& what, const std::st
 // ---------------------------------------------------------------- PgConn
 
 Result<std::unique_ptr<PgConn>> PgConn::connect(const std::string& uri) {
-  // A server that does not answer fails the connect after 10 s, unless the
+  // A server that does not answer fails the connect after 10 s, and a TCP
+  // peer that vanished (a host down, a cut network) is found within about
+  // a minute by keepalives instead of the kernel's two hours, unless the
   // URI says otherwise (its settings come after, and win).
-  const char* const keys[] = {"connect_timeout", "dbname", nullptr};
-  const char* const values[] = {"10", uri.c_str(), nullptr};
+  const char* const keys[] = {"connect_timeout", "keepalives", "keepalives_idle", "keepalives_interval",
+                              "keepalives_count", "dbname", nullptr};
+  const char* const values[] = {"10", "1", "30", "10", "3", uri.c_str(), nullptr};
   pg_conn* raw = PQconnectdbParams(keys, values, 1);
   std::unique_ptr<PgConn> conn(new PgConn(raw));
   if (raw == nullptr || PQstatus(raw) != CONNECTION_OK) {
@@ -149,9 +152,13 @@ Result<std::unique_ptr<PgConn>> PgConn::connect(const std::string& uri) {
   PQsetNoticeProcessor(raw, [](void*, const char*) {}, nullptr);
   // synchronous_commit on: a write that returned ok survives a crash of the
   // server. Timestamps are stored as RFC 3339 text, so the time zone only
-  // matters for now(); hex BYTEA is what PgRows::bytes decodes.
+  // matters for now(); hex BYTEA is what PgRows::bytes decodes. No
+  // transaction of ours waits on anything but the database: one idle for a
+  // minute belongs to a process that hangs (or was stopped) holding row
+  // locks, and the server ends it so that the other processes go on.
   if (auto s = conn->exec("SET synchronous_commit TO on; SET TIME ZONE 'UTC'; SET bytea_output TO hex; "
-                          "SET application_name TO 'verbd'; SET client_min_messages TO warning");
+                          "SET application_name TO 'verbd'; SET client_min_messages TO warning; "
+                          "SET idle_in_transaction_session_timeout TO '60s'");
       !s) {
     return s.error();
   }

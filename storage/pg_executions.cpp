@@ -344,10 +344,17 @@ Result<std::vector<ExecutionEvent>> PgStore::execution_events(std::int64_t id, s
 Result<std::int64_t> PgStore::trim_execution_events(std::int64_t keep) {
   return write<Result<std::int64_t>>(
       [&](PgConn& c, WriteEffects&) -> Result<std::int64_t> {
+        // The newest finished job past the kept ones (an index walk of
+        // `keep` rows); the events of it and of every older finished job go.
+        // Only jobs with events are joined: the cost follows the event
+        // table, not every job ever run.
         auto q = c.query(
-            "DELETE FROM execution_events WHERE execution_id IN ("
-            "SELECT id FROM executions WHERE status IN ('succeeded', 'failed', 'cancelled') "
-            "ORDER BY finished_at DESC, id DESC OFFSET $1)",
+            "WITH cutoff AS (SELECT finished_at, id FROM executions "
+            "WHERE status IN ('succeeded', 'failed', 'cancelled') ORDER BY finished_at DESC, id DESC "
+            "OFFSET $1 LIMIT 1) "
+            "DELETE FROM execution_events ev USING executions e, cutoff "
+            "WHERE e.id = ev.execution_id AND e.status IN ('succeeded', 'failed', 'cancelled') "
+            "AND (e.finished_at, e.id) <= (cutoff.finished_at, cutoff.id)",
             PgParams().add(keep));
         VERBD_PG_TRY(q);
         return q->affected();

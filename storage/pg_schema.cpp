@@ -171,6 +171,12 @@ CREATE TABLE training_claims (
   lease_until  TIMESTAMPTZ NOT NULL
 );
 )sql",
+    // 4: the finished jobs newest first (trim_execution_events finds the
+    // oldest kept one without sorting every job ever run).
+    R"sql(
+CREATE INDEX executions_finished ON executions(finished_at, id)
+  WHERE status IN ('succeeded', 'failed', 'cancelled');
+)sql",
 };
 constexpr int kPgMigrationCount = static_cast<int>(sizeof(kPgMigrations) / sizeof(kPgMigrations[0]));
 static_assert(kPgMigrationCount == kPgSchemaVersion);

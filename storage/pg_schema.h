@@ -19,7 +19,7 @@
 namespace verbd::storage {
 
 // The schema version this code writes; databases with a larger one are refused.
-inline constexpr int kPgSchemaVersion = 3;
+inline constexpr int kPgSchemaVersion = 4;
 
 // The advisory lock key of migrations ("verbd" in ASCII, then 1).
 inline constexpr std::int64_t kPgMigrationLock = 0x7665726264'01;

@@ -713,7 +713,7 @@ storage::JobStatus Executions::stopped_status(const std::shared_ptr<Job>& job) {
 bool Executions::wait_for_model(const std::shared_ptr<Job>& job, const storage::ExecutionRecord& rec,
                                 std::int64_t change, std::string* why) {
   if (change <= 0 || (!trainer_ && !options_.shared_store)) return true;
-  auto verb = store_.get_verb(rec.verb);
+  auto verb = store_.find_verb(rec.verb);
   if (!verb) {
     *why = "verb '" + rec.verb + "': " + verb.error().message;
     return false;
@@ -736,7 +736,7 @@ bool Executions::wait_for_model(const std::shared_ptr<Job>& job, const storage::
         finish(job, {stopped_status(job), std::nullopt, std::nullopt, std::nullopt});
         return false;
       }
-      auto now = store_.get_verb(rec.verb);
+      auto now = store_.find_verb(rec.verb);
       if (!now) {
         *why = now.error().code == ErrorCode::kNotFound
                    ? "verb '" + rec.verb + "' was deleted while the job waited for its model"
@@ -765,7 +765,7 @@ bool Executions::wait_for_model(const std::shared_ptr<Job>& job, const storage::
     }
     if (options_.shared_store) {
       // Another replica's trainer may be the one that builds it.
-      auto now = store_.get_verb(rec.verb);
+      auto now = store_.find_verb(rec.verb);
       if (now && now->trained_through >= change) return true;
     }
   }
