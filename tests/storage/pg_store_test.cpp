@@ -197,6 +197,17 @@ TEST_F(PgStoreTest, ATransactionThatLostARaceRunsAgain) {
   EXPECT_EQ(runs, 1);
 }
 
+// A process that hangs (or is stopped) inside a transaction holds its row
+// locks: the server ends such a session after a minute, so that the other
+// processes go on.
+TEST_F(PgStoreTest, EveryConnectionBoundsAnIdleTransaction) {
+  auto c = PgConn::connect(uri_);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  auto q = (*c)->query("SHOW idle_in_transaction_session_timeout");
+  ASSERT_TRUE(q.ok());
+  EXPECT_EQ(q->text(0, 0), "1min");
+}
+
 TEST_F(PgStoreTest, VerbsAndDemonstrationsRoundTripWithPages) {
   auto s = open();
   ASSERT_NE(s, nullptr);
