@@ -223,7 +223,12 @@ Result<ExecutionRecord> SqliteStore::write_execution(std::int64_t id, const Exec
           if (!q.run()) return from_query(q, "updating execution");
         }
         if (db.changes() == 0) return Error{ErrorCode::kNotFound, "no execution " + std::to_string(id), "id"};
-        return execution_row(db, id);
+        auto rec = execution_row(db, id);
+        if (rec && u.event) {
+          auto ev = insert_event(db, id, std::string(job_status_name(rec->status)), u.event(*rec));
+          if (!ev) return ev.error();
+        }
+        return rec;
       },
       robot_trace == nullptr);  // a stored robot trace is a demonstration: readers must see it
 }

@@ -202,7 +202,13 @@ Result<ExecutionRecord> PgStore::write_execution(std::int64_t id, const Executio
         }
         VERBD_PG_TRY(q);
         if (q->affected() == 0) return Error{ErrorCode::kNotFound, "no execution " + std::to_string(id), "id"};
-        return execution_row(c, id);
+        auto rec = execution_row(c, id);
+        if (rec && u.event) {
+          // The row is locked by the UPDATE: the event ids are taken one at a time.
+          auto ev = insert_event(c, id, std::string(job_status_name(rec->status)), u.event(*rec));
+          if (!ev) return ev.error();
+        }
+        return rec;
       },
       robot_trace == nullptr);  // a stored robot trace is a demonstration: readers must see it
 }

@@ -56,8 +56,12 @@ R PgStore::read(F&& body) {
 
 template <typename R, typename F>
 R PgStore::read_consistent(F&& body) {
-  return pool_.transaction<R>("BEGIN ISOLATION LEVEL REPEATABLE READ READ ONLY", std::forward<F>(body),
-                              [](PgConn&, R&) {});
+  // A read-only snapshot holds no row locks, and its body may decode and
+  // lift every demonstration of a verb between statements: the minute's
+  // bound on an idle transaction (PgConn::connect) is lifted for it.
+  return pool_.transaction<R>(
+      "BEGIN ISOLATION LEVEL REPEATABLE READ READ ONLY; SET LOCAL idle_in_transaction_session_timeout = 0",
+      std::forward<F>(body), [](PgConn&, R&) {});
 }
 
 }  // namespace verbd::storage

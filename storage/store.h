@@ -227,6 +227,11 @@ struct ExecutionRecord {
   bool cancel_requested = false;
 };
 
+// The data (one JSON text) of an event of a job, made from its record as a
+// write leaves it: such an event is stored in that write's transaction, so
+// the job's story and its row never disagree.
+using ExecutionEventData = std::function<std::string(const ExecutionRecord&)>;
+
 // A status change: running stamps started_at (and clears the outcome of an
 // earlier attempt); succeeded, failed, cancelled and interrupted stamp
 // finished_at.
@@ -242,6 +247,9 @@ struct ExecutionUpdate {
   std::optional<std::string> error;
   std::optional<std::int64_t> model_version;
   std::optional<std::string> worker = std::nullopt;
+  // When set, the event named after the new status (append_execution_event)
+  // is stored with this data in the same transaction.
+  ExecutionEventData event = nullptr;
 };
 
 // A job a worker holds (renew_leases): whether a client asked to cancel it.
@@ -522,7 +530,7 @@ class Store {
   // gives the data of the job's "started" event (append_execution_event),
   // stored in the claim's own transaction: a worker killed just after its
   // claim still leaves that attempt in the job's story.
-  using StartedEvent = std::function<std::string(const ExecutionRecord&)>;
+  using StartedEvent = ExecutionEventData;
   virtual Result<std::optional<ExecutionRecord>> claim_execution(const std::string& worker,
                                                                  std::chrono::milliseconds lease,
                                                                  const StartedEvent& started) = 0;

@@ -177,6 +177,12 @@ void Executions::publish(const std::shared_ptr<Job>& job, const std::string& eve
                                       data.dump(-1, ' ', false, json::error_handler_t::replace));
 }
 
+storage::ExecutionEventData Executions::stored_status_event() const {
+  return [this](const storage::ExecutionRecord& rec) {
+    return describe(rec).dump(-1, ' ', false, json::error_handler_t::replace);
+  };
+}
+
 void Executions::retire(const std::shared_ptr<Job>& job) {
   finished_count_.fetch_add(1);
   if (options_.shared_store) {
@@ -512,10 +518,11 @@ void Executions::hand_back_orphans(const std::set<std::int64_t>& held_not_runnin
     storage::ExecutionUpdate back;
     back.status = storage::JobStatus::kQueued;
     back.worker = worker_id_;
-    auto rec = store_.update_execution(id, back);  // a failure: tried again at the next renewal
-    if (rec) {
-      (void)store_.append_execution_event(id, "queued",
-                                          describe(*rec).dump(-1, ' ', false, json::error_handler_t::replace));
+    back.event = stored_status_event();  // "queued", in the hand-back's transaction
+    if (!store_.update_execution(id, back)) {
+      // Tried again at the next renewal that still finds it held here.
+      std::lock_guard lock(mu_);
+      orphan_suspects_.insert(id);
     }
   }
 }
@@ -558,7 +565,7 @@ void Executions::keeper_loop() {
           }
         if (!local) orphans.insert(h.id);
       }
-      hand_back_orphans(orphans);
+      if (options_.shared_store) hand_back_orphans(orphans);  // one process: a crash's rows are queued at start
       for (auto& job : running) {
         if (ours.count(job->id)) continue;
         std::lock_guard lock(mu_);
@@ -679,6 +686,7 @@ void Executions::finish(const std::shared_ptr<Job>& job, const storage::Executio
                         const storage::NewDemonstration* robot_trace) {
   storage::ExecutionUpdate update = given;
   update.worker = worker_id_;  // refused unless this worker still holds the job
+  if (options_.shared_store) update.event = stored_status_event();
   auto rec = robot_trace ? store_.finish_episode(job->id, update, *robot_trace) : store_.update_execution(job->id, update);
   {
     // Done before the final event is published: a client that has read it
@@ -690,13 +698,26 @@ void Executions::finish(const std::shared_ptr<Job>& job, const storage::Executio
   cv_.notify_all();  // the keeper waits for the last running job at shutdown
   if (rec) {
     // A job handed back (queued again) tells its readers so; another
-    // attempt's events follow.
-    publish(job, std::string(storage::job_status_name(rec->status)), describe(*rec));
+    // attempt's events follow. A shared store has it already, from the write.
+    if (!options_.shared_store) publish(job, std::string(storage::job_status_name(rec->status)), describe(*rec));
   } else if (rec.error().code == ErrorCode::kConflict && rec.error().where == "worker") {
     job->lost.store(true);  // another worker runs it now: its events and outcome are the job's
+  } else if (options_.shared_store && rec.error().code == ErrorCode::kUnavailable) {
+    // The database failed for now: the row stays running and the keeper
+    // hands it back (hand_back_orphans), so the job runs again. No final
+    // event: its readers would stop at it, and the job is not over.
   } else {
-    publish(job, "failed", {{"execution", job->id}, {"status", "failed"},
-                            {"error", "the job's outcome could not be stored: " + rec.error().message}});
+    const std::string why = "the job's outcome could not be stored: " + rec.error().message;
+    if (options_.shared_store) {
+      // A refusal that would come again at every attempt: the job fails
+      // with it (if this write fails too, the keeper hands the row back).
+      storage::ExecutionUpdate failed{storage::JobStatus::kFailed, std::nullopt, why, std::nullopt};
+      failed.worker = worker_id_;
+      failed.event = stored_status_event();
+      (void)store_.update_execution(job->id, failed);
+    } else {
+      publish(job, "failed", {{"execution", job->id}, {"status", "failed"}, {"error", why}});
+    }
   }
   job->log->close();
   retire(job);

@@ -200,6 +200,9 @@ class Executions {
   // Publishes an event of the job: to its in-memory log, or to the store
   // when it is shared.
   void publish(const std::shared_ptr<Job>& job, const std::string& event, const nlohmann::json& data);
+  // The data of the status event a write to a shared store stores with it
+  // (the job's record as `describe` tells it).
+  storage::ExecutionEventData stored_status_event() const;
   // The stored events of job `id` as a reader (shared store).
   EventReader stored_events(std::int64_t id);
   // Job `id`'s story rebuilt from its record (queued, started, final).

@@ -11,8 +11,9 @@ Rules fixed before any figure:
 - For N in --rows: the table is grown to N finished (succeeded) jobs, finished one second apart, plus
   5 queued jobs; 1 000 of the finished jobs (the oldest) hold one event each, as if not trimmed yet;
   then ANALYZE.
-- Each statement below is the one storage/pg_executions.cpp runs (copied here: keep them equal), run
-  under EXPLAIN ANALYZE inside a transaction that is rolled back (the table stays as grown), 7 times;
+- Each statement below is the one storage/pg_executions.cpp runs (copied here: keep them equal; the
+  trim with the default --kept-execution-logs, 1 000), run under EXPLAIN ANALYZE inside a transaction
+  that is rolled back (the table stays as grown), 7 times;
   the median execution time is reported, with the plan's top node.
 Standard library only; psql from the cluster's bin folder.
 
@@ -40,13 +41,13 @@ STATEMENTS = {
              "WHERE worker = 'w' AND status = 'running' RETURNING id, cancel_requested",
     "count waiting": "SELECT count(*) FROM executions WHERE status IN ('queued', 'interrupted')",
     "trim events": "WITH cutoff AS (SELECT finished_at, id FROM executions "
-                   f"WHERE status IN {FINISHED} ORDER BY finished_at DESC, id DESC OFFSET 256 LIMIT 1) "
+                   f"WHERE status IN {FINISHED} ORDER BY finished_at DESC, id DESC OFFSET 1000 LIMIT 1) "
                    "DELETE FROM execution_events ev USING executions e, cutoff "
                    f"WHERE e.id = ev.execution_id AND e.status IN {FINISHED} "
                    "AND (e.finished_at, e.id) <= (cutoff.finished_at, cutoff.id)",
     # The trim as schema 3 ran it, for comparison: it sorts every finished job.
     "trim, schema 3": "DELETE FROM execution_events WHERE execution_id IN (SELECT id FROM executions "
-                      f"WHERE status IN {FINISHED} ORDER BY finished_at DESC, id DESC OFFSET 256)",
+                      f"WHERE status IN {FINISHED} ORDER BY finished_at DESC, id DESC OFFSET 1000)",
 }
 
 

@@ -183,7 +183,7 @@ TEST(WorkersTest, JobsEndOnceAcrossWorkerProcessesWhenOneIsKilled) {
       continue;
     }
     w1.pause();
-    std::this_thread::sleep_for(100ms);
+    std::this_thread::sleep_for(300ms);
     auto still = get(*c, "/v1/executions/" + std::to_string(seen));
     if (still.body.value("status", "") == "running" && still.body.value("worker", "") == w1.id()) {
       killed_job = seen;

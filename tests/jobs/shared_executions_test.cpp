@@ -21,7 +21,9 @@
 
 #include "core/sim/scenario.h"
 #include "server/jobs/executions.h"
+#include "storage/sqlite_store.h"
 #include "storage/store_backends.h"
+#include "support/fault_vfs.h"
 #include "support/open_field.h"
 
 namespace verbd::jobs {
@@ -30,6 +32,7 @@ namespace {
 using namespace std::chrono_literals;
 using nlohmann::json;
 using storage::JobStatus;
+using verbd::testing::FaultVfs;
 
 class SharedExecutionsTest : public ::testing::TestWithParam<storage::testing::Backend> {
  protected:
@@ -242,6 +245,50 @@ TEST_P(SharedExecutionsTest, ARowTheWorkerHoldsButDoesNotRunIsHandedBack) {
   for (const auto& e : events) names.push_back(e.second);
   EXPECT_EQ(std::count(names.begin(), names.end(), "queued"), 2);  // submitted, handed back
   EXPECT_EQ(names.back(), "succeeded");
+}
+
+// The database fails while a job ends (every write of the SQLite file an
+// I/O error, through the fault VFS): its outcome is not stored, and
+// neither is a final event — a reader would stop at it, and the job is not
+// over. Once the database is back the keeper hands the row back and the
+// job runs again to its one stored outcome.
+TEST_P(SharedExecutionsTest, AJobWhoseOutcomeCouldNotBeStoredRunsAgain) {
+  if (GetParam().name != "sqlite") GTEST_SKIP() << "write faults of a SQLite file (the fault VFS)";
+  api_.reset();
+  store_.reset();
+  FaultVfs::instance().reset();
+  storage::SqliteOptions o;
+  o.path = (storage::testing::backend_scratch_dir() / "outcome-fault.db").string();
+  o.vfs = FaultVfs::kName;
+  auto opened = storage::SqliteStore::open(o);
+  ASSERT_TRUE(opened.ok()) << opened.error().message;
+  store_ = std::move(opened).value();
+  ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
+  const json scenarios = json::array({sim::scenario_to_json(verbd::testing::open_field(2, 0))});
+  set_ = store_->create_scenario_set("open", scenarios.dump(), 1, std::nullopt)->id;
+  start_api();
+  Executions& w = add_worker();
+  const auto id = submit(40, 200);
+  wait_for(id, [](const auto& r) { return r.status == JobStatus::kRunning; });
+  FaultVfs::instance().fail_all_writes(true);
+  for (int i = 0; i < 3000 && w.running() > 0; ++i) std::this_thread::sleep_for(10ms);
+  ASSERT_EQ(w.running(), 0) << "the job never ended";
+  EXPECT_EQ(store_->get_execution(id)->status, JobStatus::kRunning);  // its outcome was refused
+  std::this_thread::sleep_for(300ms);  // renewals fail meanwhile
+  FaultVfs::instance().fail_all_writes(false);
+  auto rec = wait_for(id, [](const auto& r) { return r.attempts == 2 && ended(r); });
+  EXPECT_EQ(rec.status, JobStatus::kSucceeded) << rec.error.value_or("");
+  EXPECT_EQ(rec.attempts, 2);
+  auto events = read_events(id);
+  std::vector<std::string> names;
+  for (const auto& e : events) names.push_back(e.second);
+  EXPECT_EQ(std::count(names.begin(), names.end(), "failed"), 0);
+  EXPECT_EQ(std::count(names.begin(), names.end(), "succeeded"), 1);
+  EXPECT_EQ(names.back(), "succeeded");
+  workers_.clear();
+  api_.reset();
+  store_.reset();
+  FaultVfs::instance().reset();
 }
 
 TEST_P(SharedExecutionsTest, AQueuedJobIsCancelledAtOnceAndTheQueueIsBounded) {

@@ -271,8 +271,33 @@ TEST_P(JobClaimsTest, AClaimStoresItsStartedEventWithIt) {
   EXPECT_EQ((*events)[1].id, 2);
   EXPECT_EQ((*events)[1].event, "started");
   EXPECT_EQ((*events)[1].data, R"({"attempt":1,"worker":"w1"})");
-  EXPECT_TRUE(nothing_to_claim("w2"));  // a claim without one stores no event
-  EXPECT_EQ(store_->execution_events(a, 0, 10)->size(), 2u);
+  const auto b = job();
+  EXPECT_EQ(claim("w2").id, b);  // a claim without one stores no event
+  EXPECT_TRUE(store_->execution_events(b, 0, 10)->empty());
+}
+
+// An update that carries an event stores it with the new status in its own
+// transaction; a refused one stores neither.
+TEST_P(JobClaimsTest, AnUpdateStoresItsStatusEventWithIt) {
+  const auto a = job();
+  claim("w1");
+  auto with_event = [](ExecutionUpdate u) {
+    u.event = [](const ExecutionRecord& r) { return "{\"attempts\":" + std::to_string(r.attempts) + "}"; };
+    return u;
+  };
+  ExecutionUpdate back{JobStatus::kQueued, std::nullopt, std::nullopt, std::nullopt};
+  back.worker = "w1";
+  ASSERT_TRUE(store_->update_execution(a, with_event(back)).ok());
+  claim("w2");
+  EXPECT_EQ(store_->update_execution(a, with_event(done("w1"))).error().code, ErrorCode::kConflict);
+  ASSERT_TRUE(store_->update_execution(a, with_event(done("w2"))).ok());
+  auto events = store_->execution_events(a, 0, 10);
+  ASSERT_TRUE(events.ok());
+  ASSERT_EQ(events->size(), 2u);
+  EXPECT_EQ((*events)[0].event, "queued");
+  EXPECT_EQ((*events)[0].data, R"({"attempts":2})");
+  EXPECT_EQ((*events)[1].event, "succeeded");
+  EXPECT_EQ((*events)[1].id, 2);
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, JobClaimsTest, ::testing::ValuesIn(testing::store_backends()),
