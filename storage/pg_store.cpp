@@ -45,6 +45,9 @@ Result<std::unique_ptr<PgStore>> PgStore::open(const PgOptions& options) {
     auto lease = store->pool_.acquire();
     if (!lease) return lease.error();
     if (auto m = pg_migrate(**lease, "the PostgreSQL database"); !m) return m.error();
+    // A process that died between a COMMIT and its bump left a change the
+    // others never looked at: every start bumps both, for it.
+    if (!store->bump_generations(**lease, true)) return Error{ErrorCode::kUnavailable, "the database failed at start", "db"};
     auto g = (*lease)->query(kReadGenerations);
     if (!g) return g.error();
     store->generation_ = static_cast<std::uint64_t>(g->int64(0, 0));
@@ -97,13 +100,27 @@ void PgStore::advance_generations(PgConn& conn, bool models) {
   // After the COMMIT, so that a process that sees the new value also sees
   // the change. The NOTIFY wakes the other processes' watchers (it is sent
   // when this statement's own transaction commits, after the nextval).
+  if (bump_generations(conn, models)) return;
+  // Lost after the COMMIT: without a bump no other process would look
+  // again. The watcher makes it, at its next poll.
+  owe_bump(models ? 2 : 1);
+}
+
+void PgStore::owe_bump(int want) {
+  int had = bump_pending_.load();
+  while (had < want && !bump_pending_.compare_exchange_weak(had, want)) {
+  }
+}
+
+bool PgStore::bump_generations(PgConn& conn, bool models) {
   auto g = conn.query(
       "SELECT nextval('verbd_generation'), CASE WHEN $1 THEN nextval('verbd_models_generation') END, "
       "pg_notify('verbd_generation', '')",
       PgParams().add(models));
-  if (!g) return;  // the watcher's next poll catches up
+  if (!g) return false;
   fetch_max(generation_, static_cast<std::uint64_t>(g->int64(0, 0)));
   if (models) fetch_max(models_generation_, static_cast<std::uint64_t>(g->int64(0, 1)));
+  return true;
 }
 
 void PgStore::note_write(const Error* error) {
@@ -159,6 +176,9 @@ void PgStore::watch() {
         if (payload >> from >> verb_id >> change && from != instance_) changes.emplace_back(verb_id, change);
       }
       PQfreemem(n);
+    }
+    if (const int pending = bump_pending_.exchange(0); pending != 0 && !bump_generations(*conn, pending == 2)) {
+      owe_bump(pending);  // tried again at the next poll
     }
     auto g = conn->query(kReadGenerations);
     if (!g) {

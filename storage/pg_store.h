@@ -199,6 +199,10 @@ class PgStore final : public Store {
   // `models`), moves this process's counters to their values and wakes the
   // other processes' watchers.
   void advance_generations(PgConn& conn, bool models);
+  // The bump itself: true when it was made.
+  bool bump_generations(PgConn& conn, bool models);
+  // Leaves a bump (1 or 2, as bump_pending_) to the watcher.
+  void owe_bump(int want);
   // Tells the listener of (verb id, change) pairs.
   void tell_listener(const std::vector<std::pair<std::int64_t, std::int64_t>>& changes);
   // Records how a write ended for write_fault().
@@ -233,6 +237,9 @@ class PgStore final : public Store {
 
   std::atomic<std::uint64_t> generation_{1};
   std::atomic<std::uint64_t> models_generation_{1};
+  // A bump that failed after its COMMIT (the connection lost then), for the
+  // watcher to make: 0 none, 1 the generation, 2 both sequences.
+  std::atomic<int> bump_pending_{0};
 
   std::mutex listener_mu_;  // held while the listener runs, so that replacing it waits for its calls
   TrainingListener listener_;

@@ -208,6 +208,23 @@ TEST_F(PgStoreTest, EveryConnectionBoundsAnIdleTransaction) {
   EXPECT_EQ(q->text(0, 0), "1min");
 }
 
+// A process that died between a COMMIT and the bump of the generations
+// after it (here: a change made behind the store's back) left a change no
+// other process looks at; the next process to start bumps both, for it.
+TEST_F(PgStoreTest, AStartingProcessBumpsTheGenerationsForOneThatDiedBeforeItsBump) {
+  auto a = open();
+  ASSERT_NE(a, nullptr);
+  const auto gen = a->generation(), models_gen = a->models_generation();
+  sql("INSERT INTO verbs(name, roles, created_at) VALUES ('orphan', '[\"agent\"]', 'x')");
+  std::this_thread::sleep_for(300ms);  // a poll of a's watcher: nothing moved
+  EXPECT_EQ(a->generation(), gen);
+  auto b = open();
+  ASSERT_NE(b, nullptr);
+  EXPECT_TRUE(within(kCrossProcessBound, [&] { return a->generation() > gen; }));
+  EXPECT_TRUE(within(kCrossProcessBound, [&] { return a->models_generation() > models_gen; }));
+  EXPECT_TRUE(a->get_verb("orphan").ok());
+}
+
 TEST_F(PgStoreTest, VerbsAndDemonstrationsRoundTripWithPages) {
   auto s = open();
   ASSERT_NE(s, nullptr);
