@@ -100,6 +100,7 @@ int run_serve(const server::ServeConfig& cfg) {
   options.executions.lease = std::chrono::milliseconds(static_cast<std::int64_t>(cfg.lease_seconds * 1000));
   options.executions.renew_every =
       std::chrono::milliseconds(static_cast<std::int64_t>(cfg.lease_renew_seconds * 1000));
+  options.executions.max_attempts = cfg.max_attempts;
   options.max_training_wait = std::chrono::milliseconds(static_cast<std::int64_t>(cfg.max_training_wait_seconds * 1000));
   options.max_training_waiters = static_cast<std::size_t>(cfg.max_training_waiters);
   options.training = server::trainer_options(cfg);

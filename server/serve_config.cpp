@@ -36,6 +36,10 @@ void add_serve_options(CLI::App& cmd, ServeConfig& c) {
   cmd.add_option("--lease-renew-seconds", c.lease_renew_seconds,
                  "How often the leases of running jobs are renewed (at most half of --lease-seconds)")
       ->envname("VERBD_LEASE_RENEW_SECONDS")->check(CLI::Range(0.1, 1800.0))->capture_default_str();
+  cmd.add_option("--max-attempts", c.max_attempts,
+                 "A job's attempts at most: one whose earlier attempts all ended without an outcome (a killed, "
+                 "crashed or stopped process, or the database failing as it ended) fails instead of running again")
+      ->envname("VERBD_MAX_ATTEMPTS")->check(CLI::Range(1, 1000))->capture_default_str();
   cmd.add_option("--api-keys", c.api_keys,
                  "Key file (`read|write NAME SECRET` per line); when given, /v1 needs Authorization: Bearer")
       ->envname("VERBD_API_KEYS")->check(CLI::ExistingFile);

@@ -33,6 +33,7 @@ struct ServeConfig {
   // leaves them to other workers after lease_seconds at most.
   double lease_seconds = 10;
   double lease_renew_seconds = 2;
+  int max_attempts = 10;   // a job's attempts at most (ExecutionOptions::max_attempts)
   std::string api_keys;    // key file; empty: no authentication
   std::string log_level = "info";
   std::size_t max_body_bytes = std::size_t{16} << 20;

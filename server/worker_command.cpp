@@ -42,6 +42,7 @@ struct WorkerConfig {
   int workers = 1;
   double lease_seconds = 10;
   double lease_renew_seconds = 2;
+  int max_attempts = 10;
   std::string log_level = "info";
   int db_pool_size = 4;
   bool train = true;
@@ -125,6 +126,7 @@ int run_worker(const WorkerConfig& cfg) {
   options.shared_store = true;
   options.lease = ms_of(cfg.lease_seconds);
   options.renew_every = ms_of(cfg.lease_renew_seconds);
+  options.max_attempts = cfg.max_attempts;
   // The trainer: a job waiting for models waits on it (and polls the
   // verb's stored trained_through, which another process may advance).
   std::unique_ptr<jobs::Trainer> trainer;
@@ -222,6 +224,10 @@ void add_worker(CLI::App& app, Runner& run) {
   cmd->add_option("--lease-renew-seconds", cfg->lease_renew_seconds,
                   "How often the worker renews the leases of its running jobs (at most half of --lease-seconds)")
       ->envname("VERBD_LEASE_RENEW_SECONDS")->check(CLI::Range(0.1, 1800.0))->capture_default_str();
+  cmd->add_option("--max-attempts", cfg->max_attempts,
+                  "A job's attempts at most: one whose earlier attempts all ended without an outcome (a killed, "
+                  "crashed or stopped process, or the database failing as it ended) fails instead of running again")
+      ->envname("VERBD_MAX_ATTEMPTS")->check(CLI::Range(1, 1000))->capture_default_str();
   cmd->add_option("--db-pool-size", cfg->db_pool_size,
                   "Connections of the store's pool (at least --workers + 4 are opened)")
       ->envname("VERBD_DB_POOL_SIZE")->check(CLI::Range(1, 1000))->capture_default_str();

@@ -32,6 +32,10 @@ R PgStore::write(F&& body, bool job_only) {
         if (!job_only) advance_generations(c, fx.models_changed);
       });
   note_write(out.ok() ? nullptr : &out.error());
+  // A connection lost during the COMMIT leaves it unknown whether the write
+  // committed (kUnavailable): the other processes are told to look again,
+  // which costs them a read when it did not.
+  if (!out.ok() && out.error().code == ErrorCode::kUnavailable && !job_only) owe_bump(fx.models_changed ? 2 : 1);
   if (out.ok() && !fx.bumped.empty()) tell_listener(fx.bumped);
   return out;
 }
@@ -58,9 +62,11 @@ template <typename R, typename F>
 R PgStore::read_consistent(F&& body) {
   // A read-only snapshot holds no row locks, and its body may decode and
   // lift every demonstration of a verb between statements: the minute's
-  // bound on an idle transaction (PgConn::connect) is lifted for it.
+  // bound on an idle transaction (PgConn::connect) is ten for it. Still
+  // bounded: a stopped process's snapshot would hold back vacuum and queue
+  // a migration's table lock behind it.
   return pool_.transaction<R>(
-      "BEGIN ISOLATION LEVEL REPEATABLE READ READ ONLY; SET LOCAL idle_in_transaction_session_timeout = 0",
+      "BEGIN ISOLATION LEVEL REPEATABLE READ READ ONLY; SET LOCAL idle_in_transaction_session_timeout = '10min'",
       std::forward<F>(body), [](PgConn&, R&) {});
 }
 

@@ -354,10 +354,13 @@ json Executions::describe(const storage::ExecutionRecord& rec) const {
   if (result.is_object()) {
     actions = result.value("actions", 0);
     if (max_actions.is_null() && result.contains("max_actions")) max_actions = result["max_actions"];
-  } else {
+  } else if (rec.status == storage::JobStatus::kRunning) {
+    // Only for a running job: the status events of other records are made
+    // inside a store write (stored_status_event), which must not wait for
+    // mu_ (submit holds it across store calls).
     std::lock_guard lock(mu_);
     auto it = jobs_.find(rec.id);
-    if (it != jobs_.end() && rec.status == storage::JobStatus::kRunning) {
+    if (it != jobs_.end()) {
       actions = it->second->actions.load();
       if (max_actions.is_null() && it->second->max_actions.load() > 0) max_actions = it->second->max_actions.load();
     }
@@ -624,6 +627,19 @@ void Executions::worker_loop() {
     {
       std::lock_guard lock(mu_);
       job = job_locked((*claim)->id);
+      if (job->state == Job::State::kDone) {
+        // A row this process ended but could not store the outcome of,
+        // claimed again after its lease ran out: the new attempt gets a
+        // log of its own, and the old one is no longer kept.
+        for (auto it = finished_.begin(); it != finished_.end(); ++it) {
+          if (it->id != job->id) continue;
+          kept_bytes_ -= it->bytes;
+          finished_.erase(it);
+          break;
+        }
+        jobs_.erase(job->id);
+        job = job_locked((*claim)->id);
+      }
       job->state = Job::State::kRunning;
       if ((*claim)->cancel_requested) job->cancel.store(true);
       ++running_;
@@ -801,6 +817,12 @@ void Executions::run(const std::shared_ptr<Job>& job, const storage::ExecutionRe
   };
   const storage::ExecutionRecord* rec = &claimed;
   if (!options_.shared_store) publish(job, "started", started_event(*rec));  // shared: stored by the claim
+  if (options_.max_attempts > 0 && rec->attempts > options_.max_attempts) {
+    return fail("gave up after " + std::to_string(options_.max_attempts) +
+                " attempts: each ended without an outcome (its process was killed, crashed or stopped, or the "
+                "database failed as it ended); "
+                "submit the job again to retry it");
+  }
   const auto request = ExecutionRequest::from_json(rec->request_json);
   if (!request) return fail("the stored request of this job cannot be read");
   if (std::string why; !wait_for_model(job, *rec, request->model_change, &why)) {

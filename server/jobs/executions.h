@@ -99,6 +99,11 @@ struct ExecutionOptions {
   // How often an idle worker looks for jobs submitted by other processes,
   // and a running job's process for cancel requests made through others.
   std::chrono::milliseconds poll{250};
+  // A job claimed for attempt max_attempts + 1 fails instead of running:
+  // every attempt past the first followed one that ended without an
+  // outcome (its process killed, crashed or stopped), so a job that kills
+  // its worker is not run for ever. 0: no bound.
+  int max_attempts = 10;
 };
 
 // The normalized request of a job, as stored (request_json) and rerun.

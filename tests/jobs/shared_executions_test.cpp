@@ -15,15 +15,16 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 #include <thread>
 
 #include <nlohmann/json.hpp>
+#include <sqlite3.h>
 
 #include "core/sim/scenario.h"
 #include "server/jobs/executions.h"
 #include "storage/sqlite_store.h"
 #include "storage/store_backends.h"
-#include "support/fault_vfs.h"
 #include "support/open_field.h"
 
 namespace verbd::jobs {
@@ -32,7 +33,6 @@ namespace {
 using namespace std::chrono_literals;
 using nlohmann::json;
 using storage::JobStatus;
-using verbd::testing::FaultVfs;
 
 class SharedExecutionsTest : public ::testing::TestWithParam<storage::testing::Backend> {
  protected:
@@ -247,36 +247,51 @@ TEST_P(SharedExecutionsTest, ARowTheWorkerHoldsButDoesNotRunIsHandedBack) {
   EXPECT_EQ(names.back(), "succeeded");
 }
 
-// The database fails while a job ends (every write of the SQLite file an
-// I/O error, through the fault VFS): its outcome is not stored, and
-// neither is a final event — a reader would stop at it, and the job is not
-// over. Once the database is back the keeper hands the row back and the
-// job runs again to its one stored outcome.
-TEST_P(SharedExecutionsTest, AJobWhoseOutcomeCouldNotBeStoredRunsAgain) {
-  if (GetParam().name != "sqlite") GTEST_SKIP() << "write faults of a SQLite file (the fault VFS)";
+// The database is unavailable while a job ends (another connection holds
+// the SQLite file's write lock, so every write is refused busy,
+// kUnavailable): the job's outcome is not stored, and neither is a final
+// event — a reader would stop at it, and the job is not over. Once the lock
+// is gone the keeper, renewing the lease of the worker's other running job,
+// finds the row held but not running and hands it back (queued, in the
+// same transaction as its event); the worker's free thread runs it again to
+// its one stored outcome.
+TEST_P(SharedExecutionsTest, AJobWhoseOutcomeCouldNotBeStoredIsHandedBackAndRunsAgain) {
+  if (GetParam().name != "sqlite") GTEST_SKIP() << "the write lock of a SQLite file, taken from outside";
   api_.reset();
   store_.reset();
-  FaultVfs::instance().reset();
-  storage::SqliteOptions o;
-  o.path = (storage::testing::backend_scratch_dir() / "outcome-fault.db").string();
-  o.vfs = FaultVfs::kName;
-  auto opened = storage::SqliteStore::open(o);
+  storage::SqliteOptions so;
+  so.path = (storage::testing::backend_scratch_dir() / "outcome-busy.db").string();
+  so.busy_timeout_ms = 50;
+  auto opened = storage::SqliteStore::open(so);
   ASSERT_TRUE(opened.ok()) << opened.error().message;
   store_ = std::move(opened).value();
   ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
   const json scenarios = json::array({sim::scenario_to_json(verbd::testing::open_field(2, 0))});
   set_ = store_->create_scenario_set("open", scenarios.dump(), 1, std::nullopt)->id;
   start_api();
-  Executions& w = add_worker();
-  const auto id = submit(40, 200);
+  auto o = shared(2);
+  o.lease = 10s;  // no lease runs out while the lock is held
+  workers_.push_back(std::make_unique<Executions>(*store_, o));
+  ASSERT_TRUE(workers_.back()->start().ok());
+  Executions& w = *workers_.back();
+  const auto busy = submit(400, 1000);
+  wait_for(busy, [](const auto& r) { return r.status == JobStatus::kRunning; });
+  const auto id = submit(10, 100);
   wait_for(id, [](const auto& r) { return r.status == JobStatus::kRunning; });
-  FaultVfs::instance().fail_all_writes(true);
-  for (int i = 0; i < 3000 && w.running() > 0; ++i) std::this_thread::sleep_for(10ms);
-  ASSERT_EQ(w.running(), 0) << "the job never ended";
-  EXPECT_EQ(store_->get_execution(id)->status, JobStatus::kRunning);  // its outcome was refused
-  std::this_thread::sleep_for(300ms);  // renewals fail meanwhile
-  FaultVfs::instance().fail_all_writes(false);
-  auto rec = wait_for(id, [](const auto& r) { return r.attempts == 2 && ended(r); });
+
+  sqlite3* other = nullptr;
+  ASSERT_EQ(sqlite3_open(so.path.c_str(), &other), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(other, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr), SQLITE_OK);
+  for (int i = 0; i < 6000 && w.running() > 1; ++i) std::this_thread::sleep_for(10ms);
+  const int running_while_locked = w.running();
+  auto during = store_->get_execution(id);  // reads go on
+  sqlite3_exec(other, "ROLLBACK", nullptr, nullptr, nullptr);
+  sqlite3_close(other);
+  ASSERT_EQ(running_while_locked, 1) << "the job never ended";
+  ASSERT_TRUE(during.ok());
+  EXPECT_EQ(during->status, JobStatus::kRunning);  // its outcome was refused
+
+  auto rec = wait_for(id, ended);
   EXPECT_EQ(rec.status, JobStatus::kSucceeded) << rec.error.value_or("");
   EXPECT_EQ(rec.attempts, 2);
   auto events = read_events(id);
@@ -284,11 +299,42 @@ TEST_P(SharedExecutionsTest, AJobWhoseOutcomeCouldNotBeStoredRunsAgain) {
   for (const auto& e : events) names.push_back(e.second);
   EXPECT_EQ(std::count(names.begin(), names.end(), "failed"), 0);
   EXPECT_EQ(std::count(names.begin(), names.end(), "succeeded"), 1);
+  ASSERT_EQ(std::count(names.begin(), names.end(), "started"), 2);
+  // queued, started, …, queued (the hand-back), started, …, succeeded.
+  const auto second = std::find(std::find(names.begin(), names.end(), "started") + 1, names.end(), "started");
+  EXPECT_EQ(std::count(names.begin(), second, "queued"), 2);
   EXPECT_EQ(names.back(), "succeeded");
-  workers_.clear();
-  api_.reset();
-  store_.reset();
-  FaultVfs::instance().reset();
+  ASSERT_TRUE(api_->cancel(busy).ok());
+  wait_for(busy, ended, 20s);
+}
+
+// A job whose attempts all ended without an outcome (two workers that
+// claimed it and died) is not run a third time with max_attempts 2: it fails,
+// saying why, with one final event.
+TEST_P(SharedExecutionsTest, AJobPastItsAttemptsFailsInsteadOfRunning) {
+  start_api();
+  const auto id = submit(3, 30);
+  for (const char* dead : {"dead-1", "dead-2"}) {
+    std::optional<storage::ExecutionRecord> claimed;
+    for (int i = 0; i < 200 && !claimed; ++i) {  // the previous lease (100 ms) runs out first
+      auto c = store_->claim_execution(dead, 100ms, {});
+      ASSERT_TRUE(c.ok());
+      if (c->has_value()) claimed = **c;
+      else std::this_thread::sleep_for(20ms);
+    }
+    ASSERT_TRUE(claimed) << dead;
+  }
+  auto o = shared(1);
+  o.max_attempts = 2;
+  workers_.push_back(std::make_unique<Executions>(*store_, o));
+  ASSERT_TRUE(workers_.back()->start().ok());
+  auto rec = wait_for(id, ended);
+  EXPECT_EQ(rec.status, JobStatus::kFailed);
+  EXPECT_EQ(rec.attempts, 3);
+  EXPECT_NE(rec.error.value_or("").find("gave up after 2 attempts"), std::string::npos) << rec.error.value_or("");
+  auto events = read_events(id);
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back().second, "failed");
 }
 
 TEST_P(SharedExecutionsTest, AQueuedJobIsCancelledAtOnceAndTheQueueIsBounded) {
@@ -315,6 +361,68 @@ TEST_P(SharedExecutionsTest, AQueuedJobIsCancelledAtOnceAndTheQueueIsBounded) {
 // The store of one process (SQLite, in-memory logs): a queued job deleted
 // with its verb ends its event stream (failed) once the worker finds the
 // queue empty, instead of leaving its readers waiting.
+// One process on a SQLite file: a job whose outcome could not be stored
+// (the file's write lock held from outside) stays running in the store and
+// is claimed again once its lease runs out. The new attempt gets an event
+// log of its own (the first one was closed), whose stream ends with the
+// stored outcome.
+TEST(LocalExecutionsTest, AJobRunAgainAfterItsOutcomeWasLostGetsALogOfItsOwn) {
+  storage::SqliteOptions so;
+  so.path = (storage::testing::backend_scratch_dir() / "local-outcome-busy.db").string();
+  so.busy_timeout_ms = 50;
+  auto opened = storage::SqliteStore::open(so);
+  ASSERT_TRUE(opened.ok()) << opened.error().message;
+  auto store = std::move(opened).value();
+  ASSERT_TRUE(store->create_verb("go", {"agent", "place"}, std::nullopt).ok());
+  const json scenarios = json::array({sim::scenario_to_json(verbd::testing::open_field(2, 0))});
+  const auto set = store->create_scenario_set("open", scenarios.dump(), 1, std::nullopt)->id;
+  ExecutionOptions o;
+  o.workers = 1;
+  o.lease = 500ms;
+  o.renew_every = 100ms;
+  Executions ex(*store, o);
+  ASSERT_TRUE(ex.start().ok());
+  ExecutionRequest r;
+  r.binding = {{"agent", "person"}, {"place", "place"}};
+  r.iterations = 100;
+  r.max_actions = 10;
+  const auto job = ex.submit({"go", set, 0, r.to_json().dump(), true});
+  ASSERT_TRUE(job.ok());
+  for (int i = 0; i < 500 && store->get_execution(job->id)->status != JobStatus::kRunning; ++i) {
+    std::this_thread::sleep_for(10ms);
+  }
+  sqlite3* other = nullptr;
+  ASSERT_EQ(sqlite3_open(so.path.c_str(), &other), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(other, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr), SQLITE_OK);
+  for (int i = 0; i < 3000 && ex.running() > 0; ++i) std::this_thread::sleep_for(10ms);
+  sqlite3_exec(other, "ROLLBACK", nullptr, nullptr, nullptr);
+  sqlite3_close(other);
+  ASSERT_EQ(ex.running(), 0);
+  ASSERT_EQ(store->get_execution(job->id)->status, JobStatus::kRunning);  // the outcome was refused
+  std::this_thread::sleep_for(600ms);  // its lease runs out
+  ASSERT_TRUE(ex.submit({"go", set, 0, r.to_json().dump(), true}).ok());  // wakes the worker: the oldest first
+  std::optional<storage::ExecutionRecord> rec;
+  for (int i = 0; i < 3000; ++i) {
+    rec = *store->get_execution(job->id);
+    if (rec->status == JobStatus::kSucceeded || rec->status == JobStatus::kFailed) break;
+    std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_TRUE(rec);
+  EXPECT_EQ(rec->status, JobStatus::kSucceeded) << rec->error.value_or("");
+  EXPECT_EQ(rec->attempts, 2);
+  auto reader = ex.events(job->id);
+  ASSERT_TRUE(reader.ok());
+  std::int64_t after = 0;
+  bool finished = false;
+  std::string text;
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (!finished && std::chrono::steady_clock::now() < deadline) text += (*reader)(&after, 500ms, &finished);
+  EXPECT_TRUE(finished);
+  EXPECT_NE(text.find("event: started"), std::string::npos) << text;
+  EXPECT_NE(text.find("event: succeeded"), std::string::npos) << text;
+  EXPECT_EQ(text.find("event: failed"), std::string::npos) << text;
+}
+
 TEST(LocalExecutionsTest, AQueuedJobDeletedWithItsVerbEndsItsStream) {
   auto store = storage::testing::store_backends().front().open("LocalExecutionsDeleted");
   ASSERT_TRUE(store);
