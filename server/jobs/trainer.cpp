@@ -387,13 +387,16 @@ bool Trainer::claim_and_build(std::int64_t verb_id) {
     claimed_ = verb_id;
   }
   const Status built = build(verb_id, claim ? claim->trained_through : -1);
-  if (claim) {
-    std::lock_guard c(claim_mu_);
-    claimed_ = 0;
-    // A release that fails leaves the lease to run out.
-    (void)store_.release_training(verb_id, owner_);
-  }
+  release_claim(verb_id);  // a build that stored nothing still holds it
   return static_cast<bool>(built);
+}
+
+void Trainer::release_claim(std::int64_t verb_id) {
+  std::lock_guard c(claim_mu_);
+  if (claimed_ != verb_id) return;
+  claimed_ = 0;
+  // A release that fails leaves the lease to run out.
+  (void)store_.release_training(verb_id, owner_);
 }
 
 Status Trainer::build(std::int64_t verb_id, std::int64_t stored_through) {
@@ -652,6 +655,7 @@ Status Trainer::build_unguarded(std::int64_t verb_id, std::int64_t claimed_throu
     const std::int64_t built_through = s.through;
     auto versions = s.versions;
     bound_memory();
+    release_claim(verb_id);
     std::lock_guard lock(mu_);
     auto& through = stored_through_[verb_id];
     through = std::max(through, built_through);

@@ -190,6 +190,10 @@ class Trainer {
   // sets are read again before anything is retrained.
   Status build(std::int64_t verb_id, std::int64_t stored_through);
   Status build_unguarded(std::int64_t verb_id, std::int64_t stored_through);
+  // Gives up the claim of `verb_id` if this process holds it. A stored
+  // build does so before its waiters wake: no write of the build lands
+  // after the answers it unblocks.
+  void release_claim(std::int64_t verb_id);
   // Reads the training backlog: verbs with changes pending become dirty.
   void poll_backlog();
   // Renews the claim of the build in progress every third of the lease.
