@@ -34,6 +34,75 @@ using namespace std::chrono_literals;
 using nlohmann::json;
 using storage::JobStatus;
 
+// Verb go and a scenario set of one open field in `store`; the set's id.
+std::int64_t add_go_and_open_field(storage::Store& store) {
+  EXPECT_TRUE(store.create_verb("go", {"agent", "place"}, std::nullopt).ok());
+  const json scenarios = json::array({sim::scenario_to_json(verbd::testing::open_field(2, 0))});
+  auto set = store.create_scenario_set("open", scenarios.dump(), 1, std::nullopt);
+  EXPECT_TRUE(set.ok());
+  return set.ok() ? set->id : 0;
+}
+
+// A teaching episode of go on scenario 0 of `set`.
+storage::NewExecution go_episode(std::int64_t set, std::int32_t max_actions, std::int32_t iterations) {
+  ExecutionRequest r;
+  r.binding = {{"agent", "person"}, {"place", "place"}};
+  r.iterations = iterations;
+  r.max_actions = max_actions;
+  return {"go", set, 0, r.to_json().dump(), true};
+}
+
+// A SQLite store on a file of its own (`name` in the scratch folder) whose
+// writes give up after 50 ms of waiting for the file's write lock, so that
+// another connection holding it (WriteLock) makes them fail: kUnavailable,
+// the database failing for now.
+std::unique_ptr<storage::Store> impatient_sqlite_store(const std::string& name, std::string* path) {
+  storage::SqliteOptions so;
+  so.path = (storage::testing::backend_scratch_dir() / name).string();
+  so.busy_timeout_ms = 50;
+  *path = so.path;
+  auto opened = storage::SqliteStore::open(so);
+  EXPECT_TRUE(opened.ok()) << opened.error().message;
+  return opened.ok() ? std::unique_ptr<storage::Store>(std::move(opened).value()) : nullptr;
+}
+
+// Another connection's write lock on a SQLite file, held until release().
+class WriteLock {
+ public:
+  explicit WriteLock(const std::string& path) {
+    held_ = sqlite3_open(path.c_str(), &db_) == SQLITE_OK &&
+            sqlite3_exec(db_, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr) == SQLITE_OK;
+  }
+  ~WriteLock() { release(); }
+  WriteLock(const WriteLock&) = delete;
+  WriteLock& operator=(const WriteLock&) = delete;
+  bool held() const { return held_; }
+  void release() {
+    if (db_ == nullptr) return;
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    sqlite3_close(db_);
+    db_ = nullptr;
+  }
+
+ private:
+  sqlite3* db_ = nullptr;
+  bool held_ = false;
+};
+
+// The text of job `id`'s event stream through `ex`, until the stream ends
+// (`*finished`) or 30 s pass.
+std::string stream_text(Executions& ex, std::int64_t id, bool* finished) {
+  *finished = false;
+  auto reader = ex.events(id);
+  EXPECT_TRUE(reader.ok());
+  if (!reader.ok()) return "";
+  std::int64_t after = 0;
+  std::string text;
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (!*finished && std::chrono::steady_clock::now() < deadline) text += (*reader)(&after, 500ms, finished);
+  return text;
+}
+
 class SharedExecutionsTest : public ::testing::TestWithParam<storage::testing::Backend> {
  protected:
   void SetUp() override {
@@ -42,11 +111,7 @@ class SharedExecutionsTest : public ::testing::TestWithParam<storage::testing::B
     store_ = GetParam().open(tag);
     if (!store_ && GetParam().name == "sqlite") FAIL() << GetParam().skip_reason;
     if (!store_) GTEST_SKIP() << GetParam().skip_reason;
-    ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
-    const json scenarios = json::array({sim::scenario_to_json(verbd::testing::open_field(2, 0))});
-    auto set = store_->create_scenario_set("open", scenarios.dump(), 1, std::nullopt);
-    ASSERT_TRUE(set.ok());
-    set_ = set->id;
+    set_ = add_go_and_open_field(*store_);
   }
   void TearDown() override {
     workers_.clear();
@@ -73,12 +138,7 @@ class SharedExecutionsTest : public ::testing::TestWithParam<storage::testing::B
     return *workers_.back();
   }
   std::int64_t submit(std::int32_t max_actions, std::int32_t iterations) {
-    ExecutionRequest r;
-    r.binding = {{"agent", "person"}, {"place", "place"}};
-    r.iterations = iterations;
-    r.max_actions = max_actions;
-    storage::NewExecution job{"go", set_, 0, r.to_json().dump(), true};
-    auto rec = api_->submit(job);
+    auto rec = api_->submit(go_episode(set_, max_actions, iterations));
     EXPECT_TRUE(rec.ok()) << rec.error().message;
     return rec.ok() ? rec->id : 0;
   }
@@ -258,16 +318,10 @@ TEST_P(SharedExecutionsTest, ARowTheWorkerHoldsButDoesNotRunIsHandedBack) {
 TEST_P(SharedExecutionsTest, AJobWhoseOutcomeCouldNotBeStoredIsHandedBackAndRunsAgain) {
   if (GetParam().name != "sqlite") GTEST_SKIP() << "the write lock of a SQLite file, taken from outside";
   api_.reset();
-  store_.reset();
-  storage::SqliteOptions so;
-  so.path = (storage::testing::backend_scratch_dir() / "outcome-busy.db").string();
-  so.busy_timeout_ms = 50;
-  auto opened = storage::SqliteStore::open(so);
-  ASSERT_TRUE(opened.ok()) << opened.error().message;
-  store_ = std::move(opened).value();
-  ASSERT_TRUE(store_->create_verb("go", {"agent", "place"}, std::nullopt).ok());
-  const json scenarios = json::array({sim::scenario_to_json(verbd::testing::open_field(2, 0))});
-  set_ = store_->create_scenario_set("open", scenarios.dump(), 1, std::nullopt)->id;
+  std::string path;
+  store_ = impatient_sqlite_store("outcome-busy.db", &path);
+  ASSERT_NE(store_, nullptr);
+  set_ = add_go_and_open_field(*store_);
   start_api();
   auto o = shared(2);
   o.lease = 10s;  // no lease runs out while the lock is held
@@ -279,14 +333,12 @@ TEST_P(SharedExecutionsTest, AJobWhoseOutcomeCouldNotBeStoredIsHandedBackAndRuns
   const auto id = submit(10, 100);
   wait_for(id, [](const auto& r) { return r.status == JobStatus::kRunning; });
 
-  sqlite3* other = nullptr;
-  ASSERT_EQ(sqlite3_open(so.path.c_str(), &other), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(other, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr), SQLITE_OK);
+  WriteLock lock(path);
+  ASSERT_TRUE(lock.held());
   for (int i = 0; i < 6000 && w.running() > 1; ++i) std::this_thread::sleep_for(10ms);
   const int running_while_locked = w.running();
   auto during = store_->get_execution(id);  // reads go on
-  sqlite3_exec(other, "ROLLBACK", nullptr, nullptr, nullptr);
-  sqlite3_close(other);
+  lock.release();
   ASSERT_EQ(running_while_locked, 1) << "the job never ended";
   ASSERT_TRUE(during.ok());
   EXPECT_EQ(during->status, JobStatus::kRunning);  // its outcome was refused
@@ -358,49 +410,36 @@ TEST_P(SharedExecutionsTest, AQueuedJobIsCancelledAtOnceAndTheQueueIsBounded) {
   EXPECT_TRUE(api_->submit({"go", set_, 0, r.to_json().dump(), true}).ok());  // room again
 }
 
-// The store of one process (SQLite, in-memory logs): a queued job deleted
-// with its verb ends its event stream (failed) once the worker finds the
-// queue empty, instead of leaving its readers waiting.
 // One process on a SQLite file: a job whose outcome could not be stored
 // (the file's write lock held from outside) stays running in the store and
 // is claimed again once its lease runs out. The new attempt gets an event
 // log of its own (the first one was closed), whose stream ends with the
 // stored outcome.
 TEST(LocalExecutionsTest, AJobRunAgainAfterItsOutcomeWasLostGetsALogOfItsOwn) {
-  storage::SqliteOptions so;
-  so.path = (storage::testing::backend_scratch_dir() / "local-outcome-busy.db").string();
-  so.busy_timeout_ms = 50;
-  auto opened = storage::SqliteStore::open(so);
-  ASSERT_TRUE(opened.ok()) << opened.error().message;
-  auto store = std::move(opened).value();
-  ASSERT_TRUE(store->create_verb("go", {"agent", "place"}, std::nullopt).ok());
-  const json scenarios = json::array({sim::scenario_to_json(verbd::testing::open_field(2, 0))});
-  const auto set = store->create_scenario_set("open", scenarios.dump(), 1, std::nullopt)->id;
+  std::string path;
+  auto store = impatient_sqlite_store("local-outcome-busy.db", &path);
+  ASSERT_NE(store, nullptr);
+  const auto set = add_go_and_open_field(*store);
   ExecutionOptions o;
   o.workers = 1;
   o.lease = 500ms;
   o.renew_every = 100ms;
   Executions ex(*store, o);
   ASSERT_TRUE(ex.start().ok());
-  ExecutionRequest r;
-  r.binding = {{"agent", "person"}, {"place", "place"}};
-  r.iterations = 100;
-  r.max_actions = 10;
-  const auto job = ex.submit({"go", set, 0, r.to_json().dump(), true});
+  const auto job = ex.submit(go_episode(set, 10, 100));
   ASSERT_TRUE(job.ok());
   for (int i = 0; i < 500 && store->get_execution(job->id)->status != JobStatus::kRunning; ++i) {
     std::this_thread::sleep_for(10ms);
   }
-  sqlite3* other = nullptr;
-  ASSERT_EQ(sqlite3_open(so.path.c_str(), &other), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(other, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr), SQLITE_OK);
-  for (int i = 0; i < 3000 && ex.running() > 0; ++i) std::this_thread::sleep_for(10ms);
-  sqlite3_exec(other, "ROLLBACK", nullptr, nullptr, nullptr);
-  sqlite3_close(other);
+  {
+    WriteLock lock(path);
+    ASSERT_TRUE(lock.held());
+    for (int i = 0; i < 3000 && ex.running() > 0; ++i) std::this_thread::sleep_for(10ms);
+  }
   ASSERT_EQ(ex.running(), 0);
   ASSERT_EQ(store->get_execution(job->id)->status, JobStatus::kRunning);  // the outcome was refused
   std::this_thread::sleep_for(600ms);  // its lease runs out
-  ASSERT_TRUE(ex.submit({"go", set, 0, r.to_json().dump(), true}).ok());  // wakes the worker: the oldest first
+  ASSERT_TRUE(ex.submit(go_episode(set, 10, 100)).ok());  // wakes the worker: the oldest first
   std::optional<storage::ExecutionRecord> rec;
   for (int i = 0; i < 3000; ++i) {
     rec = *store->get_execution(job->id);
@@ -410,48 +449,35 @@ TEST(LocalExecutionsTest, AJobRunAgainAfterItsOutcomeWasLostGetsALogOfItsOwn) {
   ASSERT_TRUE(rec);
   EXPECT_EQ(rec->status, JobStatus::kSucceeded) << rec->error.value_or("");
   EXPECT_EQ(rec->attempts, 2);
-  auto reader = ex.events(job->id);
-  ASSERT_TRUE(reader.ok());
-  std::int64_t after = 0;
   bool finished = false;
-  std::string text;
-  const auto deadline = std::chrono::steady_clock::now() + 30s;
-  while (!finished && std::chrono::steady_clock::now() < deadline) text += (*reader)(&after, 500ms, &finished);
+  const std::string text = stream_text(ex, job->id, &finished);
   EXPECT_TRUE(finished);
   EXPECT_NE(text.find("event: started"), std::string::npos) << text;
   EXPECT_NE(text.find("event: succeeded"), std::string::npos) << text;
   EXPECT_EQ(text.find("event: failed"), std::string::npos) << text;
 }
 
+// The store of one process (SQLite, in-memory logs): a queued job deleted
+// with its verb ends its event stream (failed) once the worker finds the
+// queue empty, instead of leaving its readers waiting.
 TEST(LocalExecutionsTest, AQueuedJobDeletedWithItsVerbEndsItsStream) {
   auto store = storage::testing::store_backends().front().open("LocalExecutionsDeleted");
   ASSERT_TRUE(store);
-  ASSERT_TRUE(store->create_verb("go", {"agent", "place"}, std::nullopt).ok());
-  const json scenarios = json::array({sim::scenario_to_json(verbd::testing::open_field(2, 0))});
-  const auto set = store->create_scenario_set("open", scenarios.dump(), 1, std::nullopt)->id;
+  const auto set = add_go_and_open_field(*store);
   ExecutionOptions o;
   o.workers = 1;
   Executions ex(*store, o);
   ASSERT_TRUE(ex.start().ok());
-  ExecutionRequest r;
-  r.binding = {{"agent", "person"}, {"place", "place"}};
-  r.iterations = 1000;
-  r.max_actions = 400;
-  const auto running = ex.submit({"go", set, 0, r.to_json().dump(), true});
+  const auto running = ex.submit(go_episode(set, 400, 1000));
   ASSERT_TRUE(running.ok());
   for (int i = 0; i < 500 && store->get_execution(running->id)->status != JobStatus::kRunning; ++i) {
     std::this_thread::sleep_for(10ms);
   }
-  const auto queued = ex.submit({"go", set, 0, r.to_json().dump(), true});
+  const auto queued = ex.submit(go_episode(set, 400, 1000));
   ASSERT_TRUE(queued.ok());
   ASSERT_TRUE(store->delete_verb("go").ok());
-  auto reader = ex.events(queued->id);
-  ASSERT_TRUE(reader.ok());
-  std::int64_t after = 0;
   bool finished = false;
-  std::string text;
-  const auto deadline = std::chrono::steady_clock::now() + 30s;
-  while (!finished && std::chrono::steady_clock::now() < deadline) text += (*reader)(&after, 500ms, &finished);
+  const std::string text = stream_text(ex, queued->id, &finished);
   EXPECT_TRUE(finished);
   EXPECT_NE(text.find("event: failed"), std::string::npos) << text;
 }
