@@ -4,7 +4,7 @@ target_link_libraries(verbd_cli PUBLIC verbd_teach verbd_sim CLI11::CLI11)
 
 # `verbd serve`: the daemon (config, JSON logging, signals) on the REST API.
 find_package(spdlog REQUIRED)
-add_library(verbd_serve STATIC serve_command.cpp worker_command.cpp serve_config.cpp json_log.cpp http_server.cpp request_stream.cpp)
+add_library(verbd_serve STATIC serve_command.cpp worker_command.cpp serve_config.cpp process_start.cpp json_log.cpp http_server.cpp request_stream.cpp)
 target_link_libraries(verbd_serve PUBLIC verbd_api CLI11::CLI11 spdlog::spdlog Threads::Threads)
 target_link_libraries(verbd_cli PUBLIC verbd_serve)
 

@@ -20,6 +20,7 @@
 #include "server/commands.h"
 #include "server/http_server.h"
 #include "server/json_log.h"
+#include "server/process_start.h"
 #include "server/serve_config.h"
 #include "storage/open_store.h"
 
@@ -30,29 +31,16 @@ namespace {
 using nlohmann::json;
 
 int run_serve(const server::ServeConfig& cfg) {
-  // Signals are taken synchronously by this thread (sigtimedwait below):
-  // block them before any other thread exists so every thread inherits the mask.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-  signal(SIGPIPE, SIG_IGN);
-
+  // Signals are taken synchronously by this thread (sigtimedwait below).
+  const sigset_t signals = server::block_stop_signals();
   auto log = server::make_json_logger(cfg.log_level);
-  auto fail = [&](const std::string& what) {
-    log(api::LogLevel::kError, {{"msg", "cannot start"}, {"error", what}});
-    std::cerr << "verbd serve: " << what << "\n";
-    return 1;
-  };
+  const auto fail = server::start_failure(log, "verbd serve");
 
   std::string host;
   int port = 0;
   std::string error;
   if (!server::split_listen(cfg.listen, &host, &port, &error)) return fail(error);
-  if (cfg.lease_renew_seconds * 2 > cfg.lease_seconds) {
-    return fail("--lease-renew-seconds must be at most half of --lease-seconds (a late renewal must not lose the job)");
-  }
+  if (auto bad = server::lease_flags_error(cfg.lease_seconds, cfg.lease_renew_seconds)) return fail(*bad);
   // Anyone who can reach a non-loopback address could change every model:
   // serving it without keys must be asked for by name.
   if (!server::is_loopback_host(host) && cfg.api_keys.empty() && !cfg.allow_unauthenticated) {
@@ -68,10 +56,7 @@ int run_serve(const server::ServeConfig& cfg) {
   store_options.max_batch = cfg.max_write_batch;
   // Stored demonstrations get the upload route's work-limit check before they train.
   store_options.training_check = server::stored_trace_check(cfg.work_limits);
-  store_options.on_excluded = [log](const std::string& verb, std::int64_t id, const std::string& why) {
-    log(api::LogLevel::kWarn, {{"msg", "stored demonstration left out of training: over the work limits"},
-                               {"verb", verb}, {"demonstration", id}, {"why", why}});
-  };
+  store_options.on_excluded = server::log_excluded_demonstration(log);
   // A PostgreSQL URI: the store other replicas and `verbd worker` processes
   // share (jobs are claimed with leases, their events go through it).
   const bool shared = storage::is_postgres_url(cfg.db);

@@ -26,6 +26,7 @@
 #include <thread>
 
 #include "server/commands.h"
+#include "server/process_start.h"
 #include "server/jobs/executions.h"
 #include "server/jobs/trainer.h"
 #include "server/json_log.h"
@@ -83,27 +84,15 @@ std::string metrics_text(const jobs::Executions& ex, const jobs::Trainer* traine
 }
 
 int run_worker(const WorkerConfig& cfg) {
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-  signal(SIGPIPE, SIG_IGN);
-
+  const sigset_t signals = server::block_stop_signals();
   auto log = server::make_json_logger(cfg.log_level);
-  auto fail = [&](const std::string& what) {
-    log(api::LogLevel::kError, {{"msg", "cannot start"}, {"error", what}});
-    std::cerr << "verbd worker: " << what << "\n";
-    return 1;
-  };
+  const auto fail = server::start_failure(log, "verbd worker");
   if (!storage::is_postgres_url(cfg.db)) {
     return fail("--db " + cfg.db + " is a SQLite file, which one process owns: `verbd worker` needs the shared "
                 "PostgreSQL store (--db postgresql://user@host/db); with SQLite, run the jobs in the daemon "
                 "(`verbd serve --workers N`)");
   }
-  if (cfg.lease_renew_seconds * 2 > cfg.lease_seconds) {
-    return fail("--lease-renew-seconds must be at most half of --lease-seconds (a late renewal must not lose the job)");
-  }
+  if (auto bad = server::lease_flags_error(cfg.lease_seconds, cfg.lease_renew_seconds)) return fail(*bad);
   std::string host;
   int port = 0;
   std::string error;
@@ -113,10 +102,7 @@ int run_worker(const WorkerConfig& cfg) {
   // Enough connections for the simulator threads, the lease keeper, the trainer and the ops port.
   store_options.pool_size = std::max(cfg.db_pool_size, cfg.workers + 4);
   store_options.training_check = server::stored_trace_check(cfg.training.work_limits);
-  store_options.on_excluded = [log](const std::string& verb, std::int64_t id, const std::string& why) {
-    log(api::LogLevel::kWarn, {{"msg", "stored demonstration left out of training: over the work limits"},
-                               {"verb", verb}, {"demonstration", id}, {"why", why}});
-  };
+  store_options.on_excluded = server::log_excluded_demonstration(log);
   auto opened = storage::open_store(cfg.db, store_options);
   if (!opened) return fail(opened.error().message);
   std::unique_ptr<storage::Store> store = std::move(opened).value();
