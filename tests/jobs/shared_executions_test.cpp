@@ -52,6 +52,25 @@ storage::NewExecution go_episode(std::int64_t set, std::int32_t max_actions, std
   return {"go", set, 0, r.to_json().dump(), true};
 }
 
+// Job `id`'s record once `done` holds of it, or as it is after `limit`.
+storage::ExecutionRecord wait_for_record(storage::Store& store, std::int64_t id,
+                                         const std::function<bool(const storage::ExecutionRecord&)>& done,
+                                         std::chrono::seconds limit = 60s) {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  for (;;) {
+    auto rec = store.get_execution(id);
+    EXPECT_TRUE(rec.ok());
+    if (!rec.ok() || done(*rec) || std::chrono::steady_clock::now() > deadline) return rec.ok() ? *rec : storage::ExecutionRecord{};
+    std::this_thread::sleep_for(20ms);
+  }
+}
+
+bool is_running(const storage::ExecutionRecord& r) { return r.status == JobStatus::kRunning; }
+
+bool ended(const storage::ExecutionRecord& r) {
+  return r.status == JobStatus::kSucceeded || r.status == JobStatus::kFailed || r.status == JobStatus::kCancelled;
+}
+
 // A SQLite store on a file of its own (`name` in the scratch folder) whose
 // writes give up after 50 ms of waiting for the file's write lock, so that
 // another connection holding it (WriteLock) makes them fail: kUnavailable,
@@ -144,16 +163,13 @@ class SharedExecutionsTest : public ::testing::TestWithParam<storage::testing::B
   }
   storage::ExecutionRecord wait_for(std::int64_t id, const std::function<bool(const storage::ExecutionRecord&)>& done,
                                     std::chrono::seconds limit = 60s) {
-    const auto deadline = std::chrono::steady_clock::now() + limit;
-    for (;;) {
-      auto rec = store_->get_execution(id);
-      EXPECT_TRUE(rec.ok());
-      if (!rec.ok() || done(*rec) || std::chrono::steady_clock::now() > deadline) return rec.ok() ? *rec : storage::ExecutionRecord{};
-      std::this_thread::sleep_for(20ms);
-    }
+    return wait_for_record(*store_, id, done, limit);
   }
-  static bool ended(const storage::ExecutionRecord& r) {
-    return r.status == JobStatus::kSucceeded || r.status == JobStatus::kFailed || r.status == JobStatus::kCancelled;
+  // The names of the job's events through the API side, in order.
+  std::vector<std::string> event_names(std::int64_t id) {
+    std::vector<std::string> names;
+    for (const auto& e : read_events(id)) names.push_back(e.second);
+    return names;
   }
   // The job's events through the API side, until its stream ends.
   std::vector<std::pair<std::int64_t, std::string>> read_events(std::int64_t id) {
@@ -215,7 +231,7 @@ TEST_P(SharedExecutionsTest, ACancelThroughTheApiSideReachesTheWorker) {
   start_api();
   add_worker();
   const auto id = submit(400, 1000);  // minutes of planning if not stopped
-  wait_for(id, [](const auto& r) { return r.status == JobStatus::kRunning; });
+  wait_for(id, is_running);
   std::this_thread::sleep_for(200ms);
   const auto asked = std::chrono::steady_clock::now();
   auto c = api_->cancel(id);
@@ -238,7 +254,7 @@ TEST_P(SharedExecutionsTest, AStoppingWorkerHandsItsJobBackToAnother) {
   const auto id = submit(400, 1000);
   {
     Executions& w1 = add_worker();
-    wait_for(id, [](const auto& r) { return r.status == JobStatus::kRunning; });
+    wait_for(id, is_running);
     w1.shutdown();  // SIGTERM of a worker process
   }
   auto back = store_->get_execution(id);
@@ -246,14 +262,12 @@ TEST_P(SharedExecutionsTest, AStoppingWorkerHandsItsJobBackToAnother) {
   EXPECT_EQ(back->attempts, 2);
   EXPECT_FALSE(back->worker);
   add_worker();
-  wait_for(id, [](const auto& r) { return r.status == JobStatus::kRunning; });
+  wait_for(id, is_running);
   ASSERT_TRUE(api_->cancel(id).ok());
   auto rec = wait_for(id, ended, 20s);
   EXPECT_EQ(rec.status, JobStatus::kCancelled);
   EXPECT_EQ(rec.attempts, 2);
-  auto events = read_events(id);
-  std::vector<std::string> names;
-  for (const auto& e : events) names.push_back(e.second);
+  const auto names = event_names(id);
   // queued, started, progress…, queued (handed back), started, progress…, cancelled.
   EXPECT_EQ(std::count(names.begin(), names.end(), "started"), 2);
   EXPECT_EQ(std::count(names.begin(), names.end(), "queued"), 2);
@@ -284,7 +298,7 @@ TEST_P(SharedExecutionsTest, ARowTheWorkerHoldsButDoesNotRunIsHandedBack) {
   start_api();
   Executions& w = add_worker();  // one thread
   const auto busy = submit(400, 1000);
-  wait_for(busy, [](const auto& r) { return r.status == JobStatus::kRunning; });
+  wait_for(busy, is_running);
   const auto orphan = submit(3, 30);
   // Taken under the worker's name while its only thread is busy: as if its
   // outcome had failed to store, the row is "running" on w with no thread.
@@ -300,9 +314,7 @@ TEST_P(SharedExecutionsTest, ARowTheWorkerHoldsButDoesNotRunIsHandedBack) {
   auto rec = wait_for(orphan, ended);
   EXPECT_EQ(rec.status, JobStatus::kSucceeded) << rec.error.value_or("");
   EXPECT_EQ(rec.attempts, 2);
-  auto events = read_events(orphan);
-  std::vector<std::string> names;
-  for (const auto& e : events) names.push_back(e.second);
+  const auto names = event_names(orphan);
   EXPECT_EQ(std::count(names.begin(), names.end(), "queued"), 2);  // submitted, handed back
   EXPECT_EQ(names.back(), "succeeded");
 }
@@ -329,9 +341,9 @@ TEST_P(SharedExecutionsTest, AJobWhoseOutcomeCouldNotBeStoredIsHandedBackAndRuns
   ASSERT_TRUE(workers_.back()->start().ok());
   Executions& w = *workers_.back();
   const auto busy = submit(400, 1000);
-  wait_for(busy, [](const auto& r) { return r.status == JobStatus::kRunning; });
+  wait_for(busy, is_running);
   const auto id = submit(10, 100);
-  wait_for(id, [](const auto& r) { return r.status == JobStatus::kRunning; });
+  wait_for(id, is_running);
 
   WriteLock lock(path);
   ASSERT_TRUE(lock.held());
@@ -346,9 +358,7 @@ TEST_P(SharedExecutionsTest, AJobWhoseOutcomeCouldNotBeStoredIsHandedBackAndRuns
   auto rec = wait_for(id, ended);
   EXPECT_EQ(rec.status, JobStatus::kSucceeded) << rec.error.value_or("");
   EXPECT_EQ(rec.attempts, 2);
-  auto events = read_events(id);
-  std::vector<std::string> names;
-  for (const auto& e : events) names.push_back(e.second);
+  const auto names = event_names(id);
   EXPECT_EQ(std::count(names.begin(), names.end(), "failed"), 0);
   EXPECT_EQ(std::count(names.begin(), names.end(), "succeeded"), 1);
   ASSERT_EQ(std::count(names.begin(), names.end(), "started"), 2);
@@ -428,9 +438,7 @@ TEST(LocalExecutionsTest, AJobRunAgainAfterItsOutcomeWasLostGetsALogOfItsOwn) {
   ASSERT_TRUE(ex.start().ok());
   const auto job = ex.submit(go_episode(set, 10, 100));
   ASSERT_TRUE(job.ok());
-  for (int i = 0; i < 500 && store->get_execution(job->id)->status != JobStatus::kRunning; ++i) {
-    std::this_thread::sleep_for(10ms);
-  }
+  wait_for_record(*store, job->id, is_running, 5s);
   {
     WriteLock lock(path);
     ASSERT_TRUE(lock.held());
@@ -440,15 +448,9 @@ TEST(LocalExecutionsTest, AJobRunAgainAfterItsOutcomeWasLostGetsALogOfItsOwn) {
   ASSERT_EQ(store->get_execution(job->id)->status, JobStatus::kRunning);  // the outcome was refused
   std::this_thread::sleep_for(600ms);  // its lease runs out
   ASSERT_TRUE(ex.submit(go_episode(set, 10, 100)).ok());  // wakes the worker: the oldest first
-  std::optional<storage::ExecutionRecord> rec;
-  for (int i = 0; i < 3000; ++i) {
-    rec = *store->get_execution(job->id);
-    if (rec->status == JobStatus::kSucceeded || rec->status == JobStatus::kFailed) break;
-    std::this_thread::sleep_for(10ms);
-  }
-  ASSERT_TRUE(rec);
-  EXPECT_EQ(rec->status, JobStatus::kSucceeded) << rec->error.value_or("");
-  EXPECT_EQ(rec->attempts, 2);
+  const auto rec = wait_for_record(*store, job->id, ended, 30s);
+  EXPECT_EQ(rec.status, JobStatus::kSucceeded) << rec.error.value_or("");
+  EXPECT_EQ(rec.attempts, 2);
   bool finished = false;
   const std::string text = stream_text(ex, job->id, &finished);
   EXPECT_TRUE(finished);
@@ -470,9 +472,7 @@ TEST(LocalExecutionsTest, AQueuedJobDeletedWithItsVerbEndsItsStream) {
   ASSERT_TRUE(ex.start().ok());
   const auto running = ex.submit(go_episode(set, 400, 1000));
   ASSERT_TRUE(running.ok());
-  for (int i = 0; i < 500 && store->get_execution(running->id)->status != JobStatus::kRunning; ++i) {
-    std::this_thread::sleep_for(10ms);
-  }
+  wait_for_record(*store, running->id, is_running, 5s);
   const auto queued = ex.submit(go_episode(set, 400, 1000));
   ASSERT_TRUE(queued.ok());
   ASSERT_TRUE(store->delete_verb("go").ok());
