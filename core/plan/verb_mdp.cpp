@@ -60,17 +60,14 @@ VerbMdp::VerbMdp(const sim::Scene& scene, const sim::RelationExtractor& extracto
     return false;
   });
   // The lifted DistanceDecreased propositions between two scene objects, with
-  // the objects and their starting gap: the hints measured by distance.
+  // the objects and their starting gap: the hints measured by their gap.
   std::vector<Hint> closing;
-  const std::vector<sim::ObjectState>& at_start = scene_.start;
   for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
     for (std::size_t j = 0; j < scene_.objects.size(); ++j) {
       const auto p = extractor_.prop(sim::Relation::kDistanceDecreased, i, j);
       if (!p || *p >= lifted_.size()) continue;
-      const double gap = std::hypot(at_start[i].x - at_start[j].x, at_start[i].y - at_start[j].y) -
-                         scene_.objects[i].radius - scene_.objects[j].radius;
-      if (gap < kMinHintGap) continue;
-      closing.push_back({lifted_[*p], static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), gap});
+      const auto a = static_cast<std::int32_t>(i), b = static_cast<std::int32_t>(j);
+      closing.push_back({lifted_[*p], a, b, gap(scene_.start, a, b)});
     }
   }
   for (NodeId a = 0; a < nodes; ++a) {
@@ -117,6 +114,7 @@ VerbMdp::State VerbMdp::initial() const {
   s.earlier_seen = earlier_seen(s.lifted, 0);
   std::vector<RecognitionEvent> events;
   s.recognizer.push_under_way(s.lifted, events);
+  enter_stage(s, nullptr);
   s.potential = compute_potential(s);
   return s;
 }
@@ -131,6 +129,7 @@ MdpStep<VerbMdp::State> VerbMdp::step(const State& s, int action) const {
   std::vector<RecognitionEvent> events;
   out.next.recognizer.push(out.next.lifted, events);
   out.next.earlier_seen = earlier_seen(out.next.lifted, s.earlier_seen);
+  enter_stage(out.next, &s);
   out.next.potential = compute_potential(out.next);
   if (forbidden(out.next) || out.next.recognizer.violated_now()) {
     out.cost = violation_cost_;
@@ -156,6 +155,7 @@ std::uint64_t VerbMdp::key(const State& s) const {
   }
   for (const auto& sc : s.world.scripts) mix((sc.intercepted ? 2 : 0) | (sc.arrived ? 1 : 0));
   mix(static_cast<std::int64_t>(s.earlier_seen));
+  for (double g : s.entry_gaps) mix(std::llround(g * 1000.0));
   mix(-1);
   for (NodeId n : s.recognizer.positive_nodes()) mix(n);
   mix(-2);
@@ -170,27 +170,47 @@ std::uint64_t VerbMdp::earlier_seen(const verbd::State& lifted, std::uint64_t be
   return before;
 }
 
+void VerbMdp::enter_stage(State& s, const State* before) const {
+  s.stage = stage(s);
+  if (before == nullptr) return;  // the start: the scene's gaps
+  if (before->stage == s.stage) {
+    s.entry_gaps = before->entry_gaps;
+    return;
+  }
+  const auto& hints = hints_[s.stage];
+  s.entry_gaps.clear();
+  if (std::none_of(hints.begin(), hints.end(), [](const Hint& h) { return h.a >= 0; })) return;
+  s.entry_gaps.assign(hints.size(), 0.0);
+  for (std::size_t k = 0; k < hints.size(); ++k) {
+    if (hints[k].a >= 0) s.entry_gaps[k] = gap(s.objects, hints[k].a, hints[k].b);
+  }
+}
+
+double VerbMdp::gap(const std::vector<sim::ObjectState>& objects, std::int32_t a, std::int32_t b) const {
+  const auto i = static_cast<std::size_t>(a), j = static_cast<std::size_t>(b);
+  return std::hypot(objects[i].x - objects[j].x, objects[i].y - objects[j].y) - scene_.objects[i].radius -
+         scene_.objects[j].radius;
+}
+
 double VerbMdp::compute_potential(const State& s) const {
   const std::int32_t h = s.recognizer.heuristic();
   if (h == Vfsm::kUnreachable) return unreachable_h_ + stage_hint_weight_;
-  const auto& hints = hints_[stage(s)];
+  const auto& hints = hints_[s.stage];
   if (hints.empty() || stage_hint_weight_ == 0) return static_cast<double>(h);
   double missing = 0;
-  for (const Hint& hint : hints) {
-    if (hint.a < 0) {
+  for (std::size_t k = 0; k < hints.size(); ++k) {
+    const Hint& hint = hints[k];
+    const double entry_gap = hint.a < 0 ? 0.0 : s.entry_gaps.empty() ? hint.start_gap : s.entry_gaps[k];
+    if (entry_gap < kMinHintGap) {
       missing += s.lifted.contains(hint.prop) ? 0 : 1;
       continue;
     }
-    const sim::ObjectState& x = s.objects[static_cast<std::size_t>(hint.a)];
-    const sim::ObjectState& y = s.objects[static_cast<std::size_t>(hint.b)];
-    const double gap = std::hypot(x.x - y.x, x.y - y.y) - scene_.objects[static_cast<std::size_t>(hint.a)].radius -
-                       scene_.objects[static_cast<std::size_t>(hint.b)].radius;
-    missing += distance_hint_share(gap, hint.start_gap);
+    missing += distance_hint_share(gap(s.objects, hint.a, hint.b), entry_gap);
   }
   return static_cast<double>(h) + stage_hint_weight_ * missing / static_cast<double>(hints.size());
 }
 
-double distance_hint_share(double gap, double start_gap) { return std::clamp(gap / start_gap, 0.0, 1.0); }
+double distance_hint_share(double gap, double entry_gap) { return std::clamp(gap / entry_gap, 0.0, 1.0); }
 
 bool VerbMdp::forbidden(const State& s) const {
   if (std::any_of(forbidden_.begin(), forbidden_.end(), [&](PropId c) { return s.lifted.contains(c); })) return true;

@@ -18,10 +18,12 @@
 //    times the share of them the state lacks. Inside a stage h is flat; the
 //    hints break the tie ("approach the place", where avoid's machine only
 //    says "be at the place"). A hint that the distance between two objects
-//    decreases is lacking by the share of the episode's starting gap between
-//    them (centre distance less both radii) still open, in [0, 1], not by
-//    whether the last step shrank it: a fast approach lacks less than a slow
-//    one (see distance_hint_share).
+//    decreases is lacking by the share of their gap (centre distance less
+//    both radii) at the stage's entry still open, in [0, 1], not by whether
+//    the last step shrank it: a fast approach lacks less than a slow one
+//    (see distance_hint_share). The entry, not the episode's start: a stage
+//    entered farther away than the start (a waypoint behind the robot, the
+//    place ahead) would otherwise find its hint at 1, flat.
 //  - the forbidden contacts, the Collision propositions between two roles
 //    that no stage's demonstrations held and no edge asks for: touching one
 //    is a violation (cost and terminal) — "never the enemy" — what positive
@@ -59,14 +61,15 @@
 namespace verbd {
 
 inline constexpr double kStageHintShare = 0.5;
-// A distance-decrease hint is measured by its gap only when the starting gap
-// is at least this (metres); a pair that starts touching keeps the 0/1 hint.
+// A distance-decrease hint is measured by its gap only when the gap at the
+// stage's entry is at least this (metres); a pair that enters it touching
+// keeps the 0/1 hint.
 inline constexpr double kMinHintGap = 0.05;
 
-// How much of a distance-decrease hint a state lacks: the share of the
-// starting gap still open, gap / start_gap clamped to [0, 1] (1: no closer
-// than at the start, 0: touching).
-double distance_hint_share(double gap, double start_gap);
+// How much of a distance-decrease hint a state lacks: the share of the gap
+// at the stage's entry still open, gap / entry_gap clamped to [0, 1] (1: no
+// closer than at the entry, 0: touching).
+double distance_hint_share(double gap, double entry_gap);
 
 class VerbMdp {
  public:
@@ -78,6 +81,11 @@ class VerbMdp {
     StreamingRecognizer recognizer;
     std::int32_t steps = 0;
     std::uint64_t earlier_seen = 0;  // bit k: the k-th "earlier" contact of an order has held
+    NodeId stage = 0;  // stage() of this state
+    // Per hint of `stage`, the gap it measures when the episode entered the
+    // stage (0 for a 0/1 hint); empty in the stage the episode starts in,
+    // whose gaps are the scene's (Hint::start_gap): no copy per step there.
+    std::vector<double> entry_gaps = {};
     double potential = 0;            // h(s), computed once when the state is made
   };
 
@@ -96,7 +104,12 @@ class VerbMdp {
  private:
   verbd::State lift(const verbd::State& grounded) const;
   NodeId stage(const State& s) const;  // the active non-terminal positive node nearest to acceptance
-  double compute_potential(const State& s) const;  // needs s.lifted and s.recognizer
+  double compute_potential(const State& s) const;  // needs s.lifted, s.recognizer, s.stage, s.entry_gaps
+  // Sets s.stage and s.entry_gaps from s.recognizer and s.objects, after
+  // `before` (none: the episode's start).
+  void enter_stage(State& s, const State* before) const;
+  // Centre distance less both radii of scene objects a and b.
+  double gap(const std::vector<sim::ObjectState>& objects, std::int32_t a, std::int32_t b) const;
   // `before` with the bits of the "earlier" contacts `lifted` holds.
   std::uint64_t earlier_seen(const verbd::State& lifted, std::uint64_t before) const;
 
@@ -112,8 +125,8 @@ class VerbMdp {
   // (propositions held in at least kStageHintShare of the stage's steps),
   // and the forbidden contacts (Collision propositions between two roles no
   // stage held and no edge asks for).
-  // A hint; a distance-decrease hint between objects a and b (scene
-  // indices) also carries the gap between them in the scene's first state.
+  // A hint; a distance-decrease hint also names its objects a and b (scene
+  // indices) and carries their gap in the scene's first state.
   struct Hint {
     PropId prop = 0;
     std::int32_t a = -1, b = -1;  // -1: a 0/1 hint

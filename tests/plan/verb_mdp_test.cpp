@@ -9,6 +9,7 @@
 
 #include "core/recognize/recognizer.h"
 #include "core/sim/generator.h"
+#include "core/sim/horizon.h"
 #include "core/teach/demonstrations.h"
 #include "core/teach/recognize_eval.h"
 #include "support/open_field.h"
@@ -251,6 +252,42 @@ TEST(Execute, AnInterceptorStartingFacingAwayClosesInAtOnce) {
     return std::hypot(at[0].x - at[1].x, at[0].y - at[1].y);
   };
   EXPECT_LT(distance(8), distance(0) - 1.0);
+}
+
+// go_via taught by the hard family's teacher (20 scenarios, seed 5), the
+// robot facing the place 3 m ahead and the waypoint 4 m behind it. Measured
+// against the starting gap, the place hint of the stage after the waypoint
+// sat at 1 there (the robot 7 m from the place, farther than at the start):
+// no direction, and the robot ran out its horizon at the waypoint (neither
+// after 98 actions). Measured against the gap at the stage's entry, it
+// turns back for the place.
+TEST(Execute, AStageEnteredFartherAwayThanTheStartStillLeadsOn) {
+  SymbolTable symbols;
+  auto demos = teacher_demonstrations("generated", {"go_via"}, symbols, 20, 5, sim::ScenarioFamily::kHard);
+  ASSERT_TRUE(demos.ok()) << demos.error().describe();
+  std::vector<Pmts> lifted;
+  for (const auto& d : demos->by_verb.at("go_via")) {
+    lifted.push_back(lift_trace(d.trace, *sim::bind_roles(d.scenario, "go_via"), symbols));
+  }
+  const Vfsm positive = learn_vfsm(VfsmKind::kSignature, lifted, symbols);
+  sim::Scenario sc;
+  sc.verb = "go_via";
+  sim::ObjectSpec person{"person", sim::ObjectClass::kAgent, {}, 0.25};
+  person.start = {10, 10, 0, 0, 0, 0};
+  sim::ObjectSpec waypoint{"waypoint", sim::ObjectClass::kObstacle, {}, 0.5};
+  waypoint.start = {6, 10, 0, 0, 0, 0};
+  sim::ObjectSpec place{"place", sim::ObjectClass::kObstacle, {}, 0.5};
+  place.start = {13, 10, 0, 0, 0, 0};
+  sc.objects = {person, waypoint, place};
+  const RoleBinding binding = {{"agent", "person"}, {"waypoint", "waypoint"}, {"place", "place"}};
+  const auto horizon = sim::scene_horizon(sc, "go_via", binding);
+  ASSERT_TRUE(horizon.ok()) << horizon.error().describe();
+  ExecuteOptions options;
+  options.max_actions = horizon->max_actions;
+  auto ex = execute(sc, "go_via", binding, positive, nullptr, symbols, options);
+  ASSERT_TRUE(ex.ok()) << ex.error().describe();
+  EXPECT_EQ(ex->verdict.label, Label::kSuccess);
+  EXPECT_TRUE(ex->accepted);
 }
 
 TEST(Execute, CancelStopsBeforeTheFirstAction) {
