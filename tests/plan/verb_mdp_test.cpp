@@ -200,7 +200,7 @@ TEST(VerbMdp, ADistanceHintCountsHowMuchOfTheGapIsClosed) {
   EXPECT_DOUBLE_EQ(distance_hint_share(4, 4), 1.0);
   EXPECT_DOUBLE_EQ(distance_hint_share(1, 4), 0.25);
   EXPECT_DOUBLE_EQ(distance_hint_share(-0.1, 4), 0.0);  // touching
-  EXPECT_DOUBLE_EQ(distance_hint_share(6, 4), 1.0);     // farther than at the start: wholly lacking
+  EXPECT_DOUBLE_EQ(distance_hint_share(6, 4), 1.0);     // farther than at the entry: wholly lacking
   // go's stage hints are "the distance to the place decreases". Two ways
   // towards the place 6 m ahead, both closing at their last step: the faster
   // one has closed more of the gap, so it lacks less of the hints.
