@@ -218,6 +218,31 @@ TEST(VerbMdp, ADistanceHintCountsHowMuchOfTheGapIsClosed) {
   EXPECT_LT(mdp.potential(slow), mdp.potential(s0));
 }
 
+// The sig machine of `verb` learned from the hard family teacher's
+// demonstrations of `count` generated scenarios (seed 5).
+Vfsm learned_from_hard_teacher(const char* verb, std::size_t count, SymbolTable& symbols) {
+  auto demos =
+      teacher_demonstrations("generated", {verb}, symbols, count, 5, sim::ScenarioFamily::kHard);
+  EXPECT_TRUE(demos.ok()) << demos.error().describe();
+  std::vector<Pmts> lifted;
+  if (demos.ok()) {
+    for (const auto& d : demos->by_verb.at(verb)) {
+      lifted.push_back(lift_trace(d.trace, *sim::bind_roles(d.scenario, verb), symbols));
+    }
+  }
+  return learn_vfsm(VfsmKind::kSignature, lifted, symbols);
+}
+
+// A scenario of `verb`: the agent "person" (at rest at `start`) and two more
+// objects.
+sim::Scenario person_and_two(const char* verb, sim::ObjectState start, sim::ObjectSpec second,
+                             sim::ObjectSpec third) {
+  sim::Scenario sc;
+  sc.verb = verb;
+  sc.objects = {{"person", sim::ObjectClass::kAgent, start, 0.25}, std::move(second), std::move(third)};
+  return sc;
+}
+
 // An intercept taught by the hard family's teacher (8 scenarios, seed 5)
 // and a robot that starts facing away from the enemy (at 155°), which heads
 // for a place 5 m beyond it. Counted 0/1, "the distance to the enemy
@@ -226,22 +251,10 @@ TEST(VerbMdp, ADistanceHintCountsHowMuchOfTheGapIsClosed) {
 // the gap, the robot closes in at once (1.36 m) and touches the enemy.
 TEST(Execute, AnInterceptorStartingFacingAwayClosesInAtOnce) {
   SymbolTable symbols;
-  auto demos = teacher_demonstrations("generated", {"intercept"}, symbols, 8, 5, sim::ScenarioFamily::kHard);
-  ASSERT_TRUE(demos.ok()) << demos.error().describe();
-  std::vector<Pmts> lifted;
-  for (const auto& d : demos->by_verb.at("intercept")) {
-    lifted.push_back(lift_trace(d.trace, *sim::bind_roles(d.scenario, "intercept"), symbols));
-  }
-  const Vfsm positive = learn_vfsm(VfsmKind::kSignature, lifted, symbols);
-  sim::Scenario sc;
-  sc.verb = "intercept";
-  sim::ObjectSpec person{"person", sim::ObjectClass::kAgent, {}, 0.25};
-  person.start = {10, 10, 3.6, 0, 0, 0};
-  sim::ObjectSpec enemy{"enemy", sim::ObjectClass::kAgent, {}, 0.25};
-  enemy.start = {16, 9, std::numbers::pi / 2, 0, 0, 0};
-  sim::ObjectSpec place{"place", sim::ObjectClass::kObstacle, {}, 0.5};
-  place.start = {17, 14, 0, 0, 0, 0};
-  sc.objects = {person, enemy, place};
+  const Vfsm positive = learned_from_hard_teacher("intercept", 8, symbols);
+  const sim::Scenario sc = person_and_two(
+      "intercept", {10, 10, 3.6}, {"enemy", sim::ObjectClass::kAgent, {16, 9, std::numbers::pi / 2}, 0.25},
+      {"place", sim::ObjectClass::kObstacle, {17, 14}, 0.5});
   const RoleBinding binding = {{"agent", "person"}, {"enemy", "enemy"}, {"place", "place"}};
   auto ex = execute(sc, "intercept", binding, positive, nullptr, symbols, ExecuteOptions{});
   ASSERT_TRUE(ex.ok()) << ex.error().describe();
@@ -263,22 +276,10 @@ TEST(Execute, AnInterceptorStartingFacingAwayClosesInAtOnce) {
 // turns back for the place.
 TEST(Execute, AStageEnteredFartherAwayThanTheStartStillLeadsOn) {
   SymbolTable symbols;
-  auto demos = teacher_demonstrations("generated", {"go_via"}, symbols, 20, 5, sim::ScenarioFamily::kHard);
-  ASSERT_TRUE(demos.ok()) << demos.error().describe();
-  std::vector<Pmts> lifted;
-  for (const auto& d : demos->by_verb.at("go_via")) {
-    lifted.push_back(lift_trace(d.trace, *sim::bind_roles(d.scenario, "go_via"), symbols));
-  }
-  const Vfsm positive = learn_vfsm(VfsmKind::kSignature, lifted, symbols);
-  sim::Scenario sc;
-  sc.verb = "go_via";
-  sim::ObjectSpec person{"person", sim::ObjectClass::kAgent, {}, 0.25};
-  person.start = {10, 10, 0, 0, 0, 0};
-  sim::ObjectSpec waypoint{"waypoint", sim::ObjectClass::kObstacle, {}, 0.5};
-  waypoint.start = {6, 10, 0, 0, 0, 0};
-  sim::ObjectSpec place{"place", sim::ObjectClass::kObstacle, {}, 0.5};
-  place.start = {13, 10, 0, 0, 0, 0};
-  sc.objects = {person, waypoint, place};
+  const Vfsm positive = learned_from_hard_teacher("go_via", 20, symbols);
+  const sim::Scenario sc = person_and_two(
+      "go_via", {10, 10, 0}, {"waypoint", sim::ObjectClass::kObstacle, {6, 10}, 0.5},
+      {"place", sim::ObjectClass::kObstacle, {13, 10}, 0.5});
   const RoleBinding binding = {{"agent", "person"}, {"waypoint", "waypoint"}, {"place", "place"}};
   const auto horizon = sim::scene_horizon(sc, "go_via", binding);
   ASSERT_TRUE(horizon.ok()) << horizon.error().describe();
