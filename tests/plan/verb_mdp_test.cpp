@@ -221,16 +221,9 @@ TEST(VerbMdp, ADistanceHintCountsHowMuchOfTheGapIsClosed) {
 // The sig machine of `verb` learned from the hard family teacher's
 // demonstrations of `count` generated scenarios (seed 5).
 Vfsm learned_from_hard_teacher(const char* verb, std::size_t count, SymbolTable& symbols) {
-  auto demos =
-      teacher_demonstrations("generated", {verb}, symbols, count, 5, sim::ScenarioFamily::kHard);
-  EXPECT_TRUE(demos.ok()) << demos.error().describe();
-  std::vector<Pmts> lifted;
-  if (demos.ok()) {
-    for (const auto& d : demos->by_verb.at(verb)) {
-      lifted.push_back(lift_trace(d.trace, *sim::bind_roles(d.scenario, verb), symbols));
-    }
-  }
-  return learn_vfsm(VfsmKind::kSignature, lifted, symbols);
+  return learn_vfsm(VfsmKind::kSignature,
+                    testing::lifted_teacher_demonstrations(symbols, verb, count, 5, sim::ScenarioFamily::kHard),
+                    symbols);
 }
 
 // A scenario of `verb`: the agent "person" (at rest at `start`) and two more
