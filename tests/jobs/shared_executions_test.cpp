@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <optional>
 #include <thread>
 
@@ -67,6 +68,14 @@ storage::ExecutionRecord wait_for_record(storage::Store& store, std::int64_t id,
 
 bool is_running(const storage::ExecutionRecord& r) { return r.status == JobStatus::kRunning; }
 
+// Whether `ex`'s threads run `n` jobs within 60 s. The store says a job is
+// running once its claim is written; the thread counts it a moment later,
+// so a test that waits for that count to drop must first see it rise.
+bool runs_jobs(const Executions& ex, int n) {
+  for (int i = 0; i < 6000 && ex.running() < n; ++i) std::this_thread::sleep_for(10ms);
+  return ex.running() >= n;
+}
+
 bool ended(const storage::ExecutionRecord& r) {
   return r.status == JobStatus::kSucceeded || r.status == JobStatus::kFailed || r.status == JobStatus::kCancelled;
 }
@@ -80,16 +89,21 @@ std::unique_ptr<storage::Store> impatient_sqlite_store(const std::string& name, 
   so.path = (storage::testing::backend_scratch_dir() / name).string();
   so.busy_timeout_ms = 50;
   *path = so.path;
+  std::error_code ec;  // a file left by an earlier run (--gtest_repeat) already has verb go
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(so.path + suffix, ec);
   auto opened = storage::SqliteStore::open(so);
   EXPECT_TRUE(opened.ok()) << opened.error().message;
   return opened.ok() ? std::unique_ptr<storage::Store>(std::move(opened).value()) : nullptr;
 }
 
 // Another connection's write lock on a SQLite file, held until release().
+// Taking it waits out a write the store is making at that moment (a lease
+// renewal or a progress event: without the wait about one try in 16 was
+// refused busy).
 class WriteLock {
  public:
   explicit WriteLock(const std::string& path) {
-    held_ = sqlite3_open(path.c_str(), &db_) == SQLITE_OK &&
+    held_ = sqlite3_open(path.c_str(), &db_) == SQLITE_OK && sqlite3_busy_timeout(db_, 10000) == SQLITE_OK &&
             sqlite3_exec(db_, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr) == SQLITE_OK;
   }
   ~WriteLock() { release(); }
@@ -344,6 +358,7 @@ TEST_P(SharedExecutionsTest, AJobWhoseOutcomeCouldNotBeStoredIsHandedBackAndRuns
   wait_for(busy, is_running);
   const auto id = submit(10, 100);
   wait_for(id, is_running);
+  ASSERT_TRUE(runs_jobs(w, 2));
 
   WriteLock lock(path);
   ASSERT_TRUE(lock.held());
@@ -439,6 +454,7 @@ TEST(LocalExecutionsTest, AJobRunAgainAfterItsOutcomeWasLostGetsALogOfItsOwn) {
   const auto job = ex.submit(go_episode(set, 10, 100));
   ASSERT_TRUE(job.ok());
   wait_for_record(*store, job->id, is_running, 5s);
+  ASSERT_TRUE(runs_jobs(ex, 1));
   {
     WriteLock lock(path);
     ASSERT_TRUE(lock.held());
