@@ -642,6 +642,13 @@ void Executions::worker_loop() {
       }
       job->state = Job::State::kRunning;
       if ((*claim)->cancel_requested) job->cancel.store(true);
+      if (stopping_ && !job->cancel.load()) {
+        // Claimed while shutdown() stopped the jobs running then: this one
+        // stops too (handed back, or left for the next start) instead of
+        // holding the shutdown up until it ends.
+        job->interrupt = true;
+        job->cancel.store(true);
+      }
       ++running_;
     }
     // No exception may end a worker: one from a job (a bug, or memory

@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <future>
 #include <optional>
 #include <thread>
 
@@ -26,6 +27,7 @@
 #include "server/jobs/executions.h"
 #include "storage/sqlite_store.h"
 #include "storage/store_backends.h"
+#include "support/fault_vfs.h"
 #include "support/open_field.h"
 
 namespace verbd::jobs {
@@ -433,6 +435,54 @@ TEST_P(SharedExecutionsTest, AQueuedJobIsCancelledAtOnceAndTheQueueIsBounded) {
   ASSERT_EQ(events.size(), 2u);
   EXPECT_EQ(events.back().second, "cancelled");
   EXPECT_TRUE(api_->submit({"go", set_, 0, r.to_json().dump(), true}).ok());  // room again
+}
+
+// A worker told to stop (SIGTERM) while it claims a job: shutdown() stops the
+// jobs running at that moment, and the one whose claim was being written
+// stops as well, handed back, instead of running to its end while the
+// shutdown waits (with no keeper left to renew its lease or pass on a
+// cancel: the keeper had stopped, nothing running). The claim is caught in
+// its COMMIT by a slow disk (every fsync 400 ms longer).
+TEST(WorkerShutdownTest, AJobClaimedWhileTheWorkerStopsIsHandedBack) {
+  using verbd::testing::FaultVfs;
+  struct SlowDisk {
+    SlowDisk() { FaultVfs::instance().reset(); }
+    ~SlowDisk() { FaultVfs::instance().reset(); }
+  } slow_disk;
+  storage::SqliteOptions so;
+  so.path = (storage::testing::backend_scratch_dir() / "claim-at-shutdown.db").string();
+  so.vfs = FaultVfs::kName;
+  std::error_code ec;
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(so.path + suffix, ec);
+  auto opened = storage::SqliteStore::open(so);
+  ASSERT_TRUE(opened.ok()) << opened.error().message;
+  auto store = std::move(opened).value();
+  const auto set = add_go_and_open_field(*store);
+  ExecutionOptions o;
+  o.workers = 0;
+  o.shared_store = true;
+  o.poll = 50ms;
+  Executions api(*store, o);
+  ASSERT_TRUE(api.start().ok());
+  FaultVfs::instance().set_sync_delay(400ms);
+  auto job = api.submit(go_episode(set, 100, 1000));  // 15 s or more of planning
+  ASSERT_TRUE(job.ok()) << job.error().message;
+  // Nothing else writes now: the next write is the new worker's claim,
+  // whose COMMIT then waits for its slow fsync.
+  const int before = FaultVfs::instance().writes();
+  o.workers = 1;
+  Executions worker(*store, o);
+  ASSERT_TRUE(worker.start().ok());
+  for (int i = 0; i < 5000 && FaultVfs::instance().writes() == before; ++i) std::this_thread::sleep_for(1ms);
+  ASSERT_GT(FaultVfs::instance().writes(), before) << "the worker never claimed the job";
+  auto stopping = std::async(std::launch::async, [&] { worker.shutdown(); });
+  EXPECT_EQ(stopping.wait_for(10s), std::future_status::ready) << "the shutdown waits for the job claimed meanwhile";
+  stopping.wait();
+  const auto rec = store->get_execution(job->id);
+  ASSERT_TRUE(rec.ok());
+  EXPECT_EQ(rec->status, JobStatus::kQueued);
+  EXPECT_EQ(rec->attempts, 2);  // it was claimed, and handed back
+  EXPECT_FALSE(rec->worker);
 }
 
 // One process on a SQLite file: a job whose outcome could not be stored

@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <thread>
 
 namespace verbd::testing {
 namespace {
@@ -203,7 +204,12 @@ void FaultVfs::reset() {
   std::lock_guard lock(mu_);
   write_countdown_ = sync_countdown_ = 0;
   all_writes_ = all_syncs_ = full_ = false;
+  sync_delay_ = std::chrono::milliseconds(0);
   writes_ = syncs_ = faults_ = 0;
+}
+void FaultVfs::set_sync_delay(std::chrono::milliseconds delay) {
+  std::lock_guard lock(mu_);
+  sync_delay_ = delay;
 }
 int FaultVfs::writes() const {
   std::lock_guard lock(mu_);
@@ -230,7 +236,13 @@ int FaultVfs::on_write(long long end, long long size) {
 }
 
 int FaultVfs::on_sync() {
-  std::lock_guard lock(mu_);
+  std::unique_lock lock(mu_);
+  if (sync_delay_.count() > 0) {
+    const auto delay = sync_delay_;
+    lock.unlock();  // the controls stay usable while a sync is slow
+    std::this_thread::sleep_for(delay);
+    lock.lock();
+  }
   ++syncs_;
   int rc = 0;
   if (sync_countdown_ > 0 && --sync_countdown_ == 0) rc = SQLITE_IOERR_FSYNC;

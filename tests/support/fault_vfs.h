@@ -2,7 +2,7 @@
 // VFS and, when told to, makes writes or fsyncs fail the way a sick disk
 // does: one chosen write or sync (the Nth from now), every one from now on,
 // or a full disk (SQLITE_FULL on any write that would grow a file) until
-// space returns. A store opened with SqliteOptions::vfs = FaultVfs::kName
+// space returns; or makes every fsync slow. A store opened with SqliteOptions::vfs = FaultVfs::kName
 // runs on it; nothing in production code knows it exists.
 //
 // Ownership and threading: one process-wide instance, registered with
@@ -14,6 +14,7 @@
 // SQLITE_FULL); instance() aborts the test process if registration fails.
 #pragma once
 
+#include <chrono>
 #include <mutex>
 
 namespace verbd::testing {
@@ -36,6 +37,9 @@ class FaultVfs {
   // SQLITE_FULL; writes inside a file's current size still succeed, as on
   // a real full disk.
   void set_disk_full(bool full);
+  // Every sync takes `delay` longer (0: as the disk does), as on a slow or
+  // busy disk: a write's COMMIT lasts at least that long.
+  void set_sync_delay(std::chrono::milliseconds delay);
   // No faults, counters at zero.
   void reset();
 
@@ -59,6 +63,7 @@ class FaultVfs {
   bool all_writes_ = false;
   bool all_syncs_ = false;
   bool full_ = false;
+  std::chrono::milliseconds sync_delay_{0};
   int writes_ = 0;
   int syncs_ = 0;
   int faults_ = 0;
