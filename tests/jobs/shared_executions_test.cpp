@@ -15,7 +15,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <filesystem>
 #include <future>
 #include <optional>
 #include <thread>
@@ -88,11 +87,9 @@ bool ended(const storage::ExecutionRecord& r) {
 // the database failing for now.
 std::unique_ptr<storage::Store> impatient_sqlite_store(const std::string& name, std::string* path) {
   storage::SqliteOptions so;
-  so.path = (storage::testing::backend_scratch_dir() / name).string();
+  so.path = storage::testing::fresh_scratch_db(name);
   so.busy_timeout_ms = 50;
   *path = so.path;
-  std::error_code ec;  // a file left by an earlier run (--gtest_repeat) already has verb go
-  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(so.path + suffix, ec);
   auto opened = storage::SqliteStore::open(so);
   EXPECT_TRUE(opened.ok()) << opened.error().message;
   return opened.ok() ? std::unique_ptr<storage::Store>(std::move(opened).value()) : nullptr;
@@ -450,10 +447,8 @@ TEST(WorkerShutdownTest, AJobClaimedWhileTheWorkerStopsIsHandedBack) {
     ~SlowDisk() { FaultVfs::instance().reset(); }
   } slow_disk;
   storage::SqliteOptions so;
-  so.path = (storage::testing::backend_scratch_dir() / "claim-at-shutdown.db").string();
+  so.path = storage::testing::fresh_scratch_db("claim-at-shutdown.db");
   so.vfs = FaultVfs::kName;
-  std::error_code ec;
-  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(so.path + suffix, ec);
   auto opened = storage::SqliteStore::open(so);
   ASSERT_TRUE(opened.ok()) << opened.error().message;
   auto store = std::move(opened).value();

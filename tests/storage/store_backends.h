@@ -44,14 +44,21 @@ inline std::filesystem::path backend_scratch_dir() {
   return dir.path;
 }
 
+// The path of SQLite file `name` in the scratch folder, with no file there
+// yet: one an earlier test (or --gtest_repeat run) left is removed, with
+// its -wal and -shm.
+inline std::string fresh_scratch_db(const std::string& name) {
+  const std::string path = (backend_scratch_dir() / name).string();
+  std::error_code ec;
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix, ec);
+  return path;
+}
+
 inline std::vector<Backend> store_backends() {
   std::vector<Backend> out;
   out.push_back({"sqlite",
                  [](const std::string& tag) -> std::unique_ptr<Store> {
-                   const auto path = backend_scratch_dir() / (tag + ".db");
-                   std::error_code ec;
-                   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + suffix, ec);
-                   auto s = SqliteStore::open({path.string(), 2000});
+                   auto s = SqliteStore::open({fresh_scratch_db(tag + ".db"), 2000});
                    if (!s) return nullptr;
                    return std::move(s).value();
                  },

@@ -2,8 +2,9 @@
 // VFS and, when told to, makes writes or fsyncs fail the way a sick disk
 // does: one chosen write or sync (the Nth from now), every one from now on,
 // or a full disk (SQLITE_FULL on any write that would grow a file) until
-// space returns; or makes every fsync slow. A store opened with SqliteOptions::vfs = FaultVfs::kName
-// runs on it; nothing in production code knows it exists.
+// space returns; or makes every fsync slow. A store opened with
+// SqliteOptions::vfs = FaultVfs::kName runs on it; nothing in production
+// code knows it exists.
 //
 // Ownership and threading: one process-wide instance, registered with
 // SQLite (not as the default VFS) on the first call to instance() and never
