@@ -1,6 +1,16 @@
 # One GoogleTest binary per module, built from tests/<module>/*_test.cpp;
 # ctest runs them all. Tests that read the authors' data get its folder as
 # VERBD_SHARED_DATA and skip with a message when it is absent.
+# The limit of one test: 5 minutes, 15 in a sanitizer build, where the
+# heaviest tests take 1.5–3 minutes on a 2-core machine (ClassifyParityTest
+# on ww3d, the stream batches of limits_test) and a slower machine must not
+# time them out.
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  set(VERBD_TEST_TIMEOUT 900)
+else()
+  set(VERBD_TEST_TIMEOUT 300)
+endif()
+
 function(verbd_test module)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
   if(NOT sources)
@@ -10,8 +20,8 @@ function(verbd_test module)
   target_link_libraries(${module}_test PRIVATE GTest::gtest_main GTest::gmock ${ARGN})
   target_include_directories(${module}_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${module}_test PRIVATE VERBD_SHARED_DATA="${VERBD_SHARED_DATA}")
-  # A test that hangs fails after 5 minutes instead of stalling the suite.
-  gtest_discover_tests(${module}_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module} TIMEOUT 300)
+  # A test that hangs fails after VERBD_TEST_TIMEOUT instead of stalling the suite.
+  gtest_discover_tests(${module}_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module} TIMEOUT ${VERBD_TEST_TIMEOUT})
 endfunction()
 
 verbd_test(qual verbd_qual)
@@ -76,7 +86,7 @@ else()
   foreach(t storage_test jobs_test integration_test)
     if(TARGET ${t})
       gtest_discover_tests(${t} TEST_PREFIX "pg." DISCOVERY_TIMEOUT 60
-        PROPERTIES LABELS postgres TIMEOUT 300 FIXTURES_REQUIRED postgres
+        PROPERTIES LABELS postgres TIMEOUT ${VERBD_TEST_TIMEOUT} FIXTURES_REQUIRED postgres
                    ENVIRONMENT "VERBD_TEST_POSTGRES=${VERBD_PG_URI}")
     endif()
   endforeach()
