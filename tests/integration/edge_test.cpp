@@ -8,6 +8,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <fstream>
 #include <map>
@@ -245,14 +246,23 @@ TEST(Edge, ConnectionsPastTheLimitGet503AtOnce) {
   // 2 threads for requests and 1 for event streams: 3 connections at most.
   auto d = start("edge-cap", {"--http-threads", "2", "--max-event-connections", "1"});
   ASSERT_TRUE(d);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // start()'s own connection has ended
+  // Three connections that the server serves (their headers never end).
+  // start()'s own connection leaves the count a moment after it closed:
+  // while it is still counted one of the three is refused, and they are
+  // opened again.
   std::vector<std::unique_ptr<RawConnection>> held;
-  for (int i = 0; i < 3; ++i) {
-    held.push_back(std::make_unique<RawConnection>(d->port()));
-    ASSERT_TRUE(held.back()->send_all("GET /livez HTTP/1.1\r\nHost: x\r\n"));  // headers never end
+  bool all_served = false;
+  for (int attempt = 0; attempt < 30 && !all_served; ++attempt) {
+    held.clear();
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    for (int i = 0; i < 3; ++i) {
+      held.push_back(std::make_unique<RawConnection>(d->port()));
+      ASSERT_TRUE(held.back()->send_all("GET /livez HTTP/1.1\r\nHost: x\r\n"));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    all_served = std::none_of(held.begin(), held.end(), [](const auto& h) { return h->readable(0); });
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  for (auto& h : held) ASSERT_FALSE(h->readable(0)) << h->read_response(100);  // all three are being served
+  ASSERT_TRUE(all_served) << "three connections were never all served";
   // Refusals do not wait for each other: 30 silent connections past the
   // limit, then one more that asks.
   const auto t0 = Clock::now();

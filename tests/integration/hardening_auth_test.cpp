@@ -32,6 +32,16 @@ CommandResult serve_briefly(const std::string& args, int seconds) {
                    " --log-level warn 2>&1");
 }
 
+// `verbd serve <args>` (with `env` before it) until it says it listens, or
+// 60 s pass; then SIGTERM: its output, kept in the file `log`. No fixed time
+// to start in: a sanitizer build on a loaded machine may take seconds.
+CommandResult serve_until_listening(const std::string& args, const std::string& log, const std::string& env = "") {
+  return run_shell(env + " " + std::string(VERBD_BINARY) + " serve " + args + " --log-level warn > " + log +
+                   " 2>&1 & pid=$!; for i in $(seq 600); do grep -q 'verbd listening' " + log +
+                   " && break; kill -0 $pid 2>/dev/null || break; sleep 0.1; done; kill $pid 2>/dev/null; wait $pid; cat " +
+                   log);
+}
+
 TEST(ListenWithoutKeys, ANonLoopbackAddressWithoutKeysRefusesToStart) {
   const auto dir = temp_dir("listen");
   for (const char* listen : {"0.0.0.0:0", "[::]:0"}) {
@@ -54,14 +64,14 @@ TEST(ListenWithoutKeys, TheFlagOrAKeyFileLetsItStart) {
     keys << "write ops 0123456789abcdef-write\n";
   }
   for (const std::string& extra : {std::string("--allow-unauthenticated"), "--api-keys " + dir + "/keys"}) {
-    auto r = serve_briefly("--listen 0.0.0.0:0 --db " + dir + "/b.db " + extra, 2);
+    auto r = serve_until_listening("--listen 0.0.0.0:0 --db " + dir + "/b.db " + extra, dir + "/log");
     EXPECT_NE(r.out.find("verbd listening on http://0.0.0.0:"), std::string::npos) << extra << ": " << r.out;
   }
-  auto env = run_shell("VERBD_ALLOW_UNAUTHENTICATED=true timeout 2 " + std::string(VERBD_BINARY) +
-                       " serve --listen 0.0.0.0:0 --log-level warn --db " + dir + "/b.db 2>&1");
+  auto env = serve_until_listening("--listen 0.0.0.0:0 --db " + dir + "/b.db", dir + "/log",
+                                   "VERBD_ALLOW_UNAUTHENTICATED=true");
   EXPECT_NE(env.out.find("verbd listening on http://0.0.0.0:"), std::string::npos) << env.out;
   // Loopback needs neither.
-  auto local = serve_briefly("--listen 127.0.0.1:0 --db " + dir + "/b.db", 2);
+  auto local = serve_until_listening("--listen 127.0.0.1:0 --db " + dir + "/b.db", dir + "/log");
   EXPECT_NE(local.out.find("verbd listening on http://127.0.0.1:"), std::string::npos) << local.out;
   std::filesystem::remove_all(dir);
 }

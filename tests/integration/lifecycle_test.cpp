@@ -14,7 +14,7 @@ namespace {
 
 TEST(Lifecycle, SigtermDrainsFinishesInFlightAndExitsZero) {
   const auto dir = temp_dir("sigterm");
-  Daemon d(dir + "/verbd.db", {"--drain-seconds", "0.5"});
+  Daemon d(dir + "/verbd.db", {"--drain-seconds", "2"});
   ASSERT_TRUE(d.start());
   ASSERT_EQ(post(*d.client(), "/v1/verbs", {{"name", "go"}}).status, 201);
 
@@ -25,13 +25,17 @@ TEST(Lifecycle, SigtermDrainsFinishesInFlightAndExitsZero) {
   std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the request is being read
   const auto t0 = std::chrono::steady_clock::now();
   ::kill(d.pid(), SIGTERM);
-  std::this_thread::sleep_for(std::chrono::milliseconds(150));
-  EXPECT_EQ(get(*d.client(), "/readyz").status, 503);  // draining: readiness fails first
+  // Draining: readiness fails first (as soon as the signal is handled; polled,
+  // not slept for, so that a loaded machine's late handling does not fail it).
+  int ready = 0;
+  for (int i = 0; i < 150 && (ready = get(*d.client(), "/readyz").status) != 503; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(ready, 503);
   ASSERT_TRUE(conn.send_all(body.substr(10)));
   const std::string raw = conn.read_response();
   EXPECT_EQ(status_of(raw), 201) << raw;
-  EXPECT_EQ(d.wait_exit(std::chrono::milliseconds(8000)), 0);
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(4));
+  EXPECT_EQ(d.wait_exit(std::chrono::milliseconds(10000)), 0);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(6));  // the 2 s drain, then the stop
   // SQLite's: the WAL checkpointed into the file at the stop.
   EXPECT_FALSE(std::filesystem::exists(dir + "/verbd.db-wal") && std::filesystem::file_size(dir + "/verbd.db-wal") > 0)
       << "the WAL was not checkpointed";

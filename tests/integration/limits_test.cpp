@@ -272,8 +272,11 @@ TEST_F(ConcurrentRecognizersTest, ABatchAndConcurrentStreamsCannotPassTheTotalAn
   batch.push_back(json::array({"InFrontOf(r0,park)"}));
   const json batch_body = {{"states", batch}};
   int batches_refused = 0;
-  // One client per thread for every round.
+  // One client per thread for every round. The batch takes seconds in a
+  // sanitizer build (about 11 s a round there): the feeder's reads may wait
+  // longer than the default 30 s.
   auto fc = daemon_->client();
+  fc->set_read_timeout(120, 0);
   std::vector<std::unique_ptr<httplib::Client>> ocs;
   for (int t = 0; t < 2; ++t) ocs.push_back(daemon_->client());
   for (int round = 0; round < 12; ++round) {
@@ -368,8 +371,21 @@ TEST_F(StreamIsolationTest, ALongBatchOnOneStreamDoesNotHoldUpAnotherStream) {
   const std::string other_id = other.body["id"];
 
   // Every recognizer sees every state change: all places, then none.
-  json batch = json::array();
-  for (int k = 0; k < 600; ++k) batch.push_back(k % 2 ? all : json::array());
+  const auto alternating = [&](int states) {
+    json batch = json::array();
+    for (int k = 0; k < states; ++k) batch.push_back(k % 2 ? all : json::array());
+    return batch;
+  };
+  // A batch of about a second (600 states at most: about that in a release
+  // build; a sanitizer build is tens of times slower), sized from a short
+  // one, so that it stays long beside a read on any build and machine.
+  constexpr int kProbe = 20;
+  const auto probe_start = Clock::now();
+  auto probe = post(*c, "/v1/streams/" + busy_id + "/states", {{"states", alternating(kProbe)}});
+  ASSERT_EQ(probe.status, 200) << probe.body.dump();
+  const double per_state = std::chrono::duration<double>(Clock::now() - probe_start).count() / kProbe;
+  const int states = 2 * std::clamp(static_cast<int>(0.5 / per_state), kProbe / 2, 300);
+  const json batch = alternating(states);
   // Batches follow one another until a second has passed, so that a read
   // held up by one would show however fast the machine is.
   Answer fed;
@@ -377,7 +393,7 @@ TEST_F(StreamIsolationTest, ALongBatchOnOneStreamDoesNotHoldUpAnotherStream) {
   int batches = 0;
   double shortest = 1e9;
   auto fc = daemon_->client();
-  fc->set_read_timeout(120, 0);
+  fc->set_read_timeout(240, 0);
   const auto started = Clock::now();
   std::thread feeder([&] {
     while (std::chrono::duration<double>(Clock::now() - started).count() < 1.0) {
@@ -404,10 +420,11 @@ TEST_F(StreamIsolationTest, ALongBatchOnOneStreamDoesNotHoldUpAnotherStream) {
   feeder.join();
   const double took = std::chrono::duration<double>(Clock::now() - started).count();
   ASSERT_EQ(fed.status, 200) << fed.body.dump();
-  EXPECT_EQ(get(*c, "/v1/streams/" + busy_id).body["steps"], 1 + 600 * batches);
+  EXPECT_EQ(get(*c, "/v1/streams/" + busy_id).body["steps"], 1 + kProbe + states * batches);
   EXPECT_LT(slowest, shortest / 2) << "of " << reads << " reads of the other stream the slowest took " << slowest
                                    << " s, the shortest of " << batches << " batches " << shortest << " s";
-  std::cout << "[ stream isolation ] " << batches << " batches in " << took << " s (shortest " << shortest
+  std::cout << "[ stream isolation ] " << batches << " batches of " << states << " states in " << took
+            << " s (shortest " << shortest
             << " s), " << reads << " reads of the other stream, slowest " << slowest << " s\n";
   EXPECT_EQ(del(*c, "/v1/streams/" + busy_id).status, 204);
   EXPECT_EQ(del(*c, "/v1/streams/" + other_id).status, 204);

@@ -285,12 +285,15 @@ TEST_F(RecognizeTest, LiveRecognitionWithEventsAndResume) {
 TEST_F(RecognizeTest, EventConnectionsAreBounded) {
   auto c = daemon_->client();
   auto a = post(*c, "/v1/streams", {{"verbs", {"go"}}});
-  auto b = post(*c, "/v1/streams", {{"verbs", {"go"}}});
   ASSERT_EQ(a.status, 201);
-  ASSERT_EQ(b.status, 201);
-  const std::string ida = a.body["id"], idb = b.body["id"];
+  const std::string ida = a.body["id"];
   SseReader open(*daemon_, "/v1/streams/" + ida + "/events");
   ASSERT_TRUE(wait_for_connection(*c, ida));
+  // Made only now: the wait above may take longer than the daemon's
+  // --stream-idle-seconds 1, which would expire a stream made before it.
+  auto b = post(*c, "/v1/streams", {{"verbs", {"go"}}});
+  ASSERT_EQ(b.status, 201);
+  const std::string idb = b.body["id"];
   auto refused = get(*c, "/v1/streams/" + idb + "/events");
   expect_problem(refused, 503);
   EXPECT_FALSE(refused.headers.find("Retry-After") == refused.headers.end());

@@ -496,7 +496,7 @@ TEST(LocalExecutionsTest, AJobRunAgainAfterItsOutcomeWasLostGetsALogOfItsOwn) {
   o.renew_every = 100ms;
   Executions ex(*store, o);
   ASSERT_TRUE(ex.start().ok());
-  const auto job = ex.submit(go_episode(set, 10, 100));
+  const auto job = ex.submit(go_episode(set, 10, 1000));  // about a second: still running once locked
   ASSERT_TRUE(job.ok());
   wait_for_record(*store, job->id, is_running, 5s);
   ASSERT_TRUE(runs_jobs(ex, 1));

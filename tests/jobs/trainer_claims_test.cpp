@@ -135,6 +135,10 @@ TEST_P(TrainerClaimsTest, AHeldClaimKeepsBothTrainersOffTheVerbUntilReleased) {
   add(*other_, Label::kViolation, 2, "b");
   EXPECT_FALSE(ta_->wait(verb_, change, Clock::now() + milliseconds(400)));
   EXPECT_EQ(store_->get_verb_by_id(verb_)->trained_through, 0);
+  // Both have tried by now, or soon (claims queue behind each other's
+  // fsyncs on a slow disk): the held claim refused them.
+  for (int i = 0; i < 1000 && (ta_->stats().claims_refused == 0 || tb_->stats().claims_refused == 0); ++i)
+    std::this_thread::sleep_for(milliseconds(10));
   EXPECT_GT(ta_->stats().claims_refused, 0u);
   EXPECT_GT(tb_->stats().claims_refused, 0u);
   EXPECT_TRUE(ta_->stats().seconds.empty() && tb_->stats().seconds.empty()) << "nothing trained meanwhile";

@@ -191,8 +191,10 @@ def run(opts):
             if killed_job is None and len(ended) >= opts.kill_after:
                 victim = procs[0]
                 prefix = f"{host}:{victim.pid}:"
-                # Frozen (SIGSTOP) first, so that the job it holds cannot end between the look and the kill.
+                # Frozen (SIGSTOP) first, so that the job it holds cannot end between the look and the kill;
+                # a COMMIT it had already sent still lands, so the look waits for that first.
                 victim.send_signal(signal.SIGSTOP)
+                time.sleep(0.3)
                 held = [j["id"] for j in listing(replicas.url(0))
                         if j["status"] == "running" and (j.get("worker") or "").startswith(prefix)]
                 if held:

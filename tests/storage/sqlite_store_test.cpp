@@ -158,7 +158,9 @@ TEST_F(StoreTest, VerbsAndModelVersionsArePaged) {
 // is a new request, and expired records are purged (at open and by claims).
 TEST_F(StoreTest, IdempotencyKeysExpireAndArePurged) {
   auto short_ttl = options();
-  short_ttl.idempotency_ttl = std::chrono::milliseconds(300);
+  // Long enough for the six fsynced writes before the replay check on a
+  // slow disk (300 ms was not always), short enough to wait out twice.
+  short_ttl.idempotency_ttl = std::chrono::milliseconds(1500);
   reopen(short_ttl);
   ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
   const IdempotencyKey key{"k1", "POST /x abc"};
@@ -168,7 +170,7 @@ TEST_F(StoreTest, IdempotencyKeysExpireAndArePurged) {
   }
   EXPECT_EQ(store_->add_demonstration("go", demo(std::nullopt, 3), key).error().code, ErrorCode::kReplay);
   ASSERT_TRUE(store_->find_idempotency("k1")->has_value());
-  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1600));
   // Expired: not found, and the key may be claimed again by another request.
   EXPECT_FALSE(store_->find_idempotency("k1")->has_value());
   const IdempotencyKey reused{"k1", "POST /x other"};
@@ -183,7 +185,7 @@ TEST_F(StoreTest, IdempotencyKeysExpireAndArePurged) {
   // The claim purged the expired "old" records; only the live k1 is left.
   EXPECT_EQ(rows(), 1);
   // At open, whatever expired meanwhile is purged too.
-  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1600));
   reopen(short_ttl);
   EXPECT_EQ(rows(), 0);
 }
