@@ -129,6 +129,14 @@ struct Executions::Job {
   std::atomic<bool> lost{false};  // its lease was found taken by another worker
   std::atomic<std::int32_t> actions{0};
   std::atomic<std::int32_t> max_actions{0};  // the horizon, once the job runs (0: not known yet)
+
+  // Stopped by shutdown(), to run again; a job a client already cancelled
+  // stays cancelled. Under mu_.
+  void stop_for_shutdown() {
+    if (cancel.load()) return;
+    interrupt = true;
+    cancel.store(true);
+  }
 };
 
 namespace {
@@ -242,13 +250,8 @@ void Executions::shutdown() {
   {
     std::lock_guard lock(mu_);
     stopping_ = true;
-    for (auto& [id, job] : jobs_) {
-      // A job a client already cancelled stays cancelled; the others run again.
-      if (job->state == Job::State::kRunning && !job->cancel.load()) {
-        job->interrupt = true;
-        job->cancel.store(true);
-      }
-    }
+    for (auto& [id, job] : jobs_)
+      if (job->state == Job::State::kRunning) job->stop_for_shutdown();
   }
   cv_.notify_all();
   for (auto& t : workers_)
@@ -642,13 +645,10 @@ void Executions::worker_loop() {
       }
       job->state = Job::State::kRunning;
       if ((*claim)->cancel_requested) job->cancel.store(true);
-      if (stopping_ && !job->cancel.load()) {
-        // Claimed while shutdown() stopped the jobs running then: this one
-        // stops too (handed back, or left for the next start) instead of
-        // holding the shutdown up until it ends.
-        job->interrupt = true;
-        job->cancel.store(true);
-      }
+      // Claimed while shutdown() stopped the jobs running then: this one
+      // stops too (handed back, or left for the next start) instead of
+      // holding the shutdown up until it ends.
+      if (stopping_) job->stop_for_shutdown();
       ++running_;
     }
     // No exception may end a worker: one from a job (a bug, or memory
