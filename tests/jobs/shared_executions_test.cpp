@@ -81,18 +81,39 @@ bool ended(const storage::ExecutionRecord& r) {
   return r.status == JobStatus::kSucceeded || r.status == JobStatus::kFailed || r.status == JobStatus::kCancelled;
 }
 
+// The options of a process on the shared store with `workers` threads
+// (0: an API replica), with a short lease, renewal and poll.
+ExecutionOptions shared(int workers) {
+  ExecutionOptions o;
+  o.workers = workers;
+  o.queue_capacity = 100;
+  o.shared_store = true;
+  o.lease = 1000ms;
+  o.renew_every = 200ms;
+  o.poll = 50ms;
+  return o;
+}
+
+// A SQLite store on a new file `name` in the scratch folder
+// (fresh_scratch_db), opened with `so` (whose path it sets); null, with a
+// failure, when it cannot be opened.
+std::unique_ptr<storage::SqliteStore> scratch_sqlite_store(const std::string& name, storage::SqliteOptions& so) {
+  so.path = storage::testing::fresh_scratch_db(name);
+  auto opened = storage::SqliteStore::open(so);
+  EXPECT_TRUE(opened.ok()) << opened.error().message;
+  return opened.ok() ? std::move(opened).value() : nullptr;
+}
+
 // A SQLite store on a file of its own (`name` in the scratch folder) whose
 // writes give up after 50 ms of waiting for the file's write lock, so that
 // another connection holding it (WriteLock) makes them fail: kUnavailable,
 // the database failing for now.
 std::unique_ptr<storage::Store> impatient_sqlite_store(const std::string& name, std::string* path) {
   storage::SqliteOptions so;
-  so.path = storage::testing::fresh_scratch_db(name);
   so.busy_timeout_ms = 50;
+  auto store = scratch_sqlite_store(name, so);
   *path = so.path;
-  auto opened = storage::SqliteStore::open(so);
-  EXPECT_TRUE(opened.ok()) << opened.error().message;
-  return opened.ok() ? std::unique_ptr<storage::Store>(std::move(opened).value()) : nullptr;
+  return store;
 }
 
 // Another connection's write lock on a SQLite file, held until release().
@@ -149,16 +170,6 @@ class SharedExecutionsTest : public ::testing::TestWithParam<storage::testing::B
     workers_.clear();
     api_.reset();
     store_.reset();
-  }
-  static ExecutionOptions shared(int workers) {
-    ExecutionOptions o;
-    o.workers = workers;
-    o.queue_capacity = 100;
-    o.shared_store = true;
-    o.lease = 1000ms;
-    o.renew_every = 200ms;
-    o.poll = 50ms;
-    return o;
   }
   void start_api() {
     api_ = std::make_unique<Executions>(*store_, shared(0));
@@ -447,17 +458,11 @@ TEST(WorkerShutdownTest, AJobClaimedWhileTheWorkerStopsIsHandedBack) {
     ~SlowDisk() { FaultVfs::instance().reset(); }
   } slow_disk;
   storage::SqliteOptions so;
-  so.path = storage::testing::fresh_scratch_db("claim-at-shutdown.db");
   so.vfs = FaultVfs::kName;
-  auto opened = storage::SqliteStore::open(so);
-  ASSERT_TRUE(opened.ok()) << opened.error().message;
-  auto store = std::move(opened).value();
+  auto store = scratch_sqlite_store("claim-at-shutdown.db", so);
+  ASSERT_NE(store, nullptr);
   const auto set = add_go_and_open_field(*store);
-  ExecutionOptions o;
-  o.workers = 0;
-  o.shared_store = true;
-  o.poll = 50ms;
-  Executions api(*store, o);
+  Executions api(*store, shared(0));
   ASSERT_TRUE(api.start().ok());
   FaultVfs::instance().set_sync_delay(400ms);
   auto job = api.submit(go_episode(set, 100, 1000));  // 15 s or more of planning
@@ -465,8 +470,7 @@ TEST(WorkerShutdownTest, AJobClaimedWhileTheWorkerStopsIsHandedBack) {
   // Nothing else writes now: the next write is the new worker's claim,
   // whose COMMIT then waits for its slow fsync.
   const int before = FaultVfs::instance().writes();
-  o.workers = 1;
-  Executions worker(*store, o);
+  Executions worker(*store, shared(1));
   ASSERT_TRUE(worker.start().ok());
   for (int i = 0; i < 5000 && FaultVfs::instance().writes() == before; ++i) std::this_thread::sleep_for(1ms);
   ASSERT_GT(FaultVfs::instance().writes(), before) << "the worker never claimed the job";
