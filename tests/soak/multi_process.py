@@ -12,9 +12,10 @@ What it does (on a throwaway cluster of its own, tests/support/pg_cluster.sh, re
   other);
 - meanwhile labelled demonstrations of a fourth verb, carry, uploaded alternately through A and B the
   same way; the acknowledged ones (201 and an id) are recorded;
-- once --kill-after jobs ended, the first worker is SIGKILLed while it holds a running job (frozen with
-  SIGSTOP, then checked through the job's `worker` field, then killed) and not replaced; once --restart-after jobs ended, replica B is
-  stopped (SIGTERM) and started again on the same database;
+- once --kill-after jobs ended, one longer job (--held-iterations per decision) is posted, and the worker
+  that runs it is SIGKILLed while it holds it (frozen with SIGSTOP, then checked through the job's
+  `worker` field, then killed) and not replaced; once --restart-after jobs ended, replica B is stopped
+  (SIGTERM) and started again on the same database;
 - after the restart: one approach demonstration uploaded through the new B (`wait=10s`) makes a new
   approach model; classify through A must answer with that model_version (the time it took is printed).
 
@@ -121,6 +122,44 @@ def listing(url):
             return out
 
 
+def kill_a_worker_mid_job(replicas, procs, jobs, scenario, opts, host):
+    """SIGKILL the worker that runs a job of its own: a long one (--held-iterations per decision, a
+    second or more), posted now and acknowledged like the others, so that one worker surely holds a
+    job (the tiny ones run for ~20 ms: a worker chosen beforehand held one at a look only by chance).
+    The holder is frozen (SIGSTOP) first, so that the job cannot end between the look and the kill;
+    a COMMIT it had already sent still lands, so the look waits for that first. None when the long
+    job ended before its worker could be frozen (then the caller tries again)."""
+    st, j = replicas.post(0, "/v1/verbs/go/episodes",
+                          {"scenario": scenario, "index": 0, "max_actions": opts.max_actions,
+                           "iterations": opts.held_iterations}, f"job-held-{len(jobs)}")
+    if st != 202:
+        return None
+    jobs.append(j["id"])
+    by_pid = {p.pid: p for p in procs}
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        _, row = call(replicas.url(0), "GET", f"/v1/executions/{j['id']}")
+        worker = (row or {}).get("worker") or ""
+        if row and row["status"] in ("succeeded", "failed", "cancelled"):
+            return None
+        parts = worker.split(":")
+        if row and row["status"] == "running" and len(parts) >= 2 and parts[0] == host \
+                and parts[1].isdigit() and int(parts[1]) in by_pid:
+            victim = by_pid[int(parts[1])]
+            victim.send_signal(signal.SIGSTOP)
+            time.sleep(0.3)
+            _, row = call(replicas.url(0), "GET", f"/v1/executions/{j['id']}")
+            if row and row["status"] == "running" and row.get("worker") == worker:
+                victim.kill()
+                victim.wait()
+                procs.remove(victim)
+                return j["id"]
+            victim.send_signal(signal.SIGCONT)
+            return None
+        time.sleep(0.02)
+    return None
+
+
 def run(opts):
     cluster = Cluster()
     procs, replicas, failures, report = [], None, [], {}
@@ -189,21 +228,9 @@ def run(opts):
                 if j["status"] in ("succeeded", "failed", "cancelled"):
                     ended[j["id"]] = j
             if killed_job is None and len(ended) >= opts.kill_after:
-                victim = procs[0]
-                prefix = f"{host}:{victim.pid}:"
-                # Frozen (SIGSTOP) first, so that the job it holds cannot end between the look and the kill;
-                # a COMMIT it had already sent still lands, so the look waits for that first.
-                victim.send_signal(signal.SIGSTOP)
-                time.sleep(0.3)
-                held = [j["id"] for j in listing(replicas.url(0))
-                        if j["status"] == "running" and (j.get("worker") or "").startswith(prefix)]
-                if held:
-                    victim.kill()
-                    victim.wait()
-                    killed_job = held[0]
+                killed_job = kill_a_worker_mid_job(replicas, procs, jobs, scen["id"], opts, host)
+                if killed_job:
                     report["killed_at_s"] = round(time.monotonic() - t0, 1)
-                else:
-                    victim.send_signal(signal.SIGCONT)
             if not restarted and len(ended) >= opts.restart_after:
                 replicas.restart_b()
                 restarted = True
@@ -226,7 +253,7 @@ def run(opts):
         done.set()
         poster.join()
         uploader.join()
-        cpu = sum(wt.cpu_seconds(p.pid) - cpu0[p.pid] for p in procs[1:])  # the killed worker's is lost
+        cpu = sum(wt.cpu_seconds(p.pid) - cpu0[p.pid] for p in procs)  # the killed worker's is lost (no longer in procs)
 
         # Checks, through both replicas.
         rows = listing(replicas.url(1))
@@ -279,6 +306,8 @@ def main():
     ap.add_argument("--max-actions", type=int, default=8)
     ap.add_argument("--iterations", type=int, default=100)
     ap.add_argument("--pace", type=float, default=0.1, help="seconds between two job posts")
+    ap.add_argument("--held-iterations", type=int, default=5000,
+                    help="UCT iterations per decision of the job whose worker is killed (it must run a while)")
     ap.add_argument("--kill-after", type=int, default=30)
     ap.add_argument("--restart-after", type=int, default=60)
     ap.add_argument("--limit", type=float, default=600, help="seconds before giving up on the jobs")
