@@ -366,7 +366,7 @@ TEST_P(SharedExecutionsTest, AJobWhoseOutcomeCouldNotBeStoredIsHandedBackAndRuns
   Executions& w = *workers_.back();
   const auto busy = submit(400, 1000);
   wait_for(busy, is_running);
-  const auto id = submit(10, 100);
+  const auto id = submit(10, 1000);  // about a second: still running once locked
   wait_for(id, is_running);
   ASSERT_TRUE(runs_jobs(w, 2));
 

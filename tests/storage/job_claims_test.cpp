@@ -91,9 +91,11 @@ TEST_P(JobClaimsTest, ClaimsTheOldestFirstAndOnlyItsWorkerStoresTheOutcome) {
 
 TEST_P(JobClaimsTest, AnExpiredLeaseIsClaimedAgainAndTheOldWorkerIsRefused) {
   const auto a = job();
-  EXPECT_EQ(claim("dead", 100ms).id, a);
+  // A lease long enough that the claim's own commit (an fsync) and a slow
+  // machine leave the look below inside it.
+  EXPECT_EQ(claim("dead", 1000ms).id, a);
   EXPECT_TRUE(nothing_to_claim("w2"));  // leased
-  std::this_thread::sleep_for(300ms);
+  std::this_thread::sleep_for(1500ms);
   auto again = claim("w2");
   EXPECT_EQ(again.id, a);
   EXPECT_EQ(again.attempts, 2);
@@ -111,17 +113,19 @@ TEST_P(JobClaimsTest, AnExpiredLeaseIsClaimedAgainAndTheOldWorkerIsRefused) {
 
 TEST_P(JobClaimsTest, RenewedLeasesKeepTheJob) {
   const auto a = job(), b = job();
-  claim("w1", 400ms);
-  claim("w1", 400ms);
+  // Renewed every 0.6 s, a 2 s lease outlasts a renewal slowed by the
+  // machine; the four renewals end past the first lease.
+  claim("w1", 2000ms);
+  claim("w1", 2000ms);
   for (int k = 0; k < 4; ++k) {
-    std::this_thread::sleep_for(150ms);
-    auto held = store_->renew_leases("w1", 400ms);
+    std::this_thread::sleep_for(600ms);
+    auto held = store_->renew_leases("w1", 2000ms);
     ASSERT_TRUE(held.ok()) << held.error().message;
     ASSERT_EQ(held->size(), 2u);
     EXPECT_EQ((*held)[0].id, a);
     EXPECT_EQ((*held)[1].id, b);
   }
-  EXPECT_TRUE(nothing_to_claim("w2"));  // 600 ms after the claims, past the first lease
+  EXPECT_TRUE(nothing_to_claim("w2"));  // 2.4 s after the claims, past the first lease
 }
 
 TEST_P(JobClaimsTest, CancelEndsAWaitingJobAtOnceAndAsksTheRunningOnesWorker) {

@@ -54,9 +54,11 @@ TEST_P(TrainingClaimTest, OneOwnerAtATimeUntilItReleases) {
 }
 
 TEST_P(TrainingClaimTest, AnExpiredLeaseIsTakenOver) {
-  EXPECT_TRUE(claim(*store_, "dead", milliseconds(150)));
+  // A lease long enough that the claim's own commit (an fsync) and a slow
+  // machine leave the refusal below inside it.
+  EXPECT_TRUE(claim(*store_, "dead", milliseconds(1000)));
   EXPECT_FALSE(claim(*store_, "b"));
-  std::this_thread::sleep_for(milliseconds(200));
+  std::this_thread::sleep_for(milliseconds(1500));
   EXPECT_TRUE(claim(*store_, "b"));
   EXPECT_FALSE(claim(*store_, "dead")) << "the old owner lost it";
 }
