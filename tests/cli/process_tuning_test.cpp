@@ -47,12 +47,17 @@ TEST_F(ProcessTuning, IsOnAndIdempotent) {
 
 TEST_F(ProcessTuning, GettimeofdayIsTheRealTime) {
   for (int i = 0; i < 100; ++i) {
+    const double before = real_now(), before_chrono = system_clock_now();
     timeval tv{};
     ASSERT_EQ(gettimeofday(&tv, nullptr), 0);
     const double t = static_cast<double>(tv.tv_sec) + static_cast<double>(tv.tv_usec) * 1e-6;
-    // The coarse clock lags by at most a tick (a few ms).
-    EXPECT_NEAR(t, real_now(), 0.1);
-    EXPECT_NEAR(t, system_clock_now(), 0.1);
+    const double after = real_now(), after_chrono = system_clock_now();
+    // Between the reads around it (however long a preemption made that), but
+    // for the coarse clock's lag of at most a tick (a few ms).
+    EXPECT_GE(t, before - 0.1);
+    EXPECT_LE(t, after + 0.1);
+    EXPECT_GE(t, before_chrono - 0.1);
+    EXPECT_LE(t, after_chrono + 0.1);
   }
 }
 

@@ -360,11 +360,13 @@ long counter(const std::string& metrics, const std::string& series) {
 }
 
 TEST(Edge, EveryTransportRefusalIsLoggedAndCounted) {
-  // 4 + 1 connections; a request must arrive within a second; bodies of 4 KiB.
+  // 4 + 1 connections; a request must arrive within 3 s (time for the sixth
+  // connection below to be refused while the five are held, on a slow
+  // machine too); bodies of 4 KiB.
   const auto dir = temp_dir("edge-refusals");
   const std::string log = dir + "/verbd.log";
   Daemon d(dir + "/verbd.db", {"--http-threads", "4", "--max-event-connections", "1", "--request-timeout-seconds",
-                               "1", "--max-body-bytes", "4096"});
+                               "3", "--max-body-bytes", "4096"});
   ASSERT_TRUE(start_logged(d, log));
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // start()'s own connection has ended
   // The connection cap first: five held connections, the sixth is refused.
@@ -377,7 +379,7 @@ TEST(Edge, EveryTransportRefusalIsLoggedAndCounted) {
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
     RawConnection extra(d.port());
     EXPECT_EQ(status_of(extra.read_response(5000)), 503);
-    for (auto& h : held) EXPECT_EQ(status_of(h->read_response(5000)), 408);
+    for (auto& h : held) EXPECT_EQ(status_of(h->read_response(10000)), 408);
   }
   const std::map<std::string, std::pair<int, std::string>> provoke = {
       {"request-line-too-long", {414, "GET /" + std::string(9000, 'a') + " HTTP/1.1\r\nHost: x\r\n\r\n"}},

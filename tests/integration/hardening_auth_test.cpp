@@ -78,7 +78,9 @@ TEST(ListenWithoutKeys, TheFlagOrAKeyFileLetsItStart) {
 
 TEST(IdempotencyTtl, AKeyReusedAfterItExpiredIsANewRequest) {
   const auto dir = temp_dir("idem-ttl");
-  Daemon d(dir + "/verbd.db", {"--idempotency-ttl-seconds", "1"});
+  // 3 s: the replay and the 422 below come after the first write's fsync,
+  // inside the TTL on a slow disk too.
+  Daemon d(dir + "/verbd.db", {"--idempotency-ttl-seconds", "3"});
   ASSERT_TRUE(d.start());
   auto c = d.client();
   const httplib::Headers key{{"Idempotency-Key", "create-once-0001"}};
@@ -88,7 +90,7 @@ TEST(IdempotencyTtl, AKeyReusedAfterItExpiredIsANewRequest) {
   EXPECT_EQ(replayed.status, 201);
   EXPECT_EQ(replayed.headers.count("Idempotency-Replayed"), 1u);
   expect_problem(post(*c, "/v1/verbs", {{"name", "go2"}, {"roles", {"agent"}}}, key), 422, "Idempotency-Key");
-  std::this_thread::sleep_for(std::chrono::milliseconds(2200));
+  std::this_thread::sleep_for(std::chrono::milliseconds(4200));
   // Expired: the same key with another body creates.
   auto fresh = post(*c, "/v1/verbs", {{"name", "go2"}, {"roles", {"agent"}}}, key);
   EXPECT_EQ(fresh.status, 201) << fresh.body.dump();

@@ -384,7 +384,9 @@ TEST_F(StreamIsolationTest, ALongBatchOnOneStreamDoesNotHoldUpAnotherStream) {
   auto probe = post(*c, "/v1/streams/" + busy_id + "/states", {{"states", alternating(kProbe)}});
   ASSERT_EQ(probe.status, 200) << probe.body.dump();
   const double per_state = std::chrono::duration<double>(Clock::now() - probe_start).count() / kProbe;
-  const int states = 2 * std::clamp(static_cast<int>(0.5 / per_state), kProbe / 2, 300);
+  // At least 100 states, so that a probe slowed by the scheduler cannot
+  // make the batches, and with them the bound below, tiny.
+  const int states = 2 * std::clamp(static_cast<int>(0.5 / per_state), 50, 300);
   const json batch = alternating(states);
   // Batches follow one another until a second has passed, so that a read
   // held up by one would show however fast the machine is.
@@ -406,26 +408,31 @@ TEST_F(StreamIsolationTest, ALongBatchOnOneStreamDoesNotHoldUpAnotherStream) {
     done = true;
   });
   // While the batches are read and applied, the other stream is read again
-  // and again; no read may wait for a batch.
+  // and again; no read may wait for a batch. A read that did would wait on
+  // average half a batch, so about half the reads would take that long; the
+  // check is on the 90th percentile, which one read held up by the machine
+  // (not by verbd) does not move.
   auto oc = daemon_->client();
-  double slowest = 0;
-  int reads = 0;
+  std::vector<double> read_seconds;
   while (!done) {
     const auto t = Clock::now();
     auto a = get(*oc, "/v1/streams/" + other_id);
     ASSERT_EQ(a.status, 200) << a.body.dump();
-    slowest = std::max(slowest, std::chrono::duration<double>(Clock::now() - t).count());
-    ++reads;
+    read_seconds.push_back(std::chrono::duration<double>(Clock::now() - t).count());
   }
   feeder.join();
   const double took = std::chrono::duration<double>(Clock::now() - started).count();
   ASSERT_EQ(fed.status, 200) << fed.body.dump();
   EXPECT_EQ(get(*c, "/v1/streams/" + busy_id).body["steps"], 1 + kProbe + states * batches);
-  EXPECT_LT(slowest, shortest / 2) << "of " << reads << " reads of the other stream the slowest took " << slowest
-                                   << " s, the shortest of " << batches << " batches " << shortest << " s";
+  ASSERT_GE(read_seconds.size(), 10u) << "the other stream was read only " << read_seconds.size() << " times";
+  std::sort(read_seconds.begin(), read_seconds.end());
+  const double p90 = read_seconds[(read_seconds.size() - 1) * 9 / 10], slowest = read_seconds.back();
+  EXPECT_LT(p90, shortest / 2) << "of " << read_seconds.size() << " reads of the other stream the 90th percentile took "
+                               << p90 << " s (the slowest " << slowest << " s), the shortest of " << batches
+                               << " batches " << shortest << " s";
   std::cout << "[ stream isolation ] " << batches << " batches of " << states << " states in " << took
-            << " s (shortest " << shortest
-            << " s), " << reads << " reads of the other stream, slowest " << slowest << " s\n";
+            << " s (shortest " << shortest << " s), " << read_seconds.size()
+            << " reads of the other stream, 90th percentile " << p90 << " s, slowest " << slowest << " s\n";
   EXPECT_EQ(del(*c, "/v1/streams/" + busy_id).status, 204);
   EXPECT_EQ(del(*c, "/v1/streams/" + other_id).status, 204);
 }

@@ -24,7 +24,10 @@ json leave_states(const std::string& agent, const std::string& place) {
 class RecognizeTest : public SharedDaemonTest<RecognizeTest> {
  protected:
   static void SetUpTestSuite() {
-    ASSERT_TRUE(start_daemon("recognize", {"--max-event-connections", "1", "--stream-idle-seconds", "1"}));
+    // Streams idle out after the default 10 minutes here, so that no wait of
+    // these tests on a slow machine expires one; expiry has a daemon of its
+    // own (StreamExpiry).
+    ASSERT_TRUE(start_daemon("recognize", {"--max-event-connections", "1"}));
     auto c = daemon_->client();
     ASSERT_TRUE(teach_go(*c));
     ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "bare"}, {"roles", {"agent"}}}).status, 201);
@@ -289,8 +292,6 @@ TEST_F(RecognizeTest, EventConnectionsAreBounded) {
   const std::string ida = a.body["id"];
   SseReader open(*daemon_, "/v1/streams/" + ida + "/events");
   ASSERT_TRUE(wait_for_connection(*c, ida));
-  // Made only now: the wait above may take longer than the daemon's
-  // --stream-idle-seconds 1, which would expire a stream made before it.
   auto b = post(*c, "/v1/streams", {{"verbs", {"go"}}});
   ASSERT_EQ(b.status, 201);
   const std::string idb = b.body["id"];
@@ -303,10 +304,9 @@ TEST_F(RecognizeTest, EventConnectionsAreBounded) {
   EXPECT_EQ(open.status, 200);
   // With the connection gone, a new one is accepted (then ended by closing).
   // The server frees the slot just after the first response ends: retry a
-  // 503 for a while. A state keeps stream b from idling out meanwhile.
+  // 503 for a while.
   std::unique_ptr<SseReader> again;
   for (int attempt = 0; attempt < 50; ++attempt) {
-    ASSERT_EQ(post(*c, "/v1/streams/" + idb + "/states", {{"state", {"InFrontOf(a,b)"}}}).status, 200);
     again = std::make_unique<SseReader>(*daemon_, "/v1/streams/" + idb + "/events");
     if (wait_for_connection(*c, idb)) break;
     again->join();
@@ -320,7 +320,7 @@ TEST_F(RecognizeTest, EventConnectionsAreBounded) {
   EXPECT_EQ(again->status, 200);
 }
 
-TEST_F(RecognizeTest, StreamBadInputAndExpiry) {
+TEST_F(RecognizeTest, StreamBadInput) {
   auto c = daemon_->client();
   expect_problem(post(*c, "/v1/streams", {{"verbs", {"nope"}}}), 404, "verbs[0]");
   expect_problem(post(*c, "/v1/streams", {{"verbs", {"go"}}, {"binding", {{"pilot", "x"}}}}), 422, "binding.pilot");
@@ -334,10 +334,28 @@ TEST_F(RecognizeTest, StreamBadInputAndExpiry) {
   expect_problem(post(*c, base + "/states", {{"states", json::array({json::array({"A(x)", 3})})}}), 422, "states[0][1]");
   expect_problem(post(*c, base + "/states", {{"state", {"A(x)"}}, {"states", {{"A(x)"}}}}), 422, "states");
   expect_problem(get(*c, base + "/events", {{"Last-Event-ID", "x"}}), 400, "Last-Event-ID");
-  ASSERT_EQ(post(*c, base + "/states", {{"state", {"InFrontOf(a,b)"}}}).status, 200);
-  // Idle past --stream-idle-seconds 1: expired.
-  std::this_thread::sleep_for(std::chrono::milliseconds(1300));
-  expect_problem(post(*c, base + "/states", {{"state", {"InFrontOf(a,b)"}}}), 404, "id");
+  ASSERT_EQ(del(*c, base).status, 204);
+}
+
+// A stream with no states posted and no event connection for
+// --stream-idle-seconds is gone.
+TEST(StreamExpiry, AnIdleStreamExpires) {
+  const std::string dir = temp_dir("recognize-idle");
+  {
+    Daemon d(dir + "/verbd.db", {"--stream-idle-seconds", "1"});
+    ASSERT_TRUE(d.start());
+    auto c = d.client();
+    ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
+    ASSERT_EQ(post(*c, waiting("/v1/verbs/go/demonstrations"), {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
+                                                        {"trace", {{"states", go_states("r2", "home", 1)}}}}).status, 201);
+    auto s = post(*c, "/v1/streams", {{"verbs", {"go"}}});
+    ASSERT_EQ(s.status, 201);
+    const std::string base = "/v1/streams/" + s.body["id"].get<std::string>();
+    ASSERT_EQ(post(*c, base + "/states", {{"state", {"InFrontOf(a,b)"}}}).status, 200);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1300));
+    expect_problem(post(*c, base + "/states", {{"state", {"InFrontOf(a,b)"}}}), 404, "id");
+  }
+  std::filesystem::remove_all(dir);
 }
 
 // SIGTERM ends open event connections: the daemon exits promptly, 0.

@@ -76,6 +76,21 @@ class StorageFaultsTest : public ::testing::Test {
     return a;
   }
 
+  // Waits until nothing but the test writes: the trainer has nothing left
+  // to build and no sync came for 200 ms. A one-shot fault armed earlier
+  // could be taken by a background write (a build, its claim) instead of
+  // the request meant to meet it.
+  void settle() {
+    int seen = -1;
+    for (int i = 0; i < 100; ++i) {
+      const int now = vfs().syncs();
+      if (now == seen && api_->trainer().queue_length() == 0) return;
+      seen = now;
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    ADD_FAILURE() << "the store never went quiet";
+  }
+
   // What clients read while writes fail; all of it answers 200.
   void expect_reads_served() {
     EXPECT_EQ(get(*client_, "/v1/verbs/go").status, 200);
@@ -149,6 +164,7 @@ TEST_F(StorageFaultsTest, AFullDiskIs503WithRetryAfterReadsGoOnAndWritesResumeWh
 
 TEST_F(StorageFaultsTest, AFailedFsyncIs500AndTheNextWriteSucceeds) {
   ASSERT_EQ(upload(2).status, 201);
+  settle();
   vfs().fail_nth_sync(1);
   auto failed = upload(3);
   expect_problem(failed, 500);
@@ -156,6 +172,7 @@ TEST_F(StorageFaultsTest, AFailedFsyncIs500AndTheNextWriteSucceeds) {
   expect_reads_served();
   const std::string label = "/v1/demonstrations/" + std::to_string(acked_[0]) + "/label";
   EXPECT_EQ(put(*client_, label, {{"label", "neither"}}).status, 200);
+  settle();
   vfs().fail_all_syncs(true);
   expect_problem(put(*client_, label, {{"label", "violation"}}), 500);
   expect_problem(

@@ -170,7 +170,11 @@ TEST_F(TrainingTest, AWaitIsBoundedAndMalformedWaitsAreRefused) {
 TEST_F(TrainingTest, TheModelHasAnETagAndAnUnchangedOneAnswers304) {
   auto c = daemon_->client();
   make_verb(*c, "tagged");
-  ASSERT_EQ(post(*c, "/v1/verbs/tagged/demonstrations?wait=10s", labelled("success", 3)).status, 201);
+  // Waits as long as the daemon allows (a sanitizer build on a loaded machine
+  // is slow): the tags below are of the built model.
+  auto first = post(*c, "/v1/verbs/tagged/demonstrations?wait=20s", labelled("success", 3));
+  ASSERT_EQ(first.status, 201);
+  ASSERT_EQ(first.body["training"]["wait"], "included") << first.body.dump();
   for (const std::string path : {"/v1/verbs/tagged/model", "/v1/verbs/tagged/model?kind=vfsm"}) {
     auto m = get(*c, path);
     ASSERT_EQ(m.status, 200);
@@ -188,7 +192,9 @@ TEST_F(TrainingTest, TheModelHasAnETagAndAnUnchangedOneAnswers304) {
     EXPECT_EQ(c->Get(path, {{"If-None-Match", "\"other\""}})->status, 200);
   }
   const std::string old = header(get(*c, "/v1/verbs/tagged/model"), "ETag");
-  ASSERT_EQ(post(*c, "/v1/verbs/tagged/demonstrations?wait=10s", labelled("success", 5)).status, 201);
+  auto second = post(*c, "/v1/verbs/tagged/demonstrations?wait=20s", labelled("success", 5));
+  ASSERT_EQ(second.status, 201);
+  ASSERT_EQ(second.body["training"]["wait"], "included") << second.body.dump();
   auto changed = c->Get("/v1/verbs/tagged/model", {{"If-None-Match", old}});
   ASSERT_TRUE(changed);
   EXPECT_EQ(changed->status, 200);
