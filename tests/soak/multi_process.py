@@ -179,7 +179,11 @@ def run(opts):
         with open(os.path.join(ROOT, "clients", "curl", "approach-episode.json")) as f:
             episode = json.load(f)
         query = dict(episode, verbs=["approach"])
-        _, model_a = call(a, "GET", "/v1/verbs/approach/model?kind=signature")
+        model_a, t1 = None, time.monotonic()
+        while not (model_a or {}).get("version") and time.monotonic() - t1 < 60:  # the import's build
+            _, model_a = call(a, "GET", "/v1/verbs/approach/model?kind=signature")
+            time.sleep(0.1)
+        assert (model_a or {}).get("version"), f"no approach model after the import: {model_a}"
         st, on_b = call(replicas.url(1), "POST", "/v1/classify", query)
         if st != 200 or on_b["ranking"][0]["model_version"] != model_a["version"]:
             failures.append(f"classify through B: {st} {on_b} (A's approach model: version {model_a['version']})")
@@ -239,7 +243,15 @@ def run(opts):
                 b = replicas.url(1)
                 st, d = call(b, "POST", "/v1/verbs/approach/demonstrations?wait=10s",
                              {"label": "success", "binding": {"agent": "wubble"}, "trace": episode["trace"]})
-                _, model_b = call(b, "GET", "/v1/verbs/approach/model?kind=signature")
+                # The build may fall to a trainer of any process, one starved of CPU too (ASan): waited
+                # for up to a minute, so that only the cross-replica part below is timed.
+                t1 = time.monotonic()
+                while True:
+                    _, model_b = call(b, "GET", "/v1/verbs/approach/model?kind=signature")
+                    if (model_b or {}).get("version", 0) > model_a["version"] or time.monotonic() - t1 > 60:
+                        break
+                    time.sleep(0.1)
+                model_b = model_b or {"version": 0}
                 t1 = time.monotonic()
                 while time.monotonic() - t1 < 5:
                     st, on_a = call(replicas.url(0), "POST", "/v1/classify", query)
