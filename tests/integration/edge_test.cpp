@@ -475,7 +475,18 @@ TEST(Edge, UploadsPastTheMemoryBudgetGet503WhileTheBudgetIsHeldAndTheRestSucceed
     slow.push_back(std::make_unique<RawConnection>(d->port()));
     ASSERT_TRUE(slow.back()->send_all(head + body.substr(0, body.size() / 2)));
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // Until both slow uploads were taken up and hold their reservations, an
+  // upload may still fit: probed (each one that fits is counted) until one
+  // is refused.
+  int created = 0;
+  for (int probe = 0;; ++probe) {
+    auto p = post_raw(*c, "/v1/verbs/go/demonstrations", body, "application/json");
+    if (p.status == 503) break;
+    ASSERT_EQ(p.status, 201) << p.body.dump();
+    ASSERT_LT(probe, 100) << "the slow uploads never held the budget";
+    ++created;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
   std::vector<std::thread> uploads;
   std::vector<int> statuses(4, 0);
   std::vector<std::string> retry_after(4);
@@ -496,7 +507,6 @@ TEST(Edge, UploadsPastTheMemoryBudgetGet503WhileTheBudgetIsHeldAndTheRestSucceed
     EXPECT_EQ(statuses[i], 503) << i;
     EXPECT_FALSE(retry_after[i].empty()) << i;
   }
-  int created = 0;
   for (auto& s : slow) {
     ASSERT_TRUE(s->send_all(body.substr(body.size() / 2)));
     const auto answer = s->read_response(10000);
