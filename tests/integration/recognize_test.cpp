@@ -337,21 +337,24 @@ TEST_F(RecognizeTest, StreamBadInput) {
   ASSERT_EQ(del(*c, base).status, 204);
 }
 
+// On a fresh daemon: verb go taught (teach_go), and a stream recognizing
+// it; the stream's id ("" when a step failed).
+std::string go_stream(httplib::Client& c) {
+  if (!teach_go(c)) return "";
+  auto s = post(c, "/v1/streams", {{"verbs", {"go"}}});
+  return s.status == 201 ? s.body["id"].get<std::string>() : "";
+}
+
 // A stream with no states posted and no event connection for
-// --stream-idle-seconds is gone.
+// --stream-idle-seconds is gone (a state posted then is refused, 404).
 TEST(StreamExpiry, AnIdleStreamExpires) {
   const std::string dir = temp_dir("recognize-idle");
   {
     Daemon d(dir + "/verbd.db", {"--stream-idle-seconds", "1"});
     ASSERT_TRUE(d.start());
     auto c = d.client();
-    ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
-    ASSERT_EQ(post(*c, waiting("/v1/verbs/go/demonstrations"), {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
-                                                        {"trace", {{"states", go_states("r2", "home", 1)}}}}).status, 201);
-    auto s = post(*c, "/v1/streams", {{"verbs", {"go"}}});
-    ASSERT_EQ(s.status, 201);
-    const std::string base = "/v1/streams/" + s.body["id"].get<std::string>();
-    ASSERT_EQ(post(*c, base + "/states", {{"state", {"InFrontOf(a,b)"}}}).status, 200);
+    const std::string base = "/v1/streams/" + go_stream(*c);
+    ASSERT_NE(base, "/v1/streams/");
     std::this_thread::sleep_for(std::chrono::milliseconds(1300));
     expect_problem(post(*c, base + "/states", {{"state", {"InFrontOf(a,b)"}}}), 404, "id");
   }
@@ -365,12 +368,8 @@ TEST(RecognizeShutdown, OpenEventConnectionsDoNotHoldUpSigterm) {
     Daemon d(dir + "/verbd.db");
     ASSERT_TRUE(d.start());
     auto c = d.client();
-    ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "go"}, {"roles", {"agent", "place"}}}).status, 201);
-    ASSERT_EQ(post(*c, waiting("/v1/verbs/go/demonstrations"), {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}},
-                                                        {"trace", {{"states", go_states("r2", "home", 1)}}}}).status, 201);
-    auto s = post(*c, "/v1/streams", {{"verbs", {"go"}}});
-    ASSERT_EQ(s.status, 201);
-    const std::string id = s.body["id"];
+    const std::string id = go_stream(*c);
+    ASSERT_FALSE(id.empty());
     SseReader open(d, "/v1/streams/" + id + "/events");
     ASSERT_TRUE(wait_for_connection(*c, id));
     const auto t0 = std::chrono::steady_clock::now();
