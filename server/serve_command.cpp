@@ -7,7 +7,6 @@
 // /readyz fails, the trainer stops, in-flight requests finish, the WAL is
 // checkpointed and the process exits 0.
 #include <httplib.h>
-#include <malloc.h>
 #include <signal.h>
 
 #include <chrono>
@@ -19,6 +18,7 @@
 #include "api/api.h"
 #include "server/commands.h"
 #include "server/http_server.h"
+#include "server/jobs/heap_trim.h"
 #include "server/json_log.h"
 #include "server/process_start.h"
 #include "server/serve_config.h"
@@ -155,7 +155,7 @@ int run_serve(const server::ServeConfig& cfg) {
     const std::uint64_t activity = store->generation() + api.metrics().total();
     if (tick_no % 5 == 0 && activity != trimmed_at) {
       trimmed_at = activity;
-      malloc_trim(0);
+      jobs::release_free_heap();
     }
   }
   const bool by_signal = received != 0;

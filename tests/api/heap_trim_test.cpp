@@ -28,15 +28,6 @@ long rss_anon_kib() {
   return 0;
 }
 
-#if defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define VERBD_SANITIZER_ALLOCATOR 1
-#endif
-#endif
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define VERBD_SANITIZER_ALLOCATOR 1
-#endif
-
 TEST(HeapTrim, FreedSmallBlocksOfAWorkerThreadLeaveTheResidentSet) {
 #if !defined(__GLIBC__)
   GTEST_SKIP() << "malloc_trim is glibc's";
