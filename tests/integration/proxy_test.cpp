@@ -56,48 +56,22 @@ std::string replace_once(std::string text, const std::string& from, const std::s
 // nginx in the foreground, one process, everything in its own folder.
 class Nginx {
  public:
-  Nginx(const std::string& dir, int upstream_port) : dir_(dir), port_(free_port()) {
-    std::ifstream shipped(std::string(VERBD_SOURCE_DIR) + "/deploy/nginx/verbd.conf");
-    std::stringstream site;
-    site << shipped.rdbuf();
-    std::string conf = site.str();
-    conf = replace_once(conf, "listen 80;", "listen 127.0.0.1:" + std::to_string(port_) + ";");
-    conf = replace_once(conf, "server 127.0.0.1:8080;", "server 127.0.0.1:" + std::to_string(upstream_port) + ";");
-    std::ofstream out(dir + "/nginx.conf");
-    // CI runs as root: with master_process off nginx stays the invoking user.
-    out << "daemon off;\nmaster_process off;\nworker_processes 1;\npid " << dir << "/nginx.pid;\n"
-        << "error_log " << dir << "/error.log warn;\nevents { worker_connections 512; }\nhttp {\n"
-        << "  access_log " << dir << "/access.log;\n";
-    for (const char* t : {"client_body", "proxy", "fastcgi", "uwsgi", "scgi"}) {
-      out << "  " << t << "_temp_path " << dir << "/" << t << ";\n";
-    }
-    out << conf << "\n}\n";
-  }
+  Nginx(const std::string& dir, int upstream_port) : dir_(dir), upstream_port_(upstream_port) {}
   Nginx(const Nginx&) = delete;
   Nginx& operator=(const Nginx&) = delete;
-  ~Nginx() {
-    if (pid_ <= 0) return;
-    ::kill(pid_, SIGKILL);
-    int status = 0;
-    waitpid(pid_, &status, 0);
-  }
+  ~Nginx() { stop(); }
 
+  // A free port is closed before nginx binds it, so another process (any
+  // test's outgoing connection) may take it meanwhile: then nginx cannot
+  // bind (or the probe reaches that other process) and it starts again on
+  // another port.
   bool start() {
-    pid_ = fork();
-    if (pid_ == 0) {
-      prctl(PR_SET_PDEATHSIG, SIGKILL);
-      execl(kNginx, kNginx, "-p", dir_.c_str(), "-c", (dir_ + "/nginx.conf").c_str(), nullptr);
-      _exit(127);
-    }
-    for (int i = 0; i < 500; ++i) {
-      RawConnection probe(port_);
-      if (probe.connected()) return true;
-      int status = 0;
-      if (waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        return false;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    for (int attempt = 0; attempt < 5; ++attempt) {
+      port_ = free_port();
+      write_conf();
+      if (run()) return true;
+      stop();
+      if (error_log().find("bind()") == std::string::npos) return false;  // not the port: a real failure
     }
     return false;
   }
@@ -117,8 +91,61 @@ class Nginx {
   }
 
  private:
+  void write_conf() const {
+    std::ifstream shipped(std::string(VERBD_SOURCE_DIR) + "/deploy/nginx/verbd.conf");
+    std::stringstream site;
+    site << shipped.rdbuf();
+    std::string conf = site.str();
+    conf = replace_once(conf, "listen 80;", "listen 127.0.0.1:" + std::to_string(port_) + ";");
+    conf = replace_once(conf, "server 127.0.0.1:8080;", "server 127.0.0.1:" + std::to_string(upstream_port_) + ";");
+    std::ofstream out(dir_ + "/nginx.conf");
+    // CI runs as root: with master_process off nginx stays the invoking user.
+    out << "daemon off;\nmaster_process off;\nworker_processes 1;\npid " << dir_ << "/nginx.pid;\n"
+        << "error_log " << dir_ << "/error.log warn;\nevents { worker_connections 512; }\nhttp {\n"
+        << "  access_log " << dir_ << "/access.log;\n";
+    for (const char* t : {"client_body", "proxy", "fastcgi", "uwsgi", "scgi"}) {
+      out << "  " << t << "_temp_path " << dir_ << "/" << t << ";\n";
+    }
+    out << conf << "\n}\n";
+  }
+
+  // Starts nginx on port_: true once nginx wrote its pid file (it does so
+  // after it bound its port), the port answers and no bind failed.
+  bool run() {
+    std::filesystem::remove(dir_ + "/error.log");
+    std::filesystem::remove(dir_ + "/nginx.pid");
+    pid_ = fork();
+    if (pid_ == 0) {
+      prctl(PR_SET_PDEATHSIG, SIGKILL);
+      execl(kNginx, kNginx, "-p", dir_.c_str(), "-c", (dir_ + "/nginx.conf").c_str(), nullptr);
+      _exit(127);
+    }
+    for (int i = 0; i < 500; ++i) {
+      if (std::filesystem::exists(dir_ + "/nginx.pid")) {
+        RawConnection probe(port_);
+        if (probe.connected()) return error_log().find("bind()") == std::string::npos;
+      }
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        return false;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return false;
+  }
+
+  void stop() {
+    if (pid_ <= 0) return;
+    ::kill(pid_, SIGKILL);
+    int status = 0;
+    waitpid(pid_, &status, 0);
+    pid_ = -1;
+  }
+
   std::string dir_;
-  int port_;
+  int upstream_port_;
+  int port_ = 0;
   pid_t pid_ = -1;
 };
 
