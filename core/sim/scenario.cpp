@@ -1,6 +1,7 @@
 #include "core/sim/scenario.h"
 
 #include <cmath>
+#include <cstdio>
 #include <set>
 
 namespace verbd::sim {
@@ -28,6 +29,25 @@ Status validate_scenario(const Scenario& s) {
                                                      {"vy", o.start.vy}, {"omega", o.start.omega}};
     for (const auto& [field, value] : fields) {
       if (!std::isfinite(value)) return Error{"must be a finite number", where + "." + field};
+    }
+    // Bounded too, on every path into a world: Box2D aborts the process on
+    // an angle or velocity that is not a finite float (scenario.h).
+    struct Bound {
+      const char* field;
+      double value, limit;
+      const char* unit;
+    };
+    const Bound bounded[] = {{"heading", o.start.heading, kMaxHeading, "rad"},
+                             {"vx", o.start.vx, kMaxSpeed, "m/s"},
+                             {"vy", o.start.vy, kMaxSpeed, "m/s"},
+                             {"omega", o.start.omega, kMaxTurnRate, "rad/s"}};
+    for (const Bound& b : bounded) {
+      if (std::fabs(b.value) > b.limit) {
+        char message[160];
+        std::snprintf(message, sizeof message, "must be between -%g and %g %s, got %g", b.limit, b.limit,
+                      b.unit, b.value);
+        return Error{message, where + "." + b.field};
+      }
     }
     if (!(o.radius >= 0.05 && o.radius <= 5.0)) {
       return Error{"radius must be between 0.05 and 5 m, got " + std::to_string(o.radius), where + ".radius"};

@@ -20,6 +20,13 @@ namespace verbd::sim {
 
 // Side of the square walled room, metres; the room spans [0, kRoomSize]².
 inline constexpr double kRoomSize = 25.0;
+// Bounds of a scenario object's starting heading (rad), velocity components
+// (m/s) and turn rate (rad/s): far past anything physical in the room (the
+// robot moves at a few m/s), and inside what the simulator's floats
+// and Box2D accept (it aborts on a non-finite angle or velocity).
+inline constexpr double kMaxHeading = 1000.0;
+inline constexpr double kMaxSpeed = 100.0;
+inline constexpr double kMaxTurnRate = 100.0;
 inline constexpr double kAgentRadius = 0.25;
 inline constexpr double kObstacleRadius = 0.5;
 

@@ -239,6 +239,21 @@ TEST_F(ExecutionsTest, ScenariosFromYamlAndJsonWithTheFieldNamedOnErrors) {
   outside["objects"][0]["x"] = 99.0;
   expect_problem(post(*c, "/v1/scenarios", {{"scenarios", {sim::scenario_to_json(open_field(2, 0)), outside}}}), 422,
                  "scenarios[1].objects[0].x");
+  // A finite heading or velocity too large for the simulator's floats made
+  // Box2D abort the process when the set was executed; it is refused at the
+  // upload (and by every later path into a world).
+  for (const char* field : {"heading", "vx", "vy", "omega"}) {
+    json huge = sim::scenario_to_json(open_field(2, 0));
+    huge["objects"][0][field] = 1e300;
+    const auto refused = post(*c, "/v1/scenarios", {{"scenarios", {huge}}});
+    expect_problem(refused, 422, std::string("scenarios[0].objects[0].") + field);
+    EXPECT_NE(refused.body["detail"].get<std::string>().find("must be between"), std::string::npos)
+        << refused.body.dump();
+  }
+  std::string spinning = yaml;
+  spinning.replace(spinning.rfind("heading: 2"), 10, "heading: 2, vtheta: 1e39");
+  expect_problem(post_raw(*c, "/v1/scenarios", spinning, "application/yaml"), 422,
+                 "scenarios[1].start[0].attributes.vtheta");
   expect_problem(post(*c, "/v1/scenarios", {{"scenarios", json::array()}}), 422, "scenarios");
   expect_problem(post(*c, "/v1/scenarios", {{"scenarios", 3}}), 422, "scenarios");
   expect_problem(post_raw(*c, "/v1/scenarios", "<xml/>", "application/xml"), 415);

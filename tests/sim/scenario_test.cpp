@@ -145,6 +145,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"OutsideTheRoom",
                 "start:\n  - name: person\n    className: agent\n    attributes: {x: 500, y: 50}\n",
                 "bad.yaml: document 0: start[0].attributes.x", "outside the 25 m room"},
+        BadCase{"HugeTurnRate",
+                "start:\n  - name: person\n    className: agent\n    attributes: {x: 50, y: 50, vtheta: 1e39}\n",
+                "bad.yaml: document 0: start[0].attributes.vtheta", "must be between -100 and 100 rad/s"},
         BadCase{"DuplicateName",
                 "start:\n  - {name: a, className: agent, attributes: {x: 5, y: 5}}\n  - {name: a, className: "
                 "agent, attributes: {x: 9, y: 5}}\n",
