@@ -2,19 +2,22 @@
 // scenario_from_json), which reads POST /v1/scenarios JSON bodies and the
 // scenarios of execution requests. The input is parsed by nlohmann::json, as
 // the API and the store do; an array is read as the list of a scenario set.
-// A scenario that parses is written back and read again.
+// A scenario that parses is written back and read again, and takes one
+// action in a world (scenario_world.h).
 #include <cstddef>
 #include <cstdint>
 
 #include <nlohmann/json.hpp>
 
 #include "core/sim/scenario.h"
+#include "tests/fuzz/scenario_world.h"
 
 namespace {
 
 void one(const nlohmann::json& j) {
   auto s = verbd::sim::scenario_from_json(j);
   if (!s) return;
+  verbd::fuzz::run_one_action(*s);
   (void)verbd::sim::scenario_from_json(verbd::sim::scenario_to_json(*s));
 }
 
