@@ -136,8 +136,9 @@ const char* const kDocument = R"json(
         "verb": {"type": "string", "enum": ["go", "go_via", "follow", "intercept", "avoid", "meet"]}, "source": {"type": "string"},
         "objects": {"type": "array", "minItems": 1, "items": {"type": "object", "required": ["name", "className", "x", "y"], "properties": {
           "name": {"type": "string"}, "className": {"type": "string", "enum": ["agent", "obstacle"]},
-          "x": {"type": "number"}, "y": {"type": "number"}, "heading": {"type": "number"}, "vx": {"type": "number"}, "vy": {"type": "number"},
-          "omega": {"type": "number"}, "radius": {"type": "number"}}}},
+          "x": {"type": "number", "description": "inside the 25 m room, radius included"}, "y": {"type": "number", "description": "inside the 25 m room, radius included"},
+          "heading": {"type": "number", "minimum": -1000, "maximum": 1000}, "vx": {"type": "number", "minimum": -100, "maximum": 100}, "vy": {"type": "number", "minimum": -100, "maximum": 100},
+          "omega": {"type": "number", "minimum": -100, "maximum": 100}, "radius": {"type": "number", "minimum": 0.05, "maximum": 5}}}},
         "actions": {"type": "array", "items": {"type": "string", "example": "person 1000"}}}},
       "ScenarioSet": {"type": "object", "properties": {
         "id": {"type": "integer"}, "name": {"type": "string"}, "count": {"type": "integer"},
