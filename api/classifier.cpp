@@ -56,7 +56,7 @@ Result<std::shared_ptr<const Classifier::Snapshot>> Classifier::build_snapshot()
   if (!verbs || !models) return !verbs ? verbs.error() : models.error();
   for (const auto& v : *verbs) snap->all_verbs.push_back(v.name);
   for (const auto& m : *models) {
-    auto sig = Signature::from_json(nlohmann::json::parse(m.body, nullptr, false), snap->symbols);
+    auto sig = Signature::from_json_text(m.body, snap->symbols);
     if (!sig) return Error{ErrorCode::kInternal, "the stored signature of verb '" + m.verb + "' cannot be read"};
     // Measured with today's test-time options, whatever a stored body was
     // trained with: what classify-cv measures is what is served.

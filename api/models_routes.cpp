@@ -52,8 +52,9 @@ void add_counters(json& out, std::int64_t trained_through, std::int64_t changes)
 
 // A JSON model answer with a strong ETag from its body; 304 without a body
 // when the client has it already.
-Reply tagged(const httplib::Request& req, const json& body) {
-  Reply r = Reply::json(200, body);
+Reply tagged(const httplib::Request& req, std::string body) {
+  Reply r;
+  r.body = std::move(body);
   const std::string etag = strong_etag(r.body);
   r.headers.emplace_back("ETag", etag);
   if (matches_etag(req, etag)) {
@@ -82,8 +83,14 @@ Reply Api::get_model(const Call& c) {
            {"trained_on", m->trained_on}, {"excluded", excluded_json(store_, m->verb)},
            {"updated_at", m->updated_at}};
   add_counters(out, m->trained_through, v->changes);
-  out["model"] = json::parse(m->body, nullptr, false);
-  return tagged(c.req, out);
+  // The stored body is spliced in as text: a signature of millions of
+  // tokens would take several times its size as a document.
+  std::string text = dump(out);
+  text.pop_back();
+  text += ",\"model\":";
+  text += m->body;
+  text += '}';
+  return tagged(c.req, std::move(text));
 }
 
 Reply Api::list_model_versions(const Call& c) {
@@ -140,7 +147,7 @@ Reply Api::vfsm_model(const Call& c, const std::string& verb) {
     json out{{"verb", verb}, {"kind", "vfsm"}, {"version", version}, {"positive", part(*pos)},
              {"negative", std::move(negative)}, {"excluded", excluded_json(store_, verb)}};
     add_counters(out, pos->trained_through, v->changes);
-    return tagged(c.req, out);
+    return tagged(c.req, dump(out));
   }
   SymbolTable symbols;
   auto machine = [&](const storage::Model& m) -> std::optional<Vfsm> {

@@ -103,7 +103,7 @@ Result<ModelState> model_state(SqliteDb& db, std::int64_t verb_id, const std::st
 // training set so that the write transaction only applies the difference.
 struct ModelPlan {
   std::string kind;
-  std::optional<std::string> body;
+  const std::string* body = nullptr;  // the update's (which outlives the plan); null: delete the model
   ModelState state;                        // as read
   bool unchanged = false;                  // the model exists with this training set: keep it
   std::vector<std::int64_t> want;          // the new training set, ascending
@@ -113,7 +113,7 @@ struct ModelPlan {
 Result<ModelPlan> plan_model(SqliteDb& db, std::int64_t verb_id, const ModelUpdate& update) {
   ModelPlan plan;
   plan.kind = model_kind_name(update.kind);
-  plan.body = update.body;
+  plan.body = update.body ? &*update.body : nullptr;
   auto state = model_state(db, verb_id, plan.kind);
   if (!state) return state.error();
   plan.state = *state;
@@ -329,7 +329,9 @@ Result<std::vector<Model>> SqliteStore::write_models(std::int64_t verb_id, std::
       return p.body ? !p.unchanged : p.state.exists;
     });
     if (wrote || through > v->trained_through) models_changed_ = true;
-    auto q = db.query("SELECT kind, version, body, updated_at FROM models WHERE verb_id = ?1 ORDER BY kind");
+    // Without the bodies: the caller has them, and a long signature's is
+    // hundreds of megabytes.
+    auto q = db.query("SELECT kind, version, '', updated_at FROM models WHERE verb_id = ?1 ORDER BY kind");
     q.bind(1, verb_id);
     std::vector<Model> out;
     while (q.step()) {

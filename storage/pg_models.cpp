@@ -72,7 +72,7 @@ Result<ModelState> model_state(PgConn& c, std::int64_t verb_id, const std::strin
 
 struct ModelPlan {
   std::string kind;
-  std::optional<std::string> body;
+  const std::string* body = nullptr;  // the update's (which outlives the plan); null: delete the model
   ModelState state;
   bool unchanged = false;
   std::vector<std::int64_t> want, added, removed;
@@ -81,7 +81,7 @@ struct ModelPlan {
 Result<ModelPlan> plan_model(PgConn& c, std::int64_t verb_id, const ModelUpdate& update) {
   ModelPlan plan;
   plan.kind = model_kind_name(update.kind);
-  plan.body = update.body;
+  plan.body = update.body ? &*update.body : nullptr;
   auto state = model_state(c, verb_id, plan.kind);
   if (!state) return state.error();
   plan.state = *state;
@@ -298,7 +298,8 @@ Result<std::vector<Model>> PgStore::write_models(std::int64_t verb_id, std::int6
       return p.body ? !p.unchanged : p.state.exists;
     });
     if (wrote || through > v->trained_through) fx.models_changed = true;
-    auto q = c.query("SELECT kind, version, body, updated_at FROM models WHERE verb_id = $1 ORDER BY kind COLLATE \"C\"",
+    // Without the bodies, as SqliteStore::write_models.
+    auto q = c.query("SELECT kind, version, '' AS body, updated_at FROM models WHERE verb_id = $1 ORDER BY kind COLLATE \"C\"",
                      PgParams().add(verb_id));
     VERBD_PG_TRY(q);
     return models_from(*q, v->name, through);

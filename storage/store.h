@@ -455,8 +455,8 @@ class Store {
   // through > the verb's changes (not a read of this verb) or a model
   // changed between that read and the write (another build of the verb);
   // kNotFound naming "verb" when the verb is gone. Advances generation(), and
-  // models_generation() unless it changed nothing. Returns the verb's models after the write (bodies,
-  // without training sets), by kind.
+  // models_generation() unless it changed nothing. Returns the verb's models after the write (versions and
+  // times; bodies empty and without training sets: the caller has them), by kind.
   virtual Result<std::vector<Model>> write_models(std::int64_t verb_id, std::int64_t through,
                                                   const std::vector<ModelUpdate>& updates) = 0;
 

@@ -120,35 +120,139 @@ bool operator==(const Signature& a, const Signature& b) {
          a.rows_ == b.rows_;
 }
 
-nlohmann::json Signature::to_json(const SymbolTable& symbols) const {
-  nlohmann::json tokens = nlohmann::json::array();
+namespace {
+
+// The members of a signature's JSON that a long signature makes long: read
+// one element at a time (from_json_text), never held as a document.
+constexpr std::string_view kTokens = "tokens";
+constexpr std::string_view kRows = "rows";
+
+// An error found while the text is still being parsed: it stops the parse.
+struct Stop {
+  Error error;
+};
+
+}  // namespace
+
+std::string Signature::to_json_text(const SymbolTable& symbols) const {
+  // The head is small; the tokens and rows are written by hand, as
+  // nlohmann's dump() would (members in key order), so that a signature of
+  // millions of tokens costs its text and not a document several times larger.
+  const nlohmann::json head{{"format", "verbd.signature/1"},
+                            {"count", count_},
+                            {"next_uid", next_uid_},
+                            {"options",
+                             {{"match_bonus", options_.costs.match_bonus},
+                              {"skip_signature_per_weight", options_.costs.skip_signature_per_weight},
+                              {"skip_sequence", options_.costs.skip_sequence},
+                              {"prune_every", options_.prune_every},
+                              {"prune_weight", options_.prune_weight},
+                              {"test_fraction", options_.test_fraction},
+                              {"keep_rows", options_.keep_rows},
+                              {"distance", signature_distance_name(options_.distance)},
+                              {"contrast", options_.contrast}}}};
+  std::string out = head.dump();
+  out.pop_back();  // its closing brace: "rows" and "tokens" sort after every key of the head
+  std::vector<std::string> quoted(symbols.size());  // a proposition's name as a JSON string, once each
+  auto name = [&](PropId p) -> const std::string& {
+    if (quoted[p].empty()) quoted[p] = nlohmann::json(symbols.name(p)).dump();
+    return quoted[p];
+  };
+  // Reserved at once from a bound on the text (a few digits and a relation
+  // name a token), not grown by doubling through twice its size.
+  std::size_t bound = out.size() + 32;
   for (const Token& t : tokens_) {
     const AllenToken a = AllenToken::from_key(t.key);
-    tokens.push_back({{"p", symbols.name(a.first)},
-                      {"rel", allen_name(a.rel)},
-                      {"q", symbols.name(a.second)},
-                      {"weight", t.weight},
-                      {"uid", t.uid}});
+    bound += name(a.first).size() + name(a.second).size() + 72;
   }
-  return {{"format", "verbd.signature/1"},
-          {"count", count_},
-          {"next_uid", next_uid_},
-          {"options",
-           {{"match_bonus", options_.costs.match_bonus},
-            {"skip_signature_per_weight", options_.costs.skip_signature_per_weight},
-            {"skip_sequence", options_.costs.skip_sequence},
-            {"prune_every", options_.prune_every},
-            {"prune_weight", options_.prune_weight},
-            {"test_fraction", options_.test_fraction},
-            {"keep_rows", options_.keep_rows},
-            {"distance", signature_distance_name(options_.distance)},
-            {"contrast", options_.contrast}}},
-          {"tokens", std::move(tokens)},
-          {"rows", rows_}};
+  for (const auto& row : rows_) bound += 2 + row.size() * 11;
+  out.reserve(bound);
+  out += ",\"rows\":[";
+  for (std::size_t r = 0; r < rows_.size(); ++r) {
+    if (r > 0) out += ',';
+    out += '[';
+    for (std::size_t i = 0; i < rows_[r].size(); ++i) {
+      if (i > 0) out += ',';
+      out += std::to_string(rows_[r][i]);
+    }
+    out += ']';
+  }
+  out += "],\"tokens\":[";
+  for (std::size_t i = 0; i < tokens_.size(); ++i) {
+    const Token& t = tokens_[i];
+    const AllenToken a = AllenToken::from_key(t.key);
+    if (i > 0) out += ',';
+    out += "{\"p\":";
+    out += name(a.first);
+    out += ",\"q\":";
+    out += name(a.second);
+    out += ",\"rel\":\"";
+    out += allen_name(a.rel);
+    out += "\",\"uid\":";
+    out += std::to_string(t.uid);
+    out += ",\"weight\":";
+    out += std::to_string(t.weight);
+    out += '}';
+  }
+  out += "]}";
+  return out;
+}
+
+nlohmann::json Signature::to_json(const SymbolTable& symbols) const {
+  return nlohmann::json::parse(to_json_text(symbols));
 }
 
 Result<Signature> Signature::from_json(const nlohmann::json& j, SymbolTable& symbols) {
+  return from_json_text(j.dump(), symbols);
+}
+
+Result<Signature> Signature::from_json_text(std::string_view text, SymbolTable& symbols) {
+  std::vector<Token> tokens;
+  std::vector<std::vector<std::uint32_t>> rows;
   try {
+    // The parse keeps the small members as a document and hands each element
+    // of "tokens" and "rows" to the code below as it completes, then drops it.
+    std::string top_key;           // the root member being parsed
+    std::string_view streaming;    // kTokens or kRows while inside that array
+    std::size_t element = 0;       // index of the next element of it
+    bool seen_tokens = false, seen_rows = false;
+    auto read_token = [&](const nlohmann::json& t, std::size_t i) {
+      const std::string at = "tokens[" + std::to_string(i) + "]";
+      if (!t.is_object()) throw nlohmann::json::type_error::create(302, at + " must be an object", &t);
+      auto rel = parse_allen(t.at("rel").get<std::string>());
+      if (!rel) throw Stop{Error{"unknown Allen relation", at + ".rel"}};
+      const AllenToken a{symbols.intern(t.at("p").get<std::string>()), *rel,
+                         symbols.intern(t.at("q").get<std::string>())};
+      const auto uid = json_integer<std::uint32_t>(t.at("uid"));
+      const auto weight = json_integer<std::int32_t>(t.at("weight"));
+      if (weight < 0) throw Stop{Error{"must be >= 0", at + ".weight"}};
+      tokens.push_back({a.key(), weight, uid});
+    };
+    auto read_row = [&](const nlohmann::json& row) {
+      auto& r = rows.emplace_back();
+      for (const auto& uid : json_array(row)) r.push_back(json_integer<std::uint32_t>(uid));
+    };
+    const nlohmann::json j = nlohmann::json::parse(
+        text, [&](int depth, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
+          using E = nlohmann::json::parse_event_t;
+          if (depth == 1 && event == E::key) {
+            top_key = parsed.get<std::string>();
+          } else if (depth == 1 && event == E::array_start && (top_key == kTokens || top_key == kRows)) {
+            bool& seen = top_key == kTokens ? seen_tokens : seen_rows;
+            if (seen) throw Stop{Error{"given twice", top_key}};
+            seen = true;
+            streaming = top_key == kTokens ? kTokens : kRows;
+            element = 0;
+          } else if (depth == 1 && event == E::array_end) {
+            streaming = {};
+          } else if (depth == 2 && !streaming.empty() &&
+                     (event == E::object_end || event == E::array_end || event == E::value)) {
+            if (streaming == kTokens) read_token(parsed, element++);
+            else read_row(parsed);
+            return false;
+          }
+          return true;
+        });
     if (!j.is_object() || j.value("format", "") != "verbd.signature/1") {
       return Error{"expected an object with \"format\": \"verbd.signature/1\"", "format"};
     }
@@ -172,35 +276,29 @@ Result<Signature> Signature::from_json(const nlohmann::json& j, SymbolTable& sym
     if (!(o.test_fraction >= 0.0 && o.test_fraction <= 1.0)) {
       return Error{"must be a fraction in [0, 1]", "options.test_fraction"};
     }
+    // "tokens" and "rows" were read above; what is left of them here is
+    // either nothing or a value that is not an array.
+    json_array(j.at("tokens"));
+    json_array(j.at("rows"));
     Signature s(o);
     s.count_ = json_integer<std::int32_t>(j.at("count"));
     s.next_uid_ = json_integer<std::uint32_t>(j.at("next_uid"));
-    const auto& jt = j.at("tokens");
-    for (std::size_t i = 0; i < jt.size(); ++i) {
-      const auto& t = jt[i];
-      auto rel = parse_allen(t.at("rel").get<std::string>());
-      if (!rel) return Error{"unknown Allen relation", "tokens[" + std::to_string(i) + "].rel"};
-      const AllenToken a{symbols.intern(t.at("p").get<std::string>()), *rel,
-                         symbols.intern(t.at("q").get<std::string>())};
-      const auto uid = json_integer<std::uint32_t>(t.at("uid"));
-      if (uid >= s.next_uid_) {
+    if (s.count_ < 0) return Error{"must be >= 0", "count"};
+    for (std::size_t i = 0; i < tokens.size(); ++i) {
+      if (tokens[i].uid >= s.next_uid_) {
         return Error{"uid not below next_uid", "tokens[" + std::to_string(i) + "].uid"};
       }
-      const auto weight = json_integer<std::int32_t>(t.at("weight"));
-      if (weight < 0) return Error{"must be >= 0", "tokens[" + std::to_string(i) + "].weight"};
-      s.tokens_.push_back({a.key(), weight, uid});
     }
-    if (s.count_ < 0) return Error{"must be >= 0", "count"};
-    for (const auto& row : json_array(j.at("rows"))) {
-      auto& r = s.rows_.emplace_back();
-      for (const auto& uid : json_array(row)) r.push_back(json_integer<std::uint32_t>(uid));
-    }
-    for (std::size_t r = 0; r < s.rows_.size(); ++r) {
-      for (std::uint32_t uid : s.rows_[r]) {
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      for (std::uint32_t uid : rows[r]) {
         if (uid >= s.next_uid_) return Error{"uid not below next_uid", "rows[" + std::to_string(r) + "]"};
       }
     }
+    s.tokens_ = std::move(tokens);
+    s.rows_ = std::move(rows);
     return s;
+  } catch (const Stop& stop) {
+    return stop.error;
   } catch (const nlohmann::json::exception& e) {
     return Error{std::string("malformed signature JSON: ") + e.what(), ""};
   }

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -115,6 +116,12 @@ class Signature {
   // JSON with token names, so a model can be stored and read back into
   // another symbol table: {"format":"verbd.signature/1", "count", "options",
   // "next_uid", "tokens":[{"p","rel","q","weight","uid"}], "rows":[[uid…]…]}.
+  // The text form is what the store keeps: written and read one token at a
+  // time, so that a signature of millions of tokens costs about its text's
+  // size (~75 bytes a token) and not a document several times that. The
+  // nlohmann forms go through the text.
+  std::string to_json_text(const SymbolTable& symbols) const;
+  static Result<Signature> from_json_text(std::string_view text, SymbolTable& symbols);
   nlohmann::json to_json(const SymbolTable& symbols) const;
   static Result<Signature> from_json(const nlohmann::json& j, SymbolTable& symbols);
 

@@ -598,7 +598,7 @@ Status Trainer::build_unguarded(std::int64_t verb_id, std::int64_t claimed_throu
         std::equal(stored_ids.begin(), stored_ids.end(), success_ids.begin())) {
       s.symbols = SymbolTable();
       for (auto id : stored_ids) (void)sequence_of(s.success.at(id), s.symbols);
-      auto parsed = Signature::from_json(nlohmann::json::parse(*stored_signature, nullptr, false), s.symbols);
+      auto parsed = Signature::from_json_text(*stored_signature, s.symbols);
       // A body trained with other options (one stored before they changed)
       // is retrained: updated, it would not equal a retrain.
       if (parsed && parsed->options() == default_signature_options()) {
@@ -626,7 +626,7 @@ Status Trainer::build_unguarded(std::int64_t verb_id, std::int64_t claimed_throu
   }
   const double signature_seconds = std::chrono::duration<double>(Clock::now() - signature_t0).count();
   sync(ModelKind::kSignature, !success_ids.empty(), success_ids,
-       [&] { return s.signature->to_json(s.symbols).dump(); }, signature_seconds);
+       [&] { return s.signature->to_json_text(s.symbols); }, signature_seconds);
   if (abandoned()) return stopping;
 
   // The Verb FSMs: both exist while the verb has any labelled demonstration

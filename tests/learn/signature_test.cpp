@@ -420,6 +420,86 @@ TEST_F(ThreeSequences, JsonRoundTrip) {
   EXPECT_EQ(legacy->options().distance, SignatureDistance::kOriginal);
 }
 
+// The document the stored text must be: what nlohmann's dump() makes of the
+// signature's members, built here the plain way as an oracle.
+nlohmann::json document_of(const Signature& s, const SymbolTable& symbols) {
+  nlohmann::json tokens = nlohmann::json::array();
+  for (const Token& t : s.tokens()) {
+    const AllenToken a = AllenToken::from_key(t.key);
+    tokens.push_back({{"p", symbols.name(a.first)},
+                      {"rel", allen_name(a.rel)},
+                      {"q", symbols.name(a.second)},
+                      {"weight", t.weight},
+                      {"uid", t.uid}});
+  }
+  const SignatureOptions& o = s.options();
+  return {{"format", "verbd.signature/1"},
+          {"count", s.count()},
+          {"next_uid", nlohmann::json::parse(s.to_json_text(symbols)).at("next_uid")},
+          {"options",
+           {{"match_bonus", o.costs.match_bonus},
+            {"skip_signature_per_weight", o.costs.skip_signature_per_weight},
+            {"skip_sequence", o.costs.skip_sequence},
+            {"prune_every", o.prune_every},
+            {"prune_weight", o.prune_weight},
+            {"test_fraction", o.test_fraction},
+            {"keep_rows", o.keep_rows},
+            {"distance", signature_distance_name(o.distance)},
+            {"contrast", o.contrast}}},
+          {"tokens", std::move(tokens)},
+          {"rows", s.rows()}};
+}
+
+TEST_F(ThreeSequences, JsonTextIsTheDumpOfItsDocument) {
+  EXPECT_EQ(sig.to_json_text(symbols), document_of(sig, symbols).dump());
+  // Names that need escaping, and one not ASCII.
+  SymbolTable odd;
+  const TokenKey q = AllenToken{odd.intern("Say(\"hi\",x)"), AllenRelation::kMeets, odd.intern("Back\\slash(x)")}.key();
+  const TokenKey u = AllenToken{odd.intern("Caf\xc3\xa9(x)"), AllenRelation::kEquals, odd.intern("Tab\t(x)")}.key();
+  Signature s;
+  s.update(std::vector<TokenKey>{q, u, q});
+  s.update(std::vector<TokenKey>{u});
+  EXPECT_EQ(s.to_json_text(odd), document_of(s, odd).dump());
+  SymbolTable back_symbols;
+  auto back = Signature::from_json_text(s.to_json_text(odd), back_symbols);
+  ASSERT_TRUE(back.ok()) << back.error().describe();
+  EXPECT_EQ(back->to_json_text(back_symbols), s.to_json_text(odd));
+}
+
+TEST_F(ThreeSequences, JsonTextIsReadWhateverTheOrderOfItsMembers) {
+  // The long members first, the numbers they are checked against last.
+  const nlohmann::json j = sig.to_json(symbols);
+  const std::string reordered = "{\"tokens\":" + j.at("tokens").dump() + ",\"rows\":" + j.at("rows").dump() +
+                                ",\"options\":" + j.at("options").dump() + ",\"format\":\"verbd.signature/1\"" +
+                                ",\"count\":3,\"next_uid\":5}";
+  auto r = Signature::from_json_text(reordered, symbols);
+  ASSERT_TRUE(r.ok()) << r.error().describe();
+  EXPECT_TRUE(*r == sig);
+  // A uid at next_uid is found wherever next_uid comes.
+  std::string bad = reordered;
+  bad.replace(bad.find("\"next_uid\":5"), 12, "\"next_uid\":4");
+  r = Signature::from_json_text(bad, symbols);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().where, "tokens[0].uid");
+}
+
+TEST_F(ThreeSequences, JsonTextRefusesALongMemberGivenTwiceOrNotJson) {
+  std::string text = sig.to_json_text(symbols);
+  const std::string twice = text.substr(0, text.size() - 1) + ",\"tokens\":[]}";
+  auto r = Signature::from_json_text(twice, symbols);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().where, "tokens");
+  EXPECT_THAT(r.error().message, HasSubstr("twice"));
+  for (const std::string& cut : {text.substr(0, text.size() / 2), std::string("{\"tokens\":[{}"), std::string("")}) {
+    r = Signature::from_json_text(cut, symbols);
+    ASSERT_FALSE(r.ok()) << cut;
+    EXPECT_THAT(r.error().message, HasSubstr("malformed")) << cut;
+  }
+  r = Signature::from_json_text("{\"format\":\"verbd.signature/1\",\"tokens\":[1]}", symbols);
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(r.error().message, HasSubstr("tokens[0] must be an object"));
+}
+
 TEST_F(ThreeSequences, JsonErrors) {
   const nlohmann::json good = sig.to_json(symbols);
   auto expect_error = [&](const nlohmann::json& j, const std::string& where,

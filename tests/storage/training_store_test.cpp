@@ -196,7 +196,8 @@ TEST_F(TrainingStoreTest, WriteModelsStoresVersionsAsDiffs) {
   ASSERT_EQ(w->size(), 2u);
   EXPECT_EQ((*w)[0].kind, ModelKind::kSignature);
   EXPECT_EQ((*w)[0].version, 1);
-  EXPECT_EQ((*w)[0].body, R"({"v":1})");
+  EXPECT_EQ((*w)[0].body, "");  // the caller has it
+  EXPECT_EQ(store_->get_model("go", ModelKind::kSignature)->body, R"({"v":1})");
   EXPECT_EQ((*w)[0].trained_through, 2);
   auto m = store_->get_model("go", ModelKind::kSignature);
   ASSERT_TRUE(m.ok());
