@@ -46,6 +46,17 @@ Encoded encode(std::span<const TokenKey> sig, std::span<const TokenKey> seq) {
   return e;
 }
 
+// The matches of an encoding: each signature symbol's count in the sequence.
+std::size_t matches_of(const Encoded& e) {
+  std::vector<std::uint32_t> count(e.alphabet, 0);
+  for (std::uint32_t x : e.seq) ++count[x];
+  std::size_t total = 0;
+  for (std::uint32_t x : e.sig) {
+    if (x != kAbsent) total += count[x];
+  }
+  return total;  // at most 2^32 · 2^32: no overflow in 64 bits
+}
+
 // The last row of H' for rows a[0..n), columns b[0..m): row[j] for j=0..m.
 // Two passes per row: the first (candidates from above and the diagonal) has
 // no loop-carried dependency and vectorises; the second is the running max.
@@ -511,13 +522,14 @@ void trace(const Problem<S>& p, std::size_t chain_budget, std::vector<AlignStep>
 
 }  // namespace
 
-Alignment detail::align_with_chain_budget(std::span<const TokenKey> signature,
-                                          std::span<const std::int32_t> weights,
-                                          std::span<const TokenKey> sequence,
-                                          const AlignmentCosts& costs, std::size_t chain_budget) {
-  Encoded e = encode(signature, sequence);
+namespace {
+
+std::optional<Alignment> align_encoded(Encoded&& e, std::span<const std::int32_t> weights,
+                                       std::span<const TokenKey> sequence, const AlignmentCosts& costs,
+                                       std::size_t chain_budget, std::size_t max_matches) {
+  if (matches_of(e) > max_matches) return std::nullopt;
   Alignment result;
-  result.steps.reserve(signature.size() + sequence.size());
+  result.steps.reserve(e.sig.size() + sequence.size());
   if (fits_int32(weights, costs, sequence.size())) {
     trace(make_problem<std::int32_t>(std::move(e), weights, costs), chain_budget, result.steps);
   } else {
@@ -535,9 +547,29 @@ Alignment detail::align_with_chain_budget(std::span<const TokenKey> signature,
   return result;
 }
 
+}  // namespace
+
+Alignment detail::align_with_chain_budget(std::span<const TokenKey> signature,
+                                          std::span<const std::int32_t> weights,
+                                          std::span<const TokenKey> sequence,
+                                          const AlignmentCosts& costs, std::size_t chain_budget) {
+  return *align_encoded(encode(signature, sequence), weights, sequence, costs, chain_budget,
+                        std::numeric_limits<std::size_t>::max());
+}
+
 Alignment align(std::span<const TokenKey> signature, std::span<const std::int32_t> weights,
                 std::span<const TokenKey> sequence, const AlignmentCosts& costs) {
   return detail::align_with_chain_budget(signature, weights, sequence, costs, kChainBudget);
+}
+
+std::optional<Alignment> align_within(std::span<const TokenKey> signature, std::span<const std::int32_t> weights,
+                                      std::span<const TokenKey> sequence, const AlignmentCosts& costs,
+                                      std::size_t max_matches) {
+  return align_encoded(encode(signature, sequence), weights, sequence, costs, kChainBudget, max_matches);
+}
+
+std::size_t alignment_matches(std::span<const TokenKey> signature, std::span<const TokenKey> sequence) {
+  return matches_of(encode(signature, sequence));
 }
 
 std::int64_t alignment_score(std::span<const TokenKey> signature,

@@ -27,6 +27,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -64,6 +65,19 @@ inline constexpr std::size_t kFullMatrixCells = std::size_t{1} << 24;
 // token, each >= 0.
 Alignment align(std::span<const TokenKey> signature, std::span<const std::int32_t> weights,
                 std::span<const TokenKey> sequence, const AlignmentCosts& costs = {});
+
+// The pairs (i, j) with signature[i] == sequence[j], saturating: the matches
+// whose values the sparse form of align() and matched_weight() computes, the
+// work they do beyond a pass over both sides (each match costs a
+// log(sequence length) step, ~10 ns). Linear time. The work limits compare
+// it before aligning (api/limits.h).
+std::size_t alignment_matches(std::span<const TokenKey> signature, std::span<const TokenKey> sequence);
+
+// align(), unless alignment_matches() is past `max_matches`: then nullopt,
+// found from align()'s own encoding before any match is computed.
+std::optional<Alignment> align_within(std::span<const TokenKey> signature, std::span<const std::int32_t> weights,
+                                      std::span<const TokenKey> sequence, const AlignmentCosts& costs,
+                                      std::size_t max_matches);
 
 namespace detail {
 // align() with `chain_budget` match values held at once by the exact

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "core/learn/json_integer.h"
@@ -42,6 +43,10 @@ double SignatureView::distance(std::span<const TokenKey> sequence) const {
 Signature::Signature(SignatureOptions options) : options_(options) {}
 
 void Signature::update(std::span<const TokenKey> sequence) {
+  (void)update_within(sequence, std::numeric_limits<std::size_t>::max());
+}
+
+bool Signature::update_within(std::span<const TokenKey> sequence, std::size_t max_matches) {
   std::vector<std::uint32_t> row;
   if (options_.keep_rows) row.reserve(sequence.size());
   if (count_ == 0 || tokens_.empty()) {
@@ -59,7 +64,9 @@ void Signature::update(std::span<const TokenKey> sequence) {
       keys.push_back(t.key);
       weights.push_back(t.weight);
     }
-    const Alignment al = align(keys, weights, sequence, options_.costs);
+    const std::optional<Alignment> aligned = align_within(keys, weights, sequence, options_.costs, max_matches);
+    if (!aligned) return false;
+    const Alignment& al = *aligned;
     std::vector<Token> merged;
     merged.reserve(tokens_.size() + sequence.size());
     if (options_.keep_rows) row.assign(sequence.size(), 0);
@@ -84,6 +91,7 @@ void Signature::update(std::span<const TokenKey> sequence) {
   ++count_;
   if (options_.keep_rows) rows_.push_back(std::move(row));
   if (options_.prune_every > 0 && count_ % options_.prune_every == 0) prune(options_.prune_weight);
+  return true;
 }
 
 void Signature::prune(std::int32_t min_weight) {

@@ -100,6 +100,10 @@ class Signature {
   // Adds one training sequence (the first one creates the signature with all
   // weights 1). Applies periodic pruning as the options say.
   void update(std::span<const TokenKey> sequence);
+  // update(), unless aligning the sequence would compute more than
+  // `max_matches` match values (alignment_matches): then the signature is
+  // left as it was and false returned. (The first sequence is not aligned.)
+  bool update_within(std::span<const TokenKey> sequence, std::size_t max_matches);
   // Drops every token with weight <= min_weight.
   void prune(std::int32_t min_weight);
 

@@ -26,9 +26,12 @@ SequenceOptions default_knn_sequence_options() {
   return o;
 }
 
-Signature train_signature(const std::vector<RelationalTrace>& lifted, SymbolTable& symbols) {
+Signature train_signature(const std::vector<RelationalTrace>& lifted, SymbolTable& symbols,
+                          std::size_t max_matches, std::vector<std::size_t>* left_out) {
   Signature sig(default_signature_options());
-  for (const auto& t : lifted) sig.update(sequence_of(t, symbols));
+  for (std::size_t i = 0; i < lifted.size(); ++i) {
+    if (!sig.update_within(sequence_of(lifted[i], symbols), max_matches) && left_out) left_out->push_back(i);
+  }
   return sig;
 }
 

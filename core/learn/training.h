@@ -41,8 +41,19 @@ SignatureOptions default_signature_options();
 // rule's choice, docs/learners.md; the signature keeps them all).
 SequenceOptions default_knn_sequence_options();
 
-// A signature trained on the (already lifted) traces in order.
-Signature train_signature(const std::vector<RelationalTrace>& lifted, SymbolTable& symbols);
+// The match values (alignment_matches, core/learn/alignment.h) one training
+// alignment may compute; a sequence past it is left out of its signature, in
+// classify-cv as in the daemon (one rule for both). Kerr's largest is 1.8e7
+// (mocap; docs/results.md "Alignment work"): this is 11 times that, about 2–4 s
+// of one core. The daemon's --max-alignment-work defaults to it.
+inline constexpr std::size_t kDefaultMaxAlignmentWork = 200'000'000;
+
+// A signature trained on the (already lifted) traces in order; a trace whose
+// alignment passes `max_matches` is left out, and its index added to
+// `left_out` when given.
+Signature train_signature(const std::vector<RelationalTrace>& lifted, SymbolTable& symbols,
+                          std::size_t max_matches = kDefaultMaxAlignmentWork,
+                          std::vector<std::size_t>* left_out = nullptr);
 
 // ---------------------------------------------------------------- Verb FSMs
 

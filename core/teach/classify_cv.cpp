@@ -84,7 +84,9 @@ FoldPredictions predict_signature(const Prepared& p, std::size_t classes,
       }
     }
     std::vector<Signature> sigs(classes, Signature(o));
-    for (std::size_t e : train) sigs[static_cast<std::size_t>(p.label[e])].update(p.sequences[e]);
+    for (std::size_t e : train) {
+      (void)sigs[static_cast<std::size_t>(p.label[e])].update_within(p.sequences[e], kDefaultMaxAlignmentWork);
+    }
     return trained.emplace_back(o, std::move(sigs)).second;
   };
   FoldPredictions predicted;

@@ -3,6 +3,7 @@
 // sparse traceback at every size (also block by block) and for the dense
 // one on the full matrix; the score past its Hirschberg split.
 #include "core/learn/alignment.h"
+#include "core/learn/token_counts.h"
 
 #include <gtest/gtest.h>
 
@@ -437,6 +438,54 @@ TEST(Alignment, HirschbergSplitDenseKernel) {
   const Alignment got_d = align(d.sig, d.w, d.seq, d.costs);
   EXPECT_EQ(got_d.score, naive_score(d));
   expect_valid(d, got_d);
+}
+
+}  // namespace
+}  // namespace verbd
+
+namespace verbd {
+namespace {
+
+// The matches the sparse kernels compute a value for: every pair of equal
+// tokens, counted against a double loop; and the bound that align_within
+// puts on them.
+TEST(AlignmentWork, MatchesAreThePairsOfEqualTokensAndBoundTheAlignment) {
+  std::mt19937 rng(5);
+  for (int round = 0; round < 50; ++round) {
+    std::vector<TokenKey> sig(rng() % 40), seq(rng() % 40);
+    for (auto& t : sig) t = 1 + rng() % 4;
+    for (auto& t : seq) t = 1 + rng() % 5;
+    std::size_t pairs = 0;
+    for (TokenKey a : sig)
+      for (TokenKey b : seq) pairs += a == b;
+    EXPECT_EQ(alignment_matches(sig, seq), pairs);
+    const std::vector<std::int32_t> w(sig.size(), 2);
+    const Alignment full = align(sig, w, seq);
+    const auto within = align_within(sig, w, seq, {}, pairs);
+    ASSERT_TRUE(within.has_value());
+    EXPECT_EQ(within->score, full.score);
+    EXPECT_EQ(within->steps.size(), full.steps.size());
+    if (pairs > 0) {
+      EXPECT_FALSE(align_within(sig, w, seq, {}, pairs - 1).has_value());
+    }
+  }
+}
+
+TEST(AlignmentWork, TokenCountsSumTheMatchesOfManySequencesAndCapTheQuery) {
+  const std::vector<TokenKey> s1{1, 1, 2, 3}, s2{2, 2, 9};
+  const std::vector<std::span<const TokenKey>> both{s1, s2};
+  const TokenCounts stored(both);
+  const std::vector<TokenKey> query{1, 2, 2, 2, 7};
+  const TokenCounts q{std::span<const TokenKey>(query)};
+  EXPECT_EQ(stored.matches(q), alignment_matches(s1, query) + alignment_matches(s2, query));  // 2·1 + 3·3 = 11
+  EXPECT_EQ(stored.matches(q), 11u);
+  EXPECT_EQ(stored.matches(q, 1), 2u * 1 + 3u * 1);  // each query count capped at 1
+  EXPECT_EQ(stored.distinct(), 4u);
+  EXPECT_EQ(TokenCounts().matches(q), 0u);
+  // Saturating, not wrapping.
+  const std::vector<TokenKey> many(1000, 5);
+  const TokenCounts m{std::span<const TokenKey>(many)};
+  EXPECT_EQ(m.matches(m), 1'000'000u);
 }
 
 }  // namespace

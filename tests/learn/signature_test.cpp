@@ -2,6 +2,8 @@
 // periodic and test-time pruning, distances, JSON.
 #include "core/learn/signature.h"
 
+#include "core/learn/training.h"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -448,6 +450,28 @@ nlohmann::json document_of(const Signature& s, const SymbolTable& symbols) {
             {"contrast", o.contrast}}},
           {"tokens", std::move(tokens)},
           {"rows", s.rows()}};
+}
+
+TEST_F(ThreeSequences, AnUpdatePastItsMatchBoundLeavesTheSignatureAsItWas) {
+  // D A B against D1 A3 B2 C2 D1 (the worked example's S3 once more): D
+  // matches twice, A and B once: 4 pairs of equal tokens.
+  const std::vector<TokenKey> s3{D, A, B};
+  std::vector<TokenKey> keys;
+  for (const Token& t : sig.tokens()) keys.push_back(t.key);
+  ASSERT_EQ(alignment_matches(keys, s3), 4u);
+  const Signature before = sig;
+  EXPECT_FALSE(sig.update_within(s3, 3));
+  EXPECT_TRUE(sig == before);
+  EXPECT_EQ(sig.count(), 3);
+  EXPECT_TRUE(sig.update_within(s3, 4));
+  EXPECT_EQ(sig.count(), 4);
+  // train_signature leaves out the same, and says which.
+  std::vector<std::size_t> left_out;
+  SymbolTable t;
+  const RelationalTrace dense{{{"P(a)", 0, 10}, {"P(a)", 1, 11}, {"Q(a)", 2, 12}}, 12};
+  const Signature trained = train_signature({dense, dense, dense}, t, 1, &left_out);
+  EXPECT_EQ(trained.count(), 1);
+  EXPECT_EQ(left_out, (std::vector<std::size_t>{1, 2}));
 }
 
 TEST_F(ThreeSequences, JsonTextIsTheDumpOfItsDocument) {
