@@ -1,7 +1,11 @@
 #include "api/classifier.h"
 
 #include <algorithm>
+#include <limits>
+#include <map>
 #include <nlohmann/json.hpp>
+
+#include "core/learn/token_counts.h"
 
 #include "core/learn/training.h"
 #include "core/qual/relational_trace.h"
@@ -22,6 +26,7 @@ struct Classifier::Snapshot {
     std::string verb;
     std::int64_t version = 0;
     SignatureView view;
+    TokenCounts counts;  // of the view's tokens
   };
   std::vector<Entry> signatures;  // by verb name
   std::vector<std::string> all_verbs;
@@ -32,6 +37,7 @@ struct Classifier::Snapshot {
   mutable SymbolTable knn_symbols;
   mutable std::vector<std::pair<std::string, std::vector<TokenKey>>> knn_data;
   mutable KnnModel knn_default;  // every verb, default k
+  mutable std::map<std::string, TokenCounts> knn_counts;  // by verb, of its stored sequences
 };
 
 Result<std::shared_ptr<const Classifier::Snapshot>> Classifier::snapshot() {
@@ -62,7 +68,8 @@ Result<std::shared_ptr<const Classifier::Snapshot>> Classifier::build_snapshot()
     // trained with: what classify-cv measures is what is served.
     const SignatureOptions today = default_signature_options();
     const SignatureView view = sig->view(today.test_fraction);
-    snap->signatures.push_back({m.verb, m.version, SignatureView(view.keys(), view.weights(), today.distance)});
+    snap->signatures.push_back({m.verb, m.version, SignatureView(view.keys(), view.weights(), today.distance),
+                                TokenCounts(std::span<const TokenKey>(view.keys()))});
   }
   return std::shared_ptr<const Snapshot>(std::move(snap));
 }
@@ -90,7 +97,7 @@ std::vector<TokenKey> sequence_in(const RelationalTrace& query, const SymbolTabl
 }  // namespace
 
 Result<Classification> Classifier::classify(const RelationalTrace& query, const std::vector<std::string>& verbs,
-                                            const std::string& method, std::int32_t k) {
+                                            const std::string& method, std::int32_t k, std::size_t max_work) {
   auto snapshot_or = snapshot();
   if (!snapshot_or) return snapshot_or.error();
   const std::shared_ptr<const Snapshot> snap = std::move(snapshot_or).value();
@@ -104,9 +111,20 @@ Result<Classification> Classifier::classify(const RelationalTrace& query, const 
   };
   Classification c;
   c.method = method;
+  auto sum = [](std::size_t a, std::size_t b) {
+    return a > std::numeric_limits<std::size_t>::max() - b ? std::numeric_limits<std::size_t>::max() : a + b;
+  };
   if (method == "signature") {
     const auto seq = sequence_in(query, snap->symbols);
     c.sequence_length = seq.size();
+    const TokenCounts q{std::span<const TokenKey>(seq)};
+    for (const auto& e : snap->signatures) {
+      if (wanted(e.verb)) c.work = sum(c.work, e.counts.matches(q));
+    }
+    if (c.work > max_work) {
+      c.over_limit = true;
+      return c;
+    }
     for (const auto& e : snap->signatures) {
       if (!wanted(e.verb)) continue;
       c.ranking.push_back({e.verb, e.view.distance(seq), std::nullopt, e.version});
@@ -127,10 +145,24 @@ Result<Classification> Classifier::classify(const RelationalTrace& query, const 
         }
       }
       for (const auto& [v, seq] : snap->knn_data) snap->knn_default.add(v, seq);
+      std::map<std::string, std::vector<std::span<const TokenKey>>> by_verb;
+      for (const auto& [v, seq] : snap->knn_data) by_verb[v].emplace_back(seq);
+      for (const auto& [v, seqs] : by_verb) snap->knn_counts.emplace(v, TokenCounts(seqs));
     });
     if (snap->knn_error) return *snap->knn_error;
     const auto seq = sequence_in(query, snap->knn_symbols, default_knn_sequence_options());
     c.sequence_length = seq.size();
+    // The LCS indexes the query: each stored token costs at most the query's
+    // words, or its occurrences there when fewer (core/learn/lcs.h).
+    const TokenCounts q{std::span<const TokenKey>(seq)};
+    const std::size_t words = seq.size() / 64 + 1;
+    for (const auto& [v, counts] : snap->knn_counts) {
+      if (wanted(v)) c.work = sum(c.work, counts.matches(q, words));
+    }
+    if (c.work > max_work) {
+      c.over_limit = true;
+      return c;
+    }
     std::vector<ClassScore> scores;
     if (verbs.empty() && k == KnnOptions{}.k) {
       scores = snap->knn_default.classify(seq);

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -38,6 +39,11 @@ struct Classification {
   std::string method;
   std::size_t sequence_length = 0;
   std::vector<RankedVerb> ranking;  // best first
+  // The match values the ranking computes (TokenCounts::matches summed over
+  // the verbs ranked), estimated before any is; past the limit given to
+  // classify() the ranking is left empty and over_limit set.
+  std::size_t work = 0;
+  bool over_limit = false;
 };
 
 class Classifier {
@@ -49,7 +55,8 @@ class Classifier {
   // verb asked for has a trained model, kInternal when a stored signature
   // cannot be read, or the store's error.
   Result<Classification> classify(const RelationalTrace& query, const std::vector<std::string>& verbs,
-                                  const std::string& method, std::int32_t k);
+                                  const std::string& method, std::int32_t k,
+                                  std::size_t max_work = std::numeric_limits<std::size_t>::max());
 
  private:
   struct Snapshot;

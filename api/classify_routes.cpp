@@ -5,6 +5,7 @@
 
 #include "api/api.h"
 #include "api/input.h"
+#include "api/limits.h"
 #include "core/learn/training.h"
 #include "core/qual/relational_trace.h"
 #include "storage/codecs.h"
@@ -43,8 +44,15 @@ Reply Api::classify(const Call& c) {
   auto t = codecs_.decode(j["trace"], "trace");
   if (!t.ok()) return Reply::fail(t.problem);
   const auto query = lift(t.value->relational, binding);
-  auto out = classifier_.classify(query, verbs, method.value_or("signature"), k);
+  auto out = classifier_.classify(query, verbs, method.value_or("signature"), k,
+                                  options_.work_limits.max_alignment_work);
   if (!out) return Reply::fail(problem_from(out.error()));
+  if (out->over_limit) {
+    return Reply::fail(too_much_work("the match values the " + out->method +
+                                         " ranking would compute (query tokens equal to the models' tokens)",
+                                     out->work, options_.work_limits.max_alignment_work, "max-alignment-work",
+                                     "trace"));
+  }
   json ranking = json::array();
   for (const auto& r : out->ranking) {
     json e{{"verb", r.verb}, {"distance", r.distance}};

@@ -18,6 +18,7 @@
 #include <string>
 
 #include "api/problem.h"
+#include "core/learn/training.h"
 #include "core/qual/relational_trace.h"
 
 namespace verbd::api {
@@ -34,6 +35,13 @@ struct WorkLimits {
   // POST /v1/recognize: (verb, binding) pairs searched x trace cells each.
   // --max-recognition-work
   std::size_t max_recognition_work = 200'000'000;
+  // Match values one alignment computes (alignment_matches, core/learn/
+  // alignment.h): POST /v1/classify sums them over the verbs it ranks
+  // (signature: pairs of equal tokens of the query and a signature; knn: the
+  // bit-parallel LCS's column steps against every stored sequence), and a
+  // training sequence past it is left out of its verb's signature.
+  // --max-alignment-work
+  std::size_t max_alignment_work = kDefaultMaxAlignmentWork;
   // (Recognizers per stream and in all streams: StreamOptions, api/streams.h.)
   // Executions and episodes: UCT iterations per decision x planner threads
   // (each iteration adds a tree node per thread, kept for the decision; 2

@@ -29,6 +29,15 @@ std::optional<std::string> lease_flags_error(double lease_seconds, double renew_
   return std::nullopt;
 }
 
+std::function<void(std::int64_t, std::int64_t, const std::string&)> log_left_out_of_signature(api::LogSink log) {
+  return [log = std::move(log)](std::int64_t verb_id, std::int64_t id, const std::string& why) {
+    if (log) {
+      log(api::LogLevel::kWarn, {{"msg", "demonstration left out of its verb's signature: over the work limits"},
+                                 {"verb_id", verb_id}, {"demonstration", id}, {"why", why}});
+    }
+  };
+}
+
 storage::TrainingExclusions::OnExcluded log_excluded_demonstration(api::LogSink log) {
   return [log = std::move(log)](const std::string& verb, std::int64_t id, const std::string& why) {
     if (log) {

@@ -34,4 +34,8 @@ std::optional<std::string> lease_flags_error(double lease_seconds, double renew_
 // demonstration that today's work limits leave out of training.
 storage::TrainingExclusions::OnExcluded log_excluded_demonstration(api::LogSink log);
 
+// jobs::TrainerOptions::on_left_out: a warning for each success left out of
+// its verb's signature (its alignment past --max-alignment-work).
+std::function<void(std::int64_t, std::int64_t, const std::string&)> log_left_out_of_signature(api::LogSink log);
+
 }  // namespace verbd::server

@@ -92,6 +92,7 @@ int run_serve(const server::ServeConfig& cfg) {
   options.training.on_error = [log](std::int64_t verb_id, const std::string& why) {
     log(api::LogLevel::kWarn, {{"msg", "model build failed; retrying"}, {"verb_id", verb_id}, {"error", why}});
   };
+  options.training.on_left_out = server::log_left_out_of_signature(log);
   options.log = log;
   options.log_level = cfg.log_level == "debug"  ? api::LogLevel::kDebug
                       : cfg.log_level == "info" ? api::LogLevel::kInfo

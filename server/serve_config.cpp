@@ -154,6 +154,10 @@ void add_work_limit_options(CLI::App& cmd, ServeConfig& c) {
   cmd.add_option("--max-recognition-work", w.max_recognition_work,
                  "POST /v1/recognize: (verb, binding) pairs searched times the trace's cells")
       ->envname("VERBD_MAX_RECOGNITION_WORK")->check(positive)->capture_default_str();
+  cmd.add_option("--max-alignment-work", w.max_alignment_work,
+                 "Match values one alignment computes: POST /v1/classify sums them over the verbs it ranks, and a "
+                 "success past it against its verb's signature is left out of the signature")
+      ->envname("VERBD_MAX_ALIGNMENT_WORK")->check(positive)->capture_default_str();
   cmd.add_option("--max-planning-iterations", w.max_planning_iterations,
                  "Executions and episodes: iterations per decision times planner threads")
       ->envname("VERBD_MAX_PLANNING_ITERATIONS")->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 40))
@@ -186,6 +190,7 @@ jobs::TrainerOptions trainer_options(const ServeConfig& c) {
   jobs::TrainerOptions t;
   t.retry_backoff = std::chrono::milliseconds(static_cast<std::int64_t>(c.training_retry_seconds * 1000));
   t.max_memory_bytes = c.max_trainer_memory_mb << 20;
+  t.max_alignment_work = c.work_limits.max_alignment_work;
   return t;
 }
 

@@ -121,6 +121,7 @@ int run_worker(const WorkerConfig& cfg) {
     topts.on_error = [log](std::int64_t verb_id, const std::string& why) {
       log(api::LogLevel::kWarn, {{"msg", "model build failed; retrying"}, {"verb_id", verb_id}, {"error", why}});
     };
+    topts.on_left_out = server::log_left_out_of_signature(log);
     trainer = std::make_unique<jobs::Trainer>(*store, std::move(topts));
   }
   jobs::Executions executions(*store, options, trainer.get());
@@ -235,6 +236,10 @@ void add_worker(CLI::App& app, Runner& run) {
   cmd->add_option("--max-trace-cells", cfg->training.work_limits.max_trace_cells,
                   "A stored trace with more steps plus fluent durations trains no model (give serve's value)")
       ->envname("VERBD_MAX_TRACE_CELLS")->check(positive)->capture_default_str();
+  cmd->add_option("--max-alignment-work", cfg->training.work_limits.max_alignment_work,
+                  "A success whose alignment with its verb's signature computes more match values is left out of "
+                  "the signature (give serve's value)")
+      ->envname("VERBD_MAX_ALIGNMENT_WORK")->check(positive)->capture_default_str();
   cmd->add_option("--log-level", cfg->log_level, "debug, info, warn, error or off")
       ->envname("VERBD_LOG_LEVEL")->check(CLI::IsMember({"debug", "info", "warn", "error", "off"}))
       ->capture_default_str();

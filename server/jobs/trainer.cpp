@@ -499,6 +499,14 @@ void Trainer::verb_deleted(std::int64_t verb_id) {
   work_cv_.notify_one();
 }
 
+void Trainer::left_out_of_signature(std::int64_t verb_id, std::int64_t demonstration) const {
+  if (!options_.on_left_out) return;
+  options_.on_left_out(verb_id, demonstration,
+                       "aligning it with the verb's signature would compute more than " +
+                           std::to_string(options_.max_alignment_work) +
+                           " match values (the server's --max-alignment-work); it is not in the signature");
+}
+
 Status Trainer::build_unguarded(std::int64_t verb_id, std::int64_t claimed_through) {
   {
     std::lock_guard lock(mu_);
@@ -616,11 +624,16 @@ Status Trainer::build_unguarded(std::int64_t verb_id, std::int64_t claimed_throu
       // Only new successes, each above every id the signature holds: one
       // alignment each, as the retrain in id order would add them.
       for (std::size_t i = s.signature_ids.size(); i < success_ids.size(); ++i) {
-        s.signature->update(sequence_of(s.success.at(success_ids[i]), s.symbols));
+        if (!s.signature->update_within(sequence_of(s.success.at(success_ids[i]), s.symbols),
+                                        options_.max_alignment_work)) {
+          left_out_of_signature(verb_id, success_ids[i]);
+        }
       }
     } else {
       s.symbols = SymbolTable();
-      s.signature = train_signature(traces_of(s.success), s.symbols);
+      std::vector<std::size_t> left_out;
+      s.signature = train_signature(traces_of(s.success), s.symbols, options_.max_alignment_work, &left_out);
+      for (std::size_t i : left_out) left_out_of_signature(verb_id, success_ids[i]);
     }
     s.signature_ids = success_ids;
   }

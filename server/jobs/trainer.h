@@ -108,6 +108,11 @@ struct TrainerOptions {
   // verb another process is building. The default's rule: a tenth of the
   // claim lease.
   std::chrono::milliseconds poll_interval{1000};
+  // A success whose alignment with its verb's signature would compute more
+  // match values than this is left out of the signature (--max-alignment-work);
+  // told of each (verb id, demonstration id, why), on the trainer thread.
+  std::size_t max_alignment_work = kDefaultMaxAlignmentWork;
+  std::function<void(std::int64_t verb_id, std::int64_t demonstration, const std::string& why)> on_left_out;
 };
 
 // Estimates of the bytes a value holds, its object and its heap buffers
@@ -190,6 +195,8 @@ class Trainer {
   // sets are read again before anything is retrained.
   Status build(std::int64_t verb_id, std::int64_t stored_through);
   Status build_unguarded(std::int64_t verb_id, std::int64_t stored_through);
+  // Tells options_.on_left_out of a success its signature does not hold.
+  void left_out_of_signature(std::int64_t verb_id, std::int64_t demonstration) const;
   // Gives up the claim of `verb_id` if this process holds it. A stored
   // build does so before its waiters wake: no write of the build lands
   // after the answers it unblocks.

@@ -122,6 +122,45 @@ TEST_F(LimitsTest, BindingSearchTimesStepsIsRefused) {
   });
 }
 
+// n fluents of two propositions, each overlapping all the others: about
+// n²/2 tokens of four kinds, so that a query of the same shape shares most of
+// its tokens with a signature made of it.
+json dense_fluents(int n) {
+  json fl = json::array();
+  for (int i = 0; i < n; ++i) fl.push_back({{"p", "P" + std::to_string(i % 2) + "(a)"}, {"start", i}, {"end", n + i}});
+  return {{"fluents", fl}};
+}
+
+TEST_F(LimitsTest, AlignmentsOfFewKindsOfTokensAreBoundedInClassifyAndTraining) {
+  auto c = daemon_->client();
+  ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "dense"}, {"roles", {"agent"}}}).status, 201);
+  const json demo = {{"label", "success"}, {"binding", {{"agent", "a"}}}, {"trace", dense_fluents(600)}};
+  ASSERT_EQ(post(*c, waiting("/v1/verbs/dense/demonstrations"), demo).status, 201);
+  within_memory([&] {
+    // 44 850 query tokens against 179 700 signature tokens: ~2.7e9 equal
+    // pairs, an alignment of minutes. Refused from the estimate.
+    const json query = {{"trace", dense_fluents(300)}, {"binding", {{"agent", "a"}}}, {"verbs", {"dense"}}};
+    auto sent = Clock::now();
+    auto a = post(*c, "/v1/classify", query);
+    expect_too_much_work(a, "max-alignment-work", sent);
+    EXPECT_EQ(a.body.value("field", std::string()), "trace");
+    // A small query of the same verb is ranked.
+    auto small = post(*c, "/v1/classify", {{"trace", dense_fluents(10)}, {"binding", {{"agent", "a"}}}, {"verbs", {"dense"}}});
+    EXPECT_EQ(small.status, 200) << small.body.dump();
+  });
+  // A second such success would align 179 700 x 179 700 / 2 pairs: it is
+  // stored, the build ends, and the signature leaves it out.
+  const auto sent = Clock::now();
+  auto second = post(*c, waiting("/v1/verbs/dense/demonstrations"), demo);
+  ASSERT_EQ(second.status, 201) << second.body.dump();
+  EXPECT_EQ(second.body["training"].value("wait", std::string()), "included") << second.body.dump();
+  EXPECT_LT(Clock::now() - sent, std::chrono::seconds(20));
+  auto model = get(*c, "/v1/verbs/dense/model");
+  ASSERT_EQ(model.status, 200);
+  EXPECT_EQ(model.body["model"]["count"], 1) << "the second success was aligned";
+  ASSERT_EQ(del(*c, "/v1/verbs/dense").status, 204);
+}
+
 TEST_F(LimitsTest, AStreamWithSeventyObjectsIsRefusedAndLeftAsItWas) {
   within_memory([&] {
     auto c = daemon_->client();
