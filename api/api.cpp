@@ -85,6 +85,30 @@ std::optional<Problem> invalid_text(const httplib::Request& req, const std::stri
   return std::nullopt;
 }
 
+// A 400 problem when a query parameter is given more than once: every
+// parameter verbd reads takes one value, and cpp-httplib hands on the first.
+std::optional<Problem> repeated_parameter(const httplib::Request& req) {
+  for (auto it = req.params.begin(); it != req.params.end(); ++it) {
+    const auto next = std::next(it);
+    if (next != req.params.end() && next->first == it->first) {
+      return Problem::bad_request("query parameter '" + it->first + "' is given more than once; give it once",
+                                  it->first);
+    }
+  }
+  return std::nullopt;
+}
+
+// Whether cpp-httplib decodes the body's Content-Encoding: it decodes exactly
+// "gzip", "deflate" and "br" (one header, one coding) and would hand on any
+// other (zstd, "gzip, gzip", GZIP) undecoded, to be read as text.
+bool decodable_content_encoding(const httplib::Request& req) {
+  const auto n = req.get_header_value_count("Content-Encoding");
+  if (n == 0) return true;
+  if (n > 1) return false;
+  const std::string v = req.get_header_value("Content-Encoding");
+  return v.empty() || v == "identity" || v == "gzip" || v == "deflate" || v == "br";
+}
+
 // The regex cpp-httplib matches for an OpenAPI path template.
 std::string route_regex(const std::string& path) {
   std::string out;
@@ -326,6 +350,10 @@ void Api::install(httplib::Server& server) {
         send_problem(res, *p, req.path, tl_request.id);
         return;
       }
+      if (auto p = repeated_parameter(req)) {
+        send_problem(res, *p, req.path, tl_request.id);
+        return;
+      }
       Reply reply = r->handler(Call{req, body, tl_request.id, tl_request.client});
       if (reply.raw) {
         for (const auto& [k, v] : reply.headers) res.set_header(k, v);
@@ -368,6 +396,16 @@ void Api::install(httplib::Server& server) {
       // closed or timed out (`curl -X PUT` sends neither).
       if (!req.has_header("Content-Length") && !req.has_header("Transfer-Encoding")) {
         run(req, res, std::string());
+        return;
+      }
+      if (!decodable_content_encoding(req)) {
+        // Refused unread: the connection closes, so the body is never parsed.
+        res.set_header("Connection", "close");
+        send_problem(res, Problem{415, "unsupported-media-type",
+                                  "unsupported Content-Encoding; send one of gzip, deflate, br or identity, "
+                                  "in lower case, once",
+                                  "Content-Encoding"},
+                     req.path, tl_request.id);
         return;
       }
       std::string body;

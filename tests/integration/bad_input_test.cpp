@@ -185,6 +185,32 @@ TEST_F(BadInputTest, GzipBombIsCutOffAfterDecompression) {
   expect_problem(post_raw(*c3, "/v1/verbs/go/demonstrations", "xx", "application/json", {{"Content-Encoding", "gzip"}}), 400);
 }
 
+TEST_F(BadInputTest, ACodingTheServerCannotDecodeIs415NotReadAsText) {
+  // cpp-httplib decodes gzip, deflate and br; any other coding it would pass
+  // on undecoded. A stacked or upper-case coding too, and two headers.
+  const std::string body = json{{"trace", kGood}}.dump();
+  for (const httplib::Headers& h : std::vector<httplib::Headers>{{{"Content-Encoding", "zstd"}},
+                                                                  {{"Content-Encoding", "gzip, gzip"}},
+                                                                  {{"Content-Encoding", "GZIP"}},
+                                                                  {{"Content-Encoding", "gzip"}, {"Content-Encoding", "gzip"}}}) {
+    auto c = daemon_->client();
+    auto a = post_raw(*c, "/v1/verbs/go/demonstrations", body, "application/json", h);
+    expect_problem(a, 415);
+    EXPECT_EQ(a.body.value("field", std::string()), "Content-Encoding") << a.body.dump();
+  }
+  auto c = daemon_->client();
+  EXPECT_EQ(post_raw(*c, "/v1/verbs/go/demonstrations", body, "application/json", {{"Content-Encoding", "identity"}}).status,
+            201);
+}
+
+TEST_F(BadInputTest, AQueryParameterGivenTwiceIs400) {
+  auto c = daemon_->client();
+  auto a = get(*c, "/v1/verbs?page_size=1&page_size=500");
+  expect_problem(a, 400);
+  EXPECT_EQ(a.body.value("field", std::string()), "page_size") << a.body.dump();
+  EXPECT_EQ(get(*c, "/v1/verbs?page_size=1").status, 200);
+}
+
 TEST_F(BadInputTest, BodiesWhereNoneBelong) {
   RawConnection conn(daemon_->port());
   ASSERT_TRUE(conn.send_all("GET /v1/verbs HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\n\r\n5\r\nhello\r\n"));
