@@ -18,7 +18,7 @@ struct Refusal {
   std::string reason;      // one of kRefusalReasons (the problem type slug)
   std::string detail;      // the problem document's detail
   std::string remote;      // the client's address
-  std::string request_id;  // its X-Request-ID when the headers were read and it gave a valid one
+  std::string request_id;  // its X-Request-ID when the headers were read and it gave a valid one, else a new one
   std::string method;      // empty when the request line was not read
   std::string path;
 };

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <nlohmann/json.hpp>
 
+#include "api/ids.h"
 #include "api/input.h"
 #include "api/problem.h"
 
@@ -269,6 +270,10 @@ void RequestStream::write_refusal(int status, const std::string& type, const std
   close_after_ = true;
   if (response_started_) return;
   response_started_ = true;
+  // Like every other answer, a refusal names its request: the client's id,
+  // else a new one (also before the headers were read), and the path once
+  // the request line was.
+  if (request_id_.empty()) request_id_ = api::random_hex_id();
   if (on_refusal_) {
     api::Refusal r{status, type, detail, "", request_id_, method_, path_};
     int port = 0;
@@ -279,12 +284,12 @@ void RequestStream::write_refusal(int status, const std::string& type, const std
       // A report that failed (the log) must not keep the answer from the client.
     }
   }
-  const auto body = api::problem_json(api::Problem{status, type, detail, ""}, "", request_id_).dump();
+  const auto body = api::problem_json(api::Problem{status, type, detail, ""}, path_, request_id_).dump();
   std::string out = "HTTP/1.1 " + std::to_string(status) + " " + api::status_title(status) +
                     "\r\nContent-Type: application/problem+json\r\nContent-Length: " + std::to_string(body.size()) +
                     "\r\nConnection: close\r\n";
   if (!retry_after.empty()) out += "Retry-After: " + retry_after + "\r\n";
-  if (!request_id_.empty()) out += "X-Request-ID: " + request_id_ + "\r\n";
+  out += "X-Request-ID: " + request_id_ + "\r\n";
   out += "\r\n" + body;
   std::size_t off = 0;
   while (off < out.size()) {

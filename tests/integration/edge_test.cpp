@@ -135,6 +135,29 @@ TEST(Edge, HugeRequestLineIsRefusedWithoutBeingRead) {
   EXPECT_EQ(livez(*d, 5), 200);
 }
 
+TEST(Edge, ATransportRefusalNamesItsPathAndRequest) {
+  auto d = start("edge-ids");
+  ASSERT_TRUE(d);
+  // 413 before the body is read: the path is known, the client sent no id.
+  RawConnection conn(d->port());
+  ASSERT_TRUE(conn.send_all("POST /v1/classify HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                            "Content-Length: 999999999999\r\n\r\n"));
+  const std::string raw = conn.read_response();
+  EXPECT_EQ(status_of(raw), 413) << raw.substr(0, 300);
+  const json body = body_of(raw);
+  EXPECT_EQ(body.value("instance", ""), "/v1/classify") << body.dump();
+  const std::string id = body.value("request_id", "");
+  EXPECT_EQ(id.size(), 32u) << body.dump();
+  EXPECT_NE(raw.find("X-Request-ID: " + id + "\r\n"), std::string::npos) << raw.substr(0, 300);
+  // The client's own id is kept.
+  RawConnection conn2(d->port());
+  ASSERT_TRUE(conn2.send_all("GET /livez HTTP/1.1\r\nHost: x\r\nX-Request-ID: mine-1\r\nContent-Length: 3\r\n\r\nabc"));
+  const std::string raw2 = conn2.read_response();
+  EXPECT_EQ(status_of(raw2), 400) << raw2.substr(0, 300);
+  EXPECT_EQ(body_of(raw2).value("request_id", ""), "mine-1") << raw2.substr(0, 300);
+  EXPECT_EQ(body_of(raw2).value("instance", ""), "/livez") << raw2.substr(0, 300);
+}
+
 TEST(Edge, FortyThousandHeaderLinesAreRefusedWithoutBeingRead) {
   auto d = start("edge-headers");
   ASSERT_TRUE(d);
