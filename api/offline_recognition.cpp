@@ -120,7 +120,7 @@ Result<json> recognize_trace(const RecognitionSnapshot& snap, const RecognitionT
       if (const auto& id = ids[fluent_name[i]]) known.push_back({*id, trace.fluents[i].start, trace.fluents[i].end});
     }
     const Pmts pmts = states_of(known, trace.length);
-    const auto r = verbd::recognize(pmts, vm->positive, vm->negative.empty() ? nullptr : &vm->negative);
+    const auto r = verbd::recognize(pmts, vm->positive, vm->negative_or_null(), vm->program);
     if (r.occurrences.empty() && r.violations.empty()) continue;
     // vm = vm: clang 14 cannot capture a structured binding.
     const std::size_t misfit =

@@ -91,7 +91,10 @@ std::shared_ptr<const RecognitionSnapshot> RecognitionModels::build_snapshot(Err
     it->second.negative = std::move(*machine);
     it->second.negative_version = m.version;
   }
-  for (auto& [name, vm] : snap->verbs) vm.fit = RoleFit(vm.roles, vm.positive, vm.negative, snap->symbols);
+  for (auto& [name, vm] : snap->verbs) {
+    vm.fit = RoleFit(vm.roles, vm.positive, vm.negative, snap->symbols);
+    vm.program = StreamingRecognizer::compile(&vm.positive, vm.negative_or_null());
+  }
   return snap;
 }
 

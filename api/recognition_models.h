@@ -33,6 +33,7 @@
 #include "core/recognize/attribution.h"
 #include "core/recognize/binding_search.h"
 #include "core/recognize/contact_rule.h"
+#include "core/recognize/recognizer.h"
 #include "storage/store.h"
 
 namespace verbd::api {
@@ -46,6 +47,9 @@ struct VerbMachines {
   std::int64_t negative_version = 0;
   RoleFit fit;           // who did it: ranks rival role assignments
   ContactRule contacts;  // the contacts the training demonstrations held
+  // Both machines compiled once, for every binding's recognizer.
+  std::shared_ptr<const StreamingRecognizer::Program> program;
+  const Vfsm* negative_or_null() const { return negative.empty() ? nullptr : &negative; }
 };
 
 struct RecognitionSnapshot {

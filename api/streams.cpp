@@ -57,7 +57,7 @@ struct Streams::Stream {
 
     Rec(const VerbMachines* m, RoleBinding b, std::int64_t off)
         : vm(m), binding(std::move(b)), offset(off),
-          recognizer(&m->positive, m->negative.empty() ? nullptr : &m->negative) {}
+          recognizer(m->program, &m->positive, m->negative_or_null()) {}
 
     // The ids of a state's names under the binding; counts the contacts.
     std::vector<PropId> lift(const std::vector<std::string>& state, const SymbolTable& symbols) {

@@ -15,12 +15,21 @@ std::string_view event_name(RecognitionEvent::Kind k) {
   return "?";
 }
 
-StreamingRecognizer::StreamingRecognizer(const Vfsm* positive, const Vfsm* negative) {
+std::shared_ptr<const StreamingRecognizer::Program> StreamingRecognizer::compile(const Vfsm* positive,
+                                                                                const Vfsm* negative) {
   auto program = std::make_shared<Program>();
   program->alphabet = LabelAlphabet({positive, negative});
   if (positive) program->positive = CompiledVfsm(*positive, program->alphabet);
   if (negative) program->negative = CompiledVfsm(*negative, program->alphabet);
-  program_ = std::move(program);
+  return program;
+}
+
+StreamingRecognizer::StreamingRecognizer(const Vfsm* positive, const Vfsm* negative)
+    : StreamingRecognizer(compile(positive, negative), positive, negative) {}
+
+StreamingRecognizer::StreamingRecognizer(std::shared_ptr<const Program> program, const Vfsm* positive,
+                                         const Vfsm* negative)
+    : program_(program ? std::move(program) : compile(positive, negative)) {
   init(pos_, positive, &program_->positive);
   init(neg_, negative, &program_->negative);
   bits_.assign(program_->alphabet.words(), 0);
@@ -207,8 +216,10 @@ void StreamingRecognizer::push_under_way(const State& state, std::vector<Recogni
   push_from(state, events, &stages);
 }
 
-Recognition recognize(const Pmts& trace, const Vfsm& positive, const Vfsm* negative) {
-  StreamingRecognizer r(&positive, negative);
+Recognition recognize(const Pmts& trace, const Vfsm& positive, const Vfsm* negative,
+                      std::shared_ptr<const StreamingRecognizer::Program> program) {
+  if (!program) program = StreamingRecognizer::compile(&positive, negative);
+  StreamingRecognizer r(std::move(program), &positive, negative);
   r.progress_ = false;
   Recognition out;
   std::vector<RecognitionEvent> events;

@@ -65,8 +65,21 @@ struct Recognition;
 
 class StreamingRecognizer {
  public:
+  // The machines in their compiled form (immutable): built once per pair of
+  // machines and shared by every recognizer of them — compiling costs the
+  // machines' size (edges and label propositions), which a recognizer per
+  // binding would otherwise pay again for each of thousands of bindings.
+  struct Program {
+    LabelAlphabet alphabet;  // the union of both machines' labels
+    CompiledVfsm positive, negative;
+  };
+  // `negative` may be null (no violation machine).
+  static std::shared_ptr<const Program> compile(const Vfsm* positive, const Vfsm* negative);
+
   // `negative` may be null (no violation machine).
   StreamingRecognizer(const Vfsm* positive, const Vfsm* negative);
+  // With `program` compiled from these machines (compile()); null: compiles them.
+  StreamingRecognizer(std::shared_ptr<const Program> program, const Vfsm* positive, const Vfsm* negative);
 
   // Feeds the next state; appends the events it caused to `events`.
   void push(const State& state, std::vector<RecognitionEvent>& events);
@@ -93,15 +106,10 @@ class StreamingRecognizer {
  private:
   // Offline recognition reads only acceptances and violations: it turns the
   // progress events (and their per-step cost) off.
-  friend Recognition recognize(const Pmts& trace, const Vfsm& positive, const Vfsm* negative);
+  friend Recognition recognize(const Pmts& trace, const Vfsm& positive, const Vfsm* negative,
+                               std::shared_ptr<const Program> program);
   bool progress_ = true;
 
-  // The machines in their compiled form, shared by copies of a recognizer
-  // (a planner copies one per search node).
-  struct Program {
-    LabelAlphabet alphabet;  // the union of both machines' labels
-    CompiledVfsm positive, negative;
-  };
   struct Track {
     const Vfsm* machine = nullptr;
     const CompiledVfsm* compiled = nullptr;  // in program_
@@ -141,7 +149,9 @@ struct Recognition {
 };
 
 // Offline recognition of a whole trace (uncollapsed steps).
-Recognition recognize(const Pmts& trace, const Vfsm& positive, const Vfsm* negative);
+// `program`, when given, compiled from these machines (StreamingRecognizer::compile).
+Recognition recognize(const Pmts& trace, const Vfsm& positive, const Vfsm* negative,
+                      std::shared_ptr<const StreamingRecognizer::Program> program = nullptr);
 
 // The trace with every proposition lifted under `binding` (object → role),
 // interned into `symbols`.

@@ -170,6 +170,42 @@ TEST_F(RecognizerTest, StreamingInChunksAgreesWithOffline) {
   }
 }
 
+TEST_F(RecognizerTest, OneCompiledProgramServesEveryRecognizerOfItsMachines) {
+  // The daemon compiles a verb's machines once and hands the program to the
+  // recognizer of each binding: sharing it must change no answer, offline or
+  // streaming, and recognizers sharing it keep their own runs.
+  const Vfsm pos = Vfsm::from_paths({{S({"A"}), S({"B"})}, {S({"C"}), S({"A"}), S({"D"})}});
+  const Vfsm neg = chain({{"D"}, {"D", "B"}});
+  const auto program = StreamingRecognizer::compile(&pos, &neg);
+  const Pmts one = {S({"A"}), S({"B"}), S({"D"}), S({"D", "B"}), S({"C"}), S({"A"}), S({"D"})};
+  const Pmts other = {S({"C"}), S({"C", "A"}), S({"A"}), S({"A", "D"}), S({}), S({"A"}), S({"B"})};
+  for (const Pmts* trace : {&one, &other}) {
+    const Recognition own = recognize(*trace, pos, &neg);
+    const Recognition shared = recognize(*trace, pos, &neg, program);
+    EXPECT_EQ(shared.occurrences, own.occurrences);
+    EXPECT_EQ(shared.violations, own.violations);
+    EXPECT_FALSE(own.occurrences.empty());
+  }
+  StreamingRecognizer a(program, &pos, &neg), b(program, &pos, &neg);
+  StreamingRecognizer a_own(&pos, &neg), b_own(&pos, &neg);
+  std::vector<RecognitionEvent> ea, eb, ea_own, eb_own;
+  for (std::size_t t = 0; t < one.size(); ++t) {
+    a.push(one[t], ea);
+    b.push(other[t], eb);
+    a_own.push(one[t], ea_own);
+    b_own.push(other[t], eb_own);
+    EXPECT_EQ(a.heuristic(), a_own.heuristic());
+  }
+  EXPECT_EQ(ea, ea_own);
+  EXPECT_EQ(eb, eb_own);
+  EXPECT_NE(ea, eb);
+  // A null program: the recognizer compiles its own.
+  StreamingRecognizer c(nullptr, &pos, &neg);
+  std::vector<RecognitionEvent> ec;
+  for (const State& s : one) c.push(s, ec);
+  EXPECT_EQ(ec, ea_own);
+}
+
 TEST_F(RecognizerTest, AVerbAlreadyUnderWayStartsAtTheStageItsFirstStateHolds) {
   const Vfsm pos = chain({{"A"}, {"B"}, {"C"}});
   auto accepts = [&](bool under_way, const std::vector<State>& trace) {
