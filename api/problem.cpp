@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "api/input.h"
 #include "storage/store.h"
 
 namespace verbd::api {
@@ -72,11 +73,14 @@ nlohmann::json problem_json(const Problem& p, const std::string& instance, const
   return j;
 }
 
+std::string problem_body(const Problem& p, const std::string& instance, const std::string& request_id) {
+  return input::dump(problem_json(p, instance, request_id));
+}
+
 void send_problem(httplib::Response& res, const Problem& p, const std::string& instance,
                   const std::string& request_id) {
   res.status = p.status;
-  res.set_content(problem_json(p, instance, request_id).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
-                  "application/problem+json");
+  res.set_content(problem_body(p, instance, request_id), "application/problem+json");
 }
 
 }  // namespace verbd::api

@@ -50,4 +50,9 @@ void send_problem(httplib::Response& res, const Problem& p, const std::string& i
 // The JSON of a problem (for tests and the OpenAPI examples).
 nlohmann::json problem_json(const Problem& p, const std::string& instance, const std::string& request_id);
 
+// The problem's JSON as the body of an answer. The path (`instance`) and a
+// detail may quote the client's bytes, which need not be UTF-8 (`%FF` decodes
+// to 0xFF): those are written as U+FFFD instead of throwing.
+std::string problem_body(const Problem& p, const std::string& instance, const std::string& request_id);
+
 }  // namespace verbd::api

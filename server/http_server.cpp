@@ -188,6 +188,10 @@ void GuardedServer::serve(socket_t sock, const std::atomic<socket_t>& listening)
       });
     } catch (const Refused&) {
       ok = false;
+    } catch (...) {
+      // The hook runs outside cpp-httplib's handler: whatever it throws ends
+      // this connection here, where the socket is still closed below.
+      ok = false;
     }
     linger = stream.input_left_unread();
     if (!ok || client_closes || !stream.reusable()) break;

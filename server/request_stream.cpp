@@ -284,7 +284,7 @@ void RequestStream::write_refusal(int status, const std::string& type, const std
       // A report that failed (the log) must not keep the answer from the client.
     }
   }
-  const auto body = api::problem_json(api::Problem{status, type, detail, ""}, path_, request_id_).dump();
+  const auto body = api::problem_body(api::Problem{status, type, detail, ""}, path_, request_id_);
   std::string out = "HTTP/1.1 " + std::to_string(status) + " " + api::status_title(status) +
                     "\r\nContent-Type: application/problem+json\r\nContent-Length: " + std::to_string(body.size()) +
                     "\r\nConnection: close\r\n";

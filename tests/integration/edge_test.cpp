@@ -156,6 +156,15 @@ TEST(Edge, ATransportRefusalNamesItsPathAndRequest) {
   EXPECT_EQ(status_of(raw2), 400) << raw2.substr(0, 300);
   EXPECT_EQ(body_of(raw2).value("request_id", ""), "mine-1") << raw2.substr(0, 300);
   EXPECT_EQ(body_of(raw2).value("instance", ""), "/livez") << raw2.substr(0, 300);
+  // A path that decodes to bytes that are not UTF-8 (%FF) is named with
+  // U+FFFD in their place: writing it raw threw in the connection's thread,
+  // which left the connection unanswered and open.
+  RawConnection conn3(d->port());
+  ASSERT_TRUE(conn3.send_all("GET /v1/verbs/%FF%C3 HTTP/1.1\r\nHost: x\r\nContent-Length: 3\r\n\r\nabc"));
+  const std::string raw3 = conn3.read_response();
+  EXPECT_EQ(status_of(raw3), 400) << raw3.substr(0, 300);
+  EXPECT_EQ(body_of(raw3).value("instance", ""), "/v1/verbs/\xEF\xBF\xBD\xEF\xBF\xBD") << raw3.substr(0, 300);
+  EXPECT_EQ(livez(*d, 5), 200);
 }
 
 TEST(Edge, FortyThousandHeaderLinesAreRefusedWithoutBeingRead) {
