@@ -41,24 +41,27 @@ void LabelAlphabet::encode(const State& s, std::uint64_t* bits) const {
   }
 }
 
-CompiledVfsm::CompiledVfsm(const Vfsm& m, const LabelAlphabet& alphabet) : words_(alphabet.words()) {
+CompiledVfsm::CompiledVfsm(const Vfsm& m, const LabelAlphabet& alphabet) {
   const std::size_t n = m.node_count();
   // Distinct labels, numbered in order of first appearance.
   std::map<std::vector<PropId>, std::uint32_t> index;
+  label_begin_.push_back(0);
+  std::map<std::uint32_t, LabelWord> words;  // the label being compiled, by word
   auto label_of = [&](const State& s) {
     auto [it, added] = index.emplace(s.props(), static_cast<std::uint32_t>(label_count_));
     if (added) {
       ++label_count_;
-      labels_.resize(label_count_ * words_, 0);
-      negated_.resize(label_count_ * words_, 0);
-      std::uint64_t* w = labels_.data() + it->second * words_;
-      std::uint64_t* neg = negated_.data() + it->second * words_;
+      words.clear();
       for (PropId literal : s.props()) {
         const std::int32_t b = alphabet.bit(proposition_of(literal));
         assert(b >= 0 && "the alphabet must include the machine's labels");
         if (b < 0) continue;
-        (is_negated(literal) ? neg : w)[static_cast<std::size_t>(b) >> 6] |= std::uint64_t{1} << (b & 63);
+        const auto k = static_cast<std::uint32_t>(b) >> 6;
+        LabelWord& w = words.try_emplace(k, LabelWord{k, 0, 0}).first->second;
+        (is_negated(literal) ? w.must_not : w.must) |= std::uint64_t{1} << (b & 63);
       }
+      for (const auto& [k, w] : words) label_words_.push_back(w);
+      label_begin_.push_back(static_cast<std::uint32_t>(label_words_.size()));
     }
     return it->second;
   };

@@ -3,8 +3,11 @@
 // superset of the label" is a merge per edge per step. Here the propositions
 // the labels mention form a small alphabet (LabelAlphabet, numbered 0..n-1);
 // a state is encoded once per step as a bitset over it, and every distinct
-// label is a bitset too, so a label test is a few AND-NOTs of 64-bit words
-// (one for up to 64 propositions). Equal labels share one bitset. Nodes,
+// label keeps only the words of that bitset it has bits in (with their
+// masks), so a label test is an AND-NOT per such word (one for up to 64
+// propositions) and a machine's compiled size is its labels' size, not
+// labels x alphabet words (a chain of 50 000 one-proposition stages would be
+// 625 MB as full bitsets). Equal labels are stored once. Nodes,
 // edges and self-loops are flat arrays indexed by node (no allocation while
 // stepping).
 //
@@ -70,10 +73,11 @@ class CompiledVfsm {
   // Whether distinct label l holds in the encoded state `bits`
   // (alphabet.words() words).
   bool holds(std::uint32_t l, const std::uint64_t* bits) const {
-    const std::uint64_t* w = labels_.data() + l * words_;
-    const std::uint64_t* neg = negated_.data() + l * words_;
     std::uint64_t wrong = 0;
-    for (std::size_t k = 0; k < words_; ++k) wrong |= (w[k] & ~bits[k]) | (neg[k] & bits[k]);
+    for (std::uint32_t k = label_begin_[l]; k < label_begin_[l + 1]; ++k) {
+      const LabelWord& w = label_words_[k];
+      wrong |= (w.must & ~bits[w.word]) | (w.must_not & bits[w.word]);
+    }
     return wrong == 0;
   }
 
@@ -89,10 +93,15 @@ class CompiledVfsm {
   std::int32_t level(NodeId n) const { return level_[n]; }
 
  private:
-  std::size_t words_ = 0;
+  // One word of a label's bitset that has bits: what must hold in it, what
+  // must not (negated literals).
+  struct LabelWord {
+    std::uint32_t word;
+    std::uint64_t must, must_not;
+  };
   std::size_t label_count_ = 0;
-  std::vector<std::uint64_t> labels_;   // label_count_ × words_: what must hold
-  std::vector<std::uint64_t> negated_;  // likewise: what must not (negated literals)
+  std::vector<LabelWord> label_words_;     // label by label, words ascending
+  std::vector<std::uint32_t> label_begin_;  // label_count_ + 1 offsets into label_words_
   std::vector<std::uint32_t> out_begin_, in_begin_;  // node_count + 1 offsets
   std::vector<Edge> out_;
   std::vector<std::uint32_t> in_;
