@@ -1,5 +1,7 @@
 // POST /v1/recognize: offline recognition of one trace (api/offline_recognition.h
 // says what is answered, including the contact rule's "rejected").
+#include <algorithm>
+
 #include <httplib.h>
 
 #include "api/api.h"
@@ -25,15 +27,22 @@ Reply Api::recognize(const Call& c) {
   if (!snap) return Reply::fail(problem_from(snap.error()));
   auto target = recognizers_.target(**snap, verbs, binding);
   if (!target) return Reply::fail(problem_from(target.error()));
-  // Each (verb, binding) pair runs over the whole trace: bound the product.
+  // Each (verb, binding) pair runs over the whole trace, its recognizer set
+  // up for every node of the verb's machines first: bound the product.
   auto pairs = recognition_pairs(*target, t.value->relational);
   if (!pairs) return Reply::fail(problem_from(pairs.error()));
   const std::size_t cells = trace_cells(t.value->relational);
+  std::size_t nodes = 0;
+  for (const VerbMachines* vm : target->verbs) {
+    nodes = std::max(nodes, vm->positive.node_count() + vm->negative.node_count());
+  }
   const WorkLimits& limits = options_.work_limits;
-  if (*pairs > 0 && cells > limits.max_recognition_work / *pairs) {
-    return Reply::fail(too_much_work("the recognition work, " + std::to_string(*pairs) + " (verb, binding) pairs x " +
-                                         std::to_string(cells) + " trace cells,",
-                                     *pairs * cells, limits.max_recognition_work, "max-recognition-work", "trace"));
+  if (*pairs > 0 && cells + nodes > limits.max_recognition_work / *pairs) {
+    return Reply::fail(too_much_work("the recognition work, " + std::to_string(*pairs) +
+                                         " (verb, binding) pairs x (" + std::to_string(cells) + " trace cells + " +
+                                         std::to_string(nodes) + " machine nodes),",
+                                     *pairs * (cells + nodes), limits.max_recognition_work, "max-recognition-work",
+                                     "trace"));
   }
   auto out = recognize_trace(**snap, *target, t.value->relational);
   if (!out) return Reply::fail(problem_from(out.error()));

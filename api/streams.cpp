@@ -115,14 +115,44 @@ struct Streams::Stream {
   int watchers = 0;
   Clock::time_point last_active = Clock::now();
 
-  // The recognizers of all streams (Streams::total_recognizers_), and the
-  // limits of this stream and of all of them.
-  std::shared_ptr<std::atomic<std::size_t>> total;
+  // Recognizers and the bytes they hold (StreamingRecognizer::state_bytes).
+  struct Load {
+    std::size_t recognizers = 0, bytes = 0;
+  };
+  // What all streams hold (Streams::totals_), and the limits of this stream
+  // and of all of them.
+  std::shared_ptr<StreamTotals> totals;
   std::size_t max_recognizers = kMaxBindings;
   std::size_t max_total_recognizers = kMaxBindings;
+  std::size_t max_total_bytes = 0;
+  Load held;                       // what this stream's recognizers count in `totals`
+  std::vector<std::size_t> per_verb;  // recognizers of each of target.verbs
+
+  // A recognizer of `vm`: its state, the Rec around it and a margin for the
+  // few names a binding lifts.
+  static std::size_t bytes_of(const VerbMachines& vm) {
+    return sizeof(Rec) + 1024 + StreamingRecognizer::state_bytes(*vm.program);
+  }
+  // The recognizers `search` adds to those of this stream, and their bytes
+  // (a search over more objects finds every binding already here).
+  Load fresh_in(const std::vector<std::vector<RoleBinding>>& search) const {
+    Load l;
+    for (std::size_t v = 0; v < search.size(); ++v) {
+      const std::size_t n = search[v].size() > per_verb[v] ? search[v].size() - per_verb[v] : 0;
+      l.recognizers += n;
+      l.bytes += n * bytes_of(*target.verbs[v]);
+    }
+    return l;
+  }
+
+  void give_back(Load l) {
+    std::lock_guard lock(totals->mu);
+    totals->recognizers -= l.recognizers;
+    totals->bytes -= l.bytes;
+  }
 
   void close_locked() {
-    if (!closed && total) total->fetch_sub(recs.size());
+    if (!closed && totals) give_back(held);
     closed = true;
     log.close();
   }
@@ -138,41 +168,52 @@ struct Streams::Stream {
     }
     return found;
   }
-  Error too_many(std::size_t used, std::size_t more) const {
-    return Error{ErrorCode::kUnavailable, "the open streams hold " + std::to_string(used) + " recognizers; " +
-                                              std::to_string(more) + " more would pass the server's " +
-                                              "--max-total-recognizers (" + std::to_string(max_total_recognizers) +
-                                              "): close a stream or retry later"};
-  }
-  // An error when `more` recognizers would pass the limit of all streams
-  // together; otherwise they are counted (one compare-exchange, so that
-  // concurrent batches cannot pass the limit together).
-  Status count(std::size_t more) {
-    std::size_t used = total->load();
-    do {
-      if (used + more > max_total_recognizers) return too_many(used, more);
-    } while (!total->compare_exchange_weak(used, used + more));
+  // An error when `more` would pass the limits of all streams together;
+  // otherwise it is counted (under the totals' lock, so that concurrent
+  // batches cannot pass them together).
+  Status count(Load more) {
+    std::lock_guard lock(totals->mu);
+    if (totals->recognizers + more.recognizers > max_total_recognizers) {
+      return Error{ErrorCode::kUnavailable,
+                   "the open streams hold " + std::to_string(totals->recognizers) + " recognizers; " +
+                       std::to_string(more.recognizers) + " more would pass the server's --max-total-recognizers (" +
+                       std::to_string(max_total_recognizers) + "): close a stream or retry later"};
+    }
+    const std::string need = std::to_string(more.recognizers) + " more recognizers would hold " +
+                             std::to_string(more.bytes) + " bytes";
+    if (more.bytes > max_total_bytes) {
+      return Error{ErrorCode::kInvalid,
+                   need + ", more than the server's --max-stream-memory (" + std::to_string(max_total_bytes) +
+                       ") for all streams together: give a binding for some roles",
+                   "binding"};
+    }
+    if (totals->bytes + more.bytes > max_total_bytes) {
+      return Error{ErrorCode::kUnavailable, "the open streams' recognizers hold " + std::to_string(totals->bytes) +
+                                                " bytes; " + need + ", past the server's --max-stream-memory (" +
+                                                std::to_string(max_total_bytes) + "): close a stream or retry later"};
+    }
+    totals->recognizers += more.recognizers;
+    totals->bytes += more.bytes;
     return Status::Ok();
   }
-  // Recognizers counted by push() before its batch, that extend() takes
-  // before counting more; push() gives back what is left.
-  std::size_t reserved = 0;
+  // What push() counted before its batch, that extend() takes before
+  // counting more; push() gives back what is left.
+  Load reserved;
 
   // Adds the recognizers of bindings not seen yet, starting at `step`.
   Status extend() {
     auto search = this->search(objects, "the stream's objects allow");
     if (!search) return search.error();
-    std::size_t fresh = 0;
-    for (std::size_t v = 0; v < target.verbs.size(); ++v) {
-      for (const auto& b : (*search)[v]) fresh += keys.count(binding_key(target.verbs[v]->verb, b)) ? 0 : 1;
-    }
-    const std::size_t taken = std::min(fresh, reserved);
-    if (auto st = count(fresh - taken); !st) return st;
-    reserved -= taken;
+    const Load fresh = fresh_in(*search);
+    const Load taken{std::min(fresh.recognizers, reserved.recognizers), std::min(fresh.bytes, reserved.bytes)};
+    if (auto st = count({fresh.recognizers - taken.recognizers, fresh.bytes - taken.bytes}); !st) return st;
+    reserved = {reserved.recognizers - taken.recognizers, reserved.bytes - taken.bytes};
+    held = {held.recognizers + fresh.recognizers, held.bytes + fresh.bytes};
     for (std::size_t v = 0; v < target.verbs.size(); ++v) {
       for (auto& b : (*search)[v]) {
         if (keys.insert(binding_key(target.verbs[v]->verb, b)).second) {
           recs.push_back(std::make_unique<Rec>(target.verbs[v], std::move(b), step));
+          ++per_verb[v];
         }
       }
     }
@@ -187,9 +228,11 @@ Result<json> Streams::create(std::shared_ptr<const RecognitionSnapshot> snap, Re
   s->client = client;
   s->snap = std::move(snap);
   s->target = std::move(target);
-  s->total = total_recognizers_;
+  s->totals = totals_;
   s->max_recognizers = options_.max_recognizers;
   s->max_total_recognizers = options_.max_total_recognizers;
+  s->max_total_bytes = options_.max_total_recognizer_bytes;
+  s->per_verb.assign(s->target.verbs.size(), 0);
   for (const auto& [role, object] : s->target.binding) s->objects.insert(object);
   if (auto st = s->extend(); !st) return st.error();
   json verbs = json::array();
@@ -263,8 +306,8 @@ Result<json> Streams::push(const std::string& id, const std::vector<std::vector<
   struct GiveBack {
     Stream& s;
     ~GiveBack() {
-      if (s.reserved) s.total->fetch_sub(s.reserved);
-      s.reserved = 0;
+      s.give_back(s.reserved);
+      s.reserved = {};
     }
   } give_back{*s};
   {
@@ -273,11 +316,10 @@ Result<json> Streams::push(const std::string& id, const std::vector<std::vector<
     if (all.size() != s->objects.size()) {
       auto search = s->search(all, "these states' objects allow");
       if (!search) return search.error();
-      std::size_t pairs = 0;
-      for (const auto& bindings : *search) pairs += bindings.size();
-      if (pairs > s->recs.size()) {
-        if (auto st = s->count(pairs - s->recs.size()); !st) return st.error();
-        s->reserved = pairs - s->recs.size();
+      const Stream::Load more = s->fresh_in(*search);
+      if (more.recognizers > 0) {
+        if (auto st = s->count(more); !st) return st.error();
+        s->reserved = more;
       }
     }
   }

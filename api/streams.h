@@ -53,6 +53,16 @@ struct StreamOptions {
   // holds its machines' state until the stream closes).
   std::size_t max_recognizers = 1000;
   std::size_t max_total_recognizers = 10000;
+  // The bytes the recognizers of all open streams hold together (a
+  // recognizer's state grows with its verb's machines: a few words per node).
+  std::size_t max_total_recognizer_bytes = std::size_t{1} << 30;
+};
+
+// What the recognizers of the open streams hold together; shared with each
+// stream, which may outlive the registry on an event connection.
+struct StreamTotals {
+  std::mutex mu;
+  std::size_t recognizers = 0, bytes = 0;
 };
 
 // Whether an event connection may open: yes, no because every connection is
@@ -113,9 +123,7 @@ class Streams {
   std::map<std::string, int> client_connections_;
   std::map<std::string, std::size_t> client_streams_;
   void forget_stream_locked(const Stream& s);
-  // Recognizers of the open streams; shared with each stream, which may
-  // outlive the registry on an event connection.
-  std::shared_ptr<std::atomic<std::size_t>> total_recognizers_ = std::make_shared<std::atomic<std::size_t>>(0);
+  std::shared_ptr<StreamTotals> totals_ = std::make_shared<StreamTotals>();
 };
 
 }  // namespace verbd::api

@@ -170,6 +170,10 @@ void add_work_limit_options(CLI::App& cmd, ServeConfig& c) {
   cmd.add_option("--max-total-recognizers", c.max_total_recognizers,
                  "Recognizers of all open streams together (503 with Retry-After past it)")
       ->envname("VERBD_MAX_TOTAL_RECOGNIZERS")->check(positive)->capture_default_str();
+  cmd.add_option("--max-stream-memory", c.max_stream_memory,
+                 "Bytes the recognizers of all open streams hold together (each a few words per node of its verb's "
+                 "machines): past it a stream's new recognizers get 503 with Retry-After, 422 when they alone need more")
+      ->envname("VERBD_MAX_STREAM_MEMORY")->check(positive)->capture_default_str();
   cmd.add_option("--memory-budget", c.memory_budget_bytes,
                  "Bytes all in-flight requests may hold together, each reserving 40 x its body; past it a request "
                  "gets 503 with Retry-After (413 when it alone needs more); 0: unbounded")

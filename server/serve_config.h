@@ -58,6 +58,7 @@ struct ServeConfig {
   std::size_t memory_budget_bytes = std::size_t{1} << 30;  // in-flight request memory, all requests
   std::size_t max_stream_recognizers = api::StreamOptions{}.max_recognizers;
   std::size_t max_total_recognizers = api::StreamOptions{}.max_total_recognizers;
+  std::size_t max_stream_memory = api::StreamOptions{}.max_total_recognizer_bytes;
   std::size_t kept_execution_logs = jobs::ExecutionOptions{}.kept_logs;
   std::size_t kept_execution_log_bytes = jobs::ExecutionOptions{}.kept_log_bytes;
   double max_training_wait_seconds = 30;  // longest ?wait= a write may ask for

@@ -24,6 +24,13 @@ std::shared_ptr<const StreamingRecognizer::Program> StreamingRecognizer::compile
   return program;
 }
 
+std::size_t StreamingRecognizer::state_bytes(const Program& program) {
+  // Track: start and next (int64), active and touched (reserved to the node count).
+  const std::size_t per_node = 2 * sizeof(std::int64_t) + 2 * sizeof(NodeId);
+  const std::size_t nodes = program.positive.node_count() + program.negative.node_count();
+  return sizeof(StreamingRecognizer) + nodes * per_node + 2 * program.alphabet.words() * sizeof(std::uint64_t);
+}
+
 StreamingRecognizer::StreamingRecognizer(const Vfsm* positive, const Vfsm* negative)
     : StreamingRecognizer(compile(positive, negative), positive, negative) {}
 

@@ -75,6 +75,10 @@ class StreamingRecognizer {
   };
   // `negative` may be null (no violation machine).
   static std::shared_ptr<const Program> compile(const Vfsm* positive, const Vfsm* negative);
+  // The bytes one recognizer of `program` holds at most (its runs: a few
+  // words per node of both machines; its encoded states): what a caller
+  // holding many of them (a stream) counts.
+  static std::size_t state_bytes(const Program& program);
 
   // `negative` may be null (no violation machine).
   StreamingRecognizer(const Vfsm* positive, const Vfsm* negative);

@@ -274,6 +274,59 @@ TEST_F(TotalRecognizersTest, StreamsTogetherHoldAtMostTheTotalAndGiveItBackWhenC
   EXPECT_EQ(now.body["recognizers"], 2);
 }
 
+// A daemon whose open streams' recognizers may hold 200 000 bytes, with a
+// verb whose success is 2 000 distinct states: its machine is a chain of
+// 2 001 nodes, about 50 KB of runs per recognizer. A count of recognizers
+// alone let the streams hold (nodes x recognizers) of memory without bound.
+class StreamMemoryTest : public SharedDaemonTest<StreamMemoryTest> {
+ protected:
+  static void SetUpTestSuite() {
+    ASSERT_TRUE(start_daemon("stream-memory", {"--max-stream-memory", "200000"}));
+    auto c = daemon_->client();
+    ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "trek"}, {"roles", {"agent", "place"}}}).status, 201);
+    json states = json::array();
+    for (int i = 0; i < 2000; ++i) states.push_back(json::array({"Leg" + std::to_string(i) + "(r2,home)"}));
+    auto d = post(*c, waiting("/v1/verbs/trek/demonstrations"),
+                  {{"label", "success"}, {"binding", {{"agent", "r2"}, {"place", "home"}}}, {"trace", {{"states", states}}}});
+    ASSERT_EQ(d.status, 201) << d.body.dump();
+  }
+  static json places(int n) {
+    json state = json::array();
+    for (int i = 0; i < n; ++i) state.push_back("InFrontOf(r2,p" + std::to_string(i) + ")");
+    return {{"states", json::array({state})}};
+  }
+};
+
+TEST_F(StreamMemoryTest, TheRecognizersOfAllStreamsHoldAtMostTheirBytes) {
+  auto c = daemon_->client();
+  auto open = [&] {
+    auto s = post(*c, "/v1/streams", {{"verbs", {"trek"}}, {"binding", {{"agent", "r2"}}}});
+    EXPECT_EQ(s.status, 201) << s.body.dump();
+    return s.body.value("id", std::string());
+  };
+  const std::string a = open();
+  auto fed = post(*c, "/v1/streams/" + a + "/states", places(3));
+  ASSERT_EQ(fed.status, 200) << fed.body.dump();
+  EXPECT_EQ(fed.body["recognizers"], 3);
+  // Three more would pass what all streams may hold: retry later.
+  const std::string b = open();
+  auto refused = post(*c, "/v1/streams/" + b + "/states", places(3));
+  expect_problem(refused, 503);
+  EXPECT_NE(refused.body.value("detail", std::string()).find("--max-stream-memory"), std::string::npos)
+      << refused.body.dump();
+  // Five alone would: never, whatever closes.
+  auto never = post(*c, "/v1/streams/" + b + "/states", places(5));
+  expect_problem(never, 422, "binding");
+  EXPECT_NE(never.body.value("detail", std::string()).find("--max-stream-memory"), std::string::npos)
+      << never.body.dump();
+  // Closing the first gives its bytes back.
+  EXPECT_EQ(del(*c, "/v1/streams/" + a).status, 204);
+  auto now = post(*c, "/v1/streams/" + b + "/states", places(3));
+  EXPECT_EQ(now.status, 200) << now.body.dump();
+  EXPECT_EQ(now.body["recognizers"], 3);
+  EXPECT_EQ(now.body["steps"], 1);
+}
+
 // Eight streams hold kPlaces recognizers each, and the total allows one
 // more. A long batch on one stream needs that one at its last state while
 // other clients open streams that need it too. Whoever counts first gets
