@@ -173,12 +173,6 @@ struct Streams::Stream {
   // batches cannot pass them together).
   Status count(Load more) {
     std::lock_guard lock(totals->mu);
-    if (totals->recognizers + more.recognizers > max_total_recognizers) {
-      return Error{ErrorCode::kUnavailable,
-                   "the open streams hold " + std::to_string(totals->recognizers) + " recognizers; " +
-                       std::to_string(more.recognizers) + " more would pass the server's --max-total-recognizers (" +
-                       std::to_string(max_total_recognizers) + "): close a stream or retry later"};
-    }
     const std::string need = std::to_string(more.recognizers) + " more recognizers would hold " +
                              std::to_string(more.bytes) + " bytes";
     if (more.bytes > max_total_bytes) {
@@ -186,6 +180,12 @@ struct Streams::Stream {
                    need + ", more than the server's --max-stream-memory (" + std::to_string(max_total_bytes) +
                        ") for all streams together: give a binding for some roles",
                    "binding"};
+    }
+    if (totals->recognizers + more.recognizers > max_total_recognizers) {
+      return Error{ErrorCode::kUnavailable,
+                   "the open streams hold " + std::to_string(totals->recognizers) + " recognizers; " +
+                       std::to_string(more.recognizers) + " more would pass the server's --max-total-recognizers (" +
+                       std::to_string(max_total_recognizers) + "): close a stream or retry later"};
     }
     if (totals->bytes + more.bytes > max_total_bytes) {
       return Error{ErrorCode::kUnavailable, "the open streams' recognizers hold " + std::to_string(totals->bytes) +
