@@ -43,7 +43,7 @@ Writer::~Writer() {
 }
 
 void Writer::loop() {
-  std::deque<Queued*> batch;
+  std::deque<Queued*>& batch = batch_;
   for (;;) {
     {
       std::unique_lock lock(mu_);

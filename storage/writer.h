@@ -81,6 +81,10 @@ class Writer {
   std::condition_variable cv_;
   std::deque<Queued*> queue_;
   bool stopping_ = false;
+  // The batch being run: the writer thread's alone (a member, not a local of
+  // loop(): LeakSanitizer then finds its memory through this object even in
+  // a thread that started while a check ran, see docs/results.md).
+  std::deque<Queued*> batch_;
   std::thread thread_;  // last: started after everything above exists
 };
 

@@ -37,7 +37,8 @@ run_one() {
   local corpus="$build/fuzz-corpus/$h" art="$build/artifacts/$h/" log="$build/fuzz-logs/$h.log"
   mkdir -p "$corpus" "$art"
   if [ ! -x "$bin" ]; then echo "$h: no binary $bin (build the fuzzers target first)" > "$log"; return 1; fi
-  local start=$SECONDS
+  local start=$SECONDS marker="$build/fuzz-logs/$h.started"
+  : > "$marker"  # this run's artifacts are the files newer than it, not those an earlier run left
   nice -n 19 "$bin" -max_total_time="$seconds" -rss_limit_mb="$rss" -timeout=10 -max_len="${max_len[$h]:-16384}" \
     -dict="$here/dict/${dict[$h]:-json}.dict" -artifact_prefix="$art" -print_final_stats=1 \
     "$corpus" "$here/corpus/$h" > "$log" 2>&1
@@ -47,7 +48,7 @@ run_one() {
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
   peak=$(sed -n 's/^stat::peak_rss_mb: *//p' "$log" | tail -n 1)
   files=$(find "$corpus" -type f | wc -l)
-  found=$(find "$art" -type f | wc -l)
+  found=$(find "$art" -type f -newer "$marker" | wc -l)
   local result="ok"
   if [ "$rc" -ne 0 ] || [ "$found" -ne 0 ]; then
     result="FAILED (exit $rc, $found artifact(s): $(grep -m1 -o 'ERROR: [A-Za-z]*Sanitizer: [a-z-]*\|ERROR: libFuzzer: [a-z-]*\|runtime error: .*' "$log" | head -c 160))"
