@@ -136,6 +136,11 @@ TEST_F(LimitsTest, AlignmentsOfFewKindsOfTokensAreBoundedInClassifyAndTraining) 
   ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "dense"}, {"roles", {"agent"}}}).status, 201);
   const json demo = {{"label", "success"}, {"binding", {{"agent", "a"}}}, {"trace", dense_fluents(600)}};
   ASSERT_EQ(post(*c, waiting("/v1/verbs/dense/demonstrations"), demo).status, 201);
+  // A small query of the verb is ranked. It also loads the classifier's
+  // snapshot (the 179 700-token signature, which it keeps), so that what is
+  // measured below is the refused query alone.
+  auto small = post(*c, "/v1/classify", {{"trace", dense_fluents(10)}, {"binding", {{"agent", "a"}}}, {"verbs", {"dense"}}});
+  EXPECT_EQ(small.status, 200) << small.body.dump();
   within_memory([&] {
     // 44 850 query tokens against 179 700 signature tokens: ~2.7e9 equal
     // pairs, an alignment of minutes. Refused from the estimate.
@@ -144,9 +149,6 @@ TEST_F(LimitsTest, AlignmentsOfFewKindsOfTokensAreBoundedInClassifyAndTraining) 
     auto a = post(*c, "/v1/classify", query);
     expect_too_much_work(a, "max-alignment-work", sent);
     EXPECT_EQ(a.body.value("field", std::string()), "trace");
-    // A small query of the same verb is ranked.
-    auto small = post(*c, "/v1/classify", {{"trace", dense_fluents(10)}, {"binding", {{"agent", "a"}}}, {"verbs", {"dense"}}});
-    EXPECT_EQ(small.status, 200) << small.body.dump();
   });
   // A second such success would align 179 700 x 179 700 / 2 pairs: it is
   // stored, the build ends, and the signature leaves it out.
