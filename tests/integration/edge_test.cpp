@@ -502,16 +502,23 @@ TEST(Edge, UploadsPastTheMemoryBudgetGet503WhileTheBudgetIsHeldAndTheRestSucceed
   ASSERT_GT(body.size() * 40 * 3, 10'000'000u);
   const std::string head = "POST /v1/verbs/go/demonstrations HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
                            "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n";
-  std::vector<std::unique_ptr<RawConnection>> slow;
-  for (int i = 0; i < 2; ++i) {
-    slow.push_back(std::make_unique<RawConnection>(d->port()));
-    ASSERT_TRUE(slow.back()->send_all(head + body.substr(0, body.size() / 2)));
-  }
+  std::vector<std::unique_ptr<RawConnection>> slow(2);
+  auto start_slow = [&](std::unique_ptr<RawConnection>& s) {
+    s = std::make_unique<RawConnection>(d->port());
+    return s->send_all(head + body.substr(0, body.size() / 2));
+  };
+  for (auto& s : slow) ASSERT_TRUE(start_slow(s));
   // Until both slow uploads were taken up and hold their reservations, an
   // upload may still fit: probed (each one that fits is counted) until one
-  // is refused.
+  // is refused. A slow upload whose headers arrived while a probe held its
+  // share was refused at once (answered before its body): it starts again.
   int created = 0;
   for (int probe = 0;; ++probe) {
+    for (auto& s : slow) {
+      if (s->readable(0)) {
+        ASSERT_TRUE(start_slow(s));
+      }
+    }
     auto p = post_raw(*c, "/v1/verbs/go/demonstrations", body, "application/json");
     if (p.status == 503) break;
     ASSERT_EQ(p.status, 201) << p.body.dump();
