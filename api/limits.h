@@ -32,7 +32,8 @@ struct WorkLimits {
   // state-per-step form, which recognition and learning expand it into.
   // Kerr's largest: 71 000. --max-trace-cells
   std::size_t max_trace_cells = 10'000'000;
-  // POST /v1/recognize: (verb, binding) pairs searched x trace cells each.
+  // POST /v1/recognize: (verb, binding) pairs searched x (trace cells + steps
+  // x the recognizers' work per step, StreamingRecognizer::step_work).
   // --max-recognition-work
   std::size_t max_recognition_work = 200'000'000;
   // Match values one alignment computes (alignment_matches, core/learn/

@@ -1,6 +1,7 @@
 // POST /v1/recognize: offline recognition of one trace (api/offline_recognition.h
 // says what is answered, including the contact rule's "rejected").
 #include <algorithm>
+#include <limits>
 
 #include <httplib.h>
 
@@ -27,22 +28,30 @@ Reply Api::recognize(const Call& c) {
   if (!snap) return Reply::fail(problem_from(snap.error()));
   auto target = recognizers_.target(**snap, verbs, binding);
   if (!target) return Reply::fail(problem_from(target.error()));
-  // Each (verb, binding) pair runs over the whole trace, its recognizer set
-  // up for every node of the verb's machines first: bound the product.
+  // Each (verb, binding) pair runs over the whole trace, every step costing
+  // its cells and the largest searched verb's step work (encoding a state
+  // over its alphabet, testing the start's edges): bound the product.
   auto pairs = recognition_pairs(*target, t.value->relational);
   if (!pairs) return Reply::fail(problem_from(pairs.error()));
   const std::size_t cells = trace_cells(t.value->relational);
-  std::size_t nodes = 0;
+  const auto steps = static_cast<std::size_t>(std::max<std::int32_t>(t.value->relational.length, 0));
+  std::size_t per_step = 0;
   for (const VerbMachines* vm : target->verbs) {
-    nodes = std::max(nodes, vm->positive.node_count() + vm->negative.node_count());
+    per_step = std::max(per_step, StreamingRecognizer::step_work(*vm->program));
+  }
+  std::size_t per_pair = 0;
+  if (__builtin_mul_overflow(steps, per_step, &per_pair) || __builtin_add_overflow(per_pair, cells, &per_pair)) {
+    per_pair = std::numeric_limits<std::size_t>::max();
   }
   const WorkLimits& limits = options_.work_limits;
-  if (*pairs > 0 && cells + nodes > limits.max_recognition_work / *pairs) {
+  if (*pairs > 0 && per_pair > limits.max_recognition_work / *pairs) {
+    std::size_t total = 0;
+    if (__builtin_mul_overflow(*pairs, per_pair, &total)) total = std::numeric_limits<std::size_t>::max();
     return Reply::fail(too_much_work("the recognition work, " + std::to_string(*pairs) +
                                          " (verb, binding) pairs x (" + std::to_string(cells) + " trace cells + " +
-                                         std::to_string(nodes) + " machine nodes),",
-                                     *pairs * (cells + nodes), limits.max_recognition_work, "max-recognition-work",
-                                     "trace"));
+                                         std::to_string(steps) + " steps x " + std::to_string(per_step) +
+                                         " per step),",
+                                     total, limits.max_recognition_work, "max-recognition-work", "trace"));
   }
   auto out = recognize_trace(**snap, *target, t.value->relational);
   if (!out) return Reply::fail(problem_from(out.error()));

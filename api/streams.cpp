@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
+#include <limits>
 #include <optional>
 #include <random>
 #include <set>
@@ -10,6 +11,7 @@
 #include <unordered_map>
 
 #include "api/input.h"
+#include "api/limits.h"
 #include "api/ids.h"
 #include "api/sse.h"
 #include "core/recognize/recognizer.h"
@@ -143,6 +145,28 @@ struct Streams::Stream {
       l.bytes += n * bytes_of(*target.verbs[v]);
     }
     return l;
+  }
+
+  // The problem when a batch of `states` over `recognizers` recognizers
+  // would cost more than `max_work`: each recognizer lifts every state's
+  // propositions and steps its machines (StreamingRecognizer::step_work).
+  std::optional<Problem> batch_work_problem(const std::vector<std::vector<std::string>>& states,
+                                            std::size_t recognizers, std::size_t max_work) const {
+    std::size_t per_step = 0;
+    for (const VerbMachines* vm : target.verbs) per_step = std::max(per_step, StreamingRecognizer::step_work(*vm->program));
+    std::size_t cells = 0;
+    for (const auto& st : states) cells += 1 + st.size();  // each bounded by the body
+    std::size_t per_recognizer = 0, work = 0;
+    if (__builtin_mul_overflow(states.size(), per_step, &per_recognizer) ||
+        __builtin_add_overflow(per_recognizer, cells, &per_recognizer) ||
+        __builtin_mul_overflow(per_recognizer, recognizers, &work)) {
+      work = std::numeric_limits<std::size_t>::max();
+    }
+    if (work <= max_work) return std::nullopt;
+    return too_much_work("the batch's recognition work, " + std::to_string(recognizers) + " recognizers x (" +
+                             std::to_string(cells) + " state cells + " + std::to_string(states.size()) +
+                             " states x " + std::to_string(per_step) + " per state),",
+                         work, max_work, "max-recognition-work", "states");
   }
 
   void give_back(Load l) {
@@ -295,7 +319,8 @@ std::shared_ptr<Streams::Stream> Streams::find(const std::string& id) {
   return it == streams_.end() ? nullptr : it->second;
 }
 
-Result<json> Streams::push(const std::string& id, const std::vector<std::vector<std::string>>& states) {
+Result<json> Streams::push(const std::string& id, const std::vector<std::vector<std::string>>& states,
+                           std::optional<Problem>* refused) {
   auto s = find(id);
   if (!s) return no_stream(id);
   std::lock_guard lock(s->mu);
@@ -313,14 +338,20 @@ Result<json> Streams::push(const std::string& id, const std::vector<std::vector<
   {
     std::set<std::string> all = s->objects;
     for (const auto& st : states) add_objects(st, all);
+    Stream::Load more;
     if (all.size() != s->objects.size()) {
       auto search = s->search(all, "these states' objects allow");
       if (!search) return search.error();
-      const Stream::Load more = s->fresh_in(*search);
-      if (more.recognizers > 0) {
-        if (auto st = s->count(more); !st) return st.error();
-        s->reserved = more;
-      }
+      more = s->fresh_in(*search);
+    }
+    if (auto problem = s->batch_work_problem(states, s->recs.size() + more.recognizers, options_.max_batch_work)) {
+      Error e{problem->detail, "states"};
+      *refused = std::move(problem);
+      return e;
+    }
+    if (more.recognizers > 0) {
+      if (auto st = s->count(more); !st) return st.error();
+      s->reserved = more;
     }
   }
   struct StepEvent {

@@ -29,11 +29,13 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "api/problem.h"
 #include "api/recognition_models.h"
 #include "core/qual/result.h"
 
@@ -56,6 +58,9 @@ struct StreamOptions {
   // The bytes the recognizers of all open streams hold together (a
   // recognizer's state grows with its verb's machines: a few words per node).
   std::size_t max_total_recognizer_bytes = std::size_t{1} << 30;
+  // The work one batch of states may cost (push()): the server's
+  // --max-recognition-work, as for POST /v1/recognize.
+  std::size_t max_batch_work = 200'000'000;
 };
 
 // What the recognizers of the open streams hold together; shared with each
@@ -84,9 +89,13 @@ class Streams {
                                 const std::string& client);
   // Feeds states (each the proposition names true at one step); the events
   // they caused. kNotFound at id for an unknown, closed or expired stream;
-  // kInvalid at binding when new objects would need too many bindings (the
-  // stream is left as it was).
-  Result<nlohmann::json> push(const std::string& id, const std::vector<std::vector<std::string>>& states);
+  // kInvalid at binding when new objects would need too many bindings; when
+  // the batch's work (its recognizers, those it adds included, x each
+  // state's propositions and the recognizers' step work) would pass
+  // max_batch_work, an error whose Problem, a 422 too-much-work at states,
+  // is in *refused. Either way the stream is left as it was.
+  Result<nlohmann::json> push(const std::string& id, const std::vector<std::vector<std::string>>& states,
+                              std::optional<Problem>* refused);
   // {"id","verbs","binding","steps","recognizers","last_event_id",
   //  "event_connections","idle_timeout_seconds"}; kNotFound as push().
   Result<nlohmann::json> describe(const std::string& id);

@@ -92,8 +92,9 @@ Reply Api::post_states(const Call& c) {
     }
     steps.push_back(std::move(props));
   }
-  auto out = streams_.push(c.req.matches[1], steps);
-  if (!out) return Reply::fail(problem_from(out.error()));
+  std::optional<Problem> refused;
+  auto out = streams_.push(c.req.matches[1], steps, &refused);
+  if (!out) return Reply::fail(refused ? *refused : problem_from(out.error()));
   return Reply::json(200, *out);
 }
 

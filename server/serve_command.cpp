@@ -78,6 +78,7 @@ int run_serve(const server::ServeConfig& cfg) {
   options.streams.max_recognizers = cfg.max_stream_recognizers;
   options.streams.max_total_recognizers = cfg.max_total_recognizers;
   options.streams.max_total_recognizer_bytes = cfg.max_stream_memory;
+  options.streams.max_batch_work = cfg.work_limits.max_recognition_work;
   options.executions.workers = cfg.workers;
   options.executions.queue_capacity = static_cast<std::size_t>(cfg.execution_queue);
   options.executions.kept_logs = cfg.kept_execution_logs;

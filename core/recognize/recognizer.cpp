@@ -1,7 +1,6 @@
 #include "core/recognize/recognizer.h"
 
 #include <algorithm>
-#include <set>
 
 namespace verbd {
 
@@ -25,10 +24,17 @@ std::shared_ptr<const StreamingRecognizer::Program> StreamingRecognizer::compile
 }
 
 std::size_t StreamingRecognizer::state_bytes(const Program& program) {
-  // Track: start and next (int64), active and touched (reserved to the node count).
-  const std::size_t per_node = 2 * sizeof(std::int64_t) + 2 * sizeof(NodeId);
+  // At most one run per node of both machines; the two encoded states.
   const std::size_t nodes = program.positive.node_count() + program.negative.node_count();
-  return sizeof(StreamingRecognizer) + nodes * per_node + 2 * program.alphabet.words() * sizeof(std::uint64_t);
+  return sizeof(StreamingRecognizer) + nodes * sizeof(Run) + 2 * program.alphabet.words() * sizeof(std::uint64_t);
+}
+
+std::size_t StreamingRecognizer::step_work(const Program& program) {
+  std::size_t work = program.alphabet.words();
+  for (const CompiledVfsm* m : {&program.positive, &program.negative}) {
+    if (m->node_count() > 0) work += m->out_edges(Vfsm::kStart).size();
+  }
+  return work;
 }
 
 StreamingRecognizer::StreamingRecognizer(const Vfsm* positive, const Vfsm* negative)
@@ -45,100 +51,88 @@ StreamingRecognizer::StreamingRecognizer(std::shared_ptr<const Program> program,
 
 void StreamingRecognizer::init(Track& t, const Vfsm* m, const CompiledVfsm* c) {
   t.machine = m;
-  if (!m) return;
-  t.compiled = c;
-  t.start.assign(c->node_count(), -1);
-  t.next.assign(c->node_count(), -1);
-  t.active.reserve(c->node_count());
-  t.touched.reserve(c->node_count());
+  if (m) t.compiled = c;
+}
+
+std::vector<StreamingRecognizer::Run>& StreamingRecognizer::proposals() {
+  // Scratch of one step, shared by a thread's recognizers: as a member it
+  // would be copied with every recognizer.
+  thread_local std::vector<Run> runs;
+  return runs;
 }
 
 // One step of a machine on the encoded state `bits`. Returns whether its
 // terminal is active afterwards; `started` tells whether a run left the
 // start node at this step, `changed` whether any node's run changed. Costs
-// O(edges of the start and of the active nodes): only they are visited,
-// and a label is tested only when an edge needs it.
+// O(edges of the start and of the active nodes) and the sort of the runs
+// they propose: only they are visited, and a label is tested only when an
+// edge needs it.
 bool StreamingRecognizer::advance(Track& t, const std::uint64_t* bits, std::int64_t step, bool& started,
                                   bool& changed, const std::vector<NodeId>* under_way) {
   started = false;
   changed = false;
   if (!t.machine) return false;
   const CompiledVfsm& m = *t.compiled;
-  std::int64_t* next = t.next.data();
-  std::int64_t* cur = t.start.data();
-  t.touched.clear();
-  // The earliest run reaching a node wins. No edge enters the start (the
-  // machine is acyclic), so it is never reached.
-  auto reach = [&](NodeId to, std::int64_t run) {
-    if (next[to] < 0) {
-      next[to] = run;
-      t.touched.push_back(to);
-    } else if (run < next[to]) {
-      next[to] = run;
-    }
-  };
-  // The start node: always active, its runs begin now.
+  std::vector<Run>& next = proposals();
+  next.clear();
+  // The start node: always active, its runs begin now. No edge enters the
+  // start (the machine is acyclic), so it is never reached.
   for (const auto& e : m.out_edges(Vfsm::kStart)) {
-    if (m.holds(e.label, bits)) reach(e.to, step);
+    if (m.holds(e.label, bits)) next.push_back({e.to, step});
   }
   if (under_way) {
-    for (NodeId a : *under_way) reach(a, step);
+    for (NodeId a : *under_way) next.push_back({a, step});
   }
-  for (NodeId a : t.active) {
-    const std::int64_t run = cur[a];
-    for (std::uint32_t l : m.in_labels(a)) {
+  for (const Run& r : t.runs) {
+    for (std::uint32_t l : m.in_labels(r.node)) {
       if (m.holds(l, bits)) {
-        reach(a, run);
+        next.push_back(r);
         break;
       }
     }
-    for (const auto& e : m.out_edges(a)) {
-      if (m.holds(e.label, bits)) reach(e.to, run);
+    for (const auto& e : m.out_edges(r.node)) {
+      if (m.holds(e.label, bits)) next.push_back({e.to, r.start});
     }
   }
-  // A run began now when some node carries this step and no earlier run.
-  for (const auto& e : m.out_edges(Vfsm::kStart)) {
-    if (next[e.to] == step) started = true;
+  // The earliest run reaching a node wins.
+  std::sort(next.begin(), next.end(),
+            [](const Run& x, const Run& y) { return x.node != y.node ? x.node < y.node : x.start < y.start; });
+  next.erase(std::unique(next.begin(), next.end(), [](const Run& x, const Run& y) { return x.node == y.node; }),
+             next.end());
+  // A run began now when a node the start enters carries this step (no
+  // earlier run): only a run proposed now can.
+  if (std::any_of(next.begin(), next.end(), [&](const Run& r) { return r.start == step; })) {
+    for (const auto& e : m.out_edges(Vfsm::kStart)) {
+      const auto it =
+          std::lower_bound(next.begin(), next.end(), e.to, [](const Run& r, NodeId n) { return r.node < n; });
+      if (it != next.end() && it->node == e.to && it->start == step) {
+        started = true;
+        break;
+      }
+    }
   }
-  // The same node set with the same runs: equal sizes and every touched
-  // node kept its run (so it was active before).
-  changed = t.touched.size() != t.active.size();
-  for (NodeId a : t.touched) {
-    if (cur[a] != next[a]) changed = true;
-  }
-  for (NodeId a : t.active) cur[a] = -1;
-  bool terminal = false;
-  for (NodeId a : t.touched) {
-    cur[a] = next[a];
-    next[a] = -1;
-    if (m.is_terminal(a)) terminal = true;
-  }
-  std::swap(t.active, t.touched);
-  return terminal;
+  changed = next != t.runs;
+  if (changed) t.runs.assign(next.begin(), next.end());
+  return std::any_of(t.runs.begin(), t.runs.end(), [&](const Run& r) { return m.is_terminal(r.node); });
 }
 
 void StreamingRecognizer::end_runs_until(Track& t, std::int64_t step) {
-  std::erase_if(t.active, [&](NodeId a) {
-    if (t.start[a] > step || t.compiled->is_terminal(a)) return false;
-    t.start[a] = -1;
-    return true;
-  });
+  std::erase_if(t.runs, [&](const Run& r) { return r.start <= step && !t.compiled->is_terminal(r.node); });
 }
 
 std::vector<NodeId> StreamingRecognizer::active_nodes(const Track& t) {
   std::vector<NodeId> out;
   if (!t.machine) return out;
+  out.reserve(t.runs.size() + 1);
   out.push_back(Vfsm::kStart);
-  for (NodeId a = 1; a < t.start.size(); ++a) {
-    if (t.start[a] >= 0) out.push_back(a);
-  }
+  for (const Run& r : t.runs) out.push_back(r.node);
   return out;
 }
 
 std::int32_t StreamingRecognizer::heuristic() const {
   if (violated_now_ || !pos_.machine) return Vfsm::kUnreachable;
   std::int32_t best = pos_.machine->distance_to_accept(Vfsm::kStart);
-  for (NodeId a : pos_.active) best = std::min(best, pos_.machine->distance_to_accept(a));
+  for (const Run& r : pos_.runs) best = std::min(best, pos_.machine->distance_to_accept(r.node));
   return best;
 }
 
@@ -164,8 +158,8 @@ void StreamingRecognizer::push_from(const State& state, std::vector<RecognitionE
   // in-label: the same occurrence going on (the agent still at the place),
   // not a new one.
   auto terminal_active = [](const Track& t) {
-    return t.machine && std::any_of(t.active.begin(), t.active.end(),
-                                    [&](NodeId a) { return t.compiled->is_terminal(a); });
+    return t.machine &&
+           std::any_of(t.runs.begin(), t.runs.end(), [&](const Run& r) { return t.compiled->is_terminal(r.node); });
   };
   const bool pos_held = terminal_active(pos_), neg_held = terminal_active(neg_);
   bool pos_started = false, neg_started = false, pos_changed = false, neg_changed = false;
@@ -176,8 +170,8 @@ void StreamingRecognizer::push_from(const State& state, std::vector<RecognitionE
   accepted_now_ = pos_term && !neg_term;
   auto terminal_start = [](const Track& t) {
     std::int64_t s = -1;
-    for (NodeId a : t.active) {
-      if (t.compiled->is_terminal(a)) s = s < 0 ? t.start[a] : std::min(s, t.start[a]);
+    for (const Run& r : t.runs) {
+      if (t.compiled->is_terminal(r.node)) s = s < 0 ? r.start : std::min(s, r.start);
     }
     return s;
   };
@@ -198,7 +192,7 @@ void StreamingRecognizer::push_from(const State& state, std::vector<RecognitionE
   if (!pos_.machine || !progress_) return;
   // Progress: the most advanced run, reported when it changes.
   std::int32_t stage = 0;
-  for (NodeId a : pos_.active) stage = std::max(stage, pos_.compiled->level(a));
+  for (const Run& r : pos_.runs) stage = std::max(stage, pos_.compiled->level(r.node));
   const std::int32_t distance = heuristic();
   if (stage != last_stage_ || distance != last_distance_) {
     if (stage > 0) {

@@ -18,12 +18,14 @@
 // other run of that machine that began at or before it, so occurrences do
 // not overlap.
 //
-// StreamingRecognizer costs O(machine size) per state, independent of the
-// trace length: it compiles both machines once (compiled_vfsm.h), encodes
-// each state as a bitset over their labels' propositions, visits only the
-// start and the active nodes and tests a label in a few word operations; a
-// state that repeats the previous one after a step
-// that changed nothing is skipped (it cannot change anything). It keeps
+// StreamingRecognizer costs, per state, the edges of the start and of the
+// active nodes (at most the machine's size), independent of the trace
+// length: it compiles both machines once (compiled_vfsm.h), encodes each
+// state as a bitset over their labels' propositions, visits only the start
+// and the active nodes and tests a label in a few word operations; a state
+// that repeats the previous one after a step that changed nothing is
+// skipped (it cannot change anything). It holds only the active runs and
+// the two encoded states, so a copy costs those, not the machines. It keeps
 // pointers to the machines, which must outlive it; copies share the
 // compiled form. It is not thread-safe (one per stream). The free functions
 // are thread-safe.
@@ -79,6 +81,11 @@ class StreamingRecognizer {
   // words per node of both machines; its encoded states): what a caller
   // holding many of them (a stream) counts.
   static std::size_t state_bytes(const Program& program);
+  // The work every state costs a recognizer of `program`, whatever runs it
+  // holds: encoding the state (the alphabet's words) and testing the start's
+  // edges, of both machines. What bounds a trace's recognition beyond its
+  // size is steps times this.
+  static std::size_t step_work(const Program& program);
 
   // `negative` may be null (no violation machine).
   StreamingRecognizer(const Vfsm* positive, const Vfsm* negative);
@@ -114,15 +121,23 @@ class StreamingRecognizer {
                                std::shared_ptr<const Program> program);
   bool progress_ = true;
 
+  // A node other than the start that a run has reached, with that run's
+  // start step.
+  struct Run {
+    NodeId node;
+    std::int64_t start;
+    friend bool operator==(const Run&, const Run&) = default;
+  };
+  // A machine's runs are kept sparse: only its active nodes, so a copy (the
+  // planner copies a recognizer at every simulated step) costs the active
+  // runs, not the machine's size.
   struct Track {
     const Vfsm* machine = nullptr;
     const CompiledVfsm* compiled = nullptr;  // in program_
-    std::vector<std::int64_t> start;  // per node: run start, or -1 when inactive
-    std::vector<NodeId> active;       // the nodes other than the start with start >= 0
-    std::vector<std::int64_t> next;   // scratch, all -1 between steps
-    std::vector<NodeId> touched;      // scratch: the nodes next[] holds a run for
+    std::vector<Run> runs;                   // by node, ascending
   };
   static void init(Track& t, const Vfsm* m, const CompiledVfsm* c);
+  static std::vector<Run>& proposals();
   static bool advance(Track& t, const std::uint64_t* bits, std::int64_t step, bool& started, bool& changed,
                       const std::vector<NodeId>* under_way = nullptr);
   static std::vector<NodeId> active_nodes(const Track& t);

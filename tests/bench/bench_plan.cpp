@@ -3,6 +3,10 @@
 // demonstrations of 8 generated go scenarios (seed 5):
 //   BM_UctDecision/T     one UCT decision from the start (500 simulations,
 //                        the execution defaults), T root-parallel threads
+//   BM_UctDecisionMachineNodes/N  BM_UctDecision (1 thread) with a machine
+//                        that also holds a branch of N nodes whose labels
+//                        never hold: how a decision's cost grows with the
+//                        size of the machine rather than with its active runs
 //   BM_UctEpisode        one whole UCT execution (up to 30 actions)
 //   BM_UctEpisodeHard/V  one whole UCT execution of verb V (0 go, 1 go_via,
 //                        2 follow, 3 intercept, 4 avoid, 5 meet) on the hard
@@ -24,6 +28,7 @@
 #include "bench/tuned_main.h"
 
 #include <map>
+#include <nlohmann/json.hpp>
 #include <memory>
 #include <string>
 
@@ -88,6 +93,45 @@ void BM_UctDecision(benchmark::State& state) {
   rates(state, decisions, transitions, "simulations/s", simulations);
 }
 BENCHMARK(BM_UctDecision)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// `machine` with a chain of `extra` more nodes from the start, each edge
+// labelled with a proposition of its own that no scene holds (a large
+// learned machine whose other branches the episode never enters).
+Vfsm with_dead_branch(const Vfsm& machine, std::size_t extra, SymbolTable& symbols) {
+  nlohmann::json j = machine.to_json(symbols);
+  const std::size_t first = j["nodes"].get<std::size_t>();
+  j["nodes"] = first + extra;
+  for (std::size_t k = 0; k < extra; ++k) {
+    const std::size_t from = k == 0 ? std::size_t{Vfsm::kStart} : first + k - 1;
+    j["edges"].push_back({{"from", from}, {"to", first + k}, {"label", {"Chain" + std::to_string(k) + "(agent)"}}});
+  }
+  if (extra > 0) j["terminal"].push_back(first + extra - 1);
+  return Vfsm::from_json(j, symbols).value();
+}
+
+void BM_UctDecisionMachineNodes(benchmark::State& state) {
+  const GoSetup& g = setup();
+  SymbolTable symbols = g.symbols;
+  const Vfsm positive = with_dead_branch(g.positive, static_cast<std::size_t>(state.range(0)), symbols);
+  const sim::Scene scene = sim::make_scene(g.scenario).value();
+  const sim::RelationExtractor extractor(scene.objects, symbols);
+  const VerbMdp mdp(scene, extractor, g.binding, positive, nullptr, symbols, 30);
+  UctOptions o = execution_uct_defaults();
+  o.threads = 1;
+  const VerbMdp::State start = mdp.initial();
+  double decisions = 0, transitions = 0, simulations = 0;
+  for (auto _ : state) {
+    Uct<VerbMdp> uct(mdp, o);
+    const Decision d = uct.decide(start, 30);
+    benchmark::DoNotOptimize(d.action);
+    decisions += 1;
+    transitions += static_cast<double>(d.transitions);
+    simulations += static_cast<double>(d.simulations);
+  }
+  rates(state, decisions, transitions, "simulations/s", simulations);
+}
+BENCHMARK(BM_UctDecisionMachineNodes)
+    ->Arg(0)->Arg(1000)->Arg(10000)->Arg(50000)->ArgName("nodes")->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_UctEpisode(benchmark::State& state) {
   const GoSetup& g = setup();

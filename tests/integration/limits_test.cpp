@@ -276,14 +276,16 @@ TEST_F(TotalRecognizersTest, StreamsTogetherHoldAtMostTheTotalAndGiveItBackWhenC
   EXPECT_EQ(now.body["recognizers"], 2);
 }
 
-// A daemon whose open streams' recognizers may hold 200 000 bytes, with a
-// verb whose success is 2 000 distinct states: its machine is a chain of
-// 2 001 nodes, about 50 KB of runs per recognizer. A count of recognizers
+// A daemon whose open streams' recognizers may hold 180 000 bytes and whose
+// recognition work is at most 100 000, with a verb whose success is 2 000
+// distinct states: its machine is a chain of 2 001 nodes, whose runs a
+// recognizer may hold all of (about 34 KB), and 2 000 label propositions, so
+// that every step encodes a state into 32 words. A count of recognizers
 // alone let the streams hold (nodes x recognizers) of memory without bound.
 class StreamMemoryTest : public SharedDaemonTest<StreamMemoryTest> {
  protected:
   static void SetUpTestSuite() {
-    ASSERT_TRUE(start_daemon("stream-memory", {"--max-stream-memory", "200000"}));
+    ASSERT_TRUE(start_daemon("stream-memory", {"--max-stream-memory", "180000", "--max-recognition-work", "100000"}));
     auto c = daemon_->client();
     ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "trek"}, {"roles", {"agent", "place"}}}).status, 201);
     json states = json::array();
@@ -296,6 +298,12 @@ class StreamMemoryTest : public SharedDaemonTest<StreamMemoryTest> {
     json state = json::array();
     for (int i = 0; i < n; ++i) state.push_back("InFrontOf(r2,p" + std::to_string(i) + ")");
     return {{"states", json::array({state})}};
+  }
+  // n steps alternating between two states of r2 and p0 (none collapses).
+  static json alternating(int n) {
+    json states = json::array();
+    for (int i = 0; i < n; ++i) states.push_back(json::array({i % 2 ? "Ahead(r2,p0)" : "Behind(r2,p0)"}));
+    return states;
   }
 };
 
@@ -316,8 +324,8 @@ TEST_F(StreamMemoryTest, TheRecognizersOfAllStreamsHoldAtMostTheirBytes) {
   expect_problem(refused, 503);
   EXPECT_NE(refused.body.value("detail", std::string()).find("--max-stream-memory"), std::string::npos)
       << refused.body.dump();
-  // Five alone would: never, whatever closes.
-  auto never = post(*c, "/v1/streams/" + b + "/states", places(5));
+  // Six alone would: never, whatever closes.
+  auto never = post(*c, "/v1/streams/" + b + "/states", places(6));
   expect_problem(never, 422, "binding");
   EXPECT_NE(never.body.value("detail", std::string()).find("--max-stream-memory"), std::string::npos)
       << never.body.dump();
@@ -327,6 +335,36 @@ TEST_F(StreamMemoryTest, TheRecognizersOfAllStreamsHoldAtMostTheirBytes) {
   EXPECT_EQ(now.status, 200) << now.body.dump();
   EXPECT_EQ(now.body["recognizers"], 3);
   EXPECT_EQ(now.body["steps"], 1);
+}
+
+// Every state costs each recognizer its encoding over the machines' label
+// propositions, however few propositions it holds: a long batch over one
+// recognizer is refused before any of it is applied.
+TEST_F(StreamMemoryTest, ABatchPastTheRecognitionWorkIsRefusedBeforeAnyStateIsApplied) {
+  auto c = daemon_->client();
+  auto s = post(*c, "/v1/streams", {{"verbs", {"trek"}}, {"binding", {{"agent", "r2"}, {"place", "p0"}}}});
+  ASSERT_EQ(s.status, 201) << s.body.dump();
+  const std::string states = "/v1/streams/" + s.body.value("id", std::string()) + "/states";
+  const auto sent = Clock::now();
+  expect_too_much_work(post(*c, states, {{"states", alternating(10000)}}), "max-recognition-work", sent);
+  auto fed = post(*c, states, {{"states", alternating(1000)}});
+  ASSERT_EQ(fed.status, 200) << fed.body.dump();
+  EXPECT_EQ(fed.body["steps"], 1000);
+  EXPECT_EQ(fed.body["recognizers"], 1);
+  EXPECT_EQ(del(*c, "/v1/streams/" + s.body.value("id", std::string())).status, 204);
+}
+
+// The same for POST /v1/recognize: 10 000 steps of one proposition are 20 000
+// trace cells, far under the limit, but 10 000 encoded states of 32 words.
+TEST_F(StreamMemoryTest, ARecognitionCountsEveryStepsEncoding) {
+  auto c = daemon_->client();
+  const json binding = {{"agent", "r2"}, {"place", "p0"}};
+  const auto sent = Clock::now();
+  expect_too_much_work(
+      post(*c, "/v1/recognize", {{"verbs", {"trek"}}, {"binding", binding}, {"trace", {{"states", alternating(10000)}}}}),
+      "max-recognition-work", sent);
+  auto a = post(*c, "/v1/recognize", {{"verbs", {"trek"}}, {"binding", binding}, {"trace", {{"states", alternating(1000)}}}});
+  EXPECT_EQ(a.status, 200) << a.body.dump();
 }
 
 // Eight streams hold kPlaces recognizers each, and the total allows one
