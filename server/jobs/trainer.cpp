@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
+#include <iterator>
 #include <random>
 #include <utility>
 
@@ -98,11 +99,13 @@ struct Trainer::VerbState {
   std::string name;          // the verb's, to tell a verb recreated under a reused id
   std::int64_t through = 0;  // the verb's change counter the last applied delta read
   Traces success, violation;  // the demonstrations that train, lifted, by id
-  // The signature and the successes it holds (ascending). Its symbol table
-  // was interned by those successes in id order, as a retrain would.
+  // The signature, the successes it was trained on (ascending) and those of
+  // them it left out (past --max-alignment-work, ascending); the others are
+  // its stored trained_on. Its symbol table was interned by the successes
+  // in id order, as a retrain would.
   SymbolTable symbols;
   std::optional<Signature> signature;
-  std::vector<std::int64_t> signature_ids;
+  std::vector<std::int64_t> signature_ids, signature_left_out;
   // The stored models: each kind that exists, with its training set and version.
   std::map<ModelKind, std::vector<std::int64_t>> stored;
   std::map<ModelKind, std::int64_t> versions;
@@ -133,7 +136,7 @@ struct Trainer::VerbState {
   }
   std::size_t estimate() const {
     std::size_t n = sizeof *this + heap_bytes(name) + trace_bytes + estimated_bytes(symbols) +
-                    heap_bytes(signature_ids);
+                    heap_bytes(signature_ids) + heap_bytes(signature_left_out);
     if (signature) n += estimated_bytes(*signature) - sizeof *signature;  // the object is inside the optional
     for (const auto& [kind, ids] : stored) n += kMapNode + sizeof(kind) + sizeof(ids) + heap_bytes(ids);
     n += versions.size() * (kMapNode + sizeof(ModelKind) + sizeof(std::int64_t));
@@ -594,13 +597,15 @@ Status Trainer::build_unguarded(std::int64_t verb_id, std::int64_t claimed_throu
   if (success_ids.empty()) {
     s.signature.reset();
     s.signature_ids.clear();
+    s.signature_left_out.clear();
     s.symbols = SymbolTable();
   } else if (cold && stored_signature) {
     // Seeded from the stored body when its successes are still the first
     // ones (then only the successes added above them are aligned below, as
     // after a warm build: a verb evicted from memory does not retrain); the
     // symbols interned by those successes in id order first, as the retrain
-    // that made the body interned them.
+    // that made the body interned them. (A success the body left out is not
+    // in its trained_on: below its last one, the body is retrained.)
     const auto& stored_ids = s.stored[ModelKind::kSignature];
     if (!stored_ids.empty() && stored_ids.size() <= success_ids.size() &&
         std::equal(stored_ids.begin(), stored_ids.end(), success_ids.begin())) {
@@ -612,6 +617,7 @@ Status Trainer::build_unguarded(std::int64_t verb_id, std::int64_t claimed_throu
       if (parsed && parsed->options() == default_signature_options()) {
         s.signature = std::move(parsed).value();
         s.signature_ids = stored_ids;
+        s.signature_left_out.clear();
       } else {
         s.stored.erase(ModelKind::kSignature);  // unreadable or outdated: retrained below
       }
@@ -627,18 +633,26 @@ Status Trainer::build_unguarded(std::int64_t verb_id, std::int64_t claimed_throu
         if (!s.signature->update_within(sequence_of(s.success.at(success_ids[i]), s.symbols),
                                         options_.max_alignment_work)) {
           left_out_of_signature(verb_id, success_ids[i]);
+          s.signature_left_out.push_back(success_ids[i]);
         }
       }
     } else {
       s.symbols = SymbolTable();
       std::vector<std::size_t> left_out;
       s.signature = train_signature(traces_of(s.success), s.symbols, options_.max_alignment_work, &left_out);
-      for (std::size_t i : left_out) left_out_of_signature(verb_id, success_ids[i]);
+      s.signature_left_out.clear();
+      for (std::size_t i : left_out) {
+        left_out_of_signature(verb_id, success_ids[i]);
+        s.signature_left_out.push_back(success_ids[i]);
+      }
     }
     s.signature_ids = success_ids;
   }
+  std::vector<std::int64_t> signature_holds;
+  std::set_difference(s.signature_ids.begin(), s.signature_ids.end(), s.signature_left_out.begin(),
+                      s.signature_left_out.end(), std::back_inserter(signature_holds));
   const double signature_seconds = std::chrono::duration<double>(Clock::now() - signature_t0).count();
-  sync(ModelKind::kSignature, !success_ids.empty(), success_ids,
+  sync(ModelKind::kSignature, !success_ids.empty(), signature_holds,
        [&] { return s.signature->to_json_text(s.symbols); }, signature_seconds);
   if (abandoned()) return stopping;
 

@@ -35,8 +35,11 @@ class TrainerTest : public storage::testing::StoreTest {
   }
   void start_trainer(std::size_t max_memory_bytes = TrainerOptions{}.max_memory_bytes) {
     TrainerOptions options;
-    options.retry_backoff = std::chrono::milliseconds(20);
     options.max_memory_bytes = max_memory_bytes;
+    start_trainer(options);
+  }
+  void start_trainer(TrainerOptions options) {
+    options.retry_backoff = std::chrono::milliseconds(20);
     trainer_ = std::make_unique<Trainer>(*store_, options);
     ASSERT_TRUE(trainer_->start().ok());
   }
@@ -306,6 +309,64 @@ TEST_F(TrainerTest, ANewTrainerBuildsWhatWasPendingAndSeedsFromTheStoredModels) 
   relabel(v, Label::kSuccess);
   settle();
   expect_equal_to_a_retrain();
+}
+
+// A success whose alignment would pass --max-alignment-work is left out of
+// the signature, reported, and not in the signature's trained_on (it had
+// been listed there, as if the signature held it); its Verb FSM holds it.
+// Left out, it changes no stored model: no new signature version, and a new
+// trainer, retraining because the stored set is not a prefix of the
+// successes, finds the same set and writes nothing.
+TEST_F(TrainerTest, ASuccessPastTheAlignmentWorkIsLeftOutOfTheSignatureAndOfItsTrainedOn) {
+  ASSERT_TRUE(store_->create_verb("go", {"agent"}, std::nullopt).ok());
+  const NewDemonstration small = demo(Label::kSuccess, 3, "a"), big = demo(Label::kSuccess, 40, "b"),
+                         other = demo(Label::kSuccess, 4, "c");
+  // The least power of two that leaves the long success out and the other one in.
+  const std::vector<RelationalTrace> traces = {lift(small.relational, small.binding), lift(big.relational, big.binding),
+                                               lift(other.relational, other.binding)};
+  std::size_t limit = 1;
+  for (; limit < (std::size_t{1} << 30); limit *= 2) {
+    SymbolTable symbols;
+    std::vector<std::size_t> left_out;
+    (void)train_signature(traces, symbols, limit, &left_out);
+    if (left_out == std::vector<std::size_t>{1}) break;
+  }
+  ASSERT_LT(limit, std::size_t{1} << 30);
+  TrainerOptions options;
+  options.max_alignment_work = limit;
+  std::mutex mu;
+  std::vector<std::int64_t> reported;
+  options.on_left_out = [&](std::int64_t, std::int64_t demonstration, const std::string& why) {
+    EXPECT_NE(why.find("--max-alignment-work"), std::string::npos) << why;
+    std::lock_guard lock(mu);
+    reported.push_back(demonstration);
+  };
+  start_trainer(options);
+  const auto a = add(small);
+  settle();
+  const auto b = add(big);
+  settle();
+  EXPECT_EQ(version(ModelKind::kSignature), 1);
+  const auto c = add(other);
+  settle();
+  auto expect_models = [&] {
+    SymbolTable symbols;
+    EXPECT_EQ(stored_body(ModelKind::kSignature), train_signature(traces, symbols, limit).to_json(symbols).dump());
+    EXPECT_EQ(store_->get_model("go", ModelKind::kSignature)->trained_on, (std::vector<std::int64_t>{a, c}));
+    EXPECT_EQ(store_->get_model("go", ModelKind::kVfsmPositive)->trained_on, (std::vector<std::int64_t>{a, b, c}));
+    EXPECT_EQ(version(ModelKind::kSignature), 2);
+  };
+  expect_models();
+  {
+    std::lock_guard lock(mu);
+    EXPECT_EQ(reported, std::vector<std::int64_t>{b});
+  }
+  trainer_.reset();
+  reopen();
+  start_trainer(options);
+  settle();
+  expect_models();
+  trainer_.reset();  // before `reported` and `mu`, which its callback uses
 }
 
 // A signature stored with other options than today's (one kept every
