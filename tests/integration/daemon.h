@@ -37,6 +37,16 @@ inline std::string temp_dir(const std::string& tag) {
   return dir.string();
 }
 
+// Kills a child process this test started (SIGKILL), reaps it and sets
+// `pid` to -1; nothing when it is not running (pid <= 0).
+inline void kill_and_reap(pid_t& pid) {
+  if (pid <= 0) return;
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  pid = -1;
+}
+
 // What `verbd serve --db` gets for the database file `path`: the path, or in
 // the PostgreSQL variant a fresh database's URI (fresh_pg_database), the same
 // one whenever this process names the same path again, so that a test
@@ -136,13 +146,7 @@ class Daemon {
     return -1;
   }
 
-  void kill_hard() {
-    if (pid_ <= 0) return;
-    ::kill(pid_, SIGKILL);
-    int status = 0;
-    waitpid(pid_, &status, 0);
-    pid_ = -1;
-  }
+  void kill_hard() { kill_and_reap(pid_); }
 
  private:
   std::string db_;

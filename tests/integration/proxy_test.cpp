@@ -135,13 +135,7 @@ class Nginx {
     return false;
   }
 
-  void stop() {
-    if (pid_ <= 0) return;
-    ::kill(pid_, SIGKILL);
-    int status = 0;
-    waitpid(pid_, &status, 0);
-    pid_ = -1;
-  }
+  void stop() { kill_and_reap(pid_); }
 
   std::string dir_;
   int upstream_port_;

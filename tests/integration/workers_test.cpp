@@ -79,13 +79,7 @@ class WorkerProcess {
   // shows of its jobs then stays true until it is killed or resumed.
   void pause() const { ::kill(pid_, SIGSTOP); }
   void resume() const { ::kill(pid_, SIGCONT); }
-  void kill_hard() {
-    if (pid_ <= 0) return;
-    ::kill(pid_, SIGKILL);
-    int status = 0;
-    waitpid(pid_, &status, 0);
-    pid_ = -1;
-  }
+  void kill_hard() { kill_and_reap(pid_); }
 
  private:
   std::string db_;
