@@ -72,14 +72,15 @@ void rates(benchmark::State& state, double decisions, double transitions, const 
   state.counters[unit] = C(units, C::kIsRate);
 }
 
-void BM_UctDecision(benchmark::State& state) {
+// One UCT decision from the start of the go scenario per iteration, with
+// `positive` as the verb's machine and `threads` root-parallel threads.
+void uct_decisions(benchmark::State& state, const Vfsm& positive, SymbolTable symbols, std::int32_t threads) {
   const GoSetup& g = setup();
-  SymbolTable symbols = g.symbols;
   const sim::Scene scene = sim::make_scene(g.scenario).value();
   const sim::RelationExtractor extractor(scene.objects, symbols);
-  const VerbMdp mdp(scene, extractor, g.binding, g.positive, nullptr, symbols, 30);
+  const VerbMdp mdp(scene, extractor, g.binding, positive, nullptr, symbols, 30);
   UctOptions o = execution_uct_defaults();
-  o.threads = static_cast<std::int32_t>(state.range(0));
+  o.threads = threads;
   const VerbMdp::State start = mdp.initial();
   double decisions = 0, transitions = 0, simulations = 0;
   for (auto _ : state) {
@@ -91,6 +92,10 @@ void BM_UctDecision(benchmark::State& state) {
     simulations += static_cast<double>(d.simulations);
   }
   rates(state, decisions, transitions, "simulations/s", simulations);
+}
+
+void BM_UctDecision(benchmark::State& state) {
+  uct_decisions(state, setup().positive, setup().symbols, static_cast<std::int32_t>(state.range(0)));
 }
 BENCHMARK(BM_UctDecision)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -110,25 +115,9 @@ Vfsm with_dead_branch(const Vfsm& machine, std::size_t extra, SymbolTable& symbo
 }
 
 void BM_UctDecisionMachineNodes(benchmark::State& state) {
-  const GoSetup& g = setup();
-  SymbolTable symbols = g.symbols;
-  const Vfsm positive = with_dead_branch(g.positive, static_cast<std::size_t>(state.range(0)), symbols);
-  const sim::Scene scene = sim::make_scene(g.scenario).value();
-  const sim::RelationExtractor extractor(scene.objects, symbols);
-  const VerbMdp mdp(scene, extractor, g.binding, positive, nullptr, symbols, 30);
-  UctOptions o = execution_uct_defaults();
-  o.threads = 1;
-  const VerbMdp::State start = mdp.initial();
-  double decisions = 0, transitions = 0, simulations = 0;
-  for (auto _ : state) {
-    Uct<VerbMdp> uct(mdp, o);
-    const Decision d = uct.decide(start, 30);
-    benchmark::DoNotOptimize(d.action);
-    decisions += 1;
-    transitions += static_cast<double>(d.transitions);
-    simulations += static_cast<double>(d.simulations);
-  }
-  rates(state, decisions, transitions, "simulations/s", simulations);
+  SymbolTable symbols = setup().symbols;
+  const Vfsm positive = with_dead_branch(setup().positive, static_cast<std::size_t>(state.range(0)), symbols);
+  uct_decisions(state, positive, symbols, 1);
 }
 BENCHMARK(BM_UctDecisionMachineNodes)
     ->Arg(0)->Arg(1000)->Arg(10000)->Arg(50000)->ArgName("nodes")->Unit(benchmark::kMillisecond)->UseRealTime();
