@@ -69,6 +69,7 @@ class CompiledVfsm {
   CompiledVfsm(const Vfsm& machine, const LabelAlphabet& alphabet);
 
   std::size_t node_count() const { return terminal_.size(); }
+  std::size_t edge_count() const { return out_.size(); }
   std::size_t label_count() const { return label_count_; }
   // Whether distinct label l holds in the encoded state `bits`
   // (alphabet.words() words).

@@ -24,9 +24,12 @@ std::shared_ptr<const StreamingRecognizer::Program> StreamingRecognizer::compile
 }
 
 std::size_t StreamingRecognizer::state_bytes(const Program& program) {
-  // At most one run per node of both machines; the two encoded states.
+  // At most one run per node of both machines, one proposal per node (a
+  // run going on) and edge; the two encoded states.
   const std::size_t nodes = program.positive.node_count() + program.negative.node_count();
-  return sizeof(StreamingRecognizer) + nodes * sizeof(Run) + 2 * program.alphabet.words() * sizeof(std::uint64_t);
+  const std::size_t edges = program.positive.edge_count() + program.negative.edge_count();
+  return sizeof(StreamingRecognizer) + (2 * nodes + edges) * sizeof(Run) +
+         2 * program.alphabet.words() * sizeof(std::uint64_t);
 }
 
 std::size_t StreamingRecognizer::step_work(const Program& program) {
@@ -54,13 +57,6 @@ void StreamingRecognizer::init(Track& t, const Vfsm* m, const CompiledVfsm* c) {
   if (m) t.compiled = c;
 }
 
-std::vector<StreamingRecognizer::Run>& StreamingRecognizer::proposals() {
-  // Scratch of one step, shared by a thread's recognizers: as a member it
-  // would be copied with every recognizer.
-  thread_local std::vector<Run> runs;
-  return runs;
-}
-
 // One step of a machine on the encoded state `bits`. Returns whether its
 // terminal is active afterwards; `started` tells whether a run left the
 // start node at this step, `changed` whether any node's run changed. Costs
@@ -73,7 +69,7 @@ bool StreamingRecognizer::advance(Track& t, const std::uint64_t* bits, std::int6
   changed = false;
   if (!t.machine) return false;
   const CompiledVfsm& m = *t.compiled;
-  std::vector<Run>& next = proposals();
+  std::vector<Run>& next = t.proposed.runs;
   next.clear();
   // The start node: always active, its runs begin now. No edge enters the
   // start (the machine is acyclic), so it is never reached.

@@ -25,7 +25,8 @@
 // and the active nodes and tests a label in a few word operations; a state
 // that repeats the previous one after a step that changed nothing is
 // skipped (it cannot change anything). It holds only the active runs and
-// the two encoded states, so a copy costs those, not the machines. It keeps
+// the two encoded states, so a copy costs those, not the machines (its step
+// scratch is not copied). It keeps
 // pointers to the machines, which must outlive it; copies share the
 // compiled form. It is not thread-safe (one per stream). The free functions
 // are thread-safe.
@@ -77,9 +78,10 @@ class StreamingRecognizer {
   };
   // `negative` may be null (no violation machine).
   static std::shared_ptr<const Program> compile(const Vfsm* positive, const Vfsm* negative);
-  // The bytes one recognizer of `program` holds at most (its runs: a few
-  // words per node of both machines; its encoded states): what a caller
-  // holding many of them (a stream) counts.
+  // The bytes one recognizer of `program` holds at most (its runs, at most
+  // one per node of both machines; what a step's edges propose, at most one
+  // per node and edge; its encoded states): what a caller holding many of
+  // them (a stream) counts.
   static std::size_t state_bytes(const Program& program);
   // The work every state costs a recognizer of `program`, whatever runs it
   // holds: encoding the state (the alphabet's words) and testing the start's
@@ -131,13 +133,21 @@ class StreamingRecognizer {
   // A machine's runs are kept sparse: only its active nodes, so a copy (the
   // planner copies a recognizer at every simulated step) costs the active
   // runs, not the machine's size.
+  // The runs one step's edges propose, before the earliest per node is
+  // kept: scratch, not state, so a copy starts without it.
+  struct Proposals {
+    std::vector<Run> runs;
+    Proposals() = default;
+    Proposals(const Proposals&) {}
+    Proposals& operator=(const Proposals&) { return *this; }
+  };
   struct Track {
     const Vfsm* machine = nullptr;
     const CompiledVfsm* compiled = nullptr;  // in program_
     std::vector<Run> runs;                   // by node, ascending
+    Proposals proposed;
   };
   static void init(Track& t, const Vfsm* m, const CompiledVfsm* c);
-  static std::vector<Run>& proposals();
   static bool advance(Track& t, const std::uint64_t* bits, std::int64_t step, bool& started, bool& changed,
                       const std::vector<NodeId>* under_way = nullptr);
   static std::vector<NodeId> active_nodes(const Track& t);

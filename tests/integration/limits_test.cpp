@@ -276,16 +276,16 @@ TEST_F(TotalRecognizersTest, StreamsTogetherHoldAtMostTheTotalAndGiveItBackWhenC
   EXPECT_EQ(now.body["recognizers"], 2);
 }
 
-// A daemon whose open streams' recognizers may hold 180 000 bytes and whose
+// A daemon whose open streams' recognizers may hold 450 000 bytes and whose
 // recognition work is at most 100 000, with a verb whose success is 2 000
-// distinct states: its machine is a chain of 2 001 nodes, whose runs a
-// recognizer may hold all of (about 34 KB), and 2 000 label propositions, so
-// that every step encodes a state into 32 words. A count of recognizers
+// distinct states: its machine is a chain of 2 001 nodes, whose runs and
+// proposals a recognizer may hold all of (about 98 KB), and 2 000 label
+// propositions, so that every step encodes a state into 32 words. A count of recognizers
 // alone let the streams hold (nodes x recognizers) of memory without bound.
 class StreamMemoryTest : public SharedDaemonTest<StreamMemoryTest> {
  protected:
   static void SetUpTestSuite() {
-    ASSERT_TRUE(start_daemon("stream-memory", {"--max-stream-memory", "180000", "--max-recognition-work", "100000"}));
+    ASSERT_TRUE(start_daemon("stream-memory", {"--max-stream-memory", "450000", "--max-recognition-work", "100000"}));
     auto c = daemon_->client();
     ASSERT_EQ(post(*c, "/v1/verbs", {{"name", "trek"}, {"roles", {"agent", "place"}}}).status, 201);
     json states = json::array();
