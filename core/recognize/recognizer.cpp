@@ -90,6 +90,10 @@ bool StreamingRecognizer::advance(Track& t, const std::uint64_t* bits, std::int6
       if (m.holds(e.label, bits)) next.push_back({e.to, r.start});
     }
   }
+  // A step proposes at most one run per node going on and per edge; grown
+  // by push_back, the scratch may hold twice that: what state_bytes() counts
+  // stays a bound on what is kept between steps.
+  if (next.capacity() > m.node_count() + m.edge_count()) next.shrink_to_fit();
   // The earliest run reaching a node wins.
   std::sort(next.begin(), next.end(),
             [](const Run& x, const Run& y) { return x.node != y.node ? x.node < y.node : x.start < y.start; });
