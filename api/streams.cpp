@@ -346,7 +346,7 @@ Result<json> Streams::push(const std::string& id, const std::vector<std::vector<
     }
     if (auto problem = s->batch_work_problem(states, s->recs.size() + more.recognizers, options_.max_batch_work)) {
       Error e{problem->detail, "states"};
-      *refused = std::move(problem);
+      if (refused) *refused = std::move(problem);
       return e;
     }
     if (more.recognizers > 0) {

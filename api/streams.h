@@ -93,7 +93,7 @@ class Streams {
   // the batch's work (its recognizers, those it adds included, x each
   // state's propositions and the recognizers' step work) would pass
   // max_batch_work, an error whose Problem, a 422 too-much-work at states,
-  // is in *refused. Either way the stream is left as it was.
+  // is in *refused (when not null). Either way the stream is left as it was.
   Result<nlohmann::json> push(const std::string& id, const std::vector<std::vector<std::string>>& states,
                               std::optional<Problem>* refused);
   // {"id","verbs","binding","steps","recognizers","last_event_id",

@@ -26,10 +26,9 @@
 // that repeats the previous one after a step that changed nothing is
 // skipped (it cannot change anything). It holds only the active runs and
 // the two encoded states, so a copy costs those, not the machines (its step
-// scratch is not copied). It keeps
-// pointers to the machines, which must outlive it; copies share the
-// compiled form. It is not thread-safe (one per stream). The free functions
-// are thread-safe.
+// scratch is not copied). It keeps pointers to the machines, which must
+// outlive it; copies share the compiled form. It is not thread-safe (one per
+// stream). The free functions are thread-safe.
 #pragma once
 
 #include <cstdint>
@@ -130,9 +129,6 @@ class StreamingRecognizer {
     std::int64_t start;
     friend bool operator==(const Run&, const Run&) = default;
   };
-  // A machine's runs are kept sparse: only its active nodes, so a copy (the
-  // planner copies a recognizer at every simulated step) costs the active
-  // runs, not the machine's size.
   // The runs one step's edges propose, before the earliest per node is
   // kept: scratch, not state, so a copy starts without it.
   struct Proposals {
@@ -141,6 +137,9 @@ class StreamingRecognizer {
     Proposals(const Proposals&) {}
     Proposals& operator=(const Proposals&) { return *this; }
   };
+  // A machine's runs are kept sparse: only its active nodes, so a copy (the
+  // planner copies a recognizer at every simulated step) costs the active
+  // runs, not the machine's size.
   struct Track {
     const Vfsm* machine = nullptr;
     const CompiledVfsm* compiled = nullptr;  // in program_
