@@ -36,8 +36,11 @@ CommandResult serve_briefly(const std::string& args, int seconds) {
 // 60 s pass; then SIGTERM: its output, kept in the file `log`. No fixed time
 // to start in: a sanitizer build on a loaded machine may take seconds.
 CommandResult serve_until_listening(const std::string& args, const std::string& log, const std::string& env = "") {
-  return run_shell(env + " " + std::string(VERBD_BINARY) + " serve " + args + " --log-level warn > " + log +
-                   " 2>&1 & pid=$!; for i in $(seq 600); do grep -q 'verbd listening' " + log +
+  // The log is removed first: the loop's first grep may run before the
+  // background job has truncated it, and read the last daemon's line.
+  return run_shell("rm -f " + log + "; " + env + " " + std::string(VERBD_BINARY) + " serve " + args +
+                   " --log-level warn > " + log +
+                   " 2>&1 & pid=$!; for i in $(seq 600); do grep -qs 'verbd listening' " + log +
                    " && break; kill -0 $pid 2>/dev/null || break; sleep 0.1; done; kill $pid 2>/dev/null; wait $pid; cat " +
                    log);
 }
