@@ -6,13 +6,15 @@
 
 namespace verbd::api {
 
-namespace {
-
 std::size_t saturating_add(std::size_t a, std::size_t b) {
-  return a > std::numeric_limits<std::size_t>::max() - b ? std::numeric_limits<std::size_t>::max() : a + b;
+  std::size_t sum = 0;
+  return __builtin_add_overflow(a, b, &sum) ? std::numeric_limits<std::size_t>::max() : sum;
 }
 
-}  // namespace
+std::size_t saturating_mul(std::size_t a, std::size_t b) {
+  std::size_t product = 0;
+  return __builtin_mul_overflow(a, b, &product) ? std::numeric_limits<std::size_t>::max() : product;
+}
 
 Problem too_much_work(const std::string& what, std::size_t estimate, std::size_t limit, const std::string& flag,
                       const std::string& field) {

@@ -54,6 +54,10 @@ struct WorkLimits {
   std::size_t max_scenario_nodes = 200'000;
 };
 
+// Work estimates' arithmetic: the largest size_t instead of an overflow.
+std::size_t saturating_add(std::size_t a, std::size_t b);
+std::size_t saturating_mul(std::size_t a, std::size_t b);
+
 // The 422 "too-much-work" problem: "<what> is <estimate>; at most <limit>
 // are accepted (--<flag>)".
 Problem too_much_work(const std::string& what, std::size_t estimate, std::size_t limit, const std::string& flag,

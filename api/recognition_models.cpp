@@ -7,6 +7,12 @@
 
 namespace verbd::api {
 
+std::size_t step_work(const RecognitionTarget& target) {
+  std::size_t work = 0;
+  for (const VerbMachines* vm : target.verbs) work = std::max(work, StreamingRecognizer::step_work(*vm->program));
+  return work;
+}
+
 namespace {
 
 // Fills `rule` with the contacts the verb's training demonstrations held:

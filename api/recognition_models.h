@@ -65,6 +65,10 @@ struct RecognitionTarget {
   RoleBinding binding;           // role → object, any subset of the verbs' roles
 };
 
+// The largest StreamingRecognizer::step_work of the target's verbs: what
+// every state costs each of its recognizers, whatever their runs.
+std::size_t step_work(const RecognitionTarget& target);
+
 class RecognitionModels {
  public:
   // Borrows the store, which must outlive this.

@@ -1,12 +1,12 @@
 // POST /v1/recognize: offline recognition of one trace (api/offline_recognition.h
 // says what is answered, including the contact rule's "rejected").
 #include <algorithm>
-#include <limits>
 
 #include <httplib.h>
 
 #include "api/api.h"
 #include "api/input.h"
+#include "api/limits.h"
 #include "api/offline_recognition.h"
 
 namespace verbd::api {
@@ -35,18 +35,10 @@ Reply Api::recognize(const Call& c) {
   if (!pairs) return Reply::fail(problem_from(pairs.error()));
   const std::size_t cells = trace_cells(t.value->relational);
   const auto steps = static_cast<std::size_t>(std::max<std::int32_t>(t.value->relational.length, 0));
-  std::size_t per_step = 0;
-  for (const VerbMachines* vm : target->verbs) {
-    per_step = std::max(per_step, StreamingRecognizer::step_work(*vm->program));
-  }
-  std::size_t per_pair = 0;
-  if (__builtin_mul_overflow(steps, per_step, &per_pair) || __builtin_add_overflow(per_pair, cells, &per_pair)) {
-    per_pair = std::numeric_limits<std::size_t>::max();
-  }
+  const std::size_t per_step = step_work(*target);
+  const std::size_t total = saturating_mul(*pairs, saturating_add(cells, saturating_mul(steps, per_step)));
   const WorkLimits& limits = options_.work_limits;
-  if (*pairs > 0 && per_pair > limits.max_recognition_work / *pairs) {
-    std::size_t total = 0;
-    if (__builtin_mul_overflow(*pairs, per_pair, &total)) total = std::numeric_limits<std::size_t>::max();
+  if (total > limits.max_recognition_work) {
     return Reply::fail(too_much_work("the recognition work, " + std::to_string(*pairs) +
                                          " (verb, binding) pairs x (" + std::to_string(cells) + " trace cells + " +
                                          std::to_string(steps) + " steps x " + std::to_string(per_step) +

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
-#include <limits>
 #include <optional>
 #include <random>
 #include <set>
@@ -152,16 +151,10 @@ struct Streams::Stream {
   // propositions and steps its machines (StreamingRecognizer::step_work).
   std::optional<Problem> batch_work_problem(const std::vector<std::vector<std::string>>& states,
                                             std::size_t recognizers, std::size_t max_work) const {
-    std::size_t per_step = 0;
-    for (const VerbMachines* vm : target.verbs) per_step = std::max(per_step, StreamingRecognizer::step_work(*vm->program));
+    const std::size_t per_step = step_work(target);
     std::size_t cells = 0;
     for (const auto& st : states) cells += 1 + st.size();  // each bounded by the body
-    std::size_t per_recognizer = 0, work = 0;
-    if (__builtin_mul_overflow(states.size(), per_step, &per_recognizer) ||
-        __builtin_add_overflow(per_recognizer, cells, &per_recognizer) ||
-        __builtin_mul_overflow(per_recognizer, recognizers, &work)) {
-      work = std::numeric_limits<std::size_t>::max();
-    }
+    const std::size_t work = saturating_mul(recognizers, saturating_add(cells, saturating_mul(states.size(), per_step)));
     if (work <= max_work) return std::nullopt;
     return too_much_work("the batch's recognition work, " + std::to_string(recognizers) + " recognizers x (" +
                              std::to_string(cells) + " state cells + " + std::to_string(states.size()) +
